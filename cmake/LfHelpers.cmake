@@ -1,0 +1,54 @@
+# Project-wide build settings: one warnings target every part links, the sanitizer switch, and the
+# helper that registers a doctest suite with ctest.
+
+add_library(lf_warnings INTERFACE)
+add_library(lf::warnings ALIAS lf_warnings)
+target_compile_options(lf_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
+  -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wformat=2
+  -Wimplicit-fallthrough)
+if(LF_WERROR)
+  target_compile_options(lf_warnings INTERFACE -Werror)
+endif()
+
+# Floating-point results must not depend on which instruction set a kernel was compiled for: the
+# renderer and its footprint computation have to agree bit for bit, so no FMA contraction.
+add_compile_options(-ffp-contract=off)
+
+if(LF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# lf_add_library(name SOURCES... DEPS...): a project library `lf_<name>` with alias `lf::<name>`;
+# public includes are root-relative (`#include "render/footprint.h"`).
+function(lf_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(lf_${name} STATIC ${ARG_SOURCES})
+  add_library(lf::${name} ALIAS lf_${name})
+  target_include_directories(lf_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(lf_${name} PUBLIC ${ARG_DEPS} PRIVATE lf::warnings ${ARG_PRIVATE_DEPS})
+endfunction()
+
+# lf_add_program(name SOURCES... DEPS...): a command-line program, built into bin/.
+function(lf_add_program name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE lf::warnings ${ARG_DEPS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endfunction()
+
+# lf_add_test(name SOURCES... DEPS... [LABELS ...]): a doctest executable whose test cases each
+# become a ctest test. Tests run from the build directory and find programs in bin/.
+function(lf_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(test_${name} ${ARG_SOURCES})
+  target_link_libraries(test_${name} PRIVATE lf::warnings lf::testing ${ARG_DEPS})
+  set_target_properties(test_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  doctest_discover_tests(test_${name}
+    TEST_PREFIX "${name}: "
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+    ADD_LABELS 0
+    PROPERTIES LABELS "${name};${ARG_LABELS}"
+               ENVIRONMENT "LF_BIN_DIR=${PROJECT_BINARY_DIR}/bin;LF_SOURCE_DIR=${PROJECT_SOURCE_DIR};LF_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
+endfunction()

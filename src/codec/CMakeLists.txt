@@ -1,0 +1,4 @@
+lf_add_library(codec
+  SOURCES jpeg.cpp png.cpp image_file.cpp
+  DEPS lf::common
+  PRIVATE_DEPS PkgConfig::TURBOJPEG PNG::PNG)

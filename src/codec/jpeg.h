@@ -1,0 +1,60 @@
+// JPEG encoding and decoding of RGB8 images through the TurboJPEG API. A codec object keeps its
+// library handle and output buffer between calls (the server encodes every remote frame into a
+// reused buffer); one object per thread.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/image.h"
+
+namespace lf {
+
+enum class ChromaSubsampling { k444, k420 };
+
+std::string to_string(ChromaSubsampling s);
+ChromaSubsampling parse_chroma_subsampling(const std::string& text);  // "444" or "420"
+
+struct JpegHeader {
+  int width = 0;
+  int height = 0;
+};
+
+class JpegCodec {
+ public:
+  JpegCodec();
+  ~JpegCodec();
+  JpegCodec(const JpegCodec&) = delete;
+  JpegCodec& operator=(const JpegCodec&) = delete;
+
+  // Encodes and returns a view of the codec's own buffer, valid until the next encode.
+  std::span<const std::uint8_t> encode(const std::uint8_t* rgb, int width, int height,
+                                       int quality, ChromaSubsampling subsampling);
+  std::span<const std::uint8_t> encode(const Image& image, int quality,
+                                       ChromaSubsampling subsampling) {
+    return encode(image.pixels.data(), image.width, image.height, quality, subsampling);
+  }
+  // Reads the header only; throws lf::Error on data that is not a JPEG.
+  JpegHeader header(std::span<const std::uint8_t> jpeg);
+  // Decodes into `out`, resizing it; throws lf::Error on corrupt data.
+  void decode(std::span<const std::uint8_t> jpeg, Image& out);
+  // Decodes into a caller-owned RGB8 raster with `pitch` bytes per row (a tile into its image).
+  void decode_into(std::span<const std::uint8_t> jpeg, std::uint8_t* rgb, int width, int height,
+                   std::size_t pitch);
+
+ private:
+  void* compressor_ = nullptr;
+  void* decompressor_ = nullptr;
+  unsigned char* buffer_ = nullptr;
+  unsigned long buffer_size_ = 0;
+};
+
+// Convenience forms with a temporary codec.
+std::vector<std::uint8_t> encode_jpeg(const Image& image, int quality,
+                                      ChromaSubsampling subsampling = ChromaSubsampling::k420);
+Image decode_jpeg(std::span<const std::uint8_t> jpeg);
+
+}  // namespace lf

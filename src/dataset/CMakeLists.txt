@@ -1,0 +1,3 @@
+lf_add_library(dataset
+  SOURCES dataset.cpp dataset_writer.cpp decoded.cpp manifest.cpp
+  DEPS lf::render lf::codec lf::common nlohmann_json::nlohmann_json)

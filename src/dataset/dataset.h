@@ -1,0 +1,132 @@
+// Light field datasets on disk (docs/dataset-format.md): a directory holding manifest.json
+// (geometry, encoding, tiling, per-image checksums, provenance) and images.pack (a header, an
+// offset table and the stored images or tiles, mapped read-only and shared by all readers).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "codec/jpeg.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/image.h"
+#include "common/mapped_file.h"
+#include "render/geometry.h"
+#include "render/tiles.h"
+
+namespace lf {
+
+enum class Encoding { kRaw, kJpeg };
+std::string to_string(Encoding e);
+Encoding parse_encoding(const std::string& text);  // "raw" or "jpeg"
+
+// What a dataset is, apart from its pixels.
+struct DatasetSpec {
+  SlabGeometry geometry;
+  Encoding encoding = Encoding::kJpeg;
+  int jpeg_quality = 90;
+  ChromaSubsampling subsampling = ChromaSubsampling::k420;
+  int tile_size = 0;  // 0: each image stored whole; otherwise square tiles of this many pixels
+  Rgb8 background{0, 0, 0};
+  nlohmann::json provenance = nlohmann::json::object();
+
+  // Tiles as stored: one tile covering the image when untiled.
+  TileGrid tile_grid() const;
+};
+
+// Throws lf::Error naming the unusable field.
+void validate(const DatasetSpec& spec);
+
+inline constexpr const char* kManifestFile = "manifest.json";
+inline constexpr const char* kPackFile = "images.pack";
+
+enum class Verify {
+  kFull,       // structure and every checksum (reads all data once)
+  kStructure,  // manifest, header, offset table, sizes and JPEG headers; no checksums
+};
+
+class Dataset {
+ public:
+  // Opens and validates a dataset directory. Throws lf::Error naming the file and what is wrong
+  // (missing, truncated, corrupt, inconsistent); never returns a half-usable dataset.
+  static Dataset open(const std::filesystem::path& directory, Verify verify = Verify::kFull);
+
+  const std::filesystem::path& path() const { return path_; }
+  std::string name() const { return path_.filename().string(); }
+  const DatasetSpec& spec() const { return spec_; }
+  const SlabGeometry& geometry() const { return spec_.geometry; }
+  const TileGrid& tile_grid() const { return grid_; }
+  bool tiled() const { return spec_.tile_size > 0; }
+  const std::string& manifest_text() const { return manifest_text_; }
+  std::uint64_t pack_bytes() const { return pack_.size(); }
+
+  // The stored bytes of one tile (raw RGB8 rows or a JPEG), straight from the mapping.
+  std::span<const std::uint8_t> tile_bytes(int camera, int tile) const;
+  std::uint32_t tile_crc(int camera, int tile) const;
+  std::uint32_t image_crc(int camera) const { return image_crcs_[static_cast<std::size_t>(camera)]; }
+  std::uint64_t image_stored_bytes(int camera) const;
+
+  // Decodes a whole image into `out` (resized to S x T).
+  void decode_image(int camera, Image& out, JpegCodec& codec) const;
+  // Decodes one tile into its place in a full S x T raster.
+  void decode_tile_into(int camera, int tile, std::uint8_t* raster, JpegCodec& codec) const;
+
+ private:
+  struct Entry {
+    std::uint64_t offset;
+    std::uint32_t size;
+    std::uint32_t crc;
+  };
+  Dataset() = default;
+  const Entry& entry(int camera, int tile) const {
+    return entries_[static_cast<std::size_t>(camera) * grid_.count() + tile];
+  }
+
+  std::filesystem::path path_;
+  DatasetSpec spec_;
+  TileGrid grid_;
+  std::string manifest_text_;
+  MappedFile pack_;
+  std::vector<Entry> entries_;
+  std::vector<std::uint32_t> image_crcs_;
+};
+
+// Writes a dataset atomically: images are encoded by the calling threads and appended to a
+// staging pack file; commit() writes the offset table and manifest and renames the directory
+// into place. Destroyed without commit(), nothing appears at the destination.
+class DatasetWriter {
+ public:
+  DatasetWriter(std::filesystem::path directory, DatasetSpec spec, bool replace);
+  ~DatasetWriter();
+  DatasetWriter(const DatasetWriter&) = delete;
+  DatasetWriter& operator=(const DatasetWriter&) = delete;
+
+  // Thread-safe. `image` must be S x T; each camera exactly once.
+  void add_image(int camera, const Image& image);
+  void commit();
+
+ private:
+  struct Entry {
+    std::uint64_t offset = 0;
+    std::uint32_t size = 0;
+    std::uint32_t crc = 0;
+  };
+  void append(int camera, std::vector<std::vector<std::uint8_t>> tiles);
+
+  DatasetSpec spec_;
+  TileGrid grid_;
+  AtomicDirectory directory_;
+  int fd_ = -1;
+  std::uint64_t data_end_ = 0;
+  std::mutex mutex_;
+  std::vector<Entry> entries_;
+  std::vector<std::uint8_t> present_;
+  std::vector<std::uint32_t> image_crcs_;
+};
+
+}  // namespace lf

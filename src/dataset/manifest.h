@@ -1,0 +1,27 @@
+// Internal to src/dataset: manifest.json to and from DatasetSpec (docs/dataset-format.md).
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "dataset/dataset.h"
+
+namespace lf::detail {
+
+inline constexpr const char* kManifestFormat = "lightfield-serve dataset";
+inline constexpr int kManifestVersion = 1;
+
+struct Manifest {
+  DatasetSpec spec;
+  std::uint64_t pack_bytes = 0;
+  std::vector<std::uint32_t> image_crcs;       // by camera index
+  std::vector<std::uint64_t> image_bytes;      // stored bytes of each image
+};
+
+nlohmann::json to_json(const Manifest& manifest);
+// Throws lf::Error("<field>: <what is wrong>"); the caller prefixes the file.
+Manifest parse_manifest(const std::string& text);
+
+}  // namespace lf::detail

@@ -1,0 +1,57 @@
+// A frame's footprint: the camera images, and the tiles of them, whose pixels the renderer
+// reads with non-zero weight for one view. It is exact (rendering with only these tiles loaded
+// gives the same pixels) and minimal (nothing read with weight zero), because it is computed by
+// the renderer's own per-pixel code. On-demand clients fetch exactly this set.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "render/geometry.h"
+#include "render/scheme.h"
+#include "render/tiles.h"
+
+namespace lf {
+
+struct TileId {
+  int camera = 0;  // SlabGeometry::camera_index(j, k)
+  int tile = 0;    // TileGrid numbering
+  friend constexpr bool operator==(TileId, TileId) = default;
+};
+
+class Footprint {
+ public:
+  Footprint() = default;
+  Footprint(int cameras, TileGrid grid)
+      : grid_(grid), cameras_(cameras), flags_(static_cast<std::size_t>(cameras) * grid.count()) {}
+
+  const TileGrid& grid() const { return grid_; }
+  int cameras() const { return cameras_; }
+
+  void add(int camera, int tile) { flags_[index(camera, tile)] = 1; }
+  void add(const Footprint& other);  // union; the grids must match
+  bool contains(int camera, int tile) const { return flags_[index(camera, tile)] != 0; }
+  bool contains_image(int camera) const;
+
+  std::vector<int> images() const;  // cameras with at least one tile, ascending
+  std::vector<TileId> tiles() const;  // ascending by camera, then tile
+  int image_count() const;
+  int tile_count() const;
+  bool empty() const { return tile_count() == 0; }
+
+ private:
+  std::size_t index(int camera, int tile) const {
+    return static_cast<std::size_t>(camera) * grid_.count() + tile;
+  }
+  TileGrid grid_;
+  int cameras_ = 0;
+  std::vector<std::uint8_t> flags_;
+};
+
+inline constexpr int kDefaultTileSize = 64;
+
+// Throws lf::Error for an invalid geometry or viewer.
+Footprint compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
+                            int tile_size = kDefaultTileSize);
+
+}  // namespace lf

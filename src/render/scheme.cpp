@@ -1,0 +1,29 @@
+#include "render/scheme.h"
+
+#include "common/error.h"
+
+namespace lf {
+
+std::string to_string(Scheme scheme) {
+  switch (scheme) {
+    case Scheme::kNearest: return "nearest";
+    case Scheme::kUVBilinear: return "uv-bilinear";
+    case Scheme::kSTBilinear: return "st-bilinear";
+    case Scheme::kQuadrilinear: return "quadrilinear";
+  }
+  return "unknown";
+}
+
+Scheme parse_scheme(std::string_view text) {
+  for (Scheme s : kAllSchemes) {
+    if (text == to_string(s)) return s;
+  }
+  if (text == "a") return Scheme::kNearest;
+  if (text == "b") return Scheme::kUVBilinear;
+  if (text == "c") return Scheme::kSTBilinear;
+  if (text == "d") return Scheme::kQuadrilinear;
+  throw Error("unknown scheme '" + std::string(text) +
+              "' (nearest, uv-bilinear, st-bilinear, quadrilinear, or a-d)");
+}
+
+}  // namespace lf

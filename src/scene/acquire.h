@@ -1,0 +1,21 @@
+// Ray tracing the scene into light field images and into ground-truth novel views.
+#pragma once
+
+#include "common/image.h"
+#include "render/geometry.h"
+#include "scene/scene.h"
+
+namespace lf {
+
+// Camera (j, k)'s image: raster pixel (x, y) is the mean radiance of samples_per_axis^2 rays
+// from the camera centre through a stratified grid of points in that pixel's focal-plane cell.
+Image acquire_camera_image(const Scene& scene, const SlabGeometry& geometry, int j, int k,
+                           int samples_per_axis);
+
+// The novel view ray traced directly: a pixel whose centre ray misses the slab gets
+// `background` (as in the light field renderer); the others the mean of samples_per_axis^2
+// stratified rays through the pixel. Rows are split across `threads`.
+Image ground_truth_view(const Scene& scene, const SlabGeometry& geometry, const Viewer& viewer,
+                        Rgb8 background, int samples_per_axis, int threads);
+
+}  // namespace lf

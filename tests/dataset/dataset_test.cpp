@@ -1,0 +1,215 @@
+#include "dataset/dataset.h"
+
+#include <fstream>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/image_metrics.h"
+#include "dataset/decoded.h"
+#include "dataset/pack_format.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+namespace fs = std::filesystem;
+
+DatasetSpec small_spec(Encoding encoding, int tile_size) {
+  DatasetSpec spec;
+  SlabGeometry& g = spec.geometry;
+  g.cameras_u = 4;
+  g.cameras_v = 3;
+  g.image_width = 30;
+  g.image_height = 20;
+  g.pixel_pitch_s = 2.0 / 30;
+  g.pixel_pitch_t = 2.0 / 20;
+  spec.encoding = encoding;
+  spec.jpeg_quality = 95;
+  spec.subsampling = ChromaSubsampling::k444;
+  spec.tile_size = tile_size;
+  spec.background = {1, 2, 3};
+  spec.provenance = {{"generator", "test"}, {"note", "hello"}};
+  return spec;
+}
+
+std::vector<Image> images_for(const DatasetSpec& spec, bool smooth) {
+  std::vector<Image> images;
+  for (int c = 0; c < spec.geometry.camera_count(); ++c) {
+    const auto seed = static_cast<std::uint64_t>(c + 1);
+    images.push_back(smooth ? testing::smooth_image(spec.geometry.image_width, spec.geometry.image_height, seed)
+                            : testing::noise_image(spec.geometry.image_width, spec.geometry.image_height, seed));
+  }
+  return images;
+}
+
+void write_dataset(const fs::path& dir, const DatasetSpec& spec, const std::vector<Image>& images) {
+  DatasetWriter writer(dir, spec, false);
+  // Out of order, as parallel acquisition adds them.
+  for (int c = spec.geometry.camera_count() - 1; c >= 0; --c) writer.add_image(c, images[static_cast<std::size_t>(c)]);
+  writer.commit();
+}
+
+TEST_CASE("raw datasets round trip exactly, whole or tiled") {
+  for (const int tile_size : {0, 8, 64}) {
+    CAPTURE(tile_size);
+    testing::TempDir dir;
+    const DatasetSpec spec = small_spec(Encoding::kRaw, tile_size);
+    const auto images = images_for(spec, false);
+    write_dataset(dir / "ds", spec, images);
+    const Dataset d = Dataset::open(dir / "ds");
+    CHECK(d.geometry().cameras_u == 4);
+    CHECK(d.geometry().image_height == 20);
+    CHECK(d.spec().background == Rgb8{1, 2, 3});
+    CHECK(d.spec().provenance["note"] == "hello");
+    CHECK(d.tiled() == (tile_size > 0));
+    CHECK(d.tile_grid().count() == (tile_size == 8 ? 12 : 1));
+    const DecodedLightField decoded = decode_all(d, 2);
+    for (int c = 0; c < spec.geometry.camera_count(); ++c) {
+      CHECK(decoded.images[static_cast<std::size_t>(c)].pixels == images[static_cast<std::size_t>(c)].pixels);
+    }
+  }
+}
+
+TEST_CASE("JPEG datasets: stored tiles are JPEG files that decode into their place") {
+  testing::TempDir dir;
+  const DatasetSpec spec = small_spec(Encoding::kJpeg, 16);
+  const auto images = images_for(spec, true);
+  write_dataset(dir / "ds", spec, images);
+  const Dataset d = Dataset::open(dir / "ds");
+  CHECK(d.spec().jpeg_quality == 95);
+  JpegCodec codec;
+  Image whole;
+  d.decode_image(5, whole, codec);
+  CHECK(compare_images(whole, images[5]).psnr_db > 35);
+  for (int t = 0; t < d.tile_grid().count(); ++t) {
+    const auto bytes = d.tile_bytes(5, t);
+    REQUIRE(bytes.size() > 2);
+    CHECK(bytes[0] == 0xFF);
+    CHECK(bytes[1] == 0xD8);
+    Image raster(30, 20);
+    d.decode_tile_into(5, t, raster.pixels.data(), codec);
+    const TileRect r = d.tile_grid().rect(t);
+    CHECK(crop(raster, r.x, r.y, r.width, r.height).pixels == crop(whole, r.x, r.y, r.width, r.height).pixels);
+  }
+}
+
+struct Corruption {
+  const char* name;
+  std::function<void(const fs::path&)> apply;
+  const char* message;
+};
+
+void flip_byte(const fs::path& file, std::uint64_t offset) {
+  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekg(static_cast<std::streamoff>(offset));
+  char c = 0;
+  f.get(c);
+  f.seekp(static_cast<std::streamoff>(offset));
+  f.put(static_cast<char>(c ^ 0x5A));
+}
+
+void edit_manifest(const fs::path& dir, const std::function<void(nlohmann::json&)>& edit) {
+  nlohmann::json m = nlohmann::json::parse(read_text_file(dir / kManifestFile));
+  edit(m);
+  write_file_atomic(dir / kManifestFile, m.dump());
+}
+
+TEST_CASE("damaged datasets are refused with an error naming the file and the problem") {
+  const DatasetSpec spec = small_spec(Encoding::kRaw, 8);
+  const auto images = images_for(spec, false);
+  const std::uint64_t data_start = detail::pack_data_start(12 * 12);
+  const std::vector<Corruption> cases = {
+      {"no manifest", [](const fs::path& d) { fs::remove(d / kManifestFile); }, "manifest.json is missing"},
+      {"no pack", [](const fs::path& d) { fs::remove(d / kPackFile); }, "images.pack is missing"},
+      {"truncated pack", [](const fs::path& d) { fs::resize_file(d / kPackFile, fs::file_size(d / kPackFile) - 100); },
+       "(truncated)"},
+      {"flipped data byte", [&](const fs::path& d) { flip_byte(d / kPackFile, data_start + 1000); },
+       "is corrupt (checksum mismatch)"},
+      {"flipped signature", [](const fs::path& d) { flip_byte(d / kPackFile, 2); }, "no LFPACK01 signature"},
+      {"overlapping table entries",
+       [](const fs::path& d) {
+         // Point entry 1 at entry 0's bytes.
+         auto bytes = read_file(d / kPackFile);
+         std::copy_n(&bytes[detail::kPackHeaderBytes], 8, &bytes[detail::kPackHeaderBytes + detail::kPackEntryBytes]);
+         write_file_atomic(d / kPackFile, bytes);
+       },
+       "overlapping entries"},
+      {"manifest not JSON", [](const fs::path& d) { write_file_atomic(d / kManifestFile, std::string_view("{oops")); },
+       "is not valid JSON"},
+      {"wrong type", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["geometry"]["cameras"][0] = "four"; }); },
+       "geometry.cameras[0]: must be an integer"},
+      {"unknown field", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["colour"] = 1; }); },
+       "colour: is not a known field"},
+      {"missing field", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["geometry"].erase("focal_distance"); }); },
+       "geometry.focal_distance: is missing"},
+      {"NaN spacing", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["geometry"]["camera_spacing"][0] = -1.0; }); },
+       "camera spacing must be positive"},
+      {"image list short", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"].erase(0); }); },
+       "images: has 11 entries, the 4x3 grid needs 12"},
+      {"grid disagrees with pack",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) {
+           m["geometry"]["cameras"][0] = 5;
+           for (int j = 0; j < 3; ++j) m["images"].push_back({{"camera", {4, j}}, {"bytes", 1800}, {"crc32", "00000000"}});
+         });
+       },
+       "holds 12 images, the manifest's grid has 15"},
+      {"checksum changed", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"][3]["crc32"] = "00000000"; }); },
+       "does not match its checksum in manifest.json"},
+      {"duplicate camera", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"][1]["camera"] = {0, 0}; }); },
+       "is listed twice"},
+      {"future version", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["version"] = 7; }); },
+       "version: 7 is not supported"},
+  };
+  for (const Corruption& c : cases) {
+    CAPTURE(c.name);
+    testing::TempDir dir;
+    write_dataset(dir / "ds", spec, images);
+    REQUIRE_NOTHROW(Dataset::open(dir / "ds"));
+    c.apply(dir / "ds");
+    CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains(c.message), Error);
+    CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains((dir / "ds").string().c_str()), Error);
+  }
+  testing::TempDir dir;
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "nothing"), doctest::Contains("does not exist"), Error);
+}
+
+TEST_CASE("structure-only verification skips checksums, full verification catches them") {
+  testing::TempDir dir;
+  const DatasetSpec spec = small_spec(Encoding::kRaw, 0);
+  write_dataset(dir / "ds", spec, images_for(spec, false));
+  flip_byte(dir / "ds" / kPackFile, detail::pack_data_start(12) + 10);
+  CHECK_NOTHROW(Dataset::open(dir / "ds", Verify::kStructure));
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains("checksum"), Error);
+}
+
+TEST_CASE("a corrupt JPEG tile with a valid table is refused at open") {
+  testing::TempDir dir;
+  const DatasetSpec spec = small_spec(Encoding::kJpeg, 0);
+  write_dataset(dir / "ds", spec, images_for(spec, true));
+  flip_byte(dir / "ds" / kPackFile, detail::pack_data_start(12) + 1);  // breaks the SOI marker
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds", Verify::kStructure), doctest::Contains("tile 0: not a valid JPEG"), Error);
+}
+
+TEST_CASE("the writer is atomic and checks what it is given") {
+  testing::TempDir dir;
+  const DatasetSpec spec = small_spec(Encoding::kRaw, 0);
+  const auto images = images_for(spec, false);
+  {
+    DatasetWriter writer(dir / "ds", spec, false);
+    writer.add_image(0, images[0]);
+    CHECK_THROWS_WITH_AS(writer.add_image(0, images[0]), doctest::Contains("added twice"), Error);
+    CHECK_THROWS_WITH_AS(writer.add_image(1, Image(3, 3)), doctest::Contains("is 3x3"), Error);
+    CHECK_THROWS_WITH_AS(writer.commit(), doctest::Contains("camera (1,0) has no image"), Error);
+  }
+  CHECK_FALSE(fs::exists(dir / "ds"));
+  CHECK(fs::is_empty(dir.path()));
+  write_dataset(dir / "ds", spec, images);
+  CHECK_THROWS_WITH_AS(DatasetWriter(dir / "ds", spec, false), doctest::Contains("already exists"), Error);
+  DatasetSpec bad = spec;
+  bad.tile_size = 3;
+  CHECK_THROWS_WITH_AS(DatasetWriter(dir / "other", bad, false), doctest::Contains("tile size"), Error);
+}
+
+}  // namespace
+}  // namespace lf

@@ -1,0 +1,183 @@
+#include "fixture.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <sstream>
+
+#include "render/reference.h"
+#include "testing/testing.h"
+
+namespace lf::testing {
+
+LightFieldView TestLightField::view() const {
+  LightFieldView v{geometry, {}};
+  for (const Image& image : images) v.images.push_back(image.pixels.data());
+  return v;
+}
+
+SlabGeometry small_geometry() {
+  SlabGeometry g;
+  g.cameras_u = 5;
+  g.cameras_v = 4;
+  g.camera_spacing_u = 0.5;
+  g.camera_spacing_v = 0.6;
+  g.focal_distance = 3.0;
+  g.image_width = 24;
+  g.image_height = 20;
+  g.pixel_pitch_s = 0.1;
+  g.pixel_pitch_t = 0.12;
+  return g;
+}
+
+TestLightField noise_light_field(const SlabGeometry& g, std::uint64_t seed) {
+  TestLightField lf{g, {}};
+  for (int c = 0; c < g.camera_count(); ++c) {
+    lf.images.push_back(noise_image(g.image_width, g.image_height, seed * 1000 + static_cast<std::uint64_t>(c)));
+  }
+  return lf;
+}
+
+namespace {
+
+struct AxisInfo {
+  double value;
+  int size;         // number of grid points / pixels
+  bool nearest;     // nearest-neighbour along this axis
+  bool pixel_axis;  // focal-plane axis (coverage edges at -1/2 and n-1/2) or camera axis (0, n-1)
+};
+
+double& coordinate(SlabHit& hit, int axis) {
+  return axis == 0 ? hit.grid_u : axis == 1 ? hit.grid_v : axis == 2 ? hit.pixel_x : hit.pixel_y;
+}
+
+bool covered(const SlabGeometry& g, const SlabHit& h) {
+  return h.grid_u >= 0 && h.grid_u <= g.cameras_u - 1 && h.grid_v >= 0 && h.grid_v <= g.cameras_v - 1 &&
+         h.pixel_x >= -0.5 && h.pixel_x <= g.image_width - 0.5 && h.pixel_y >= -0.5 && h.pixel_y <= g.image_height - 0.5;
+}
+
+// The axes whose coordinate is within the margin of one of the scheme's discontinuities.
+std::vector<int> ambiguous_axes(const SlabGeometry& g, Scheme scheme, const SlabHit& hit) {
+  std::vector<int> axes;
+  SlabHit h = hit;
+  const int sizes[4] = {g.cameras_u, g.cameras_v, g.image_width, g.image_height};
+  for (int a = 0; a < 4; ++a) {
+    const double c = coordinate(h, a);
+    const bool pixel_axis = a >= 2;
+    const bool nearest = pixel_axis ? !bilinear_in_st(scheme) : !bilinear_in_uv(scheme);
+    const double lo = pixel_axis ? -0.5 : 0.0, hi = pixel_axis ? sizes[a] - 0.5 : sizes[a] - 1.0;
+    bool near_edge = std::abs(c - lo) < kDecisionMargin || std::abs(c - hi) < kDecisionMargin;
+    if (nearest && c > lo - 1 && c < hi + 1) {
+      const double half = c - std::floor(c);  // distance to the x.5 boundaries
+      near_edge = near_edge || std::abs(half - 0.5) < kDecisionMargin;
+    }
+    if (near_edge) axes.push_back(a);
+  }
+  return axes;
+}
+
+// Calls f(hit, inside) for the hit itself and, on ambiguous axes, every combination of nudges
+// to either side of the decision.
+template <class F>
+void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit, bool direction_ok, F&& f) {
+  const std::vector<int> axes = ambiguous_axes(g, scheme, hit);
+  f(hit, direction_ok && covered(g, hit));
+  const int combos = 1 << axes.size();
+  for (int mask = 0; mask < combos && !axes.empty(); ++mask) {
+    SlabHit h = hit;
+    for (std::size_t i = 0; i < axes.size(); ++i) {
+      const double sign = ((mask >> i) & 1) ? 1.0 : -1.0;
+      coordinate(h, axes[i]) += sign * 2 * kDecisionMargin;
+    }
+    f(h, direction_ok && covered(g, h));
+  }
+}
+
+bool close(Rgb8 a, Rgb8 b) { return std::abs(a.r - b.r) <= 1 && std::abs(a.g - b.g) <= 1 && std::abs(a.b - b.b) <= 1; }
+
+}  // namespace
+
+Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
+                                 const Image& fast) {
+  const SlabGeometry& g = lf.geometry;
+  const ViewerRays rays(viewer);
+  Agreement a;
+  for (int y = 0; y < viewer.height; ++y) {
+    for (int x = 0; x < viewer.width; ++x) {
+      ++a.pixels;
+      const Ray ray = rays(x, y);
+      SlabHit hit;
+      const bool inside = intersect_slab(g, ray, hit);
+      const bool direction_ok = ray.direction.z < 0;
+      const Rgb8 got = fast.at(x, y);
+      const Rgb8 expected = inside ? reference_value(lf, options.scheme, hit) : options.background;
+      a.covered += inside ? 1 : 0;
+      if (close(got, expected)) continue;
+      bool ambiguous = false, matched = false;
+      if (direction_ok && !ambiguous_axes(g, options.scheme, hit).empty()) {
+        ambiguous = true;
+        for_each_candidate(g, options.scheme, hit, direction_ok, [&](const SlabHit& h, bool in) {
+          matched = matched || close(got, in ? reference_value(lf, options.scheme, h) : options.background);
+        });
+      }
+      a.ambiguous += ambiguous ? 1 : 0;
+      if (!matched) {
+        if (a.mismatched++ == 0) {
+          std::ostringstream out;
+          out << "pixel (" << x << "," << y << ") fast " << int{got.r} << "," << int{got.g} << "," << int{got.b}
+              << " reference " << int{expected.r} << "," << int{expected.g} << "," << int{expected.b}
+              << (inside ? " inside" : " outside") << " hit u=" << hit.grid_u << " v=" << hit.grid_v
+              << " s=" << hit.pixel_x << " t=" << hit.pixel_y;
+          a.first_mismatch = out.str();
+        }
+      }
+    }
+  }
+  return a;
+}
+
+Footprint reference_footprint_bound(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
+  const TileGrid grid(g.image_width, g.image_height, tile_size);
+  Footprint bound(g.camera_count(), grid);
+  const ViewerRays rays(viewer);
+  for (int y = 0; y < viewer.height; ++y) {
+    for (int x = 0; x < viewer.width; ++x) {
+      const Ray ray = rays(x, y);
+      SlabHit hit;
+      intersect_slab(g, ray, hit);
+      for_each_candidate(g, scheme, hit, ray.direction.z < 0, [&](const SlabHit& h, bool in) {
+        if (!in) return;
+        const ReferenceSamples samples = reference_samples(g, scheme, h);
+        for (int i = 0; i < samples.count; ++i) {
+          const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
+          if (s.weight > 0) bound.add(g.camera_index(s.camera_j, s.camera_k), grid.tile_at(s.pixel_x, s.pixel_y));
+        }
+      });
+    }
+  }
+  return bound;
+}
+
+Image render_with_only_footprint(const TestLightField& lf, const Viewer& viewer, const RenderOptions& options,
+                                 const Footprint& footprint) {
+  const SlabGeometry& g = lf.geometry;
+  std::vector<Image> partial(lf.images.size());
+  LightFieldView view{g, std::vector<const std::uint8_t*>(lf.images.size(), nullptr)};
+  for (int c = 0; c < g.camera_count(); ++c) {
+    if (!footprint.contains_image(c)) continue;
+    Image& image = partial[static_cast<std::size_t>(c)];
+    image = lf.images[static_cast<std::size_t>(c)];
+    for (int t = 0; t < footprint.grid().count(); ++t) {
+      if (footprint.contains(c, t)) continue;
+      const TileRect r = footprint.grid().rect(t);
+      for (int y = r.y; y < r.y + r.height; ++y) {
+        for (int x = r.x; x < r.x + r.width; ++x) image.set(x, y, {0xDE, 0xAD, 0x42});
+      }
+    }
+    view.images[static_cast<std::size_t>(c)] = image.pixels.data();
+  }
+  Image out;
+  render(view, viewer, options, out);
+  return out;
+}
+
+}  // namespace lf::testing

@@ -1,0 +1,101 @@
+#include "render/footprint.h"
+
+#include "fixture.h"
+#include "render/render.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+std::vector<Viewer> viewers(const SlabGeometry& g) {
+  std::vector<Viewer> out;
+  for (const Vec3 eye : {Vec3{0, 0, 12}, Vec3{0.9, -0.4, 3}, Vec3{-0.3, 0.2, 0.7}, Vec3{0.05, 0.1, -0.8}}) {
+    out.push_back(default_viewer(g, eye, 40, 33));
+  }
+  return out;
+}
+
+TEST_CASE("rendering with only the footprint loaded gives identical pixels") {
+  const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 21);
+  for (const int tile_size : {4, 7, 64}) {
+    for (const Scheme scheme : kAllSchemes) {
+      for (const Viewer& viewer : viewers(lf.geometry)) {
+        CAPTURE(tile_size);
+        CAPTURE(to_string(scheme));
+        RenderOptions options;
+        options.scheme = scheme;
+        const Footprint footprint = compute_footprint(lf.geometry, viewer, scheme, tile_size);
+        Image full;
+        render(lf.view(), viewer, options, full);
+        CHECK(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels == full.pixels);
+        if (tile_size < 8) CHECK(footprint.tile_count() < footprint.cameras() * footprint.grid().count());
+      }
+    }
+  }
+}
+
+TEST_CASE("the footprint holds nothing the reference weighs zero") {
+  const SlabGeometry g = testing::small_geometry();
+  for (const Scheme scheme : kAllSchemes) {
+    for (const Viewer& viewer : viewers(g)) {
+      const Footprint footprint = compute_footprint(g, viewer, scheme, 5);
+      const Footprint bound = testing::reference_footprint_bound(g, viewer, scheme, 5);
+      for (const TileId id : footprint.tiles()) {
+        CAPTURE(id.camera);
+        CAPTURE(id.tile);
+        CHECK(bound.contains(id.camera, id.tile));
+      }
+    }
+  }
+}
+
+TEST_CASE("an eye exactly on a camera position needs one image") {
+  const SlabGeometry g = testing::small_geometry();
+  for (const int j : {0, 2, g.cameras_u - 1}) {
+    for (const int k : {0, g.cameras_v - 1}) {
+      const Viewer viewer = default_viewer(g, g.camera_position(j, k), 30, 30);
+      for (const Scheme scheme : {Scheme::kNearest, Scheme::kUVBilinear}) {
+        const Footprint footprint = compute_footprint(g, viewer, scheme);
+        CHECK(footprint.images() == std::vector<int>{g.camera_index(j, k)});
+      }
+    }
+  }
+}
+
+TEST_CASE("uv-bilinear needs more images than nearest from the same viewpoint") {
+  const SlabGeometry g = testing::small_geometry();
+  const Viewer viewer = default_viewer(g, {0.13, 0.07, 6}, 32, 32);
+  const int nearest = compute_footprint(g, viewer, Scheme::kNearest).image_count();
+  const int bilinear = compute_footprint(g, viewer, Scheme::kUVBilinear).image_count();
+  CHECK(nearest >= 1);
+  CHECK(bilinear > nearest);
+}
+
+TEST_CASE("footprint union and listing") {
+  const SlabGeometry g = testing::small_geometry();
+  Footprint a(g.camera_count(), TileGrid(g.image_width, g.image_height, 8));
+  Footprint b = a;
+  a.add(3, 1);
+  b.add(3, 2);
+  b.add(7, 0);
+  a.add(b);
+  CHECK(a.tile_count() == 3);
+  CHECK(a.images() == std::vector<int>{3, 7});
+  CHECK(a.tiles() == std::vector<TileId>{{3, 1}, {3, 2}, {7, 0}});
+  Footprint other(g.camera_count(), TileGrid(g.image_width, g.image_height, 4));
+  CHECK_THROWS(a.add(other));
+}
+
+TEST_CASE("tile grid covers the image with smaller edge tiles") {
+  const TileGrid grid(100, 70, 32);
+  CHECK(grid.tiles_x() == 4);
+  CHECK(grid.tiles_y() == 3);
+  CHECK(grid.rect(0) == TileRect{0, 0, 32, 32});
+  CHECK(grid.rect(3) == TileRect{96, 0, 4, 32});
+  CHECK(grid.rect(11) == TileRect{96, 64, 4, 6});
+  CHECK(grid.tile_at(99, 69) == 11);
+  CHECK(grid.tile_at(31, 32) == 4);
+}
+
+}  // namespace
+}  // namespace lf

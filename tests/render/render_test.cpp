@@ -1,0 +1,135 @@
+#include "render/render.h"
+
+#include <random>
+
+#include "common/error.h"
+#include "fixture.h"
+#include "render/reference.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+// Views from around the slab: on axis, off axis, close, far, between the planes, tilted.
+std::vector<Viewer> sample_viewers(const SlabGeometry& g, int width, int height) {
+  std::vector<Viewer> out;
+  const Vec3 eyes[] = {{0, 0, 12}, {0.7, -0.4, 6}, {-1.1, 0.9, 2.5}, {0.2, 0.3, 0.5}, {0.1, -0.1, -1.0}, {1.4, 1.0, 20}};
+  for (const Vec3 eye : eyes) {
+    Viewer v = default_viewer(g, eye, width, height);
+    v.fov_y_degrees *= 1.3;  // see the slab's edges too
+    out.push_back(v);
+  }
+  Viewer tilted = default_viewer(g, {0.5, 0.5, 8}, width, height);
+  tilted.look_at = {-0.6, 0.4, -g.focal_distance};
+  tilted.up = {0.3, 1, 0.1};
+  tilted.fov_y_degrees = 25;
+  out.push_back(tilted);
+  return out;
+}
+
+TEST_CASE("fast path matches the reference within 1 per channel, every scheme") {
+  const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 7);
+  for (const Scheme scheme : kAllSchemes) {
+    for (const Viewer& viewer : sample_viewers(lf.geometry, 61, 47)) {
+      CAPTURE(to_string(scheme));
+      CAPTURE(viewer.eye.x);
+      CAPTURE(viewer.eye.z);
+      RenderOptions options;
+      options.scheme = scheme;
+      options.background = {10, 20, 30};
+      Image fast;
+      render(lf.view(), viewer, options, fast);
+      const testing::Agreement a = testing::compare_with_reference(lf.view(), viewer, options, fast);
+      CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
+      CHECK(a.covered > 0);
+      CHECK(a.ambiguous * 100 <= a.pixels);
+    }
+  }
+}
+
+TEST_CASE("an eye on a camera centre in the camera plane reproduces that camera's image") {
+  // A 3x3 grid's centre camera sees a symmetric frustum, which a viewer can express exactly.
+  SlabGeometry g = testing::small_geometry();
+  g.cameras_u = 3;
+  g.cameras_v = 3;
+  g.pixel_pitch_t = g.pixel_pitch_s;
+  const testing::TestLightField lf = testing::noise_light_field(g, 11);
+  const Viewer viewer = default_viewer(g, g.camera_position(1, 1), g.image_width, g.image_height);
+  for (const Scheme scheme : kAllSchemes) {
+    CAPTURE(to_string(scheme));
+    RenderOptions options;
+    options.scheme = scheme;
+    Image fast, reference;
+    render(lf.view(), viewer, options, fast);
+    render_reference(lf.view(), viewer, options, reference);
+    CHECK(fast.pixels == lf.images[4].pixels);
+    const testing::Agreement a = testing::compare_with_reference(lf.view(), viewer, options, fast);
+    CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
+  }
+}
+
+TEST_CASE("bilinear (u,v) weights blend constant images as equation 4.2 says") {
+  SlabGeometry g = testing::small_geometry();
+  testing::TestLightField lf{g, {}};
+  for (int c = 0; c < g.camera_count(); ++c) {
+    Image image(g.image_width, g.image_height);
+    const Rgb8 colour{static_cast<std::uint8_t>(40 * (c % g.cameras_u)), static_cast<std::uint8_t>(60 * (c / g.cameras_u)), 7};
+    for (int y = 0; y < image.height; ++y) {
+      for (int x = 0; x < image.width; ++x) image.set(x, y, colour);
+    }
+    lf.images.push_back(image);
+  }
+  // An eye in the camera plane at grid position (1.25, 2.75): every ray has that (u*, v*).
+  const Vec3 eye{g.u0() + 1.25 * g.camera_spacing_u, g.v0() + 2.75 * g.camera_spacing_v, 0};
+  const Viewer viewer = default_viewer(g, eye, 16, 16);
+  Image out;
+  render(lf.view(), viewer, {}, out);
+  // red = 40 * u*, green = 60 * v*: 50 and 165.
+  int covered = 0;
+  for (int y = 0; y < out.height; ++y) {
+    for (int x = 0; x < out.width; ++x) {
+      const Rgb8 p = out.at(x, y);
+      if (p == Rgb8{0, 0, 0}) continue;
+      ++covered;
+      CHECK(p == Rgb8{50, 165, 7});
+    }
+  }
+  CHECK(covered > 100);
+}
+
+TEST_CASE("threads and a reused output buffer give the same pixels") {
+  const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 3);
+  const Viewer viewer = sample_viewers(lf.geometry, 80, 70)[1];
+  RenderOptions options;
+  options.scheme = Scheme::kQuadrilinear;
+  Image one, three;
+  render(lf.view(), viewer, options, one);
+  const std::uint8_t* buffer = one.pixels.data();
+  render(lf.view(), viewer, options, one);
+  CHECK(one.pixels.data() == buffer);
+  options.threads = 3;
+  render(lf.view(), viewer, options, three);
+  CHECK(one.pixels == three.pixels);
+}
+
+TEST_CASE("render rejects invalid input before reading any image") {
+  const SlabGeometry g = testing::small_geometry();
+  LightFieldView nothing{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  Viewer viewer = default_viewer(g, {0, 0, 5}, 8, 8);
+  viewer.eye.y = std::numeric_limits<double>::quiet_NaN();
+  Image out;
+  CHECK_THROWS_WITH_AS(render(nothing, viewer, {}, out), "eye position is not finite", Error);
+  CHECK_THROWS_WITH_AS(render_reference(nothing, viewer, {}, out), "eye position is not finite", Error);
+  LightFieldView short_view{g, {}};
+  CHECK_THROWS_WITH_AS(render(short_view, default_viewer(g, {0, 0, 5}, 8, 8), {}, out),
+                       doctest::Contains("light field has 0 images"), Error);
+}
+
+TEST_CASE("scheme names") {
+  for (const Scheme s : kAllSchemes) CHECK(parse_scheme(to_string(s)) == s);
+  CHECK(parse_scheme("b") == Scheme::kUVBilinear);
+  CHECK_THROWS_WITH_AS(parse_scheme("bicubic"), doctest::Contains("unknown scheme 'bicubic'"), Error);
+}
+
+}  // namespace
+}  // namespace lf

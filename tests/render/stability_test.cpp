@@ -1,0 +1,241 @@
+// Numerical stability: the fast path, the reference and the footprint over 100,000 random and
+// adversarial viewpoints: eyes 1e-7 from either plane and 1e6 away, grazing rays, eyes exactly
+// on camera positions, grid edges and corners, look-at straight along and away from the axis.
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "common/error.h"
+#include "fixture.h"
+#include "render/footprint.h"
+#include "render/kernel.h"
+#include "render/reference.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+constexpr int kViewpoints = 100'000;
+constexpr int kTileSize = 8;
+
+class ViewpointGenerator {
+ public:
+  ViewpointGenerator(const SlabGeometry& g, std::uint64_t seed) : g_(g), rng_(seed) {}
+
+  // Viewpoint `i`, of the kind i % 10.
+  Viewer next(int i) {
+    for (int attempt = 0;; ++attempt) {
+      Viewer v = make(i % 10);
+      try {
+        validate(g_, v);
+        return v;
+      } catch (const Error&) {
+        REQUIRE(attempt < 1000);
+      }
+    }
+  }
+
+  std::string kind_name(int kind) const {
+    static const char* names[] = {"random", "random", "random", "random", "near a plane",
+                                  "far away", "grazing", "on a camera", "on a grid edge", "along the axis"};
+    return names[kind];
+  }
+
+ private:
+  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng_); }
+  Vec3 unit() {
+    const double z = uniform(-1, 1), a = uniform(0, 2 * std::numbers::pi), r = std::sqrt(1 - z * z);
+    return {r * std::cos(a), r * std::sin(a), z};
+  }
+  Vec3 focal_target(double margin) {
+    return {uniform(g_.s0() - margin, -g_.s0() + margin), uniform(g_.t0() - margin, -g_.t0() + margin), -g_.focal_distance};
+  }
+
+  Viewer make(int kind) {
+    const double d = g_.focal_distance;
+    Viewer v;
+    v.width = integer(1, 9);
+    v.height = integer(1, 9);
+    v.up = uniform(0, 1) < 0.5 ? Vec3{0, 1, 0} : unit();
+    v.fov_y_degrees = uniform(0.5, 150);
+    v.look_at = focal_target(0.5);
+    switch (kind) {
+      case 4: {  // 1e-7 from the camera plane (either side) or the focal plane
+        const double z[] = {1e-7, -1e-7, -d + 1e-7};
+        v.eye = {uniform(g_.u0(), -g_.u0()), uniform(g_.v0(), -g_.v0()), z[integer(0, 2)]};
+        break;
+      }
+      case 5: {  // 10^6 away
+        const double r = uniform(1e5, 1e6);
+        const Vec3 dir = normalize(Vec3{uniform(-1, 1), uniform(-1, 1), uniform(0.2, 1)});
+        v.eye = dir * r;
+        v.look_at = {0, 0, -d};
+        v.fov_y_degrees = uniform(0.5, 2) * fitting_fov_degrees(g_, v.eye);
+        break;
+      }
+      case 6: {  // grazing: looking almost parallel to the planes
+        const double a = uniform(0, 2 * std::numbers::pi);
+        const double dz[] = {0.0, -1e-9, -1e-5, -1e-3, 1e-9};
+        v.eye = {uniform(-1, 1), uniform(-1, 1), uniform(0.01, 5)};
+        v.look_at = v.eye + Vec3{std::cos(a), std::sin(a), dz[integer(0, 4)]};
+        v.up = {0, 0, 1};
+        v.fov_y_degrees = uniform(0.5, 120);
+        break;
+      }
+      case 7: {  // exactly on a camera position, in the plane or above it
+        const int j = integer(0, g_.cameras_u - 1), k = integer(0, g_.cameras_v - 1);
+        v.eye = g_.camera_position(j, k);
+        if (uniform(0, 1) < 0.5) v.eye.z = uniform(0.1, 10);
+        break;
+      }
+      case 8: {  // on the grid's edges and corners: u* exactly on the first or last camera
+        const double xs[] = {g_.u0(), -g_.u0(), uniform(g_.u0(), -g_.u0())};
+        const double ys[] = {g_.v0(), -g_.v0(), uniform(g_.v0(), -g_.v0())};
+        v.eye = {xs[integer(0, 2)], ys[integer(0, 2)], uniform(0, 1) < 0.5 ? 0.0 : uniform(0.01, 8)};
+        break;
+      }
+      case 9: {  // looking straight along the axis, or straight away from it
+        v.eye = {uniform(-1, 1), uniform(-1, 1), uniform(0.01, 20)};
+        v.look_at = v.eye + Vec3{0, 0, uniform(0, 1) < 0.7 ? -1.0 : 1.0};
+        v.up = {0, 1, 0};
+        break;
+      }
+      default: {  // anywhere in front of the focal plane, at distances over five decades
+        v.eye = {uniform(-2, 2), uniform(-2, 2), -d + std::exp(uniform(std::log(1e-3), std::log(50.0)))};
+        if (uniform(0, 1) < 0.5) v.fov_y_degrees = std::min(170.0, fitting_fov_degrees(g_, v.eye) * uniform(0.3, 3));
+        break;
+      }
+    }
+    return v;
+  }
+
+  SlabGeometry g_;
+  std::mt19937_64 rng_;
+};
+
+TEST_CASE("100,000 random and adversarial viewpoints") {
+  const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 99);
+  const SlabGeometry& g = lf.geometry;
+  ViewpointGenerator generator(g, 2024);
+  long long pixels = 0, covered = 0, ambiguous = 0, mismatched = 0, bad_weights = 0, footprint_errors = 0;
+  long long covered_by_kind[10] = {}, ambiguous_by_kind[10] = {};
+  std::string first_problem;
+  const auto problem = [&](const std::string& what) {
+    if (first_problem.empty()) first_problem = what;
+  };
+
+  for (int i = 0; i < kViewpoints; ++i) {
+    const Viewer viewer = generator.next(i);
+    RenderOptions options;
+    options.scheme = kAllSchemes[static_cast<std::size_t>(i / 10 % 4)];
+    options.background = {1, 2, 3};
+    const std::string where = "viewpoint " + std::to_string(i) + " (" + generator.kind_name(i % 10) + ", " +
+                              to_string(options.scheme) + ")";
+
+    // The reference's weights: finite, in [0, 1], summing to 1.
+    const ViewerRays rays(viewer);
+    for (int y = 0; y < viewer.height; ++y) {
+      for (int x = 0; x < viewer.width; ++x) {
+        SlabHit hit;
+        if (!intersect_slab(g, rays(x, y), hit)) continue;
+        const ReferenceSamples s = reference_samples(g, options.scheme, hit);
+        double sum = 0;
+        for (int n = 0; n < s.count; ++n) {
+          const double w = s.samples[static_cast<std::size_t>(n)].weight;
+          if (!std::isfinite(w) || w < 0 || w > 1) {
+            ++bad_weights;
+            problem(where + ": reference weight " + std::to_string(w));
+          }
+          sum += w;
+        }
+        if (std::abs(sum - 1) > 1e-6) {
+          ++bad_weights;
+          problem(where + ": reference weights sum to " + std::to_string(sum));
+        }
+      }
+    }
+
+    // The fast path's taps: finite, in [0, 1], indices in range, products summing to 1.
+    const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
+    detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
+      for (int y = 0; y < viewer.height; ++y) {
+        detail::for_each_pixel_in_row<S>(
+            plan, y, [](int) {},
+            [&](int, const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s,
+                const detail::AxisTaps& t) {
+              const int sizes[4] = {g.cameras_u, g.cameras_v, g.image_width, g.image_height};
+              const detail::AxisTaps* axes[4] = {&u, &v, &s, &t};
+              double product = 1;
+              for (int a = 0; a < 4; ++a) {
+                double sum = 0;
+                for (int n = 0; n < axes[a]->count; ++n) {
+                  const float w = axes[a]->weight[n];
+                  const int index = axes[a]->index[n];
+                  if (!std::isfinite(w) || w <= 0 || w > 1 || index < 0 || index >= sizes[a]) {
+                    ++bad_weights;
+                    problem(where + ": fast tap weight " + std::to_string(w) + " index " + std::to_string(index));
+                  }
+                  sum += w;
+                }
+                product *= sum;
+              }
+              if (std::abs(product - 1) > 1e-6) {
+                ++bad_weights;
+                problem(where + ": fast weights sum to " + std::to_string(product));
+              }
+            });
+      }
+    });
+
+    // Fast against reference, and the footprint's exactness.
+    Image fast;
+    render(lf.view(), viewer, options, fast);
+    const testing::Agreement a = testing::compare_with_reference(lf.view(), viewer, options, fast);
+    pixels += a.pixels;
+    covered += a.covered;
+    ambiguous += a.ambiguous;
+    covered_by_kind[i % 10] += a.covered;
+    ambiguous_by_kind[i % 10] += a.ambiguous;
+    mismatched += a.mismatched;
+    if (a.mismatched > 0) problem(where + ": " + a.first_mismatch);
+    const Footprint footprint = compute_footprint(g, viewer, options.scheme, kTileSize);
+    if (testing::render_with_only_footprint(lf, viewer, options, footprint).pixels != fast.pixels) {
+      ++footprint_errors;
+      problem(where + ": rendering with only the footprint differs");
+    }
+  }
+
+  MESSAGE("pixels " << pixels << ", covered " << covered << ", ambiguous " << ambiguous);
+  for (int kind = 0; kind < 10; ++kind) {
+    MESSAGE(generator.kind_name(kind) << ": covered " << covered_by_kind[kind] << ", ambiguous " << ambiguous_by_kind[kind]);
+  }
+  CHECK_MESSAGE(bad_weights == 0, first_problem);
+  CHECK_MESSAGE(mismatched == 0, first_problem);
+  CHECK_MESSAGE(footprint_errors == 0, first_problem);
+  CHECK(covered > pixels / 20);      // the generator really exercises the slab
+  CHECK(ambiguous * 200 < covered);  // decisions on a knife edge stay rare
+}
+
+TEST_CASE("non-finite and out-of-range parameters are rejected before rendering") {
+  const SlabGeometry g = testing::small_geometry();
+  const LightFieldView nothing{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+                        -std::numeric_limits<double>::infinity(), 1e300};
+  for (const double value : bad) {
+    for (int field = 0; field < 10; ++field) {
+      Viewer v = default_viewer(g, {0, 0, 5}, 4, 4);
+      double* targets[] = {&v.eye.x, &v.eye.y, &v.eye.z, &v.look_at.x, &v.look_at.y, &v.look_at.z,
+                           &v.up.x, &v.up.y, &v.up.z, &v.fov_y_degrees};
+      *targets[field] = value;
+      CAPTURE(field);
+      CAPTURE(value);
+      Image out;
+      CHECK_THROWS_AS(render(nothing, v, {}, out), Error);
+      CHECK_THROWS_AS(compute_footprint(g, v, Scheme::kUVBilinear), Error);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace lf

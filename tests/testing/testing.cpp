@@ -1,0 +1,76 @@
+#include "testing/testing.h"
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+namespace lf::testing {
+
+TempDir::TempDir() {
+  std::random_device rd;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    auto candidate = std::filesystem::temp_directory_path() / ("lf-test-" + std::to_string(rd()));
+    if (std::filesystem::create_directory(candidate)) {
+      path_ = candidate;
+      return;
+    }
+  }
+  FAIL("cannot create a temporary directory");
+}
+
+TempDir::~TempDir() {
+  std::error_code ignored;
+  std::filesystem::remove_all(path_, ignored);
+}
+
+std::string program(const std::string& name) {
+  const char* dir = std::getenv("LF_BIN_DIR");
+  REQUIRE_MESSAGE(dir != nullptr, "LF_BIN_DIR is not set: run the tests through ctest");
+  return (std::filesystem::path(dir) / name).string();
+}
+
+CommandResult run_command(const std::string& command_line) {
+  CommandResult result;
+  const std::string full = command_line + " 2>&1";
+  FILE* pipe = ::popen(full.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  std::array<char, 4096> buffer;
+  std::size_t n = 0;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+Image noise_image(int width, int height, std::uint64_t seed) {
+  Image image(width, height);
+  std::mt19937_64 rng(seed);
+  for (auto& byte : image.pixels) byte = static_cast<std::uint8_t>(rng() >> 56);
+  return image;
+}
+
+Image smooth_image(int width, int height, std::uint64_t seed) {
+  Image image(width, height);
+  const double phase = static_cast<double>(seed % 1000) * 0.01;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      const double fx = static_cast<double>(x) / width, fy = static_cast<double>(y) / height;
+      const auto c = [](double v) { return static_cast<std::uint8_t>(std::lround(127.5 + 127.5 * std::sin(v))); };
+      image.set(x, y, {c(6 * fx + phase), c(5 * fy - phase), c(4 * (fx + fy) + 2 * phase)});
+    }
+  }
+  return image;
+}
+
+std::filesystem::path shared_data_dir() {
+  const char* dir = std::getenv("LF_SHARED_DIR");
+  if (dir == nullptr) return {};
+  const std::filesystem::path data = std::filesystem::path(dir) / "data";
+  return std::filesystem::exists(data) ? data : std::filesystem::path{};
+}
+
+}  // namespace lf::testing

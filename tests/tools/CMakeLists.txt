@@ -1,0 +1,2 @@
+lf_add_test(tools SOURCES tools_test.cpp DEPS lf::dataset lf::codec)
+add_dependencies(test_tools lfgen lfrender)

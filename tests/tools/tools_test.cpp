@@ -1,0 +1,103 @@
+// The command-line programs, run as a user runs them.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "codec/image_file.h"
+#include "dataset/dataset.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
+
+TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground truth") {
+  testing::TempDir dir;
+  const auto gen = testing::run_command(testing::program("lfgen") + " synth --quiet --cameras 5x4 --size 48 --primitives 30 "
+                                        "--samples 1 --tile-size 16 --output " + quote(dir / "ds"));
+  REQUIRE_MESSAGE(gen.exit_code == 0, gen.output);
+  const Dataset d = Dataset::open(dir / "ds");
+  CHECK(d.geometry().cameras_u == 5);
+  CHECK(d.geometry().cameras_v == 4);
+  CHECK(d.geometry().image_width == 48);
+  CHECK(d.tile_grid().count() == 9);
+  CHECK(d.spec().provenance["scene"]["primitives"] == 30);
+
+  const auto out = testing::run_command(testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
+                                        " --view 0.3,-0.2,4 --size 40x30 --scheme quadrilinear --output " +
+                                        quote(dir / "view.png") + " --ground-truth " + quote(dir / "truth.png") +
+                                        " --diff " + quote(dir / "diff.png"));
+  REQUIRE_MESSAGE(out.exit_code == 0, out.output);
+  CHECK(out.output.find("PSNR") != std::string::npos);
+  CHECK(out.output.find("footprint:") != std::string::npos);
+  for (const char* name : {"view.png", "truth.png", "diff.png"}) {
+    const Image image = read_image_file(dir / name);
+    CHECK(image.width == 40);
+    CHECK(image.height == 30);
+  }
+}
+
+TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
+  testing::TempDir dir;
+  const std::string lfgen = testing::program("lfgen"), lfrender = testing::program("lfrender");
+  auto r = testing::run_command(lfgen + " synth --output " + quote(dir / "x") + " --bogus");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("bogus") != std::string::npos);
+  r = testing::run_command(lfgen + " synth");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("output") != std::string::npos);
+  r = testing::run_command(lfgen + " synth --cameras 1x4 --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("camera grid 1x4") != std::string::npos);
+  r = testing::run_command(lfgen + " frobnicate");
+  CHECK(r.exit_code == 2);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "missing"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("does not exist") != std::string::npos);
+  r = testing::run_command(lfgen + " synth --quiet --cameras 2x2 --size 8 --tile-size 0 --samples 1 --output " + quote(dir / "ds"));
+  REQUIRE(r.exit_code == 0);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --view nan,0,4");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("not finite") != std::string::npos);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --eye 0,0,-9");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("not in front of the focal plane") != std::string::npos);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --scheme bicubic");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("unknown scheme") != std::string::npos);
+  r = testing::run_command(lfgen + " synth --quiet --cameras 2x2 --size 8 --output " + quote(dir / "ds"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("already exists") != std::string::npos);
+  CHECK(testing::run_command(lfgen + " synth --help").exit_code == 0);
+  CHECK(testing::run_command(lfrender + " --help").exit_code == 0);
+}
+
+TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {
+  testing::TempDir dir;
+  const std::string out = (dir / "ds").string();
+  const std::string lfgen = testing::program("lfgen");
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    ::execl(lfgen.c_str(), lfgen.c_str(), "synth", "--quiet", "--cameras", "16x16", "--size", "256", "--samples", "2",
+            "--output", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  ::kill(child, SIGINT);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  const bool succeeded = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  CHECK_FALSE(succeeded);
+  CHECK_FALSE(fs::exists(dir / "ds"));
+  CHECK(fs::is_empty(dir.path()));  // the staging directory was removed too
+}
+
+}  // namespace
+}  // namespace lf

@@ -1,0 +1,38 @@
+// What every command-line program shares: error reporting and exit codes, logging set-up,
+// and the option syntaxes.
+#pragma once
+
+#include <boost/program_options.hpp>
+#include <functional>
+#include <string>
+
+namespace lf::cli {
+
+namespace po = boost::program_options;
+
+// Exit codes: 0 success, 1 a failure while working, 2 bad usage (flags, values).
+inline constexpr int kExitFailure = 1;
+inline constexpr int kExitUsage = 2;
+
+// Thrown for bad usage; run() prints it with a pointer to --help.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Runs `body`, printing "<program>: error: ..." for lf::Error (exit 1) and
+// "<program>: ... (see --help)" for usage errors (exit 2).
+int run(const std::string& program, const std::function<int()>& body);
+
+// Parses argv against `options` (which must include "help") into `vm`; unknown flags and
+// missing required options are usage errors. Returns false after printing the help if --help
+// was given.
+bool parse(int argc, const char* const* argv, const po::options_description& options, po::variables_map& vm,
+           const po::positional_options_description* positional = nullptr);
+
+// spdlog's default logger to stderr, "[time] [level] message"; level by name (trace .. off).
+void setup_logging(const std::string& level);
+
+std::string command_line(int argc, const char* const* argv);
+std::string utc_timestamp();  // ISO 8601, seconds
+
+}  // namespace lf::cli

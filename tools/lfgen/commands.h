@@ -1,0 +1,8 @@
+// lfgen's subcommands.
+#pragma once
+
+namespace lf::lfgen {
+
+int synth(int argc, const char* const* argv);
+
+}  // namespace lf::lfgen

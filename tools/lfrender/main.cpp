@@ -1,0 +1,135 @@
+// lfrender: renders one novel view of a dataset to an image file, optionally with the
+// ray-traced ground truth of the same view and an error heat map between the two.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <iostream>
+
+#include "cli/cli.h"
+#include "codec/image_file.h"
+#include "common/image_metrics.h"
+#include "common/parallel.h"
+#include "common/parse.h"
+#include "dataset/dataset.h"
+#include "dataset/decoded.h"
+#include "render/footprint.h"
+#include "render/render.h"
+#include "scene/acquire.h"
+#include "scene/scene_json.h"
+
+namespace po = boost::program_options;
+
+namespace lf {
+namespace {
+
+double elapsed_ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+int lfrender_main(int argc, const char* const* argv) {
+  po::options_description options(
+      "lfrender --dataset DIR [options]\n\n"
+      "Renders a novel view of a light field to PNG or JPEG. The viewpoint is the thesis's\n"
+      "(Vx,Vy,Vz) by default (docs/geometry.md), or a world-space eye with --eye.\n\noptions");
+  options.add_options()
+      ("help,h", "show this help")
+      ("dataset,d", po::value<std::string>()->required(), "dataset directory")
+      ("output,o", po::value<std::string>()->default_value("view.png"), "output image (.png or .jpg)")
+      ("scheme,s", po::value<std::string>()->default_value("uv-bilinear"),
+       "nearest, uv-bilinear, st-bilinear, quadrilinear (or a, b, c, d)")
+      ("size", po::value<std::string>(), "output size W or WxH (default: the dataset's image size)")
+      ("view", po::value<std::string>()->default_value("0,0,4"), "thesis-style viewpoint Vx,Vy,Vz")
+      ("eye", po::value<std::string>(), "eye position x,y,z in scene units (overrides --view)")
+      ("look-at", po::value<std::string>(), "look-at point x,y,z (default: the focal-plane centre)")
+      ("up", po::value<std::string>()->default_value("0,1,0"), "up vector")
+      ("fov", po::value<double>(), "vertical field of view, degrees (default: the focal rectangle fills the view)")
+      ("reference", "use the double-precision reference renderer")
+      ("ground-truth", po::value<std::string>(), "also ray trace the same view into this file (synthetic datasets)")
+      ("diff", po::value<std::string>(), "write an error heat map against the ground truth, and print PSNR")
+      ("samples", po::value<int>(), "ground truth samples per pixel per axis (default: the dataset's)")
+      ("quality", po::value<int>()->default_value(95), "JPEG quality of .jpg outputs")
+      ("threads", po::value<int>()->default_value(1), "render threads")
+      ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+  po::variables_map vm;
+  if (!cli::parse(argc, argv, options, vm)) return 0;
+  cli::setup_logging(vm["log-level"].as<std::string>());
+
+  const Dataset dataset = Dataset::open(vm["dataset"].as<std::string>());
+  const SlabGeometry& g = dataset.geometry();
+  const Scheme scheme = parse_scheme(vm["scheme"].as<std::string>());
+  Size2 size{g.image_width, g.image_height};
+  if (vm.count("size")) size = parse_size(vm["size"].as<std::string>());
+  Vec3 eye;
+  if (vm.count("eye")) {
+    eye = parse_vec3(vm["eye"].as<std::string>());
+  } else {
+    const Vec3 v = parse_vec3(vm["view"].as<std::string>());
+    eye = eye_from_thesis_viewpoint(g, v.x, v.y, v.z);
+  }
+  Viewer viewer = default_viewer(g, eye, size.width, size.height);
+  if (vm.count("look-at")) viewer.look_at = parse_vec3(vm["look-at"].as<std::string>());
+  viewer.up = parse_vec3(vm["up"].as<std::string>());
+  viewer.fov_y_degrees = vm.count("fov") ? vm["fov"].as<double>() : fitting_fov_degrees(g, eye);
+  validate(g, viewer);
+
+  RenderOptions render_options;
+  render_options.scheme = scheme;
+  render_options.background = dataset.spec().background;
+  render_options.threads = std::max(1, vm["threads"].as<int>());
+
+  const auto load_start = std::chrono::steady_clock::now();
+  const DecodedLightField light_field = decode_all(dataset, hardware_threads());
+  spdlog::info("loaded {} ({}x{} cameras, {}x{} px, {}) in {:.1f} ms", dataset.name(), g.cameras_u, g.cameras_v,
+               g.image_width, g.image_height, to_string(dataset.spec().encoding), elapsed_ms(load_start));
+
+  const Footprint footprint = compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size());
+  Image frame;
+  const auto render_start = std::chrono::steady_clock::now();
+  if (vm.count("reference")) {
+    render_reference(light_field.view(), viewer, render_options, frame);
+  } else {
+    render(light_field.view(), viewer, render_options, frame);
+  }
+  const double render_ms = elapsed_ms(render_start);
+  const Vec3 tv = thesis_viewpoint_from_eye(g, eye);
+  spdlog::info("rendered {}x{} {} at eye ({:.4g}, {:.4g}, {:.4g}) = view ({:.4g}, {:.4g}, {:.4g}) in {:.2f} ms{}",
+               size.width, size.height, to_string(scheme), eye.x, eye.y, eye.z, tv.x, tv.y, tv.z, render_ms,
+               vm.count("reference") ? " (reference)" : "");
+  spdlog::info("footprint: {} of {} images, {} of {} tiles", footprint.image_count(), g.camera_count(),
+               footprint.tile_count(), g.camera_count() * footprint.grid().count());
+  const int quality = vm["quality"].as<int>();
+  write_image_file(vm["output"].as<std::string>(), frame, quality);
+  std::cout << vm["output"].as<std::string>() << "\n";
+
+  if (vm.count("ground-truth") || vm.count("diff")) {
+    const auto source = synthetic_source(dataset.spec().provenance);
+    if (!source) throw Error(dataset.name() + " is not a synthetic dataset: it has no scene to ray trace");
+    const int samples = vm.count("samples") ? vm["samples"].as<int>() : source->samples_per_axis;
+    if (samples < 1 || samples > 8) throw cli::UsageError("--samples must be in 1..8");
+    const auto trace_start = std::chrono::steady_clock::now();
+    const Scene scene(source->scene);
+    const Image truth = ground_truth_view(scene, g, viewer, dataset.spec().background, samples, hardware_threads());
+    spdlog::info("ray traced the ground truth ({} primitives, {} samples per pixel) in {:.1f} ms",
+                 scene.primitive_count(), samples * samples, elapsed_ms(trace_start));
+    if (vm.count("ground-truth")) {
+      write_image_file(vm["ground-truth"].as<std::string>(), truth, quality);
+      std::cout << vm["ground-truth"].as<std::string>() << "\n";
+    }
+    const ImageError error = compare_images(frame, truth);
+    spdlog::info("against the ground truth: PSNR {:.2f} dB, max error {}, mean error {:.2f}", error.psnr_db,
+                 error.max_abs, error.mean_abs);
+    if (vm.count("diff")) {
+      write_image_file(vm["diff"].as<std::string>(), error_heat_map(frame, truth), quality);
+      std::cout << vm["diff"].as<std::string>() << "\n";
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace lf
+
+int main(int argc, char** argv) {
+  return lf::cli::run("lfrender", [&] { return lf::lfrender_main(argc, argv); });
+}
