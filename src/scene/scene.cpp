@@ -370,7 +370,7 @@ Scene::Scene(const SceneSpec& spec) : spec_(spec), impl_(std::make_unique<Impl>(
   Impl& s = *impl_;
 
   // Materials: the backdrop's fine black-and-white checker, then a palette for the objects.
-  s.materials.push_back({{0.85, 0.85, 0.8}, {0.12, 0.12, 0.14}, Pattern::kChecker, 20.0 / spec.extent, 0.0});
+  s.materials.push_back({{0.85, 0.85, 0.8}, {0.12, 0.12, 0.14}, Pattern::kChecker, 10.0 / spec.extent, 0.0});
   constexpr int kPalette = 16;
   for (int i = 0; i < kPalette; ++i) {
     const double hue = random.uniform() * 2 * std::numbers::pi;
@@ -385,7 +385,7 @@ Scene::Scene(const SceneSpec& spec) : spec_(spec), impl_(std::make_unique<Impl>(
   }
 
   // The backdrop: a thin box behind the scene, wide enough to fill every ray of the slab.
-  const double back_z = -spec.focal_distance - spec.depth - 0.3 * spec.extent;
+  const double back_z = -spec.focal_distance - spec.depth - 0.1 * spec.extent;
   Primitive backdrop;
   backdrop.kind = Primitive::Kind::kBox;
   backdrop.material = 0;

@@ -19,7 +19,7 @@ struct SceneSpec {
   int primitives = 200;        // spheres and boxes, besides the backdrop
   double focal_distance = 4.0;  // the scene is centred on the focal plane z = -D
   double extent = 1.0;          // objects fill x, y in about [-extent, extent]
-  double depth = 0.6;           // and z in [-D - depth, -D + depth]
+  double depth = 0.4;           // and z in [-D - depth, -D + depth]
 };
 
 // Throws lf::Error for unusable parameters (primitives outside [1, 2,000,000] etc.).

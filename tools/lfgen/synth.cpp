@@ -87,7 +87,7 @@ int synth(int argc, const char* const* argv) {
     scene_spec.primitives = vm["primitives"].as<int>();
     scene_spec.focal_distance = g.focal_distance;
     scene_spec.extent = focal_extent;
-    scene_spec.depth = std::min(0.6 * focal_extent, 0.5 * g.focal_distance);
+    scene_spec.depth = std::min(0.4 * focal_extent, 0.5 * g.focal_distance);
     spec.provenance = {{"generator", "lfgen synth"},
                        {"created", cli::utc_timestamp()},
                        {"command", cli::command_line(argc, argv)},

@@ -100,7 +100,11 @@ int lfrender_main(int argc, const char* const* argv) {
                footprint.tile_count(), g.camera_count() * footprint.grid().count());
   const int quality = vm["quality"].as<int>();
   write_image_file(vm["output"].as<std::string>(), frame, quality);
-  std::cout << vm["output"].as<std::string>() << "\n";
+  // One machine-readable line on stdout; the log above is for people.
+  std::string result = "scheme=" + to_string(scheme) + " size=" + std::to_string(size.width) + "x" +
+                       std::to_string(size.height) + " render_ms=" + fmt::format("{:.3f}", render_ms) +
+                       " images=" + std::to_string(footprint.image_count()) +
+                       " tiles=" + std::to_string(footprint.tile_count());
 
   if (vm.count("ground-truth") || vm.count("diff")) {
     const auto source = synthetic_source(dataset.spec().provenance);
@@ -112,18 +116,14 @@ int lfrender_main(int argc, const char* const* argv) {
     const Image truth = ground_truth_view(scene, g, viewer, dataset.spec().background, samples, hardware_threads());
     spdlog::info("ray traced the ground truth ({} primitives, {} samples per pixel) in {:.1f} ms",
                  scene.primitive_count(), samples * samples, elapsed_ms(trace_start));
-    if (vm.count("ground-truth")) {
-      write_image_file(vm["ground-truth"].as<std::string>(), truth, quality);
-      std::cout << vm["ground-truth"].as<std::string>() << "\n";
-    }
+    if (vm.count("ground-truth")) write_image_file(vm["ground-truth"].as<std::string>(), truth, quality);
     const ImageError error = compare_images(frame, truth);
     spdlog::info("against the ground truth: PSNR {:.2f} dB, max error {}, mean error {:.2f}", error.psnr_db,
                  error.max_abs, error.mean_abs);
-    if (vm.count("diff")) {
-      write_image_file(vm["diff"].as<std::string>(), error_heat_map(frame, truth), quality);
-      std::cout << vm["diff"].as<std::string>() << "\n";
-    }
+    if (vm.count("diff")) write_image_file(vm["diff"].as<std::string>(), error_heat_map(frame, truth), quality);
+    result += fmt::format(" psnr_db={:.2f} max_error={}", error.psnr_db, error.max_abs);
   }
+  std::cout << result << "\n";
   return 0;
 }
 
