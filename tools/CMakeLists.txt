@@ -7,3 +7,5 @@ lf_add_program(lfgen SOURCES lfgen/main.cpp lfgen/synth.cpp
   DEPS lf::cli lf::dataset lf::scene)
 lf_add_program(lfrender SOURCES lfrender/main.cpp
   DEPS lf::cli lf::dataset lf::scene lf::codec)
+lf_add_program(lfserver SOURCES lfserver/main.cpp
+  DEPS lf::cli lf::server)

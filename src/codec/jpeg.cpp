@@ -46,6 +46,24 @@ std::span<const std::uint8_t> JpegCodec::encode(const std::uint8_t* rgb, int wid
   return {buffer_, size};
 }
 
+void JpegCodec::encode_into(const std::uint8_t* rgb, int width, int height, int quality,
+                            ChromaSubsampling subsampling, std::vector<std::uint8_t>& out) {
+  if (quality < 1 || quality > 100) throw Error("JPEG quality must be in [1, 100]");
+  if (compressor_ == nullptr) {
+    compressor_ = tjInitCompress();
+    if (compressor_ == nullptr) throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
+  }
+  const int samp = subsampling == ChromaSubsampling::k444 ? TJSAMP_444 : TJSAMP_420;
+  out.resize(tjBufSize(width, height, samp));
+  unsigned char* buffer = out.data();
+  unsigned long size = out.size();
+  if (tjCompress2(compressor_, rgb, width, 0, height, TJPF_RGB, &buffer, &size, samp, quality,
+                  TJFLAG_NOREALLOC | TJFLAG_ACCURATEDCT) != 0) {
+    throw Error(std::string("JPEG encoding failed: ") + tjGetErrorStr2(compressor_));
+  }
+  out.resize(size);
+}
+
 JpegHeader JpegCodec::header(std::span<const std::uint8_t> jpeg) {
   if (decompressor_ == nullptr) {
     decompressor_ = tjInitDecompress();

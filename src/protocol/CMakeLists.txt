@@ -1,0 +1,3 @@
+lf_add_library(protocol
+  SOURCES messages.cpp
+  DEPS lf::common)

@@ -1,0 +1,79 @@
+// Internal to src/server: one event loop (a single-threaded io_context) with what its sessions
+// share without locks: a FIFO of CPU work (renders, transcodes) run one job at a time between
+// I/O handlers, the decoded-image cache, a JPEG codec, reply buffers, and counters that other
+// threads read (relaxed atomics).
+#pragma once
+
+#include <atomic>
+#include <boost/asio/io_context.hpp>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <unordered_set>
+#include <vector>
+
+#include "codec/jpeg.h"
+#include "common/histogram.h"
+#include "server/image_cache.h"
+
+namespace lf::server {
+
+class Session;
+
+struct LoopStats {
+  std::atomic<std::uint32_t> connections_open{0};
+  std::atomic<std::uint64_t> connections_total{0};
+  std::atomic<std::uint64_t> requests{0};
+  std::atomic<std::uint64_t> errors{0};
+  std::atomic<std::uint64_t> renders{0};
+  std::atomic<std::uint64_t> image_parts{0};
+  std::atomic<std::uint64_t> bytes_in{0};
+  std::atomic<std::uint64_t> bytes_out{0};
+  std::atomic<std::uint64_t> cache_hits{0};
+  std::atomic<std::uint64_t> cache_misses{0};
+  AtomicLogHistogram queue_us;
+  AtomicLogHistogram render_us;
+
+  void add(std::atomic<std::uint64_t>& counter, std::uint64_t n = 1) { counter.fetch_add(n, std::memory_order_relaxed); }
+};
+
+class Loop {
+ public:
+  Loop(int index, std::size_t cache_bytes) : index_(index), cache_(cache_bytes) {}
+
+  int index() const { return index_; }
+  boost::asio::io_context& io() { return io_; }
+  ImageCache& cache() { return cache_; }
+  JpegCodec& codec() { return codec_; }
+  LoopStats& stats() { return stats_; }
+  std::unordered_set<Session*>& sessions() { return sessions_; }
+
+  // Queues a job behind those already queued on this loop; jobs run in order, one per turn of
+  // the loop, so reads and writes of other connections proceed between them.
+  void post_work(std::function<void()> job);
+  std::size_t queued_work() const { return work_.size(); }
+
+  // Reply buffers, reused so steady-state serving does not allocate.
+  std::vector<std::uint8_t> take_buffer();
+  void give_buffer(std::vector<std::uint8_t> buffer);
+
+ private:
+  void run_one();
+
+  int index_;
+  boost::asio::io_context io_{1};
+  ImageCache cache_;
+  JpegCodec codec_;
+  LoopStats stats_;
+  std::unordered_set<Session*> sessions_;
+  std::deque<std::function<void()>> work_;
+  bool scheduled_ = false;
+  std::vector<std::vector<std::uint8_t>> buffers_;
+};
+
+inline std::uint64_t micros_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(b - a).count());
+}
+
+}  // namespace lf::server

@@ -1,0 +1,301 @@
+#include "server/server.h"
+
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/write.hpp>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "common/error.h"
+#include "common/parallel.h"
+#include "server/catalog.h"
+#include "server/loop.h"
+#include "server/session.h"
+#include "server/shared.h"
+
+namespace lf {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+using boost::system::error_code;
+
+void ServerConfig::validate() const {
+  const auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw Error(what);
+  };
+  require(!datasets.empty(), "no dataset to serve (give --dataset DIR)");
+  require(threads >= 0 && threads <= 256, "threads must be 0 (one per core) to 256");
+  require(max_connections >= 1, "max-connections must be at least 1");
+  require(max_request_bytes >= 1024 && max_request_bytes <= protocol::kMaxPayloadBytes,
+          "max-request-bytes must be 1024 .. " + std::to_string(protocol::kMaxPayloadBytes));
+  require(max_in_flight >= 1, "max-in-flight must be at least 1");
+  require(max_queued_bytes >= 64 * 1024, "max-queued-bytes must be at least 65536");
+  for (const double t : {idle_timeout_s, read_timeout_s, write_timeout_s, shutdown_grace_s}) {
+    require(std::isfinite(t) && t > 0, "timeouts must be positive numbers of seconds");
+  }
+  require(std::isfinite(stats_interval_s) && stats_interval_s >= 0, "stats-interval must be 0 (off) or positive");
+}
+
+std::string ServerConfig::describe() const {
+  std::ostringstream out;
+  for (const auto& d : datasets) out << "  dataset           " << d.string() << "\n";
+  out << "  listen            " << listen_address << ":" << port << "\n"
+      << "  threads           " << (threads == 0 ? hardware_threads() : threads) << " event loops\n"
+      << "  max-connections   " << max_connections << "\n"
+      << "  max-request-bytes " << max_request_bytes << "\n"
+      << "  max-in-flight     " << max_in_flight << " per connection\n"
+      << "  max-queued-bytes  " << max_queued_bytes << " per connection\n"
+      << "  timeouts          idle " << idle_timeout_s << " s, read " << read_timeout_s << " s, write " << write_timeout_s
+      << " s, shutdown grace " << shutdown_grace_s << " s\n"
+      << "  cache-bytes       " << cache_bytes << "\n"
+      << "  access-token      " << (access_token.empty() ? "(none)" : "(set)") << "\n"
+      << "  access-log        " << (access_log.empty() ? "(off)" : access_log) << "\n"
+      << "  stats-interval    " << stats_interval_s << " s\n"
+      << "  verify            " << (verify == Verify::kFull ? "full" : "structure") << "\n";
+  return out.str();
+}
+
+namespace server {
+
+protocol::Stats Shared::stats() const {
+  protocol::Stats s;
+  s.uptime_ms = micros_between(started, std::chrono::steady_clock::now()) / 1000;
+  s.loops = static_cast<std::uint32_t>(loops.size());
+  LogHistogram queue, render;
+  for (const Loop* loop : loops) {
+    const LoopStats& l = const_cast<Loop*>(loop)->stats();
+    s.connections_open += l.connections_open.load(std::memory_order_relaxed);
+    s.connections_total += l.connections_total.load(std::memory_order_relaxed);
+    s.requests += l.requests.load(std::memory_order_relaxed);
+    s.errors += l.errors.load(std::memory_order_relaxed);
+    s.renders += l.renders.load(std::memory_order_relaxed);
+    s.image_parts += l.image_parts.load(std::memory_order_relaxed);
+    s.bytes_in += l.bytes_in.load(std::memory_order_relaxed);
+    s.bytes_out += l.bytes_out.load(std::memory_order_relaxed);
+    s.cache_hits += l.cache_hits.load(std::memory_order_relaxed);
+    s.cache_misses += l.cache_misses.load(std::memory_order_relaxed);
+    queue.merge(l.queue_us.snapshot());
+    render.merge(l.render_us.snapshot());
+  }
+  s.queue_p50_us = static_cast<std::uint32_t>(queue.percentile(0.5));
+  s.queue_p99_us = static_cast<std::uint32_t>(queue.percentile(0.99));
+  s.render_p50_us = static_cast<std::uint32_t>(render.percentile(0.5));
+  s.render_p99_us = static_cast<std::uint32_t>(render.percentile(0.99));
+  return s;
+}
+
+}  // namespace server
+
+struct Server::Impl {
+  ServerConfig config;
+  server::Catalog catalog;
+  std::vector<std::unique_ptr<server::Loop>> loops;
+  std::unique_ptr<server::Shared> shared;
+  std::unique_ptr<tcp::acceptor> acceptor;
+  std::unique_ptr<asio::signal_set> signals;
+  std::unique_ptr<asio::steady_timer> stats_timer;
+  std::unique_ptr<asio::steady_timer> grace_timer;
+  std::unique_ptr<asio::steady_timer> drain_timer;
+  std::vector<asio::executor_work_guard<asio::io_context::executor_type>> guards;
+  std::size_t next_loop = 0;
+  std::once_flag stopping;
+  protocol::Stats last_stats;
+  std::chrono::steady_clock::time_point last_stats_time;
+
+  server::Loop& loop0() { return *loops.front(); }
+  void accept();
+  void reject(server::Loop& loop, tcp::socket socket);
+  void schedule_stats();
+  void shutdown();
+  void watch_drained();
+};
+
+Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  config.validate();
+  s.config = std::move(config);
+  for (const auto& path : s.config.datasets) {
+    std::string name = path.filename().string();
+    if (name.empty()) name = path.parent_path().filename().string();
+    if (s.catalog.find(name) >= 0) throw Error("two datasets are named \"" + name + "\"");
+    spdlog::info("opening dataset {} ({})", name, path.string());
+    s.catalog.add(name, std::make_unique<Dataset>(Dataset::open(path, s.config.verify)));
+  }
+  const int loops = s.config.threads == 0 ? hardware_threads() : s.config.threads;
+  for (int i = 0; i < loops; ++i) {
+    s.loops.push_back(std::make_unique<server::Loop>(i, s.config.cache_bytes / static_cast<std::size_t>(loops)));
+  }
+  s.shared = std::make_unique<server::Shared>(s.config, s.catalog);
+  for (auto& loop : s.loops) s.shared->loops.push_back(loop.get());
+  if (!s.config.access_log.empty()) {
+    std::shared_ptr<spdlog::sinks::sink> sink;
+    if (s.config.access_log == "-") {
+      sink = std::make_shared<spdlog::sinks::stderr_sink_mt>();
+    } else {
+      sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(s.config.access_log);
+    }
+    s.shared->access_log = std::make_shared<spdlog::logger>("access", sink);
+    s.shared->access_log->set_pattern("[%Y-%m-%d %H:%M:%S.%e] %v");
+    s.shared->access_log->flush_on(spdlog::level::info);
+  }
+
+  error_code ec;
+  const auto address = asio::ip::make_address(s.config.listen_address, ec);
+  if (ec) throw Error("'" + s.config.listen_address + "' is not an IP address");
+  s.acceptor = std::make_unique<tcp::acceptor>(s.loop0().io());
+  const tcp::endpoint endpoint(address, s.config.port);
+  s.acceptor->open(endpoint.protocol(), ec);
+  if (!ec) s.acceptor->set_option(tcp::acceptor::reuse_address(true), ec);
+  if (!ec) s.acceptor->bind(endpoint, ec);
+  if (!ec) s.acceptor->listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) {
+    throw Error("cannot listen on " + s.config.listen_address + ":" + std::to_string(s.config.port) + ": " + ec.message());
+  }
+}
+
+Server::~Server() = default;
+
+std::uint16_t Server::port() const { return impl_->acceptor->local_endpoint().port(); }
+
+void Server::Impl::accept() {
+  server::Loop& target = *loops[next_loop];
+  next_loop = (next_loop + 1) % loops.size();
+  acceptor->async_accept(target.io(), [this, &target](error_code ec, tcp::socket socket) {
+    if (ec == asio::error::operation_aborted || !acceptor->is_open()) return;
+    if (ec) {
+      spdlog::warn("accept failed: {}", ec.message());
+    } else if (shared->open_connections.load() >= config.max_connections) {
+      reject(target, std::move(socket));
+    } else {
+      // Counted here, on the accepting thread, so the limit holds exactly; the session
+      // uncounts itself when it is destroyed.
+      shared->open_connections.fetch_add(1);
+      asio::post(target.io(), [this, &target, socket = std::move(socket)]() mutable {
+        std::make_shared<server::Session>(target, *shared, std::move(socket))->start();
+      });
+    }
+    accept();
+  });
+}
+
+void Server::Impl::reject(server::Loop& loop, tcp::socket socket) {
+  // Over the limit: tell the client why, then close.
+  auto sock = std::make_shared<tcp::socket>(std::move(socket));
+  auto bytes = std::make_shared<std::vector<std::uint8_t>>(protocol::encode_frame(
+      0, protocol::ErrorReply{protocol::ErrorCode::kBusy,
+                              "too many connections (limit " + std::to_string(config.max_connections) + ")"}));
+  asio::post(loop.io(), [sock, bytes] {
+    asio::async_write(*sock, asio::buffer(*bytes), [sock, bytes](error_code, std::size_t) {
+      error_code ignored;
+      sock->shutdown(tcp::socket::shutdown_both, ignored);
+      sock->close(ignored);
+    });
+  });
+}
+
+void Server::Impl::schedule_stats() {
+  if (config.stats_interval_s <= 0) return;
+  stats_timer->expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(config.stats_interval_s)));
+  stats_timer->async_wait([this](error_code ec) {
+    if (ec) return;
+    const protocol::Stats now = shared->stats();
+    const auto t = std::chrono::steady_clock::now();
+    const double dt = std::chrono::duration<double>(t - last_stats_time).count();
+    const auto hits = now.cache_hits - last_stats.cache_hits, misses = now.cache_misses - last_stats.cache_misses;
+    spdlog::info("stats: {} connections, {:.1f} requests/s, {:.2f} MB/s out, {:.2f} MB/s in, cache hit {}, queue p50 {:.2f} ms p99 {:.2f} ms",
+                 now.connections_open, static_cast<double>(now.requests - last_stats.requests) / dt,
+                 static_cast<double>(now.bytes_out - last_stats.bytes_out) / dt / 1e6,
+                 static_cast<double>(now.bytes_in - last_stats.bytes_in) / dt / 1e6,
+                 hits + misses == 0 ? std::string("-") : fmt::format("{:.1f}%", 100.0 * static_cast<double>(hits) / static_cast<double>(hits + misses)),
+                 now.queue_p50_us / 1000.0, now.queue_p99_us / 1000.0);
+    last_stats = now;
+    last_stats_time = t;
+    schedule_stats();
+  });
+}
+
+void Server::Impl::shutdown() {
+  std::call_once(stopping, [this] {
+    asio::post(loop0().io(), [this] {
+      spdlog::info("shutting down: no new connections, finishing work in flight");
+      error_code ignored;
+      acceptor->close(ignored);
+      if (signals) signals->cancel(ignored);
+      if (stats_timer) stats_timer->cancel();
+      for (auto& loop : loops) {
+        asio::post(loop->io(), [l = loop.get()] {
+          // Copy: sessions leave the set as they close.
+          const std::vector<server::Session*> sessions(l->sessions().begin(), l->sessions().end());
+          for (server::Session* s : sessions) s->begin_shutdown();
+        });
+      }
+      grace_timer = std::make_unique<asio::steady_timer>(loop0().io());
+      grace_timer->expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(config.shutdown_grace_s)));
+      grace_timer->async_wait([this](error_code ec) {
+        if (ec) return;
+        spdlog::warn("shutdown grace period over: closing the remaining connections");
+        for (auto& loop : loops) {
+          asio::post(loop->io(), [l = loop.get()] {
+            const std::vector<server::Session*> sessions(l->sessions().begin(), l->sessions().end());
+            for (server::Session* s : sessions) s->close();
+          });
+        }
+      });
+      watch_drained();
+    });
+  });
+}
+
+void Server::Impl::watch_drained() {
+  // Once every connection is gone, release the loops: each returns from run() when idle.
+  if (!drain_timer) drain_timer = std::make_unique<asio::steady_timer>(loop0().io());
+  drain_timer->expires_after(std::chrono::milliseconds(20));
+  drain_timer->async_wait([this](error_code ec) {
+    if (ec) return;
+    if (shared->open_connections.load() > 0) {
+      watch_drained();
+      return;
+    }
+    if (grace_timer) grace_timer->cancel();
+    guards.clear();
+  });
+}
+
+void Server::run(bool handle_signals) {
+  Impl& s = *impl_;
+  spdlog::info("lfserver listening on {}:{} with {} event loops, serving {} dataset{}", s.config.listen_address, port(),
+               s.loops.size(), s.catalog.entries().size(), s.catalog.entries().size() == 1 ? "" : "s");
+  if (handle_signals) {
+    s.signals = std::make_unique<asio::signal_set>(s.loop0().io(), SIGINT, SIGTERM);
+    s.signals->async_wait([this](error_code ec, int signal) {
+      if (ec) return;
+      spdlog::info("received {}", signal == SIGINT ? "SIGINT" : "SIGTERM");
+      stop();
+    });
+  }
+  s.stats_timer = std::make_unique<asio::steady_timer>(s.loop0().io());
+  s.last_stats_time = std::chrono::steady_clock::now();
+  s.schedule_stats();
+  s.accept();
+  // Work guards keep every loop running until shutdown has drained the connections.
+  for (auto& loop : s.loops) s.guards.push_back(asio::make_work_guard(loop->io()));
+  std::vector<std::jthread> threads;
+  for (std::size_t i = 1; i < s.loops.size(); ++i) threads.emplace_back([&s, i] { s.loops[i]->io().run(); });
+  s.loop0().io().run();
+  threads.clear();
+  spdlog::info("lfserver stopped");
+}
+
+void Server::stop() { impl_->shutdown(); }
+
+}  // namespace lf

@@ -1,0 +1,66 @@
+// The lightfield-serve daemon: serves light field datasets to many concurrent clients over the
+// binary protocol (docs/protocol.md) under the three transmission models: whole datasets
+// (local), single images and tiles (on-demand) and rendered frames (remote).
+//
+// One single-threaded event loop per core; each connection lives on one loop for its whole
+// life, so the hot path takes no locks. Datasets are mapped read-only and shared by all loops.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dataset/dataset.h"
+
+namespace lf {
+
+struct ServerConfig {
+  std::vector<std::filesystem::path> datasets;  // each served under its directory name
+  std::string listen_address = "127.0.0.1";
+  std::uint16_t port = 7420;                    // 0: any free port (see Server::port())
+  int threads = 0;                              // event loops; 0: one per core
+  int max_connections = 1024;
+  std::uint32_t max_request_bytes = 64 * 1024;  // largest request payload accepted
+  int max_in_flight = 64;                       // requests per connection before reading pauses
+  std::size_t max_queued_bytes = 16u << 20;     // reply backlog per connection before reading pauses
+  double idle_timeout_s = 300;                  // no request at all for this long: closed
+  double read_timeout_s = 10;                   // a started frame must arrive within this
+  double write_timeout_s = 30;                  // a reply must drain within this
+  std::size_t cache_bytes = 512u << 20;         // decoded images for rendering, all loops together
+  std::string access_token;                     // required in hello when not empty
+  std::string access_log;                       // "" off, "-" to the log, else a file
+  double stats_interval_s = 10;                 // periodic stats line; 0: off
+  double shutdown_grace_s = 10;                 // in-flight work gets this long on SIGINT/SIGTERM
+  Verify verify = Verify::kFull;
+  std::string server_name = "lfserver";
+
+  // Throws lf::Error naming the unusable option.
+  void validate() const;
+  // One line per option, as printed at start-up.
+  std::string describe() const;
+};
+
+class Server {
+ public:
+  // Opens (and verifies) every dataset and binds the listening socket; throws lf::Error.
+  explicit Server(ServerConfig config);
+  ~Server();
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  std::uint16_t port() const;  // the bound port
+
+  // Serves until stop() or SIGINT/SIGTERM (when handle_signals), then finishes in-flight work
+  // within the grace period and returns.
+  void run(bool handle_signals = true);
+  // Thread-safe: stop accepting, let in-flight work finish, close, return from run().
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lf

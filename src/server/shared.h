@@ -1,0 +1,39 @@
+// Internal to src/server: what every loop and session of one server can reach.
+#pragma once
+
+#include <spdlog/logger.h>
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <vector>
+
+#include "protocol/messages.h"
+#include "server/catalog.h"
+#include "server/loop.h"
+#include "server/server.h"
+
+namespace lf::server {
+
+struct Shared {
+  Shared(const ServerConfig& c, const Catalog& d) : config(c), catalog(d) {}
+
+  const ServerConfig& config;
+  const Catalog& catalog;
+  std::vector<Loop*> loops;
+  std::atomic<int> open_connections{0};
+  std::shared_ptr<spdlog::logger> access_log;  // null when off
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  protocol::Stats stats() const;
+};
+
+// Capability bits a server announces in WELCOME.
+inline constexpr std::uint32_t kCapabilityTiles = 1;
+inline constexpr std::uint32_t kCapabilityJpegFrames = 2;
+inline constexpr std::uint32_t kCapabilityDatasetStream = 4;
+inline constexpr std::uint32_t kCapabilityStats = 8;
+// Request flag: compute the CRC-32 of a rendered frame (otherwise FRAME.crc32 is 0).
+inline constexpr std::uint16_t kFlagFrameChecksum = 1;
+
+}  // namespace lf::server

@@ -1,0 +1,154 @@
+#include "protocol/messages.h"
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "protocol/wire.h"
+#include "sample_messages.h"
+#include "testing/testing.h"
+
+namespace lf::protocol {
+namespace {
+
+Decoded decode_frame(std::span<const std::uint8_t> frame) {
+  FrameHeader header;
+  REQUIRE(parse_header(frame, header) == HeaderStatus::kOk);
+  REQUIRE(header.payload_length == frame.size() - kHeaderBytes);
+  return decode_payload(header, frame.subspan(kHeaderBytes));
+}
+
+TEST_CASE("every message survives a round trip") {
+  std::uint32_t id = 100;
+  for (const Message& m : every_message()) {
+    CAPTURE(name_of(type_of(m)));
+    const auto frame = encode_frame(id, m);
+    FrameHeader header;
+    REQUIRE(parse_header(frame, header) == HeaderStatus::kOk);
+    CHECK(header.request_id == id);
+    CHECK(header.type == static_cast<std::uint8_t>(type_of(m)));
+    const Decoded d = decode_payload(header, std::span(frame).subspan(kHeaderBytes));
+    REQUIRE_MESSAGE(d.ok, d.what);
+    CHECK(d.message == m);
+    ++id;
+  }
+}
+
+TEST_CASE("a prefix followed by its data is the whole frame") {
+  const ImageData image{1, 2, {0, 0, 5, 2}, ImageEncoding::kRaw, 99, kData};
+  auto joined = encode_prefix(7, image);
+  joined.insert(joined.end(), std::begin(kData), std::end(kData));
+  CHECK(joined == encode_frame(7, image));
+  const Frame frame{2, 2, ImageEncoding::kJpeg, 5, 6, 7, 8, 0, kData};
+  joined = encode_prefix(8, frame);
+  joined.insert(joined.end(), std::begin(kData), std::end(kData));
+  CHECK(joined == encode_frame(8, frame));
+}
+
+TEST_CASE("the header layout is as documented") {
+  const auto frame = encode_frame(0x01020304, Ping{0x1122334455667788ull});
+  const std::vector<std::uint8_t> expected = {'L', 'F', 'S', 'V', 1, 13, 0, 0, 0x04, 0x03, 0x02, 0x01, 8, 0, 0, 0,
+                                              0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11};
+  CHECK(frame == expected);
+}
+
+TEST_CASE("headers: bad magic, bad version, too large, incomplete") {
+  auto frame = encode_frame(1, Ping{1});
+  FrameHeader h;
+  CHECK(parse_header(std::span(frame).first(3), h) == HeaderStatus::kNeedMore);
+  CHECK(parse_header(std::span(frame).first(15), h) == HeaderStatus::kNeedMore);
+  auto bad = frame;
+  bad[0] = 'G';
+  CHECK(parse_header(bad, h) == HeaderStatus::kBadMagic);
+  CHECK(parse_header(std::span(bad).first(1), h) == HeaderStatus::kBadMagic);  // known from the first byte
+  bad = frame;
+  bad[4] = 2;
+  CHECK(parse_header(bad, h) == HeaderStatus::kBadVersion);
+  std::vector<std::uint8_t> big;
+  append_header(big, MessageType::kRender, 1, 70000);
+  CHECK(parse_header(big, h, 65536) == HeaderStatus::kTooLarge);
+  CHECK(parse_header(big, h, 80000) == HeaderStatus::kOk);
+  big.clear();
+  append_header(big, MessageType::kRender, 1, kMaxPayloadBytes + 1);
+  CHECK(parse_header(big, h, std::numeric_limits<std::uint32_t>::max()) == HeaderStatus::kTooLarge);
+}
+
+TEST_CASE("every truncation of every message is malformed, and so are trailing bytes") {
+  for (const Message& m : every_message()) {
+    CAPTURE(name_of(type_of(m)));
+    const auto frame = encode_frame(1, m);
+    FrameHeader header;
+    REQUIRE(parse_header(frame, header) == HeaderStatus::kOk);
+    const auto payload = std::span(frame).subspan(kHeaderBytes);
+    for (std::size_t n = 0; n < payload.size(); ++n) {
+      const Decoded d = decode_payload(header, payload.first(n));
+      CHECK_FALSE(d.ok);
+      CHECK(d.error == ErrorCode::kMalformed);
+    }
+    std::vector<std::uint8_t> longer(payload.begin(), payload.end());
+    longer.push_back(0);
+    const Decoded d = decode_payload(header, longer);
+    CHECK_FALSE(d.ok);
+    CHECK(d.error == ErrorCode::kMalformed);
+    CHECK(d.what.find("trailing bytes") != std::string::npos);
+  }
+}
+
+TEST_CASE("fields out of range are refused with what is wrong") {
+  const auto check = [](const Message& m, std::size_t offset, std::uint8_t value, const char* text) {
+    auto frame = encode_frame(1, m);
+    frame[kHeaderBytes + offset] = value;
+    const Decoded d = decode_frame(frame);
+    CHECK_FALSE(d.ok);
+    CHECK(d.error == ErrorCode::kOutOfRange);
+    CHECK(d.what.find(text) != std::string::npos);
+  };
+  Render r;
+  r.dataset = "d";
+  r.width = r.height = 8;
+  // Render payload: string (2+1), 10 doubles (80), width, height (4), scheme, encoding, quality, subsampling.
+  check(r, 87, 4, "scheme 4");
+  check(r, 88, 2, "encoding 2");
+  check(r, 90, 2, "subsampling 2");
+  check(r, 83, 0, "frame size");  // width low byte 0: width 0
+  r.encoding = ImageEncoding::kJpeg;
+  check(r, 89, 0, "JPEG quality 0");
+  check(GetImage{"d", 0, 0, {}, WantedEncoding::kStored}, 15, 3, "wanted encoding 3");
+  check(GetDataset{"d", WantedEncoding::kStored}, 3, 2, "wanted encoding 2");
+  auto frame = encode_frame(1, GetImage{"d", 0, 0, {0, 0, 0, 0}, WantedEncoding::kStored});
+  frame[kHeaderBytes + 11] = 5;  // width 5, height 0
+  CHECK(decode_frame(frame).error == ErrorCode::kOutOfRange);
+}
+
+TEST_CASE("unknown types and over-long strings") {
+  std::vector<std::uint8_t> frame;
+  append_header(frame, static_cast<MessageType>(99), 1, 0);
+  FrameHeader h;
+  REQUIRE(parse_header(frame, h) == HeaderStatus::kOk);
+  const Decoded d = decode_payload(h, {});
+  CHECK(d.error == ErrorCode::kUnknownType);
+  CHECK(d.what == "message type 99 is unknown");
+  // A dataset name claiming 300 bytes (the limit is 255).
+  std::vector<std::uint8_t> payload = {0x2C, 0x01};
+  payload.resize(2 + 300, 'a');
+  h.type = static_cast<std::uint8_t>(MessageType::kGetMetadata);
+  CHECK(decode_payload(h, payload).error == ErrorCode::kMalformed);
+}
+
+TEST_CASE("the fuzzing corpus holds valid frames of every type") {
+  namespace fs = std::filesystem;
+  int valid = 0;
+  for (const auto& entry : fs::directory_iterator(LF_FUZZ_CORPUS)) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    FrameHeader h;
+    if (parse_header(bytes, h) == HeaderStatus::kOk && bytes.size() == kHeaderBytes + h.payload_length &&
+        decode_payload(h, std::span(bytes).subspan(kHeaderBytes)).ok) {
+      ++valid;
+    }
+  }
+  CHECK(valid >= static_cast<int>(every_message().size()));
+}
+
+}  // namespace
+}  // namespace lf::protocol

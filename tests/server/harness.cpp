@@ -1,0 +1,214 @@
+#include "harness.h"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <fstream>
+#include <thread>
+
+#include "common/file_io.h"
+#include "dataset/dataset.h"
+
+namespace lf::testing {
+
+namespace fs = std::filesystem;
+
+ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>& args) {
+  static int counter = 0;
+  const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const fs::path port_file = dir / ("port-" + tag);
+  log_ = dir / ("server-" + tag + ".log");
+  std::vector<std::string> argv = {program("lfserver"), "--port", "0", "--port-file", port_file.string(),
+                                   "--stats-interval", "0", "--log-level", "debug"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  pid_ = ::fork();
+  REQUIRE(pid_ >= 0);
+  if (pid_ == 0) {
+    const int log = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(log, 1);
+    ::dup2(log, 2);
+    std::vector<char*> cargs;
+    for (auto& a : argv) cargs.push_back(a.data());
+    cargs.push_back(nullptr);
+    ::execv(cargs[0], cargs.data());
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(port_file)) {
+      port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(port_file)));
+      return;
+    }
+    int status = 0;
+    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      FAIL("lfserver exited at start-up:\n" << log());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  FAIL("lfserver did not start:\n" << log());
+}
+
+ServerProcess::~ServerProcess() {
+  if (pid_ > 0) {
+    ::kill(pid_, SIGKILL);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+  }
+}
+
+int ServerProcess::stop(int signal) {
+  if (pid_ <= 0) return -1;
+  ::kill(pid_, signal);
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
+  pid_ = -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+bool ServerProcess::running() {
+  if (pid_ <= 0) return false;
+  int status = 0;
+  return ::waitpid(pid_, &status, WNOHANG) == 0;
+}
+
+std::string ServerProcess::log() const {
+  std::error_code ec;
+  return fs::exists(log_, ec) ? read_text_file(log_) : std::string();
+}
+
+Connection::Connection(std::uint16_t port) {
+  fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  REQUIRE(fd_ >= 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port);
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE_MESSAGE(::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0, "connect: " << std::strerror(errno));
+  const int one = 1;
+  ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+}
+
+Connection::~Connection() { close(); }
+
+void Connection::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+void Connection::send_bytes(std::span<const std::uint8_t> bytes) {
+  std::size_t sent = 0;
+  while (sent < bytes.size()) {
+    const ssize_t n = ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    REQUIRE_MESSAGE(n > 0, "send: " << std::strerror(errno));
+    sent += static_cast<std::size_t>(n);
+  }
+}
+
+void Connection::send(std::uint32_t id, const protocol::Message& message, std::uint16_t flags) {
+  auto frame = protocol::encode_frame(id, message);
+  frame[6] = static_cast<std::uint8_t>(flags);
+  frame[7] = static_cast<std::uint8_t>(flags >> 8);
+  send_bytes(frame);
+}
+
+bool Connection::read_exact(std::uint8_t* out, std::size_t n, std::chrono::steady_clock::time_point deadline) {
+  std::size_t got = 0;
+  while (got < n) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    if (left <= 0) return false;
+    pollfd p{fd_, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(left));
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready <= 0) return false;
+    const ssize_t r = ::recv(fd_, out + got, n - got, 0);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    got += static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+std::optional<Reply> Connection::receive(double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  std::uint8_t header[protocol::kHeaderBytes];
+  if (!read_exact(header, sizeof header, deadline)) return std::nullopt;
+  Reply r;
+  REQUIRE(protocol::parse_header(header, r.header) == protocol::HeaderStatus::kOk);
+  r.payload.resize(r.header.payload_length);
+  if (!read_exact(r.payload.data(), r.payload.size(), deadline)) return std::nullopt;
+  protocol::Decoded d = protocol::decode_payload(r.header, r.payload);
+  r.ok = d.ok;
+  if (d.ok) r.message = std::move(d.message);
+  return r;
+}
+
+bool Connection::closed_by_server(double timeout_s) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  std::uint8_t sink[65536];
+  while (true) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    if (left <= 0) return false;
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, static_cast<int>(left)) <= 0) return false;
+    const ssize_t r = ::recv(fd_, sink, sizeof sink, 0);
+    if (r == 0 || (r < 0 && errno == ECONNRESET)) return true;
+    if (r < 0 && errno != EINTR) return true;
+  }
+}
+
+protocol::Welcome Connection::hello(const std::string& token) {
+  send(1, protocol::Hello{1, 1, 0, "test", token});
+  const auto r = receive();
+  REQUIRE(r.has_value());
+  return as<protocol::Welcome>(*r);
+}
+
+void write_test_datasets(const fs::path& dir) {
+  {
+    DatasetSpec spec;
+    SlabGeometry& g = spec.geometry;
+    g.cameras_u = 5;
+    g.cameras_v = 4;
+    g.camera_spacing_u = g.camera_spacing_v = 0.5;
+    g.focal_distance = 4;
+    g.image_width = 64;
+    g.image_height = 48;
+    g.pixel_pitch_s = g.pixel_pitch_t = 2.0 / 64;
+    spec.encoding = Encoding::kJpeg;
+    spec.jpeg_quality = 95;
+    spec.subsampling = ChromaSubsampling::k444;
+    spec.tile_size = 16;
+    spec.background = {9, 8, 7};
+    DatasetWriter writer(dir / "tiled", spec, false);
+    for (int c = 0; c < g.camera_count(); ++c) writer.add_image(c, smooth_image(64, 48, static_cast<std::uint64_t>(c)));
+    writer.commit();
+  }
+  {
+    DatasetSpec spec;
+    SlabGeometry& g = spec.geometry;
+    g.cameras_u = 4;
+    g.cameras_v = 3;
+    g.camera_spacing_u = g.camera_spacing_v = 0.6;
+    g.focal_distance = 3;
+    g.image_width = 40;
+    g.image_height = 30;
+    g.pixel_pitch_s = g.pixel_pitch_t = 0.05;
+    spec.encoding = Encoding::kRaw;
+    spec.tile_size = 0;
+    DatasetWriter writer(dir / "raw", spec, false);
+    for (int c = 0; c < g.camera_count(); ++c) writer.add_image(c, noise_image(40, 30, static_cast<std::uint64_t>(c)));
+    writer.commit();
+  }
+}
+
+}  // namespace lf::testing

@@ -1,0 +1,326 @@
+// Bad input never crashes the server or harms other clients: a campaign of malformed, slow,
+// greedy and vanishing clients runs while good clients keep checking their answers.
+#include <atomic>
+#include <limits>
+#include <thread>
+
+#include "common/crc32.h"
+#include "dataset/dataset.h"
+#include "dataset/decoded.h"
+#include "harness.h"
+#include "render/render.h"
+
+namespace lf {
+namespace {
+
+namespace proto = protocol;
+using testing::as;
+
+proto::ErrorCode error_of(const testing::Reply& r) { return as<proto::ErrorReply>(r).code; }
+
+// Sends raw bytes on a fresh connection and returns the first reply.
+std::optional<testing::Reply> first_reply(std::uint16_t port, const std::vector<std::uint8_t>& bytes, bool hello = true) {
+  testing::Connection c(port);
+  if (hello) c.hello();
+  c.send_bytes(bytes);
+  return c.receive(10);
+}
+
+std::vector<std::uint8_t> frame(proto::MessageType type, std::uint32_t id, std::vector<std::uint8_t> payload) {
+  std::vector<std::uint8_t> out;
+  proto::append_header(out, type, id, static_cast<std::uint32_t>(payload.size()));
+  out.insert(out.end(), payload.begin(), payload.end());
+  return out;
+}
+
+proto::Render good_render(const Dataset& d, double x) {
+  const Viewer v = default_viewer(d.geometry(), {x, 0.1, 7}, 32, 32);
+  proto::Render r;
+  r.dataset = "raw";
+  r.eye = v.eye;
+  r.look_at = v.look_at;
+  r.up = v.up;
+  r.fov_y_degrees = v.fov_y_degrees;
+  r.width = r.height = 32;
+  return r;
+}
+
+TEST_CASE("each malformed request gets its error; fatal ones close only that connection") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
+                                             "--max-request-bytes", "4096", "--read-timeout", "1"});
+  const Dataset d = Dataset::open(dir / "raw");
+  const std::uint16_t port = server.port();
+
+  SUBCASE("bad magic") {
+    auto bytes = proto::encode_frame(1, proto::Ping{1});
+    bytes[0] = 'X';
+    testing::Connection c(port);
+    c.send_bytes(bytes);
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kBadMagic);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("HTTP on the wrong port") {
+    const std::string get = "GET / HTTP/1.1\r\nHost: x\r\n\r\n";
+    testing::Connection c(port);
+    c.send_bytes(std::span(reinterpret_cast<const std::uint8_t*>(get.data()), get.size()));
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kBadMagic);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("bad version") {
+    auto bytes = proto::encode_frame(1, proto::Ping{1});
+    bytes[4] = 9;
+    testing::Connection c(port);
+    c.send_bytes(bytes);
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnsupportedVersion);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("hello with versions the server does not speak") {
+    testing::Connection c(port);
+    c.send(1, proto::Hello{2, 3, 0, "future", ""});
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnsupportedVersion);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("a request before hello") {
+    testing::Connection c(port);
+    c.send(1, proto::ListDatasets{});
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kHelloRequired);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("oversized frame") {
+    std::vector<std::uint8_t> bytes;
+    proto::append_header(bytes, proto::MessageType::kRender, 5, 1u << 20);
+    auto r = first_reply(port, bytes);
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kFrameTooLarge);
+    CHECK(r->header.request_id == 5);
+  }
+  SUBCASE("unknown type, truncated payload, trailing bytes: answered, connection kept") {
+    testing::Connection c(port);
+    c.hello();
+    c.send_bytes(frame(static_cast<proto::MessageType>(200), 1, {}));
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnknownType);
+    auto render = proto::encode_frame(2, good_render(d, 0));
+    std::vector<std::uint8_t> short_payload(render.begin() + proto::kHeaderBytes, render.end() - 3);
+    c.send_bytes(frame(proto::MessageType::kRender, 2, short_payload));
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kMalformed);
+    std::vector<std::uint8_t> long_payload(render.begin() + proto::kHeaderBytes, render.end());
+    long_payload.push_back(0);
+    c.send_bytes(frame(proto::MessageType::kRender, 3, long_payload));
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kMalformed);
+    c.send_bytes(frame(proto::MessageType::kWelcome, 4, {}));
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(r->ok);
+    c.send(5, proto::Ping{5});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::Pong>(*r).payload == 5);
+  }
+  SUBCASE("unknown dataset and camera, rectangles and fields out of range") {
+    testing::Connection c(port);
+    c.hello();
+    c.send(1, proto::GetMetadata{"nope"});
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnknownDataset);
+    CHECK(as<proto::ErrorReply>(*r).message == "no dataset named \"nope\"");
+    c.send(2, proto::GetImage{"raw", 4, 0, {}, proto::WantedEncoding::kStored});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnknownCamera);
+    c.send(3, proto::GetImage{"raw", 0, 0, {30, 20, 20, 20}, proto::WantedEncoding::kStored});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kOutOfRange);
+    auto bad_scheme = proto::encode_frame(4, good_render(d, 0));
+    bad_scheme[proto::kHeaderBytes + 2 + 3 + 80 + 4] = 7;  // scheme byte
+    c.send_bytes(bad_scheme);
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kOutOfRange);
+    c.send(5, proto::GetDataset{"missing", proto::WantedEncoding::kStored});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnknownDataset);
+  }
+  SUBCASE("NaN, infinite and unusable viewpoints") {
+    testing::Connection c(port);
+    c.hello();
+    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    std::uint32_t id = 10;
+    for (const auto& change : std::vector<std::function<void(proto::Render&)>>{
+             [&](proto::Render& r) { r.eye.x = nan; }, [&](proto::Render& r) { r.look_at.z = inf; },
+             [&](proto::Render& r) { r.up = {0, 0, 0}; }, [&](proto::Render& r) { r.fov_y_degrees = -inf; },
+             [&](proto::Render& r) { r.eye.z = -100; }, [&](proto::Render& r) { r.look_at = r.eye; }}) {
+      proto::Render req = good_render(d, 0);
+      change(req);
+      c.send(id, req);
+      auto r = c.receive();
+      REQUIRE(r);
+      CHECK(r->header.request_id == id);
+      CHECK(error_of(*r) == proto::ErrorCode::kInvalidViewpoint);
+      ++id;
+    }
+    c.send(99, good_render(d, 0));
+    auto r = c.receive();
+    REQUIRE(r);
+    as<proto::Frame>(*r);
+  }
+  SUBCASE("a client trickling a frame is dropped by the read timeout") {
+    testing::Connection c(port);
+    c.hello();
+    const auto bytes = proto::encode_frame(1, proto::Ping{1});
+    bool dropped = false;
+    for (std::size_t i = 0; i < bytes.size(); ++i) {
+      c.send_bytes(std::span(&bytes[i], 1));
+      std::this_thread::sleep_for(std::chrono::milliseconds(400));
+      if (auto r = c.receive(0.05)) {
+        CHECK(error_of(*r) == proto::ErrorCode::kTimeout);
+        dropped = true;
+        break;
+      }
+    }
+    CHECK(dropped);
+    CHECK(c.closed_by_server());
+  }
+  CHECK(server.running());
+}
+
+TEST_CASE("a campaign of bad clients while good clients keep getting correct answers") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
+                                             "--read-timeout", "1", "--write-timeout", "2", "--max-queued-bytes", "65536"});
+  const std::uint16_t port = server.port();
+  const Dataset d = Dataset::open(dir / "raw");
+  const DecodedLightField light_field = decode_all(d, 1);
+
+  std::atomic<bool> done{false};
+  std::atomic<int> good_frames{0}, wrong_frames{0};
+  std::vector<std::thread> good;
+  for (int g = 0; g < 3; ++g) {
+    good.emplace_back([&, g] {
+      testing::Connection c(port);
+      c.hello();
+      std::uint32_t id = 1;
+      while (!done) {
+        const proto::Render req = good_render(d, 0.05 * g + 0.001 * id);
+        c.send(id, req);
+        auto r = c.receive(20);
+        if (!r || !std::holds_alternative<proto::Frame>(r->message) || r->header.request_id != id) {
+          ++wrong_frames;
+          return;
+        }
+        Viewer v{req.eye, req.look_at, req.up, req.fov_y_degrees, req.width, req.height};
+        Image local;
+        render(light_field.view(), v, {}, local);
+        const auto& frame = std::get<proto::Frame>(r->message);
+        if (std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end())) {
+          ++good_frames;
+        } else {
+          ++wrong_frames;
+        }
+        ++id;
+      }
+    });
+  }
+
+  const auto attack = [&](int kind) {
+    testing::Connection c(port);
+    switch (kind % 7) {
+      case 0: {  // garbage
+        std::vector<std::uint8_t> junk(1000);
+        for (std::size_t i = 0; i < junk.size(); ++i) junk[i] = static_cast<std::uint8_t>(i * 37 + static_cast<std::size_t>(kind));
+        c.send_bytes(junk);
+        break;
+      }
+      case 1: {  // a frame cut short, then gone
+        c.hello();
+        auto bytes = proto::encode_frame(1, good_render(d, 0));
+        c.send_bytes(std::span(bytes).first(bytes.size() / 2));
+        break;
+      }
+      case 2: {  // a dataset stream, never read, then gone mid-transfer
+        c.hello();
+        c.send(1, proto::GetDataset{"tiled", proto::WantedEncoding::kRaw});
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        break;
+      }
+      case 3: {  // many renders, replies never read: back-pressure, then the write timeout
+        c.hello();
+        for (std::uint32_t i = 0; i < 200; ++i) {
+          proto::Render r = good_render(d, 0);
+          r.width = r.height = 256;
+          c.send(i, r);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        break;
+      }
+      case 4: {  // oversized header claim
+        std::vector<std::uint8_t> bytes;
+        proto::append_header(bytes, proto::MessageType::kHello, 1, 0xFFFFFFFFu);
+        c.send_bytes(bytes);
+        break;
+      }
+      case 5: {  // silent: opens and says nothing
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        break;
+      }
+      case 6: {  // NaN viewpoints in a loop
+        c.hello();
+        for (std::uint32_t i = 0; i < 20; ++i) {
+          proto::Render r = good_render(d, 0);
+          r.eye.y = std::numeric_limits<double>::quiet_NaN();
+          c.send(i, r);
+        }
+        for (int i = 0; i < 20; ++i) {
+          auto reply = c.receive(5);
+          if (!reply || error_of(*reply) != proto::ErrorCode::kInvalidViewpoint) ++wrong_frames;
+        }
+        break;
+      }
+    }
+  };
+  std::vector<std::thread> attackers;
+  for (int a = 0; a < 4; ++a) {
+    attackers.emplace_back([&, a] {
+      for (int round = 0; round < 12; ++round) attack(a * 12 + round);
+    });
+  }
+  for (auto& t : attackers) t.join();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  done = true;
+  for (auto& t : good) t.join();
+
+  CHECK(wrong_frames == 0);
+  CHECK(good_frames > 30);
+  CHECK(server.running());
+  testing::Connection probe(port);
+  probe.hello();
+  probe.send(1, proto::GetStats{});
+  auto s = probe.receive();
+  REQUIRE(s);
+  MESSAGE("good frames " << good_frames.load() << ", server errors " << as<proto::Stats>(*s).errors);
+  CHECK(server.stop() == 0);
+}
+
+}  // namespace
+}  // namespace lf

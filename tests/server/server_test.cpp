@@ -1,0 +1,403 @@
+// lfserver end to end over loopback: every message type, pipelining, a whole dataset stream
+// checked against the manifest's checksums, remote frames identical to local renders, many
+// connections, configuration, graceful shutdown.
+#include <csignal>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "codec/jpeg.h"
+#include "common/crc32.h"
+#include "common/file_io.h"
+#include "common/image_metrics.h"
+#include "dataset/dataset.h"
+#include "dataset/decoded.h"
+#include "harness.h"
+#include "render/render.h"
+
+namespace lf {
+namespace {
+
+namespace fs = std::filesystem;
+namespace proto = protocol;
+using testing::as;
+
+struct Fixture {
+  testing::TempDir dir;
+  std::unique_ptr<testing::ServerProcess> server;
+  explicit Fixture(std::vector<std::string> extra = {}) {
+    testing::write_test_datasets(dir.path());
+    std::vector<std::string> args = {"--dataset", (dir / "tiled").string(), "--dataset", (dir / "raw").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server = std::make_unique<testing::ServerProcess>(dir.path(), args);
+  }
+};
+
+proto::Render render_request(const std::string& dataset, const Dataset& d, Vec3 eye, int size, Scheme scheme,
+                             proto::ImageEncoding encoding) {
+  const Viewer v = default_viewer(d.geometry(), eye, size, size);
+  proto::Render r;
+  r.dataset = dataset;
+  r.eye = v.eye;
+  r.look_at = v.look_at;
+  r.up = v.up;
+  r.fov_y_degrees = v.fov_y_degrees;
+  r.width = r.height = static_cast<std::uint16_t>(size);
+  r.scheme = static_cast<std::uint8_t>(scheme);
+  r.encoding = encoding;
+  r.jpeg_quality = 95;
+  r.subsampling = proto::Subsampling::k444;
+  return r;
+}
+
+Image local_render(const Dataset& d, const proto::Render& r) {
+  const DecodedLightField lf = decode_all(d, 1);
+  Viewer v;
+  v.eye = r.eye;
+  v.look_at = r.look_at;
+  v.up = r.up;
+  v.fov_y_degrees = r.fov_y_degrees;
+  v.width = r.width;
+  v.height = r.height;
+  Image out;
+  render(lf.view(), v, {static_cast<Scheme>(r.scheme), d.spec().background, 1}, out);
+  return out;
+}
+
+TEST_CASE("hello, datasets, metadata, ping, stats and bye") {
+  Fixture f;
+  testing::Connection c(f.server->port());
+  const proto::Welcome w = c.hello();
+  CHECK(w.version == 1);
+  CHECK(w.max_in_flight == 64);
+  CHECK(w.server_name == "lfserver");
+
+  c.send(2, proto::ListDatasets{});
+  auto r = c.receive();
+  REQUIRE(r);
+  CHECK(r->header.request_id == 2);
+  const auto& list = as<proto::DatasetList>(*r);
+  REQUIRE(list.datasets.size() == 2);
+  CHECK(list.datasets[0].name == "tiled");
+  CHECK(list.datasets[0].tile_size == 16);
+  CHECK(list.datasets[1].name == "raw");
+  CHECK(list.datasets[1].encoding == proto::ImageEncoding::kRaw);
+
+  c.send(3, proto::GetMetadata{"tiled"});
+  r = c.receive();
+  REQUIRE(r);
+  const auto& m = as<proto::Metadata>(*r);
+  const Dataset tiled = Dataset::open(f.dir / "tiled");
+  CHECK(m.cameras_u == 5);
+  CHECK(m.cameras_v == 4);
+  CHECK(m.camera_spacing_u == tiled.geometry().camera_spacing_u);
+  CHECK(m.focal_distance == 4);
+  CHECK(m.image_width == 64);
+  CHECK(m.pixel_pitch_t == tiled.geometry().pixel_pitch_t);
+  CHECK(m.encoding == proto::ImageEncoding::kJpeg);
+  CHECK(m.jpeg_quality == 95);
+  CHECK(m.subsampling == proto::Subsampling::k444);
+  CHECK(m.background == std::array<std::uint8_t, 3>{9, 8, 7});
+  std::uint64_t stored = 0;
+  for (int cam = 0; cam < 20; ++cam) stored += tiled.image_stored_bytes(cam);
+  CHECK(m.stored_bytes == stored);
+
+  c.send(4, proto::Ping{77});
+  r = c.receive();
+  REQUIRE(r);
+  CHECK(as<proto::Pong>(*r).payload == 77);
+
+  c.send(5, proto::GetStats{});
+  r = c.receive();
+  REQUIRE(r);
+  const auto& s = as<proto::Stats>(*r);
+  CHECK(s.connections_open == 1);
+  CHECK(s.requests >= 4);
+  CHECK(s.loops >= 1);
+
+  c.send(6, proto::Bye{});
+  r = c.receive();
+  REQUIRE(r);
+  as<proto::Bye>(*r);
+  CHECK(c.closed_by_server());
+  CHECK(f.server->stop() == 0);
+}
+
+TEST_CASE("images and tiles as stored, cut and transcoded") {
+  Fixture f;
+  const Dataset tiled = Dataset::open(f.dir / "tiled");
+  const Dataset raw = Dataset::open(f.dir / "raw");
+  testing::Connection c(f.server->port());
+  c.hello();
+  JpegCodec codec;
+
+  // A whole image of a tiled dataset: every stored tile, as stored, with its checksum.
+  c.send(10, proto::GetImage{"tiled", 2, 3, {}, proto::WantedEncoding::kStored});
+  const int camera = tiled.geometry().camera_index(2, 3);
+  std::set<int> tiles;
+  for (int i = 0; i < tiled.tile_grid().count(); ++i) {
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 10);
+    const auto& image = as<proto::ImageData>(*r);
+    CHECK(image.camera_j == 2);
+    CHECK(image.camera_k == 3);
+    CHECK(image.encoding == proto::ImageEncoding::kJpeg);
+    const int tile = tiled.tile_grid().tile_at(image.rect.x, image.rect.y);
+    tiles.insert(tile);
+    const auto stored = tiled.tile_bytes(camera, tile);
+    CHECK(std::equal(image.data.begin(), image.data.end(), stored.begin(), stored.end()));
+    CHECK(image.crc32 == crc32(image.data));
+  }
+  CHECK(tiles.size() == static_cast<std::size_t>(tiled.tile_grid().count()));
+
+  // One stored tile by its rectangle.
+  c.send(11, proto::GetImage{"tiled", 0, 0, {16, 32, 16, 16}, proto::WantedEncoding::kStored});
+  auto r = c.receive();
+  REQUIRE(r);
+  const auto& tile = as<proto::ImageData>(*r);
+  CHECK(tile.rect == proto::PixelRect{16, 32, 16, 16});
+  const auto stored = tiled.tile_bytes(0, tiled.tile_grid().tile_at(16, 32));
+  CHECK(std::equal(tile.data.begin(), tile.data.end(), stored.begin(), stored.end()));
+
+  // A rectangle that is not a stored tile, as raw: the decoded pixels of that region.
+  c.send(12, proto::GetImage{"tiled", 4, 1, {5, 7, 30, 20}, proto::WantedEncoding::kRaw});
+  r = c.receive();
+  REQUIRE(r);
+  const auto& cut = as<proto::ImageData>(*r);
+  CHECK(cut.rect == proto::PixelRect{5, 7, 30, 20});
+  CHECK(cut.encoding == proto::ImageEncoding::kRaw);
+  Image whole;
+  tiled.decode_image(tiled.geometry().camera_index(4, 1), whole, codec);
+  const Image expected = crop(whole, 5, 7, 30, 20);
+  CHECK(std::equal(cut.data.begin(), cut.data.end(), expected.pixels.begin(), expected.pixels.end()));
+  CHECK(cut.crc32 == crc32(cut.data));
+
+  // A raw image as JPEG.
+  c.send(13, proto::GetImage{"raw", 3, 2, {}, proto::WantedEncoding::kJpeg});
+  r = c.receive();
+  REQUIRE(r);
+  const auto& jpeg = as<proto::ImageData>(*r);
+  CHECK(jpeg.encoding == proto::ImageEncoding::kJpeg);
+  Image decoded;
+  codec.decode(jpeg.data, decoded);
+  CHECK(decoded.width == 40);
+  CHECK(decoded.height == 30);
+
+  // A raw whole image, as stored: the mapping's bytes.
+  c.send(14, proto::GetImage{"raw", 1, 1, {}, proto::WantedEncoding::kStored});
+  r = c.receive();
+  REQUIRE(r);
+  const auto& plain = as<proto::ImageData>(*r);
+  Image original;
+  raw.decode_image(raw.geometry().camera_index(1, 1), original, codec);
+  CHECK(std::equal(plain.data.begin(), plain.data.end(), original.pixels.begin(), original.pixels.end()));
+}
+
+TEST_CASE("a whole dataset stream matches the manifest's checksums") {
+  Fixture f;
+  const Dataset tiled = Dataset::open(f.dir / "tiled");
+  const auto manifest = nlohmann::json::parse(read_text_file(f.dir / "tiled" / kManifestFile));
+  testing::Connection c(f.server->port());
+  c.hello();
+  c.send(20, proto::GetDataset{"tiled", proto::WantedEncoding::kStored});
+  // Per image: its tiles' CRCs in tile order, combined as the manifest defines.
+  std::map<int, std::map<int, std::pair<std::uint32_t, std::size_t>>> parts;
+  std::uint64_t bytes = 0;
+  while (true) {
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 20);
+    if (std::holds_alternative<proto::DatasetEnd>(r->message)) {
+      const auto& end = as<proto::DatasetEnd>(*r);
+      CHECK(end.images == 20);
+      CHECK(end.parts == 20u * 12u);
+      CHECK(end.bytes == bytes);
+      break;
+    }
+    const auto& image = as<proto::ImageData>(*r);
+    REQUIRE(crc32(image.data) == image.crc32);
+    const int camera = tiled.geometry().camera_index(image.camera_j, image.camera_k);
+    parts[camera][tiled.tile_grid().tile_at(image.rect.x, image.rect.y)] = {image.crc32, image.data.size()};
+    bytes += image.data.size();
+  }
+  REQUIRE(parts.size() == 20);
+  for (const auto& entry : manifest["images"]) {
+    const int camera = tiled.geometry().camera_index(entry["camera"][0], entry["camera"][1]);
+    const auto& tiles = parts[camera];
+    REQUIRE(tiles.size() == 12);
+    std::uint32_t crc = 0;
+    for (const auto& [tile, part] : tiles) crc = tile == 0 ? part.first : crc32_combine(crc, part.first, part.second);
+    char hex[9];
+    std::snprintf(hex, sizeof hex, "%08x", crc);
+    CHECK(entry["crc32"] == std::string(hex));
+  }
+
+  // The same dataset decoded to raw by the server: whole images.
+  c.send(21, proto::GetDataset{"tiled", proto::WantedEncoding::kRaw});
+  int images = 0;
+  JpegCodec codec;
+  while (true) {
+    auto r = c.receive();
+    REQUIRE(r);
+    if (std::holds_alternative<proto::DatasetEnd>(r->message)) break;
+    const auto& image = as<proto::ImageData>(*r);
+    CHECK(image.encoding == proto::ImageEncoding::kRaw);
+    CHECK(image.rect == proto::PixelRect{0, 0, 64, 48});
+    Image expected;
+    tiled.decode_image(tiled.geometry().camera_index(image.camera_j, image.camera_k), expected, codec);
+    CHECK(std::equal(image.data.begin(), image.data.end(), expected.pixels.begin(), expected.pixels.end()));
+    ++images;
+  }
+  CHECK(images == 20);
+}
+
+TEST_CASE("remote frames are the local renderer's pixels, with the server's timings") {
+  Fixture f;
+  testing::Connection c(f.server->port());
+  c.hello();
+  for (const char* name : {"tiled", "raw"}) {
+    const Dataset d = Dataset::open(f.dir / name);
+    for (const Scheme scheme : kAllSchemes) {
+      CAPTURE(name);
+      CAPTURE(to_string(scheme));
+      const proto::Render req = render_request(name, d, {0.3, -0.2, 9}, 48, scheme, proto::ImageEncoding::kRaw);
+      c.send(30, req, 1 /* checksum */);
+      auto r = c.receive();
+      REQUIRE(r);
+      const auto& frame = as<proto::Frame>(*r);
+      CHECK(frame.width == 48);
+      CHECK(frame.crc32 == crc32(frame.data));
+      CHECK(frame.render_us > 0);
+      const Image local = local_render(d, req);
+      CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+    }
+  }
+  // JPEG frames decode to nearly the same picture.
+  const Dataset d = Dataset::open(f.dir / "tiled");
+  const proto::Render req = render_request("tiled", d, {0.1, 0.1, 12}, 64, Scheme::kUVBilinear, proto::ImageEncoding::kJpeg);
+  c.send(31, req);
+  auto r = c.receive();
+  REQUIRE(r);
+  const auto& frame = as<proto::Frame>(*r);
+  CHECK(frame.encoding == proto::ImageEncoding::kJpeg);
+  CHECK(frame.crc32 == 0);  // not asked for
+  Image decoded;
+  JpegCodec codec;
+  codec.decode(frame.data, decoded);
+  CHECK(compare_images(decoded, local_render(d, req)).psnr_db > 30);
+}
+
+TEST_CASE("pipelined requests come back by request id, out of order") {
+  Fixture f;
+  const Dataset d = Dataset::open(f.dir / "tiled");
+  testing::Connection c(f.server->port());
+  c.hello();
+  // Renders are queued work; pings are answered at once: the pong overtakes the frames.
+  for (std::uint32_t i = 0; i < 10; ++i) {
+    c.send(100 + i, render_request("tiled", d, {0.05 * i, 0, 10}, 128, Scheme::kQuadrilinear, proto::ImageEncoding::kRaw));
+  }
+  c.send(200, proto::Ping{1});
+  std::vector<std::uint32_t> order;
+  for (int i = 0; i < 11; ++i) {
+    auto r = c.receive();
+    REQUIRE(r);
+    order.push_back(r->header.request_id);
+  }
+  const std::set<std::uint32_t> ids(order.begin(), order.end());
+  CHECK(ids.size() == 11);
+  CHECK(ids.count(200) == 1);
+  CHECK(order.back() != 200);  // the pong did not wait for all ten frames
+}
+
+TEST_CASE("200 concurrent connections are all served") {
+  Fixture f;
+  const Dataset d = Dataset::open(f.dir / "raw");
+  std::vector<std::unique_ptr<testing::Connection>> connections;
+  for (int i = 0; i < 200; ++i) connections.push_back(std::make_unique<testing::Connection>(f.server->port()));
+  for (auto& c : connections) c->send(1, proto::Hello{1, 1, 0, "many", ""});
+  for (std::size_t i = 0; i < connections.size(); ++i) {
+    connections[i]->send(2, render_request("raw", d, {0.01 * static_cast<double>(i), 0, 6}, 16, Scheme::kUVBilinear,
+                                           proto::ImageEncoding::kRaw));
+  }
+  int frames = 0;
+  for (auto& c : connections) {
+    auto w = c->receive();
+    REQUIRE(w);
+    as<proto::Welcome>(*w);
+    auto r = c->receive();
+    REQUIRE(r);
+    if (std::holds_alternative<proto::Frame>(r->message)) ++frames;
+  }
+  CHECK(frames == 200);
+  testing::Connection probe(f.server->port());
+  probe.hello();
+  probe.send(3, proto::GetStats{});
+  auto s = probe.receive();
+  REQUIRE(s);
+  CHECK(as<proto::Stats>(*s).connections_open == 201);
+  CHECK(as<proto::Stats>(*s).renders >= 200);
+}
+
+TEST_CASE("SIGTERM: no new connections, in-flight work finishes, exit 0") {
+  Fixture f;
+  const Dataset d = Dataset::open(f.dir / "tiled");
+  testing::Connection c(f.server->port());
+  c.hello();
+  for (std::uint32_t i = 0; i < 20; ++i) {
+    c.send(i, render_request("tiled", d, {0.02 * i, 0.01, 8}, 256, Scheme::kQuadrilinear, proto::ImageEncoding::kJpeg));
+  }
+  // The pong tells that the server has read them all (they came in one burst).
+  c.send(99, proto::Ping{0});
+  int frames = 0;
+  while (true) {
+    auto r = c.receive();
+    REQUIRE(r);
+    if (std::holds_alternative<proto::Pong>(r->message)) break;
+    ++frames;
+  }
+  std::thread stopper([&] { CHECK(f.server->stop(SIGTERM) == 0); });
+  while (auto r = c.receive(30)) {
+    if (std::holds_alternative<proto::Frame>(r->message)) ++frames;
+  }
+  stopper.join();
+  CHECK_MESSAGE(frames == 20, f.server->log());
+}
+
+TEST_CASE("access token, connection limit and config file") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  write_file_atomic(dir / "server.ini", std::string_view("# test\ndataset = " + (dir / "raw").string() +
+                                                         "\naccess-token = secret\nmax-connections = 2\nthreads = 1\n"));
+  testing::ServerProcess server(dir.path(), {"--config", (dir / "server.ini").string()});
+  {
+    testing::Connection anonymous(server.port());
+    anonymous.send(1, proto::Hello{1, 1, 0, "x", ""});
+    auto r = anonymous.receive();
+    REQUIRE(r);
+    CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kUnauthorized);
+    CHECK(anonymous.closed_by_server());
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // until the server has let it go
+  testing::Connection a(server.port()), b(server.port());
+  a.hello("secret");
+  b.hello("secret");
+  testing::Connection third(server.port());
+  auto r = third.receive();
+  REQUIRE(r);
+  CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kBusy);
+  CHECK(third.closed_by_server());
+  CHECK(server.stop() == 0);
+
+  // Unknown keys in a config file are errors.
+  write_file_atomic(dir / "bad.ini", std::string_view("dataset = x\ncolour = blue\n"));
+  const auto result = testing::run_command(testing::program("lfserver") + " --config " + (dir / "bad.ini").string());
+  CHECK(result.exit_code == 2);
+  CHECK(result.output.find("colour") != std::string::npos);
+  const auto help = testing::run_command(testing::program("lfserver") + " --help");
+  CHECK(help.exit_code == 0);
+  CHECK(help.output.find("--max-in-flight") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace lf

@@ -1,0 +1,89 @@
+// lfserver: the light field server daemon. Options come from the command line and from a
+// config file (configs/server.ini documents every one); the command line wins.
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+#include <iostream>
+
+#include "cli/cli.h"
+#include "common/file_io.h"
+#include "server/server.h"
+
+namespace po = boost::program_options;
+
+namespace lf {
+namespace {
+
+po::options_description server_options(ServerConfig& c, std::vector<std::string>& datasets) {
+  po::options_description o("server options (also valid as key = value lines in --config)");
+  o.add_options()
+      ("dataset,d", po::value<std::vector<std::string>>(&datasets)->composing(), "dataset directory to serve (repeatable); served under its directory name")
+      ("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address), "address to listen on")
+      ("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port), "TCP port; 0 picks a free one (see --port-file)")
+      ("threads", po::value<int>(&c.threads)->default_value(c.threads), "event loops, one thread each; 0: one per core")
+      ("max-connections", po::value<int>(&c.max_connections)->default_value(c.max_connections), "connections beyond this are refused with a BUSY error")
+      ("max-request-bytes", po::value<std::uint32_t>(&c.max_request_bytes)->default_value(c.max_request_bytes), "largest request payload; larger frames close the connection")
+      ("max-in-flight", po::value<int>(&c.max_in_flight)->default_value(c.max_in_flight), "requests a connection may have outstanding before the server stops reading from it")
+      ("max-queued-bytes", po::value<std::size_t>(&c.max_queued_bytes)->default_value(c.max_queued_bytes), "reply bytes queued for a connection before the server stops reading from it")
+      ("idle-timeout", po::value<double>(&c.idle_timeout_s)->default_value(c.idle_timeout_s), "seconds without a request before a connection is closed")
+      ("read-timeout", po::value<double>(&c.read_timeout_s)->default_value(c.read_timeout_s), "seconds a started frame may take to arrive (slow clients are dropped)")
+      ("write-timeout", po::value<double>(&c.write_timeout_s)->default_value(c.write_timeout_s), "seconds a reply may take to drain to a client that does not read")
+      ("cache-bytes", po::value<std::size_t>(&c.cache_bytes)->default_value(c.cache_bytes), "decoded-image cache for rendering, all loops together")
+      ("access-token", po::value<std::string>(&c.access_token)->default_value(c.access_token), "if set, clients must present it in HELLO")
+      ("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log), "log every connection and request: '-' to stderr, or a file")
+      ("stats-interval", po::value<double>(&c.stats_interval_s)->default_value(c.stats_interval_s), "seconds between stats lines; 0: none")
+      ("shutdown-grace", po::value<double>(&c.shutdown_grace_s)->default_value(c.shutdown_grace_s), "seconds in-flight work may take after SIGINT/SIGTERM")
+      ("verify", po::value<std::string>()->default_value("full"), "dataset checks at start-up: full (all checksums) or structure")
+      ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+  return o;
+}
+
+int lfserver_main(int argc, const char* const* argv) {
+  ServerConfig config;
+  std::vector<std::string> datasets;
+  po::options_description general("lfserver [options]\n\nServes light field datasets to lfloadgen and other clients (docs/protocol.md).\n\ngeneral");
+  general.add_options()
+      ("help,h", "show this help")
+      ("config,c", po::value<std::string>(), "read options from this file (configs/server.ini)")
+      ("port-file", po::value<std::string>(), "write the bound port to this file once listening");
+  po::options_description serving = server_options(config, datasets);
+  po::options_description all;
+  all.add(general).add(serving);
+
+  po::variables_map vm;
+  if (!cli::parse(argc, argv, all, vm)) return 0;
+  if (vm.count("config")) {
+    const std::string path = vm["config"].as<std::string>();
+    std::ifstream in(path);
+    if (!in) throw cli::UsageError("cannot read config file " + path);
+    try {
+      po::store(po::parse_config_file(in, serving, false), vm);  // unknown keys are errors
+    } catch (const po::error& e) {
+      throw cli::UsageError(path + ": " + e.what());
+    }
+    po::notify(vm);
+  }
+  cli::setup_logging(vm["log-level"].as<std::string>());
+  for (const auto& d : datasets) config.datasets.emplace_back(d);
+  const std::string verify = vm["verify"].as<std::string>();
+  if (verify != "full" && verify != "structure") throw cli::UsageError("--verify must be full or structure");
+  config.verify = verify == "full" ? Verify::kFull : Verify::kStructure;
+  try {
+    config.validate();
+  } catch (const Error& e) {
+    throw cli::UsageError(e.what());
+  }
+  spdlog::info("configuration:\n{}", config.describe());
+
+  Server server(config);
+  if (vm.count("port-file")) write_file_atomic(vm["port-file"].as<std::string>(), std::to_string(server.port()) + "\n");
+  server.run();
+  return 0;
+}
+
+}  // namespace
+}  // namespace lf
+
+int main(int argc, char** argv) {
+  return lf::cli::run("lfserver", [&] { return lf::lfserver_main(argc, argv); });
+}
