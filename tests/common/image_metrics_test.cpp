@@ -30,7 +30,7 @@ TEST_CASE("PSNR: a single differing sample") {
   CHECK(e.max_abs == 30);
 }
 
-TEST_CASE("identical images have infinite PSNR; different sizes are an error") {
+TEST_CASE("identical images have infinite PSNR, and different sizes are an error") {
   Image a(3, 3);
   CHECK(std::isinf(compare_images(a, a).psnr_db));
   CHECK_THROWS_AS(compare_images(a, Image(3, 4)), Error);

@@ -45,7 +45,7 @@ proto::Render good_render(const Dataset& d, double x) {
   return r;
 }
 
-TEST_CASE("each malformed request gets its error; fatal ones close only that connection") {
+TEST_CASE("each malformed request gets its error, and fatal ones close only that connection") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
   testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
