@@ -47,7 +47,8 @@ function(lf_add_program name)
 endfunction()
 
 # lf_add_test(name SOURCES... DEPS... [LABELS ...]): a doctest executable whose test cases each
-# become a ctest test. Tests run from the build directory and find programs in bin/.
+# become a ctest test. Tests run from the build directory; tests/testing finds the programs,
+# the source tree and the shared data folder (see testing.h).
 function(lf_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(test_${name} ${ARG_SOURCES})
@@ -57,6 +58,5 @@ function(lf_add_test name)
     TEST_PREFIX "${name}: "
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     ADD_LABELS 0
-    PROPERTIES LABELS "${name};${ARG_LABELS}"
-               ENVIRONMENT "LF_BIN_DIR=${PROJECT_BINARY_DIR}/bin;LF_SOURCE_DIR=${PROJECT_SOURCE_DIR};LF_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
+    PROPERTIES LABELS "${name};${ARG_LABELS}")
 endfunction()

@@ -3,6 +3,10 @@ add_library(lf_testing STATIC testing/main.cpp testing/testing.cpp)
 add_library(lf::testing ALIAS lf_testing)
 target_include_directories(lf_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lf_testing PUBLIC doctest::doctest lf::common PRIVATE lf::warnings)
+target_compile_definitions(lf_testing PRIVATE
+  LF_TEST_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+  LF_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  LF_TEST_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
 add_subdirectory(common)
 add_subdirectory(codec)

@@ -198,7 +198,13 @@ asio::awaitable<void> Session::write_loop(std::shared_ptr<Session>) {
   while (!closed_) {
     if (queue_.empty() && stream_) pump_stream();
     if (queue_.empty()) {
-      if (abort_ || (reading_done_ && in_flight_ == 0 && !stream_)) break;
+      const bool finished = reading_done_ && in_flight_ == 0 && !stream_;
+      if (finished && bye_ && !abort_) {
+        reply(*bye_, proto::Bye{});
+        bye_.reset();
+        continue;
+      }
+      if (abort_ || finished) break;
       writer_wake_.expires_at(Clock::time_point::max());
       co_await writer_wake_.async_wait(asio::redirect_error(use_awaitable, ec));
       continue;
@@ -293,7 +299,7 @@ void Session::dispatch(const proto::FrameHeader& header, std::span<const std::ui
           } else if constexpr (std::is_same_v<T, proto::GetStats>) {
             reply(id, shared_.stats());
           } else if constexpr (std::is_same_v<T, proto::Bye>) {
-            reply(id, proto::Bye{});
+            bye_ = id;  // answered by the writer once everything else is sent
             begin_shutdown();
           } else {
             reply_error(id, proto::ErrorCode::kUnknownType,

@@ -89,6 +89,7 @@ class Session : public std::enable_shared_from_this<Session> {
   int in_flight_ = 0;
   std::optional<Stream> stream_;
   bool hello_done_ = false;
+  std::optional<std::uint32_t> bye_;  // BYE received: its id, answered last
   bool reading_done_ = false;  // no more requests will be read
   bool abort_ = false;         // close after the queued replies even if work is in flight
   bool closed_ = false;

@@ -27,11 +27,18 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ignored);
 }
 
-std::string program(const std::string& name) {
-  const char* dir = std::getenv("LF_BIN_DIR");
-  REQUIRE_MESSAGE(dir != nullptr, "LF_BIN_DIR is not set: run the tests through ctest");
-  return (std::filesystem::path(dir) / name).string();
+namespace {
+
+std::filesystem::path configured(const char* variable, const char* built_in) {
+  const char* value = std::getenv(variable);
+  return value != nullptr && *value != '\0' ? std::filesystem::path(value) : std::filesystem::path(built_in);
 }
+
+}  // namespace
+
+std::string program(const std::string& name) { return (configured("LF_BIN_DIR", LF_TEST_BIN_DIR) / name).string(); }
+
+std::filesystem::path source_dir() { return configured("LF_SOURCE_DIR", LF_TEST_SOURCE_DIR); }
 
 CommandResult run_command(const std::string& command_line) {
   CommandResult result;
@@ -67,9 +74,7 @@ Image smooth_image(int width, int height, std::uint64_t seed) {
 }
 
 std::filesystem::path shared_data_dir() {
-  const char* dir = std::getenv("LF_SHARED_DIR");
-  if (dir == nullptr) return {};
-  const std::filesystem::path data = std::filesystem::path(dir) / "data";
+  const std::filesystem::path data = configured("LF_SHARED_DIR", LF_TEST_SHARED_DIR) / "data";
   return std::filesystem::exists(data) ? data : std::filesystem::path{};
 }
 

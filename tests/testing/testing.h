@@ -26,8 +26,11 @@ class TempDir {
   std::filesystem::path path_;
 };
 
-// A program built by this project (bin/ of the build tree, from LF_BIN_DIR).
+// A program built by this project (bin/ of this build tree; the environment variable
+// LF_BIN_DIR overrides it).
 std::string program(const std::string& name);
+// The source tree (LF_SOURCE_DIR overrides it).
+std::filesystem::path source_dir();
 
 struct CommandResult {
   int exit_code = -1;
@@ -41,7 +44,8 @@ Image noise_image(int width, int height, std::uint64_t seed);
 // Smooth gradients with some structure: what JPEG round trips are judged on.
 Image smooth_image(int width, int height, std::uint64_t seed);
 
-// The shared data folder beside the project (LF_SHARED_DIR), or empty if absent.
+// The data folder of ../shared beside the project (LF_SHARED_DIR overrides the shared folder),
+// or empty if absent: tests that need it skip.
 std::filesystem::path shared_data_dir();
 
 }  // namespace lf::testing

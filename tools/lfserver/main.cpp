@@ -17,7 +17,7 @@ namespace {
 po::options_description server_options(ServerConfig& c, std::vector<std::string>& datasets) {
   po::options_description o("server options (also valid as key = value lines in --config)");
   o.add_options()
-      ("dataset,d", po::value<std::vector<std::string>>(&datasets)->composing(), "dataset directory to serve (repeatable); served under its directory name")
+      ("dataset,d", po::value<std::vector<std::string>>(&datasets), "dataset directory to serve (repeatable); served under its directory name")
       ("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address), "address to listen on")
       ("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port), "TCP port; 0 picks a free one (see --port-file)")
       ("threads", po::value<int>(&c.threads)->default_value(c.threads), "event loops, one thread each; 0: one per core")

@@ -1,0 +1,66 @@
+// docs/protocol.md's hex examples are what the encoder writes: the test reads them out of the
+// document and compares them byte for byte.
+#include <map>
+#include <sstream>
+
+#include "common/file_io.h"
+#include "protocol/messages.h"
+#include "testing/testing.h"
+
+namespace lf::protocol {
+namespace {
+
+std::map<std::string, std::vector<std::uint8_t>> documented_frames() {
+  const std::string doc = read_text_file(testing::source_dir() / "docs" / "protocol.md");
+  std::map<std::string, std::vector<std::uint8_t>> frames;
+  const std::string marker = "<!-- frame: ";
+  for (std::size_t at = doc.find(marker); at != std::string::npos; at = doc.find(marker, at + 1)) {
+    const std::size_t name_end = doc.find(" -->", at);
+    const std::string name = doc.substr(at + marker.size(), name_end - at - marker.size());
+    const std::size_t open = doc.find("```text\n", name_end);
+    const std::size_t close = doc.find("```", open + 8);
+    std::istringstream hex(doc.substr(open + 8, close - open - 8));
+    std::vector<std::uint8_t> bytes;
+    std::string byte;
+    while (hex >> byte) bytes.push_back(static_cast<std::uint8_t>(std::stoul(byte, nullptr, 16)));
+    frames[name] = bytes;
+  }
+  return frames;
+}
+
+TEST_CASE("the protocol document's example frames are real") {
+  const auto doc = documented_frames();
+  static const std::uint8_t jpeg[] = {0xff, 0xd8, 0xff, 0xe0};
+  Render render;
+  render.dataset = "default";
+  render.eye = {-0.649806, -0.375056, 16};
+  render.look_at = {0, 0, -4};
+  render.up = {0, 1, 0};
+  render.fov_y_degrees = 5.72;
+  render.width = render.height = 256;
+  render.scheme = 1;
+  render.encoding = ImageEncoding::kJpeg;
+  render.jpeg_quality = 90;
+  render.subsampling = Subsampling::k420;
+  const std::map<std::string, std::vector<std::uint8_t>> expected = {
+      {"HELLO", encode_frame(1, Hello{1, 1, 0, "lfloadgen", ""})},
+      {"WELCOME", encode_frame(1, Welcome{1, 15, 65536, 64, "lfserver"})},
+      {"GET_IMAGE", encode_frame(3, GetImage{"default", 7, 8, {64, 128, 64, 64}, WantedEncoding::kStored})},
+      {"IMAGE_PREFIX", encode_prefix(3, ImageData{7, 8, {64, 128, 64, 64}, ImageEncoding::kJpeg, 0x1a2b3c4d, jpeg})},
+      {"RENDER", encode_frame(4, render)},
+      {"FRAME_PREFIX", encode_prefix(4, Frame{256, 256, ImageEncoding::kJpeg, 35, 1200, 2400, 800, 0, jpeg})},
+      {"ERROR", encode_frame(5, ErrorReply{ErrorCode::kUnknownDataset, "no dataset named \"x\""})},
+      {"PING", encode_frame(6, Ping{42})},
+      {"GET_DATASET", encode_frame(7, GetDataset{"default", WantedEncoding::kStored})},
+      {"DATASET_END", encode_frame(7, DatasetEnd{256, 4096, 9298612})},
+  };
+  CHECK(doc.size() == expected.size());
+  for (const auto& [name, bytes] : expected) {
+    CAPTURE(name);
+    REQUIRE(doc.count(name) == 1);
+    CHECK(doc.at(name) == bytes);
+  }
+}
+
+}  // namespace
+}  // namespace lf::protocol
