@@ -7,6 +7,11 @@ target_compile_options(lf_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wnon-virtual-dtor
   -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wformat=2
   -Wimplicit-fallthrough)
+# GCC 12 misreads Asio's coroutine frame allocator (its own operator new and delete) as a
+# mismatched pair when coroutine lambdas are inlined.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(lf_warnings INTERFACE -Wno-mismatched-new-delete)
+endif()
 if(LF_WERROR)
   target_compile_options(lf_warnings INTERFACE -Werror)
 endif()

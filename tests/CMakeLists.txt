@@ -8,6 +8,11 @@ target_compile_definitions(lf_testing PRIVATE
   LF_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   LF_TEST_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
+# A real lfserver process and blocking protocol connections, for integration tests.
+add_library(lf_testing_server STATIC testing/server_harness.cpp)
+add_library(lf::testing_server ALIAS lf_testing_server)
+target_link_libraries(lf_testing_server PUBLIC lf::testing lf::protocol PRIVATE lf::dataset lf::warnings)
+
 add_subdirectory(common)
 add_subdirectory(codec)
 add_subdirectory(render)
@@ -17,3 +22,4 @@ add_subdirectory(tools)
 add_subdirectory(protocol)
 add_subdirectory(fuzz)
 add_subdirectory(server)
+add_subdirectory(client)

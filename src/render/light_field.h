@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "render/geometry.h"
+#include "render/tiles.h"
 
 namespace lf {
 
@@ -15,6 +16,16 @@ struct LightFieldView {
   // it as long as it lies outside the frame's footprint (render/footprint.h), and for partly
   // loaded images only the footprint's tiles are read.
   std::vector<const std::uint8_t*> images;
+};
+
+// A light field held as separately stored tiles, as on-demand clients hold it: tile t of camera
+// c is its own RGB8 block of grid.rect(t).width x height pixels (rows of that width), at
+// tiles[c * grid.count() + t]; null when not loaded. Only the tiles of a frame's footprint
+// (render/footprint.h, computed with this grid) are read.
+struct TiledLightFieldView {
+  SlabGeometry geometry;
+  TileGrid grid;
+  std::vector<const std::uint8_t*> tiles;
 };
 
 }  // namespace lf

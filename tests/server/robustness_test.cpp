@@ -7,7 +7,7 @@
 #include "common/crc32.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
-#include "harness.h"
+#include "testing/server_harness.h"
 #include "render/render.h"
 
 namespace lf {

@@ -12,7 +12,7 @@
 #include "common/image_metrics.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
-#include "harness.h"
+#include "testing/server_harness.h"
 #include "render/render.h"
 
 namespace lf {

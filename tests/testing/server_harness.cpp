@@ -1,4 +1,4 @@
-#include "harness.h"
+#include "testing/server_harness.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>

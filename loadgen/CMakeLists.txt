@@ -1,0 +1,3 @@
+lf_add_program(lfloadgen SOURCES main.cpp report.cpp run.cpp
+  DEPS lf::cli lf::client lf::codec)
+target_include_directories(lfloadgen PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

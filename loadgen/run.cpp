@@ -1,0 +1,334 @@
+#include "run.h"
+
+#include <unistd.h>
+
+#include <boost/asio/co_spawn.hpp>
+#include <boost/asio/detached.hpp>
+#include <boost/asio/redirect_error.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/use_awaitable.hpp>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "codec/image_file.h"
+#include "common/error.h"
+#include "common/parallel.h"
+
+namespace lf::loadgen {
+
+namespace asio = boost::asio;
+namespace proto = protocol;
+using client::ClientError;
+using client::Connection;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double ms_since(Clock::time_point start, Clock::time_point t) { return std::chrono::duration<double, std::milli>(t - start).count(); }
+
+// The server's dataset list and totals, over a short-lived connection of its own.
+struct Probe {
+  std::vector<proto::DatasetSummary> datasets;
+  proto::Stats stats;
+};
+
+Probe probe(const RunConfig& cfg) {
+  asio::io_context io;
+  Probe out;
+  std::exception_ptr failure;
+  asio::co_spawn(
+      io,
+      [&]() -> asio::awaitable<void> {
+        auto c = std::make_shared<Connection>(io);
+        co_await c->open(cfg.host, cfg.port, "lfloadgen-probe", cfg.token, cfg.connect_timeout);
+        std::uint32_t id = c->send(proto::ListDatasets{});
+        client::Reply r = co_await c->receive(id, cfg.model.timeout);
+        if (const auto* list = std::get_if<proto::DatasetList>(&r.message)) out.datasets = list->datasets;
+        c->forget(id);
+        id = c->send(proto::GetStats{});
+        r = co_await c->receive(id, cfg.model.timeout);
+        if (const auto* s = std::get_if<proto::Stats>(&r.message)) out.stats = *s;
+        c->close();
+      },
+      [&](std::exception_ptr e) { failure = e; });
+  io.run();
+  if (failure) {
+    try {
+      std::rethrow_exception(failure);
+    } catch (const std::exception& e) {
+      throw Error(std::string("cannot reach the server: ") + e.what());
+    }
+  }
+  return out;
+}
+
+struct Shared {
+  Shared(const RunConfig& c, client::Mode m, client::ModelOptions o) : config(c), mode(m), options(std::move(o)) {}
+
+  const RunConfig& config;
+  client::Mode mode;
+  client::ModelOptions options;
+  Clock::time_point start = Clock::now();
+  Clock::time_point stop_starting = Clock::time_point::max();  // no frame starts after this (duration bound)
+  std::atomic<int> frames_done{0};
+  std::atomic<int> frame_errors{0};
+  std::atomic<int> timeouts{0};
+  std::atomic<int> connected{0};
+  std::atomic<int> connect_failures{0};
+  std::atomic<int> clients_running{0};
+  std::mutex cache_mutex;
+  client::CacheCounters cache;
+  int frames_per_client = 0;
+};
+
+void add(client::CacheCounters& into, const client::CacheCounters& c) {
+  into.hits += c.hits;
+  into.misses += c.misses;
+  into.prefetched += c.prefetched;
+  into.prefetch_used += c.prefetch_used;
+  into.prefetch_wasted += c.prefetch_wasted;
+}
+
+class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
+ public:
+  SimulatedClient(asio::io_context& io, Shared& shared, int index, std::vector<FrameRecord>& records)
+      : io_(io), shared_(shared), index_(index), records_(records), wake_(io) {}
+
+  asio::awaitable<void> run() {
+    ++shared_.clients_running;
+    try {
+      co_await session();
+    } catch (const std::exception& e) {
+      // Anything unexpected ends this client only, and is reported.
+      FrameRecord r;
+      r.client = index_;
+      r.frame = -2;
+      r.mode = shared_.mode;
+      r.ok = false;
+      r.error = e.what();
+      records_.push_back(r);
+      ++shared_.frame_errors;
+    }
+    if (connection_) connection_->close();  // its coroutines end, and with them the loop's work
+    --shared_.clients_running;
+  }
+
+ private:
+  asio::awaitable<void> session() {
+    const RunConfig& cfg = shared_.config;
+    connection_ = std::make_shared<Connection>(io_);
+    try {
+      co_await connection_->open(cfg.host, cfg.port, "lfloadgen-" + std::to_string(index_), cfg.token, cfg.connect_timeout);
+    } catch (const ClientError& e) {
+      ++shared_.connect_failures;
+      record_error(-1, {}, shared_.start, e.what());
+      co_return;
+    }
+    ++shared_.connected;
+    model_ = co_await client::make_model(shared_.mode, *connection_, shared_.options);
+    const SlabGeometry& g = model_->dataset().geometry;
+    width_ = cfg.width > 0 ? cfg.width : g.image_width;
+    height_ = cfg.height > 0 ? cfg.height : g.image_height;
+
+    if (shared_.mode == client::Mode::kLocal) {
+      const auto t0 = Clock::now();
+      FrameRecord r = base(-1, {}, ms_since(shared_.start, t0));
+      r.cost = co_await model_->setup();
+      records_.push_back(r);
+    }
+    const int n = static_cast<int>(cfg.path.points.size());
+    const int offset = static_cast<int>(static_cast<long long>(index_) * n / std::max(1, cfg.clients)) % n;
+    if (cfg.loop == Loop::kClosed) {
+      for (int k = 0; k < shared_.frames_per_client && Clock::now() < shared_.stop_starting; ++k) {
+        if (!co_await frame(k, cfg.path.points[static_cast<std::size_t>((offset + k) % n)], Clock::now())) break;
+      }
+    } else {
+      co_await open_loop(offset, n);
+    }
+    model_->finish();
+    if (const client::CacheCounters* c = model_->cache_counters()) {
+      std::lock_guard lock(shared_.cache_mutex);
+      add(shared_.cache, *c);
+    }
+    connection_->close();
+  }
+
+  // Frames due at Poisson arrival times, independent of when earlier frames finish; latency
+  // counts from the due time, so a slow client or server shows as latency instead of being
+  // hidden by sending less (no coordinated omission). Remote frames overlap on the connection;
+  // local and on-demand frames render one after another, as one viewer would.
+  asio::awaitable<void> open_loop(int offset, int n) {
+    const RunConfig& cfg = shared_.config;
+    std::mt19937_64 rng(cfg.seed * 1000003 + static_cast<std::uint64_t>(index_));
+    std::exponential_distribution<double> gap(cfg.rate);
+    auto due = shared_.start;
+    boost::system::error_code ec;
+    for (int k = 0; k < shared_.frames_per_client; ++k) {
+      due += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(gap(rng)));
+      if (due >= shared_.stop_starting) break;
+      asio::steady_timer timer(io_);
+      timer.expires_at(due);
+      co_await timer.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+      const client::PathPoint& point = cfg.path.points[static_cast<std::size_t>((offset + k) % n)];
+      if (shared_.mode == client::Mode::kRemote) {
+        ++outstanding_;
+        asio::co_spawn(
+            io_,
+            [self = shared_from_this(), k, point, due]() -> asio::awaitable<void> {
+              co_await self->frame(k, point, due);
+              if (--self->outstanding_ == 0) self->wake_.cancel();
+            },
+            asio::detached);
+      } else if (!co_await frame(k, point, due)) {
+        break;
+      }
+    }
+    while (outstanding_ > 0) {
+      wake_.expires_at(Clock::time_point::max());
+      co_await wake_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+    }
+  }
+
+  // One frame; false if the connection is gone.
+  asio::awaitable<bool> frame(int k, const client::PathPoint& point, Clock::time_point due) {
+    const SlabGeometry& g = model_->dataset().geometry;
+    const Viewer viewer = client::viewer_at(g, point, width_, height_);
+    FrameRecord r = base(k, point.view, ms_since(shared_.start, due));
+    Image image;
+    try {
+      r.cost = co_await model_->render_frame(viewer, image);
+      r.cost.total_ms = ms_since(due, Clock::now());  // from the due time
+    } catch (const ClientError& e) {
+      r.ok = false;
+      r.error = e.what();
+      ++shared_.frame_errors;
+      if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
+      records_.push_back(r);
+      co_return e.kind() != ClientError::Kind::kClosed && connection_->is_open();
+    }
+    records_.push_back(r);
+    ++shared_.frames_done;
+    const RunConfig& cfg = shared_.config;
+    if (index_ == 0 && k < cfg.save_frames && !cfg.frames_dir.empty()) {
+      write_image_file(cfg.frames_dir / (client::to_string(shared_.mode) + "_client0_frame" + std::to_string(k) + ".png"), image);
+    }
+    co_return true;
+  }
+
+  FrameRecord base(int k, Vec3 view, double start_ms) const {
+    FrameRecord r;
+    r.client = index_;
+    r.frame = k;
+    r.mode = shared_.mode;
+    r.view = view;
+    r.start_ms = start_ms;
+    return r;
+  }
+
+  void record_error(int k, Vec3 view, Clock::time_point t, const std::string& what) {
+    FrameRecord r = base(k, view, ms_since(shared_.start, t));
+    r.ok = false;
+    r.error = what;
+    records_.push_back(r);
+  }
+
+  asio::io_context& io_;
+  Shared& shared_;
+  int index_;
+  std::vector<FrameRecord>& records_;
+  asio::steady_timer wake_;
+  int outstanding_ = 0;
+  std::shared_ptr<Connection> connection_;
+  std::unique_ptr<client::Model> model_;
+  int width_ = 0, height_ = 0;
+};
+
+}  // namespace
+
+RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
+  if (cfg.path.points.empty()) throw Error("the navigation path is empty");
+  const Probe before = probe(cfg);
+  RunResult result;
+  result.mode = mode;
+  client::ModelOptions options = cfg.model;
+  if (options.dataset.empty()) {
+    if (before.datasets.empty()) throw Error("the server serves no dataset");
+    options.dataset = before.datasets.front().name;
+  }
+  result.dataset = options.dataset;
+  for (const proto::DatasetSummary& d : before.datasets) {
+    if (d.name != options.dataset) continue;
+    result.width = cfg.width > 0 ? cfg.width : d.image_width;
+    result.height = cfg.height > 0 ? cfg.height : d.image_height;
+    if (cfg.cache_images > 0) options.cache_bytes = static_cast<std::size_t>(cfg.cache_images) * d.image_width * d.image_height * 3;
+  }
+  result.have_server_stats = true;
+  result.server_before = before.stats;
+
+  const int threads = cfg.threads > 0 ? cfg.threads : hardware_threads();
+  Shared shared(cfg, mode, options);
+  shared.frames_per_client = cfg.frames > 0 ? cfg.frames : static_cast<int>(cfg.path.points.size());
+  std::vector<std::unique_ptr<asio::io_context>> loops;
+  std::vector<std::vector<FrameRecord>> records(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t) loops.push_back(std::make_unique<asio::io_context>(1));
+
+  shared.start = Clock::now();
+  if (cfg.duration_s > 0) {
+    shared.stop_starting = shared.start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg.duration_s));
+  }
+  for (int c = 0; c < cfg.clients; ++c) {
+    const auto t = static_cast<std::size_t>(c % threads);
+    auto client = std::make_shared<SimulatedClient>(*loops[t], shared, c, records[t]);
+    asio::co_spawn(*loops[t], [client]() { return client->run(); }, asio::detached);
+  }
+
+  std::atomic<bool> running{true};
+  std::jthread progress;
+  if (cfg.progress) {
+    progress = std::jthread([&] {
+      const bool tty = ::isatty(STDERR_FILENO) != 0;
+      const int total = cfg.clients * shared.frames_per_client;
+      auto next = Clock::now();
+      while (running) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (Clock::now() < next) continue;
+        next = Clock::now() + (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(5000));
+        const double s = std::chrono::duration<double>(Clock::now() - shared.start).count();
+        std::fprintf(stderr, "%s[%s] %d/%d frames, %.1f frames/s, %d clients running, %d errors%s", tty ? "\r" : "",
+                     client::to_string(mode).c_str(), shared.frames_done.load(), total, shared.frames_done.load() / std::max(s, 1e-9),
+                     shared.clients_running.load(), shared.frame_errors.load(), tty ? "\033[K" : "\n");
+        std::fflush(stderr);
+      }
+      if (tty) std::fprintf(stderr, "\r\033[K");
+    });
+  }
+  {
+    std::vector<std::jthread> workers;
+    for (int t = 1; t < threads; ++t) workers.emplace_back([&loops, t] { loops[static_cast<std::size_t>(t)]->run(); });
+    loops[0]->run();
+  }
+  result.wall_s = std::chrono::duration<double>(Clock::now() - shared.start).count();
+  running = false;
+  if (progress.joinable()) progress.join();
+
+  for (auto& r : records) result.records.insert(result.records.end(), r.begin(), r.end());
+  std::sort(result.records.begin(), result.records.end(), [](const FrameRecord& a, const FrameRecord& b) {
+    return a.client != b.client ? a.client < b.client : a.frame < b.frame;
+  });
+  result.clients_connected = shared.connected;
+  result.connect_failures = shared.connect_failures;
+  result.frame_errors = shared.frame_errors;
+  result.timeouts = shared.timeouts;
+  result.cache = shared.cache;
+  try {
+    result.server_after = probe(cfg).stats;
+  } catch (const Error&) {
+    result.have_server_stats = false;
+  }
+  return result;
+}
+
+}  // namespace lf::loadgen

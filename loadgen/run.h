@@ -1,0 +1,71 @@
+// Running N simulated clients of one transmission model against a server: each replays a
+// navigation path from its own start offset, closed loop (the next frame when the last is
+// shown) or open loop (frames due at Poisson arrival times), and every frame is recorded.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "client/models.h"
+#include "client/path.h"
+#include "protocol/messages.h"
+
+namespace lf::loadgen {
+
+enum class Loop { kClosed, kOpen };
+
+struct RunConfig {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 7420;
+  std::string token;
+  int clients = 4;
+  int threads = 0;  // 0: one per core
+  int width = 0, height = 0;  // 0: the dataset's image size
+  client::ModelOptions model;
+  int cache_images = 0;     // on-demand cache in whole images' worth; 0: model.cache_bytes
+  client::Path path;
+  int frames = 0;           // per client; 0: one pass over the path
+  double duration_s = 0;    // 0: no limit
+  Loop loop = Loop::kClosed;
+  double rate = 10;         // open loop: frames per second per client (Poisson)
+  std::uint64_t seed = 1;
+  int save_frames = 0;      // frames of client 0 to save as PNG
+  std::filesystem::path frames_dir;
+  bool progress = true;
+  std::chrono::milliseconds connect_timeout{10000};
+};
+
+// One frame of one client (frame -1 is the local model's download).
+struct FrameRecord {
+  int client = 0;
+  int frame = 0;
+  client::Mode mode = client::Mode::kRemote;
+  Vec3 view;                 // thesis-style viewpoint
+  double start_ms = 0;       // from the run's start; open loop: the intended start
+  client::FrameCost cost;    // total_ms counts from start_ms
+  bool ok = true;
+  std::string error;         // when !ok
+};
+
+struct RunResult {
+  client::Mode mode = client::Mode::kRemote;
+  std::vector<FrameRecord> records;
+  double wall_s = 0;
+  int clients_connected = 0;
+  int connect_failures = 0;
+  int frame_errors = 0;
+  int timeouts = 0;
+  client::CacheCounters cache;  // summed over clients (on-demand)
+  bool have_server_stats = false;
+  protocol::Stats server_before, server_after;
+  std::string dataset;
+  int width = 0, height = 0;
+};
+
+// Runs one mode; throws lf::Error if the server cannot be reached at all.
+RunResult run_mode(const RunConfig& config, client::Mode mode);
+
+}  // namespace lf::loadgen

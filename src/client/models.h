@@ -1,0 +1,103 @@
+// The three transmission models (docs/client.md), as a client that explores one served light
+// field frame by frame:
+//   local     downloads the whole dataset once, then renders every frame itself;
+//   remote    sends each viewpoint and receives the rendered framebuffer;
+//   on-demand fetches only the tiles (or images) each frame's footprint needs, keeps them in an
+//             LRU cache, prefetches the footprints of predicted viewpoints, and renders itself.
+// All three produce the same pixels for the same viewpoint and scheme (with raw frames).
+#pragma once
+
+#include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
+
+#include <boost/asio/awaitable.hpp>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "client/connection.h"
+#include "client/predict.h"
+#include "client/tile_cache.h"
+#include "common/image.h"
+#include "protocol/messages.h"
+#include "render/geometry.h"
+#include "render/scheme.h"
+
+namespace lf::client {
+
+enum class Mode { kLocal, kRemote, kOnDemand };
+Mode parse_mode(const std::string& text);  // local, remote, ondemand
+std::string to_string(Mode mode);
+
+struct ModelOptions {
+  std::string dataset;
+  Scheme scheme = Scheme::kUVBilinear;
+  // Remote frames: raw, or JPEG with this quality and subsampling.
+  protocol::ImageEncoding frame_encoding = protocol::ImageEncoding::kRaw;
+  int jpeg_quality = 90;
+  protocol::Subsampling subsampling = protocol::Subsampling::k420;
+  // On-demand: cache capacity in bytes of decoded pixels; 0 picks a default (see
+  // default_cache_bytes).
+  std::size_t cache_bytes = 0;
+  PrefetchMode prefetch = PrefetchMode::kNone;
+  int prefetch_horizon = 2;  // predicted frames whose footprints are prefetched
+  int prefetch_limit = 64;   // prefetch requests in flight at most: bounds how long one can delay a demand fetch
+  std::chrono::milliseconds timeout{30000};
+};
+
+// What one frame cost, split the way the thesis splits it.
+struct FrameCost {
+  double render_ms = 0;    // client CPU time (thread time): footprint, decoding, interpolation
+  double transfer_ms = 0;  // waiting on the network, the server's own time taken out
+  double queue_ms = 0;     // remote: the request's wait in the server's queue
+  double server_ms = 0;    // remote: the server's cache, render and encode time
+  double total_ms = 0;     // wall time from the frame's start to its pixels
+  std::uint64_t bytes = 0;  // received for this frame
+  int fetched = 0;          // on-demand: tiles (or images) fetched for this frame
+  int cache_hits = 0;       // on-demand: footprint tiles found in the cache
+  int prefetch_hits = 0;    // of those, the ones prefetch brought
+};
+
+// The dataset as the server describes it.
+struct RemoteDataset {
+  protocol::Metadata metadata;
+  SlabGeometry geometry;
+  TileGrid grid;  // as stored: one tile per image when untiled
+};
+RemoteDataset describe(const protocol::Metadata& metadata);
+
+// Thread CPU time, for render costs that mean something when many simulated clients share the
+// machine's cores.
+double thread_cpu_ms();
+
+class Model {
+ public:
+  virtual ~Model() = default;
+  // Once, before the first frame (local: the download). Returns its cost (zero for others).
+  virtual boost::asio::awaitable<FrameCost> setup() = 0;
+  // One frame; the pixels are left in `frame`.
+  virtual boost::asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) = 0;
+  // Ends the run (on-demand: prefetched tiles never used count as wasted).
+  virtual void finish() {}
+  virtual const CacheCounters* cache_counters() const { return nullptr; }
+  const RemoteDataset& dataset() const { return dataset_; }
+
+ protected:
+  Model(Connection& connection, ModelOptions options, RemoteDataset dataset)
+      : connection_(connection), options_(std::move(options)), dataset_(std::move(dataset)) {}
+  Connection& connection_;
+  ModelOptions options_;
+  RemoteDataset dataset_;
+};
+
+// Fetches the dataset's metadata over `connection` (open) and makes the model.
+boost::asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connection, ModelOptions options);
+
+// The on-demand cache's default size: three frames' footprints at the dataset's image size,
+// seen from the thesis's default viewpoint, and at least 4 MiB. Coherent navigation reuses most
+// of one frame's tiles in the next, so this hits on such paths and leaves room for prefetch,
+// without holding the whole dataset (which would turn on-demand into local).
+std::size_t default_cache_bytes(const RemoteDataset& dataset, Scheme scheme);
+
+}  // namespace lf::client

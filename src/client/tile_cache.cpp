@@ -1,0 +1,69 @@
+#include "client/tile_cache.h"
+
+namespace lf::client {
+
+TileCache::TileCache(const SlabGeometry& geometry, const TileGrid& grid, std::size_t capacity_bytes)
+    : grid_(grid),
+      capacity_(capacity_bytes),
+      view_{geometry, grid,
+            std::vector<const std::uint8_t*>(static_cast<std::size_t>(geometry.camera_count()) * grid.count(), nullptr)} {}
+
+bool TileCache::demand(int camera, int tile, bool& was_prefetched) {
+  was_prefetched = false;
+  const auto it = entries_.find(index(camera, tile));
+  if (it == entries_.end()) {
+    ++counters_.misses;
+    return false;
+  }
+  Entry& e = it->second;
+  lru_.splice(lru_.begin(), lru_, e.lru);
+  e.frame = frame_;
+  ++counters_.hits;
+  if (e.prefetched_unused) {
+    e.prefetched_unused = false;
+    was_prefetched = true;
+    ++counters_.prefetch_used;
+  }
+  return true;
+}
+
+void TileCache::evict_for(std::size_t incoming) {
+  auto it = lru_.end();
+  while (bytes_ + incoming > capacity_ && it != lru_.begin()) {
+    --it;
+    const auto found = entries_.find(*it);
+    if (found->second.frame == frame_) continue;  // the current frame reads it
+    if (found->second.prefetched_unused) ++counters_.prefetch_wasted;
+    bytes_ -= found->second.pixels.size();
+    view_.tiles[*it] = nullptr;
+    entries_.erase(found);
+    it = lru_.erase(it);
+  }
+}
+
+void TileCache::insert(int camera, int tile, std::vector<std::uint8_t> pixels, bool prefetched) {
+  const std::size_t key = index(camera, tile);
+  if (entries_.count(key) != 0) return;  // a prefetch and a demand crossed: keep the first
+  evict_for(pixels.size());
+  lru_.push_front(key);
+  Entry e;
+  e.pixels = std::move(pixels);
+  e.lru = lru_.begin();
+  e.frame = prefetched ? 0 : frame_;
+  e.prefetched_unused = prefetched;
+  bytes_ += e.pixels.size();
+  view_.tiles[key] = e.pixels.data();
+  entries_.emplace(key, std::move(e));
+  if (prefetched) ++counters_.prefetched;
+}
+
+void TileCache::finish() {
+  for (auto& [key, e] : entries_) {
+    if (e.prefetched_unused) {
+      ++counters_.prefetch_wasted;
+      e.prefetched_unused = false;
+    }
+  }
+}
+
+}  // namespace lf::client
