@@ -65,6 +65,11 @@ int run_command(int argc, const char* const* argv) {
   cli::setup_logging(vm["log-level"].as<std::string>());
 
   std::tie(cfg.host, cfg.port) = parse_server(vm["server"].as<std::string>());
+  const long files = cli::raise_open_file_limit();
+  if (files > 0 && files < cfg.clients + 64) {
+    throw Error("the open-file limit (" + std::to_string(files) + ") is too low for " + std::to_string(cfg.clients) +
+                " clients: raise it (ulimit -n)");
+  }
   if (cfg.clients < 1 || cfg.clients > 100000) throw cli::UsageError("--clients must be 1..100000");
   if (cfg.threads < 0 || cfg.threads > 1024) throw cli::UsageError("--threads must be 0..1024");
   if (cfg.frames < 0) throw cli::UsageError("--frames must not be negative");

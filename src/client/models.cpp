@@ -106,8 +106,7 @@ class LocalModel final : public Model {
   asio::awaitable<FrameCost> setup() override {
     FrameCost cost;
     const auto start = Clock::now();
-    const double cpu_start = thread_cpu_ms();
-    double decode_ms = 0;
+    double decode_ms = 0;  // thread CPU time, counted per part (other clients run in between)
     const SlabGeometry& g = dataset_.geometry;
     const std::uint32_t id = connection_.send(proto::GetDataset{options_.dataset, proto::WantedEncoding::kStored});
     // Decode as parts arrive, into this client's own rasters until it knows whether another
@@ -145,7 +144,7 @@ class LocalModel final : public Model {
     view_ = light_field_->view();
     cost.total_ms = ms_between(start, Clock::now());
     cost.render_ms = decode_ms;
-    cost.transfer_ms = cost.total_ms - (thread_cpu_ms() - cpu_start);
+    cost.transfer_ms = cost.total_ms - decode_ms;
     cost.fetched = parts;
     co_return cost;
   }
@@ -229,14 +228,14 @@ class OnDemandModel final : public Model {
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
     FrameCost cost;
     const auto start = Clock::now();
-    const double cpu_start = thread_cpu_ms();
-    double cpu_waiting = 0;  // thread time spent in the network wait (bookkeeping), not rendering
     const SlabGeometry& g = dataset_.geometry;
     const TileGrid& grid = dataset_.grid;
 
     // Let the connection read what arrived while the last frame was rendered (prefetched
-    // tiles), then take it into the cache.
+    // tiles), then take it into the cache. CPU time is counted only between suspensions: other
+    // clients on this thread run while this one waits.
     co_await asio::post(co_await asio::this_coro::executor, asio::use_awaitable);
+    double cpu_mark = thread_cpu_ms();
     cost.bytes += take_arrived_prefetches();
     cache_.begin_frame();
 
@@ -264,8 +263,8 @@ class OnDemandModel final : public Model {
     cost.fetched = static_cast<int>(fetches.size());
 
     // Wait for all of them (pipelined on the connection).
+    cost.render_ms += thread_cpu_ms() - cpu_mark;
     const auto wait_start = Clock::now();
-    const double cpu_wait_start = thread_cpu_ms();
     std::vector<Reply> replies;
     replies.reserve(fetches.size());
     for (const auto& [tile, id] : fetches) {
@@ -274,7 +273,7 @@ class OnDemandModel final : public Model {
       cost.bytes += replies.back().wire_bytes();
     }
     cost.transfer_ms = ms_between(wait_start, Clock::now());
-    cpu_waiting = thread_cpu_ms() - cpu_wait_start;
+    cpu_mark = thread_cpu_ms();
 
     // The network is idle now: ask for what the next frames will need, then decode and render
     // while it arrives.
@@ -286,7 +285,7 @@ class OnDemandModel final : public Model {
       cache_.insert(fetches[i].first.camera, fetches[i].first.tile, std::move(pixels), false);
     }
     render(cache_.view(), viewer, {options_.scheme, background(), 1}, frame);
-    cost.render_ms = thread_cpu_ms() - cpu_start - cpu_waiting;
+    cost.render_ms += thread_cpu_ms() - cpu_mark;
     cost.total_ms = ms_between(start, Clock::now());
     co_return cost;
   }

@@ -32,6 +32,10 @@ bool parse(int argc, const char* const* argv, const po::options_description& opt
 // spdlog's default logger to stderr, "[time] [level] message"; level by name (trace .. off).
 void setup_logging(const std::string& level);
 
+// Raises the soft limit on open files to the hard limit (servers and load generators hold a
+// socket per client); returns the new limit.
+long raise_open_file_limit();
+
 std::string command_line(int argc, const char* const* argv);
 std::string utc_timestamp();  // ISO 8601, seconds
 

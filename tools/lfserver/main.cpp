@@ -75,6 +75,11 @@ int lfserver_main(int argc, const char* const* argv) {
   }
   spdlog::info("configuration:\n{}", config.describe());
 
+  const long files = cli::raise_open_file_limit();
+  if (files > 0 && files < config.max_connections + 64) {
+    spdlog::warn("the open-file limit ({}) is below max-connections ({}): connections beyond it will fail", files,
+                 config.max_connections);
+  }
   Server server(config);
   if (vm.count("port-file")) write_file_atomic(vm["port-file"].as<std::string>(), std::to_string(server.port()) + "\n");
   server.run();
