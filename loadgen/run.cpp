@@ -253,6 +253,7 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   const Probe before = probe(cfg);
   RunResult result;
   result.mode = mode;
+  result.clients_requested = cfg.clients;
   client::ModelOptions options = cfg.model;
   if (options.dataset.empty()) {
     if (before.datasets.empty()) throw Error("the server serves no dataset");

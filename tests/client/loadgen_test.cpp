@@ -56,7 +56,7 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
   CHECK(run.output.find("ondemand") != std::string::npos);
   std::vector<std::string> header;
   const auto rows = read_csv(f.dir / "out" / "frames.csv", &header);
-  const std::vector<std::string> expected = {"client", "frame", "mode", "vx", "vy", "vz", "start_ms", "render_ms",
+  const std::vector<std::string> expected = {"clients", "width", "height", "client", "frame", "mode", "vx", "vy", "vz", "start_ms", "render_ms",
                                              "transfer_ms", "queue_ms", "server_ms", "total_ms", "bytes",
                                              "images_fetched", "cache_hits", "prefetch_hits", "status", "error"};
   CHECK(header == expected);
@@ -76,6 +76,9 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
       ++frames;
       total += num(r, "total_ms");
       latency.record(static_cast<std::uint64_t>(num(r, "total_ms") * 1000 + 0.5));
+      CHECK(num(r, "clients") == 3);
+      CHECK(num(r, "width") == 40);
+      CHECK(num(r, "height") == 30);
       if (mode == "local") CHECK(num(r, "bytes") == 0);
       if (mode == "remote") CHECK(num(r, "bytes") >= 40 * 30 * 3);
       CHECK(num(r, "render_ms") >= 0);
