@@ -34,6 +34,7 @@ add_subdirectory(src/dataset)
 add_subdirectory(src/protocol)
 add_subdirectory(src/server)
 add_subdirectory(src/client)
+add_subdirectory(src/model)
 add_subdirectory(tools)
 add_subdirectory(loadgen)
 

@@ -1,0 +1,1 @@
+lf_add_library(model SOURCES cost_model.cpp)
