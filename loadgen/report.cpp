@@ -31,7 +31,7 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 std::string csv_header() {
-  return "clients,width,height,client,frame,mode,vx,vy,vz,start_ms,render_ms,transfer_ms,queue_ms,server_ms,total_ms,"
+  return "clients,width,height,scheme,client,frame,mode,vx,vy,vz,start_ms,render_ms,transfer_ms,queue_ms,server_ms,total_ms,"
          "bytes,images_fetched,cache_hits,prefetch_hits,status,error\n";
 }
 
@@ -39,7 +39,8 @@ std::string csv_rows(const RunResult& result) {
   std::ostringstream out;
   for (const FrameRecord& r : result.records) {
     const client::FrameCost& c = r.cost;
-    out << result.clients_requested << ',' << result.width << ',' << result.height << ',' << r.client << ',' << r.frame
+    out << result.clients_requested << ',' << result.width << ',' << result.height << ',' << to_string(result.scheme) << ','
+        << r.client << ',' << r.frame
         << ',' << client::to_string(r.mode) << ',' << number(r.view.x, 6) << ','
         << number(r.view.y, 6) << ',' << number(r.view.z, 6) << ',' << number(r.start_ms) << ',' << number(c.render_ms) << ','
         << number(c.transfer_ms) << ',' << number(c.queue_ms) << ',' << number(c.server_ms) << ',' << number(c.total_ms)

@@ -254,6 +254,7 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   RunResult result;
   result.mode = mode;
   result.clients_requested = cfg.clients;
+  result.scheme = cfg.model.scheme;
   client::ModelOptions options = cfg.model;
   if (options.dataset.empty()) {
     if (before.datasets.empty()) throw Error("the server serves no dataset");

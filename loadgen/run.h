@@ -53,6 +53,7 @@ struct FrameRecord {
 struct RunResult {
   client::Mode mode = client::Mode::kRemote;
   int clients_requested = 0;
+  Scheme scheme = Scheme::kUVBilinear;
   std::vector<FrameRecord> records;
   double wall_s = 0;
   int clients_connected = 0;

@@ -9,3 +9,5 @@ lf_add_program(lfrender SOURCES lfrender/main.cpp
   DEPS lf::cli lf::dataset lf::scene lf::codec)
 lf_add_program(lfserver SOURCES lfserver/main.cpp
   DEPS lf::cli lf::server)
+lf_add_program(lfmodel SOURCES lfmodel/main.cpp
+  DEPS lf::cli lf::client lf::model nlohmann_json::nlohmann_json)

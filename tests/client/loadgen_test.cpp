@@ -56,7 +56,7 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
   CHECK(run.output.find("ondemand") != std::string::npos);
   std::vector<std::string> header;
   const auto rows = read_csv(f.dir / "out" / "frames.csv", &header);
-  const std::vector<std::string> expected = {"clients", "width", "height", "client", "frame", "mode", "vx", "vy", "vz", "start_ms", "render_ms",
+  const std::vector<std::string> expected = {"clients", "width", "height", "scheme", "client", "frame", "mode", "vx", "vy", "vz", "start_ms", "render_ms",
                                              "transfer_ms", "queue_ms", "server_ms", "total_ms", "bytes",
                                              "images_fetched", "cache_hits", "prefetch_hits", "status", "error"};
   CHECK(header == expected);
