@@ -11,3 +11,6 @@ lf_add_program(lfserver SOURCES lfserver/main.cpp
   DEPS lf::cli lf::server)
 lf_add_program(lfmodel SOURCES lfmodel/main.cpp
   DEPS lf::cli lf::client lf::model nlohmann_json::nlohmann_json)
+lf_add_program(lfrelay SOURCES lfrelay/main.cpp
+  DEPS lf::cli lf::common)
+target_compile_definitions(lfrelay PRIVATE BOOST_ASIO_NO_DEPRECATED)
