@@ -136,7 +136,16 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     if (shared_.mode == client::Mode::kLocal) {
       const auto t0 = Clock::now();
       FrameRecord r = base(-1, {}, ms_since(shared_.start, t0));
-      r.cost = co_await model_->setup();
+      try {
+        r.cost = co_await model_->setup();
+      } catch (const ClientError& e) {
+        r.ok = false;
+        r.error = e.what();
+        ++shared_.frame_errors;
+        if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
+        records_.push_back(r);
+        co_return;
+      }
       records_.push_back(r);
     }
     const int n = static_cast<int>(cfg.path.points.size());
@@ -280,6 +289,7 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   shared.start = Clock::now();
   if (cfg.duration_s > 0) {
     shared.stop_starting = shared.start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg.duration_s));
+    shared.options.deadline = shared.stop_starting;
   }
   for (int c = 0; c < cfg.clients; ++c) {
     const auto t = static_cast<std::size_t>(c % threads);

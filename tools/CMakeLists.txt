@@ -9,7 +9,7 @@ lf_add_program(lfrender SOURCES lfrender/main.cpp
   DEPS lf::cli lf::dataset lf::scene lf::codec)
 lf_add_program(lfserver SOURCES lfserver/main.cpp
   DEPS lf::cli lf::server)
-lf_add_program(lfmodel SOURCES lfmodel/main.cpp
+lf_add_program(lfmodel SOURCES lfmodel/main.cpp lfmodel/calibrate.cpp lfmodel/compare.cpp lfmodel/parameters.cpp lfmodel/predict.cpp lfmodel/report.cpp
   DEPS lf::cli lf::client lf::model nlohmann_json::nlohmann_json)
 lf_add_program(lfrelay SOURCES lfrelay/main.cpp
   DEPS lf::cli lf::common)

@@ -118,6 +118,10 @@ class LocalModel final : public Model {
     std::uint64_t key = 0x9E3779B97F4A7C15ull;
     int parts = 0;
     while (true) {
+      if (Clock::now() > options_.deadline) {
+        connection_.forget(id);
+        throw ClientError(ClientError::Kind::kTimeout, "the dataset download did not finish before the run's end");
+      }
       Reply r = co_await connection_.receive(id, options_.timeout);
       cost.bytes += r.wire_bytes();
       if (std::holds_alternative<proto::DatasetEnd>(r.message)) break;

@@ -44,6 +44,8 @@ struct ModelOptions {
   int prefetch_horizon = 2;  // predicted frames whose footprints are prefetched
   int prefetch_limit = 64;   // prefetch requests in flight at most: bounds how long one can delay a demand fetch
   std::chrono::milliseconds timeout{30000};
+  // A local download still running at this time is abandoned (a bounded run's end).
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
 
 // What one frame cost, split the way the thesis splits it.
