@@ -35,6 +35,9 @@ void validate(const SlabGeometry& g, const Viewer& v) {
   require(is_finite(v.look_at), "look-at point is not finite");
   require(is_finite(v.up), "up vector is not finite");
   require(std::isfinite(v.fov_y_degrees), "field of view is not finite");
+  require(std::isfinite(v.shift_x) && std::isfinite(v.shift_y), "lens shift is not finite");
+  require(std::abs(v.shift_x) <= kMaxLensShift && std::abs(v.shift_y) <= kMaxLensShift,
+          "lens shift must be within +-" + std::to_string(static_cast<int>(kMaxLensShift)));
   const auto in_range = [](Vec3 p) {
     return std::abs(p.x) <= kMaxCoordinate && std::abs(p.y) <= kMaxCoordinate &&
            std::abs(p.z) <= kMaxCoordinate;
@@ -84,12 +87,41 @@ Viewer default_viewer(const SlabGeometry& g, Vec3 eye, int width, int height) {
   return v;
 }
 
+Viewer camera_viewer(const SlabGeometry& g, Vec3 eye) {
+  validate(g);
+  if (std::abs(g.pixel_pitch_s - g.pixel_pitch_t) > 1e-9 * g.pixel_pitch_s) {
+    throw Error("a camera's view needs square pixels; the pixel pitch is " + std::to_string(g.pixel_pitch_s) +
+                " x " + std::to_string(g.pixel_pitch_t));
+  }
+  const double to_focal = g.focal_distance + eye.z;
+  require(std::isfinite(to_focal) && to_focal > 0,
+          "eye z = " + std::to_string(eye.z) + " is not in front of the focal plane z = " +
+              std::to_string(-g.focal_distance));
+  // The window is the focal rectangle itself: half-height T dt / 2 at distance D + E_z, centred
+  // on (0, 0, -D), i.e. shifted by -E_x, -E_y from the view axis.
+  const double half_width = 0.5 * g.image_width * g.pixel_pitch_s;
+  const double half_height = 0.5 * g.image_height * g.pixel_pitch_t;
+  Viewer v;
+  v.eye = eye;
+  v.look_at = {eye.x, eye.y, -g.focal_distance};
+  v.up = {0, 1, 0};
+  v.fov_y_degrees = 2.0 * std::atan(half_height / to_focal) * 180.0 / std::numbers::pi;
+  v.width = g.image_width;
+  v.height = g.image_height;
+  v.shift_x = -eye.x / half_width;
+  v.shift_y = -eye.y / half_height;
+  validate(g, v);
+  return v;
+}
+
 ViewerRays::ViewerRays(const Viewer& v)
     : eye_(v.eye),
       forward_(normalize(v.look_at - v.eye)),
       right_(normalize(cross(forward_, v.up))),
       up_(cross(right_, forward_)),
       tan_y_(std::tan(0.5 * v.fov_y_degrees * std::numbers::pi / 180.0)),
+      shift_x_(v.shift_x),
+      shift_y_(v.shift_y),
       width_(v.width),
       height_(v.height) {
   tan_x_ = tan_y_ * v.width / v.height;

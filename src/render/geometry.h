@@ -57,15 +57,22 @@ struct Viewer {
   double fov_y_degrees = 5.72;
   int width = 256;
   int height = 256;
+  // Lens shift: the image window's centre offset from the view axis, in units of the window's
+  // half-width and half-height ((0, 0): a symmetric frustum). A light field camera sees the focal
+  // rectangle through such an off-axis window (camera_viewer).
+  double shift_x = 0;
+  double shift_y = 0;
 };
 
 // Limits a viewer must respect (checked by validate).
 inline constexpr int kMaxViewSize = 16384;
 inline constexpr double kMaxCoordinate = 1e7;
+inline constexpr double kMaxLensShift = 1e3;
 
 // Throws lf::Error before any rendering if a viewer parameter is non-finite or out of range:
 // eye at or behind the focal plane, eye equal to look-at, up parallel to the view direction,
-// field of view outside (0, 179] degrees, size outside [1, kMaxViewSize].
+// field of view outside (0, 179] degrees, size outside [1, kMaxViewSize], lens shift beyond
+// +-kMaxLensShift.
 void validate(const SlabGeometry& geometry, const Viewer& viewer);
 
 // The thesis's viewpoint (Vx, Vy, Vz): (Vx, Vy) in units of the camera grid's half extent, so
@@ -81,6 +88,14 @@ double fitting_fov_degrees(const SlabGeometry& geometry, Vec3 eye);
 // A viewer at `eye` looking at the focal-plane centre, y up, with the fitting field of view.
 Viewer default_viewer(const SlabGeometry& geometry, Vec3 eye, int width, int height);
 
+// The view a light field camera at `eye` would record: S x T pixels looking along -z through an
+// off-axis window onto the focal rectangle, so that the ray through raster pixel (x, y) meets the
+// focal plane at focal_point(x, y). At a camera centre of the grid it sees exactly that camera's
+// image; elsewhere it is the image a camera there would have taken (leave-out tests). Throws
+// lf::Error unless the pixels are square (pixel_pitch_s == pixel_pitch_t, which a viewer's
+// single field of view needs) and the eye is in front of the focal plane.
+Viewer camera_viewer(const SlabGeometry& geometry, Vec3 eye);
+
 // The ray through the centre of raster pixel (x, y) of the viewer: origin at the eye, direction
 // not normalised (forward + offsets on an image plane at distance 1).
 struct Ray {
@@ -94,14 +109,15 @@ class ViewerRays {
  public:
   explicit ViewerRays(const Viewer& viewer);
   Ray operator()(double x, double y) const {
-    const double sx = (2.0 * (x + 0.5) / width_ - 1.0) * tan_x_;
-    const double sy = (1.0 - 2.0 * (y + 0.5) / height_) * tan_y_;
+    const double sx = (2.0 * (x + 0.5) / width_ - 1.0 + shift_x_) * tan_x_;
+    const double sy = (1.0 - 2.0 * (y + 0.5) / height_ + shift_y_) * tan_y_;
     return {eye_, forward_ + sx * right_ + sy * up_};
   }
 
  private:
   Vec3 eye_, forward_, right_, up_;
   double tan_x_, tan_y_;
+  double shift_x_, shift_y_;
   int width_, height_;
 };
 

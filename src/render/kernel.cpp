@@ -23,8 +23,8 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   const Vec3 up = cross(right, forward);
   const double tan_y = std::tan(0.5 * viewer.fov_y_degrees * std::numbers::pi / 180.0);
   const double tan_x = tan_y * viewer.width / viewer.height;
-  const double sx0 = (1.0 / viewer.width - 1.0) * tan_x, sx1 = 2.0 * tan_x / viewer.width;
-  const double sy0 = (1.0 - 1.0 / viewer.height) * tan_y, sy1 = -2.0 * tan_y / viewer.height;
+  const double sx0 = (1.0 / viewer.width - 1.0 + viewer.shift_x) * tan_x, sx1 = 2.0 * tan_x / viewer.width;
+  const double sy0 = (1.0 - 1.0 / viewer.height + viewer.shift_y) * tan_y, sy1 = -2.0 * tan_y / viewer.height;
   const Vec3 d0 = forward + sx0 * right + sy0 * up;
   const Vec3 ddx = sx1 * right;
   const Vec3 ddy = sy1 * up;

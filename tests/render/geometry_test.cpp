@@ -98,6 +98,29 @@ TEST_CASE("invalid viewers are rejected with a message saying what is wrong") {
   CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.up = {0, 0, 0}; })), "up vector is zero", Error);
   CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.up = {0, 0, 1}; })), "up vector is parallel to the viewing direction", Error);
   CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.eye.x = 2e7; })), doctest::Contains("within +-1e7"), Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.shift_y = nan; })), "lens shift is not finite", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.shift_x = 2e3; })), "lens shift must be within +-1000", Error);
+}
+
+TEST_CASE("a camera's view sends each pixel's ray through that pixel's focal-plane centre") {
+  SlabGeometry g = testing::small_geometry();
+  g.pixel_pitch_t = g.pixel_pitch_s;
+  for (const Vec3 eye : {g.camera_position(0, 0), g.camera_position(4, 2), Vec3{0.37, -0.81, 0}, Vec3{-0.5, 0.2, 1.5}}) {
+    CAPTURE(eye.x);
+    CAPTURE(eye.z);
+    const Viewer v = camera_viewer(g, eye);
+    CHECK(v.width == g.image_width);
+    CHECK(v.height == g.image_height);
+    for (const auto& [x, y] : {std::pair{0, 0}, std::pair{23, 19}, std::pair{7, 12}}) {
+      const Ray ray = viewer_ray(v, x, y);
+      const Vec3 target = g.focal_point(x, y);
+      const double lambda = (target.z - ray.origin.z) / ray.direction.z;
+      CHECK(ray.origin.x + lambda * ray.direction.x == doctest::Approx(target.x).epsilon(1e-12));
+      CHECK(ray.origin.y + lambda * ray.direction.y == doctest::Approx(target.y).epsilon(1e-12));
+    }
+  }
+  CHECK_THROWS_WITH_AS(camera_viewer(testing::small_geometry(), {0, 0, 0}), doctest::Contains("square pixels"), Error);
+  CHECK_THROWS_WITH_AS(camera_viewer(g, {0, 0, -g.focal_distance}), doctest::Contains("not in front of the focal plane"), Error);
 }
 
 TEST_CASE("invalid geometries are rejected") {

@@ -68,6 +68,31 @@ TEST_CASE("an eye on a camera centre in the camera plane reproduces that camera'
   }
 }
 
+TEST_CASE("every camera's own view reproduces its image exactly, every scheme") {
+  SlabGeometry g = testing::small_geometry();
+  g.pixel_pitch_t = g.pixel_pitch_s;
+  const testing::TestLightField lf = testing::noise_light_field(g, 12);
+  for (const Scheme scheme : kAllSchemes) {
+    RenderOptions options;
+    options.scheme = scheme;
+    for (int k = 0; k < g.cameras_v; ++k) {
+      for (int j = 0; j < g.cameras_u; ++j) {
+        CAPTURE(to_string(scheme));
+        CAPTURE(j);
+        CAPTURE(k);
+        const Viewer viewer = camera_viewer(g, g.camera_position(j, k));
+        Image fast, reference;
+        render(lf.view(), viewer, options, fast);
+        render_reference(lf.view(), viewer, options, reference);
+        const auto& image = lf.images[static_cast<std::size_t>(g.camera_index(j, k))].pixels;
+        CHECK(fast.pixels == image);
+        CHECK(reference.pixels == image);
+        CHECK(compute_footprint(g, viewer, scheme, 8).images() == std::vector<int>{g.camera_index(j, k)});
+      }
+    }
+  }
+}
+
 TEST_CASE("bilinear (u,v) weights blend constant images as equation 4.2 says") {
   SlabGeometry g = testing::small_geometry();
   testing::TestLightField lf{g, {}};
