@@ -1,5 +1,6 @@
 #include "render/kernel.h"
 
+#include <atomic>
 #include <cmath>
 #include <numbers>
 
@@ -13,7 +14,21 @@ Affine combine(double a, const Affine& p, double b, const Affine& q) {
 
 Affine scaled(const Affine& a, double k) { return {a.c0 * k, a.cx * k, a.cy * k}; }
 
+bool processor_has_avx2() {
+#if LF_RENDER_X86
+  return __builtin_cpu_supports("avx2") != 0;
+#else
+  return false;
+#endif
+}
+
+std::atomic<bool> g_simd_enabled{processor_has_avx2()};
+
 }  // namespace
+
+bool simd_kernels_enabled() { return g_simd_enabled.load(std::memory_order_relaxed); }
+
+void set_simd_kernels(bool enabled) { g_simd_enabled = enabled && processor_has_avx2(); }
 
 FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   // The ray direction through the centre of raster pixel (x, y), as geometry.h's ViewerRays
@@ -52,16 +67,16 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   plan.dz = dz;
 
   // Numerators and denominator share any scale; bring d_z to order one so that float holds
-  // every form comfortably whatever the eye's distance.
+  // every form comfortably whatever the eye's distance. The numerators also carry the taps'
+  // fixed-point unit (kWeightOne), a power of two, so the float coordinates are exactly that many
+  // times the unscaled ones.
   const double scale = std::abs(dz.c0) + std::abs(dz.cx) * viewer.width + std::abs(dz.cy) * viewer.height;
-  if (scale > 0 && std::isfinite(scale)) {
-    const double k = 1.0 / scale;
-    plan.dz = scaled(plan.dz, k);
-    plan.grid_u = scaled(plan.grid_u, k);
-    plan.grid_v = scaled(plan.grid_v, k);
-    plan.pixel_x = scaled(plan.pixel_x, k);
-    plan.pixel_y = scaled(plan.pixel_y, k);
-  }
+  const double k = scale > 0 && std::isfinite(scale) ? 1.0 / scale : 1.0;
+  plan.dz = scaled(plan.dz, k);
+  plan.grid_u = scaled(plan.grid_u, k * kWeightOne);
+  plan.grid_v = scaled(plan.grid_v, k * kWeightOne);
+  plan.pixel_x = scaled(plan.pixel_x, k * kWeightOne);
+  plan.pixel_y = scaled(plan.pixel_y, k * kWeightOne);
   return plan;
 }
 

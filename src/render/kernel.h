@@ -19,10 +19,13 @@
 
 namespace lf::detail {
 
-// Interpolation weights below this are dropped and given to the neighbour: at most 255/1024 of
-// a level per pixel, and a ray exactly on a camera or pixel centre then reads one image or pixel
-// instead of two.
-inline constexpr float kWeightSnap = 1.0f / 1024.0f;
+// Interpolation weights are fixed point: an axis's weight is the exact (float) weight rounded to
+// the nearest multiple of 1/kWeightOne. A weight that rounds to zero is dropped and its tap not
+// read (at most 255/2048 of a level per axis), so a ray exactly on a camera or pixel centre reads
+// one image or pixel instead of two. Sums of products of these weights and 8-bit samples are exact
+// integers, so every instruction set and summation order gives the same pixels.
+inline constexpr int kWeightBits = 10;
+inline constexpr int kWeightOne = 1 << kWeightBits;
 
 struct Affine {
   double c0 = 0, cx = 0, cy = 0;
@@ -33,7 +36,7 @@ struct FramePlan {
   int width = 0, height = 0;        // output raster
   int cameras_u = 0, cameras_v = 0;  // U, V
   int image_width = 0, image_height = 0;  // S, T
-  Affine dz, grid_u, grid_v, pixel_x, pixel_y;  // numerators over dz
+  Affine dz, grid_u, grid_v, pixel_x, pixel_y;  // numerators over dz, times kWeightOne
 };
 
 FramePlan make_frame_plan(const SlabGeometry& geometry, const Viewer& viewer);
@@ -53,7 +56,9 @@ inline RowForms row_forms(const FramePlan& plan, int y) {
           base(plan.pixel_y), slope(plan.pixel_y)};
 }
 
-// Slab coordinates of a run of pixels of one row; `inside` is 0 for rays that miss the slab.
+// Slab coordinates of a run of pixels of one row, in units of 1/kWeightOne of an index (the plan's
+// forms carry that factor: a power of two, so the float values are exactly kWeightOne times what
+// unscaled forms would give). `inside` is 0 for rays that miss the slab, and their coordinates 0.
 inline constexpr int kChunk = 64;
 struct ChunkCoords {
   float u[kChunk], v[kChunk], x[kChunk], y[kChunk];
@@ -61,18 +66,19 @@ struct ChunkCoords {
 };
 
 // Written as one flat loop of float arithmetic so the compiler vectorises it.
-// The slab's edges are widened by a few float rounding errors (edge_slack), so that a ray
-// exactly on the first or last camera, or on the focal rectangle's border, is inside whatever
+// The slab's edges are widened by a few float rounding errors (edge_slack, in index units), so that
+// a ray exactly on the first or last camera, or on the focal rectangle's border, is inside whatever
 // the float arithmetic rounds to; the taps clamp such coordinates onto the edge.
 inline float edge_slack(int n) { return std::max(1e-5f, 1e-6f * static_cast<float>(n)); }
 
 inline void chunk_coords(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkCoords& out) {
+  constexpr float kUnit = static_cast<float>(kWeightOne);
   const float slack_u = edge_slack(plan.cameras_u), slack_v = edge_slack(plan.cameras_v);
   const float slack_x = edge_slack(plan.image_width), slack_y = edge_slack(plan.image_height);
-  const float min_u = -slack_u, max_u = static_cast<float>(plan.cameras_u - 1) + slack_u;
-  const float min_v = -slack_v, max_v = static_cast<float>(plan.cameras_v - 1) + slack_v;
-  const float min_x = -0.5f - slack_x, max_x = static_cast<float>(plan.image_width) - 0.5f + slack_x;
-  const float min_y = -0.5f - slack_y, max_y = static_cast<float>(plan.image_height) - 0.5f + slack_y;
+  const float min_u = -slack_u * kUnit, max_u = (static_cast<float>(plan.cameras_u - 1) + slack_u) * kUnit;
+  const float min_v = -slack_v * kUnit, max_v = (static_cast<float>(plan.cameras_v - 1) + slack_v) * kUnit;
+  const float min_x = (-0.5f - slack_x) * kUnit, max_x = (static_cast<float>(plan.image_width) - 0.5f + slack_x) * kUnit;
+  const float min_y = (-0.5f - slack_y) * kUnit, max_y = (static_cast<float>(plan.image_height) - 0.5f + slack_y) * kUnit;
   for (int i = 0; i < n; ++i) {
     const float xf = static_cast<float>(x0 + i);
     const float dz = r.dz_base + r.dz_slope * xf;
@@ -81,73 +87,121 @@ inline void chunk_coords(const FramePlan& plan, const RowForms& r, int x0, int n
     const float v = (r.v_base + r.v_slope * xf) * inv;
     const float px = (r.x_base + r.x_slope * xf) * inv;
     const float py = (r.y_base + r.y_slope * xf) * inv;
-    out.u[i] = u;
-    out.v[i] = v;
-    out.x[i] = px;
-    out.y[i] = py;
     // NaN compares false, so a degenerate ray is outside too.
-    out.inside[i] = (dz < 0.0f) & (u >= min_u) & (u <= max_u) & (v >= min_v) & (v <= max_v) &
-                    (px >= min_x) & (px <= max_x) & (py >= min_y) & (py <= max_y);
+    const int inside = (dz < 0.0f) & (u >= min_u) & (u <= max_u) & (v >= min_v) & (v <= max_v) &
+                       (px >= min_x) & (px <= max_x) & (py >= min_y) & (py <= max_y);
+    out.inside[i] = inside;
+    // Rays outside get coordinates 0, so that code turning coordinates into indices never meets
+    // an infinity or NaN.
+    out.u[i] = inside != 0 ? u : 0.0f;
+    out.v[i] = inside != 0 ? v : 0.0f;
+    out.x[i] = inside != 0 ? px : 0.0f;
+    out.y[i] = inside != 0 ? py : 0.0f;
   }
 }
 
-// Up to two taps along one axis; weights are non-zero.
+// The taps of a run of pixels, one array per quantity so that the loops computing them vectorise.
+// Per axis (u, v: camera columns and rows; s, t: raster columns and rows of the camera image) a
+// pixel has a first tap index and, on a linear axis, a second tap index and the second tap's
+// weight w in 1/kWeightOne units; the first weighs kWeightOne - w. A linear axis with one tap has
+// w = 0 and both indices equal, so code that always reads both taps reads the first one twice,
+// never a pixel outside the footprint. A nearest axis has only the first index (the other arrays
+// are not written). Entries of pixels outside the slab are valid indices (the renderer ignores
+// them).
+struct ChunkTaps {
+  ChunkCoords coords;  // coords.inside says which pixels' rays meet the slab
+  int u0[kChunk], u1[kChunk], wu[kChunk];
+  int v0[kChunk], v1[kChunk], wv[kChunk];
+  int s0[kChunk], s1[kChunk], ws[kChunk];
+  int t0[kChunk], t1[kChunk], wt[kChunk];
+};
+
+// One axis of a chunk, from coordinates c in 1/kWeightOne units. Nearest: index floor(c + 1/2)
+// (ties round up), clamped to the axis. Linear: q = floor(c + 1/2) in 1/kWeightOne units, clamped to
+// [0, (n-1) kWeightOne] (the focal rectangle's border half-pixels take the border pixel); the first
+// tap is q's integer part, the second tap's weight its fraction, and a zero fraction leaves one
+// tap (a weight that rounded to 0 or to a whole). Float sums here are exact for coordinates below
+// 2^13 index units (c below 2^23); above, the weight may be off by one unit. Truncation stands in
+// for floor: it differs only on negative values, which the clamps map to index 0 either way.
+// Integer clamps and bit arithmetic, not float comparisons and selects: the compiler vectorises it.
+template <bool Linear>
+inline void axis_taps(const float* c, int count, int n, int* first, int* second, int* weight) {
+  constexpr float kHalfIndex = static_cast<float>(kWeightOne / 2);
+  const int last = Linear ? (n - 1) * kWeightOne : n - 1;
+  for (int i = 0; i < count; ++i) {
+    const int r = Linear ? static_cast<int>(c[i] + 0.5f) : static_cast<int>(c[i] + kHalfIndex) >> kWeightBits;
+    const int low = r > 0 ? r : 0;
+    const int q = low < last ? low : last;
+    if constexpr (Linear) {
+      const int w = q & (kWeightOne - 1);
+      first[i] = q >> kWeightBits;
+      second[i] = (q >> kWeightBits) + ((w + kWeightOne - 1) >> kWeightBits);
+      weight[i] = w;
+    } else {
+      first[i] = q;
+    }
+  }
+}
+
+// The taps of pixels x0 .. x0+n-1 of a row: what renderer and footprint both decide from.
+template <Scheme S>
+inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkTaps& t) {
+  constexpr bool kUvLinear = bilinear_in_uv(S);
+  constexpr bool kStLinear = bilinear_in_st(S);
+  chunk_coords(plan, r, x0, n, t.coords);
+  axis_taps<kUvLinear>(t.coords.u, n, plan.cameras_u, t.u0, t.u1, t.wu);
+  axis_taps<kUvLinear>(t.coords.v, n, plan.cameras_v, t.v0, t.v1, t.wv);
+  axis_taps<kStLinear>(t.coords.x, n, plan.image_width, t.s0, t.s1, t.ws);
+  axis_taps<kStLinear>(t.coords.y, n, plan.image_height, t.t0, t.t1, t.wt);
+}
+
+// One pixel's taps along one axis, for code that walks them one by one; weights are non-zero.
 struct AxisTaps {
   int count;
   int index[2];
   float weight[2];
 };
 
-// Nearest index to c, ties rounding up; c lies within the (slightly widened) slab.
-inline AxisTaps nearest_taps(float c, int n) {
-  return {1, {std::clamp(static_cast<int>(std::floor(c + 0.5f)), 0, n - 1), 0}, {1.0f, 0.0f}};
-}
-
-// Linear between m and m+1; c is clamped to [0, n-1] first (the focal rectangle's border
-// half-pixels take the border pixel), and a weight under kWeightSnap is dropped.
-inline AxisTaps linear_taps(float c, int n) {
-  c = std::clamp(c, 0.0f, static_cast<float>(n - 1));
-  const int m = std::min(static_cast<int>(c), n - 2);
-  const float f = c - static_cast<float>(m);
-  if (f < kWeightSnap) return {1, {m, 0}, {1.0f, 0.0f}};
-  if (f > 1.0f - kWeightSnap) return {1, {m + 1, 0}, {1.0f, 0.0f}};
-  return {2, {m, m + 1}, {1.0f - f, f}};
-}
-
 template <bool Linear>
-inline AxisTaps axis_taps(float c, int n) {
-  if constexpr (Linear) {
-    return linear_taps(c, n);
-  } else {
-    return nearest_taps(c, n);
-  }
+inline AxisTaps axis_at(const int* first, const int* second, const int* weight, int i) {
+  constexpr float kUnit = 1.0f / static_cast<float>(kWeightOne);
+  const int w = Linear ? weight[i] : 0;
+  if (w == 0) return {1, {first[i], 0}, {1.0f, 0.0f}};
+  return {2, {first[i], second[i]}, {static_cast<float>(kWeightOne - w) * kUnit, static_cast<float>(w) * kUnit}};
 }
 
-// Iterates over one row's covered pixels: calls background(x) for rays that miss the slab and
-// pixel(x, u, v, s, t) with the four axes' taps otherwise. Both renderer and footprint go
-// through here.
+// Iterates over one row's pixels: calls background(x) for rays that miss the slab and
+// pixel(x, u, v, s, t) with the four axes' taps otherwise. The footprint goes through here.
 template <Scheme S, class Background, class Pixel>
 inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& background,
                                   Pixel&& pixel) {
   constexpr bool kUvLinear = bilinear_in_uv(S);
   constexpr bool kStLinear = bilinear_in_st(S);
   const RowForms forms = row_forms(plan, y);
-  ChunkCoords c;
+  ChunkTaps t;
   for (int x0 = 0; x0 < plan.width; x0 += kChunk) {
     const int n = std::min(kChunk, plan.width - x0);
-    chunk_coords(plan, forms, x0, n, c);
+    chunk_taps<S>(plan, forms, x0, n, t);
     for (int i = 0; i < n; ++i) {
-      if (!c.inside[i]) {
+      if (!t.coords.inside[i]) {
         background(x0 + i);
         continue;
       }
-      pixel(x0 + i, axis_taps<kUvLinear>(c.u[i], plan.cameras_u),
-            axis_taps<kUvLinear>(c.v[i], plan.cameras_v),
-            axis_taps<kStLinear>(c.x[i], plan.image_width),
-            axis_taps<kStLinear>(c.y[i], plan.image_height));
+      pixel(x0 + i, axis_at<kUvLinear>(t.u0, t.u1, t.wu, i), axis_at<kUvLinear>(t.v0, t.v1, t.wv, i),
+            axis_at<kStLinear>(t.s0, t.s1, t.ws, i), axis_at<kStLinear>(t.t0, t.t1, t.wt, i));
     }
   }
 }
+
+// Whether the renderer uses its vector loops (AVX2, when the processor has it) or the portable
+// one. Both give identical pixels; tests switch the vector loops off to compare the two.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define LF_RENDER_X86 1
+#else
+#define LF_RENDER_X86 0
+#endif
+bool simd_kernels_enabled();
+void set_simd_kernels(bool enabled);  // enabled only takes effect where the processor has them
 
 // Calls f.template operator()<S>() with the scheme as a compile-time constant.
 template <class F>

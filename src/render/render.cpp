@@ -1,61 +1,96 @@
-// The fast renderer: per row, slab coordinates for a chunk of pixels in vectorised float
-// arithmetic (kernel.h), then per pixel the scheme's taps and a weighted sum of at most 16
-// camera pixels, skipping zero weights.
+// The fast renderer: per row, slab coordinates and taps for a chunk of pixels in vectorised
+// arithmetic (kernel.h), then per pixel the scheme's weighted sum of its camera samples in exact
+// fixed-point integer arithmetic (blend.h), eight pixels at a time where the processor has AVX2
+// (simd_avx2.h).
 #include "render/render.h"
 
 #include <thread>
 #include <vector>
 
 #include "common/error.h"
+#include "render/blend.h"
 #include "render/kernel.h"
+#if LF_RENDER_X86
+#include "render/simd_avx2.h"
+#endif
 
 namespace lf {
 namespace {
 
-using detail::AxisTaps;
+using detail::blend_pixel;
+using detail::ChunkTaps;
+using detail::Sources;
+using detail::sources;
+
+// The portable loop over pixels [begin, end) of one chunk.
+template <Scheme S>
+inline void render_chunk(const Sources& src, const ChunkTaps& t, int begin, int end, Rgb8 background,
+                         std::uint8_t* row) {
+  for (int i = begin; i < end; ++i) {
+    std::uint8_t* p = row + 3 * i;
+    if (t.coords.inside[i]) {
+      blend_pixel<S>(src, t, i, p);
+    } else {
+      p[0] = background.r;
+      p[1] = background.g;
+      p[2] = background.b;
+    }
+  }
+}
 
 template <Scheme S>
-void render_rows(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background,
-                 int y_begin, int y_end, Image& out) {
-  const std::size_t image_width = static_cast<std::size_t>(lf.geometry.image_width);
-  const int cameras_u = lf.geometry.cameras_u;
-  const std::uint8_t* const* images = lf.images.data();
+void render_rows_portable(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background, int y_begin,
+                          int y_end, Image& out) {
+  const Sources src = sources(lf);
+  ChunkTaps t;
   for (int y = y_begin; y < y_end; ++y) {
-    std::uint8_t* row = out.row(y);
-    detail::for_each_pixel_in_row<S>(
-        plan, y,
-        [&](int x) {
-          std::uint8_t* p = row + 3 * x;
-          p[0] = background.r;
-          p[1] = background.g;
-          p[2] = background.b;
-        },
-        [&](int x, const AxisTaps& u, const AxisTaps& v, const AxisTaps& s, const AxisTaps& t) {
-          float sum0 = 0, sum1 = 0, sum2 = 0;
-          for (int iv = 0; iv < v.count; ++iv) {
-            for (int iu = 0; iu < u.count; ++iu) {
-              const std::uint8_t* image = images[v.index[iv] * cameras_u + u.index[iu]];
-              const float w_uv = u.weight[iu] * v.weight[iv];
-              for (int it = 0; it < t.count; ++it) {
-                const std::uint8_t* line = image + 3 * image_width * static_cast<std::size_t>(t.index[it]);
-                const float w_uvt = w_uv * t.weight[it];
-                for (int is = 0; is < s.count; ++is) {
-                  const std::uint8_t* q = line + 3 * s.index[is];
-                  const float w = w_uvt * s.weight[is];
-                  sum0 += w * q[0];
-                  sum1 += w * q[1];
-                  sum2 += w * q[2];
-                }
-              }
-            }
-          }
-          // Weights sum to 1 within float rounding, so sums stay below 255.5.
-          std::uint8_t* p = row + 3 * x;
-          p[0] = static_cast<std::uint8_t>(std::min(sum0 + 0.5f, 255.0f));
-          p[1] = static_cast<std::uint8_t>(std::min(sum1 + 0.5f, 255.0f));
-          p[2] = static_cast<std::uint8_t>(std::min(sum2 + 0.5f, 255.0f));
-        });
+    const detail::RowForms forms = detail::row_forms(plan, y);
+    for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
+      const int n = std::min(detail::kChunk, plan.width - x0);
+      detail::chunk_taps<S>(plan, forms, x0, n, t);
+      render_chunk<S>(src, t, 0, n, background, out.row(y) + 3 * x0);
+    }
   }
+}
+
+#if LF_RENDER_X86
+// The AVX2 loop: the same taps (chunk_taps inlined here, so vectorised with AVX2), then groups of
+// eight pixels blended with vector integer arithmetic where they qualify, the portable per-pixel
+// code for the rest. Both give identical pixels: the arithmetic is exact.
+template <Scheme S>
+[[gnu::target("avx2")]] void render_rows_avx2(const LightFieldView& lf, const detail::FramePlan& plan,
+                                              Rgb8 background, int y_begin, int y_end, Image& out) {
+  const Sources src = sources(lf);
+  const std::size_t image_bytes = lf.geometry.image_bytes();
+  ChunkTaps t;
+  for (int y = y_begin; y < y_end; ++y) {
+    const detail::RowForms forms = detail::row_forms(plan, y);
+    for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
+      const int n = std::min(detail::kChunk, plan.width - x0);
+      detail::chunk_taps<S>(plan, forms, x0, n, t);
+      std::uint8_t* row = out.row(y) + 3 * x0;
+      int i = 0;
+      for (; i + 8 <= n; i += 8) {
+        if (!detail::avx2::blend8<S>(src, image_bytes, t, i, row + 3 * i)) {
+          render_chunk<S>(src, t, i, i + 8, background, row);
+        }
+      }
+      render_chunk<S>(src, t, i, n, background, row);
+    }
+  }
+}
+#endif
+
+template <Scheme S>
+void render_rows(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background, int y_begin, int y_end,
+                 Image& out) {
+#if LF_RENDER_X86
+  if (detail::simd_kernels_enabled()) {
+    render_rows_avx2<S>(lf, plan, background, y_begin, y_end, out);
+    return;
+  }
+#endif
+  render_rows_portable<S>(lf, plan, background, y_begin, y_end, out);
 }
 
 }  // namespace

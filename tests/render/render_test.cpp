@@ -4,6 +4,7 @@
 
 #include "common/error.h"
 #include "fixture.h"
+#include "render/kernel.h"
 #include "render/reference.h"
 #include "testing/testing.h"
 
@@ -135,6 +136,48 @@ TEST_CASE("threads and a reused output buffer give the same pixels") {
   options.threads = 3;
   render(lf.view(), viewer, options, three);
   CHECK(one.pixels == three.pixels);
+}
+
+// Restores the vector loops when a test that switched them off ends, however it ends.
+struct PortableOnly {
+  PortableOnly() { detail::set_simd_kernels(false); }
+  ~PortableOnly() { detail::set_simd_kernels(true); }
+};
+
+TEST_CASE("the vector loops give exactly the portable loop's pixels, with everything or only the footprint loaded") {
+  if (!detail::simd_kernels_enabled()) MESSAGE("this processor has no AVX2: only the portable loop is tested");
+  std::mt19937_64 rng(5);
+  const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  SlabGeometry big = testing::small_geometry();
+  big.image_width = 64;
+  big.image_height = 48;
+  big.pixel_pitch_s = 0.04;
+  big.pixel_pitch_t = 0.05;
+  for (const SlabGeometry& g : {testing::small_geometry(), big}) {
+    const testing::TestLightField lf = testing::noise_light_field(g, 21);
+    for (int n = 0; n < 200; ++n) {
+      // Magnified and minified, straight and tilted, near and far: every path of the vector loops.
+      Viewer viewer = default_viewer(g, {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.2, 15)},
+                                     static_cast<int>(uniform(8, 140)), static_cast<int>(uniform(8, 100)));
+      viewer.fov_y_degrees *= uniform(0.5, 1.6);
+      if (n % 3 == 0) viewer.up = {uniform(-0.5, 0.5), 1, uniform(-0.2, 0.2)};
+      RenderOptions options;
+      options.scheme = kAllSchemes[static_cast<std::size_t>(n % 4)];
+      options.background = {9, 8, 7};
+      CAPTURE(n);
+      CAPTURE(to_string(options.scheme));
+      Image vector, portable;
+      render(lf.view(), viewer, options, vector);
+      const Footprint footprint = compute_footprint(g, viewer, options.scheme, 8);
+      const Image partial = testing::render_with_only_footprint(lf, viewer, options, footprint);
+      {
+        const PortableOnly portable_only;
+        render(lf.view(), viewer, options, portable);
+      }
+      REQUIRE(vector.pixels == portable.pixels);
+      REQUIRE(partial.pixels == portable.pixels);
+    }
+  }
 }
 
 TEST_CASE("render rejects invalid input before reading any image") {

@@ -1,0 +1,94 @@
+// Internal to src/render: the fast path's per-pixel blend in exact fixed-point integer arithmetic,
+// one specialised form per scheme. Every instruction set's loop (render.cpp, simd_avx2.h) computes
+// exactly these values.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "render/kernel.h"
+#include "render/light_field.h"
+
+namespace lf::detail {
+
+// What the per-pixel code needs of the light field.
+struct Sources {
+  const std::uint8_t* const* images;  // by camera index
+  int cameras_u;
+  std::size_t row_bytes;  // of a camera image
+};
+
+inline Sources sources(const LightFieldView& lf) {
+  return {lf.images.data(), lf.geometry.cameras_u, static_cast<std::size_t>(lf.geometry.image_width) * 3};
+}
+
+// Sums of w_a w_b p over two axes' taps are exact in 32 bits: weights at most 2^10 each, samples
+// at most 255, so at most 255 * 2^20. Rounding to nearest, as the reference does.
+constexpr std::uint32_t kHalf2 = 1u << (2 * kWeightBits - 1);
+inline std::uint8_t round2(std::uint32_t sum) { return static_cast<std::uint8_t>((sum + kHalf2) >> (2 * kWeightBits)); }
+
+// The four products of two axes' weights, for the taps (a0,b0), (a1,b0), (a0,b1), (a1,b1).
+struct Weights4 {
+  std::uint32_t w00, w10, w01, w11;
+};
+inline Weights4 weights4(int wa, int wb) {
+  const auto a1 = static_cast<std::uint32_t>(wa), a0 = kWeightOne - a1;
+  const auto b1 = static_cast<std::uint32_t>(wb), b0 = kWeightOne - b1;
+  return {a0 * b0, a1 * b0, a0 * b1, a1 * b1};
+}
+
+inline std::uint32_t blend4(const Weights4& w, const std::uint8_t* p00, const std::uint8_t* p10,
+                            const std::uint8_t* p01, const std::uint8_t* p11, int c) {
+  return w.w00 * p00[c] + w.w10 * p10[c] + w.w01 * p01[c] + w.w11 * p11[c];
+}
+
+// One covered pixel of scheme S from its taps (chunk index i), written to out[0..2].
+template <Scheme S>
+inline void blend_pixel(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
+  const auto image = [&](int j, int k) { return src.images[k * src.cameras_u + j]; };
+  const auto at = [&](const std::uint8_t* img, int x, int y) {
+    return img + src.row_bytes * static_cast<std::size_t>(y) + 3 * static_cast<std::size_t>(x);
+  };
+  if constexpr (S == Scheme::kNearest) {
+    const std::uint8_t* p = at(image(t.u0[i], t.v0[i]), t.s0[i], t.t0[i]);
+    out[0] = p[0];
+    out[1] = p[1];
+    out[2] = p[2];
+  } else if constexpr (S == Scheme::kUVBilinear) {
+    const Weights4 w = weights4(t.wu[i], t.wv[i]);
+    const int x = t.s0[i], y = t.t0[i];
+    const std::uint8_t* p00 = at(image(t.u0[i], t.v0[i]), x, y);
+    const std::uint8_t* p10 = at(image(t.u1[i], t.v0[i]), x, y);
+    const std::uint8_t* p01 = at(image(t.u0[i], t.v1[i]), x, y);
+    const std::uint8_t* p11 = at(image(t.u1[i], t.v1[i]), x, y);
+    for (int c = 0; c < 3; ++c) out[c] = round2(blend4(w, p00, p10, p01, p11, c));
+  } else if constexpr (S == Scheme::kSTBilinear) {
+    const Weights4 w = weights4(t.ws[i], t.wt[i]);
+    const std::uint8_t* img = image(t.u0[i], t.v0[i]);
+    const std::uint8_t* p00 = at(img, t.s0[i], t.t0[i]);
+    const std::uint8_t* p10 = at(img, t.s1[i], t.t0[i]);
+    const std::uint8_t* p01 = at(img, t.s0[i], t.t1[i]);
+    const std::uint8_t* p11 = at(img, t.s1[i], t.t1[i]);
+    for (int c = 0; c < 3; ++c) out[c] = round2(blend4(w, p00, p10, p01, p11, c));
+  } else {
+    // Quadrilinear: the (s,t) blend of each of the four images exactly, then the (u,v) blend of
+    // those in 64 bits (at most 255 * 2^40).
+    const Weights4 wst = weights4(t.ws[i], t.wt[i]);
+    const Weights4 wuv = weights4(t.wu[i], t.wv[i]);
+    const int js[2] = {t.u0[i], t.u1[i]}, ks[2] = {t.v0[i], t.v1[i]};
+    const std::uint32_t w_uv[4] = {wuv.w00, wuv.w10, wuv.w01, wuv.w11};
+    std::uint64_t sum[3] = {0, 0, 0};
+    for (int corner = 0; corner < 4; ++corner) {
+      const std::uint8_t* img = image(js[corner & 1], ks[corner >> 1]);
+      const std::uint8_t* p00 = at(img, t.s0[i], t.t0[i]);
+      const std::uint8_t* p10 = at(img, t.s1[i], t.t0[i]);
+      const std::uint8_t* p01 = at(img, t.s0[i], t.t1[i]);
+      const std::uint8_t* p11 = at(img, t.s1[i], t.t1[i]);
+      for (int c = 0; c < 3; ++c) sum[c] += std::uint64_t{w_uv[corner]} * blend4(wst, p00, p10, p01, p11, c);
+    }
+    constexpr std::uint64_t kHalf4 = std::uint64_t{1} << (4 * kWeightBits - 1);
+    for (int c = 0; c < 3; ++c) out[c] = static_cast<std::uint8_t>((sum[c] + kHalf4) >> (4 * kWeightBits));
+  }
+}
+
+}  // namespace lf::detail
