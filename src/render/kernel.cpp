@@ -1,5 +1,6 @@
 #include "render/kernel.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <numbers>
@@ -14,21 +15,37 @@ Affine combine(double a, const Affine& p, double b, const Affine& q) {
 
 Affine scaled(const Affine& a, double k) { return {a.c0 * k, a.cx * k, a.cy * k}; }
 
-bool processor_has_avx2() {
+SimdLevel detect_simd_level() {
 #if LF_RENDER_X86
-  return __builtin_cpu_supports("avx2") != 0;
-#else
-  return false;
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vbmi")) {
+    return SimdLevel::kAvx512;
+  }
+  if (__builtin_cpu_supports("avx2")) return SimdLevel::kAvx2;
 #endif
+  return SimdLevel::kPortable;
 }
 
-std::atomic<bool> g_simd_enabled{processor_has_avx2()};
+const SimdLevel g_best_level = detect_simd_level();
+std::atomic<SimdLevel> g_level{g_best_level};
 
 }  // namespace
 
-bool simd_kernels_enabled() { return g_simd_enabled.load(std::memory_order_relaxed); }
+SimdLevel best_simd_level() { return g_best_level; }
 
-void set_simd_kernels(bool enabled) { g_simd_enabled = enabled && processor_has_avx2(); }
+SimdLevel simd_level() { return g_level.load(std::memory_order_relaxed); }
+
+void set_simd_level(SimdLevel level) { g_level = std::min(level, g_best_level); }
+
+const char* to_string(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::kPortable: return "portable";
+    case SimdLevel::kAvx2: return "avx2";
+    case SimdLevel::kAvx512: return "avx512";
+  }
+  return "?";
+}
 
 FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   // The ray direction through the centre of raster pixel (x, y), as geometry.h's ViewerRays

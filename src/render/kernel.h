@@ -59,7 +59,7 @@ inline RowForms row_forms(const FramePlan& plan, int y) {
 // Slab coordinates of a run of pixels of one row, in units of 1/kWeightOne of an index (the plan's
 // forms carry that factor: a power of two, so the float values are exactly kWeightOne times what
 // unscaled forms would give). `inside` is 0 for rays that miss the slab, and their coordinates 0.
-inline constexpr int kChunk = 64;
+inline constexpr int kChunk = 128;
 struct ChunkCoords {
   float u[kChunk], v[kChunk], x[kChunk], y[kChunk];
   int inside[kChunk];
@@ -193,15 +193,19 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
   }
 }
 
-// Whether the renderer uses its vector loops (AVX2, when the processor has it) or the portable
-// one. Both give identical pixels; tests switch the vector loops off to compare the two.
+// Which of the renderer's loops runs: the portable one, or the vector ones for processors with
+// AVX2 or with AVX-512 (F, BW, VL, DQ and VBMI). All give identical pixels; tests pick each level
+// in turn to compare them.
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define LF_RENDER_X86 1
 #else
 #define LF_RENDER_X86 0
 #endif
-bool simd_kernels_enabled();
-void set_simd_kernels(bool enabled);  // enabled only takes effect where the processor has them
+enum class SimdLevel { kPortable, kAvx2, kAvx512 };
+SimdLevel best_simd_level();  // what this processor has
+SimdLevel simd_level();       // what the renderer uses: the best, unless set_simd_level chose less
+void set_simd_level(SimdLevel level);  // clamped to best_simd_level()
+const char* to_string(SimdLevel level);
 
 // Calls f.template operator()<S>() with the scheme as a compile-time constant.
 template <class F>

@@ -1,7 +1,7 @@
 // The fast renderer: per row, slab coordinates and taps for a chunk of pixels in vectorised
 // arithmetic (kernel.h), then per pixel the scheme's weighted sum of its camera samples in exact
-// fixed-point integer arithmetic (blend.h), eight pixels at a time where the processor has AVX2
-// (simd_avx2.h).
+// fixed-point integer arithmetic (blend.h), eight or sixteen pixels at a time where the processor
+// has AVX2 or AVX-512 (simd_avx2.h, simd_avx512.h).
 #include "render/render.h"
 
 #include <thread>
@@ -12,6 +12,7 @@
 #include "render/kernel.h"
 #if LF_RENDER_X86
 #include "render/simd_avx2.h"
+#include "render/simd_avx512.h"
 #endif
 
 namespace lf {
@@ -54,12 +55,37 @@ void render_rows_portable(const LightFieldView& lf, const detail::FramePlan& pla
 }
 
 #if LF_RENDER_X86
-// The AVX2 loop: the same taps (chunk_taps inlined here, so vectorised with AVX2), then groups of
-// eight pixels blended with vector integer arithmetic where they qualify, the portable per-pixel
-// code for the rest. Both give identical pixels: the arithmetic is exact.
+// The vector loops: the same taps (chunk_taps inlined here, so vectorised for the target), then
+// groups of pixels blended with vector integer arithmetic where they qualify, the portable
+// per-pixel code for the rest. All give identical pixels: the arithmetic is exact.
+template <Scheme S>
+[[gnu::target("avx2")]] inline void blend_chunk_avx2(const Sources& src, std::size_t image_bytes, const ChunkTaps& t,
+                                                     int begin, int end, Rgb8 background, std::uint8_t* row) {
+  int i = begin;
+  for (; i + 8 <= end; i += 8) {
+    if (!detail::avx2::blend8<S>(src, image_bytes, t, i, row + 3 * i)) render_chunk<S>(src, t, i, i + 8, background, row);
+  }
+  render_chunk<S>(src, t, i, end, background, row);
+}
+
 template <Scheme S>
 [[gnu::target("avx2")]] void render_rows_avx2(const LightFieldView& lf, const detail::FramePlan& plan,
                                               Rgb8 background, int y_begin, int y_end, Image& out) {
+  const Sources src = sources(lf);
+  ChunkTaps t;
+  for (int y = y_begin; y < y_end; ++y) {
+    const detail::RowForms forms = detail::row_forms(plan, y);
+    for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
+      const int n = std::min(detail::kChunk, plan.width - x0);
+      detail::chunk_taps<S>(plan, forms, x0, n, t);
+      blend_chunk_avx2<S>(src, lf.geometry.image_bytes(), t, 0, n, background, out.row(y) + 3 * x0);
+    }
+  }
+}
+
+template <Scheme S>
+[[gnu::target(LF_AVX512_TARGET)]] void render_rows_avx512(const LightFieldView& lf, const detail::FramePlan& plan,
+                                                          Rgb8 background, int y_begin, int y_end, Image& out) {
   const Sources src = sources(lf);
   const std::size_t image_bytes = lf.geometry.image_bytes();
   ChunkTaps t;
@@ -70,12 +96,12 @@ template <Scheme S>
       detail::chunk_taps<S>(plan, forms, x0, n, t);
       std::uint8_t* row = out.row(y) + 3 * x0;
       int i = 0;
-      for (; i + 8 <= n; i += 8) {
-        if (!detail::avx2::blend8<S>(src, image_bytes, t, i, row + 3 * i)) {
-          render_chunk<S>(src, t, i, i + 8, background, row);
+      for (; i + 16 <= n; i += 16) {
+        if (!detail::avx512::blend16<S>(src, image_bytes, t, i, row + 3 * i)) {
+          blend_chunk_avx2<S>(src, image_bytes, t, i, i + 16, background, row);
         }
       }
-      render_chunk<S>(src, t, i, n, background, row);
+      blend_chunk_avx2<S>(src, image_bytes, t, i, n, background, row);
     }
   }
 }
@@ -84,13 +110,13 @@ template <Scheme S>
 template <Scheme S>
 void render_rows(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background, int y_begin, int y_end,
                  Image& out) {
+  switch (detail::simd_level()) {
 #if LF_RENDER_X86
-  if (detail::simd_kernels_enabled()) {
-    render_rows_avx2<S>(lf, plan, background, y_begin, y_end, out);
-    return;
-  }
+    case detail::SimdLevel::kAvx512: render_rows_avx512<S>(lf, plan, background, y_begin, y_end, out); return;
+    case detail::SimdLevel::kAvx2: render_rows_avx2<S>(lf, plan, background, y_begin, y_end, out); return;
 #endif
-  render_rows_portable<S>(lf, plan, background, y_begin, y_end, out);
+    default: render_rows_portable<S>(lf, plan, background, y_begin, y_end, out); return;
+  }
 }
 
 }  // namespace

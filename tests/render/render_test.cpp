@@ -138,14 +138,15 @@ TEST_CASE("threads and a reused output buffer give the same pixels") {
   CHECK(one.pixels == three.pixels);
 }
 
-// Restores the vector loops when a test that switched them off ends, however it ends.
-struct PortableOnly {
-  PortableOnly() { detail::set_simd_kernels(false); }
-  ~PortableOnly() { detail::set_simd_kernels(true); }
+// Runs the renderer at another level of its vector loops until the end of the scope.
+struct SimdLevelScope {
+  explicit SimdLevelScope(detail::SimdLevel level) { detail::set_simd_level(level); }
+  ~SimdLevelScope() { detail::set_simd_level(detail::best_simd_level()); }
 };
 
 TEST_CASE("the vector loops give exactly the portable loop's pixels, with everything or only the footprint loaded") {
-  if (!detail::simd_kernels_enabled()) MESSAGE("this processor has no AVX2: only the portable loop is tested");
+  const detail::SimdLevel best = detail::best_simd_level();
+  MESSAGE("this processor's best vector loop: " << detail::to_string(best));
   std::mt19937_64 rng(5);
   const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   SlabGeometry big = testing::small_geometry();
@@ -166,16 +167,21 @@ TEST_CASE("the vector loops give exactly the portable loop's pixels, with everyt
       options.background = {9, 8, 7};
       CAPTURE(n);
       CAPTURE(to_string(options.scheme));
-      Image vector, portable;
-      render(lf.view(), viewer, options, vector);
-      const Footprint footprint = compute_footprint(g, viewer, options.scheme, 8);
-      const Image partial = testing::render_with_only_footprint(lf, viewer, options, footprint);
+      Image portable;
       {
-        const PortableOnly portable_only;
+        const SimdLevelScope scope(detail::SimdLevel::kPortable);
         render(lf.view(), viewer, options, portable);
       }
-      REQUIRE(vector.pixels == portable.pixels);
-      REQUIRE(partial.pixels == portable.pixels);
+      const Footprint footprint = compute_footprint(g, viewer, options.scheme, 8);
+      for (const detail::SimdLevel level : {detail::SimdLevel::kAvx2, detail::SimdLevel::kAvx512}) {
+        if (level > best) continue;
+        CAPTURE(detail::to_string(level));
+        const SimdLevelScope scope(level);
+        Image vector;
+        render(lf.view(), viewer, options, vector);
+        REQUIRE(vector.pixels == portable.pixels);
+        REQUIRE(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels == portable.pixels);
+      }
     }
   }
 }
