@@ -2,6 +2,9 @@
 
 #include <turbojpeg.h>
 
+#include <algorithm>
+#include <cstdlib>
+
 #include "common/error.h"
 
 namespace lf {
@@ -56,7 +59,10 @@ JpegHeader JpegCodec::header(std::span<const std::uint8_t> jpeg) {
                           &width, &height, &samp, &colorspace) != 0) {
     throw Error(std::string("not a valid JPEG: ") + tjGetErrorStr2(decompressor_));
   }
-  return {width, height};
+  JpegHeader h{width, height, std::nullopt};
+  if (samp == TJSAMP_444) h.subsampling = ChromaSubsampling::k444;
+  if (samp == TJSAMP_420) h.subsampling = ChromaSubsampling::k420;
+  return h;
 }
 
 void JpegCodec::decode_into(std::span<const std::uint8_t> jpeg, std::uint8_t* rgb, int width,
@@ -77,6 +83,55 @@ void JpegCodec::decode(std::span<const std::uint8_t> jpeg, Image& out) {
   const JpegHeader h = header(jpeg);
   if (out.width != h.width || out.height != h.height) out = Image(h.width, h.height);
   decode_into(jpeg, out.pixels.data(), h.width, h.height, out.row_bytes());
+}
+
+JpegQuality estimate_jpeg_quality(std::span<const std::uint8_t> jpeg) {
+  // The JPEG standard's example luminance table (Annex K), in natural order, as libjpeg scales it.
+  static constexpr int kLuminance[64] = {16, 11, 10, 16, 24,  40,  51,  61,  12, 12, 14, 19, 26,  58,  60,  55,
+                                         14, 13, 16, 24, 40,  57,  69,  56,  14, 17, 22, 29, 51,  87,  80,  62,
+                                         18, 22, 37, 56, 68,  109, 103, 77,  24, 35, 55, 64, 81,  104, 113, 92,
+                                         49, 64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100, 103, 99};
+  // Zig-zag position -> natural position: DQT segments list their 64 entries in zig-zag order.
+  static constexpr int kNatural[64] = {0,  1,  8,  16, 9,  2,  3,  10, 17, 24, 32, 25, 18, 11, 4,  5,
+                                       12, 19, 26, 33, 40, 48, 41, 34, 27, 20, 13, 6,  7,  14, 21, 28,
+                                       35, 42, 49, 56, 57, 50, 43, 36, 29, 22, 15, 23, 30, 37, 44, 51,
+                                       58, 59, 52, 45, 38, 31, 39, 46, 53, 60, 61, 54, 47, 55, 62, 63};
+  // Find the first DQT segment (marker FF DB) among the header segments.
+  int table[64];
+  bool found = false;
+  std::size_t pos = 2;
+  while (!found && pos + 4 <= jpeg.size() && jpeg[pos] == 0xFF) {
+    const int marker = jpeg[pos + 1];
+    const std::size_t length = (static_cast<std::size_t>(jpeg[pos + 2]) << 8) | jpeg[pos + 3];
+    if (marker == 0xDA || length < 2 || pos + 2 + length > jpeg.size()) break;  // start of scan, or damaged
+    if (marker == 0xDB && length >= 3) {
+      const std::size_t body = pos + 4;
+      const bool sixteen_bit = (jpeg[body] >> 4) != 0;
+      if (length >= 3 + 64 * (sixteen_bit ? 2u : 1u)) {
+        for (int i = 0; i < 64; ++i) {
+          table[kNatural[i]] = sixteen_bit ? (jpeg[body + 1 + 2 * i] << 8) | jpeg[body + 2 + 2 * i] : jpeg[body + 1 + i];
+        }
+        found = true;
+      }
+    }
+    pos += 2 + length;
+  }
+  if (jpeg.size() < 2 || jpeg[0] != 0xFF || jpeg[1] != 0xD8 || !found) throw Error("no JPEG quantisation table found");
+  JpegQuality best{0, false};
+  long best_distance = -1;
+  for (int q = 1; q <= 100; ++q) {
+    const long scale = q < 50 ? 5000 / q : 200 - 2 * q;
+    long distance = 0;
+    for (int i = 0; i < 64; ++i) {
+      const long entry = std::clamp((kLuminance[i] * scale + 50) / 100, 1L, 255L);
+      distance += std::abs(entry - table[i]);
+    }
+    if (best_distance < 0 || distance < best_distance) {
+      best_distance = distance;
+      best = {q, distance == 0};
+    }
+  }
+  return best;
 }
 
 std::vector<std::uint8_t> encode_jpeg(const Image& image, int quality, ChromaSubsampling subsampling) {

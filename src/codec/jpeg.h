@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -21,6 +22,8 @@ ChromaSubsampling parse_chroma_subsampling(const std::string& text);  // "444" o
 struct JpegHeader {
   int width = 0;
   int height = 0;
+  // 4:4:4 or 4:2:0 chroma; empty for other layouts (4:2:2, 4:4:0, greyscale, ...).
+  std::optional<ChromaSubsampling> subsampling;
 };
 
 class JpegCodec {
@@ -51,6 +54,16 @@ class JpegCodec {
   unsigned char* buffer_ = nullptr;
   unsigned long buffer_size_ = 0;
 };
+
+// The IJG quality (1..100) whose scaled standard luminance table is nearest (least absolute
+// difference) to the file's first quantisation table: what libjpeg, TurboJPEG and most tools
+// wrote. `exact` says whether the tables are identical. Throws lf::Error when the data has no
+// quantisation table.
+struct JpegQuality {
+  int quality = 0;
+  bool exact = false;
+};
+JpegQuality estimate_jpeg_quality(std::span<const std::uint8_t> jpeg);
 
 // Convenience forms with a temporary codec.
 std::vector<std::uint8_t> encode_jpeg(const Image& image, int quality,

@@ -65,6 +65,16 @@ Size2 parse_size(std::string_view text) {
           static_cast<int>(parse_int(parts[1], 1, 16384))};
 }
 
+std::vector<std::string> parse_list(std::string_view text) {
+  std::vector<std::string> items;
+  for (const std::string_view part : split(text, ',')) {
+    const std::string_view item = trim(part);
+    if (item.empty()) throw Error("'" + std::string(text) + "' is not a list (a,b,c) of non-empty items");
+    items.emplace_back(item);
+  }
+  return items;
+}
+
 Vec3 parse_vec3(std::string_view text) {
   const auto parts = split(text, ',');
   if (parts.size() != 3) throw Error("'" + std::string(text) + "' is not a vector x,y,z");

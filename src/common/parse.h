@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "common/vec3.h"
 
@@ -24,6 +25,8 @@ Vec3 parse_vec3(std::string_view text);
 double parse_double(std::string_view text);
 // A decimal integer within [lo, hi].
 long long parse_int(std::string_view text, long long lo, long long hi);
+// "a,b,c": comma-separated items, each trimmed and non-empty.
+std::vector<std::string> parse_list(std::string_view text);
 // "r,g,b" (0..255 each) or "#rrggbb".
 std::array<std::uint8_t, 3> parse_rgb(std::string_view text);
 

@@ -108,6 +108,9 @@ class DatasetWriter {
 
   // Thread-safe. `image` must be S x T; each camera exactly once.
   void add_image(int camera, const Image& image);
+  // Stores an already encoded S x T JPEG as the camera's image, byte for byte, so that a real
+  // camera's file loses nothing to a second encoding. Untiled JPEG datasets only; thread-safe.
+  void add_encoded_image(int camera, std::span<const std::uint8_t> jpeg);
   void commit();
 
  private:

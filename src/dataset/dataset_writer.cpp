@@ -69,6 +69,24 @@ void DatasetWriter::add_image(int camera, const Image& image) {
   append(camera, std::move(tiles));
 }
 
+void DatasetWriter::add_encoded_image(int camera, std::span<const std::uint8_t> jpeg) {
+  const SlabGeometry& g = spec_.geometry;
+  if (spec_.encoding != Encoding::kJpeg || spec_.tile_size != 0) {
+    throw Error("stored JPEG files need an untiled JPEG dataset");
+  }
+  if (camera < 0 || camera >= g.camera_count()) throw Error("camera index " + std::to_string(camera) + " out of range");
+  JpegCodec codec;
+  const JpegHeader h = codec.header(jpeg);
+  if (h.width != g.image_width || h.height != g.image_height) {
+    throw Error("JPEG for camera " + std::to_string(camera) + " is " + std::to_string(h.width) + "x" +
+                std::to_string(h.height) + ", the dataset's images are " + std::to_string(g.image_width) + "x" +
+                std::to_string(g.image_height));
+  }
+  std::vector<std::vector<std::uint8_t>> tiles(1);
+  tiles[0].assign(jpeg.begin(), jpeg.end());
+  append(camera, std::move(tiles));
+}
+
 void DatasetWriter::append(int camera, std::vector<std::vector<std::uint8_t>> tiles) {
   std::lock_guard lock(mutex_);
   if (present_[static_cast<std::size_t>(camera)]) throw Error("camera " + std::to_string(camera) + " added twice");

@@ -38,6 +38,21 @@ TEST_CASE("JPEG codec reuses its buffer and reads headers") {
   CHECK(second.data() == first.data());
 }
 
+TEST_CASE("JPEG headers tell the chroma subsampling, tables tell the quality") {
+  const Image image = testing::smooth_image(32, 32, 6);
+  JpegCodec codec;
+  for (const int quality : {10, 50, 75, 92, 100}) {
+    for (const auto subsampling : {ChromaSubsampling::k444, ChromaSubsampling::k420}) {
+      const auto bytes = encode_jpeg(image, quality, subsampling);
+      CHECK(codec.header(bytes).subsampling == subsampling);
+      const JpegQuality q = estimate_jpeg_quality(bytes);
+      CHECK(q.quality == quality);
+      CHECK(q.exact);
+    }
+  }
+  CHECK_THROWS_WITH_AS(estimate_jpeg_quality(encode_png(image)), doctest::Contains("no JPEG quantisation table"), Error);
+}
+
 TEST_CASE("corrupt and truncated JPEG data is an error, not a crash") {
   const auto jpeg = encode_jpeg(testing::smooth_image(64, 64, 2), 90);
   const std::vector<std::uint8_t> truncated(jpeg.begin(), jpeg.begin() + static_cast<long>(jpeg.size() / 2));

@@ -34,3 +34,16 @@ TEST_CASE("colours") {
 
 }  // namespace
 }  // namespace lf
+
+namespace lf {
+namespace {
+
+TEST_CASE("lists") {
+  CHECK(parse_list("128, 256,512") == std::vector<std::string>{"128", "256", "512"});
+  CHECK(parse_list("nearest") == std::vector<std::string>{"nearest"});
+  CHECK_THROWS_WITH_AS(parse_list("a,,b"), doctest::Contains("is not a list"), Error);
+  CHECK_THROWS_WITH_AS(parse_list(""), doctest::Contains("is not a list"), Error);
+}
+
+}  // namespace
+}  // namespace lf

@@ -211,5 +211,30 @@ TEST_CASE("the writer is atomic and checks what it is given") {
   CHECK_THROWS_WITH_AS(DatasetWriter(dir / "other", bad, false), doctest::Contains("tile size"), Error);
 }
 
+TEST_CASE("encoded JPEG files are stored byte for byte in untiled JPEG datasets only") {
+  testing::TempDir dir;
+  const DatasetSpec spec = small_spec(Encoding::kJpeg, 0);
+  const auto images = images_for(spec, true);
+  std::vector<std::vector<std::uint8_t>> files;
+  {
+    DatasetWriter writer(dir / "ds", spec, false);
+    for (int c = 0; c < spec.geometry.camera_count(); ++c) {
+      files.push_back(encode_jpeg(images[static_cast<std::size_t>(c)], 70, ChromaSubsampling::k420));
+      writer.add_encoded_image(c, files.back());
+    }
+    CHECK_THROWS_WITH_AS(writer.add_encoded_image(0, encode_jpeg(Image(8, 8), 70)), doctest::Contains("is 8x8"), Error);
+    const std::vector<std::uint8_t> garbage = {1, 2, 3};
+    CHECK_THROWS_WITH_AS(writer.add_encoded_image(0, garbage), doctest::Contains("not a valid JPEG"), Error);
+    writer.commit();
+  }
+  const Dataset d = Dataset::open(dir / "ds");
+  for (int c = 0; c < d.geometry().camera_count(); ++c) {
+    const auto stored = d.tile_bytes(c, 0);
+    CHECK(std::vector<std::uint8_t>(stored.begin(), stored.end()) == files[static_cast<std::size_t>(c)]);
+  }
+  DatasetWriter tiled(dir / "tiled", small_spec(Encoding::kJpeg, 16), false);
+  CHECK_THROWS_WITH_AS(tiled.add_encoded_image(0, files[0]), doctest::Contains("untiled JPEG dataset"), Error);
+}
+
 }  // namespace
 }  // namespace lf

@@ -66,6 +66,12 @@ Image smooth_image(int width, int height, std::uint64_t seed) {
   return image;
 }
 
+std::filesystem::path source_dir() {
+  const char* dir = std::getenv("LF_SOURCE_DIR");
+  REQUIRE_MESSAGE(dir != nullptr, "LF_SOURCE_DIR is not set: run the tests through ctest");
+  return dir;
+}
+
 std::filesystem::path shared_data_dir() {
   const char* dir = std::getenv("LF_SHARED_DIR");
   if (dir == nullptr) return {};

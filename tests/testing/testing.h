@@ -41,6 +41,9 @@ Image noise_image(int width, int height, std::uint64_t seed);
 // Smooth gradients with some structure: what JPEG round trips are judged on.
 Image smooth_image(int width, int height, std::uint64_t seed);
 
+// The repository's root (LF_SOURCE_DIR, set by ctest).
+std::filesystem::path source_dir();
+
 // The shared data folder beside the project (LF_SHARED_DIR), or empty if absent.
 std::filesystem::path shared_data_dir();
 

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "codec/image_file.h"
+#include "common/file_io.h"
 #include "dataset/dataset.h"
 #include "testing/testing.h"
 
@@ -76,6 +77,53 @@ TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
   CHECK(r.output.find("already exists") != std::string::npos);
   CHECK(testing::run_command(lfgen + " synth --help").exit_code == 0);
   CHECK(testing::run_command(lfrender + " --help").exit_code == 0);
+}
+
+TEST_CASE("lfgen import builds a dataset from a folder of camera images, with clear errors for bad input") {
+  testing::TempDir dir;
+  fs::create_directories(dir / "views");
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      const std::string name = "v" + std::to_string(r) + "_" + std::to_string(c) + "_" + std::to_string(-4 * r) + ".1_" +
+                               std::to_string(4 * c) + ".0.jpg";
+      write_image_file(dir / "views" / name, testing::smooth_image(24, 16, static_cast<std::uint64_t>(3 * r + c)), 90);
+    }
+  }
+  const std::string lfgen = testing::program("lfgen");
+  const std::string input = " --input " + quote(dir / "views");
+  auto r = testing::run_command(lfgen + " import --quiet" + input + " --pattern 'v{row}_{col}_{y}_{x}.jpg' --rows-go up " +
+                                "--cols-go left --output " + quote(dir / "ds"));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  CHECK(r.output.find("grid fit: spacing 4") != std::string::npos);
+  const Dataset d = Dataset::open(dir / "ds");
+  CHECK(d.geometry().cameras_u == 3);
+  CHECK(d.geometry().cameras_v == 2);
+  CHECK(d.spec().provenance["source"]["cols_go"] == "left");
+  CHECK(d.spec().provenance.contains("grid_fit"));
+  CHECK(d.spec().provenance["command"].get<std::string>().find("lfgen import") != std::string::npos);
+
+  // The same from a config file, with a flag overriding it.
+  write_file_atomic(dir / "import.json", std::string(R"({"pattern": "v{row}_{col}_{y}_{x}.jpg", "encoding": "raw"})"));
+  r = testing::run_command(lfgen + " import --quiet" + input + " --config " + quote(dir / "import.json") +
+                           " --tile-size 8 --output " + quote(dir / "raw"));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  CHECK(Dataset::open(dir / "raw").spec().tile_size == 8);
+
+  r = testing::run_command(lfgen + " import" + input + " --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("pattern is needed") != std::string::npos);
+  r = testing::run_command(lfgen + " import --input " + quote(dir / "none") + " --pattern 'a{row}{col}' --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("does not exist") != std::string::npos);
+  write_file_atomic(dir / "bad.json", std::string(R"({"rows": "up"})"));
+  r = testing::run_command(lfgen + " import" + input + " --config " + quote(dir / "bad.json") + " --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("bad.json: 'rows': unknown setting") != std::string::npos);
+  r = testing::run_command(lfgen + " import" + input + " --pattern 'v{row}_{col}_{y}_{x}.jpg' --rows-go sideways --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("not a row direction") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "x"));
+  CHECK(testing::run_command(lfgen + " import --help").exit_code == 0);
 }
 
 TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {

@@ -4,5 +4,6 @@
 namespace lf::lfgen {
 
 int synth(int argc, const char* const* argv);
+int import(int argc, const char* const* argv);
 
 }  // namespace lf::lfgen

@@ -14,6 +14,7 @@ Builds light field datasets (docs/dataset-format.md).
 
 commands:
   synth     ray trace a procedural scene into a dataset (with a ground truth for any view)
+  import    build a dataset from a folder of real camera images on a grid
 
 Run 'lfgen <command> --help' for a command's options.
 )";
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
   }
   const std::string command = argv[1];
   if (command == "synth") return lf::lfgen::synth(argc - 1, argv + 1);
+  if (command == "import") return lf::lfgen::import(argc - 1, argv + 1);
   std::cerr << "lfgen: unknown command '" << command << "' (see lfgen --help)\n";
   return lf::cli::kExitUsage;
 }

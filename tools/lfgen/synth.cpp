@@ -1,18 +1,16 @@
-// lfgen synth: synthetic acquisition. Every camera image is ray traced from the procedural
-// scene, on all cores, and written to a new dataset atomically.
+// lfgen synth: synthetic acquisition (acquire/synth.h) from the command line, with a progress
+// line and a clean stop on SIGINT/SIGTERM.
 #include <spdlog/spdlog.h>
 
 #include <csignal>
 #include <iostream>
 
+#include "acquire/synth.h"
 #include "cli/cli.h"
 #include "common/parallel.h"
 #include "common/parse.h"
 #include "common/progress.h"
-#include "dataset/dataset.h"
 #include "lfgen/commands.h"
-#include "scene/acquire.h"
-#include "scene/scene_json.h"
 
 namespace lf::lfgen {
 
@@ -55,64 +53,39 @@ int synth(int argc, const char* const* argv) {
     if (!cli::parse(argc, argv, options, vm)) return 0;
     cli::setup_logging(vm["log-level"].as<std::string>());
 
-    const Size2 cameras = parse_size(vm["cameras"].as<std::string>());
-    const Size2 size = parse_size(vm["size"].as<std::string>());
-    const double grid_extent = vm["grid-extent"].as<double>();
-    const double focal_extent = vm["focal-extent"].as<double>();
-    const int samples = vm["samples"].as<int>();
-    if (samples < 1 || samples > 8) throw cli::UsageError("--samples must be in 1..8");
-    if (!(grid_extent > 0) || !(focal_extent > 0)) throw cli::UsageError("extents must be positive");
-
-    DatasetSpec spec;
-    SlabGeometry& g = spec.geometry;
-    g.cameras_u = cameras.width;
-    g.cameras_v = cameras.height;
-    g.camera_spacing_u = 2 * grid_extent / (cameras.width - 1);
-    g.camera_spacing_v = 2 * grid_extent / (cameras.height - 1);
-    g.focal_distance = vm["focal-distance"].as<double>();
-    g.image_width = size.width;
-    g.image_height = size.height;
-    g.pixel_pitch_s = 2 * focal_extent / size.width;
-    g.pixel_pitch_t = 2 * focal_extent / size.height;
-    spec.encoding = parse_encoding(vm["encoding"].as<std::string>());
-    spec.jpeg_quality = vm["quality"].as<int>();
-    spec.subsampling = parse_chroma_subsampling(vm["subsampling"].as<std::string>());
-    spec.tile_size = vm["tile-size"].as<int>();
+    SynthParams params;
+    params.cameras = parse_size(vm["cameras"].as<std::string>());
+    params.image_size = parse_size(vm["size"].as<std::string>());
+    params.primitives = vm["primitives"].as<int>();
+    params.seed = vm["seed"].as<std::uint64_t>();
+    params.grid_extent = vm["grid-extent"].as<double>();
+    params.focal_distance = vm["focal-distance"].as<double>();
+    params.focal_extent = vm["focal-extent"].as<double>();
+    params.encoding = parse_encoding(vm["encoding"].as<std::string>());
+    params.jpeg_quality = vm["quality"].as<int>();
+    params.subsampling = parse_chroma_subsampling(vm["subsampling"].as<std::string>());
+    params.tile_size = vm["tile-size"].as<int>();
+    params.samples_per_axis = vm["samples"].as<int>();
+    if (params.samples_per_axis < 1 || params.samples_per_axis > 8) throw cli::UsageError("--samples must be in 1..8");
+    if (!(params.grid_extent > 0) || !(params.focal_extent > 0)) throw cli::UsageError("extents must be positive");
     const auto bg = parse_rgb(vm["background"].as<std::string>());
-    spec.background = {bg[0], bg[1], bg[2]};
-    validate(spec);
+    params.background = {bg[0], bg[1], bg[2]};
+    SynthPlan plan = plan_synthetic_dataset(params);
+    plan.spec.provenance["created"] = cli::utc_timestamp();
+    plan.spec.provenance["command"] = "lfgen " + cli::command_line(argc, argv);
 
-    SceneSpec scene_spec;
-    scene_spec.seed = vm["seed"].as<std::uint64_t>();
-    scene_spec.primitives = vm["primitives"].as<int>();
-    scene_spec.focal_distance = g.focal_distance;
-    scene_spec.extent = focal_extent;
-    scene_spec.depth = std::min(0.4 * focal_extent, 0.5 * g.focal_distance);
-    spec.provenance = {{"generator", "lfgen synth"},
-                       {"created", cli::utc_timestamp()},
-                       {"command", cli::command_line(argc, argv)},
-                       {"scene", to_json(scene_spec)},
-                       {"samples_per_axis", samples}};
-
+    const SlabGeometry& g = plan.spec.geometry;
     const std::string output = vm["output"].as<std::string>();
     const int threads = std::max(1, vm["threads"].as<int>());
-    spdlog::info("building scene: {} primitives, seed {}", scene_spec.primitives, scene_spec.seed);
-    const Scene scene(scene_spec);
+    spdlog::info("building scene: {} primitives, seed {}", plan.scene.primitives, plan.scene.seed);
     spdlog::info("tracing {}x{} cameras at {}x{} px, {} samples per pixel, {} threads -> {}", g.cameras_u,
-                 g.cameras_v, g.image_width, g.image_height, samples * samples, threads, output);
-
-    DatasetWriter writer(output, spec, vm.count("force") > 0);
+                 g.cameras_v, g.image_width, g.image_height, plan.samples_per_axis * plan.samples_per_axis, threads,
+                 output);
     Progress progress("lfgen synth", static_cast<std::uint64_t>(g.camera_count()), vm.count("quiet") == 0);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    parallel_for(g.camera_count(), threads, [&](int camera) {
-      if (g_interrupted) throw Error("interrupted; no dataset was written");
-      const int j = camera % g.cameras_u, k = camera / g.cameras_u;
-      writer.add_image(camera, acquire_camera_image(scene, g, j, k, samples));
-      progress.advance();
-    });
-    progress.finish();
-    writer.commit();
+    write_synthetic_dataset(plan, output, vm.count("force") > 0, threads, &progress,
+                            [] { return g_interrupted != 0; });
     spdlog::info("wrote {}", output);
     return 0;
   });

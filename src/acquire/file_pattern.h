@@ -1,0 +1,40 @@
+// File names of a folder of camera images mapped to grid positions by a pattern: literal text with
+// placeholders {row} and {col} (the view's row and column in the grid, integers; required) and
+// {x} and {y} (the camera's recorded position, decimal numbers; both or neither), such as
+// "out_{row}_{col}_{y}_{x}.jpg" for the Stanford light field archive. "{{" and "}}" stand for
+// literal braces. A name matches only as a whole.
+#pragma once
+
+#include <optional>
+#include <regex>
+#include <string>
+#include <string_view>
+
+namespace lf {
+
+struct FileNameFields {
+  int row = 0;
+  int col = 0;
+  double x = 0, y = 0;  // meaningful when the pattern has positions
+};
+
+class FileNamePattern {
+ public:
+  // Throws lf::Error saying what is wrong with the pattern (unknown or repeated placeholder,
+  // {row} or {col} missing, only one of {x} and {y}, an unbalanced brace).
+  explicit FileNamePattern(std::string pattern);
+
+  const std::string& text() const { return text_; }
+  bool has_positions() const { return x_group_ > 0; }
+
+  // The fields of a file name, or empty if it does not match. Throws lf::Error (naming the file)
+  // for a match whose numbers are out of range.
+  std::optional<FileNameFields> match(std::string_view file_name) const;
+
+ private:
+  std::string text_;
+  std::regex regex_;
+  int row_group_ = 0, col_group_ = 0, x_group_ = 0, y_group_ = 0;
+};
+
+}  // namespace lf

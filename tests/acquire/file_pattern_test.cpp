@@ -1,0 +1,44 @@
+#include "acquire/file_pattern.h"
+
+#include "common/error.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+TEST_CASE("a pattern maps names to rows, columns and recorded positions") {
+  const FileNamePattern stanford("out_{row}_{col}_{y}_{x}.jpg");
+  CHECK(stanford.has_positions());
+  const auto f = stanford.match("out_03_16_-408.5_1102.75.jpg");
+  REQUIRE(f);
+  CHECK(f->row == 3);
+  CHECK(f->col == 16);
+  CHECK(f->y == -408.5);
+  CHECK(f->x == 1102.75);
+  CHECK(stanford.match("out_03_16_-4e2_.5.jpg")->x == 0.5);
+  // Only whole names match, literal text exactly (a '.' is not a wildcard).
+  CHECK_FALSE(stanford.match("out_03_16_-408.5_1102.75.jpg.bak"));
+  CHECK_FALSE(stanford.match("out_03_16_-408.5_1102.75xjpg"));
+  CHECK_FALSE(stanford.match("out_03_x_1_2.jpg"));
+
+  const FileNamePattern plain("cam{{{row}}}-{col}.png");
+  CHECK_FALSE(plain.has_positions());
+  const auto g = plain.match("cam{7}-12.png");
+  REQUIRE(g);
+  CHECK(g->row == 7);
+  CHECK(g->col == 12);
+}
+
+TEST_CASE("bad patterns and out-of-range numbers are errors that say what is wrong") {
+  CHECK_THROWS_WITH_AS(FileNamePattern("img_{row}.png"), doctest::Contains("needs both {row} and {col}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{x}.png"), doctest::Contains("only one of {x} and {y}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{z}.png"), doctest::Contains("unknown placeholder {z}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{row}_{col}"), doctest::Contains("{row} appears twice"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col"), doctest::Contains("unmatched '{'"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}}"), doctest::Contains("unmatched '}'"), Error);
+  const FileNamePattern p("{row}_{col}.png");
+  CHECK_THROWS_WITH_AS(p.match("99999999_1.png"), doctest::Contains("99999999_1.png"), Error);
+}
+
+}  // namespace
+}  // namespace lf

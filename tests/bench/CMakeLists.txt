@@ -1,0 +1,2 @@
+lf_add_test(bench SOURCES metrics_test.cpp table_test.cpp lfbench_test.cpp DEPS lf::bench lf::codec)
+add_dependencies(test_bench lfbench)

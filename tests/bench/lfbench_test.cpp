@@ -1,0 +1,123 @@
+// lfbench render --quick as a user runs it: every table written, with the columns and rows the
+// documentation describes. Timings are not checked: this is a smoke test, not a measurement.
+#include <cstdio>
+#include <sstream>
+
+#include "codec/image_file.h"
+#include "common/file_io.h"
+#include "testing/testing.h"
+
+namespace lf {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+
+// A CSV as lfbench writes it (no quoted cells in these tables).
+Csv read_csv(const fs::path& path) {
+  Csv csv;
+  std::istringstream in(read_text_file(path));
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells(1);
+    for (const char ch : line) {
+      if (ch == ',') {
+        cells.emplace_back();
+      } else {
+        cells.back() += ch;
+      }
+    }
+    if (first) {
+      csv.header = cells;
+      first = false;
+    } else {
+      csv.rows.push_back(cells);
+    }
+  }
+  return csv;
+}
+
+TEST_CASE("lfbench render --quick writes every table with its documented columns and rows") {
+  testing::TempDir dir;
+  // A 3 x 3 "real" capture of 16 x 16 JPEGs with recorded positions, and its import settings.
+  fs::create_directories(dir / "real");
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      char name[64];
+      std::snprintf(name, sizeof name, "cam_%d_%d_%.2f_%.2f.jpg", r, c, 5.0 * r + 0.1 * c, 5.0 * c - 0.1 * r);
+      write_image_file(dir / "real" / name, testing::smooth_image(16, 16, static_cast<std::uint64_t>(3 * r + c)), 90);
+    }
+  }
+  write_file_atomic(dir / "real.json", std::string(R"({"pattern": "cam_{row}_{col}_{y}_{x}.jpg", "rows_go": "up"})"));
+  const auto run = testing::run_command(testing::program("lfbench") + " render --quick --quiet --log-level warn --out '" +
+                                        (dir / "out").string() + "' --real-data '" + (dir / "real").string() +
+                                        "' --real-config '" + (dir / "real.json").string() + "'");
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  CHECK(run.output.find("memcpy, one core") != std::string::npos);
+
+  const auto check = [&](const std::string& file, const std::vector<std::string>& columns, std::size_t rows) {
+    CAPTURE(file);
+    const Csv csv = read_csv(dir / "out" / file);
+    CHECK(csv.header == columns);
+    CHECK(csv.rows.size() == rows);
+    for (const auto& row : csv.rows) CHECK(row.size() == columns.size());
+    return csv;
+  };
+  // Four schemes at the two quick sizes, scheme by scheme.
+  const Csv runtime = check("runtime.csv",
+                            {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s", "psnr_db",
+                             "max_error", "samples_per_pixel", "mb_per_frame", "effective_gb_per_s", "memcpy_gb_per_s",
+                             "fraction_of_memcpy", "reference_ms_median", "speedup_vs_reference", "reference_psnr_db"},
+                            8);
+  // Scheme by scheme, each through the sizes.
+  CHECK(runtime.rows[0][0] == "nearest");
+  CHECK(runtime.rows[1][0] == "nearest");
+  CHECK(runtime.rows[1][1] == "32");
+  CHECK(runtime.rows[2][0] == "uv-bilinear");
+  check("real_fit.csv",
+        {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual", "max_residual",
+         "rms_residual_spacings", "max_residual_spacings", "worst_file"},
+        1);
+  // Four schemes, at the fitted grid positions and at the recorded ones.
+  const Csv real = check("real.csv",
+                         {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db", "psnr_max_db",
+                          "mean_abs_error", "max_error", "ms_median"},
+                         8);
+  CHECK(real.rows[0][2] == "5");  // of 3 x 3 views, the four corners are kept
+  // Two sources, two subsamplings, two qualities.
+  check("jpeg.csv",
+        {"source", "quality", "subsampling", "images", "bytes_per_image", "bits_per_pixel", "encode_ms", "decode_ms",
+         "image_psnr_db", "view_psnr_db", "view_psnr_lost_db"},
+        8);
+  check("complexity.csv",
+        {"primitives", "scene_build_ms", "ray_traced_ms", "light_field_ms", "ray_traced_over_light_field", "psnr_db"}, 3);
+  CHECK(fs::exists(dir / "out" / "report.txt"));
+  CHECK(fs::exists(dir / "out" / "runtime.gp"));
+  if (testing::run_command("command -v gnuplot").exit_code == 0) CHECK(fs::exists(dir / "out" / "runtime.png"));
+
+  // The headline: table 1 for the default scheme only, reusing the cached datasets.
+  const auto headline = testing::run_command(testing::program("lfbench") + " render --quick --headline --quiet "
+                                             "--log-level warn --out '" + (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(headline.exit_code == 0, headline.output);
+  CHECK(check("runtime.csv", runtime.header, 2).rows[1][0] == "uv-bilinear");
+}
+
+TEST_CASE("lfbench refuses bad usage") {
+  const std::string lfbench = testing::program("lfbench");
+  auto r = testing::run_command(lfbench + " render --tables runtime,bogus");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("unknown table 'bogus'") != std::string::npos);
+  r = testing::run_command(lfbench + " render --views 12");
+  CHECK(r.exit_code == 2);
+  r = testing::run_command(lfbench + " frobnicate");
+  CHECK(r.exit_code == 2);
+  CHECK(testing::run_command(lfbench + " render --help").exit_code == 0);
+}
+
+}  // namespace
+}  // namespace lf

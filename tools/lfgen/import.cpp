@@ -1,0 +1,127 @@
+// lfgen import: a folder of real camera images into a dataset (acquire/import.h), with the grid
+// geometry from the command line and/or a small JSON config, the grid fit reported, a progress
+// line and a clean stop on SIGINT/SIGTERM.
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <iostream>
+
+#include "acquire/import.h"
+#include "cli/cli.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "common/parallel.h"
+#include "common/parse.h"
+#include "lfgen/commands.h"
+
+namespace lf::lfgen {
+
+namespace po = boost::program_options;
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_import_signal(int) { g_interrupted = 1; }
+
+}  // namespace
+
+int import(int argc, const char* const* argv) {
+  return cli::run("lfgen import", [&] {
+    po::options_description options(
+        "lfgen import [options] --input DIR --output DIR\n\n"
+        "Builds a dataset from a folder of camera-array or gantry images (PNG or JPEG) on a\n"
+        "regular grid. File names give each view's row and column, and optionally the camera's\n"
+        "recorded position, through a pattern such as out_{row}_{col}_{y}_{x}.jpg. Recorded\n"
+        "positions are fitted with a regular grid and the residual reported. Settings may come\n"
+        "from --config (a JSON object, e.g. configs/import/stanford-lego-knights.json); flags\n"
+        "override it.\n\noptions");
+    options.add_options()
+        ("help,h", "show this help")
+        ("input,i", po::value<std::string>()->required(), "folder of camera images")
+        ("output,o", po::value<std::string>()->required(), "dataset directory to create")
+        ("force", "replace the output if it exists")
+        ("config", po::value<std::string>(), "JSON file of settings (keys as the flags, with underscores)")
+        ("pattern", po::value<std::string>(), "file name pattern: {row}, {col}, optional {x} {y}")
+        ("rows-go", po::value<std::string>(), "which way increasing row numbers go: down (default) or up")
+        ("cols-go", po::value<std::string>(), "which way increasing column numbers go: right (default) or left")
+        ("camera-spacing", po::value<double>(), "distance between neighbouring cameras (default: fitted)")
+        ("focal-distance", po::value<double>(), "distance D to the focal plane (default: 4 x the grid's half extent)")
+        ("fov", po::value<double>(), "horizontal field of view of an image, degrees (default: the focal rectangle as wide as the grid)")
+        ("encoding", po::value<std::string>(), "keep (the source JPEG files, default), jpeg or raw")
+        ("quality", po::value<int>(), "JPEG quality when encoding (default 95)")
+        ("subsampling", po::value<std::string>(), "JPEG chroma subsampling when encoding: 444 (default) or 420")
+        ("tile-size", po::value<int>(), "tile size when encoding (default 64; 0: whole images)")
+        ("background", po::value<std::string>(), "colour of rays outside the slab (default 0,0,0)")
+        ("skip-unmatched", "ignore files whose names do not match the pattern")
+        ("threads", po::value<int>()->default_value(hardware_threads()), "worker threads")
+        ("quiet,q", "no progress line")
+        ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+    po::variables_map vm;
+    if (!cli::parse(argc, argv, options, vm)) return 0;
+    cli::setup_logging(vm["log-level"].as<std::string>());
+
+    ImportOptions o;
+    if (vm.count("config")) {
+      const std::string path = vm["config"].as<std::string>();
+      try {
+        o = import_options_from_json(nlohmann::json::parse(read_text_file(path)), o);
+      } catch (const nlohmann::json::exception& e) {
+        throw Error(path + ": not valid JSON: " + e.what());
+      } catch (const Error& e) {
+        throw Error(path + ": " + e.what());
+      }
+    }
+    o.folder = vm["input"].as<std::string>();
+    if (vm.count("pattern")) o.pattern = vm["pattern"].as<std::string>();
+    if (o.pattern.empty()) throw cli::UsageError("a file name pattern is needed (--pattern or the config's \"pattern\")");
+    if (vm.count("rows-go")) o.rows_go = parse_rows_go(vm["rows-go"].as<std::string>());
+    if (vm.count("cols-go")) o.cols_go = parse_cols_go(vm["cols-go"].as<std::string>());
+    if (vm.count("camera-spacing")) o.camera_spacing = vm["camera-spacing"].as<double>();
+    if (vm.count("focal-distance")) o.focal_distance = vm["focal-distance"].as<double>();
+    if (vm.count("fov")) o.fov_degrees = vm["fov"].as<double>();
+    if (vm.count("encoding")) o.encoding = parse_import_encoding(vm["encoding"].as<std::string>());
+    if (vm.count("quality")) o.jpeg_quality = vm["quality"].as<int>();
+    if (vm.count("subsampling")) o.subsampling = parse_chroma_subsampling(vm["subsampling"].as<std::string>());
+    if (vm.count("tile-size")) o.tile_size = vm["tile-size"].as<int>();
+    if (vm.count("background")) {
+      const auto rgb = parse_rgb(vm["background"].as<std::string>());
+      o.background = {rgb[0], rgb[1], rgb[2]};
+    }
+    if (vm.count("skip-unmatched")) o.skip_unmatched = true;
+
+    const ImportScan scan = scan_folder(o);
+    spdlog::info("{}: {} views, {} x {} cameras (rows {}..{}, columns {}..{}), rows go {}, columns go {}",
+                 o.folder.string(), scan.views.size(), scan.cameras_u, scan.cameras_v, scan.first_row,
+                 scan.first_row + scan.cameras_v - 1, scan.first_col, scan.first_col + scan.cameras_u - 1,
+                 to_string(o.rows_go), to_string(o.cols_go));
+    for (const auto& skipped : scan.skipped) spdlog::warn("skipped {}: does not match the pattern", skipped.string());
+    const ViewFile first = read_view(scan.views[0]);
+    DatasetSpec spec = import_spec(scan, first);
+    if (scan.fit) {
+      const GridFit& f = *scan.fit;
+      spdlog::info("grid fit: spacing {:.6g} x {:.6g}, angle {:.3f} deg; residual RMS {:.4g} max {:.4g} ({:.4f} and "
+                   "{:.4f} spacings; worst {})",
+                   f.spacing_j, f.spacing_k, f.angle_degrees, f.rms_residual, f.max_residual,
+                   f.rms_residual / f.mean_spacing(), f.max_residual / f.mean_spacing(),
+                   scan.views[f.worst].file.filename().string());
+    }
+    const SlabGeometry& g = spec.geometry;
+    spdlog::info("geometry: spacing {:.6g} x {:.6g}, focal distance {:.6g}, pixel pitch {:.6g}, {}x{} px, {}",
+                 g.camera_spacing_u, g.camera_spacing_v, g.focal_distance, g.pixel_pitch_s, g.image_width,
+                 g.image_height,
+                 o.encoding == ImportEncoding::kKeep ? "source JPEG files kept" : "encoded as " + to_string(spec.encoding));
+    spec.provenance["created"] = cli::utc_timestamp();
+    spec.provenance["command"] = "lfgen " + cli::command_line(argc, argv);
+
+    const std::string output = vm["output"].as<std::string>();
+    Progress progress("lfgen import", scan.views.size(), vm.count("quiet") == 0);
+    std::signal(SIGINT, on_import_signal);
+    std::signal(SIGTERM, on_import_signal);
+    write_imported_dataset(scan, spec, output, vm.count("force") > 0, std::max(1, vm["threads"].as<int>()), &progress,
+                           [] { return g_interrupted != 0; });
+    spdlog::info("wrote {}", output);
+    return 0;
+  });
+}
+
+}  // namespace lf::lfgen
