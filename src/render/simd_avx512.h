@@ -91,18 +91,15 @@ LF_AVX512 void tap_channels(__m512i lo, __m512i hi, const __m512i index[3], __m5
 
 LF_AVX512 __m512i load_bytes(const std::uint8_t* p) { return _mm512_loadu_si512(p); }
 
-// Channel c of each lane's sample from a window of `image`, zero-extended to a dword.
-LF_AVX512 __m512i window_channel(const std::uint8_t* image, const Window& w, int c) {
-  const __m512i lo = load_bytes(image + w.start), hi = w.wide ? load_bytes(image + w.start + 64) : lo;
-  const __m512i index = _mm512_add_epi32(w.offset, _mm512_set1_epi32(c));
-  return _mm512_maskz_permutex2var_epi8(0x1111111111111111ull, lo, index, hi);
-}
-
-// sum over four taps of w * sample, rounded: (sum + 2^19) >> 20.
-LF_AVX512 __m512i blend_channel(const __m512i w[4], const __m512i x[4]) {
+// sum over four taps of w * sample (at most 255 x 2^20), and that rounded: (sum + 2^19) >> 20.
+LF_AVX512 __m512i weighted_sum(const __m512i w[4], const __m512i x[4]) {
   __m512i sum = _mm512_mullo_epi32(w[0], x[0]);
   for (int k = 1; k < 4; ++k) sum = _mm512_add_epi32(sum, _mm512_mullo_epi32(w[k], x[k]));
-  return shift_right(_mm512_add_epi32(sum, _mm512_set1_epi32(static_cast<int>(kHalf2))), 2 * kWeightBits);
+  return sum;
+}
+
+LF_AVX512 __m512i blend_channel(const __m512i w[4], const __m512i x[4]) {
+  return shift_right(_mm512_add_epi32(weighted_sum(w, x), _mm512_set1_epi32(static_cast<int>(kHalf2))), 2 * kWeightBits);
 }
 
 // The four products of two axes' weights per lane, in blend.h's weights4 order.
@@ -129,20 +126,84 @@ LF_AVX512 __m512i blend_rgb(const __m512i w[4], const __m512i x[3][4]) {
                                                                  shift_left(blend_channel(w, x[2]), 16)));
 }
 
+// The (s,t) taps' windows: rows t0 and t1 shared by the group, columns s0 and s1 within one window
+// of each row.
+struct CellWindows {
+  bool usable = false;
+  bool wide = false;
+  std::size_t start0 = 0, start1 = 0;  // rows t0 and t1
+  __m512i index0[3], index1[3];        // columns s0 and s1, per channel
+};
+
+LF_AVX512 CellWindows cell_windows(const Sources& src, std::size_t image_bytes, const ChunkTaps& t, int i) {
+  CellWindows w;
+  if (same_as(t.t0, i, 0) != kAll || same_as(t.t1, i, 0) != kAll) return w;
+  const int low = std::min(t.s0[i], t.s0[i + 15]);
+  const __m512i rel0 = _mm512_sub_epi32(load16(t.s0 + i), _mm512_set1_epi32(low));
+  const __m512i rel1 = _mm512_sub_epi32(load16(t.s1 + i), _mm512_set1_epi32(low));
+  const __m512i span = _mm512_set1_epi32(kSpan);
+  if ((_mm512_cmpgt_epu32_mask(rel0, span) | _mm512_cmpgt_epu32_mask(rel1, span)) != 0) return w;
+  w.wide = _mm512_cmpgt_epu32_mask(rel1, _mm512_set1_epi32(20)) != 0;
+  const std::size_t bytes = w.wide ? 128 : 64;
+  w.start0 = src.row_bytes * static_cast<std::size_t>(t.t0[i]) + 3 * static_cast<std::size_t>(low);
+  w.start1 = src.row_bytes * static_cast<std::size_t>(t.t1[i]) + 3 * static_cast<std::size_t>(low);
+  if (w.start0 + bytes > image_bytes || w.start1 + bytes > image_bytes) return w;
+  for (int c = 0; c < 3; ++c) {
+    w.index0[c] = _mm512_add_epi32(_mm512_add_epi32(rel0, _mm512_add_epi32(rel0, rel0)), _mm512_set1_epi32(c));
+    w.index1[c] = _mm512_add_epi32(_mm512_add_epi32(rel1, _mm512_add_epi32(rel1, rel1)), _mm512_set1_epi32(c));
+  }
+  w.usable = true;
+  return w;
+}
+
+// One image's four (s,t) samples, x[channel][tap] in blend.h's order (s0,t0), (s1,t0), (s0,t1),
+// (s1,t1). Lanes in `second` read image `b` instead of `a` (past a cell boundary): then each
+// permute's two tables are the two images' 64-byte windows.
+LF_AVX512 void st_samples(const std::uint8_t* a, const std::uint8_t* b, __mmask16 second, const CellWindows& w,
+                          __m512i x[3][4]) {
+  const bool two = second != 0;
+  const __m512i lo0 = load_bytes(a + w.start0), lo1 = load_bytes(a + w.start1);
+  const __m512i hi0 = two ? load_bytes(b + w.start0) : (w.wide ? load_bytes(a + w.start0 + 64) : lo0);
+  const __m512i hi1 = two ? load_bytes(b + w.start1) : (w.wide ? load_bytes(a + w.start1 + 64) : lo1);
+  const __m512i to_b = _mm512_set1_epi32(64);
+  constexpr __mmask64 kByte0 = 0x1111111111111111ull;
+  for (int c = 0; c < 3; ++c) {
+    const __m512i i0 = _mm512_mask_add_epi32(w.index0[c], second, w.index0[c], to_b);
+    const __m512i i1 = _mm512_mask_add_epi32(w.index1[c], second, w.index1[c], to_b);
+    x[c][0] = _mm512_maskz_permutex2var_epi8(kByte0, lo0, i0, hi0);
+    x[c][1] = _mm512_maskz_permutex2var_epi8(kByte0, lo0, i1, hi0);
+    x[c][2] = _mm512_maskz_permutex2var_epi8(kByte0, lo1, i0, hi1);
+    x[c][3] = _mm512_maskz_permutex2var_epi8(kByte0, lo1, i1, hi1);
+  }
+}
+
 template <Scheme S>
 LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkTaps& t, int i, std::uint8_t* out) {
   const __m512i inside = load16(t.coords.inside + i);
   if (_mm512_test_epi32_mask(inside, inside) != kAll) return false;
   const int U = src.cameras_u;
   if constexpr (S == Scheme::kNearest) {
-    if (same_as(t.u0, i, 0) != kAll || same_as(t.v0, i, 0) != kAll || same_as(t.t0, i, 0) != kAll) return false;
+    // One sample per pixel, from the first lane's camera or (past a boundary) the last lane's:
+    // one byte permute of the window(s) gives the 48 output bytes directly.
+    const __m512i camera = _mm512_add_epi32(_mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
+    const __mmask16 first = same_as_lane(camera, 0);
+    if ((first | same_as_lane(camera, 15)) != kAll || same_as(t.t0, i, 0) != kAll) return false;
     const Window w = row_window(src, image_bytes, t.s0, t.t0[i], i);
-    if (!w.usable) return false;
-    const std::uint8_t* image = src.images[t.v0[i] * U + t.u0[i]];
-    const __m512i rgbx = _mm512_or_si512(
-        window_channel(image, w, 0),
-        _mm512_or_si512(shift_left(window_channel(image, w, 1), 8), shift_left(window_channel(image, w, 2), 16)));
-    store_rgb16(rgbx, out);
+    if (!w.usable || (first != kAll && w.wide)) return false;
+    const std::uint8_t* a = src.images[t.v0[i] * U + t.u0[i]] + w.start;
+    const __m512i lo = load_bytes(a);
+    const __m512i hi = first != kAll ? load_bytes(src.images[t.v0[i + 15] * U + t.u0[i + 15]] + w.start)
+                                     : (w.wide ? load_bytes(a + 64) : lo);
+    const __m512i offset = _mm512_mask_add_epi32(w.offset, static_cast<__mmask16>(~first), w.offset, _mm512_set1_epi32(64));
+    // Output byte 3p + c takes byte offset_p + c: spread each lane's offset over its three bytes.
+    const __m512i spread = _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 60, 60, 60, 56, 56, 56, 52,
+                                           52, 52, 48, 48, 48, 44, 44, 44, 40, 40, 40, 36, 36, 36, 32, 32, 32, 28, 28,
+                                           28, 24, 24, 24, 20, 20, 20, 16, 16, 16, 12, 12, 12, 8, 8, 8, 4, 4, 4, 0, 0, 0);
+    const __m512i channel_of = _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 1, 0, 2, 1, 0, 2, 1,
+                                               0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1,
+                                               0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0);
+    const __m512i index = _mm512_add_epi8(_mm512_maskz_permutexvar_epi8(~0ull, spread, offset), channel_of);
+    _mm512_mask_storeu_epi8(out, (1ull << 48) - 1, _mm512_maskz_permutex2var_epi8(~0ull, lo, index, hi));
     return true;
   } else if constexpr (S == Scheme::kUVBilinear) {
     // The same raster pixel in the four cameras of each lane's cell: the first lane's cell, or
@@ -202,30 +263,54 @@ LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkT
     store_rgb16(blend_rgb(weights, x), out);
     return true;
   } else if constexpr (S == Scheme::kSTBilinear) {
-    // Four samples of one camera: columns s0, s1 of rows t0, t1.
-    if (same_as(t.u0, i, 0) != kAll || same_as(t.v0, i, 0) != kAll || same_as(t.t0, i, 0) != kAll ||
-        same_as(t.t1, i, 0) != kAll) {
-      return false;
-    }
-    const Window w00 = row_window(src, image_bytes, t.s0, t.t0[i], i);
-    const Window w10 = row_window(src, image_bytes, t.s1, t.t0[i], i);
-    const Window w01 = row_window(src, image_bytes, t.s0, t.t1[i], i);
-    const Window w11 = row_window(src, image_bytes, t.s1, t.t1[i], i);
-    if (!w00.usable || !w10.usable || !w01.usable || !w11.usable) return false;
-    const std::uint8_t* image = src.images[t.v0[i] * U + t.u0[i]];
-    __m512i x[3][4];
-    for (int c = 0; c < 3; ++c) {
-      x[c][0] = window_channel(image, w00, c);
-      x[c][1] = window_channel(image, w10, c);
-      x[c][2] = window_channel(image, w01, c);
-      x[c][3] = window_channel(image, w11, c);
-    }
-    __m512i weights[4];
+    // Four samples of one camera: columns s0, s1 of rows t0, t1; the first lane's camera, or the
+    // last lane's for lanes past a cell boundary.
+    const __m512i camera = _mm512_add_epi32(_mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
+    const __mmask16 first = same_as_lane(camera, 0);
+    if ((first | same_as_lane(camera, 15)) != kAll) return false;
+    const CellWindows w = cell_windows(src, image_bytes, t, i);
+    if (!w.usable || (first != kAll && w.wide)) return false;
+    __m512i x[3][4], weights[4];
+    st_samples(src.images[t.v0[i] * U + t.u0[i]], src.images[t.v0[i + 15] * U + t.u0[i + 15]],
+               static_cast<__mmask16>(~first), w, x);
     weights4x16(t.ws, t.wt, i, weights);
     store_rgb16(blend_rgb(weights, x), out);
     return true;
   } else {
-    return false;
+    // Quadrilinear: the (s,t) blend of each of the cell's four cameras exactly in 32 bits, then the
+    // (u,v) blend of those in 64 (at most 255 x 2^40), as blend.h does.
+    const __m512i key = cell_key(t, U, i);
+    const __mmask16 first = same_as_lane(key, 0);
+    if ((first | same_as_lane(key, 15)) != kAll) return false;
+    const CellWindows w = cell_windows(src, image_bytes, t, i);
+    if (!w.usable || (first != kAll && w.wide)) return false;
+    __m512i w_st[4], w_uv[4], st[4][3];
+    weights4x16(t.ws, t.wt, i, w_st);
+    weights4x16(t.wu, t.wv, i, w_uv);
+    const int ja[2] = {t.u0[i], t.u1[i]}, ka[2] = {t.v0[i], t.v1[i]};
+    const int jb[2] = {t.u0[i + 15], t.u1[i + 15]}, kb[2] = {t.v0[i + 15], t.v1[i + 15]};
+    for (int corner = 0; corner < 4; ++corner) {
+      __m512i x[3][4];
+      st_samples(src.images[ka[corner >> 1] * U + ja[corner & 1]], src.images[kb[corner >> 1] * U + jb[corner & 1]],
+                 static_cast<__mmask16>(~first), w, x);
+      for (int c = 0; c < 3; ++c) st[corner][c] = weighted_sum(w_st, x[c]);
+    }
+    const __m512i half = _mm512_set1_epi64(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
+    __m512i rgb = _mm512_setzero_si512();
+    for (int c = 0; c < 3; ++c) {
+      // Even and odd dword lanes as 64-bit products, summed, rounded, and put back together.
+      __m512i even = half, odd = half;
+      for (int corner = 0; corner < 4; ++corner) {
+        even = _mm512_add_epi64(even, _mm512_maskz_mul_epu32(0xFF, w_uv[corner], st[corner][c]));
+        odd = _mm512_add_epi64(odd, _mm512_maskz_mul_epu32(0xFF, _mm512_maskz_srli_epi64(0xFF, w_uv[corner], 32),
+                                                     _mm512_maskz_srli_epi64(0xFF, st[corner][c], 32)));
+      }
+      const __m512i value = _mm512_or_si512(_mm512_maskz_srli_epi64(0xFF, even, 4 * kWeightBits),
+                                            _mm512_maskz_slli_epi64(0xFF, _mm512_maskz_srli_epi64(0xFF, odd, 4 * kWeightBits), 32));
+      rgb = _mm512_or_si512(rgb, shift_left(value, static_cast<unsigned>(8 * c)));
+    }
+    store_rgb16(rgb, out);
+    return true;
   }
 }
 
