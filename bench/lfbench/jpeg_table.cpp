@@ -83,7 +83,9 @@ Table jpeg_table(const RenderBenchSettings& settings) {
       for (const int quality : qualities) {
         std::vector<double> encode_ms, decode_ms, psnr;
         double bytes = 0;
-        std::vector<Image> decoded(source.images.size());
+        // Decoded into images of the right size already, so that decoding is timed, not allocation.
+        std::vector<Image> decoded;
+        for (const Image& image : source.images) decoded.emplace_back(image.width, image.height);
         for (std::size_t i = 0; i < source.images.size(); ++i) {
           const Image& image = source.images[i];
           std::vector<std::uint8_t> jpeg;

@@ -84,16 +84,16 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   plan.dz = dz;
 
   // Numerators and denominator share any scale; bring d_z to order one so that float holds
-  // every form comfortably whatever the eye's distance. The numerators also carry the taps'
-  // fixed-point unit (kWeightOne), a power of two, so the float coordinates are exactly that many
-  // times the unscaled ones.
+  // every form comfortably whatever the eye's distance. The numerators also carry the coordinates'
+  // unit (kCoordinateUnit), a power of two, so the float coordinates are exactly that many times
+  // the unscaled ones.
   const double scale = std::abs(dz.c0) + std::abs(dz.cx) * viewer.width + std::abs(dz.cy) * viewer.height;
   const double k = scale > 0 && std::isfinite(scale) ? 1.0 / scale : 1.0;
   plan.dz = scaled(plan.dz, k);
-  plan.grid_u = scaled(plan.grid_u, k * kWeightOne);
-  plan.grid_v = scaled(plan.grid_v, k * kWeightOne);
-  plan.pixel_x = scaled(plan.pixel_x, k * kWeightOne);
-  plan.pixel_y = scaled(plan.pixel_y, k * kWeightOne);
+  plan.grid_u = scaled(plan.grid_u, k * kCoordinateUnit);
+  plan.grid_v = scaled(plan.grid_v, k * kCoordinateUnit);
+  plan.pixel_x = scaled(plan.pixel_x, k * kCoordinateUnit);
+  plan.pixel_y = scaled(plan.pixel_y, k * kCoordinateUnit);
   return plan;
 }
 

@@ -36,7 +36,7 @@ struct FramePlan {
   int width = 0, height = 0;        // output raster
   int cameras_u = 0, cameras_v = 0;  // U, V
   int image_width = 0, image_height = 0;  // S, T
-  Affine dz, grid_u, grid_v, pixel_x, pixel_y;  // numerators over dz, times kWeightOne
+  Affine dz, grid_u, grid_v, pixel_x, pixel_y;  // numerators over dz, times kCoordinateUnit
 };
 
 FramePlan make_frame_plan(const SlabGeometry& geometry, const Viewer& viewer);
@@ -56,29 +56,76 @@ inline RowForms row_forms(const FramePlan& plan, int y) {
           base(plan.pixel_y), slope(plan.pixel_y)};
 }
 
-// Slab coordinates of a run of pixels of one row, in units of 1/kWeightOne of an index (the plan's
-// forms carry that factor: a power of two, so the float values are exactly kWeightOne times what
-// unscaled forms would give). `inside` is 0 for rays that miss the slab, and their coordinates 0.
-inline constexpr int kChunk = 128;
-struct ChunkCoords {
-  float u[kChunk], v[kChunk], x[kChunk], y[kChunk];
-  int inside[kChunk];
-};
+inline constexpr int kChunk = 128;  // pixels whose taps are computed together
 
-// Written as one flat loop of float arithmetic so the compiler vectorises it.
 // The slab's edges are widened by a few float rounding errors (edge_slack, in index units), so that
 // a ray exactly on the first or last camera, or on the focal rectangle's border, is inside whatever
 // the float arithmetic rounds to; the taps clamp such coordinates onto the edge.
 inline float edge_slack(int n) { return std::max(1e-5f, 1e-6f * static_cast<float>(n)); }
 
-inline void chunk_coords(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkCoords& out) {
-  constexpr float kUnit = static_cast<float>(kWeightOne);
+// The taps of a run of pixels, one array per quantity so that the loop computing them vectorises.
+// `inside` is 0 for pixels whose ray misses the slab. Per axis (u, v: camera columns and rows;
+// s, t: raster columns and rows of the camera image) a pixel has a first tap index and, on a
+// linear axis, a second tap index and the second tap's weight w in 1/kWeightOne units; the first
+// weighs kWeightOne - w. A linear axis with one tap has w = 0 and both indices equal, so code that
+// always reads both taps reads the first one twice, never a pixel outside the footprint. A nearest
+// axis has only the first index (the other arrays are not written). Entries of pixels outside the
+// slab are valid indices (the renderer ignores them).
+struct ChunkTaps {
+  int inside[kChunk];
+  int u0[kChunk], u1[kChunk], wu[kChunk];
+  int v0[kChunk], v1[kChunk], wv[kChunk];
+  int s0[kChunk], s1[kChunk], ws[kChunk];
+  int t0[kChunk], t1[kChunk], wt[kChunk];
+};
+
+// The plan's coordinates come in units of 1/kCoordinateUnit of an index: the forms carry that
+// factor, a power of two, so the float values are exactly kCoordinateUnit times what unscaled forms
+// would give, and truncating them finds the half-unit each lies in without any float addition.
+inline constexpr int kCoordinateUnit = 2 * kWeightOne;
+
+// One axis's taps from its coordinate c (exact multiple of 1/kCoordinateUnit index units, in the
+// widened slab). Nearest: index floor(c + 1/2) (ties round up), clamped to the axis. Linear:
+// q = floor(c kWeightOne + 1/2), the coordinate rounded to 1/kWeightOne, clamped to
+// [0, (n-1) kWeightOne] (the focal rectangle's border half-pixels take the border pixel); the first
+// tap is q's integer part, the second tap's weight its fraction, and a zero fraction leaves one tap
+// (a weight that rounded to 0 or to a whole). Both are exact: floor((floor(2x) + 1) / 2) =
+// floor(x + 1/2). Truncation stands in for floor, differing only on negative values, which the
+// clamps map to index 0 either way. Integer clamps and bit arithmetic rather than float
+// comparisons and selects, so that the loop around it vectorises.
+template <bool Linear>
+inline void axis_tap(float c, int last, int i, int* first, int* second, int* weight) {
+  const int half_units = static_cast<int>(c);
+  const int r = Linear ? (half_units + 1) >> 1 : (half_units + kWeightOne) >> (kWeightBits + 1);
+  const int low = r > 0 ? r : 0;
+  const int q = low < last ? low : last;
+  if constexpr (Linear) {
+    const int w = q & (kWeightOne - 1);
+    first[i] = q >> kWeightBits;
+    second[i] = (q >> kWeightBits) + ((w + kWeightOne - 1) >> kWeightBits);
+    weight[i] = w;
+  } else {
+    first[i] = q;
+  }
+}
+
+// The taps of pixels x0 .. x0+n-1 of a row: what renderer and footprint both decide from. One flat
+// loop, so the compiler vectorises it: per pixel the four slab coordinates (one division), whether
+// the ray meets the slab, and each axis's taps.
+template <Scheme S>
+inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkTaps& t) {
+  constexpr bool kUvLinear = bilinear_in_uv(S);
+  constexpr bool kStLinear = bilinear_in_st(S);
+  constexpr float kUnit = static_cast<float>(kCoordinateUnit);
   const float slack_u = edge_slack(plan.cameras_u), slack_v = edge_slack(plan.cameras_v);
   const float slack_x = edge_slack(plan.image_width), slack_y = edge_slack(plan.image_height);
   const float min_u = -slack_u * kUnit, max_u = (static_cast<float>(plan.cameras_u - 1) + slack_u) * kUnit;
   const float min_v = -slack_v * kUnit, max_v = (static_cast<float>(plan.cameras_v - 1) + slack_v) * kUnit;
   const float min_x = (-0.5f - slack_x) * kUnit, max_x = (static_cast<float>(plan.image_width) - 0.5f + slack_x) * kUnit;
   const float min_y = (-0.5f - slack_y) * kUnit, max_y = (static_cast<float>(plan.image_height) - 0.5f + slack_y) * kUnit;
+  const auto last = [](bool linear, int count) { return linear ? (count - 1) * kWeightOne : count - 1; };
+  const int last_u = last(kUvLinear, plan.cameras_u), last_v = last(kUvLinear, plan.cameras_v);
+  const int last_s = last(kStLinear, plan.image_width), last_t = last(kStLinear, plan.image_height);
   for (int i = 0; i < n; ++i) {
     const float xf = static_cast<float>(x0 + i);
     const float dz = r.dz_base + r.dz_slope * xf;
@@ -90,69 +137,13 @@ inline void chunk_coords(const FramePlan& plan, const RowForms& r, int x0, int n
     // NaN compares false, so a degenerate ray is outside too.
     const int inside = (dz < 0.0f) & (u >= min_u) & (u <= max_u) & (v >= min_v) & (v <= max_v) &
                        (px >= min_x) & (px <= max_x) & (py >= min_y) & (py <= max_y);
-    out.inside[i] = inside;
-    // Rays outside get coordinates 0, so that code turning coordinates into indices never meets
-    // an infinity or NaN.
-    out.u[i] = inside != 0 ? u : 0.0f;
-    out.v[i] = inside != 0 ? v : 0.0f;
-    out.x[i] = inside != 0 ? px : 0.0f;
-    out.y[i] = inside != 0 ? py : 0.0f;
+    t.inside[i] = inside;
+    // Rays outside take coordinates 0, so that no infinity or NaN is ever converted to an integer.
+    axis_tap<kUvLinear>(inside != 0 ? u : 0.0f, last_u, i, t.u0, t.u1, t.wu);
+    axis_tap<kUvLinear>(inside != 0 ? v : 0.0f, last_v, i, t.v0, t.v1, t.wv);
+    axis_tap<kStLinear>(inside != 0 ? px : 0.0f, last_s, i, t.s0, t.s1, t.ws);
+    axis_tap<kStLinear>(inside != 0 ? py : 0.0f, last_t, i, t.t0, t.t1, t.wt);
   }
-}
-
-// The taps of a run of pixels, one array per quantity so that the loops computing them vectorise.
-// Per axis (u, v: camera columns and rows; s, t: raster columns and rows of the camera image) a
-// pixel has a first tap index and, on a linear axis, a second tap index and the second tap's
-// weight w in 1/kWeightOne units; the first weighs kWeightOne - w. A linear axis with one tap has
-// w = 0 and both indices equal, so code that always reads both taps reads the first one twice,
-// never a pixel outside the footprint. A nearest axis has only the first index (the other arrays
-// are not written). Entries of pixels outside the slab are valid indices (the renderer ignores
-// them).
-struct ChunkTaps {
-  ChunkCoords coords;  // coords.inside says which pixels' rays meet the slab
-  int u0[kChunk], u1[kChunk], wu[kChunk];
-  int v0[kChunk], v1[kChunk], wv[kChunk];
-  int s0[kChunk], s1[kChunk], ws[kChunk];
-  int t0[kChunk], t1[kChunk], wt[kChunk];
-};
-
-// One axis of a chunk, from coordinates c in 1/kWeightOne units. Nearest: index floor(c + 1/2)
-// (ties round up), clamped to the axis. Linear: q = floor(c + 1/2) in 1/kWeightOne units, clamped to
-// [0, (n-1) kWeightOne] (the focal rectangle's border half-pixels take the border pixel); the first
-// tap is q's integer part, the second tap's weight its fraction, and a zero fraction leaves one
-// tap (a weight that rounded to 0 or to a whole). Float sums here are exact for coordinates below
-// 2^13 index units (c below 2^23); above, the weight may be off by one unit. Truncation stands in
-// for floor: it differs only on negative values, which the clamps map to index 0 either way.
-// Integer clamps and bit arithmetic, not float comparisons and selects: the compiler vectorises it.
-template <bool Linear>
-inline void axis_taps(const float* c, int count, int n, int* first, int* second, int* weight) {
-  constexpr float kHalfIndex = static_cast<float>(kWeightOne / 2);
-  const int last = Linear ? (n - 1) * kWeightOne : n - 1;
-  for (int i = 0; i < count; ++i) {
-    const int r = Linear ? static_cast<int>(c[i] + 0.5f) : static_cast<int>(c[i] + kHalfIndex) >> kWeightBits;
-    const int low = r > 0 ? r : 0;
-    const int q = low < last ? low : last;
-    if constexpr (Linear) {
-      const int w = q & (kWeightOne - 1);
-      first[i] = q >> kWeightBits;
-      second[i] = (q >> kWeightBits) + ((w + kWeightOne - 1) >> kWeightBits);
-      weight[i] = w;
-    } else {
-      first[i] = q;
-    }
-  }
-}
-
-// The taps of pixels x0 .. x0+n-1 of a row: what renderer and footprint both decide from.
-template <Scheme S>
-inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkTaps& t) {
-  constexpr bool kUvLinear = bilinear_in_uv(S);
-  constexpr bool kStLinear = bilinear_in_st(S);
-  chunk_coords(plan, r, x0, n, t.coords);
-  axis_taps<kUvLinear>(t.coords.u, n, plan.cameras_u, t.u0, t.u1, t.wu);
-  axis_taps<kUvLinear>(t.coords.v, n, plan.cameras_v, t.v0, t.v1, t.wv);
-  axis_taps<kStLinear>(t.coords.x, n, plan.image_width, t.s0, t.s1, t.ws);
-  axis_taps<kStLinear>(t.coords.y, n, plan.image_height, t.t0, t.t1, t.wt);
 }
 
 // One pixel's taps along one axis, for code that walks them one by one; weights are non-zero.
@@ -183,7 +174,7 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
     const int n = std::min(kChunk, plan.width - x0);
     chunk_taps<S>(plan, forms, x0, n, t);
     for (int i = 0; i < n; ++i) {
-      if (!t.coords.inside[i]) {
+      if (!t.inside[i]) {
         background(x0 + i);
         continue;
       }

@@ -29,7 +29,7 @@ inline void render_chunk(const Sources& src, const ChunkTaps& t, int begin, int 
                          std::uint8_t* row) {
   for (int i = begin; i < end; ++i) {
     std::uint8_t* p = row + 3 * i;
-    if (t.coords.inside[i]) {
+    if (t.inside[i]) {
       blend_pixel<S>(src, t, i, p);
     } else {
       p[0] = background.r;

@@ -25,7 +25,7 @@ LF_AVX2 bool uniform(__m256i a) {
 }
 
 LF_AVX2 bool all_inside(const ChunkTaps& t, int i) {
-  return _mm256_movemask_epi8(_mm256_cmpeq_epi32(load8(t.coords.inside + i), _mm256_setzero_si256())) == 0;
+  return _mm256_movemask_epi8(_mm256_cmpeq_epi32(load8(t.inside + i), _mm256_setzero_si256())) == 0;
 }
 
 // Channel c of each lane's RGBx dword, zero-extended: a byte shuffle picks byte c of each dword.

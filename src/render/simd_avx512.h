@@ -179,7 +179,7 @@ LF_AVX512 void st_samples(const std::uint8_t* a, const std::uint8_t* b, __mmask1
 
 template <Scheme S>
 LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkTaps& t, int i, std::uint8_t* out) {
-  const __m512i inside = load16(t.coords.inside + i);
+  const __m512i inside = load16(t.inside + i);
   if (_mm512_test_epi32_mask(inside, inside) != kAll) return false;
   const int U = src.cameras_u;
   if constexpr (S == Scheme::kNearest) {
