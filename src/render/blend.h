@@ -15,11 +15,13 @@ namespace lf::detail {
 struct Sources {
   const std::uint8_t* const* images;  // by camera index
   int cameras_u;
-  std::size_t row_bytes;  // of a camera image
+  std::size_t row_bytes;    // of a camera image
+  std::size_t image_bytes;  // of a camera image: vector loads must end within it
 };
 
 inline Sources sources(const LightFieldView& lf) {
-  return {lf.images.data(), lf.geometry.cameras_u, static_cast<std::size_t>(lf.geometry.image_width) * 3};
+  return {lf.images.data(), lf.geometry.cameras_u, static_cast<std::size_t>(lf.geometry.image_width) * 3,
+          lf.geometry.image_bytes()};
 }
 
 // Sums of w_a w_b p over two axes' taps are exact in 32 bits: weights at most 2^10 each, samples

@@ -53,27 +53,21 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
   std::vector<int> tile_row(static_cast<std::size_t>(g.image_height));
   for (int x = 0; x < g.image_width; ++x) tile_column[static_cast<std::size_t>(x)] = x / tile_size;
   for (int y = 0; y < g.image_height; ++y) tile_row[static_cast<std::size_t>(y)] = (y / tile_size) * grid.tiles_x();
-  const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
-  detail::dispatch_scheme(scheme, [&]<Scheme S>() {
-    for (int y = 0; y < viewer.height; ++y) {
-      detail::for_each_pixel_in_row<S>(
-          plan, y, [](int) {},
-          [&](int, const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s,
-              const detail::AxisTaps& t) {
-            for (int iv = 0; iv < v.count; ++iv) {
-              for (int iu = 0; iu < u.count; ++iu) {
-                const int camera = v.index[iv] * g.cameras_u + u.index[iu];
-                for (int it = 0; it < t.count; ++it) {
-                  for (int is = 0; is < s.count; ++is) {
-                    footprint.add(camera, tile_row[static_cast<std::size_t>(t.index[it])] +
-                                              tile_column[static_cast<std::size_t>(s.index[is])]);
-                  }
-                }
+  detail::for_each_covered_pixel(
+      detail::make_frame_plan(g, viewer), scheme,
+      [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s, const detail::AxisTaps& t) {
+        for (int iv = 0; iv < v.count; ++iv) {
+          for (int iu = 0; iu < u.count; ++iu) {
+            const int camera = v.index[iv] * g.cameras_u + u.index[iu];
+            for (int it = 0; it < t.count; ++it) {
+              for (int is = 0; is < s.count; ++is) {
+                footprint.add(camera, tile_row[static_cast<std::size_t>(t.index[it])] +
+                                          tile_column[static_cast<std::size_t>(s.index[is])]);
               }
             }
-          });
-    }
-  });
+          }
+        }
+      });
   return footprint;
 }
 

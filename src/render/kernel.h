@@ -209,4 +209,17 @@ inline void dispatch_scheme(Scheme scheme, F&& f) {
   }
 }
 
+// Calls pixel(u, v, s, t) with the four axes' taps of every pixel of the frame whose ray meets the
+// slab: what the footprint and the frame cost walk.
+template <class Pixel>
+inline void for_each_covered_pixel(const FramePlan& plan, Scheme scheme, Pixel&& pixel) {
+  dispatch_scheme(scheme, [&]<Scheme S>() {
+    for (int y = 0; y < plan.height; ++y) {
+      for_each_pixel_in_row<S>(
+          plan, y, [](int) {},
+          [&](int, const AxisTaps& u, const AxisTaps& v, const AxisTaps& s, const AxisTaps& t) { pixel(u, v, s, t); });
+    }
+  });
+}
+
 }  // namespace lf::detail

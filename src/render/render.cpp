@@ -39,83 +39,78 @@ inline void render_chunk(const Sources& src, const ChunkTaps& t, int begin, int 
   }
 }
 
-template <Scheme S>
-void render_rows_portable(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background, int y_begin,
-                          int y_end, Image& out) {
-  const Sources src = sources(lf);
-  ChunkTaps t;
-  for (int y = y_begin; y < y_end; ++y) {
-    const detail::RowForms forms = detail::row_forms(plan, y);
-    for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
-      const int n = std::min(detail::kChunk, plan.width - x0);
-      detail::chunk_taps<S>(plan, forms, x0, n, t);
-      render_chunk<S>(src, t, 0, n, background, out.row(y) + 3 * x0);
-    }
+// Each instruction set's loop over one chunk: its taps (chunk_taps, inlined into the function of
+// that target so that it vectorises for it), then its pixels. The vector loops blend groups of
+// pixels with vector integer arithmetic where they qualify and fall back to the next narrower
+// code for the rest; all give identical pixels, the arithmetic being exact.
+struct Portable {
+  template <Scheme S>
+  static void chunk(const detail::FramePlan& plan, const detail::RowForms& forms, int x0, int n, ChunkTaps& t,
+                    const Sources& src, Rgb8 background, std::uint8_t* row) {
+    detail::chunk_taps<S>(plan, forms, x0, n, t);
+    render_chunk<S>(src, t, 0, n, background, row);
   }
-}
+};
 
 #if LF_RENDER_X86
-// The vector loops: the same taps (chunk_taps inlined here, so vectorised for the target), then
-// groups of pixels blended with vector integer arithmetic where they qualify, the portable
-// per-pixel code for the rest. All give identical pixels: the arithmetic is exact.
 template <Scheme S>
-[[gnu::target("avx2")]] inline void blend_chunk_avx2(const Sources& src, std::size_t image_bytes, const ChunkTaps& t,
-                                                     int begin, int end, Rgb8 background, std::uint8_t* row) {
+[[gnu::target("avx2")]] inline void blend_chunk_avx2(const Sources& src, const ChunkTaps& t, int begin, int end,
+                                                     Rgb8 background, std::uint8_t* row) {
   int i = begin;
   for (; i + 8 <= end; i += 8) {
-    if (!detail::avx2::blend8<S>(src, image_bytes, t, i, row + 3 * i)) render_chunk<S>(src, t, i, i + 8, background, row);
+    if (!detail::avx2::blend8<S>(src, t, i, row + 3 * i)) render_chunk<S>(src, t, i, i + 8, background, row);
   }
   render_chunk<S>(src, t, i, end, background, row);
 }
 
-template <Scheme S>
-[[gnu::target("avx2")]] void render_rows_avx2(const LightFieldView& lf, const detail::FramePlan& plan,
-                                              Rgb8 background, int y_begin, int y_end, Image& out) {
-  const Sources src = sources(lf);
-  ChunkTaps t;
-  for (int y = y_begin; y < y_end; ++y) {
-    const detail::RowForms forms = detail::row_forms(plan, y);
-    for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
-      const int n = std::min(detail::kChunk, plan.width - x0);
-      detail::chunk_taps<S>(plan, forms, x0, n, t);
-      blend_chunk_avx2<S>(src, lf.geometry.image_bytes(), t, 0, n, background, out.row(y) + 3 * x0);
-    }
+struct Avx2 {
+  template <Scheme S>
+  [[gnu::target("avx2")]] static void chunk(const detail::FramePlan& plan, const detail::RowForms& forms, int x0,
+                                            int n, ChunkTaps& t, const Sources& src, Rgb8 background,
+                                            std::uint8_t* row) {
+    detail::chunk_taps<S>(plan, forms, x0, n, t);
+    blend_chunk_avx2<S>(src, t, 0, n, background, row);
   }
-}
+};
 
-template <Scheme S>
-[[gnu::target(LF_AVX512_TARGET)]] void render_rows_avx512(const LightFieldView& lf, const detail::FramePlan& plan,
-                                                          Rgb8 background, int y_begin, int y_end, Image& out) {
+struct Avx512 {
+  template <Scheme S>
+  [[gnu::target(LF_AVX512_TARGET)]] static void chunk(const detail::FramePlan& plan, const detail::RowForms& forms,
+                                                      int x0, int n, ChunkTaps& t, const Sources& src,
+                                                      Rgb8 background, std::uint8_t* row) {
+    detail::chunk_taps<S>(plan, forms, x0, n, t);
+    int i = 0;
+    for (; i + 16 <= n; i += 16) {
+      if (!detail::avx512::blend16<S>(src, t, i, row + 3 * i)) blend_chunk_avx2<S>(src, t, i, i + 16, background, row);
+    }
+    blend_chunk_avx2<S>(src, t, i, n, background, row);
+  }
+};
+#endif
+
+template <Scheme S, class Isa>
+void render_rows_with(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background, int y_begin,
+                      int y_end, Image& out) {
   const Sources src = sources(lf);
-  const std::size_t image_bytes = lf.geometry.image_bytes();
   ChunkTaps t;
   for (int y = y_begin; y < y_end; ++y) {
     const detail::RowForms forms = detail::row_forms(plan, y);
     for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
-      const int n = std::min(detail::kChunk, plan.width - x0);
-      detail::chunk_taps<S>(plan, forms, x0, n, t);
-      std::uint8_t* row = out.row(y) + 3 * x0;
-      int i = 0;
-      for (; i + 16 <= n; i += 16) {
-        if (!detail::avx512::blend16<S>(src, image_bytes, t, i, row + 3 * i)) {
-          blend_chunk_avx2<S>(src, image_bytes, t, i, i + 16, background, row);
-        }
-      }
-      blend_chunk_avx2<S>(src, image_bytes, t, i, n, background, row);
+      Isa::template chunk<S>(plan, forms, x0, std::min(detail::kChunk, plan.width - x0), t, src, background,
+                             out.row(y) + 3 * x0);
     }
   }
 }
-#endif
 
 template <Scheme S>
 void render_rows(const LightFieldView& lf, const detail::FramePlan& plan, Rgb8 background, int y_begin, int y_end,
                  Image& out) {
   switch (detail::simd_level()) {
 #if LF_RENDER_X86
-    case detail::SimdLevel::kAvx512: render_rows_avx512<S>(lf, plan, background, y_begin, y_end, out); return;
-    case detail::SimdLevel::kAvx2: render_rows_avx2<S>(lf, plan, background, y_begin, y_end, out); return;
+    case detail::SimdLevel::kAvx512: render_rows_with<S, Avx512>(lf, plan, background, y_begin, y_end, out); return;
+    case detail::SimdLevel::kAvx2: render_rows_with<S, Avx2>(lf, plan, background, y_begin, y_end, out); return;
 #endif
-    default: render_rows_portable<S>(lf, plan, background, y_begin, y_end, out); return;
+    default: render_rows_with<S, Portable>(lf, plan, background, y_begin, y_end, out); return;
   }
 }
 

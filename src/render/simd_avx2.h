@@ -101,7 +101,7 @@ struct Window {
   __m256i pick[3];
 };
 
-LF_AVX2 Window row_window(const Sources& src, std::size_t image_bytes, const int* s, const int* t, int i) {
+LF_AVX2 Window row_window(const Sources& src, const int* s, const int* t, int i) {
   Window w;
   const __m256i column = load8(s + i);
   if (!uniform(load8(t + i))) return w;
@@ -110,7 +110,7 @@ LF_AVX2 Window row_window(const Sources& src, std::size_t image_bytes, const int
   // Every lane within pixels low .. low+4 (15 bytes); unsigned, so negative lanes fail too.
   if (_mm256_movemask_epi8(_mm256_cmpeq_epi32(_mm256_min_epu32(rel, _mm256_set1_epi32(4)), rel)) != -1) return w;
   w.start = src.row_bytes * static_cast<std::size_t>(t[i]) + 3 * static_cast<std::size_t>(low);
-  if (w.start + 16 > image_bytes) return w;
+  if (w.start + 16 > src.image_bytes) return w;
   const __m256i byte0 = _mm256_or_si256(_mm256_add_epi32(rel, _mm256_add_epi32(rel, rel)),
                                         _mm256_set1_epi32(static_cast<int>(0x80808000u)));
   for (int c = 0; c < 3; ++c) w.pick[c] = _mm256_add_epi32(byte0, _mm256_set1_epi32(c));
@@ -140,7 +140,7 @@ LF_AVX2 __m256i gather2(const std::uint8_t* a, const std::uint8_t* b, __m256i fr
 }
 
 template <Scheme S>
-LF_AVX2 bool blend8(const Sources& src, std::size_t image_bytes, const ChunkTaps& t, int i, std::uint8_t* out) {
+LF_AVX2 bool blend8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   if (!all_inside(t, i)) return false;
   if constexpr (S == Scheme::kUVBilinear) {
     // The same raster pixel in the four cameras of each lane's cell. The group's cells are its
@@ -156,7 +156,7 @@ LF_AVX2 bool blend8(const Sources& src, std::size_t image_bytes, const ChunkTaps
     const std::uint8_t* taps_a[4] = {img[a0 + aj0], img[a0 + aj1], img[a1 + aj0], img[a1 + aj1]};
     const std::uint8_t* taps_b[4] = {img[b0 + bj0], img[b0 + bj1], img[b1 + bj0], img[b1 + bj1]};
     __m256i x[3][4];
-    const Window window = one_cell ? row_window(src, image_bytes, t.s0, t.t0, i) : Window{};
+    const Window window = one_cell ? row_window(src, t.s0, t.t0, i) : Window{};
     if (window.usable) {
       // One raster row, within five pixels: a 16-byte load per tap and byte shuffles.
       for (int k = 0; k < 4; ++k) {
@@ -166,7 +166,7 @@ LF_AVX2 bool blend8(const Sources& src, std::size_t image_bytes, const ChunkTaps
       }
     } else {
       const __m256i offset = offsets(src, t.s0, t.t0, i);
-      if (!loadable(offset, image_bytes)) return false;
+      if (!loadable(offset, src.image_bytes)) return false;
       for (int k = 0; k < 4; ++k) {
         const __m256i rgbx = gather2(taps_a[k], taps_b[k], first, one_cell, offset);
         for (int c = 0; c < 3; ++c) x[c][k] = channel(rgbx, c);

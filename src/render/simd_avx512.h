@@ -62,7 +62,7 @@ struct Window {
   __m512i offset;
 };
 
-LF_AVX512 Window row_window(const Sources& src, std::size_t image_bytes, const int* s, int row, int i) {
+LF_AVX512 Window row_window(const Sources& src, const int* s, int row, int i) {
   Window w;
   const int low = std::min(s[i], s[i + 15]);
   const __m512i rel = _mm512_sub_epi32(load16(s + i), _mm512_set1_epi32(low));
@@ -70,7 +70,7 @@ LF_AVX512 Window row_window(const Sources& src, std::size_t image_bytes, const i
   if (_mm512_cmpgt_epu32_mask(rel, _mm512_set1_epi32(kSpan)) != 0) return w;
   w.wide = _mm512_cmpgt_epu32_mask(rel, _mm512_set1_epi32(20)) != 0;
   w.start = src.row_bytes * static_cast<std::size_t>(row) + 3 * static_cast<std::size_t>(low);
-  if (w.start + (w.wide ? 128 : 64) > image_bytes) return w;
+  if (w.start + (w.wide ? 128 : 64) > src.image_bytes) return w;
   w.offset = _mm512_add_epi32(rel, _mm512_add_epi32(rel, rel));
   w.usable = true;
   return w;
@@ -135,7 +135,7 @@ struct CellWindows {
   __m512i index0[3], index1[3];        // columns s0 and s1, per channel
 };
 
-LF_AVX512 CellWindows cell_windows(const Sources& src, std::size_t image_bytes, const ChunkTaps& t, int i) {
+LF_AVX512 CellWindows cell_windows(const Sources& src, const ChunkTaps& t, int i) {
   CellWindows w;
   if (same_as(t.t0, i, 0) != kAll || same_as(t.t1, i, 0) != kAll) return w;
   const int low = std::min(t.s0[i], t.s0[i + 15]);
@@ -147,7 +147,7 @@ LF_AVX512 CellWindows cell_windows(const Sources& src, std::size_t image_bytes, 
   const std::size_t bytes = w.wide ? 128 : 64;
   w.start0 = src.row_bytes * static_cast<std::size_t>(t.t0[i]) + 3 * static_cast<std::size_t>(low);
   w.start1 = src.row_bytes * static_cast<std::size_t>(t.t1[i]) + 3 * static_cast<std::size_t>(low);
-  if (w.start0 + bytes > image_bytes || w.start1 + bytes > image_bytes) return w;
+  if (w.start0 + bytes > src.image_bytes || w.start1 + bytes > src.image_bytes) return w;
   for (int c = 0; c < 3; ++c) {
     w.index0[c] = _mm512_add_epi32(_mm512_add_epi32(rel0, _mm512_add_epi32(rel0, rel0)), _mm512_set1_epi32(c));
     w.index1[c] = _mm512_add_epi32(_mm512_add_epi32(rel1, _mm512_add_epi32(rel1, rel1)), _mm512_set1_epi32(c));
@@ -178,7 +178,7 @@ LF_AVX512 void st_samples(const std::uint8_t* a, const std::uint8_t* b, __mmask1
 }
 
 template <Scheme S>
-LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkTaps& t, int i, std::uint8_t* out) {
+LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   const __m512i inside = load16(t.inside + i);
   if (_mm512_test_epi32_mask(inside, inside) != kAll) return false;
   const int U = src.cameras_u;
@@ -188,7 +188,7 @@ LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkT
     const __m512i camera = _mm512_add_epi32(_mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
     const __mmask16 first = same_as_lane(camera, 0);
     if ((first | same_as_lane(camera, 15)) != kAll || same_as(t.t0, i, 0) != kAll) return false;
-    const Window w = row_window(src, image_bytes, t.s0, t.t0[i], i);
+    const Window w = row_window(src, t.s0, t.t0[i], i);
     if (!w.usable || (first != kAll && w.wide)) return false;
     const std::uint8_t* a = src.images[t.v0[i] * U + t.u0[i]] + w.start;
     const __m512i lo = load_bytes(a);
@@ -211,7 +211,7 @@ LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkT
     const __m512i key = cell_key(t, U, i);
     const __mmask16 first = same_as_lane(key, 0);
     if ((first | same_as_lane(key, 15)) != kAll || same_as(t.t0, i, 0) != kAll) return false;
-    const Window w = row_window(src, image_bytes, t.s0, t.t0[i], i);
+    const Window w = row_window(src, t.s0, t.t0[i], i);
     if (!w.usable) return false;
     const bool two_cells = first != kAll;
     if (!two_cells && !w.wide) {
@@ -268,7 +268,7 @@ LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkT
     const __m512i camera = _mm512_add_epi32(_mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
     const __mmask16 first = same_as_lane(camera, 0);
     if ((first | same_as_lane(camera, 15)) != kAll) return false;
-    const CellWindows w = cell_windows(src, image_bytes, t, i);
+    const CellWindows w = cell_windows(src, t, i);
     if (!w.usable || (first != kAll && w.wide)) return false;
     __m512i x[3][4], weights[4];
     st_samples(src.images[t.v0[i] * U + t.u0[i]], src.images[t.v0[i + 15] * U + t.u0[i + 15]],
@@ -282,7 +282,7 @@ LF_AVX512 bool blend16(const Sources& src, std::size_t image_bytes, const ChunkT
     const __m512i key = cell_key(t, U, i);
     const __mmask16 first = same_as_lane(key, 0);
     if ((first | same_as_lane(key, 15)) != kAll) return false;
-    const CellWindows w = cell_windows(src, image_bytes, t, i);
+    const CellWindows w = cell_windows(src, t, i);
     if (!w.usable || (first != kAll && w.wide)) return false;
     __m512i w_st[4], w_uv[4], st[4][3];
     weights4x16(t.ws, t.wt, i, w_st);

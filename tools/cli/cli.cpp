@@ -4,6 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <csignal>
+#include <cstring>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
@@ -60,6 +62,33 @@ std::string command_line(int argc, const char* const* argv) {
     out += argv[i];
   }
   return out;
+}
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_stop_signal(int) { g_interrupted = 1; }
+
+}  // namespace
+
+void stop_on_signals() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+bool interrupted() { return g_interrupted != 0; }
+
+int run_subcommands(const std::string& program, const std::string& usage, int argc, const char* const* argv,
+                    const std::vector<std::pair<std::string, Subcommand>>& commands) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    std::cout << usage;
+    return argc < 2 ? kExitUsage : 0;
+  }
+  for (const auto& [name, command] : commands) {
+    if (name == argv[1]) return command(argc - 1, argv + 1);
+  }
+  std::cerr << program << ": unknown command '" << argv[1] << "' (see " << program << " --help)\n";
+  return kExitUsage;
 }
 
 std::string utc_timestamp() {

@@ -5,6 +5,8 @@
 #include <boost/program_options.hpp>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace lf::cli {
 
@@ -33,6 +35,18 @@ bool parse(int argc, const char* const* argv, const po::options_description& opt
 void setup_logging(const std::string& level);
 
 std::string command_line(int argc, const char* const* argv);
+
+// SIGINT and SIGTERM set a flag that long work polls (interrupted()), so it can stop between
+// items and let its writer remove what it staged: an interrupted run leaves nothing behind.
+void stop_on_signals();
+bool interrupted();
+
+// A program of subcommands ("lfgen synth ..."): prints `usage` for no arguments (exit 2) or
+// --help (exit 0), runs the named command with the arguments after the program's name, and calls
+// an unknown command bad usage.
+using Subcommand = std::function<int(int argc, const char* const* argv)>;
+int run_subcommands(const std::string& program, const std::string& usage, int argc, const char* const* argv,
+                    const std::vector<std::pair<std::string, Subcommand>>& commands);
 std::string utc_timestamp();  // ISO 8601, seconds
 
 }  // namespace lf::cli

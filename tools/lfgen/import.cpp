@@ -3,7 +3,6 @@
 // line and a clean stop on SIGINT/SIGTERM.
 #include <spdlog/spdlog.h>
 
-#include <csignal>
 #include <iostream>
 
 #include "acquire/import.h"
@@ -17,13 +16,6 @@
 namespace lf::lfgen {
 
 namespace po = boost::program_options;
-
-namespace {
-
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_import_signal(int) { g_interrupted = 1; }
-
-}  // namespace
 
 int import(int argc, const char* const* argv) {
   return cli::run("lfgen import", [&] {
@@ -115,10 +107,9 @@ int import(int argc, const char* const* argv) {
 
     const std::string output = vm["output"].as<std::string>();
     Progress progress("lfgen import", scan.views.size(), vm.count("quiet") == 0);
-    std::signal(SIGINT, on_import_signal);
-    std::signal(SIGTERM, on_import_signal);
+    cli::stop_on_signals();
     write_imported_dataset(scan, spec, output, vm.count("force") > 0, std::max(1, vm["threads"].as<int>()), &progress,
-                           [] { return g_interrupted != 0; });
+                           cli::interrupted);
     spdlog::info("wrote {}", output);
     return 0;
   });

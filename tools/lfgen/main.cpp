@@ -1,8 +1,4 @@
 // lfgen: builds light field datasets.
-#include <cstring>
-#include <iostream>
-#include <string>
-
 #include "cli/cli.h"
 #include "lfgen/commands.h"
 
@@ -22,13 +18,6 @@ Run 'lfgen <command> --help' for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-    std::cout << kUsage;
-    return argc < 2 ? lf::cli::kExitUsage : 0;
-  }
-  const std::string command = argv[1];
-  if (command == "synth") return lf::lfgen::synth(argc - 1, argv + 1);
-  if (command == "import") return lf::lfgen::import(argc - 1, argv + 1);
-  std::cerr << "lfgen: unknown command '" << command << "' (see lfgen --help)\n";
-  return lf::cli::kExitUsage;
+  return lf::cli::run_subcommands("lfgen", kUsage, argc, argv,
+                                  {{"synth", lf::lfgen::synth}, {"import", lf::lfgen::import}});
 }

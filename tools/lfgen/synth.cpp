@@ -2,7 +2,6 @@
 // line and a clean stop on SIGINT/SIGTERM.
 #include <spdlog/spdlog.h>
 
-#include <csignal>
 #include <iostream>
 
 #include "acquire/synth.h"
@@ -15,15 +14,6 @@
 namespace lf::lfgen {
 
 namespace po = boost::program_options;
-
-namespace {
-
-// SIGINT and SIGTERM stop the workers; the writer's destructor then removes the staging
-// directory, so an interrupted run leaves nothing behind.
-volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_signal(int) { g_interrupted = 1; }
-
-}  // namespace
 
 int synth(int argc, const char* const* argv) {
   return cli::run("lfgen synth", [&] {
@@ -82,10 +72,9 @@ int synth(int argc, const char* const* argv) {
                  g.cameras_v, g.image_width, g.image_height, plan.samples_per_axis * plan.samples_per_axis, threads,
                  output);
     Progress progress("lfgen synth", static_cast<std::uint64_t>(g.camera_count()), vm.count("quiet") == 0);
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    cli::stop_on_signals();
     write_synthetic_dataset(plan, output, vm.count("force") > 0, threads, &progress,
-                            [] { return g_interrupted != 0; });
+                            cli::interrupted);
     spdlog::info("wrote {}", output);
     return 0;
   });
