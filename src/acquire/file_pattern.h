@@ -2,13 +2,14 @@
 // placeholders {row} and {col} (the view's row and column in the grid, integers; required) and
 // {x} and {y} (the camera's recorded position, decimal numbers; both or neither), such as
 // "out_{row}_{col}_{y}_{x}.jpg" for the Stanford light field archive. "{{" and "}}" stand for
-// literal braces. A name matches only as a whole.
+// literal braces. A name matches only as a whole; where a placeholder could end in more than one
+// place, the longest number that lets the rest match is taken.
 #pragma once
 
 #include <optional>
-#include <regex>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace lf {
 
@@ -25,16 +26,24 @@ class FileNamePattern {
   explicit FileNamePattern(std::string pattern);
 
   const std::string& text() const { return text_; }
-  bool has_positions() const { return x_group_ > 0; }
+  bool has_positions() const { return positions_; }
 
   // The fields of a file name, or empty if it does not match. Throws lf::Error (naming the file)
   // for a match whose numbers are out of range.
   std::optional<FileNameFields> match(std::string_view file_name) const;
 
  private:
+  // The pattern as a sequence of literal texts and placeholders.
+  enum class Field { kLiteral, kRow, kCol, kX, kY };
+  struct Segment {
+    Field field;
+    std::string literal;
+  };
+  bool match_from(std::string_view name, std::size_t segment, std::vector<std::string_view>& values) const;
+
   std::string text_;
-  std::regex regex_;
-  int row_group_ = 0, col_group_ = 0, x_group_ = 0, y_group_ = 0;
+  std::vector<Segment> segments_;
+  bool positions_ = false;
 };
 
 }  // namespace lf

@@ -16,6 +16,12 @@ TEST_CASE("a pattern maps names to rows, columns and recorded positions") {
   CHECK(f->y == -408.5);
   CHECK(f->x == 1102.75);
   CHECK(stanford.match("out_03_16_-4e2_.5.jpg")->x == 0.5);
+  CHECK(stanford.match("out_+3_16_+1.5_2.jpg")->row == 3);
+  CHECK(stanford.match("out_+3_16_+1.5_2.jpg")->y == 1.5);
+  // Where a number could end early, the longest one that lets the rest match is taken.
+  const FileNamePattern run_on("{row}{col}.png");
+  CHECK(run_on.match("1234.png")->row == 123);
+  CHECK(run_on.match("1234.png")->col == 4);
   // Only whole names match, literal text exactly (a '.' is not a wildcard).
   CHECK_FALSE(stanford.match("out_03_16_-408.5_1102.75.jpg.bak"));
   CHECK_FALSE(stanford.match("out_03_16_-408.5_1102.75xjpg"));
