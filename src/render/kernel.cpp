@@ -1,5 +1,7 @@
 #include "render/kernel.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numbers>
 
@@ -13,7 +15,37 @@ Affine combine(double a, const Affine& p, double b, const Affine& q) {
 
 Affine scaled(const Affine& a, double k) { return {a.c0 * k, a.cx * k, a.cy * k}; }
 
+SimdLevel detect_simd_level() {
+#if LF_RENDER_X86
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vbmi")) {
+    return SimdLevel::kAvx512;
+  }
+  if (__builtin_cpu_supports("avx2")) return SimdLevel::kAvx2;
+#endif
+  return SimdLevel::kPortable;
+}
+
+const SimdLevel g_best_level = detect_simd_level();
+std::atomic<SimdLevel> g_level{g_best_level};
+
 }  // namespace
+
+SimdLevel best_simd_level() { return g_best_level; }
+
+SimdLevel simd_level() { return g_level.load(std::memory_order_relaxed); }
+
+void set_simd_level(SimdLevel level) { g_level = std::min(level, g_best_level); }
+
+const char* to_string(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::kPortable: return "portable";
+    case SimdLevel::kAvx2: return "avx2";
+    case SimdLevel::kAvx512: return "avx512";
+  }
+  return "?";
+}
 
 FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   // The ray direction through the centre of raster pixel (x, y), as geometry.h's ViewerRays
@@ -23,8 +55,8 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   const Vec3 up = cross(right, forward);
   const double tan_y = std::tan(0.5 * viewer.fov_y_degrees * std::numbers::pi / 180.0);
   const double tan_x = tan_y * viewer.width / viewer.height;
-  const double sx0 = (1.0 / viewer.width - 1.0) * tan_x, sx1 = 2.0 * tan_x / viewer.width;
-  const double sy0 = (1.0 - 1.0 / viewer.height) * tan_y, sy1 = -2.0 * tan_y / viewer.height;
+  const double sx0 = (1.0 / viewer.width - 1.0 + viewer.shift_x) * tan_x, sx1 = 2.0 * tan_x / viewer.width;
+  const double sy0 = (1.0 - 1.0 / viewer.height + viewer.shift_y) * tan_y, sy1 = -2.0 * tan_y / viewer.height;
   const Vec3 d0 = forward + sx0 * right + sy0 * up;
   const Vec3 ddx = sx1 * right;
   const Vec3 ddy = sy1 * up;
@@ -52,16 +84,16 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   plan.dz = dz;
 
   // Numerators and denominator share any scale; bring d_z to order one so that float holds
-  // every form comfortably whatever the eye's distance.
+  // every form comfortably whatever the eye's distance. The numerators also carry the coordinates'
+  // unit (kCoordinateUnit), a power of two, so the float coordinates are exactly that many times
+  // the unscaled ones.
   const double scale = std::abs(dz.c0) + std::abs(dz.cx) * viewer.width + std::abs(dz.cy) * viewer.height;
-  if (scale > 0 && std::isfinite(scale)) {
-    const double k = 1.0 / scale;
-    plan.dz = scaled(plan.dz, k);
-    plan.grid_u = scaled(plan.grid_u, k);
-    plan.grid_v = scaled(plan.grid_v, k);
-    plan.pixel_x = scaled(plan.pixel_x, k);
-    plan.pixel_y = scaled(plan.pixel_y, k);
-  }
+  const double k = scale > 0 && std::isfinite(scale) ? 1.0 / scale : 1.0;
+  plan.dz = scaled(plan.dz, k);
+  plan.grid_u = scaled(plan.grid_u, k * kCoordinateUnit);
+  plan.grid_v = scaled(plan.grid_v, k * kCoordinateUnit);
+  plan.pixel_x = scaled(plan.pixel_x, k * kCoordinateUnit);
+  plan.pixel_y = scaled(plan.pixel_y, k * kCoordinateUnit);
   return plan;
 }
 

@@ -1,13 +1,36 @@
-// Rendering from tiles: the fast path's per-pixel decisions (kernel.h), with each sample's
-// address found through the tile that holds it. Column and row lookup tables replace the
-// divisions.
+// Rendering from tiles: the fast path's taps (kernel.h) and exact blend (blend.h), with each
+// sample found in the tile that holds it; column and row lookup tables replace the divisions.
+// The portable loop only: on-demand clients render small frames, and the pixels are identical to
+// render() of the same data whatever loop either uses.
 #include <vector>
 
 #include "common/error.h"
+#include "render/blend.h"
 #include "render/kernel.h"
 #include "render/render.h"
 
 namespace lf {
+namespace {
+
+// blend.h's source interface over separately stored tiles.
+struct TiledSources {
+  const std::uint8_t* const* tiles;  // camera-major, grid.count() per camera
+  int cameras_u;
+  int per_camera;
+  const int* tile_of_column;  // per raster column: its tile column
+  const int* offset_in_row;   // per raster column: byte offset inside the tile's row
+  const int* tile_of_row;     // per raster row: the first tile of its tile row
+  const int* row_in_tile;     // per raster row: the row inside its tile
+  const int* pitch;           // per tile column: the tile's row bytes
+
+  const std::uint8_t* pixel(int j, int k, int x, int y) const {
+    const int column = tile_of_column[x];
+    const std::uint8_t* tile = tiles[static_cast<std::size_t>(k * cameras_u + j) * per_camera + tile_of_row[y] + column];
+    return tile + static_cast<std::size_t>(row_in_tile[y]) * pitch[column] + offset_in_row[x];
+  }
+};
+
+}  // namespace
 
 void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options, Image& out) {
   const SlabGeometry& g = lf.geometry;
@@ -19,11 +42,8 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
   }
   if (out.width != viewer.width || out.height != viewer.height) out = Image(viewer.width, viewer.height);
   const TileGrid& grid = lf.grid;
-  // Per image column: the tile column and the byte offset inside the tile's row; per image
-  // row: the first tile of its tile row and the row inside the tile; per tile column: the
-  // tile's row pitch in bytes.
-  std::vector<int> tile_of_column(static_cast<std::size_t>(g.image_width)), offset_in_row(static_cast<std::size_t>(g.image_width));
-  std::vector<int> tile_of_row(static_cast<std::size_t>(g.image_height)), row_in_tile(static_cast<std::size_t>(g.image_height));
+  std::vector<int> tile_of_column(static_cast<std::size_t>(g.image_width)), offset_in_row(tile_of_column.size());
+  std::vector<int> tile_of_row(static_cast<std::size_t>(g.image_height)), row_in_tile(tile_of_row.size());
   std::vector<int> pitch(static_cast<std::size_t>(grid.tiles_x()));
   for (int x = 0; x < g.image_width; ++x) {
     tile_of_column[static_cast<std::size_t>(x)] = x / grid.tile_size();
@@ -34,51 +54,30 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
     row_in_tile[static_cast<std::size_t>(y)] = y % grid.tile_size();
   }
   for (int tx = 0; tx < grid.tiles_x(); ++tx) pitch[static_cast<std::size_t>(tx)] = 3 * grid.rect(tx).width;
+  const TiledSources src{lf.tiles.data(), g.cameras_u, grid.count(), tile_of_column.data(), offset_in_row.data(),
+                         tile_of_row.data(), row_in_tile.data(), pitch.data()};
 
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
-  const std::uint8_t* const* tiles = lf.tiles.data();
-  const int per_image = grid.count();
   const Rgb8 bg = options.background;
   detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
+    detail::ChunkTaps t;
     for (int y = 0; y < viewer.height; ++y) {
+      const detail::RowForms forms = detail::row_forms(plan, y);
       std::uint8_t* row = out.row(y);
-      detail::for_each_pixel_in_row<S>(
-          plan, y,
-          [&](int x) {
-            std::uint8_t* p = row + 3 * x;
+      for (int x0 = 0; x0 < viewer.width; x0 += detail::kChunk) {
+        const int n = std::min(detail::kChunk, viewer.width - x0);
+        detail::chunk_taps<S>(plan, forms, x0, n, t);
+        for (int i = 0; i < n; ++i) {
+          std::uint8_t* p = row + 3 * (x0 + i);
+          if (t.inside[i]) {
+            detail::blend_pixel<S>(src, t, i, p);
+          } else {
             p[0] = bg.r;
             p[1] = bg.g;
             p[2] = bg.b;
-          },
-          [&](int x, const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s,
-              const detail::AxisTaps& t) {
-            float sum0 = 0, sum1 = 0, sum2 = 0;
-            for (int iv = 0; iv < v.count; ++iv) {
-              for (int iu = 0; iu < u.count; ++iu) {
-                const std::uint8_t* const* camera = tiles + static_cast<std::size_t>(v.index[iv] * g.cameras_u + u.index[iu]) * per_image;
-                const float w_uv = u.weight[iu] * v.weight[iv];
-                for (int it = 0; it < t.count; ++it) {
-                  const auto ty = static_cast<std::size_t>(t.index[it]);
-                  const float w_uvt = w_uv * t.weight[it];
-                  for (int is = 0; is < s.count; ++is) {
-                    const auto sx = static_cast<std::size_t>(s.index[is]);
-                    const int column = tile_of_column[sx];
-                    const std::uint8_t* q = camera[tile_of_row[ty] + column] +
-                                            static_cast<std::size_t>(row_in_tile[ty]) * pitch[static_cast<std::size_t>(column)] +
-                                            offset_in_row[sx];
-                    const float w = w_uvt * s.weight[is];
-                    sum0 += w * q[0];
-                    sum1 += w * q[1];
-                    sum2 += w * q[2];
-                  }
-                }
-              }
-            }
-            std::uint8_t* p = row + 3 * x;
-            p[0] = static_cast<std::uint8_t>(std::min(sum0 + 0.5f, 255.0f));
-            p[1] = static_cast<std::uint8_t>(std::min(sum1 + 0.5f, 255.0f));
-            p[2] = static_cast<std::uint8_t>(std::min(sum2 + 0.5f, 255.0f));
-          });
+          }
+        }
+      }
     }
   });
 }

@@ -4,6 +4,7 @@
 
 #include "common/error.h"
 #include "fixture.h"
+#include "render/kernel.h"
 #include "render/reference.h"
 #include "testing/testing.h"
 
@@ -68,6 +69,31 @@ TEST_CASE("an eye on a camera centre in the camera plane reproduces that camera'
   }
 }
 
+TEST_CASE("every camera's own view reproduces its image exactly, every scheme") {
+  SlabGeometry g = testing::small_geometry();
+  g.pixel_pitch_t = g.pixel_pitch_s;
+  const testing::TestLightField lf = testing::noise_light_field(g, 12);
+  for (const Scheme scheme : kAllSchemes) {
+    RenderOptions options;
+    options.scheme = scheme;
+    for (int k = 0; k < g.cameras_v; ++k) {
+      for (int j = 0; j < g.cameras_u; ++j) {
+        CAPTURE(to_string(scheme));
+        CAPTURE(j);
+        CAPTURE(k);
+        const Viewer viewer = camera_viewer(g, g.camera_position(j, k));
+        Image fast, reference;
+        render(lf.view(), viewer, options, fast);
+        render_reference(lf.view(), viewer, options, reference);
+        const auto& image = lf.images[static_cast<std::size_t>(g.camera_index(j, k))].pixels;
+        CHECK(fast.pixels == image);
+        CHECK(reference.pixels == image);
+        CHECK(compute_footprint(g, viewer, scheme, 8).images() == std::vector<int>{g.camera_index(j, k)});
+      }
+    }
+  }
+}
+
 TEST_CASE("bilinear (u,v) weights blend constant images as equation 4.2 says") {
   SlabGeometry g = testing::small_geometry();
   testing::TestLightField lf{g, {}};
@@ -110,6 +136,54 @@ TEST_CASE("threads and a reused output buffer give the same pixels") {
   options.threads = 3;
   render(lf.view(), viewer, options, three);
   CHECK(one.pixels == three.pixels);
+}
+
+// Runs the renderer at another level of its vector loops until the end of the scope.
+struct SimdLevelScope {
+  explicit SimdLevelScope(detail::SimdLevel level) { detail::set_simd_level(level); }
+  ~SimdLevelScope() { detail::set_simd_level(detail::best_simd_level()); }
+};
+
+TEST_CASE("the vector loops give exactly the portable loop's pixels, with everything or only the footprint loaded") {
+  const detail::SimdLevel best = detail::best_simd_level();
+  MESSAGE("this processor's best vector loop: " << detail::to_string(best));
+  std::mt19937_64 rng(5);
+  const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  SlabGeometry big = testing::small_geometry();
+  big.image_width = 64;
+  big.image_height = 48;
+  big.pixel_pitch_s = 0.04;
+  big.pixel_pitch_t = 0.05;
+  for (const SlabGeometry& g : {testing::small_geometry(), big}) {
+    const testing::TestLightField lf = testing::noise_light_field(g, 21);
+    for (int n = 0; n < 200; ++n) {
+      // Magnified and minified, straight and tilted, near and far: every path of the vector loops.
+      Viewer viewer = default_viewer(g, {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.2, 15)},
+                                     static_cast<int>(uniform(8, 140)), static_cast<int>(uniform(8, 100)));
+      viewer.fov_y_degrees *= uniform(0.5, 1.6);
+      if (n % 3 == 0) viewer.up = {uniform(-0.5, 0.5), 1, uniform(-0.2, 0.2)};
+      RenderOptions options;
+      options.scheme = kAllSchemes[static_cast<std::size_t>(n % 4)];
+      options.background = {9, 8, 7};
+      CAPTURE(n);
+      CAPTURE(to_string(options.scheme));
+      Image portable;
+      {
+        const SimdLevelScope scope(detail::SimdLevel::kPortable);
+        render(lf.view(), viewer, options, portable);
+      }
+      const Footprint footprint = compute_footprint(g, viewer, options.scheme, 8);
+      for (const detail::SimdLevel level : {detail::SimdLevel::kAvx2, detail::SimdLevel::kAvx512}) {
+        if (level > best) continue;
+        CAPTURE(detail::to_string(level));
+        const SimdLevelScope scope(level);
+        Image vector;
+        render(lf.view(), viewer, options, vector);
+        REQUIRE(vector.pixels == portable.pixels);
+        REQUIRE(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels == portable.pixels);
+      }
+    }
+  }
 }
 
 TEST_CASE("render rejects invalid input before reading any image") {
