@@ -98,16 +98,17 @@ bool plot(const fs::path& script, const std::string& text) {
 }  // namespace
 
 int report(int argc, const char* const* argv) {
-  std::string study, output;
+  std::string study, output, plots_dir;
   po::options_description options(
       "lfmodel report --study DIR --output FILE\n\n"
       "Turns a performance study (scripts/study) into tables and plots: frames per second like\n"
       "the thesis's Table 4.3, the split into render, transfer and queue time like its Fig. 4.4,\n"
       "model against measurement like its Tables 5.3-5.7, and server utilisation. Writes them\n"
       "into FILE between the study markers (appending the section if FILE has none), plots into\n"
-      "DIR/plots.\n\noptions");
+      "DIR/plots or --plots.\n\noptions");
   options.add_options()("help,h", "show this help")("study", po::value<std::string>(&study)->required(), "the study's output directory")(
-      "output", po::value<std::string>(&output)->required(), "the Markdown file to update");
+      "output", po::value<std::string>(&output)->required(), "the Markdown file to update")(
+      "plots", po::value<std::string>(&plots_dir)->default_value(""), "where the plots go (default DIR/plots)");
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
 
@@ -138,7 +139,7 @@ int report(int argc, const char* const* argv) {
   }
   const std::vector<int> sizes(size_set.begin(), size_set.end()), clients(client_set.begin(), client_set.end());
   const int split_size = std::binary_search(sizes.begin(), sizes.end(), 512) ? 512 : sizes.back();
-  const fs::path plots = fs::path(study) / "plots";
+  const fs::path plots = plots_dir.empty() ? fs::path(study) / "plots" : fs::path(plots_dir);
   fs::create_directories(plots);
   const fs::path out_dir = fs::path(output).parent_path();
   const std::string plots_link = fs::relative(plots, out_dir.empty() ? "." : out_dir).string();
