@@ -314,6 +314,12 @@ void Session::dispatch(const proto::FrameHeader& header, std::span<const std::ui
   }
 }
 
+int Session::find_dataset(std::uint32_t id, const std::string& name) {
+  const int index = shared_.catalog.find(name);
+  if (index < 0) reply_error(id, proto::ErrorCode::kUnknownDataset, "no dataset named \"" + name + "\"");
+  return index;
+}
+
 void Session::on_hello(std::uint32_t id, const proto::Hello& m) {
   if (hello_done_) {
     reply_error(id, proto::ErrorCode::kMalformed, "HELLO was already received on this connection");
@@ -339,11 +345,8 @@ void Session::on_hello(std::uint32_t id, const proto::Hello& m) {
 }
 
 void Session::on_metadata(std::uint32_t id, const proto::GetMetadata& m) {
-  const int index = shared_.catalog.find(m.dataset);
-  if (index < 0) {
-    reply_error(id, proto::ErrorCode::kUnknownDataset, "no dataset named \"" + m.dataset + "\"");
-    return;
-  }
+  const int index = find_dataset(id, m.dataset);
+  if (index < 0) return;
   const Dataset& d = *shared_.catalog.at(index).dataset;
   const SlabGeometry& g = d.geometry();
   const DatasetSpec& s = d.spec();
@@ -370,11 +373,8 @@ void Session::on_metadata(std::uint32_t id, const proto::GetMetadata& m) {
 }
 
 void Session::on_get_image(std::uint32_t id, const proto::GetImage& m) {
-  const int index = shared_.catalog.find(m.dataset);
-  if (index < 0) {
-    reply_error(id, proto::ErrorCode::kUnknownDataset, "no dataset named \"" + m.dataset + "\"");
-    return;
-  }
+  const int index = find_dataset(id, m.dataset);
+  if (index < 0) return;
   const Dataset& d = *shared_.catalog.at(index).dataset;
   const SlabGeometry& g = d.geometry();
   if (m.camera_j >= g.cameras_u || m.camera_k >= g.cameras_v) {
@@ -473,11 +473,8 @@ void Session::cut_image(std::uint32_t id, int dataset, int camera, proto::PixelR
 }
 
 void Session::on_get_dataset(std::uint32_t id, const proto::GetDataset& m) {
-  const int index = shared_.catalog.find(m.dataset);
-  if (index < 0) {
-    reply_error(id, proto::ErrorCode::kUnknownDataset, "no dataset named \"" + m.dataset + "\"");
-    return;
-  }
+  const int index = find_dataset(id, m.dataset);
+  if (index < 0) return;
   if (stream_) {
     reply_error(id, proto::ErrorCode::kBusy, "a dataset stream is already running on this connection");
     return;
@@ -554,11 +551,8 @@ void Session::pump_stream() {
 }
 
 void Session::on_render(std::uint32_t id, const proto::Render& m, bool checksum, Clock::time_point arrival) {
-  const int index = shared_.catalog.find(m.dataset);
-  if (index < 0) {
-    reply_error(id, proto::ErrorCode::kUnknownDataset, "no dataset named \"" + m.dataset + "\"");
-    return;
-  }
+  const int index = find_dataset(id, m.dataset);
+  if (index < 0) return;
   const Dataset& d = *shared_.catalog.at(index).dataset;
   Viewer viewer;
   viewer.eye = m.eye;

@@ -59,6 +59,8 @@ class Session : public std::enable_shared_from_this<Session> {
   boost::asio::awaitable<void> watchdog(std::shared_ptr<Session>);
 
   void dispatch(const protocol::FrameHeader& header, std::span<const std::uint8_t> payload, Clock::time_point arrival);
+  // The catalog index of a dataset, or -1 after answering UNKNOWN_DATASET.
+  int find_dataset(std::uint32_t id, const std::string& name);
   void on_hello(std::uint32_t id, const protocol::Hello& m);
   void on_metadata(std::uint32_t id, const protocol::GetMetadata& m);
   void on_get_image(std::uint32_t id, const protocol::GetImage& m);
