@@ -331,7 +331,7 @@ void Session::on_hello(std::uint32_t id, const proto::Hello& m) {
     return;
   }
   hello_done_ = true;
-  log_access("hello client=\"" + m.client_name + "\"");
+  log_access("hello client=\"{}\"", m.client_name);
   reply(id, proto::Welcome{proto::kVersion,
                            kCapabilityTiles | kCapabilityJpegFrames | kCapabilityDatasetStream | kCapabilityStats,
                            shared_.config.max_request_bytes, static_cast<std::uint32_t>(shared_.config.max_in_flight),
@@ -407,14 +407,13 @@ void Session::on_get_image(std::uint32_t id, const proto::GetImage& m) {
   if (wanted == stored) {
     if (m.rect.whole()) {
       for (int t = 0; t < grid.count(); ++t) send_stored(t);
-      log_access("image " + m.dataset + " (" + std::to_string(m.camera_j) + "," + std::to_string(m.camera_k) + ")");
+      log_access("image {} ({},{})", m.dataset, m.camera_j, m.camera_k);
       return;
     }
     const int tile = grid.tile_at(m.rect.x, m.rect.y);
     if (wire_rect(grid.rect(tile)) == m.rect) {
       send_stored(tile);
-      log_access("tile " + m.dataset + " (" + std::to_string(m.camera_j) + "," + std::to_string(m.camera_k) + ") #" +
-                 std::to_string(tile));
+      log_access("tile {} ({},{}) #{}", m.dataset, m.camera_j, m.camera_k, tile);
       return;
     }
   }
@@ -489,7 +488,7 @@ void Session::on_get_dataset(std::uint32_t id, const proto::GetDataset& m) {
   s.transcode = m.encoding == proto::WantedEncoding::kRaw && d.spec().encoding == Encoding::kJpeg;
   stream_ = s;
   ++in_flight_;
-  log_access("dataset " + m.dataset);
+  log_access("dataset {}", m.dataset);
   pump_stream();
 }
 
@@ -616,10 +615,10 @@ void Session::on_render(std::uint32_t id, const proto::Render& m, bool checksum,
       loop.stats().add(loop.stats().renders);
       loop.stats().queue_us.record(reply.queued_us);
       loop.stats().render_us.record(micros_between(start, encode_done));
-      if (self->shared_.access_log) {
-        self->log_access(fmt::format("render {} eye ({:.6g},{:.6g},{:.6g}) {}x{} {} queued {} us served {} us {} bytes",
-                                     ds.name(), m.eye.x, m.eye.y, m.eye.z, m.width, m.height, to_string(scheme), reply.queued_us,
-                                     micros_between(start, encode_done), body.size()));
+      if (self->shared_.access_log) {  // its arguments alone would cost allocations
+        self->log_access("render {} eye ({:.6g},{:.6g},{:.6g}) {}x{} {} queued {} us served {} us {} bytes", ds.name(), m.eye.x,
+                         m.eye.y, m.eye.z, m.width, m.height, to_string(scheme), reply.queued_us,
+                         micros_between(start, encode_done), body.size());
       }
       self->enqueue({std::move(head), std::move(body), {}});
     } catch (const std::exception& e) {
@@ -641,7 +640,7 @@ void Session::reply(std::uint32_t id, const proto::Message& message) {
 void Session::reply_error(std::uint32_t id, proto::ErrorCode code, const std::string& what, bool fatal) {
   loop_.stats().add(loop_.stats().errors);
   spdlog::debug("{}: request {}: {}: {}{}", peer_, id, proto::to_string(code), what, fatal ? " (closing)" : "");
-  log_access("error " + proto::to_string(code) + ": " + what);
+  log_access("error {}: {}", proto::to_string(code), what);
   reply(id, proto::ErrorReply{code, what});
   if (fatal) {
     abort_ = true;
@@ -663,10 +662,6 @@ void Session::finish_request() {
   --in_flight_;
   if (may_read()) reader_wake_.cancel();
   writer_wake_.cancel();
-}
-
-void Session::log_access(const std::string& what) const {
-  if (shared_.access_log) shared_.access_log->info("{} {}", peer_, what);
 }
 
 }  // namespace lf::server

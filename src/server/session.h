@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <spdlog/logger.h>
+
 #include "protocol/messages.h"
 #include "server/shared.h"
 
@@ -74,7 +76,11 @@ class Session : public std::enable_shared_from_this<Session> {
   bool may_read() const;
   void set_read_deadline(Clock::time_point t);
   void set_write_deadline(Clock::time_point t);
-  void log_access(const std::string& what) const;
+  // The access log's line, formatted only when the log is on (it is off on the hot path).
+  template <class... Args>
+  void log_access(fmt::format_string<Args...> format, Args&&... args) const {
+    if (shared_.access_log) shared_.access_log->info("{} {}", peer_, fmt::format(format, std::forward<Args>(args)...));
+  }
 
   Loop& loop_;
   Shared& shared_;
