@@ -1,5 +1,6 @@
 # Benchmarks: lfbench and the small library of its arithmetic and tables that the tests cover.
-add_library(lf_bench STATIC lfbench/metrics.cpp lfbench/table.cpp lfbench/machine.cpp)
+add_library(lf_bench STATIC lfbench/metrics.cpp lfbench/table.cpp lfbench/machine.cpp lfbench/process.cpp
+  lfbench/web_baseline.cpp)
 add_library(lf::bench ALIAS lf_bench)
 target_include_directories(lf_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lf_bench PUBLIC lf::render lf::common PRIVATE lf::warnings)
@@ -7,4 +8,5 @@ target_link_libraries(lf_bench PUBLIC lf::render lf::common PRIVATE lf::warnings
 lf_add_program(lfbench
   SOURCES lfbench/main.cpp lfbench/render_command.cpp lfbench/bench_inputs.cpp lfbench/runtime_table.cpp
           lfbench/real_data_table.cpp lfbench/jpeg_table.cpp lfbench/complexity_table.cpp lfbench/plot.cpp
-  DEPS lf::bench lf::cli lf::acquire lf::codec)
+          lfbench/server_command.cpp lfbench/servers.cpp lfbench/load.cpp lfbench/fetch_load.cpp lfbench/render_load.cpp
+  DEPS lf::bench lf::cli lf::acquire lf::codec lf::client)

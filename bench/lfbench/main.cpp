@@ -11,6 +11,8 @@ Measures lightfield-serve and writes the figures as CSV tables and plots (docs/r
 commands:
   render    renderer speed and accuracy: run time against error per scheme and size, real-data
             leave-out error, JPEG settings, scene complexity
+  server    the server on loopback: on-demand tile fetches against nginx serving the same files
+            to wrk, remote renders per second and per core, CPU time per request
 
 Run 'lfbench <command> --help' for a command's options.
 )";
@@ -18,5 +20,5 @@ Run 'lfbench <command> --help' for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
-  return lf::cli::run_subcommands("lfbench", kUsage, argc, argv, {{"render", lf::lfbench::render}});
+  return lf::cli::run_subcommands("lfbench", kUsage, argc, argv, {{"render", lf::lfbench::render}, {"server", lf::lfbench::server}});
 }

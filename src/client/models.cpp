@@ -57,22 +57,6 @@ void decode_part(const proto::ImageData& part, JpegCodec& codec, std::vector<std
   }
 }
 
-proto::Render render_request(const std::string& dataset, const Viewer& v, const ModelOptions& o) {
-  proto::Render r;
-  r.dataset = dataset;
-  r.eye = v.eye;
-  r.look_at = v.look_at;
-  r.up = v.up;
-  r.fov_y_degrees = v.fov_y_degrees;
-  r.width = static_cast<std::uint16_t>(v.width);
-  r.height = static_cast<std::uint16_t>(v.height);
-  r.scheme = static_cast<std::uint8_t>(o.scheme);
-  r.encoding = o.frame_encoding;
-  r.jpeg_quality = static_cast<std::uint8_t>(o.jpeg_quality);
-  r.subsampling = o.subsampling;
-  return r;
-}
-
 // ---- Local ---------------------------------------------------------------------------------------
 
 // Local clients of one process that downloaded the same dataset (the same parts, by checksum)
@@ -425,6 +409,22 @@ RemoteDataset describe(const proto::Metadata& m) {
   const int whole = std::max(g.image_width, g.image_height);
   d.grid = TileGrid(g.image_width, g.image_height, m.tile_size > 0 ? m.tile_size : whole);
   return d;
+}
+
+proto::Render render_request(const std::string& dataset, const Viewer& v, const ModelOptions& o) {
+  proto::Render r;
+  r.dataset = dataset;
+  r.eye = v.eye;
+  r.look_at = v.look_at;
+  r.up = v.up;
+  r.fov_y_degrees = v.fov_y_degrees;
+  r.width = static_cast<std::uint16_t>(v.width);
+  r.height = static_cast<std::uint16_t>(v.height);
+  r.scheme = static_cast<std::uint8_t>(o.scheme);
+  r.encoding = o.frame_encoding;
+  r.jpeg_quality = static_cast<std::uint8_t>(o.jpeg_quality);
+  r.subsampling = o.subsampling;
+  return r;
 }
 
 double thread_cpu_ms() {

@@ -69,6 +69,9 @@ struct RemoteDataset {
 };
 RemoteDataset describe(const protocol::Metadata& metadata);
 
+// The RENDER request for one frame of `viewer` with the options' scheme and frame encoding.
+protocol::Render render_request(const std::string& dataset, const Viewer& viewer, const ModelOptions& options);
+
 // Thread CPU time, for render costs that mean something when many simulated clients share the
 // machine's cores.
 double thread_cpu_ms();

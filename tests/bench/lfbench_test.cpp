@@ -42,6 +42,16 @@ Csv read_csv(const fs::path& path) {
   return csv;
 }
 
+// The CSV at `path`, checked to have `columns` and `rows` rows of as many cells.
+Csv check_csv(const fs::path& path, const std::vector<std::string>& columns, std::size_t rows) {
+  CAPTURE(path);
+  const Csv csv = read_csv(path);
+  CHECK(csv.header == columns);
+  CHECK(csv.rows.size() == rows);
+  for (const auto& row : csv.rows) CHECK(row.size() == columns.size());
+  return csv;
+}
+
 TEST_CASE("lfbench render --quick writes every table with its documented columns and rows") {
   testing::TempDir dir;
   // A 3 x 3 "real" capture of 16 x 16 JPEGs with recorded positions, and its import settings.
@@ -61,12 +71,7 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   CHECK(run.output.find("memcpy, one core") != std::string::npos);
 
   const auto check = [&](const std::string& file, const std::vector<std::string>& columns, std::size_t rows) {
-    CAPTURE(file);
-    const Csv csv = read_csv(dir / "out" / file);
-    CHECK(csv.header == columns);
-    CHECK(csv.rows.size() == rows);
-    for (const auto& row : csv.rows) CHECK(row.size() == columns.size());
-    return csv;
+    return check_csv(dir / "out" / file, columns, rows);
   };
   // Four schemes at the two quick sizes, scheme by scheme.
   const Csv runtime = check("runtime.csv",
@@ -107,6 +112,54 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   CHECK(check("runtime.csv", runtime.header, 2).rows[1][0] == "uv-bilinear");
 }
 
+TEST_CASE("lfbench server --quick writes its tables with their documented columns and rows") {
+  testing::TempDir dir;
+  // Without nginx or wrk the baseline is skipped, not failed: then only lfserver's rows exist.
+  const bool baseline = testing::run_command("command -v nginx || test -x /usr/sbin/nginx").exit_code == 0 &&
+                        testing::run_command("command -v wrk").exit_code == 0;
+  if (!baseline) MESSAGE("nginx or wrk is not installed: the nginx rows are not checked");
+  const auto run = testing::run_command(testing::program("lfbench") + " server --quick --quiet --log-level warn --out '" +
+                                        (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  CHECK(run.output.find(baseline ? "baseline: /" : "baseline: skipped") != std::string::npos);
+  const std::vector<std::string> load = {
+      "runs", "requests", "seconds", "requests_per_s", "requests_per_s_min", "requests_per_s_max", "payload_mb_per_s",
+      "wire_mb_per_s", "latency_us_mean", "latency_us_p50", "latency_us_p99", "server_cpu_us_per_request",
+      "server_user_us_per_request", "server_system_us_per_request", "server_cores_busy", "client_cpu_us_per_request",
+      "client_cores_busy"};
+  const auto with = [&](std::vector<std::string> first, const std::vector<std::string>& then) {
+    first.insert(first.end(), then.begin(), then.end());
+    return first;
+  };
+  const auto check = [&](const std::string& file, const std::vector<std::string>& columns, std::size_t rows) {
+    return check_csv(dir / "out" / file, columns, rows);
+  };
+  // Quick: one thread, two connections, windows 1 and 4; nginx after lfserver in each.
+  const Csv fetch = check("server-fetch.csv", with({"server", "threads", "connections", "window", "client"}, load),
+                          baseline ? 4 : 2);
+  CHECK(fetch.rows[0][0] == "lfserver");
+  CHECK(fetch.rows[0][3] == "1");
+  for (const auto& row : fetch.rows) CHECK(std::stod(row[8]) > 0);  // requests per second
+  if (baseline) {
+    CHECK(fetch.rows[1][0] == "nginx");
+    check("server-fetch-ratio.csv",
+          {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s", "ratio",
+           "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"},
+          2);
+  } else {
+    CHECK_FALSE(fs::exists(dir / "out" / "server-fetch-ratio.csv"));
+  }
+  // One size, raw and JPEG, one connection count.
+  const Csv render = check("server-render.csv",
+                           with({"threads", "size", "encoding", "connections"},
+                                with(load, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
+                                            "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})),
+                           2);
+  CHECK(render.rows[0][2] == "raw");
+  CHECK(render.rows[1][2] == "jpeg-q90");
+  CHECK(fs::exists(dir / "out" / "server-report.txt"));
+}
+
 TEST_CASE("lfbench refuses bad usage") {
   const std::string lfbench = testing::program("lfbench");
   auto r = testing::run_command(lfbench + " render --tables runtime,bogus");
@@ -117,6 +170,12 @@ TEST_CASE("lfbench refuses bad usage") {
   r = testing::run_command(lfbench + " frobnicate");
   CHECK(r.exit_code == 2);
   CHECK(testing::run_command(lfbench + " render --help").exit_code == 0);
+  r = testing::run_command(lfbench + " server --tables fetch,bogus");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("unknown table 'bogus'") != std::string::npos);
+  CHECK(testing::run_command(lfbench + " server --threads 0").exit_code == 2);
+  CHECK(testing::run_command(lfbench + " server --duration 0").exit_code == 2);
+  CHECK(testing::run_command(lfbench + " server --help").exit_code == 0);
 }
 
 }  // namespace

@@ -1,0 +1,159 @@
+// Internal to lfbench server: the settings of a run, the servers it starts (lfserver, and nginx
+// as the baseline), the loads it drives against them and the window every figure is counted in.
+#pragma once
+
+#include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
+
+#include <atomic>
+#include <boost/asio/awaitable.hpp>
+#include <boost/asio/io_context.hpp>
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "common/histogram.h"
+#include "dataset/dataset.h"
+#include "lfbench/process.h"
+#include "lfbench/web_baseline.h"
+#include "protocol/messages.h"
+
+namespace lf::bench {
+
+struct ServerBenchSettings {
+  std::filesystem::path out_dir;
+  std::filesystem::path dataset;   // the dataset served (tiled JPEG for the fetch tables)
+  std::filesystem::path lfserver;  // programs; nginx or wrk empty: the baseline is skipped
+  std::filesystem::path nginx, wrk;
+  std::vector<int> threads;             // lfserver event loops = nginx worker processes
+  std::vector<int> connections;         // of the fetch loads
+  std::vector<int> windows;             // requests in flight per connection, fetch loads
+  std::vector<int> render_connections;  // of the render loads
+  std::vector<int> sizes;               // square frame sizes of the render loads
+  int client_threads = 1;               // threads of each load generator (ours and wrk)
+  int duration_s = 4;                   // per measurement
+  int repeats = 3;                      // measurements of each case, ours and nginx's alternating
+  double warmup_s = 0.5;                // before each of our measurements; wrk gets a run of its own
+  bool nginx_sendfile = false;
+  bool quick = false;
+  std::string command;
+};
+
+// ---- Servers -------------------------------------------------------------------------------------
+
+// A server process on a loopback port: its CPU time (with its workers') is what a measurement
+// charges to it.
+class ServerUnderTest {
+ public:
+  virtual ~ServerUnderTest() = default;
+  virtual std::uint16_t port() const = 0;
+  virtual CpuTime cpu() const = 0;
+};
+
+// lfserver serving one dataset with `threads` event loops, started on a free port.
+std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& settings, const std::filesystem::path& dir,
+                                                int threads);
+// nginx serving `root` with `workers` worker processes; its configuration, logs and pid file in
+// `dir`. Throws lf::Error with nginx's log if it does not come up.
+std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& settings, const std::filesystem::path& dir,
+                                             const std::filesystem::path& root, int workers);
+
+// Every stored tile of a dataset, in camera then tile order: its GET_IMAGE request and its bytes.
+struct StoredTile {
+  int camera = 0, tile = 0;
+  protocol::GetImage request;
+  std::span<const std::uint8_t> bytes;  // in the dataset's mapping
+  std::string file;                     // its path under the web root, "/ccc/tt.jpg"
+};
+std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& served_name);
+// Writes every tile as a file under `root` (replacing what is there).
+void write_tile_files(const std::vector<StoredTile>& tiles, const std::filesystem::path& root);
+// Fetches every tile once from lfserver and a sample of them from nginx and compares the bytes
+// with the dataset's; throws lf::Error naming the first difference. Also warms both up.
+void verify_lfserver_tiles(std::uint16_t port, const std::vector<StoredTile>& tiles);
+void verify_nginx_files(std::uint16_t port, const std::vector<StoredTile>& tiles);
+
+// ---- Measuring -----------------------------------------------------------------------------------
+
+// What one connection of a load has done so far: written by its thread, read by the one that
+// measures (single writer, so no read-modify-write is needed).
+struct LoadCounters {
+  std::atomic<std::uint64_t> requests{0};
+  std::atomic<std::uint64_t> payload_bytes{0};  // image or frame data
+  std::atomic<std::uint64_t> wire_bytes{0};     // everything received
+  void add(std::uint64_t payload, std::uint64_t wire) {
+    requests.store(requests.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    payload_bytes.store(payload_bytes.load(std::memory_order_relaxed) + payload, std::memory_order_relaxed);
+    wire_bytes.store(wire_bytes.load(std::memory_order_relaxed) + wire, std::memory_order_relaxed);
+  }
+};
+
+// One measurement: what was done between its start and end, and the CPU time each side spent.
+struct Measurement {
+  std::uint64_t requests = 0, payload_bytes = 0, wire_bytes = 0;
+  double seconds = 0;
+  CpuTime server_cpu, client_cpu;
+  LogHistogram latency_us;  // per request (per batch for wrk with pipelining)
+  double latency_mean_us = 0, latency_p50_us = 0, latency_p99_us = 0;
+  std::uint64_t errors = 0;
+  std::string first_error;
+  double requests_per_s() const { return static_cast<double>(requests) / seconds; }
+};
+
+// The state a load shares with the thread that measures it.
+struct LoadControl {
+  std::atomic<int> connected{0};
+  std::atomic<int> finished{0};
+  std::atomic<bool> measuring{false};  // record latencies now
+  std::atomic<bool> stop{false};       // send nothing more; finish what is in flight
+  std::atomic<std::uint64_t> errors{0};
+  std::mutex error_mutex;
+  std::string first_error;
+  void fail(const std::string& what);
+};
+
+// Runs `connections` coroutines made by `make` on `threads` io_context threads; once all are
+// connected, waits `warmup_s`, then counts for `duration_s` what their counters add up to and the
+// CPU time of the server (`server_cpu`) and of this process in that window; then stops them.
+struct LoadRun {
+  int connections = 1;
+  int threads = 1;
+  double warmup_s = 1;
+  double duration_s = 5;
+};
+Measurement measure_load(const LoadRun& run, std::vector<LoadCounters>& counters, LoadControl& control,
+                         const std::function<void(boost::asio::io_context&, int connection)>& start,
+                         const std::function<CpuTime()>& server_cpu);
+
+// Starts one connection of a load on `io`: its failure fails the load, its end is counted.
+void spawn_connection(boost::asio::io_context& io, LoadControl& control, boost::asio::awaitable<void> connection);
+// The connections' latencies merged into the measurement, with its mean and percentiles.
+void add_latencies(Measurement& m, const std::vector<LogHistogram>& latencies);
+
+// lfserver: `connections` connections each keeping `window` GET_IMAGE requests for stored tiles in
+// flight (a new one sent as each reply arrives), every connection cycling through all tiles from
+// its own place in the list.
+Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const ServerUnderTest& server,
+                                const std::vector<StoredTile>& tiles, int connections, int window);
+// nginx through wrk, with the same connections and threads, over the same files; `pipeline`
+// requests per write (wrk waits for all of them before writing again).
+Measurement fetch_from_nginx(const ServerBenchSettings& settings, const ServerUnderTest& server,
+                             const std::vector<StoredTile>& tiles, const std::filesystem::path& dir, int connections,
+                             int pipeline);
+
+// Remote renders: `connections` connections in closed loop, each sending the next viewpoint of
+// the thesis's path as soon as the last frame has arrived.
+struct RenderMeasurement {
+  Measurement load;
+  double queued_us_p50 = 0, cache_us_p50 = 0, render_us_p50 = 0, encode_us_p50 = 0;  // FRAME's times
+};
+RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings, const ServerUnderTest& server,
+                                     const Dataset& dataset, const std::string& served_name, int size,
+                                     protocol::ImageEncoding encoding, int connections);
+
+}  // namespace lf::bench

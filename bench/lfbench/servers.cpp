@@ -1,0 +1,233 @@
+// The servers lfbench server measures, started as child processes on loopback, and the tiles
+// both serve: lfserver from the dataset's mapping, nginx from a directory of the same bytes.
+#include <grp.h>
+#include <pwd.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
+
+#include <boost/asio/co_spawn.hpp>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/write.hpp>
+#include <deque>
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include "client/connection.h"
+#include "common/error.h"
+#include "common/file_io.h"
+#include "lfbench/server_bench.h"
+
+namespace lf::bench {
+
+namespace asio = boost::asio;
+namespace fs = std::filesystem;
+namespace proto = protocol;
+using asio::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+class ServerProcess final : public ServerUnderTest {
+ public:
+  ServerProcess(const std::vector<std::string>& argv, const fs::path& log, bool tree)
+      : process_(argv, log), tree_(tree) {}
+  ~ServerProcess() override { process_.stop(SIGTERM, 15); }
+  std::uint16_t port() const override { return port_; }
+  CpuTime cpu() const override { return tree_ ? process_tree_cpu(process_.pid()) : process_cpu(process_.pid()); }
+  ChildProcess& process() { return process_; }
+  void set_port(std::uint16_t port) { port_ = port; }
+
+ private:
+  ChildProcess process_;
+  bool tree_;  // workers are child processes (nginx)
+  std::uint16_t port_ = 0;
+};
+
+bool accepts_connections(std::uint16_t port) {
+  asio::io_context io;
+  tcp::socket socket(io);
+  boost::system::error_code ec;
+  socket.connect({asio::ip::address_v4::loopback(), port}, ec);
+  return !ec;
+}
+
+std::uint16_t free_port() {
+  asio::io_context io;
+  tcp::acceptor acceptor(io, {asio::ip::address_v4::loopback(), 0});
+  return acceptor.local_endpoint().port();
+}
+
+// The user nginx's workers run as when it is started as root: nobody, with its own group.
+std::string worker_user() {
+  if (::geteuid() != 0) return "";
+  const passwd* pw = ::getpwnam("nobody");
+  if (pw == nullptr) return "";
+  const group* gr = ::getgrgid(pw->pw_gid);
+  return gr == nullptr ? std::string("nobody") : std::string("nobody ") + gr->gr_name;
+}
+
+}  // namespace
+
+std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, const fs::path& dir, int threads) {
+  fs::create_directories(dir);
+  const fs::path port_file = dir / "port";
+  fs::remove(port_file);
+  auto server = std::make_unique<ServerProcess>(
+      std::vector<std::string>{s.lfserver.string(), "--dataset", s.dataset.string(), "--port", "0", "--port-file",
+                               port_file.string(), "--threads", std::to_string(threads), "--stats-interval", "0",
+                               "--verify", "structure", "--max-connections", "4096", "--log-level", "warn"},
+      dir / "lfserver.log", false);
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  while (!fs::exists(port_file)) {
+    if (!server->process().running()) throw Error("lfserver exited at start-up:\n" + server->process().log());
+    if (Clock::now() > deadline) throw Error("lfserver did not start within 60 s:\n" + server->process().log());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  server->set_port(static_cast<std::uint16_t>(std::stoi(read_text_file(port_file))));
+  return server;
+}
+
+std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const fs::path& dir, const fs::path& root,
+                                             int workers) {
+  fs::create_directories(dir / "tmp");
+  // nginx cannot report a port it chose, so it is given one that was free a moment ago; if
+  // another program takes it meanwhile, nginx fails to bind and another is tried.
+  std::string failure;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    NginxSettings n;
+    n.prefix = fs::absolute(dir);
+    n.root = fs::absolute(root);
+    n.port = free_port();
+    n.workers = workers;
+    n.user = worker_user();
+    n.sendfile = s.nginx_sendfile;
+    const fs::path conf = n.prefix / "nginx.conf";
+    write_file_atomic(conf, nginx_config(n));
+    fs::remove(n.prefix / "error.log");
+    auto server = std::make_unique<ServerProcess>(
+        std::vector<std::string>{s.nginx.string(), "-p", n.prefix.string() + "/", "-c", conf.string(), "-e",
+                                 (n.prefix / "error.log").string(), "-g", "daemon off;"},
+        n.prefix / "nginx.out", true);
+    server->set_port(n.port);
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    while (server->process().running() && !accepts_connections(n.port) && Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (server->process().running() && accepts_connections(n.port)) {
+      // The workers are up once the master has forked them; give them a moment to start.
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      return server;
+    }
+    std::error_code ec;
+    failure = server->process().log() + (fs::exists(n.prefix / "error.log", ec) ? read_text_file(n.prefix / "error.log") : "");
+    if (failure.find("Address already in use") == std::string::npos) break;
+  }
+  throw Error("nginx did not start:\n" + failure);
+}
+
+std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& served_name) {
+  const SlabGeometry& g = dataset.geometry();
+  const TileGrid& grid = dataset.tile_grid();
+  const std::string extension = dataset.spec().encoding == Encoding::kJpeg ? ".jpg" : ".rgb";
+  std::vector<StoredTile> tiles;
+  for (int camera = 0; camera < g.camera_count(); ++camera) {
+    for (int tile = 0; tile < grid.count(); ++tile) {
+      const TileRect r = grid.rect(tile);
+      StoredTile t;
+      t.camera = camera;
+      t.tile = tile;
+      t.request = {served_name,
+                   static_cast<std::uint16_t>(camera % g.cameras_u),
+                   static_cast<std::uint16_t>(camera / g.cameras_u),
+                   {static_cast<std::uint16_t>(r.x), static_cast<std::uint16_t>(r.y), static_cast<std::uint16_t>(r.width),
+                    static_cast<std::uint16_t>(r.height)},
+                   proto::WantedEncoding::kStored};
+      t.bytes = dataset.tile_bytes(camera, tile);
+      t.file = "/c" + std::to_string(camera) + "/t" + std::to_string(tile) + extension;
+      tiles.push_back(std::move(t));
+    }
+  }
+  return tiles;
+}
+
+void write_tile_files(const std::vector<StoredTile>& tiles, const fs::path& root) {
+  fs::remove_all(root);
+  // Plain writes, not atomic ones: this is a scratch copy, rewritten whole by every run.
+  for (const StoredTile& t : tiles) {
+    const fs::path file = root / t.file.substr(1);
+    fs::create_directories(file.parent_path());
+    std::ofstream out(file, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(t.bytes.data()), static_cast<std::streamsize>(t.bytes.size()));
+    if (!out) throw Error("cannot write " + file.string());
+  }
+}
+
+void verify_lfserver_tiles(std::uint16_t port, const std::vector<StoredTile>& tiles) {
+  asio::io_context io;
+  std::exception_ptr failure;
+  asio::co_spawn(
+      io,
+      [&]() -> asio::awaitable<void> {
+        auto c = std::make_shared<client::Connection>(io);
+        co_await c->open("127.0.0.1", port, "lfbench-verify", "", std::chrono::seconds(10));
+        // A window of requests in flight; replies to stored tiles come back in order.
+        constexpr std::size_t kWindow = 32;
+        std::deque<std::pair<std::uint32_t, const StoredTile*>> in_flight;
+        std::size_t next = 0;
+        while (next < tiles.size() || !in_flight.empty()) {
+          while (next < tiles.size() && in_flight.size() < kWindow) {
+            in_flight.emplace_back(c->send(tiles[next].request), &tiles[next]);
+            ++next;
+          }
+          const auto [id, tile] = in_flight.front();
+          in_flight.pop_front();
+          const client::Reply r = co_await c->receive(id, std::chrono::seconds(30));
+          c->forget(id);
+          const auto* image = std::get_if<proto::ImageData>(&r.message);
+          const std::string which = "camera " + std::to_string(tile->camera) + " tile " + std::to_string(tile->tile);
+          if (image == nullptr) throw Error("lfserver did not answer GET_IMAGE for " + which + " with an IMAGE");
+          if (!std::equal(image->data.begin(), image->data.end(), tile->bytes.begin(), tile->bytes.end())) {
+            throw Error("lfserver sent other bytes than the dataset's for " + which);
+          }
+        }
+        c->close();
+      },
+      [&](std::exception_ptr e) { failure = e; });
+  io.run();
+  if (failure) std::rethrow_exception(failure);
+}
+
+void verify_nginx_files(std::uint16_t port, const std::vector<StoredTile>& tiles) {
+  asio::io_context io;
+  // Seventeen files spread over the list, the first and the last among them.
+  std::set<std::size_t> sample;
+  for (std::size_t k = 0; k <= 16; ++k) sample.insert(k * (tiles.size() - 1) / 16);
+  for (const std::size_t i : sample) {
+    const StoredTile& t = tiles[i];
+    tcp::socket socket(io);
+    socket.connect({asio::ip::address_v4::loopback(), port});
+    const std::string request = "GET " + t.file + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    asio::write(socket, asio::buffer(request));
+    std::string response;
+    boost::system::error_code ec;
+    asio::read(socket, asio::dynamic_buffer(response), ec);
+    if (ec && ec != asio::error::eof) throw Error("nginx: reading " + t.file + ": " + ec.message());
+    const std::size_t body = response.find("\r\n\r\n");
+    if (response.rfind("HTTP/1.1 200", 0) != 0 || body == std::string::npos) {
+      throw Error("nginx did not serve " + t.file + ": " + response.substr(0, response.find('\r')) +
+                  " (as root its workers run as nobody, who must be able to read the files)");
+    }
+    const std::string_view data = std::string_view(response).substr(body + 4);
+    if (!std::equal(data.begin(), data.end(), t.bytes.begin(), t.bytes.end(),
+                    [](char a, std::uint8_t b) { return static_cast<std::uint8_t>(a) == b; })) {
+      throw Error("nginx served other bytes than the dataset's for " + t.file);
+    }
+  }
+}
+
+}  // namespace lf::bench
