@@ -1,5 +1,7 @@
 #include "server/image_cache.h"
 
+#include <algorithm>
+
 namespace lf::server {
 
 ImageCache::Entry& ImageCache::entry(int dataset_id, const Dataset& dataset, int camera) {
@@ -10,6 +12,7 @@ ImageCache::Entry& ImageCache::entry(int dataset_id, const Dataset& dataset, int
     evict_for(g.image_bytes());
     lru_.push_front(key);
     Entry e;
+    e.dataset_id = dataset_id;
     e.raster = Image(g.image_width, g.image_height);
     e.decoded.assign(static_cast<std::size_t>(dataset.tile_grid().count()), 0);
     e.lru = lru_.begin();
@@ -29,6 +32,7 @@ void ImageCache::ensure_tile(Entry& e, const Dataset& dataset, int camera, int t
   }
   dataset.decode_tile_into(camera, tile, e.raster.pixels.data(), codec);
   e.decoded[static_cast<std::size_t>(tile)] = 1;
+  ++decoded_tiles_[e.dataset_id];
   ++misses_;
 }
 
@@ -40,6 +44,8 @@ void ImageCache::evict_for(std::size_t incoming) {
     auto found = entries_.find(*it);
     if (found->second.frame == frame_) continue;
     bytes_ -= found->second.raster.pixels.size();
+    decoded_tiles_[found->second.dataset_id] -=
+        static_cast<std::size_t>(std::count(found->second.decoded.begin(), found->second.decoded.end(), 1));
     entries_.erase(found);
     it = lru_.erase(it);
   }
@@ -62,6 +68,33 @@ LightFieldView ImageCache::view(int dataset_id, const Dataset& dataset, const Fo
       view.images[static_cast<std::size_t>(id.camera)] = e->raster.pixels.data();
     }
     ensure_tile(*e, dataset, id.camera, id.tile, codec);
+  }
+  return view;
+}
+
+bool ImageCache::holds_whole(const Dataset& dataset) const {
+  const SlabGeometry& g = dataset.geometry();
+  return renders_from_mapping(dataset) || static_cast<std::size_t>(g.camera_count()) * g.image_bytes() <= capacity_ / 4;
+}
+
+LightFieldView ImageCache::whole(int dataset_id, const Dataset& dataset, JpegCodec& codec) {
+  const SlabGeometry& g = dataset.geometry();
+  LightFieldView view{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  ++frame_;
+  const int tiles = dataset.tile_grid().count();
+  // Once all of it is decoded, a frame only marks its images used (no tile is looked at, and none
+  // counts as a hit: the frame reads what it reads, not every tile).
+  const bool complete = decoded_tiles_[dataset_id] == static_cast<std::size_t>(g.camera_count()) * tiles;
+  for (int camera = 0; camera < g.camera_count(); ++camera) {
+    if (renders_from_mapping(dataset)) {
+      view.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
+      continue;
+    }
+    Entry& e = entry(dataset_id, dataset, camera);
+    if (!complete) {
+      for (int tile = 0; tile < tiles; ++tile) ensure_tile(e, dataset, camera, tile, codec);
+    }
+    view.images[static_cast<std::size_t>(camera)] = e.raster.pixels.data();
   }
   return view;
 }

@@ -26,6 +26,14 @@ class ImageCache {
   // frame whose footprint alone is larger).
   LightFieldView view(int dataset_id, const Dataset& dataset, const Footprint& footprint, JpegCodec& codec);
 
+  // Whether frames of the dataset are rendered from the whole light field: it is served from its
+  // mapping (raw, untiled), or its decoded images take at most a quarter of this cache. Such a
+  // frame needs no footprint, whose per-pixel walk costs several times the render itself.
+  bool holds_whole(const Dataset& dataset) const;
+  // Every image of such a dataset, decoding what is not decoded yet (all of it, the first time);
+  // same validity as view().
+  LightFieldView whole(int dataset_id, const Dataset& dataset, JpegCodec& codec);
+
   // One camera's raster with (at least) the given tiles decoded; same validity as view().
   const std::uint8_t* raster(int dataset_id, const Dataset& dataset, int camera, const std::vector<int>& tiles,
                              JpegCodec& codec);
@@ -37,6 +45,7 @@ class ImageCache {
 
  private:
   struct Entry {
+    int dataset_id = 0;
     Image raster;
     std::vector<std::uint8_t> decoded;  // per tile
     std::uint64_t frame = 0;            // last frame that used it
@@ -51,6 +60,7 @@ class ImageCache {
   std::uint64_t frame_ = 0;
   std::uint64_t hits_ = 0, misses_ = 0;
   std::unordered_map<std::uint64_t, Entry> entries_;
+  std::unordered_map<int, std::size_t> decoded_tiles_;  // per dataset: whole() has nothing to decode at all of them
   std::list<std::uint64_t> lru_;  // most recent first
 };
 

@@ -580,10 +580,14 @@ void Session::on_render(std::uint32_t id, const proto::Render& m, bool checksum,
     try {
       const auto start = Clock::now();
       const auto scheme = static_cast<Scheme>(m.scheme);
-      const Footprint footprint = compute_footprint(ds.geometry(), viewer, scheme, ds.tile_grid().tile_size());
+      // A light field the cache holds whole needs no footprint: the frame may read any image.
+      const bool whole = loop.cache().holds_whole(ds);
+      const Footprint footprint =
+          whole ? Footprint() : compute_footprint(ds.geometry(), viewer, scheme, ds.tile_grid().tile_size());
       const auto footprint_done = Clock::now();
       const std::uint64_t hits = loop.cache().hits(), misses = loop.cache().misses();
-      const LightFieldView view = loop.cache().view(index, ds, footprint, loop.codec());
+      const LightFieldView view =
+          whole ? loop.cache().whole(index, ds, loop.codec()) : loop.cache().view(index, ds, footprint, loop.codec());
       loop.stats().add(loop.stats().cache_hits, loop.cache().hits() - hits);
       loop.stats().add(loop.stats().cache_misses, loop.cache().misses() - misses);
       const auto cache_done = Clock::now();

@@ -253,6 +253,25 @@ TEST_CASE("a whole dataset stream matches the manifest's checksums") {
 }
 
 TEST_CASE("remote frames are the local renderer's pixels, with the server's timings") {
+  // With the default cache the small light fields are decoded whole and rendered without a
+  // footprint; with a small one each frame decodes its footprint's tiles.
+  for (const char* cache : {"536870912", "65536"}) {
+    Fixture small({"--cache-bytes", cache});
+    testing::Connection sc(small.server->port());
+    sc.hello();
+    for (int repeat = 0; repeat < 2; ++repeat) {
+      const Dataset d = Dataset::open(small.dir / "tiled");
+      CAPTURE(cache);
+      const proto::Render req = render_request("tiled", d, {0.3 - 0.4 * repeat, -0.2, 9}, 40, Scheme::kQuadrilinear,
+                                               proto::ImageEncoding::kRaw);
+      sc.send(40, req);
+      auto r = sc.receive();
+      REQUIRE(r);
+      const auto& frame = as<proto::Frame>(*r);
+      const Image local = local_render(d, req);
+      CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+    }
+  }
   Fixture f;
   testing::Connection c(f.server->port());
   c.hello();
