@@ -35,7 +35,7 @@ struct ServerBenchSettings {
   std::vector<int> windows;             // requests in flight per connection, fetch loads
   std::vector<int> render_connections;  // of the render loads
   std::vector<int> sizes;               // square frame sizes of the render loads
-  int client_threads = 1;               // threads of each load generator (ours and wrk)
+  int client_threads = 1;               // threads of each load generator (ours and wrk's -t)
   int duration_s = 4;                   // per measurement
   int repeats = 3;                      // measurements of each case, ours and nginx's alternating
   double warmup_s = 0.5;                // before each of our measurements; wrk gets a run of its own

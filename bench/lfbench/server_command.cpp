@@ -111,7 +111,7 @@ int server(int argc, const char* const* argv) {
         ("windows", po::value<std::string>(), "fetch requests in flight per connection, a list (default 1,16)")
         ("render-connections", po::value<std::string>(), "render connections, a list (default 1,8)")
         ("sizes", po::value<std::string>(), "square frame sizes of the renders (default 256,512)")
-        ("client-threads", po::value<int>()->default_value(1), "threads of each load generator (ours and wrk's -t)")
+        ("client-threads", po::value<int>()->default_value(0), "threads of each load generator (ours and wrk's -t); 0: as many as the server's")
         ("duration", po::value<int>(), "seconds per measurement (default 4; wrk counts whole seconds)")
         ("repeats", po::value<int>(), "measurements per case, the median reported (default 3)")
         ("warmup", po::value<double>(), "seconds of load before each of our measurements (default 0.5)")
@@ -139,7 +139,7 @@ int server(int argc, const char* const* argv) {
     s.render_connections = list("render-connections", "1,8", "2", 1, 4096);
     s.sizes = list("sizes", "256,512", "32", 1, 4096);
     s.client_threads = vm["client-threads"].as<int>();
-    if (s.client_threads < 1 || s.client_threads > 64) throw cli::UsageError("--client-threads must be 1..64");
+    if (s.client_threads < 0 || s.client_threads > 64) throw cli::UsageError("--client-threads must be 0..64");
     s.duration_s = vm.count("duration") ? vm["duration"].as<int>() : (s.quick ? 1 : 4);
     if (s.duration_s < 1 || s.duration_s > 3600) throw cli::UsageError("--duration must be 1..3600 seconds");
     s.repeats = vm.count("repeats") ? vm["repeats"].as<int>() : (s.quick ? 1 : 3);
@@ -187,7 +187,9 @@ int server(int argc, const char* const* argv) {
            << "dataset: " << s.dataset.string() << ": " << g.cameras_u << "x" << g.cameras_v << " cameras, "
            << g.image_width << "x" << g.image_height << " px, " << to_string(dataset.spec().encoding) << ", "
            << tiles.size() << " stored tiles of " << fixed(tile_bytes, 0) << " bytes on average\n"
-           << "load generators: " << s.client_threads << " thread(s) each, on the same machine as the servers; "
+           << "load generators: "
+           << (s.client_threads == 0 ? std::string("as many threads as the server") : std::to_string(s.client_threads) + " thread(s)")
+           << " each, on the same machine as the servers; "
            << s.duration_s << " s per measurement, " << s.repeats << " measurements per case (the median reported)\n";
     if (tables.count("fetch")) {
       report << "baseline: "
@@ -200,20 +202,22 @@ int server(int argc, const char* const* argv) {
     std::cout << report.str() << std::flush;
 
     Table fetch("On-demand fetches of stored tiles: lfserver (our client) and nginx (wrk), loopback",
-                concat({"server", "threads", "connections", "window", "client"}, kLoadColumns));
+                concat({"server", "threads", "connections", "window", "client", "client_threads"}, kLoadColumns));
     Table ratio("lfserver against nginx, the same tiles, threads and connections",
                 {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s", "ratio",
                  "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"});
     Table renders("Remote renders, thesis path, uv-bilinear, closed loop",
-                  concat({"threads", "size", "encoding", "connections"},
+                  concat({"threads", "size", "encoding", "connections", "client_threads"},
                          concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
                                                "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})));
     const fs::path scratch = s.out_dir / "server-run";
     const fs::path root = scratch / "www";
     if (baseline) write_tile_files(tiles, root);
 
+    const int client_threads = s.client_threads;
     for (const int threads : s.threads) {
       const std::string t = std::to_string(threads);
+      s.client_threads = client_threads == 0 ? threads : client_threads;
       const auto lfserver = start_lfserver(s, scratch / ("lfserver-" + t), threads);
       verify_lfserver_tiles(lfserver->port(), tiles);
       if (tables.count("fetch")) {
@@ -229,6 +233,7 @@ int server(int argc, const char* const* argv) {
         for (const int connections : s.connections) {
           for (const int window : s.windows) {
             const std::string c = std::to_string(connections), w = std::to_string(window);
+            const std::string ct = std::to_string(std::min(s.client_threads, connections));
             spdlog::info("fetch: {} threads, {} connections, window {}", threads, connections, window);
             // Alternating, so that a change in the machine's load falls on both alike.
             std::vector<Measurement> ours, theirs;
@@ -242,10 +247,10 @@ int server(int argc, const char* const* argv) {
             }
             const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
             const Measurement& mine = median_run<Measurement>(ours, itself);
-            fetch.add_row(concat({"lfserver", t, c, w, "lfbench"}, load_cells(mine, our_rates, true)));
+            fetch.add_row(concat({"lfserver", t, c, w, "lfbench", ct}, load_cells(mine, our_rates, true)));
             if (!nginx) continue;
             const Measurement& other = median_run<Measurement>(theirs, itself);
-            fetch.add_row(concat({"nginx", t, c, w, "wrk"}, load_cells(other, their_rates, window == 1)));
+            fetch.add_row(concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
             const double mine_cpu = per_request_us(mine.server_cpu.total_s(), mine.requests);
             const double other_cpu = per_request_us(other.server_cpu.total_s(), other.requests);
             ratio.add_row({t, c, w, fixed(mine.requests_per_s(), 0), fixed(other.requests_per_s(), 0),
@@ -270,7 +275,8 @@ int server(int argc, const char* const* argv) {
                   median_run<RenderMeasurement>(runs, [](const RenderMeasurement& x) -> const Measurement& { return x.load; });
               const Measurement& m = r.load;
               const double cpu_us = per_request_us(m.server_cpu.total_s(), m.requests);
-              renders.add_row(concat({t, std::to_string(size), e, std::to_string(connections)},
+              renders.add_row(concat({t, std::to_string(size), e, std::to_string(connections),
+                                      std::to_string(std::min(s.client_threads, connections))},
                                      concat(load_cells(m, rates, true),
                                             {fixed(m.requests_per_s() / threads, 0), fixed(cpu_us > 0 ? 1e6 / cpu_us : 0, 0),
                                              fixed(r.queued_us_p50, 0), fixed(r.cache_us_p50, 0), fixed(r.render_us_p50, 0),

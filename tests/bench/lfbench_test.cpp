@@ -135,11 +135,11 @@ TEST_CASE("lfbench server --quick writes its tables with their documented column
     return check_csv(dir / "out" / file, columns, rows);
   };
   // Quick: one thread, two connections, windows 1 and 4; nginx after lfserver in each.
-  const Csv fetch = check("server-fetch.csv", with({"server", "threads", "connections", "window", "client"}, load),
+  const Csv fetch = check("server-fetch.csv", with({"server", "threads", "connections", "window", "client", "client_threads"}, load),
                           baseline ? 4 : 2);
   CHECK(fetch.rows[0][0] == "lfserver");
   CHECK(fetch.rows[0][3] == "1");
-  for (const auto& row : fetch.rows) CHECK(std::stod(row[8]) > 0);  // requests per second
+  for (const auto& row : fetch.rows) CHECK(std::stod(row[9]) > 0);  // requests per second
   if (baseline) {
     CHECK(fetch.rows[1][0] == "nginx");
     check("server-fetch-ratio.csv",
@@ -151,7 +151,7 @@ TEST_CASE("lfbench server --quick writes its tables with their documented column
   }
   // One size, raw and JPEG, one connection count.
   const Csv render = check("server-render.csv",
-                           with({"threads", "size", "encoding", "connections"},
+                           with({"threads", "size", "encoding", "connections", "client_threads"},
                                 with(load, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
                                             "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})),
                            2);
