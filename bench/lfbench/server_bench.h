@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "common/histogram.h"
+#include "common/process.h"
 #include "dataset/dataset.h"
-#include "lfbench/process.h"
 #include "lfbench/web_baseline.h"
 #include "protocol/messages.h"
 

@@ -1,13 +1,10 @@
 #include "testing/server_harness.h"
 
 #include <arpa/inet.h>
-#include <fcntl.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
-#include <signal.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -25,65 +22,30 @@ ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>
   static int counter = 0;
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const fs::path port_file = dir / ("port-" + tag);
-  log_ = dir / ("server-" + tag + ".log");
   std::vector<std::string> argv = {program("lfserver"), "--port", "0", "--port-file", port_file.string(),
                                    "--stats-interval", "0", "--log-level", "debug"};
   argv.insert(argv.end(), args.begin(), args.end());
-  pid_ = ::fork();
-  REQUIRE(pid_ >= 0);
-  if (pid_ == 0) {
-    const int log = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ::dup2(log, 1);
-    ::dup2(log, 2);
-    std::vector<char*> cargs;
-    for (auto& a : argv) cargs.push_back(a.data());
-    cargs.push_back(nullptr);
-    ::execv(cargs[0], cargs.data());
-    ::_exit(127);
-  }
+  process_.emplace(argv, dir / ("server-" + tag + ".log"));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
     if (fs::exists(port_file)) {
       port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(port_file)));
       return;
     }
-    int status = 0;
-    if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      FAIL("lfserver exited at start-up:\n" << log());
-    }
+    if (!process_->running()) FAIL("lfserver exited at start-up:\n" << log());
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   FAIL("lfserver did not start:\n" << log());
 }
 
-ServerProcess::~ServerProcess() {
-  if (pid_ > 0) {
-    ::kill(pid_, SIGKILL);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-  }
-}
-
 int ServerProcess::stop(int signal) {
-  if (pid_ <= 0) return -1;
-  ::kill(pid_, signal);
-  int status = 0;
-  ::waitpid(pid_, &status, 0);
-  pid_ = -1;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  // The server's own grace period is shorter; a server that outlives this is a failure anyway.
+  return process_->stop(signal, 60);
 }
 
-bool ServerProcess::running() {
-  if (pid_ <= 0) return false;
-  int status = 0;
-  return ::waitpid(pid_, &status, WNOHANG) == 0;
-}
+bool ServerProcess::running() { return process_->running(); }
 
-std::string ServerProcess::log() const {
-  std::error_code ec;
-  return fs::exists(log_, ec) ? read_text_file(log_) : std::string();
-}
+std::string ServerProcess::log() const { return process_->log(); }
 
 Connection::Connection(std::uint16_t port) {
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/process.h"
 #include "protocol/messages.h"
 #include "testing/testing.h"
 
@@ -20,9 +21,6 @@ namespace lf::testing {
 class ServerProcess {
  public:
   ServerProcess(const std::filesystem::path& dir, const std::vector<std::string>& args);
-  ~ServerProcess();
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
 
   std::uint16_t port() const { return port_; }
   // Sends `signal` and waits; returns the exit status (-1 if it died of a signal).
@@ -31,9 +29,8 @@ class ServerProcess {
   std::string log() const;
 
  private:
-  pid_t pid_ = -1;
+  std::optional<ChildProcess> process_;
   std::uint16_t port_ = 0;
-  std::filesystem::path log_;
 };
 
 struct Reply {

@@ -1,13 +1,12 @@
 // The command-line programs, run as a user runs them.
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <thread>
 
 #include "codec/image_file.h"
 #include "common/file_io.h"
+#include "common/process.h"
 #include "dataset/dataset.h"
 #include "testing/testing.h"
 
@@ -127,21 +126,13 @@ TEST_CASE("lfgen import builds a dataset from a folder of camera images, with cl
 }
 
 TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {
-  testing::TempDir dir;
+  testing::TempDir dir, logs;
   const std::string out = (dir / "ds").string();
-  const std::string lfgen = testing::program("lfgen");
-  const pid_t child = ::fork();
-  REQUIRE(child >= 0);
-  if (child == 0) {
-    ::execl(lfgen.c_str(), lfgen.c_str(), "synth", "--quiet", "--cameras", "16x16", "--size", "256", "--samples", "2",
-            "--output", out.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
+  ChildProcess lfgen({testing::program("lfgen"), "synth", "--quiet", "--cameras", "16x16", "--size", "256",
+                      "--samples", "2", "--output", out},
+                     logs / "lfgen.log");
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
-  ::kill(child, SIGINT);
-  int status = 0;
-  ::waitpid(child, &status, 0);
-  const bool succeeded = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  const bool succeeded = lfgen.stop(SIGINT, 60) == 0;
   CHECK_FALSE(succeeded);
   CHECK_FALSE(fs::exists(dir / "ds"));
   CHECK(fs::is_empty(dir.path()));  // the staging directory was removed too

@@ -1,4 +1,4 @@
-#include "lfbench/process.h"
+#include "common/process.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -18,7 +18,7 @@
 #include "common/error.h"
 #include "common/file_io.h"
 
-namespace lf::bench {
+namespace lf {
 
 namespace fs = std::filesystem;
 
@@ -195,4 +195,4 @@ int ChildProcess::stop(int signal, double timeout_s) {
   return wait();
 }
 
-}  // namespace lf::bench
+}  // namespace lf

@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-namespace lf::bench {
+namespace lf {
 
 // User and system CPU time, in seconds.
 struct CpuTime {
@@ -75,4 +75,4 @@ class ChildProcess {
   CpuTime final_cpu_;
 };
 
-}  // namespace lf::bench
+}  // namespace lf
