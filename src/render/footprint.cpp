@@ -1,6 +1,7 @@
 #include "render/footprint.h"
 
 #include <algorithm>
+#include <array>
 
 #include "render/kernel.h"
 
@@ -53,9 +54,21 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
   std::vector<int> tile_row(static_cast<std::size_t>(g.image_height));
   for (int x = 0; x < g.image_width; ++x) tile_column[static_cast<std::size_t>(x)] = x / tile_size;
   for (int y = 0; y < g.image_height; ++y) tile_row[static_cast<std::size_t>(y)] = (y / tile_size) * grid.tiles_x();
+  // Neighbouring pixels nearly always read the same cameras and tiles: a pixel whose taps land in
+  // the same (camera, tile) cells as the previous covered pixel's adds nothing, and is skipped.
+  std::array<int, 8> last{};
+  last.fill(-1);
   detail::for_each_covered_pixel(
       detail::make_frame_plan(g, viewer), scheme,
       [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s, const detail::AxisTaps& t) {
+        const auto at = [](const detail::AxisTaps& a, int i) { return a.index[i < a.count ? i : 0]; };
+        const std::array<int, 8> cells = {at(u, 0), at(u, 1), at(v, 0), at(v, 1),
+                                          tile_column[static_cast<std::size_t>(at(s, 0))],
+                                          tile_column[static_cast<std::size_t>(at(s, 1))],
+                                          tile_row[static_cast<std::size_t>(at(t, 0))],
+                                          tile_row[static_cast<std::size_t>(at(t, 1))]};
+        if (cells == last) return;
+        last = cells;
         for (int iv = 0; iv < v.count; ++iv) {
           for (int iu = 0; iu < u.count; ++iu) {
             const int camera = v.index[iv] * g.cameras_u + u.index[iu];
