@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace lf::model {
 
@@ -40,17 +41,29 @@ struct QueueResult {
 };
 QueueResult server_queue(int clients, double requests_per_client_per_s, double service_s, int cores);
 
-// A closed loop: each of `clients` clients sends its next request when the last is answered,
-// taking `other_s` per cycle outside the server queue (its transfer, its own rendering, the
-// service itself). The cycle time T solves T = other_s + W(lambda = clients / (cores T)); past
-// saturation the server's throughput bounds it: T = clients T_s / cores.
+// A resource each client's cycle passes through once, as an M/D/1 queue per unit: the server's
+// cores (service: a frame's render), the link (service: a frame's bits / B, one unit), or the
+// cores of one machine on which the clients are simulated (service: a client's frame work).
+struct Station {
+  double service_s = 0;
+  int units = 1;  // requests spread evenly over them
+};
+struct StationLoad {
+  double rho = 0;     // per unit
+  double wait_s = 0;  // in its queue, not counting service
+};
+
+// A closed loop: each of `clients` clients starts its next cycle when the last ends; a cycle is
+// `delay_s` outside every queue (latency) plus, at each station, its service and its wait. The
+// cycle time T solves T = delay + sum_k (S_k + W_k(lambda_k = clients / (units_k T))); it is
+// never shorter than the busiest station's throughput bound, clients S_k / units_k, which it
+// approaches once that station saturates.
 struct ClosedLoopResult {
   double cycle_s = 0;
-  double wait_s = 0;
-  double rho = 0;
-  bool saturated = false;
+  std::vector<StationLoad> stations;  // as given
+  bool saturated = false;             // some station's rho above 0.95
 };
-ClosedLoopResult closed_loop(int clients, double other_s, double service_s, int cores);
+ClosedLoopResult closed_loop(int clients, double delay_s, const std::vector<Station>& stations);
 
 // What the model needs to know about the machine, the link, the dataset and the renderer
 // (measured by `lfmodel calibrate`).
@@ -67,16 +80,23 @@ struct Parameters {
   int image_width = 256, image_height = 256;  // S, T of the dataset
   double ondemand_pixels_per_frame = 0;    // camera pixels an on-demand frame fetches on average (I_r S T)
   double ondemand_fetches_per_frame = 0;   // requests per on-demand frame
+  // An on-demand frame's own work per output pixel beyond rendering and decoding: the footprints
+  // of the frame and of its prefetched predictions, and the cache's bookkeeping.
+  double client_ondemand_pixel_s = 0;
 };
 
 enum class Model { kLocal, kRemote, kOnDemand };
 std::string to_string(Model m);
 
 struct Prediction {
-  double transfer_s = 0, render_s = 0, queue_s = 0, total_s = 0;
+  double transfer_s = 0;  // including the wait for a link other clients share
+  double render_s = 0;    // remote: the server's; otherwise the client's
+  double queue_s = 0;     // at the server
+  double total_s = 0;
   double setup_s = 0;  // local: the whole-dataset download, once
-  double rho = 0;
-  bool saturated = false;
+  double rho = 0;       // the server's, per core
+  double link_rho = 0;  // the link's
+  bool saturated = false;  // the server, the link or the clients' cores
   double fps() const { return total_s > 0 ? 1.0 / total_s : 0; }
 };
 
@@ -87,11 +107,15 @@ struct Scenario {
   int clients = 1;
   // Requests per client per second; 0: a closed loop (each client as fast as it can).
   double rate = 0;
+  // Cores of the one machine that runs all the clients (a load generator); 0: each client has
+  // a machine of its own, as in the thesis's testbed.
+  int client_cores = 0;
 };
 
 // One frame of `scenario` under `p`. Remote frames queue for the server's render; on-demand
 // fetches and local downloads queue for the server's (small) sending work, which the model
-// takes as zero service, so their queue time is zero.
+// takes as zero service, so their queue time is zero. Every client's transfers share the link
+// (an M/D/1 queue of its own), and with client_cores the clients' own work shares those cores.
 Prediction predict(const Parameters& p, const Scenario& scenario);
 
 // |(Y - X) / Y|: the thesis's relative error of a measurement X against the model's Y.

@@ -48,23 +48,78 @@ TEST_CASE("requests spread over the server's cores") {
 }
 
 TEST_CASE("a closed loop settles where the cycle and the queue agree, and saturates at the throughput bound") {
+  const std::vector<Station> server = {{0.005, 2}};
   // One client never queues behind itself.
-  const ClosedLoopResult solo = closed_loop(1, 0.02, 0.005, 2);
-  CHECK(solo.cycle_s == doctest::Approx(0.02 + solo.wait_s));
-  CHECK(solo.rho < 0.2);
+  const ClosedLoopResult solo = closed_loop(1, 0.015, server);
+  CHECK(solo.cycle_s == doctest::Approx(0.02));
+  CHECK(solo.stations[0].wait_s == 0);
+  CHECK(solo.stations[0].rho == doctest::Approx(0.005 / 2 / 0.02));
   for (const int clients : {2, 8, 32, 128}) {
     CAPTURE(clients);
-    const ClosedLoopResult r = closed_loop(clients, 0.02, 0.005, 2);
-    // The fixed point: T = other + W(lambda = N / (cores T)).
-    CHECK(r.cycle_s == doctest::Approx(0.02 + md1_wait_s(clients / (2 * r.cycle_s), 0.005)).epsilon(1e-6));
-    CHECK(r.rho < 1);
+    const ClosedLoopResult r = closed_loop(clients, 0.015, server);
+    // The fixed point: T = delay + S + W, W what the other N - 1 clients' requests make; or, at
+    // saturation, the throughput bound.
+    if (!r.saturated) {
+      CHECK(r.cycle_s == doctest::Approx(0.02 + md1_wait_s((clients - 1) / (2 * r.cycle_s), 0.005)).epsilon(1e-6));
+    }
+    CHECK(r.cycle_s == doctest::Approx(0.02 + r.stations[0].wait_s).epsilon(1e-6));
+    CHECK(r.stations[0].rho <= 1 + 1e-9);
     // Never faster than the server can serve them all.
     CHECK(r.cycle_s >= clients * 0.005 / 2);
   }
-  const ClosedLoopResult many = closed_loop(128, 0.02, 0.005, 2);
+  const ClosedLoopResult many = closed_loop(128, 0.015, server);
   CHECK(many.saturated);
   CHECK(many.cycle_s == doctest::Approx(128 * 0.005 / 2).epsilon(0.05));
-  CHECK_FALSE(closed_loop(2, 0.02, 0.005, 2).saturated);
+  CHECK_FALSE(closed_loop(2, 0.015, server).saturated);
+}
+
+TEST_CASE("in a closed loop through several stations the busiest one bounds the cycle") {
+  // A server of two cores (5 ms a request) and a link (20 ms a frame): the link saturates first.
+  const std::vector<Station> stations = {{0.005, 2}, {0.020, 1}};
+  const ClosedLoopResult one = closed_loop(1, 0.001, stations);
+  CHECK(one.cycle_s == doctest::Approx(0.026));
+  CHECK_FALSE(one.saturated);
+  // Two clients already keep the link busy: one's transfer overlaps the other's 6 ms elsewhere.
+  const ClosedLoopResult two = closed_loop(2, 0.001, stations);
+  CHECK(two.cycle_s == doctest::Approx(0.040));
+  CHECK(two.stations[0].wait_s + two.stations[1].wait_s == doctest::Approx(0.014));
+  CHECK(two.stations[0].wait_s < two.stations[1].wait_s);
+  const ClosedLoopResult many = closed_loop(32, 0.001, stations);
+  CHECK(many.saturated);
+  CHECK(many.stations[1].rho > 0.95);
+  CHECK(many.stations[0].rho < 0.2);
+  CHECK(many.cycle_s == doctest::Approx(32 * 0.020).epsilon(0.05));
+  // A station with no service takes no time and never queues.
+  const ClosedLoopResult idle = closed_loop(8, 0.01, {{0, 1}});
+  CHECK(idle.cycle_s == doctest::Approx(0.01));
+  CHECK(idle.stations[0].wait_s == 0);
+}
+
+TEST_CASE("clients share the link, and simulated clients share their machine's cores") {
+  Parameters p;
+  p.link = {0.675e-3, 97.5e6};
+  p.frame_bits_per_pixel = 8;
+  p.client_pixel_s = {1e-8, 2e-8, 3e-8, 4e-8};
+  p.server_pixel_s = p.client_pixel_s;
+  p.server_cores = 2;
+  Scenario s{Model::kRemote, 512, 512, 1, 1, 0};
+  const Prediction one = predict(p, s);
+  const double frame_s = p.frame_bits_per_pixel * 512 * 512 / p.link.bandwidth_bps;
+  CHECK(one.transfer_s >= 2 * p.link.latency_s + frame_s);
+  s.clients = 16;
+  const Prediction sixteen = predict(p, s);
+  // Sixteen frames in turn over one link: each client waits for the others' frames.
+  CHECK(sixteen.link_rho > 0.95);
+  CHECK(sixteen.saturated);
+  CHECK(sixteen.total_s == doctest::Approx(16 * frame_s).epsilon(0.05));
+  // Local frames cross no link; on one machine of two cores 16 clients render in turn.
+  Scenario local{Model::kLocal, 512, 512, 1, 16, 0};
+  const double alone = predict(p, local).render_s;
+  CHECK(alone == doctest::Approx(p.client_pixel_s[1] * 512 * 512));
+  local.client_cores = 2;
+  const Prediction shared = predict(p, local);
+  CHECK(shared.saturated);
+  CHECK(shared.total_s == doctest::Approx(16 * alone / 2).epsilon(0.05));
 }
 
 TEST_CASE("the three models: what each moves and where each renders") {

@@ -156,20 +156,31 @@ int calibrate(int argc, const char* const* argv) {
                      p.frame_bits_per_pixel, 1e9 * p.server_encode_pixel_s);
         // On-demand: what a frame fetches along the thesis's path with the default cache.
         auto od = co_await client::make_model(client::Mode::kOnDemand, *c, model_options);
+        // Its own work per output pixel beyond rendering and decoding (footprints, prefetch
+        // predictions, the cache): the second pass's frames, the cache warm.
         double fetched_pixels = 0, fetches = 0;
         int frames = 0;
+        std::vector<double> overhead;
+        const double frame_pixels = static_cast<double>(g.image_width) * g.image_height;
         for (int pass = 0; pass < 2; ++pass) {
           for (const client::PathPoint& point : path.points) {
             const client::FrameCost oc = co_await od->render_frame(client::viewer_at(g, point, g.image_width, g.image_height), frame);
-            fetched_pixels += 8.0 * static_cast<double>(oc.bytes) / p.stored_bits_per_pixel;
+            const double pixels_fetched = 8.0 * static_cast<double>(oc.bytes) / p.stored_bits_per_pixel;
+            fetched_pixels += pixels_fetched;
             fetches += oc.fetched;
             ++frames;
+            if (pass == 1) {
+              overhead.push_back((oc.render_ms / 1e3 - p.client_decode_pixel_s * pixels_fetched) / frame_pixels -
+                                 p.client_pixel_s[static_cast<std::size_t>(model_options.scheme)]);
+            }
           }
         }
         p.ondemand_pixels_per_frame = fetched_pixels / frames;
         p.ondemand_fetches_per_frame = fetches / frames;
-        spdlog::info("on-demand along the thesis path: {:.0f} camera pixels, {:.1f} fetches per frame", p.ondemand_pixels_per_frame,
-                     p.ondemand_fetches_per_frame);
+        p.client_ondemand_pixel_s = std::max(0.0, median(overhead));
+        spdlog::info("on-demand along the thesis path: {:.0f} camera pixels, {:.1f} fetches per frame, {:.2f} ns per output pixel "
+                     "beyond the render",
+                     p.ondemand_pixels_per_frame, p.ondemand_fetches_per_frame, 1e9 * p.client_ondemand_pixel_s);
         // The server's cores.
         const auto id = c->send(proto::GetStats{});
         client::Reply r = co_await c->receive(id, timeout);

@@ -29,7 +29,7 @@ double Group::rate() const {
   return spans.empty() ? 0 : sum / static_cast<double>(spans.size());
 }
 
-std::vector<Group> read_groups(const std::string& file) {
+std::vector<Group> read_groups(const std::string& file, int warmup_frames) {
   std::istringstream in(read_text_file(file));
   std::string line;
   std::getline(in, line);
@@ -75,6 +75,7 @@ std::vector<Group> read_groups(const std::string& file) {
       continue;
     }
     const int frame = static_cast<int>(d(c_frame));
+    if (frame >= 0 && frame < warmup_frames) continue;
     if (frame < 0) {
       g.setup += d(c_total);
       g.setup_bytes += d(c_bytes);
@@ -102,20 +103,22 @@ std::vector<Group> read_groups(const std::string& file) {
   return out;
 }
 
-Comparison compare_group(const Group& g, const Parameters& base) {
+Comparison compare_group(const Group& g, const Parameters& base, int client_cores) {
   Comparison c;
   Parameters p = base;
-  model::Scenario s{model::Model::kRemote, g.width, g.height, g.scheme, g.clients, g.rate()};
+  model::Scenario s{model::Model::kRemote, g.width, g.height, g.scheme, g.clients, 0, client_cores};
+  const double n = std::max(1, g.frames);
   if (g.mode == "local") s.model = model::Model::kLocal;
+  if (g.mode == "remote" && g.bytes > 0) {
+    p.frame_bits_per_pixel = 8.0 * (g.bytes / n) / (static_cast<double>(g.width) * g.height);
+  }
   if (g.mode == "ondemand") {
     s.model = model::Model::kOnDemand;
-    const double n = std::max(1, g.frames);
     p.ondemand_pixels_per_frame = 8.0 * (g.bytes / n) / p.stored_bits_per_pixel;
     p.ondemand_fetches_per_frame = g.bytes > 0 ? 1 : 0;
   }
   c.model = model::predict(p, s);
   if (g.frames > 0) {
-    const double n = g.frames;
     c.transfer_ms = g.transfer / n;
     c.render_ms = (g.mode == "remote" ? g.server : g.render) / n;
     c.queue_ms = g.queue / n;
@@ -128,20 +131,25 @@ Comparison compare_group(const Group& g, const Parameters& base) {
 
 int compare(int argc, const char* const* argv) {
   std::string calibration, run;
+  int client_cores = 0, warmup_frames = 0;
   po::options_description options(
       "lfmodel compare RUN.csv --calibration FILE\n\n"
       "Model against measurement for a load-generator run: per model, client count and frame\n"
       "size, measured and modelled transfer, render, queue and total time with the relative\n"
       "error |(Y - X) / Y| (Y the model, X the measurement), and the server's utilisation.\n\noptions");
   options.add_options()("help,h", "show this help")("run", po::value<std::string>(&run), "frames.csv of lfloadgen")(
-      "calibration", po::value<std::string>(&calibration)->default_value("out/model/calibration.json"), "parameters");
+      "calibration", po::value<std::string>(&calibration)->default_value("out/model/calibration.json"), "parameters")(
+      "client-cores", po::value<int>(&client_cores)->default_value(0),
+      "cores of the one machine that ran all the clients (0: each client had its own)")(
+      "warmup-frames", po::value<int>(&warmup_frames)->default_value(0), "leave out each client's first frames");
   po::positional_options_description positional;
   positional.add("run", 1);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm, &positional)) return 0;
   if (run.empty()) throw cli::UsageError("give the run's frames.csv");
   const Parameters base = read_parameters(calibration);
-  const std::vector<Group> groups = read_groups(run);
+  if (client_cores < 0 || warmup_frames < 0) throw cli::UsageError("--client-cores and --warmup-frames cannot be negative");
+  const std::vector<Group> groups = read_groups(run, warmup_frames);
   if (groups.empty()) throw Error(run + ": no frames");
 
   const auto err = [](double model_ms, double measured) {
@@ -153,7 +161,7 @@ int compare(int argc, const char* const* argv) {
                            "err", "rho");
   for (const Group& g : groups) {
     if (g.frames == 0 && g.setups == 0) continue;
-    const Comparison c = compare_group(g, base);
+    const Comparison c = compare_group(g, base, client_cores);
     const model::Prediction& y = c.model;
     if (g.frames > 0) {
       std::cout << fmt::format("{:<9} {:>7} {:>9} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>5.2f}{}\n", g.mode,
@@ -170,8 +178,8 @@ int compare(int argc, const char* const* argv) {
     }
     if (g.errors > 0) std::cout << fmt::format("{:<9} {:>7} {:>9}   {} failed frames\n", g.mode, g.clients, "", g.errors);
   }
-  std::cout << "(Y: model, X: measured means; err: |(Y - X) / Y|; remote render is the server's; rho: server utilisation per core "
-               "at the measured frame rate)\n";
+  std::cout << "(Y: model, X: measured means; err: |(Y - X) / Y|; remote render is the server's; rho: the model's server "
+               "utilisation per core in the closed loop)\n";
   return 0;
 }
 

@@ -40,7 +40,8 @@ struct Group {
   std::map<int, int> frames_of;
   double rate() const;  // frames per second per client, mean over clients
 };
-std::vector<Group> read_groups(const std::string& frames_csv);
+// Each client's first `warmup_frames` frames are left out (the caches are cold then).
+std::vector<Group> read_groups(const std::string& frames_csv, int warmup_frames = 0);
 
 // The model beside one group's measured means (ms).
 struct Comparison {
@@ -48,8 +49,10 @@ struct Comparison {
   double transfer_ms = 0, render_ms = 0, queue_ms = 0, total_ms = 0, setup_ms = 0;
   double fps = 0;  // measured, per client
 };
-// Remote "render" is the server's time; on-demand transfers are modelled from the bytes the
-// run actually fetched (they depend on its path and cache).
-Comparison compare_group(const Group& g, const model::Parameters& p);
+// The run as the closed loop it was (each client as fast as it can): the model predicts its
+// frame rate too. Remote "render" is the server's time; the bytes on the link are those the run
+// moved (its frames' encoding; on-demand, what its path and cache fetched). `client_cores`: the
+// cores of the machine that simulated all the clients (0: each client had its own).
+Comparison compare_group(const Group& g, const model::Parameters& p, int client_cores = 0);
 
 }  // namespace lf::lfmodel

@@ -31,7 +31,8 @@ nlohmann::json to_json(const Parameters& p) {
           {"image_width", p.image_width},
           {"image_height", p.image_height},
           {"ondemand_pixels_per_frame", p.ondemand_pixels_per_frame},
-          {"ondemand_fetches_per_frame", p.ondemand_fetches_per_frame}};
+          {"ondemand_fetches_per_frame", p.ondemand_fetches_per_frame},
+          {"client_ondemand_pixel_s", p.client_ondemand_pixel_s}};
 }
 
 namespace {
@@ -53,6 +54,7 @@ Parameters parameters_from_json(const nlohmann::json& j, const std::string& wher
     p.image_height = j.at("image_height").get<int>();
     p.ondemand_pixels_per_frame = j.at("ondemand_pixels_per_frame").get<double>();
     p.ondemand_fetches_per_frame = j.at("ondemand_fetches_per_frame").get<double>();
+    p.client_ondemand_pixel_s = j.at("client_ondemand_pixel_s").get<double>();
     if (!(p.link.bandwidth_bps > 0) || p.link.latency_s < 0 || p.server_cores < 1) throw Error("values out of range");
     return p;
   } catch (const nlohmann::json::exception& e) {
