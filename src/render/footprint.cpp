@@ -4,6 +4,9 @@
 #include <array>
 
 #include "render/kernel.h"
+#if LF_RENDER_X86
+#include "render/simd_avx512.h"  // LF_AVX512_TARGET
+#endif
 
 namespace lf {
 
@@ -44,6 +47,44 @@ int Footprint::tile_count() const {
   return static_cast<int>(std::count_if(flags_.begin(), flags_.end(), [](std::uint8_t f) { return f != 0; }));
 }
 
+namespace {
+
+// The renderer's taps of one chunk, compiled for each instruction set the renderer uses (so that
+// they vectorise for it, as in render.cpp); all give the same taps, the arithmetic being IEEE
+// single precision without contraction.
+using TapsFunction = void (*)(const detail::FramePlan&, const detail::RowForms&, int, int, detail::ChunkTaps&);
+
+template <Scheme S>
+void taps_portable(const detail::FramePlan& plan, const detail::RowForms& forms, int x0, int n, detail::ChunkTaps& t) {
+  detail::chunk_taps<S>(plan, forms, x0, n, t);
+}
+#if LF_RENDER_X86
+template <Scheme S>
+[[gnu::target("avx2")]] void taps_avx2(const detail::FramePlan& plan, const detail::RowForms& forms, int x0, int n,
+                                       detail::ChunkTaps& t) {
+  detail::chunk_taps<S>(plan, forms, x0, n, t);
+}
+template <Scheme S>
+[[gnu::target(LF_AVX512_TARGET)]] void taps_avx512(const detail::FramePlan& plan, const detail::RowForms& forms, int x0,
+                                                   int n, detail::ChunkTaps& t) {
+  detail::chunk_taps<S>(plan, forms, x0, n, t);
+}
+#endif
+
+template <Scheme S>
+TapsFunction taps_function() {
+#if LF_RENDER_X86
+  switch (detail::simd_level()) {
+    case detail::SimdLevel::kAvx512: return taps_avx512<S>;
+    case detail::SimdLevel::kAvx2: return taps_avx2<S>;
+    case detail::SimdLevel::kPortable: break;
+  }
+#endif
+  return taps_portable<S>;
+}
+
+}  // namespace
+
 Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
   validate(g);
   validate(g, viewer);
@@ -54,33 +95,46 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
   std::vector<int> tile_row(static_cast<std::size_t>(g.image_height));
   for (int x = 0; x < g.image_width; ++x) tile_column[static_cast<std::size_t>(x)] = x / tile_size;
   for (int y = 0; y < g.image_height; ++y) tile_row[static_cast<std::size_t>(y)] = (y / tile_size) * grid.tiles_x();
-  // Neighbouring pixels nearly always read the same cameras and tiles: a pixel whose taps land in
-  // the same (camera, tile) cells as the previous covered pixel's adds nothing, and is skipped.
-  std::array<int, 8> last{};
-  last.fill(-1);
-  detail::for_each_covered_pixel(
-      detail::make_frame_plan(g, viewer), scheme,
-      [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s, const detail::AxisTaps& t) {
-        const auto at = [](const detail::AxisTaps& a, int i) { return a.index[i < a.count ? i : 0]; };
-        const std::array<int, 8> cells = {at(u, 0), at(u, 1), at(v, 0), at(v, 1),
-                                          tile_column[static_cast<std::size_t>(at(s, 0))],
-                                          tile_column[static_cast<std::size_t>(at(s, 1))],
-                                          tile_row[static_cast<std::size_t>(at(t, 0))],
-                                          tile_row[static_cast<std::size_t>(at(t, 1))]};
-        if (cells == last) return;
-        last = cells;
-        for (int iv = 0; iv < v.count; ++iv) {
-          for (int iu = 0; iu < u.count; ++iu) {
-            const int camera = v.index[iv] * g.cameras_u + u.index[iu];
-            for (int it = 0; it < t.count; ++it) {
-              for (int is = 0; is < s.count; ++is) {
-                footprint.add(camera, tile_row[static_cast<std::size_t>(t.index[it])] +
-                                          tile_column[static_cast<std::size_t>(s.index[is])]);
+  const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
+  detail::dispatch_scheme(scheme, [&]<Scheme S>() {
+    constexpr bool kUvLinear = bilinear_in_uv(S);
+    constexpr bool kStLinear = bilinear_in_st(S);
+    // The renderer's own taps, read straight from their arrays. Neighbouring
+    // pixels nearly always fall in the same cameras and tiles: a pixel whose cells equal the
+    // previous covered pixel's adds nothing and costs only the comparison.
+    const TapsFunction taps = taps_function<S>();
+    detail::ChunkTaps t;
+    std::array<int, 8> last{};
+    last.fill(-1);
+    for (int y = 0; y < plan.height; ++y) {
+      const detail::RowForms forms = detail::row_forms(plan, y);
+      for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
+        const int n = std::min(detail::kChunk, plan.width - x0);
+        taps(plan, forms, x0, n, t);
+        for (int i = 0; i < n; ++i) {
+          if (!t.inside[i]) continue;
+          // A linear axis with one tap has both indices equal (and weight 0); a nearest one has one.
+          const int u1 = kUvLinear ? t.u1[i] : t.u0[i], v1 = kUvLinear ? t.v1[i] : t.v0[i];
+          const int s1 = kStLinear ? t.s1[i] : t.s0[i], t1 = kStLinear ? t.t1[i] : t.t0[i];
+          const std::array<int, 8> cells = {t.u0[i], u1, t.v0[i], v1,
+                                            tile_column[static_cast<std::size_t>(t.s0[i])],
+                                            tile_column[static_cast<std::size_t>(s1)],
+                                            tile_row[static_cast<std::size_t>(t.t0[i])],
+                                            tile_row[static_cast<std::size_t>(t1)]};
+          if (cells == last) continue;
+          last = cells;
+          for (const int v : {cells[2], cells[3]}) {
+            for (const int u : {cells[0], cells[1]}) {
+              const int camera = v * g.cameras_u + u;
+              for (const int row : {cells[6], cells[7]}) {
+                for (const int column : {cells[4], cells[5]}) footprint.add(camera, row + column);
               }
             }
           }
         }
-      });
+      }
+    }
+  });
   return footprint;
 }
 

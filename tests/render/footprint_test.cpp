@@ -1,6 +1,7 @@
 #include "render/footprint.h"
 
 #include "fixture.h"
+#include "render/kernel.h"
 #include "render/render.h"
 #include "testing/testing.h"
 
@@ -32,6 +33,55 @@ TEST_CASE("rendering with only the footprint loaded gives identical pixels") {
       }
     }
   }
+}
+
+// Every (camera, tile) cell the renderer's per-pixel walk reads with non-zero weight, one pixel
+// at a time: what compute_footprint must equal, whatever shortcuts it takes.
+Footprint walked_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
+  const TileGrid grid(g.image_width, g.image_height, tile_size);
+  Footprint f(g.camera_count(), grid);
+  detail::for_each_covered_pixel(
+      detail::make_frame_plan(g, viewer), scheme,
+      [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s, const detail::AxisTaps& t) {
+        for (int iv = 0; iv < v.count; ++iv) {
+          for (int iu = 0; iu < u.count; ++iu) {
+            for (int it = 0; it < t.count; ++it) {
+              for (int is = 0; is < s.count; ++is) {
+                f.add(v.index[iv] * g.cameras_u + u.index[iu],
+                      (t.index[it] / tile_size) * grid.tiles_x() + s.index[is] / tile_size);
+              }
+            }
+          }
+        }
+      });
+  return f;
+}
+
+TEST_CASE("the footprint is every cell the per-pixel walk reads, with every instruction set") {
+  const SlabGeometry g = testing::small_geometry();
+  std::vector<Viewer> views = viewers(g);
+  // Bigger outputs: magnified and minified views, many pixels per tile.
+  for (const Vec3 eye : {Vec3{0.2, -0.1, 2}, Vec3{-0.6, 0.5, 9}}) {
+    views.push_back(default_viewer(g, eye, 301, 203));
+  }
+  for (const detail::SimdLevel level : {detail::SimdLevel::kPortable, detail::SimdLevel::kAvx2, detail::SimdLevel::kAvx512}) {
+    detail::set_simd_level(level);
+    for (const int tile_size : {3, 8, 64}) {
+      for (const Scheme scheme : kAllSchemes) {
+        for (const Viewer& viewer : views) {
+          CAPTURE(detail::to_string(detail::simd_level()));
+          CAPTURE(tile_size);
+          CAPTURE(to_string(scheme));
+          CAPTURE(viewer.width);
+          const Footprint fast = compute_footprint(g, viewer, scheme, tile_size);
+          const Footprint walked = walked_footprint(g, viewer, scheme, tile_size);
+          CHECK(fast.tiles() == walked.tiles());
+          CHECK_FALSE(fast.empty());
+        }
+      }
+    }
+  }
+  detail::set_simd_level(detail::best_simd_level());
 }
 
 TEST_CASE("the footprint holds nothing the reference weighs zero") {
