@@ -75,6 +75,10 @@ std::vector<Group> read_groups(const std::string& file, int warmup_frames) {
       continue;
     }
     const int frame = static_cast<int>(d(c_frame));
+    if (frame == 0) {
+      g.first_total += d(c_total);
+      ++g.firsts;
+    }
     if (frame >= 0 && frame < warmup_frames) continue;
     if (frame < 0) {
       g.setup += d(c_total);

@@ -36,6 +36,8 @@ struct Group {
   double transfer = 0, render = 0, queue = 0, server = 0, total = 0, bytes = 0;  // sums, ms
   double setup = 0, setup_bytes = 0;  // local downloads, sums
   int setups = 0;
+  double first_total = 0;  // each client's first frame (frame 0), sum of totals, ms
+  int firsts = 0;
   std::map<int, std::pair<double, double>> spans;  // client -> first start, last end (ms)
   std::map<int, int> frames_of;
   double rate() const;  // frames per second per client, mean over clients
