@@ -6,6 +6,7 @@
 #include <set>
 #include <thread>
 
+#include "client/models.h"
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/file_io.h"
@@ -35,19 +36,12 @@ struct Fixture {
 
 proto::Render render_request(const std::string& dataset, const Dataset& d, Vec3 eye, int size, Scheme scheme,
                              proto::ImageEncoding encoding) {
-  const Viewer v = default_viewer(d.geometry(), eye, size, size);
-  proto::Render r;
-  r.dataset = dataset;
-  r.eye = v.eye;
-  r.look_at = v.look_at;
-  r.up = v.up;
-  r.fov_y_degrees = v.fov_y_degrees;
-  r.width = r.height = static_cast<std::uint16_t>(size);
-  r.scheme = static_cast<std::uint8_t>(scheme);
-  r.encoding = encoding;
-  r.jpeg_quality = 95;
-  r.subsampling = proto::Subsampling::k444;
-  return r;
+  client::ModelOptions o;
+  o.scheme = scheme;
+  o.frame_encoding = encoding;
+  o.jpeg_quality = 95;
+  o.subsampling = proto::Subsampling::k444;
+  return client::render_request(dataset, default_viewer(d.geometry(), eye, size, size), o);
 }
 
 Image local_render(const Dataset& d, const proto::Render& r) {
