@@ -77,24 +77,37 @@ bool ImageCache::holds_whole(const Dataset& dataset) const {
   return renders_from_mapping(dataset) || static_cast<std::size_t>(g.camera_count()) * g.image_bytes() <= capacity_ / 4;
 }
 
-LightFieldView ImageCache::whole(int dataset_id, const Dataset& dataset, JpegCodec& codec) {
+bool ImageCache::complete(int dataset_id, const Dataset& dataset) const {
+  if (renders_from_mapping(dataset)) return true;
+  const auto found = decoded_tiles_.find(dataset_id);
+  return found != decoded_tiles_.end() &&
+         found->second == static_cast<std::size_t>(dataset.geometry().camera_count()) * dataset.tile_grid().count();
+}
+
+bool ImageCache::decode_more(int dataset_id, const Dataset& dataset, JpegCodec& codec, int max_tiles) {
+  if (complete(dataset_id, dataset)) return true;
+  const int tiles = dataset.tile_grid().count();
+  int decoded = 0;
+  for (int camera = 0; camera < dataset.geometry().camera_count() && decoded < max_tiles; ++camera) {
+    Entry& e = entry(dataset_id, dataset, camera);
+    for (int tile = 0; tile < tiles && decoded < max_tiles; ++tile) {
+      if (e.decoded[static_cast<std::size_t>(tile)]) continue;
+      ensure_tile(e, dataset, camera, tile, codec);
+      ++decoded;
+    }
+  }
+  return complete(dataset_id, dataset);
+}
+
+LightFieldView ImageCache::whole(int dataset_id, const Dataset& dataset) {
   const SlabGeometry& g = dataset.geometry();
   LightFieldView view{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
   ++frame_;
-  const int tiles = dataset.tile_grid().count();
-  // Once all of it is decoded, a frame only marks its images used (no tile is looked at, and none
-  // counts as a hit: the frame reads what it reads, not every tile).
-  const bool complete = decoded_tiles_[dataset_id] == static_cast<std::size_t>(g.camera_count()) * tiles;
+  // A frame only marks its images used (no tile is looked at, and none counts as a hit: the
+  // frame reads what it reads, not every tile).
   for (int camera = 0; camera < g.camera_count(); ++camera) {
-    if (renders_from_mapping(dataset)) {
-      view.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
-      continue;
-    }
-    Entry& e = entry(dataset_id, dataset, camera);
-    if (!complete) {
-      for (int tile = 0; tile < tiles; ++tile) ensure_tile(e, dataset, camera, tile, codec);
-    }
-    view.images[static_cast<std::size_t>(camera)] = e.raster.pixels.data();
+    view.images[static_cast<std::size_t>(camera)] =
+        renders_from_mapping(dataset) ? dataset.tile_bytes(camera, 0).data() : entry(dataset_id, dataset, camera).raster.pixels.data();
   }
   return view;
 }

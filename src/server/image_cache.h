@@ -26,13 +26,17 @@ class ImageCache {
   // frame whose footprint alone is larger).
   LightFieldView view(int dataset_id, const Dataset& dataset, const Footprint& footprint, JpegCodec& codec);
 
-  // Whether frames of the dataset are rendered from the whole light field: it is served from its
-  // mapping (raw, untiled), or its decoded images take at most a quarter of this cache. Such a
-  // frame needs no footprint, whose per-pixel walk costs several times the render itself.
+  // Whether the cache keeps the dataset's whole light field: it is served from its mapping (raw,
+  // untiled), or its decoded images take at most a quarter of this cache. Once all of it is
+  // decoded (complete()), frames need no footprint, whose per-pixel walk costs about twice the
+  // render itself; until then they take their footprint's tiles while decode_more() fills in the
+  // rest between requests.
   bool holds_whole(const Dataset& dataset) const;
-  // Every image of such a dataset, decoding what is not decoded yet (all of it, the first time);
-  // same validity as view().
-  LightFieldView whole(int dataset_id, const Dataset& dataset, JpegCodec& codec);
+  bool complete(int dataset_id, const Dataset& dataset) const;
+  // Decodes up to `max_tiles` tiles of the dataset not decoded yet; true when none is left.
+  bool decode_more(int dataset_id, const Dataset& dataset, JpegCodec& codec, int max_tiles);
+  // Every image of a complete dataset; same validity as view().
+  LightFieldView whole(int dataset_id, const Dataset& dataset);
 
   // One camera's raster with (at least) the given tiles decoded; same validity as view().
   const std::uint8_t* raster(int dataset_id, const Dataset& dataset, int camera, const std::vector<int>& tiles,

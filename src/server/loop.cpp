@@ -8,25 +8,53 @@ namespace lf::server {
 
 void Loop::post_work(std::function<void()> job) {
   work_.push_back(std::move(job));
-  if (!scheduled_) {
-    scheduled_ = true;
-    boost::asio::post(io_, [this] { run_one(); });
-  }
+  schedule();
+}
+
+void Loop::complete_in_background(int dataset_id, const Dataset& dataset) {
+  if (!completing_.insert(dataset_id).second) return;
+  // About a millisecond of decoding per slice; and a bound, in case other datasets keep
+  // evicting what it decodes: twice the dataset's tiles.
+  constexpr int kTilesPerSlice = 16;
+  const std::size_t budget = 2 * static_cast<std::size_t>(dataset.geometry().camera_count()) * dataset.tile_grid().count();
+  idle_.push_back([this, dataset_id, &dataset, budget, spent = std::size_t{0}]() mutable {
+    const std::uint64_t misses = cache_.misses();
+    bool done = true;
+    try {
+      done = cache_.decode_more(dataset_id, dataset, codec_, kTilesPerSlice);
+    } catch (const std::exception& e) {
+      // Frames that need the tile get the error themselves; the background gives up.
+      spdlog::error("loop {}: decoding {} in the background failed: {}", index_, dataset.name(), e.what());
+    }
+    stats_.add(stats_.cache_misses, cache_.misses() - misses);
+    spent += kTilesPerSlice;
+    if (!done && spent < budget) return false;
+    completing_.erase(dataset_id);
+    return true;
+  });
+  schedule();
+}
+
+void Loop::schedule() {
+  if (scheduled_) return;
+  scheduled_ = true;
+  boost::asio::post(io_, [this] { run_one(); });
 }
 
 void Loop::run_one() {
-  std::function<void()> job = std::move(work_.front());
-  work_.pop_front();
-  try {
-    job();
-  } catch (const std::exception& e) {
-    spdlog::error("loop {}: a job failed: {}", index_, e.what());
+  scheduled_ = false;
+  if (!work_.empty()) {
+    std::function<void()> job = std::move(work_.front());
+    work_.pop_front();
+    try {
+      job();
+    } catch (const std::exception& e) {
+      spdlog::error("loop {}: a job failed: {}", index_, e.what());
+    }
+  } else if (!idle_.empty() && idle_.front()()) {
+    idle_.pop_front();
   }
-  if (work_.empty()) {
-    scheduled_ = false;
-  } else {
-    boost::asio::post(io_, [this] { run_one(); });
-  }
+  if (!work_.empty() || !idle_.empty()) schedule();
 }
 
 std::vector<std::uint8_t> Loop::take_buffer() {

@@ -54,11 +54,17 @@ class Loop {
   void post_work(std::function<void()> job);
   std::size_t queued_work() const { return work_.size(); }
 
+  // Decodes the rest of a light field the cache holds whole, a few tiles per turn of the loop
+  // when no job is queued (so requests never wait behind more than one slice); once per dataset
+  // at a time.
+  void complete_in_background(int dataset_id, const Dataset& dataset);
+
   // Reply buffers, reused so steady-state serving does not allocate.
   std::vector<std::uint8_t> take_buffer();
   void give_buffer(std::vector<std::uint8_t> buffer);
 
  private:
+  void schedule();
   void run_one();
 
   int index_;
@@ -68,6 +74,9 @@ class Loop {
   LoopStats stats_;
   std::unordered_set<Session*> sessions_;
   std::deque<std::function<void()>> work_;
+  // Background work, run only when work_ is empty: each call does a slice, true when finished.
+  std::deque<std::function<bool()>> idle_;
+  std::unordered_set<int> completing_;  // datasets with a completion in idle_
   bool scheduled_ = false;
   std::vector<std::vector<std::uint8_t>> buffers_;
 };

@@ -574,16 +574,20 @@ void Session::on_render(std::uint32_t id, const proto::Render& m, bool checksum,
     try {
       const auto start = Clock::now();
       const auto scheme = static_cast<Scheme>(m.scheme);
-      // A light field the cache holds whole needs no footprint: the frame may read any image.
-      const bool whole = loop.cache().holds_whole(ds);
+      // A light field the cache holds whole and complete needs no footprint: the frame may read
+      // any image. Until it is complete, frames take their footprints and the rest is decoded
+      // between requests.
+      ImageCache& cache = loop.cache();
+      const bool holds_whole = cache.holds_whole(ds);
+      const bool whole = holds_whole && cache.complete(index, ds);
       const Footprint footprint =
           whole ? Footprint() : compute_footprint(ds.geometry(), viewer, scheme, ds.tile_grid().tile_size());
       const auto footprint_done = Clock::now();
-      const std::uint64_t hits = loop.cache().hits(), misses = loop.cache().misses();
-      const LightFieldView view =
-          whole ? loop.cache().whole(index, ds, loop.codec()) : loop.cache().view(index, ds, footprint, loop.codec());
-      loop.stats().add(loop.stats().cache_hits, loop.cache().hits() - hits);
-      loop.stats().add(loop.stats().cache_misses, loop.cache().misses() - misses);
+      const std::uint64_t hits = cache.hits(), misses = cache.misses();
+      const LightFieldView view = whole ? cache.whole(index, ds) : cache.view(index, ds, footprint, loop.codec());
+      if (holds_whole && !whole) loop.complete_in_background(index, ds);
+      loop.stats().add(loop.stats().cache_hits, cache.hits() - hits);
+      loop.stats().add(loop.stats().cache_misses, cache.misses() - misses);
       const auto cache_done = Clock::now();
       Image frame;
       frame.width = viewer.width;

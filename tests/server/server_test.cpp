@@ -246,6 +246,44 @@ TEST_CASE("a whole dataset stream matches the manifest's checksums") {
   CHECK(images == 20);
 }
 
+TEST_CASE("a light field the cache holds whole is decoded between requests after its first frame") {
+  Fixture f({"--threads", "1"});
+  testing::Connection c(f.server->port());
+  c.hello();
+  const Dataset d = Dataset::open(f.dir / "tiled");
+  const std::uint64_t all = static_cast<std::uint64_t>(d.geometry().camera_count()) * d.tile_grid().count();
+  const auto decoded = [&](std::uint32_t id) {
+    c.send(id, proto::GetStats{});
+    auto r = c.receive();
+    REQUIRE(r);
+    return as<proto::Stats>(*r).cache_misses;
+  };
+  const auto render_and_check = [&](std::uint32_t id, Vec3 eye) {
+    const proto::Render req = render_request("tiled", d, eye, 24, Scheme::kUVBilinear, proto::ImageEncoding::kRaw);
+    c.send(id, req);
+    auto r = c.receive();
+    REQUIRE(r);
+    const Image local = local_render(d, req);
+    const auto& frame = as<proto::Frame>(*r);
+    CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+  };
+  // The first frame decodes its footprint (a close view needs a few of the images), not everything.
+  render_and_check(1, {0.2, -0.1, 3});
+  const std::uint64_t first = decoded(2);
+  CHECK(first > 0);
+  // The rest follows while the connection is idle.
+  std::uint64_t now = first;
+  for (int i = 0; i < 2000 && now < all; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    now = decoded(3);
+  }
+  CHECK(now == all);
+  // From then on frames decode nothing, from any viewpoint.
+  render_and_check(4, {-0.4, 0.3, 7});
+  render_and_check(5, {0.1, 0.1, 20});
+  CHECK(decoded(6) == all);
+}
+
 TEST_CASE("remote frames are the local renderer's pixels, with the server's timings") {
   // With the default cache the small light fields are decoded whole and rendered without a
   // footprint; with a small one each frame decodes its footprint's tiles.

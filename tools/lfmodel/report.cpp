@@ -261,9 +261,8 @@ int report(int argc, const char* const* argv) {
   }
   md << "\n";
   md << "Cold start: a client's first frame against its steady-state frames (ms, mean over the clients), one client and "
-        "the most. A remote client's first frame waits for the server to decode what it needs (the whole light field, "
-        "where the cache holds it whole); an on-demand one fetches its whole footprint; the servers' caches were as the "
-        "runs before had left them.\n\n";
+        "the most. A remote client's first frame waits for the server to decode the tiles of its footprint not decoded "
+        "yet; an on-demand one fetches its whole footprint; the servers' caches were as the runs before had left them.\n\n";
   md << "| link | model | clients |";
   for (const int s : sizes) md << " " << s << " first / steady |";
   md << "\n|---|---|---|";
