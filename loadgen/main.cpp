@@ -47,7 +47,7 @@ int run_command(int argc, const char* const* argv) {
       ("scheme", po::value<std::string>()->default_value("uv-bilinear"), "nearest, uv-bilinear, st-bilinear, quadrilinear")
       ("size", po::value<std::string>(), "frame size W or WxH (default: the dataset's image size)")
       ("encoding", po::value<std::string>()->default_value("raw"), "remote frames: raw or jpeg")
-      ("quality", po::value<int>(&cfg.model.jpeg_quality)->default_value(90), "remote JPEG frames: quality")
+      ("quality", po::value<int>(&cfg.model.frame.jpeg_quality)->default_value(90), "remote JPEG frames: quality")
       ("subsampling", po::value<std::string>()->default_value("420"), "remote JPEG frames: 420 or 444")
       ("cache-bytes", po::value<std::size_t>(&cfg.model.cache_bytes)->default_value(0), "on-demand cache, bytes of decoded pixels; 0: three frames' footprints")
       ("cache-images", po::value<int>()->default_value(0), "on-demand cache in whole images' worth (overrides --cache-bytes)")
@@ -86,11 +86,11 @@ int run_command(int argc, const char* const* argv) {
   }
   const std::string encoding = vm["encoding"].as<std::string>();
   if (encoding != "raw" && encoding != "jpeg") throw cli::UsageError("--encoding must be raw or jpeg");
-  cfg.model.frame_encoding = encoding == "jpeg" ? protocol::ImageEncoding::kJpeg : protocol::ImageEncoding::kRaw;
-  if (cfg.model.jpeg_quality < 1 || cfg.model.jpeg_quality > 100) throw cli::UsageError("--quality must be 1..100");
+  cfg.model.frame.encoding = encoding == "jpeg" ? protocol::ImageEncoding::kJpeg : protocol::ImageEncoding::kRaw;
+  if (cfg.model.frame.jpeg_quality < 1 || cfg.model.frame.jpeg_quality > 100) throw cli::UsageError("--quality must be 1..100");
   const std::string subsampling = vm["subsampling"].as<std::string>();
   if (subsampling != "420" && subsampling != "444") throw cli::UsageError("--subsampling must be 420 or 444");
-  cfg.model.subsampling = subsampling == "444" ? protocol::Subsampling::k444 : protocol::Subsampling::k420;
+  cfg.model.frame.subsampling = subsampling == "444" ? protocol::Subsampling::k444 : protocol::Subsampling::k420;
   cfg.model.prefetch = client::parse_prefetch_mode(vm["prefetch"].as<std::string>());
   if (cfg.model.prefetch_horizon < 1 || cfg.model.prefetch_limit < 1) throw cli::UsageError("prefetch horizon and limit must be positive");
   const int timeout = vm["timeout"].as<int>();

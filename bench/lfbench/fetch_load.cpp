@@ -5,11 +5,11 @@
 #include <boost/asio/read.hpp>
 #include <boost/asio/use_awaitable.hpp>
 #include <boost/asio/write.hpp>
-#include <cstring>
 
 #include "common/error.h"
 #include "common/file_io.h"
 #include "lfbench/server_bench.h"
+#include "protocol/frame_reader.h"
 
 namespace lf::bench {
 
@@ -25,59 +25,27 @@ namespace {
 // IMAGE's fixed fields before its data: camera j, k, rect, encoding, crc32, data length.
 constexpr std::size_t kImageFixedBytes = 21;
 
-// Frames parsed out of one receive buffer as they complete.
-class FrameReader {
- public:
-  FrameReader() : buffer_(256 * 1024) {}
+// The next complete frame from `reader`, or false when more bytes are needed; throws on a bad
+// header.
+bool next_frame(proto::FrameReader& reader, proto::FrameHeader& header) {
+  const proto::HeaderStatus status = reader.next(header);
+  if (status == proto::HeaderStatus::kNeedMore) return false;
+  if (status != proto::HeaderStatus::kOk) throw Error("lfserver sent a malformed frame header");
+  return true;
+}
 
-  // The next complete frame's header (and its payload, at payload()), or false when more bytes
-  // are needed. Throws lf::Error on a bad header.
-  bool next(proto::FrameHeader& header) {
-    const std::span<const std::uint8_t> have(buffer_.data() + begin_, end_ - begin_);
-    const proto::HeaderStatus status = proto::parse_header(have, header);
-    if (status == proto::HeaderStatus::kNeedMore) return false;
-    if (status != proto::HeaderStatus::kOk) throw Error("lfserver sent a malformed frame header");
-    const std::size_t size = proto::kHeaderBytes + header.payload_length;
-    if (have.size() < size) {
-      if (begin_ + size > buffer_.size()) {
-        // Not enough room after it: move it to the front, and make the buffer big enough.
-        compact();
-        if (size > buffer_.size()) buffer_.resize(size);
-      }
-      return false;
-    }
-    payload_ = have.subspan(proto::kHeaderBytes, header.payload_length);
-    begin_ += size;
-    return true;
-  }
-  std::span<const std::uint8_t> payload() const { return payload_; }
-
-  // Room for the next read, after the frames already taken.
-  asio::mutable_buffer space() {
-    if (begin_ == end_) begin_ = end_ = 0;
-    if (begin_ > 0 && buffer_.size() - end_ < buffer_.size() / 4) compact();
-    return asio::buffer(buffer_.data() + end_, buffer_.size() - end_);
-  }
-  void filled(std::size_t n) { end_ += n; }
-
- private:
-  void compact() {
-    std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
-    end_ -= begin_;
-    begin_ = 0;
-  }
-
-  std::vector<std::uint8_t> buffer_;
-  std::size_t begin_ = 0, end_ = 0;
-  std::span<const std::uint8_t> payload_;
-};
+// Reads once from the socket into the reader.
+asio::awaitable<void> read_some(tcp::socket& socket, proto::FrameReader& reader) {
+  const std::span<std::uint8_t> space = reader.space();
+  reader.filled(co_await socket.async_read_some(asio::buffer(space.data(), space.size()), use_awaitable));
+}
 
 std::string error_text(const proto::FrameHeader& header, std::span<const std::uint8_t> payload) {
   const proto::Decoded d = proto::decode_payload(header, payload);
   if (const auto* e = d.ok ? std::get_if<proto::ErrorReply>(&d.message) : nullptr) {
     return proto::to_string(e->code) + ": " + e->message;
   }
-  return std::string("a ") + proto::name_of(static_cast<proto::MessageType>(header.type));
+  return std::string("a ") + proto::name_of(header.type);
 }
 
 struct FetchShared {
@@ -93,12 +61,12 @@ asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t fi
   tcp::socket socket(co_await asio::this_coro::executor);
   co_await socket.async_connect(shared.server, use_awaitable);
   socket.set_option(tcp::no_delay(true));
-  FrameReader reader;
+  proto::FrameReader reader(proto::kMaxPayloadBytes, 256 * 1024);
   proto::FrameHeader header;
   std::vector<std::uint8_t> out = proto::encode_frame(1, proto::Hello{1, 1, 0, "lfbench-fetch", ""});
   co_await asio::async_write(socket, asio::buffer(out), use_awaitable);
-  while (!reader.next(header)) reader.filled(co_await socket.async_read_some(reader.space(), use_awaitable));
-  if (header.type != static_cast<std::uint8_t>(proto::MessageType::kWelcome)) {
+  while (!next_frame(reader, header)) co_await read_some(socket, reader);
+  if (header.type != proto::Welcome::kType) {
     throw Error("lfserver answered HELLO with " + error_text(header, reader.payload()));
   }
   ++control.connected;
@@ -127,13 +95,13 @@ asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t fi
   for (std::size_t i = 0; i < window; ++i) queue_request();
   co_await asio::async_write(socket, asio::buffer(out), use_awaitable);
   while (outstanding > 0) {
-    reader.filled(co_await socket.async_read_some(reader.space(), use_awaitable));
+    co_await read_some(socket, reader);
     out.clear();
     const bool measuring = control.measuring.load(std::memory_order_relaxed);
     const bool stopping = control.stop.load(std::memory_order_relaxed);
     const auto now = Clock::now();
-    while (reader.next(header)) {
-      if (header.type != static_cast<std::uint8_t>(proto::MessageType::kImage) ||
+    while (next_frame(reader, header)) {
+      if (header.type != proto::ImageData::kType ||
           header.payload_length < kImageFixedBytes) {
         throw Error("lfserver answered GET_IMAGE with " + error_text(header, reader.payload()));
       }

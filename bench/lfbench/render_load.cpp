@@ -37,7 +37,7 @@ asio::awaitable<void> render_connection(asio::io_context& io, const RenderShared
   const std::vector<Viewer>& viewers = *shared.viewers;
   for (std::size_t k = first; !control.stop.load(std::memory_order_relaxed); ++k) {
     const auto start = Clock::now();
-    const std::uint32_t id = connection->send(client::render_request(shared.dataset, viewers[k % viewers.size()], shared.options));
+    const std::uint32_t id = connection->send(convert::render_request(shared.dataset, viewers[k % viewers.size()], shared.options.scheme, shared.options.frame));
     const client::Reply reply = co_await connection->receive(id, std::chrono::seconds(60));
     connection->forget(id);
     const auto* frame = std::get_if<proto::Frame>(&reply.message);
@@ -73,9 +73,7 @@ RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings, const 
   for (const client::PathPoint& p : client::thesis_path().points) viewers.push_back(client::viewer_at(dataset.geometry(), p, size, size));
   LoadControl control;
   RenderShared shared{server.port(), served_name, &viewers, {}, &control};
-  shared.options.frame_encoding = encoding;
-  shared.options.jpeg_quality = 90;
-  shared.options.subsampling = proto::Subsampling::k420;
+  shared.options.frame = {.encoding = encoding, .jpeg_quality = 90, .subsampling = proto::Subsampling::k420};
   std::vector<LoadCounters> counters(static_cast<std::size_t>(connections));
   std::vector<LogHistogram> latencies(static_cast<std::size_t>(connections));
   std::vector<FrameTimes> times(static_cast<std::size_t>(connections));

@@ -8,6 +8,8 @@
 #include <boost/asio/use_awaitable.hpp>
 #include <boost/asio/write.hpp>
 
+#include "protocol/frame_reader.h"
+
 namespace lf::client {
 
 namespace asio = boost::asio;
@@ -58,9 +60,7 @@ asio::awaitable<proto::Welcome> Connection::open(const std::string& host, std::u
 
 std::uint32_t Connection::send(const proto::Message& request, std::uint16_t flags) {
   const std::uint32_t id = next_id_++;
-  std::vector<std::uint8_t> frame = proto::encode_frame(id, request);
-  frame[6] = static_cast<std::uint8_t>(flags);
-  frame[7] = static_cast<std::uint8_t>(flags >> 8);
+  std::vector<std::uint8_t> frame = proto::encode_frame(id, request, flags);
   bytes_sent_ += frame.size();
   out_.push_back(std::move(frame));
   pending_.try_emplace(id);
@@ -131,70 +131,54 @@ void Connection::fail(const std::string& why) {
 }
 
 asio::awaitable<void> Connection::read_loop(std::shared_ptr<Connection>) {
-  std::vector<std::uint8_t> buffer(256 * 1024);
-  std::size_t begin = 0, end = 0;
+  // Replies may be large (raw frames): the reader grows to the largest one.
+  proto::FrameReader reader(proto::kMaxPayloadBytes, 256 * 1024);
   error_code ec;
   while (open_) {
-    // Hand out every complete frame in the buffer.
-    while (true) {
-      proto::FrameHeader header;
-      const std::span<const std::uint8_t> have(buffer.data() + begin, end - begin);
-      const proto::HeaderStatus status = proto::parse_header(have, header);
-      if (status == proto::HeaderStatus::kNeedMore) break;
-      if (status != proto::HeaderStatus::kOk) {
-        fail("the server sent a malformed frame header");
-        co_return;
-      }
-      const std::size_t size = proto::kHeaderBytes + header.payload_length;
-      if (size > buffer.size()) {
-        // A reply larger than the buffer (a big raw frame): grow it.
-        std::vector<std::uint8_t> bigger(size);
-        std::copy(buffer.begin() + static_cast<std::ptrdiff_t>(begin), buffer.begin() + static_cast<std::ptrdiff_t>(end),
-                  bigger.begin());
-        end -= begin;
-        begin = 0;
-        buffer.swap(bigger);
-      }
-      if (have.size() < size) break;
-      Reply r;
-      r.header = header;
-      r.payload.assign(have.begin() + proto::kHeaderBytes, have.begin() + static_cast<std::ptrdiff_t>(size));
-      begin += size;
-      bytes_received_ += size;
-      proto::Decoded d = proto::decode_payload(header, r.payload);
-      if (!d.ok) {
-        fail("the server sent a malformed " + std::string(proto::name_of(static_cast<proto::MessageType>(header.type))) +
-             ": " + d.what);
-        co_return;
-      }
-      r.message = std::move(d.message);
-      // A connection-level error (id 0, e.g. a timeout or BUSY) concerns every request.
-      if (header.request_id == 0) {
-        const auto* e = std::get_if<proto::ErrorReply>(&r.message);
-        fail(e != nullptr ? "server closed the connection: " + proto::to_string(e->code) + ": " + e->message
-                          : "server sent a reply without a request id");
-        continue;
-      }
-      const auto it = pending_.find(header.request_id);
-      if (it == pending_.end()) continue;  // a forgotten request's late reply
-      it->second.replies.push_back(std::move(r));
-      if (it->second.waiter != nullptr) it->second.waiter->cancel();
+    // Hand out every complete frame that has arrived.
+    proto::FrameHeader header;
+    proto::HeaderStatus status;
+    while ((status = reader.next(header)) == proto::HeaderStatus::kOk) {
+      if (!take_reply(header, reader.payload())) co_return;
     }
-    if (begin == end) begin = end = 0;
-    if (begin > 0 && buffer.size() - end < buffer.size() / 4) {
-      std::copy(buffer.begin() + static_cast<std::ptrdiff_t>(begin), buffer.begin() + static_cast<std::ptrdiff_t>(end),
-                buffer.begin());
-      end -= begin;
-      begin = 0;
+    if (status != proto::HeaderStatus::kNeedMore) {
+      fail("the server sent a malformed frame header");
+      co_return;
     }
-    const std::size_t n = co_await socket_.async_read_some(asio::buffer(buffer.data() + end, buffer.size() - end),
+    const std::span<std::uint8_t> space = reader.space();
+    const std::size_t n = co_await socket_.async_read_some(asio::buffer(space.data(), space.size()),
                                                            asio::redirect_error(use_awaitable, ec));
     if (ec) {
       fail(ec == asio::error::eof ? "the server closed the connection" : "connection lost: " + ec.message());
       co_return;
     }
-    end += n;
+    reader.filled(n);
   }
+}
+
+bool Connection::take_reply(const proto::FrameHeader& header, std::span<const std::uint8_t> payload) {
+  Reply r;
+  r.header = header;
+  r.payload.assign(payload.begin(), payload.end());
+  bytes_received_ += r.wire_bytes();
+  proto::Decoded d = proto::decode_payload(header, r.payload);
+  if (!d.ok) {
+    fail("the server sent a malformed " + std::string(proto::name_of(header.type)) + ": " + d.what);
+    return false;
+  }
+  r.message = std::move(d.message);
+  // A connection-level error (id 0, e.g. a timeout or BUSY) concerns every request.
+  if (header.request_id == 0) {
+    const auto* e = std::get_if<proto::ErrorReply>(&r.message);
+    fail(e != nullptr ? "server closed the connection: " + proto::to_string(e->code) + ": " + e->message
+                      : "server sent a reply without a request id");
+    return true;
+  }
+  const auto it = pending_.find(header.request_id);
+  if (it == pending_.end()) return true;  // a forgotten request's late reply
+  it->second.replies.push_back(std::move(r));
+  if (it->second.waiter != nullptr) it->second.waiter->cancel();
+  return true;
 }
 
 asio::awaitable<void> Connection::write_loop(std::shared_ptr<Connection>) {

@@ -79,6 +79,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   };
   boost::asio::awaitable<void> read_loop(std::shared_ptr<Connection>);
   boost::asio::awaitable<void> write_loop(std::shared_ptr<Connection>);
+  // Files one received frame under its request; false when the connection failed on it.
+  bool take_reply(const protocol::FrameHeader& header, std::span<const std::uint8_t> payload);
   void fail(const std::string& why);
 
   boost::asio::io_context& io_;

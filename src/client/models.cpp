@@ -14,7 +14,7 @@
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/error.h"
-#include "dataset/decoded.h"
+#include "render/light_field.h"
 #include "render/footprint.h"
 #include "render/render.h"
 
@@ -118,7 +118,7 @@ class LocalModel final : public Model {
       key = (key ^ part.crc32) * 0x100000001B3ull;
       const double d0 = thread_cpu_ms();
       decode_part(part, codec_, part_pixels);
-      Image& image = mine->images[static_cast<std::size_t>(g.camera_index(part.camera_j, part.camera_k))];
+      Image& image = mine->images[static_cast<std::size_t>(convert::camera_of(g, part))];
       const std::size_t row = static_cast<std::size_t>(part.rect.width) * 3;
       for (int y = 0; y < part.rect.height; ++y) {
         std::memcpy(image.row(part.rect.y + y) + 3 * part.rect.x, part_pixels.data() + y * row, row);
@@ -168,7 +168,8 @@ class RemoteModel final : public Model {
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
     FrameCost cost;
     const auto start = Clock::now();
-    const std::uint32_t id = connection_.send(render_request(options_.dataset, viewer, options_));
+    const std::uint32_t id =
+        connection_.send(convert::render_request(options_.dataset, viewer, options_.scheme, options_.frame));
     Reply r = co_await connection_.receive(id, options_.timeout);
     connection_.forget(id);
     const auto arrived = Clock::now();
@@ -291,14 +292,7 @@ class OnDemandModel final : public Model {
   std::size_t key(TileId t) const { return static_cast<std::size_t>(t.camera) * dataset_.grid.count() + t.tile; }
 
   std::uint32_t request(TileId tile) {
-    const SlabGeometry& g = dataset_.geometry;
-    const TileRect r = dataset_.grid.rect(tile.tile);
-    proto::GetImage get{options_.dataset, static_cast<std::uint16_t>(tile.camera % g.cameras_u),
-                        static_cast<std::uint16_t>(tile.camera / g.cameras_u),
-                        {static_cast<std::uint16_t>(r.x), static_cast<std::uint16_t>(r.y), static_cast<std::uint16_t>(r.width),
-                         static_cast<std::uint16_t>(r.height)},
-                        proto::WantedEncoding::kStored};
-    return connection_.send(get);
+    return connection_.send(convert::tile_request(options_.dataset, dataset_.geometry, dataset_.grid, tile));
   }
 
   // Requests the footprints of the predicted next viewpoints, up to the in-flight limit.
@@ -391,40 +385,14 @@ std::string to_string(Mode mode) {
 RemoteDataset describe(const proto::Metadata& m) {
   RemoteDataset d;
   d.metadata = m;
-  SlabGeometry& g = d.geometry;
-  g.cameras_u = m.cameras_u;
-  g.cameras_v = m.cameras_v;
-  g.camera_spacing_u = m.camera_spacing_u;
-  g.camera_spacing_v = m.camera_spacing_v;
-  g.focal_distance = m.focal_distance;
-  g.image_width = m.image_width;
-  g.image_height = m.image_height;
-  g.pixel_pitch_s = m.pixel_pitch_s;
-  g.pixel_pitch_t = m.pixel_pitch_t;
+  d.geometry = convert::geometry_of(m);
   try {
-    validate(g);
+    validate(d.geometry);
   } catch (const Error& e) {
     throw ClientError(ClientError::Kind::kProtocol, std::string("server sent an unusable geometry: ") + e.what());
   }
-  const int whole = std::max(g.image_width, g.image_height);
-  d.grid = TileGrid(g.image_width, g.image_height, m.tile_size > 0 ? m.tile_size : whole);
+  d.grid = convert::tile_grid_of(m);
   return d;
-}
-
-proto::Render render_request(const std::string& dataset, const Viewer& v, const ModelOptions& o) {
-  proto::Render r;
-  r.dataset = dataset;
-  r.eye = v.eye;
-  r.look_at = v.look_at;
-  r.up = v.up;
-  r.fov_y_degrees = v.fov_y_degrees;
-  r.width = static_cast<std::uint16_t>(v.width);
-  r.height = static_cast<std::uint16_t>(v.height);
-  r.scheme = static_cast<std::uint8_t>(o.scheme);
-  r.encoding = o.frame_encoding;
-  r.jpeg_quality = static_cast<std::uint8_t>(o.jpeg_quality);
-  r.subsampling = o.subsampling;
-  return r;
 }
 
 double thread_cpu_ms() {

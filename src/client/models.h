@@ -20,6 +20,7 @@
 #include "client/predict.h"
 #include "client/tile_cache.h"
 #include "common/image.h"
+#include "convert/convert.h"
 #include "protocol/messages.h"
 #include "render/geometry.h"
 #include "render/scheme.h"
@@ -33,10 +34,8 @@ std::string to_string(Mode mode);
 struct ModelOptions {
   std::string dataset;
   Scheme scheme = Scheme::kUVBilinear;
-  // Remote frames: raw, or JPEG with this quality and subsampling.
-  protocol::ImageEncoding frame_encoding = protocol::ImageEncoding::kRaw;
-  int jpeg_quality = 90;
-  protocol::Subsampling subsampling = protocol::Subsampling::k420;
+  // Remote frames: raw, or JPEG with a quality and subsampling.
+  convert::FrameFormat frame;
   // On-demand: cache capacity in bytes of decoded pixels; 0 picks a default (see
   // default_cache_bytes).
   std::size_t cache_bytes = 0;
@@ -68,9 +67,6 @@ struct RemoteDataset {
   TileGrid grid;  // as stored: one tile per image when untiled
 };
 RemoteDataset describe(const protocol::Metadata& metadata);
-
-// The RENDER request for one frame of `viewer` with the options' scheme and frame encoding.
-protocol::Render render_request(const std::string& dataset, const Viewer& viewer, const ModelOptions& options);
 
 // Thread CPU time, for render costs that mean something when many simulated clients share the
 // machine's cores.

@@ -1,3 +1,3 @@
 lf_add_library(protocol
-  SOURCES messages.cpp
+  SOURCES frame_reader.cpp messages.cpp
   DEPS lf::common)

@@ -1,6 +1,5 @@
 #include "protocol/messages.h"
 
-#include <algorithm>
 #include <type_traits>
 
 #include "protocol/wire.h"
@@ -8,381 +7,137 @@
 namespace lf::protocol {
 namespace {
 
-template <class... Ts>
-struct Overloaded : Ts... {
-  using Ts::operator()...;
-};
-template <class... Ts>
-Overloaded(Ts...) -> Overloaded<Ts...>;
-
-// ---- Payload encoders --------------------------------------------------------------------------
-
-void put(Writer& w, const Hello& m) {
-  w.u16(m.min_version);
-  w.u16(m.max_version);
-  w.u32(m.capabilities);
-  w.string(m.client_name);
-  w.string(m.access_token);
-}
-void put(Writer& w, const Welcome& m) {
-  w.u16(m.version);
-  w.u32(m.capabilities);
-  w.u32(m.max_request_bytes);
-  w.u32(m.max_in_flight);
-  w.string(m.server_name);
-}
-void put(Writer&, const ListDatasets&) {}
-void put(Writer& w, const DatasetList& m) {
-  w.u16(static_cast<std::uint16_t>(m.datasets.size()));
-  for (const DatasetSummary& d : m.datasets) {
-    w.string(d.name);
-    w.u16(d.cameras_u);
-    w.u16(d.cameras_v);
-    w.u16(d.image_width);
-    w.u16(d.image_height);
-    w.u8(static_cast<std::uint8_t>(d.encoding));
-    w.u16(d.tile_size);
-  }
-}
-void put(Writer& w, const GetMetadata& m) { w.string(m.dataset); }
-void put(Writer& w, const Metadata& m) {
-  w.string(m.dataset);
-  w.u16(m.cameras_u);
-  w.u16(m.cameras_v);
-  w.f64(m.camera_spacing_u);
-  w.f64(m.camera_spacing_v);
-  w.f64(m.focal_distance);
-  w.u16(m.image_width);
-  w.u16(m.image_height);
-  w.f64(m.pixel_pitch_s);
-  w.f64(m.pixel_pitch_t);
-  w.u8(static_cast<std::uint8_t>(m.encoding));
-  w.u8(m.jpeg_quality);
-  w.u8(static_cast<std::uint8_t>(m.subsampling));
-  w.u16(m.tile_size);
-  for (const std::uint8_t c : m.background) w.u8(c);
-  w.u64(m.stored_bytes);
-}
-void put_rect(Writer& w, const PixelRect& r) {
-  w.u16(r.x);
-  w.u16(r.y);
-  w.u16(r.width);
-  w.u16(r.height);
-}
-void put(Writer& w, const GetImage& m) {
-  w.string(m.dataset);
-  w.u16(m.camera_j);
-  w.u16(m.camera_k);
-  put_rect(w, m.rect);
-  w.u8(static_cast<std::uint8_t>(m.encoding));
-}
-void put_fixed(Writer& w, const ImageData& m) {
-  w.u16(m.camera_j);
-  w.u16(m.camera_k);
-  put_rect(w, m.rect);
-  w.u8(static_cast<std::uint8_t>(m.encoding));
-  w.u32(m.crc32);
-  w.u32(static_cast<std::uint32_t>(m.data.size()));
-}
-void put(Writer& w, const ImageData& m) {
-  put_fixed(w, m);
-  w.bytes(m.data);
-}
-void put(Writer& w, const GetDataset& m) {
-  w.string(m.dataset);
-  w.u8(static_cast<std::uint8_t>(m.encoding));
-}
-void put(Writer& w, const DatasetEnd& m) {
-  w.u32(m.images);
-  w.u32(m.parts);
-  w.u64(m.bytes);
-}
-void put_vec(Writer& w, const Vec3& v) {
-  w.f64(v.x);
-  w.f64(v.y);
-  w.f64(v.z);
-}
-void put(Writer& w, const Render& m) {
-  w.string(m.dataset);
-  put_vec(w, m.eye);
-  put_vec(w, m.look_at);
-  put_vec(w, m.up);
-  w.f64(m.fov_y_degrees);
-  w.u16(m.width);
-  w.u16(m.height);
-  w.u8(m.scheme);
-  w.u8(static_cast<std::uint8_t>(m.encoding));
-  w.u8(m.jpeg_quality);
-  w.u8(static_cast<std::uint8_t>(m.subsampling));
-}
-void put_fixed(Writer& w, const Frame& m) {
-  w.u16(m.width);
-  w.u16(m.height);
-  w.u8(static_cast<std::uint8_t>(m.encoding));
-  w.u32(m.queued_us);
-  w.u32(m.cache_us);
-  w.u32(m.render_us);
-  w.u32(m.encode_us);
-  w.u32(m.crc32);
-  w.u32(static_cast<std::uint32_t>(m.data.size()));
-}
-void put(Writer& w, const Frame& m) {
-  put_fixed(w, m);
-  w.bytes(m.data);
-}
-void put(Writer& w, const Ping& m) { w.u64(m.payload); }
-void put(Writer& w, const Pong& m) {
-  w.u64(m.payload);
-  w.u64(m.server_time_us);
-}
-void put(Writer& w, const ErrorReply& m) {
-  w.u16(static_cast<std::uint16_t>(m.code));
-  w.string(m.message.substr(0, kMaxMessageBytes));
-}
-void put(Writer&, const Bye&) {}
-void put(Writer&, const GetStats&) {}
-void put(Writer& w, const Stats& m) {
-  w.u64(m.uptime_ms);
-  w.u32(m.loops);
-  w.u32(m.connections_open);
-  w.u64(m.connections_total);
-  w.u64(m.requests);
-  w.u64(m.errors);
-  w.u64(m.renders);
-  w.u64(m.image_parts);
-  w.u64(m.bytes_in);
-  w.u64(m.bytes_out);
-  w.u64(m.cache_hits);
-  w.u64(m.cache_misses);
-  w.u32(m.queue_p50_us);
-  w.u32(m.queue_p99_us);
-  w.u32(m.render_p50_us);
-  w.u32(m.render_p99_us);
-}
-
-// ---- Payload decoders ----------------------------------------------------------------------------
-// Each returns false with `what` set for a value out of range; the caller checks truncation and
-// trailing bytes.
-
-struct Failure {
-  ErrorCode code = ErrorCode::kMalformed;
-  std::string what;
-};
-
-bool fail(Failure& f, ErrorCode code, std::string what) {
-  f.code = code;
-  f.what = std::move(what);
-  return false;
-}
-
-bool image_encoding(std::uint8_t v, ImageEncoding& out, Failure& f, const char* field) {
-  if (v > 1) return fail(f, ErrorCode::kOutOfRange, std::string(field) + " " + std::to_string(v) + " is not 0 (raw) or 1 (jpeg)");
-  out = static_cast<ImageEncoding>(v);
-  return true;
-}
-
-bool subsampling(std::uint8_t v, Subsampling& out, Failure& f) {
-  if (v > 1) return fail(f, ErrorCode::kOutOfRange, "subsampling " + std::to_string(v) + " is not 0 (4:2:0) or 1 (4:4:4)");
-  out = static_cast<Subsampling>(v);
-  return true;
-}
-
-PixelRect get_rect(Reader& r) {
-  PixelRect rect;
-  rect.x = r.u16();
-  rect.y = r.u16();
-  rect.width = r.u16();
-  rect.height = r.u16();
-  return rect;
-}
-
-Vec3 get_vec(Reader& r) {
-  const double x = r.f64(), y = r.f64(), z = r.f64();
-  return {x, y, z};
-}
-
-bool get(Reader& r, Hello& m, Failure&) {
-  m.min_version = r.u16();
-  m.max_version = r.u16();
-  m.capabilities = r.u32();
-  m.client_name = r.string(kMaxNameBytes);
-  m.access_token = r.string(kMaxTokenBytes);
-  return true;
-}
-bool get(Reader& r, Welcome& m, Failure&) {
-  m.version = r.u16();
-  m.capabilities = r.u32();
-  m.max_request_bytes = r.u32();
-  m.max_in_flight = r.u32();
-  m.server_name = r.string(kMaxNameBytes);
-  return true;
-}
-bool get(Reader&, ListDatasets&, Failure&) { return true; }
-bool get(Reader& r, DatasetList& m, Failure& f) {
-  const std::uint16_t n = r.u16();
-  for (std::uint16_t i = 0; i < n && r.ok(); ++i) {
-    DatasetSummary d;
-    d.name = r.string(kMaxNameBytes);
-    d.cameras_u = r.u16();
-    d.cameras_v = r.u16();
-    d.image_width = r.u16();
-    d.image_height = r.u16();
-    if (!image_encoding(r.u8(), d.encoding, f, "encoding")) return false;
-    d.tile_size = r.u16();
-    m.datasets.push_back(std::move(d));
-  }
-  return true;
-}
-bool get(Reader& r, GetMetadata& m, Failure&) {
-  m.dataset = r.string(kMaxNameBytes);
-  return true;
-}
-bool get(Reader& r, Metadata& m, Failure& f) {
-  m.dataset = r.string(kMaxNameBytes);
-  m.cameras_u = r.u16();
-  m.cameras_v = r.u16();
-  m.camera_spacing_u = r.f64();
-  m.camera_spacing_v = r.f64();
-  m.focal_distance = r.f64();
-  m.image_width = r.u16();
-  m.image_height = r.u16();
-  m.pixel_pitch_s = r.f64();
-  m.pixel_pitch_t = r.f64();
-  if (!image_encoding(r.u8(), m.encoding, f, "encoding")) return false;
-  m.jpeg_quality = r.u8();
-  if (!subsampling(r.u8(), m.subsampling, f)) return false;
-  m.tile_size = r.u16();
-  for (std::uint8_t& c : m.background) c = r.u8();
-  m.stored_bytes = r.u64();
-  return true;
-}
-bool get(Reader& r, GetImage& m, Failure& f) {
-  m.dataset = r.string(kMaxNameBytes);
-  m.camera_j = r.u16();
-  m.camera_k = r.u16();
-  m.rect = get_rect(r);
-  const std::uint8_t e = r.u8();
-  if (e > 2) return fail(f, ErrorCode::kOutOfRange, "wanted encoding " + std::to_string(e) + " is not 0, 1 or 2");
-  m.encoding = static_cast<WantedEncoding>(e);
-  if ((m.rect.width == 0) != (m.rect.height == 0)) {
-    return fail(f, ErrorCode::kOutOfRange, "tile rectangle has a zero width or height but not both");
-  }
-  return true;
-}
-bool get(Reader& r, ImageData& m, Failure& f) {
-  m.camera_j = r.u16();
-  m.camera_k = r.u16();
-  m.rect = get_rect(r);
-  if (!image_encoding(r.u8(), m.encoding, f, "encoding")) return false;
-  m.crc32 = r.u32();
-  m.data = r.bytes(r.u32());
-  return true;
-}
-bool get(Reader& r, GetDataset& m, Failure& f) {
-  m.dataset = r.string(kMaxNameBytes);
-  const std::uint8_t e = r.u8();
-  if (e > 1) return fail(f, ErrorCode::kOutOfRange, "wanted encoding " + std::to_string(e) + " is not 0 (stored) or 1 (raw)");
-  m.encoding = static_cast<WantedEncoding>(e);
-  return true;
-}
-bool get(Reader& r, DatasetEnd& m, Failure&) {
-  m.images = r.u32();
-  m.parts = r.u32();
-  m.bytes = r.u64();
-  return true;
-}
-bool get(Reader& r, Render& m, Failure& f) {
-  m.dataset = r.string(kMaxNameBytes);
-  m.eye = get_vec(r);
-  m.look_at = get_vec(r);
-  m.up = get_vec(r);
-  m.fov_y_degrees = r.f64();
-  m.width = r.u16();
-  m.height = r.u16();
-  m.scheme = r.u8();
-  const std::uint8_t e = r.u8();
-  m.jpeg_quality = r.u8();
-  const std::uint8_t s = r.u8();
-  if (!r.ok()) return true;  // truncation is reported by the caller
-  if (m.scheme > 3) return fail(f, ErrorCode::kOutOfRange, "scheme " + std::to_string(m.scheme) + " is not 0..3");
-  if (!image_encoding(e, m.encoding, f, "encoding") || !subsampling(s, m.subsampling, f)) return false;
-  if (m.width < 1 || m.height < 1 || m.width > 16384 || m.height > 16384) {
-    return fail(f, ErrorCode::kOutOfRange,
-                "frame size " + std::to_string(m.width) + "x" + std::to_string(m.height) + " is outside 1..16384");
-  }
-  if (m.encoding == ImageEncoding::kJpeg && (m.jpeg_quality < 1 || m.jpeg_quality > 100)) {
-    return fail(f, ErrorCode::kOutOfRange, "JPEG quality " + std::to_string(m.jpeg_quality) + " is outside 1..100");
-  }
-  return true;
-}
-bool get(Reader& r, Frame& m, Failure& f) {
-  m.width = r.u16();
-  m.height = r.u16();
-  if (!image_encoding(r.u8(), m.encoding, f, "encoding")) return false;
-  m.queued_us = r.u32();
-  m.cache_us = r.u32();
-  m.render_us = r.u32();
-  m.encode_us = r.u32();
-  m.crc32 = r.u32();
-  m.data = r.bytes(r.u32());
-  return true;
-}
-bool get(Reader& r, Ping& m, Failure&) {
-  m.payload = r.u64();
-  return true;
-}
-bool get(Reader& r, Pong& m, Failure&) {
-  m.payload = r.u64();
-  m.server_time_us = r.u64();
-  return true;
-}
-bool get(Reader& r, ErrorReply& m, Failure&) {
-  m.code = static_cast<ErrorCode>(r.u16());
-  m.message = r.string(kMaxMessageBytes);
-  return true;
-}
-bool get(Reader&, Bye&, Failure&) { return true; }
-bool get(Reader&, GetStats&, Failure&) { return true; }
-bool get(Reader& r, Stats& m, Failure&) {
-  m.uptime_ms = r.u64();
-  m.loops = r.u32();
-  m.connections_open = r.u32();
-  m.connections_total = r.u64();
-  m.requests = r.u64();
-  m.errors = r.u64();
-  m.renders = r.u64();
-  m.image_parts = r.u64();
-  m.bytes_in = r.u64();
-  m.bytes_out = r.u64();
-  m.cache_hits = r.u64();
-  m.cache_misses = r.u64();
-  m.queue_p50_us = r.u32();
-  m.queue_p99_us = r.u32();
-  m.render_p50_us = r.u32();
-  m.render_p99_us = r.u32();
-  return true;
-}
-
 template <class T>
+auto underlying(T v) {
+  if constexpr (std::is_enum_v<T>) {
+    return static_cast<std::underlying_type_t<T>>(v);
+  } else {
+    return v;
+  }
+}
+
+// The encoder side of fields(): writes each field. Without data, a data field writes its
+// length only and the bytes are left out (counted in omitted), for encode_prefix.
+class FieldWriter {
+ public:
+  FieldWriter(std::vector<std::uint8_t>& out, bool with_data) : w_(out), with_data_(with_data) {}
+  void u8(auto v) { w_.u8(static_cast<std::uint8_t>(underlying(v))); }
+  void u16(auto v) { w_.u16(static_cast<std::uint16_t>(underlying(v))); }
+  void u32(std::uint32_t v) { w_.u32(v); }
+  void u64(std::uint64_t v) { w_.u64(v); }
+  void f64(double v) { w_.f64(v); }
+  void vec3(const Vec3& v) {
+    f64(v.x);
+    f64(v.y);
+    f64(v.z);
+  }
+  void rect(const PixelRect& r) {
+    u16(r.x);
+    u16(r.y);
+    u16(r.width);
+    u16(r.height);
+  }
+  void string(const std::string& s, std::size_t max_bytes) {
+    w_.string(std::string_view(s).substr(0, max_bytes));
+  }
+  void data(std::span<const std::uint8_t> bytes) {
+    u32(static_cast<std::uint32_t>(bytes.size()));
+    if (with_data_) {
+      w_.bytes(bytes);
+    } else {
+      omitted_ += bytes.size();
+    }
+  }
+  template <class T>
+  void list(const std::vector<T>& items) {
+    u16(static_cast<std::uint16_t>(items.size()));
+    for (const T& item : items) T::fields(item, *this);
+  }
+  std::size_t omitted() const { return omitted_; }
+
+ private:
+  Writer w_;
+  bool with_data_;
+  std::size_t omitted_ = 0;
+};
+
+// The decoder side of fields(): reads each field; the Reader remembers the first failure.
+class FieldReader {
+ public:
+  explicit FieldReader(std::span<const std::uint8_t> payload) : r_(payload) {}
+  template <class T>
+  void u8(T& v) {
+    v = static_cast<T>(r_.u8());
+  }
+  template <class T>
+  void u16(T& v) {
+    v = static_cast<T>(r_.u16());
+  }
+  void u32(std::uint32_t& v) { v = r_.u32(); }
+  void u64(std::uint64_t& v) { v = r_.u64(); }
+  void f64(double& v) { v = r_.f64(); }
+  void vec3(Vec3& v) {
+    f64(v.x);
+    f64(v.y);
+    f64(v.z);
+  }
+  void rect(PixelRect& r) {
+    u16(r.x);
+    u16(r.y);
+    u16(r.width);
+    u16(r.height);
+  }
+  void string(std::string& s, std::size_t max_bytes) { s = r_.string(max_bytes); }
+  void data(std::span<const std::uint8_t>& bytes) { bytes = r_.bytes(r_.u32()); }
+  template <class T>
+  void list(std::vector<T>& items) {
+    const std::uint16_t n = r_.u16();
+    for (std::uint16_t i = 0; i < n && r_.ok(); ++i) {
+      T item;
+      T::fields(item, *this);
+      items.push_back(std::move(item));
+    }
+  }
+  const Reader& reader() const { return r_; }
+
+ private:
+  Reader r_;
+};
+
+// Header, payload, then the length patched in: the one place a frame's length is written.
+template <class M>
+void append_message(std::vector<std::uint8_t>& out, std::uint32_t request_id, const M& message,
+                    std::uint16_t flags, bool with_data) {
+  const std::size_t start = out.size();
+  append_header(out, M::kType, request_id, 0, flags);
+  FieldWriter writer(out, with_data);
+  M::fields(message, writer);
+  const auto length =
+      static_cast<std::uint32_t>(out.size() - start - kHeaderBytes + writer.omitted());
+  for (std::size_t i = 0; i < 4; ++i) {
+    out[start + 12 + i] = static_cast<std::uint8_t>(length >> (8 * i));
+  }
+}
+
+template <class M>
 Decoded decode_as(std::span<const std::uint8_t> payload) {
-  Reader r(payload);
-  T message;
-  Failure f;
+  FieldReader reader(payload);
+  M message;
+  M::fields(message, reader);
   Decoded out;
-  const bool in_range = get(r, message, f);
-  if (r.ok() && !in_range) {
-    out.error = f.code;
-    out.what = f.what;
+  if (!reader.reader().ok()) {
+    out.what = std::string(M::kName) + " payload is truncated or has an over-long string";
     return out;
   }
-  if (!r.ok()) {
-    out.error = ErrorCode::kMalformed;
-    out.what = std::string(name_of(type_of(Message{T{}}))) + " payload is truncated or has an over-long string";
-    return out;
+  if constexpr (requires { message.out_of_range(); }) {
+    out.what = message.out_of_range();
+    if (!out.what.empty()) {
+      out.error = ErrorCode::kOutOfRange;
+      return out;
+    }
   }
-  if (!r.finished()) {
-    out.error = ErrorCode::kMalformed;
-    out.what = std::string(name_of(type_of(Message{T{}}))) + " payload has trailing bytes";
+  if (!reader.reader().finished()) {
+    out.what = std::string(M::kName) + " payload has trailing bytes";
     return out;
   }
   out.ok = true;
@@ -390,7 +145,103 @@ Decoded decode_as(std::span<const std::uint8_t> payload) {
   return out;
 }
 
+// Per type byte, each message's name and decoder, from the Message variant.
+using DecodeFunction = Decoded (*)(std::span<const std::uint8_t>);
+struct TypeTable {
+  std::array<const char*, 256> names{};
+  std::array<DecodeFunction, 256> decoders{};
+};
+
+template <class... Ms>
+constexpr TypeTable make_type_table(std::variant<Ms...>*) {
+  TypeTable table;
+  ((table.names[static_cast<std::size_t>(Ms::kType)] = Ms::kName), ...);
+  ((table.decoders[static_cast<std::size_t>(Ms::kType)] = &decode_as<Ms>), ...);
+  return table;
+}
+
+template <class... Ms>
+constexpr bool types_unique(std::variant<Ms...>*) {
+  const std::array<MessageType, sizeof...(Ms)> types = {Ms::kType...};
+  for (std::size_t i = 0; i < types.size(); ++i) {
+    for (std::size_t j = i + 1; j < types.size(); ++j) {
+      if (types[i] == types[j]) return false;
+    }
+  }
+  return true;
+}
+
+static_assert(types_unique(static_cast<Message*>(nullptr)), "two messages share a type number");
+constexpr TypeTable kTypes = make_type_table(static_cast<Message*>(nullptr));
+
+std::string image_encoding_problem(ImageEncoding e) {
+  const auto v = static_cast<unsigned>(e);
+  return v > 1 ? "encoding " + std::to_string(v) + " is not 0 (raw) or 1 (jpeg)" : "";
+}
+
+std::string subsampling_problem(Subsampling s) {
+  const auto v = static_cast<unsigned>(s);
+  return v > 1 ? "subsampling " + std::to_string(v) + " is not 0 (4:2:0) or 1 (4:4:4)" : "";
+}
+
+// The first non-empty problem, or "".
+std::string first_of(std::initializer_list<std::string> problems) {
+  for (const std::string& p : problems) {
+    if (!p.empty()) return p;
+  }
+  return {};
+}
+
 }  // namespace
+
+// ---- Range checks --------------------------------------------------------------------------
+
+std::string DatasetList::out_of_range() const {
+  for (const DatasetSummary& d : datasets) {
+    if (std::string p = image_encoding_problem(d.encoding); !p.empty()) return p;
+  }
+  return {};
+}
+
+std::string Metadata::out_of_range() const {
+  return first_of({image_encoding_problem(encoding), subsampling_problem(subsampling)});
+}
+
+std::string GetImage::out_of_range() const {
+  const auto e = static_cast<unsigned>(encoding);
+  if (e > 2) return "wanted encoding " + std::to_string(e) + " is not 0, 1 or 2";
+  if ((rect.width == 0) != (rect.height == 0)) {
+    return "tile rectangle has a zero width or height but not both";
+  }
+  return {};
+}
+
+std::string ImageData::out_of_range() const { return image_encoding_problem(encoding); }
+
+std::string GetDataset::out_of_range() const {
+  const auto e = static_cast<unsigned>(encoding);
+  return e > 1 ? "wanted encoding " + std::to_string(e) + " is not 0 (stored) or 1 (raw)" : "";
+}
+
+std::string Render::out_of_range() const {
+  if (scheme > 3) return "scheme " + std::to_string(scheme) + " is not 0..3";
+  if (std::string p = first_of({image_encoding_problem(encoding), subsampling_problem(subsampling)});
+      !p.empty()) {
+    return p;
+  }
+  if (width < 1 || height < 1 || width > 16384 || height > 16384) {
+    return "frame size " + std::to_string(width) + "x" + std::to_string(height) +
+           " is outside 1..16384";
+  }
+  if (encoding == ImageEncoding::kJpeg && (jpeg_quality < 1 || jpeg_quality > 100)) {
+    return "JPEG quality " + std::to_string(jpeg_quality) + " is outside 1..100";
+  }
+  return {};
+}
+
+std::string Frame::out_of_range() const { return image_encoding_problem(encoding); }
+
+// ---- Names ---------------------------------------------------------------------------------
 
 std::string to_string(ErrorCode code) {
   switch (code) {
@@ -414,53 +265,15 @@ std::string to_string(ErrorCode code) {
 }
 
 MessageType type_of(const Message& message) {
-  return std::visit(
-      Overloaded{
-          [](const Hello&) { return MessageType::kHello; },
-          [](const Welcome&) { return MessageType::kWelcome; },
-          [](const ListDatasets&) { return MessageType::kListDatasets; },
-          [](const DatasetList&) { return MessageType::kDatasetList; },
-          [](const GetMetadata&) { return MessageType::kGetMetadata; },
-          [](const Metadata&) { return MessageType::kMetadata; },
-          [](const GetImage&) { return MessageType::kGetImage; },
-          [](const ImageData&) { return MessageType::kImage; },
-          [](const GetDataset&) { return MessageType::kGetDataset; },
-          [](const DatasetEnd&) { return MessageType::kDatasetEnd; },
-          [](const Render&) { return MessageType::kRender; },
-          [](const Frame&) { return MessageType::kFrame; },
-          [](const Ping&) { return MessageType::kPing; },
-          [](const Pong&) { return MessageType::kPong; },
-          [](const ErrorReply&) { return MessageType::kError; },
-          [](const Bye&) { return MessageType::kBye; },
-          [](const GetStats&) { return MessageType::kGetStats; },
-          [](const Stats&) { return MessageType::kStats; },
-      },
-      message);
+  return std::visit([](const auto& m) { return std::decay_t<decltype(m)>::kType; }, message);
 }
 
 const char* name_of(MessageType type) {
-  switch (type) {
-    case MessageType::kHello: return "HELLO";
-    case MessageType::kWelcome: return "WELCOME";
-    case MessageType::kListDatasets: return "LIST_DATASETS";
-    case MessageType::kDatasetList: return "DATASET_LIST";
-    case MessageType::kGetMetadata: return "GET_METADATA";
-    case MessageType::kMetadata: return "METADATA";
-    case MessageType::kGetImage: return "GET_IMAGE";
-    case MessageType::kImage: return "IMAGE";
-    case MessageType::kGetDataset: return "GET_DATASET";
-    case MessageType::kDatasetEnd: return "DATASET_END";
-    case MessageType::kRender: return "RENDER";
-    case MessageType::kFrame: return "FRAME";
-    case MessageType::kPing: return "PING";
-    case MessageType::kPong: return "PONG";
-    case MessageType::kError: return "ERROR";
-    case MessageType::kBye: return "BYE";
-    case MessageType::kGetStats: return "GET_STATS";
-    case MessageType::kStats: return "STATS";
-  }
-  return "UNKNOWN";
+  const char* name = kTypes.names[static_cast<std::size_t>(type)];
+  return name != nullptr ? name : "UNKNOWN";
 }
+
+// ---- Encoding ------------------------------------------------------------------------------
 
 void append_header(std::vector<std::uint8_t>& out, MessageType type, std::uint32_t request_id,
                    std::uint32_t payload_length, std::uint16_t flags) {
@@ -473,93 +286,63 @@ void append_header(std::vector<std::uint8_t>& out, MessageType type, std::uint32
   w.u32(payload_length);
 }
 
-namespace {
-
-// Writes a header with a placeholder length, the payload, then patches the length.
-template <class Body>
-void append_with_length(std::vector<std::uint8_t>& out, MessageType type, std::uint32_t request_id, Body&& body) {
-  const std::size_t start = out.size();
-  append_header(out, type, request_id, 0);
-  Writer w(out);
-  body(w);
-  const auto length = static_cast<std::uint32_t>(out.size() - start - kHeaderBytes);
-  for (int i = 0; i < 4; ++i) out[start + 12 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(length >> (8 * i));
+void append_frame(std::vector<std::uint8_t>& out, std::uint32_t request_id, const Message& message,
+                  std::uint16_t flags) {
+  std::visit([&](const auto& m) { append_message(out, request_id, m, flags, true); }, message);
 }
 
-}  // namespace
-
-void append_frame(std::vector<std::uint8_t>& out, std::uint32_t request_id, const Message& message) {
-  append_with_length(out, type_of(message), request_id,
-                     [&](Writer& w) { std::visit([&](const auto& m) { put(w, m); }, message); });
-}
-
-std::vector<std::uint8_t> encode_frame(std::uint32_t request_id, const Message& message) {
+std::vector<std::uint8_t> encode_frame(std::uint32_t request_id, const Message& message,
+                                       std::uint16_t flags) {
   std::vector<std::uint8_t> out;
-  append_frame(out, request_id, message);
+  append_frame(out, request_id, message, flags);
   return out;
 }
 
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const ImageData& image) {
   std::vector<std::uint8_t> out;
   out.reserve(kHeaderBytes + 24);
-  append_with_length(out, MessageType::kImage, request_id, [&](Writer& w) { put_fixed(w, image); });
-  // The length covers the data that follows.
-  const auto length = static_cast<std::uint32_t>(out.size() - kHeaderBytes + image.data.size());
-  for (int i = 0; i < 4; ++i) out[12 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(length >> (8 * i));
+  append_message(out, request_id, image, 0, false);
   return out;
 }
 
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const Frame& frame) {
   std::vector<std::uint8_t> out;
   out.reserve(kHeaderBytes + 32);
-  append_with_length(out, MessageType::kFrame, request_id, [&](Writer& w) { put_fixed(w, frame); });
-  const auto length = static_cast<std::uint32_t>(out.size() - kHeaderBytes + frame.data.size());
-  for (int i = 0; i < 4; ++i) out[12 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(length >> (8 * i));
+  append_message(out, request_id, frame, 0, false);
   return out;
 }
 
-HeaderStatus parse_header(std::span<const std::uint8_t> bytes, FrameHeader& header, std::uint32_t max_payload) {
+// ---- Decoding ------------------------------------------------------------------------------
+
+HeaderStatus parse_header(std::span<const std::uint8_t> bytes, FrameHeader& header,
+                          std::uint32_t max_payload) {
   // A wrong magic is reported as soon as the bytes present disagree with it.
   const std::size_t have = std::min(bytes.size(), kMagic.size());
-  if (!std::equal(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(have), kMagic.begin())) {
+  if (!std::equal(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(have),
+                  kMagic.begin())) {
     return HeaderStatus::kBadMagic;
   }
   if (bytes.size() < kHeaderBytes) return HeaderStatus::kNeedMore;
   Reader r(bytes.subspan(4, kHeaderBytes - 4));
   header.version = r.u8();
-  header.type = r.u8();
+  header.type = static_cast<MessageType>(r.u8());
   header.flags = r.u16();
   header.request_id = r.u32();
   header.payload_length = r.u32();
   if (header.version != kVersion) return HeaderStatus::kBadVersion;
-  if (header.payload_length > std::min(max_payload, kMaxPayloadBytes)) return HeaderStatus::kTooLarge;
+  if (header.payload_length > std::min(max_payload, kMaxPayloadBytes)) {
+    return HeaderStatus::kTooLarge;
+  }
   return HeaderStatus::kOk;
 }
 
 Decoded decode_payload(const FrameHeader& header, std::span<const std::uint8_t> payload) {
-  switch (static_cast<MessageType>(header.type)) {
-    case MessageType::kHello: return decode_as<Hello>(payload);
-    case MessageType::kWelcome: return decode_as<Welcome>(payload);
-    case MessageType::kListDatasets: return decode_as<ListDatasets>(payload);
-    case MessageType::kDatasetList: return decode_as<DatasetList>(payload);
-    case MessageType::kGetMetadata: return decode_as<GetMetadata>(payload);
-    case MessageType::kMetadata: return decode_as<Metadata>(payload);
-    case MessageType::kGetImage: return decode_as<GetImage>(payload);
-    case MessageType::kImage: return decode_as<ImageData>(payload);
-    case MessageType::kGetDataset: return decode_as<GetDataset>(payload);
-    case MessageType::kDatasetEnd: return decode_as<DatasetEnd>(payload);
-    case MessageType::kRender: return decode_as<Render>(payload);
-    case MessageType::kFrame: return decode_as<Frame>(payload);
-    case MessageType::kPing: return decode_as<Ping>(payload);
-    case MessageType::kPong: return decode_as<Pong>(payload);
-    case MessageType::kError: return decode_as<ErrorReply>(payload);
-    case MessageType::kBye: return decode_as<Bye>(payload);
-    case MessageType::kGetStats: return decode_as<GetStats>(payload);
-    case MessageType::kStats: return decode_as<Stats>(payload);
-  }
+  const DecodeFunction decode = kTypes.decoders[static_cast<std::size_t>(header.type)];
+  if (decode != nullptr) return decode(payload);
   Decoded out;
   out.error = ErrorCode::kUnknownType;
-  out.what = "message type " + std::to_string(header.type) + " is unknown";
+  out.what =
+      "message type " + std::to_string(static_cast<unsigned>(header.type)) + " is unknown";
   return out;
 }
 

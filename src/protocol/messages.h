@@ -1,8 +1,15 @@
-// The lightfield-serve wire protocol (docs/protocol.md): frame header, message types and their
-// payloads, encoding and decoding. Pure functions over byte buffers, no I/O: the server, the
-// client, the load generator, the tests and the fuzzer all use this code.
+// The lightfield-serve wire protocol (docs/protocol.md): frame header, messages, encoding and
+// decoding. Pure functions over byte buffers, no I/O: the server, the client, the load
+// generator, the tests and the fuzzer all use this code.
+//
+// Each message is declared once, as a struct holding its wire type (kType), its name (kName) and
+// its payload layout (fields(), read by the encoder and the decoder alike); a message whose
+// fields have ranges to check declares out_of_range(). The Message variant lists every message;
+// type numbers, names, encoders and decoders are all derived from it. Adding a message is its
+// struct here, its entry in Message, and its handler in the receiver (docs/architecture.md).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -18,7 +25,7 @@ namespace lf::protocol {
 //   0  4  magic "LFSV"
 //   4  1  version (1)
 //   5  1  message type
-//   6  2  flags (none defined in version 1: senders write 0, receivers ignore them)
+//   6  2  flags (see below; receivers ignore bits they do not know)
 //   8  4  request id (chosen by the client, echoed in every reply to that request)
 //  12  4  payload length in bytes
 inline constexpr std::array<std::uint8_t, 4> kMagic = {'L', 'F', 'S', 'V'};
@@ -26,47 +33,39 @@ inline constexpr std::uint8_t kVersion = 1;
 inline constexpr std::size_t kHeaderBytes = 16;
 // No frame may be larger than this, whatever a peer's configured limit.
 inline constexpr std::uint32_t kMaxPayloadBytes = 256u << 20;
-inline constexpr std::size_t kMaxNameBytes = 255;    // dataset, client and server names
-inline constexpr std::size_t kMaxTokenBytes = 1024;  // access tokens
-inline constexpr std::size_t kMaxMessageBytes = 4096;  // error texts, provenance is not sent
+inline constexpr std::size_t kMaxNameBytes = 255;      // dataset, client and server names
+inline constexpr std::size_t kMaxTokenBytes = 1024;    // access tokens
+inline constexpr std::size_t kMaxMessageBytes = 4096;  // error texts
 
-enum class MessageType : std::uint8_t {
-  kHello = 1,          // client -> server
-  kWelcome = 2,        // server -> client
-  kListDatasets = 3,   // client -> server
-  kDatasetList = 4,    // server -> client
-  kGetMetadata = 5,    // client -> server
-  kMetadata = 6,       // server -> client
-  kGetImage = 7,       // client -> server
-  kImage = 8,          // server -> client (also each part of a dataset stream)
-  kGetDataset = 9,     // client -> server
-  kDatasetEnd = 10,    // server -> client: the end of a dataset stream
-  kRender = 11,        // client -> server
-  kFrame = 12,         // server -> client
-  kPing = 13,          // client -> server
-  kPong = 14,          // server -> client
-  kError = 15,         // server -> client
-  kBye = 16,           // either way
-  kGetStats = 17,      // client -> server
-  kStats = 18,         // server -> client
-};
+// Header flag: on RENDER, compute the CRC-32 of the frame (otherwise FRAME.crc32 is 0).
+inline constexpr std::uint16_t kFlagFrameChecksum = 1;
+
+// Capability bits a server announces in WELCOME.
+inline constexpr std::uint32_t kCapabilityTiles = 1;
+inline constexpr std::uint32_t kCapabilityJpegFrames = 2;
+inline constexpr std::uint32_t kCapabilityDatasetStream = 4;
+inline constexpr std::uint32_t kCapabilityStats = 8;
+
+// The header's type byte. Its values are the messages' kType; a received header may carry any
+// byte, including types this build does not know.
+enum class MessageType : std::uint8_t {};
 
 enum class ErrorCode : std::uint16_t {
   kBadMagic = 1,            // fatal: the connection is closed
   kUnsupportedVersion = 2,  // fatal
   kUnknownType = 3,
-  kFrameTooLarge = 4,       // fatal
-  kMalformed = 5,           // payload shorter or longer than its type needs, bad string
-  kOutOfRange = 6,          // a field outside its documented range
+  kFrameTooLarge = 4,  // fatal
+  kMalformed = 5,      // payload shorter or longer than its type needs, bad string
+  kOutOfRange = 6,     // a field outside its documented range
   kUnknownDataset = 7,
   kUnknownCamera = 8,
-  kInvalidViewpoint = 9,    // non-finite or geometrically unusable viewer
-  kUnauthorized = 10,       // fatal: missing or wrong access token
-  kHelloRequired = 11,      // fatal: a request before hello
-  kBusy = 12,               // fatal: too many connections
+  kInvalidViewpoint = 9,  // non-finite or geometrically unusable viewer
+  kUnauthorized = 10,     // fatal: missing or wrong access token
+  kHelloRequired = 11,    // fatal: a request before hello
+  kBusy = 12,             // fatal: too many connections
   kInternal = 13,
   kShuttingDown = 14,
-  kTimeout = 15,            // fatal: idle, or a frame that arrived too slowly
+  kTimeout = 15,  // fatal: idle, or a frame that arrived too slowly
 };
 std::string to_string(ErrorCode code);
 
@@ -75,7 +74,8 @@ enum class ImageEncoding : std::uint8_t { kRaw = 0, kJpeg = 1 };
 enum class WantedEncoding : std::uint8_t { kStored = 0, kRaw = 1, kJpeg = 2 };
 enum class Subsampling : std::uint8_t { k420 = 0, k444 = 1 };
 
-// A pixel rectangle of a camera image, raster coordinates; width = height = 0 means the whole image.
+// A pixel rectangle of a camera image, raster coordinates; width = height = 0 means the whole
+// image.
 struct PixelRect {
   std::uint16_t x = 0, y = 0, width = 0, height = 0;
   bool whole() const { return width == 0 && height == 0; }
@@ -83,27 +83,53 @@ struct PixelRect {
 };
 
 // ---- Messages ---------------------------------------------------------------------------------
+// fields(m, io) lists the payload in wire order; `io` is the encoder or the decoder, with
+//   u8 u16 u32 u64 (integers, or enums of that width), f64, vec3 (3 x f64), rect (4 x u16),
+//   string(s, max bytes) (u16 length, UTF-8; cut to max bytes when encoded),
+//   data(span) (u32 length, bytes),
+//   list(vector) (u16 count, each element's fields).
 // Byte spans in decoded messages point into the buffer they were decoded from.
 
 struct Hello {
+  static constexpr MessageType kType{1};  // client -> server
+  static constexpr const char* kName = "HELLO";
   std::uint16_t min_version = kVersion;
   std::uint16_t max_version = kVersion;
   std::uint32_t capabilities = 0;
   std::string client_name;
   std::string access_token;
+  static void fields(auto& m, auto& io) {
+    io.u16(m.min_version);
+    io.u16(m.max_version);
+    io.u32(m.capabilities);
+    io.string(m.client_name, kMaxNameBytes);
+    io.string(m.access_token, kMaxTokenBytes);
+  }
   friend bool operator==(const Hello&, const Hello&) = default;
 };
 
 struct Welcome {
+  static constexpr MessageType kType{2};  // server -> client
+  static constexpr const char* kName = "WELCOME";
   std::uint16_t version = kVersion;
   std::uint32_t capabilities = 0;
   std::uint32_t max_request_bytes = 0;  // the server's limit on request payloads
   std::uint32_t max_in_flight = 0;      // requests a connection may have outstanding
   std::string server_name;
+  static void fields(auto& m, auto& io) {
+    io.u16(m.version);
+    io.u32(m.capabilities);
+    io.u32(m.max_request_bytes);
+    io.u32(m.max_in_flight);
+    io.string(m.server_name, kMaxNameBytes);
+  }
   friend bool operator==(const Welcome&, const Welcome&) = default;
 };
 
 struct ListDatasets {
+  static constexpr MessageType kType{3};  // client -> server
+  static constexpr const char* kName = "LIST_DATASETS";
+  static void fields(auto&, auto&) {}
   friend bool operator==(const ListDatasets&, const ListDatasets&) = default;
 };
 
@@ -113,20 +139,38 @@ struct DatasetSummary {
   std::uint16_t image_width = 0, image_height = 0;
   ImageEncoding encoding = ImageEncoding::kRaw;
   std::uint16_t tile_size = 0;
+  static void fields(auto& m, auto& io) {
+    io.string(m.name, kMaxNameBytes);
+    io.u16(m.cameras_u);
+    io.u16(m.cameras_v);
+    io.u16(m.image_width);
+    io.u16(m.image_height);
+    io.u8(m.encoding);
+    io.u16(m.tile_size);
+  }
   friend bool operator==(const DatasetSummary&, const DatasetSummary&) = default;
 };
 
 struct DatasetList {
+  static constexpr MessageType kType{4};  // server -> client
+  static constexpr const char* kName = "DATASET_LIST";
   std::vector<DatasetSummary> datasets;
+  static void fields(auto& m, auto& io) { io.list(m.datasets); }
+  std::string out_of_range() const;
   friend bool operator==(const DatasetList&, const DatasetList&) = default;
 };
 
 struct GetMetadata {
+  static constexpr MessageType kType{5};  // client -> server
+  static constexpr const char* kName = "GET_METADATA";
   std::string dataset;
+  static void fields(auto& m, auto& io) { io.string(m.dataset, kMaxNameBytes); }
   friend bool operator==(const GetMetadata&, const GetMetadata&) = default;
 };
 
 struct Metadata {
+  static constexpr MessageType kType{6};  // server -> client
+  static constexpr const char* kName = "METADATA";
   std::string dataset;
   std::uint16_t cameras_u = 0, cameras_v = 0;
   double camera_spacing_u = 0, camera_spacing_v = 0;
@@ -139,43 +183,101 @@ struct Metadata {
   std::uint16_t tile_size = 0;  // 0: images stored whole
   std::array<std::uint8_t, 3> background{};
   std::uint64_t stored_bytes = 0;  // all images as stored: what a dataset stream carries
+  static void fields(auto& m, auto& io) {
+    io.string(m.dataset, kMaxNameBytes);
+    io.u16(m.cameras_u);
+    io.u16(m.cameras_v);
+    io.f64(m.camera_spacing_u);
+    io.f64(m.camera_spacing_v);
+    io.f64(m.focal_distance);
+    io.u16(m.image_width);
+    io.u16(m.image_height);
+    io.f64(m.pixel_pitch_s);
+    io.f64(m.pixel_pitch_t);
+    io.u8(m.encoding);
+    io.u8(m.jpeg_quality);
+    io.u8(m.subsampling);
+    io.u16(m.tile_size);
+    for (auto& channel : m.background) io.u8(channel);
+    io.u64(m.stored_bytes);
+  }
+  std::string out_of_range() const;
   friend bool operator==(const Metadata&, const Metadata&) = default;
 };
 
 struct GetImage {
+  static constexpr MessageType kType{7};  // client -> server
+  static constexpr const char* kName = "GET_IMAGE";
   std::string dataset;
   std::uint16_t camera_j = 0, camera_k = 0;
   PixelRect rect;
   WantedEncoding encoding = WantedEncoding::kStored;
+  static void fields(auto& m, auto& io) {
+    io.string(m.dataset, kMaxNameBytes);
+    io.u16(m.camera_j);
+    io.u16(m.camera_k);
+    io.rect(m.rect);
+    io.u8(m.encoding);
+  }
+  std::string out_of_range() const;
   friend bool operator==(const GetImage&, const GetImage&) = default;
 };
 
+// IMAGE: a whole image, a tile, or a part of a dataset stream.
 struct ImageData {
+  static constexpr MessageType kType{8};  // server -> client
+  static constexpr const char* kName = "IMAGE";
   std::uint16_t camera_j = 0, camera_k = 0;
   PixelRect rect;  // never "whole" in a reply: the actual rectangle
   ImageEncoding encoding = ImageEncoding::kRaw;
   std::uint32_t crc32 = 0;  // of data
   std::span<const std::uint8_t> data;
+  static void fields(auto& m, auto& io) {
+    io.u16(m.camera_j);
+    io.u16(m.camera_k);
+    io.rect(m.rect);
+    io.u8(m.encoding);
+    io.u32(m.crc32);
+    io.data(m.data);
+  }
+  std::string out_of_range() const;
   friend bool operator==(const ImageData& a, const ImageData& b) {
-    return a.camera_j == b.camera_j && a.camera_k == b.camera_k && a.rect == b.rect && a.encoding == b.encoding &&
-           a.crc32 == b.crc32 && std::equal(a.data.begin(), a.data.end(), b.data.begin(), b.data.end());
+    return a.camera_j == b.camera_j && a.camera_k == b.camera_k && a.rect == b.rect &&
+           a.encoding == b.encoding && a.crc32 == b.crc32 &&
+           std::equal(a.data.begin(), a.data.end(), b.data.begin(), b.data.end());
   }
 };
 
 struct GetDataset {
+  static constexpr MessageType kType{9};  // client -> server
+  static constexpr const char* kName = "GET_DATASET";
   std::string dataset;
   WantedEncoding encoding = WantedEncoding::kStored;  // kStored or kRaw
+  static void fields(auto& m, auto& io) {
+    io.string(m.dataset, kMaxNameBytes);
+    io.u8(m.encoding);
+  }
+  std::string out_of_range() const;
   friend bool operator==(const GetDataset&, const GetDataset&) = default;
 };
 
 struct DatasetEnd {
+  static constexpr MessageType kType{10};  // server -> client: the end of a dataset stream
+  static constexpr const char* kName = "DATASET_END";
   std::uint32_t images = 0;
   std::uint32_t parts = 0;  // image messages sent
   std::uint64_t bytes = 0;  // image data bytes sent
+  static void fields(auto& m, auto& io) {
+    io.u32(m.images);
+    io.u32(m.parts);
+    io.u64(m.bytes);
+  }
   friend bool operator==(const DatasetEnd&, const DatasetEnd&) = default;
 };
 
 struct Render {
+  static constexpr MessageType kType{11};  // client -> server
+  static constexpr const char* kName = "RENDER";
   std::string dataset;
   Vec3 eye, look_at, up{0, 1, 0};
   double fov_y_degrees = 0;
@@ -184,10 +286,27 @@ struct Render {
   ImageEncoding encoding = ImageEncoding::kRaw;
   std::uint8_t jpeg_quality = 90;
   Subsampling subsampling = Subsampling::k420;
+  static void fields(auto& m, auto& io) {
+    io.string(m.dataset, kMaxNameBytes);
+    io.vec3(m.eye);
+    io.vec3(m.look_at);
+    io.vec3(m.up);
+    io.f64(m.fov_y_degrees);
+    io.u16(m.width);
+    io.u16(m.height);
+    io.u8(m.scheme);
+    io.u8(m.encoding);
+    io.u8(m.jpeg_quality);
+    io.u8(m.subsampling);
+  }
+  std::string out_of_range() const;
   friend bool operator==(const Render&, const Render&) = default;
 };
 
+// FRAME's four timings are adjacent fields of one type: build it with designated initialisers.
 struct Frame {
+  static constexpr MessageType kType{12};  // server -> client
+  static constexpr const char* kName = "FRAME";
   std::uint16_t width = 0, height = 0;
   ImageEncoding encoding = ImageEncoding::kRaw;
   std::uint32_t queued_us = 0;  // from the request's arrival to the start of its work
@@ -196,39 +315,75 @@ struct Frame {
   std::uint32_t encode_us = 0;  // framebuffer encoding
   std::uint32_t crc32 = 0;      // of data
   std::span<const std::uint8_t> data;
+  static void fields(auto& m, auto& io) {
+    io.u16(m.width);
+    io.u16(m.height);
+    io.u8(m.encoding);
+    io.u32(m.queued_us);
+    io.u32(m.cache_us);
+    io.u32(m.render_us);
+    io.u32(m.encode_us);
+    io.u32(m.crc32);
+    io.data(m.data);
+  }
+  std::string out_of_range() const;
   friend bool operator==(const Frame& a, const Frame& b) {
-    return a.width == b.width && a.height == b.height && a.encoding == b.encoding && a.queued_us == b.queued_us &&
-           a.cache_us == b.cache_us && a.render_us == b.render_us && a.encode_us == b.encode_us && a.crc32 == b.crc32 &&
+    return a.width == b.width && a.height == b.height && a.encoding == b.encoding &&
+           a.queued_us == b.queued_us && a.cache_us == b.cache_us && a.render_us == b.render_us &&
+           a.encode_us == b.encode_us && a.crc32 == b.crc32 &&
            std::equal(a.data.begin(), a.data.end(), b.data.begin(), b.data.end());
   }
 };
 
 struct Ping {
+  static constexpr MessageType kType{13};  // client -> server
+  static constexpr const char* kName = "PING";
   std::uint64_t payload = 0;  // echoed
+  static void fields(auto& m, auto& io) { io.u64(m.payload); }
   friend bool operator==(const Ping&, const Ping&) = default;
 };
 
 struct Pong {
+  static constexpr MessageType kType{14};  // server -> client
+  static constexpr const char* kName = "PONG";
   std::uint64_t payload = 0;
   std::uint64_t server_time_us = 0;  // the server's steady clock
+  static void fields(auto& m, auto& io) {
+    io.u64(m.payload);
+    io.u64(m.server_time_us);
+  }
   friend bool operator==(const Pong&, const Pong&) = default;
 };
 
 struct ErrorReply {
+  static constexpr MessageType kType{15};  // server -> client
+  static constexpr const char* kName = "ERROR";
   ErrorCode code = ErrorCode::kInternal;
-  std::string message;
+  std::string message;  // cut to kMaxMessageBytes when encoded
+  static void fields(auto& m, auto& io) {
+    io.u16(m.code);
+    io.string(m.message, kMaxMessageBytes);
+  }
   friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
 };
 
 struct Bye {
+  static constexpr MessageType kType{16};  // either way
+  static constexpr const char* kName = "BYE";
+  static void fields(auto&, auto&) {}
   friend bool operator==(const Bye&, const Bye&) = default;
 };
 
 struct GetStats {
+  static constexpr MessageType kType{17};  // client -> server
+  static constexpr const char* kName = "GET_STATS";
+  static void fields(auto&, auto&) {}
   friend bool operator==(const GetStats&, const GetStats&) = default;
 };
 
 struct Stats {
+  static constexpr MessageType kType{18};  // server -> client
+  static constexpr const char* kName = "STATS";
   std::uint64_t uptime_ms = 0;
   std::uint32_t loops = 0;
   std::uint32_t connections_open = 0;
@@ -238,34 +393,62 @@ struct Stats {
   std::uint64_t renders = 0;
   std::uint64_t image_parts = 0;  // images and tiles sent, streams included
   std::uint64_t bytes_in = 0, bytes_out = 0;
-  std::uint64_t cache_hits = 0, cache_misses = 0;  // decoded tiles for rendering
+  std::uint64_t cache_hits = 0, cache_misses = 0;    // decoded tiles for rendering
   std::uint32_t queue_p50_us = 0, queue_p99_us = 0;  // since start
   std::uint32_t render_p50_us = 0, render_p99_us = 0;
+  static void fields(auto& m, auto& io) {
+    io.u64(m.uptime_ms);
+    io.u32(m.loops);
+    io.u32(m.connections_open);
+    io.u64(m.connections_total);
+    io.u64(m.requests);
+    io.u64(m.errors);
+    io.u64(m.renders);
+    io.u64(m.image_parts);
+    io.u64(m.bytes_in);
+    io.u64(m.bytes_out);
+    io.u64(m.cache_hits);
+    io.u64(m.cache_misses);
+    io.u32(m.queue_p50_us);
+    io.u32(m.queue_p99_us);
+    io.u32(m.render_p50_us);
+    io.u32(m.render_p99_us);
+  }
   friend bool operator==(const Stats&, const Stats&) = default;
 };
 
-using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, GetMetadata, Metadata, GetImage, ImageData,
-                             GetDataset, DatasetEnd, Render, Frame, Ping, Pong, ErrorReply, Bye, GetStats, Stats>;
+// Every message of the protocol: the one list from which type numbers, names, encoders and
+// decoders are derived.
+using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, GetMetadata, Metadata,
+                             GetImage, ImageData, GetDataset, DatasetEnd, Render, Frame, Ping, Pong,
+                             ErrorReply, Bye, GetStats, Stats>;
 
 MessageType type_of(const Message& message);
+// The message's name ("RENDER"), or "UNKNOWN" for a type no message has.
 const char* name_of(MessageType type);
 
 // ---- Encoding ---------------------------------------------------------------------------------
 
 // Appends one whole frame (header and payload).
-void append_frame(std::vector<std::uint8_t>& out, std::uint32_t request_id, const Message& message);
-std::vector<std::uint8_t> encode_frame(std::uint32_t request_id, const Message& message);
+void append_frame(std::vector<std::uint8_t>& out, std::uint32_t request_id, const Message& message,
+                  std::uint16_t flags = 0);
+std::vector<std::uint8_t> encode_frame(std::uint32_t request_id, const Message& message,
+                                       std::uint16_t flags = 0);
 
 // The header and fixed fields of an image or frame reply whose `data` follows separately (the
 // server writes stored bytes straight from its mapping): the bytes before the data.
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const ImageData& image);
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const Frame& frame);
 
+// Writes a header (used by encoders; exposed for tests of malformed frames).
+void append_header(std::vector<std::uint8_t>& out, MessageType type, std::uint32_t request_id,
+                   std::uint32_t payload_length, std::uint16_t flags = 0);
+
 // ---- Decoding ---------------------------------------------------------------------------------
 
 struct FrameHeader {
   std::uint8_t version = kVersion;
-  std::uint8_t type = 0;  // raw: may be a type this build does not know
+  MessageType type{};  // may be a type this build does not know
   std::uint16_t flags = 0;
   std::uint32_t request_id = 0;
   std::uint32_t payload_length = 0;
@@ -288,9 +471,5 @@ struct Decoded {
 // Decodes one payload of the header's type. Checks lengths and ranges that do not depend on a
 // dataset (enums, string lengths, sizes); the receiver checks the rest.
 Decoded decode_payload(const FrameHeader& header, std::span<const std::uint8_t> payload);
-
-// Writes a header (used by encoders; exposed for tests of malformed frames).
-void append_header(std::vector<std::uint8_t>& out, MessageType type, std::uint32_t request_id,
-                   std::uint32_t payload_length, std::uint16_t flags = 0);
 
 }  // namespace lf::protocol

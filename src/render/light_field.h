@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/image.h"
 #include "render/geometry.h"
 #include "render/tiles.h"
 
@@ -26,6 +27,19 @@ struct TiledLightFieldView {
   SlabGeometry geometry;
   TileGrid grid;
   std::vector<const std::uint8_t*> tiles;
+};
+
+// A light field held whole in memory: one decoded raster per camera.
+struct DecodedLightField {
+  SlabGeometry geometry;
+  std::vector<Image> images;  // by camera index
+
+  LightFieldView view() const {
+    LightFieldView v{geometry, {}};
+    v.images.reserve(images.size());
+    for (const Image& image : images) v.images.push_back(image.pixels.data());
+    return v;
+  }
 };
 
 }  // namespace lf

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <vector>
 
 #include "common/error.h"
 
@@ -33,6 +34,17 @@ class TileGrid {
     const int x = (tile % tiles_x_) * tile_size_;
     const int y = (tile / tiles_x_) * tile_size_;
     return {x, y, std::min(tile_size_, image_width_ - x), std::min(tile_size_, image_height_ - y)};
+  }
+  // The tiles a rectangle of the image overlaps, in tile order.
+  std::vector<int> tiles_overlapping(const TileRect& r) const {
+    std::vector<int> tiles;
+    if (r.width <= 0 || r.height <= 0) return tiles;
+    for (int ty = r.y / tile_size_; ty <= (r.y + r.height - 1) / tile_size_ && ty < tiles_y_; ++ty) {
+      for (int tx = r.x / tile_size_; tx <= (r.x + r.width - 1) / tile_size_ && tx < tiles_x_; ++tx) {
+        tiles.push_back(ty * tiles_x_ + tx);
+      }
+    }
+    return tiles;
   }
 
  private:

@@ -19,7 +19,7 @@
 
 namespace lf::server {
 
-class Session;
+class Connection;
 
 struct LoopStats {
   std::atomic<std::uint32_t> connections_open{0};
@@ -47,7 +47,7 @@ class Loop {
   ImageCache& cache() { return cache_; }
   JpegCodec& codec() { return codec_; }
   LoopStats& stats() { return stats_; }
-  std::unordered_set<Session*>& sessions() { return sessions_; }
+  std::unordered_set<Connection*>& connections() { return connections_; }
 
   // Queues a job behind those already queued on this loop; jobs run in order, one per turn of
   // the loop, so reads and writes of other connections proceed between them.
@@ -72,7 +72,7 @@ class Loop {
   ImageCache cache_;
   JpegCodec codec_;
   LoopStats stats_;
-  std::unordered_set<Session*> sessions_;
+  std::unordered_set<Connection*> connections_;
   std::deque<std::function<void()>> work_;
   // Background work, run only when work_ is empty: each call does a slice, true when finished.
   std::deque<std::function<bool()>> idle_;

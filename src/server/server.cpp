@@ -18,7 +18,7 @@
 #include "common/parallel.h"
 #include "server/catalog.h"
 #include "server/loop.h"
-#include "server/session.h"
+#include "server/tcp_session.h"
 #include "server/shared.h"
 
 namespace lf {
@@ -179,7 +179,7 @@ void Server::Impl::accept() {
       // uncounts itself when it is destroyed.
       shared->open_connections.fetch_add(1);
       asio::post(target.io(), [this, &target, socket = std::move(socket)]() mutable {
-        std::make_shared<server::Session>(target, *shared, std::move(socket))->start();
+        std::make_shared<server::TcpSession>(target, *shared, std::move(socket))->start();
       });
     }
     accept();
@@ -233,9 +233,9 @@ void Server::Impl::shutdown() {
       if (stats_timer) stats_timer->cancel();
       for (auto& loop : loops) {
         asio::post(loop->io(), [l = loop.get()] {
-          // Copy: sessions leave the set as they close.
-          const std::vector<server::Session*> sessions(l->sessions().begin(), l->sessions().end());
-          for (server::Session* s : sessions) s->begin_shutdown();
+          // Copy: connections leave the set as they close.
+          const std::vector<server::Connection*> open(l->connections().begin(), l->connections().end());
+          for (server::Connection* c : open) c->begin_shutdown();
         });
       }
       grace_timer = std::make_unique<asio::steady_timer>(loop0().io());
@@ -246,8 +246,8 @@ void Server::Impl::shutdown() {
         spdlog::warn("shutdown grace period over: closing the remaining connections");
         for (auto& loop : loops) {
           asio::post(loop->io(), [l = loop.get()] {
-            const std::vector<server::Session*> sessions(l->sessions().begin(), l->sessions().end());
-            for (server::Session* s : sessions) s->close();
+            const std::vector<server::Connection*> open(l->connections().begin(), l->connections().end());
+            for (server::Connection* c : open) c->close();
           });
         }
       });

@@ -28,12 +28,4 @@ struct Shared {
   protocol::Stats stats() const;
 };
 
-// Capability bits a server announces in WELCOME.
-inline constexpr std::uint32_t kCapabilityTiles = 1;
-inline constexpr std::uint32_t kCapabilityJpegFrames = 2;
-inline constexpr std::uint32_t kCapabilityDatasetStream = 4;
-inline constexpr std::uint32_t kCapabilityStats = 8;
-// Request flag: compute the CRC-32 of a rendered frame (otherwise FRAME.crc32 is 0).
-inline constexpr std::uint16_t kFlagFrameChecksum = 1;
-
 }  // namespace lf::server

@@ -26,7 +26,7 @@ TEST_CASE("every message survives a round trip") {
     FrameHeader header;
     REQUIRE(parse_header(frame, header) == HeaderStatus::kOk);
     CHECK(header.request_id == id);
-    CHECK(header.type == static_cast<std::uint8_t>(type_of(m)));
+    CHECK(header.type == type_of(m));
     const Decoded d = decode_payload(header, std::span(frame).subspan(kHeaderBytes));
     REQUIRE_MESSAGE(d.ok, d.what);
     CHECK(d.message == m);
@@ -39,7 +39,14 @@ TEST_CASE("a prefix followed by its data is the whole frame") {
   auto joined = encode_prefix(7, image);
   joined.insert(joined.end(), std::begin(kData), std::end(kData));
   CHECK(joined == encode_frame(7, image));
-  const Frame frame{2, 2, ImageEncoding::kJpeg, 5, 6, 7, 8, 0, kData};
+  const Frame frame{.width = 2,
+                    .height = 2,
+                    .encoding = ImageEncoding::kJpeg,
+                    .queued_us = 5,
+                    .cache_us = 6,
+                    .render_us = 7,
+                    .encode_us = 8,
+                    .data = kData};
   joined = encode_prefix(8, frame);
   joined.insert(joined.end(), std::begin(kData), std::end(kData));
   CHECK(joined == encode_frame(8, frame));
@@ -65,11 +72,11 @@ TEST_CASE("headers: bad magic, bad version, too large, incomplete") {
   bad[4] = 2;
   CHECK(parse_header(bad, h) == HeaderStatus::kBadVersion);
   std::vector<std::uint8_t> big;
-  append_header(big, MessageType::kRender, 1, 70000);
+  append_header(big, Render::kType, 1, 70000);
   CHECK(parse_header(big, h, 65536) == HeaderStatus::kTooLarge);
   CHECK(parse_header(big, h, 80000) == HeaderStatus::kOk);
   big.clear();
-  append_header(big, MessageType::kRender, 1, kMaxPayloadBytes + 1);
+  append_header(big, Render::kType, 1, kMaxPayloadBytes + 1);
   CHECK(parse_header(big, h, std::numeric_limits<std::uint32_t>::max()) == HeaderStatus::kTooLarge);
 }
 
@@ -131,7 +138,7 @@ TEST_CASE("unknown types and over-long strings") {
   // A dataset name claiming 300 bytes (the limit is 255).
   std::vector<std::uint8_t> payload = {0x2C, 0x01};
   payload.resize(2 + 300, 'a');
-  h.type = static_cast<std::uint8_t>(MessageType::kGetMetadata);
+  h.type = GetMetadata::kType;
   CHECK(decode_payload(h, payload).error == ErrorCode::kMalformed);
 }
 

@@ -147,5 +147,32 @@ TEST_CASE("tile grid covers the image with smaller edge tiles") {
   CHECK(grid.tile_at(31, 32) == 4);
 }
 
+TEST_CASE("a rectangle overlaps exactly the tiles any of its pixels lie in") {
+  const TileGrid grid(100, 70, 32);
+  CHECK(grid.tiles_overlapping({0, 0, 32, 32}) == std::vector<int>{0});
+  CHECK(grid.tiles_overlapping({31, 31, 2, 2}) == std::vector<int>{0, 1, 4, 5});
+  CHECK(grid.tiles_overlapping({0, 0, 100, 70}).size() == 12);
+  CHECK(grid.tiles_overlapping({96, 64, 4, 6}) == std::vector<int>{11});
+  CHECK(grid.tiles_overlapping({40, 10, 0, 0}).empty());
+  // Against the definition, pixel by pixel, for every rectangle of a coarse set.
+  for (int x = 0; x < 100; x += 9) {
+    for (int y = 0; y < 70; y += 7) {
+      for (const int w : {1, 5, 31, 33}) {
+        for (const int h : {1, 6, 40}) {
+          if (x + w > 100 || y + h > 70) continue;
+          std::vector<int> expected;
+          for (int t = 0; t < grid.count(); ++t) {
+            const TileRect r = grid.rect(t);
+            if (r.x < x + w && x < r.x + r.width && r.y < y + h && y < r.y + r.height) {
+              expected.push_back(t);
+            }
+          }
+          CHECK(grid.tiles_overlapping({x, y, w, h}) == expected);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lf

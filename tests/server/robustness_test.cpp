@@ -100,7 +100,7 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
   }
   SUBCASE("oversized frame") {
     std::vector<std::uint8_t> bytes;
-    proto::append_header(bytes, proto::MessageType::kRender, 5, 1u << 20);
+    proto::append_header(bytes, proto::Render::kType, 5, 1u << 20);
     auto r = first_reply(port, bytes);
     REQUIRE(r);
     CHECK(error_of(*r) == proto::ErrorCode::kFrameTooLarge);
@@ -115,17 +115,17 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
     CHECK(error_of(*r) == proto::ErrorCode::kUnknownType);
     auto render = proto::encode_frame(2, good_render(d, 0));
     std::vector<std::uint8_t> short_payload(render.begin() + proto::kHeaderBytes, render.end() - 3);
-    c.send_bytes(frame(proto::MessageType::kRender, 2, short_payload));
+    c.send_bytes(frame(proto::Render::kType, 2, short_payload));
     r = c.receive();
     REQUIRE(r);
     CHECK(error_of(*r) == proto::ErrorCode::kMalformed);
     std::vector<std::uint8_t> long_payload(render.begin() + proto::kHeaderBytes, render.end());
     long_payload.push_back(0);
-    c.send_bytes(frame(proto::MessageType::kRender, 3, long_payload));
+    c.send_bytes(frame(proto::Render::kType, 3, long_payload));
     r = c.receive();
     REQUIRE(r);
     CHECK(error_of(*r) == proto::ErrorCode::kMalformed);
-    c.send_bytes(frame(proto::MessageType::kWelcome, 4, {}));
+    c.send_bytes(frame(proto::Welcome::kType, 4, {}));
     r = c.receive();
     REQUIRE(r);
     CHECK(r->ok);
@@ -276,7 +276,7 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
       }
       case 4: {  // oversized header claim
         std::vector<std::uint8_t> bytes;
-        proto::append_header(bytes, proto::MessageType::kHello, 1, 0xFFFFFFFFu);
+        proto::append_header(bytes, proto::Hello::kType, 1, 0xFFFFFFFFu);
         c.send_bytes(bytes);
         break;
       }

@@ -6,7 +6,7 @@
 #include <set>
 #include <thread>
 
-#include "client/models.h"
+#include "convert/convert.h"
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/file_io.h"
@@ -36,25 +36,14 @@ struct Fixture {
 
 proto::Render render_request(const std::string& dataset, const Dataset& d, Vec3 eye, int size, Scheme scheme,
                              proto::ImageEncoding encoding) {
-  client::ModelOptions o;
-  o.scheme = scheme;
-  o.frame_encoding = encoding;
-  o.jpeg_quality = 95;
-  o.subsampling = proto::Subsampling::k444;
-  return client::render_request(dataset, default_viewer(d.geometry(), eye, size, size), o);
+  return convert::render_request(dataset, default_viewer(d.geometry(), eye, size, size), scheme,
+                                 {.encoding = encoding, .jpeg_quality = 95, .subsampling = proto::Subsampling::k444});
 }
 
 Image local_render(const Dataset& d, const proto::Render& r) {
   const DecodedLightField lf = decode_all(d, 1);
-  Viewer v;
-  v.eye = r.eye;
-  v.look_at = r.look_at;
-  v.up = r.up;
-  v.fov_y_degrees = r.fov_y_degrees;
-  v.width = r.width;
-  v.height = r.height;
   Image out;
-  render(lf.view(), v, {static_cast<Scheme>(r.scheme), d.spec().background, 1}, out);
+  render(lf.view(), convert::viewer_of(r), {convert::scheme_of(r), d.spec().background, 1}, out);
   return out;
 }
 

@@ -139,7 +139,7 @@ int calibrate(int argc, const char* const* argv) {
         }
         // JPEG frames: size and encode cost.
         client::ModelOptions jpeg = model_options;
-        jpeg.frame_encoding = proto::ImageEncoding::kJpeg;
+        jpeg.frame.encoding = proto::ImageEncoding::kJpeg;
         auto rj = co_await client::make_model(client::Mode::kRemote, *c, jpeg);
         std::vector<double> bits, encode;
         for (int i = 0; i < repeats; ++i) {
@@ -151,8 +151,8 @@ int calibrate(int argc, const char* const* argv) {
         }
         p.frame_bits_per_pixel = median(bits);
         p.server_encode_pixel_s = std::max(0.0, median(encode) / pixels);
-        notes["jpeg_quality"] = jpeg.jpeg_quality;
-        spdlog::info("JPEG frames (q{}): {:.2f} bits per pixel, encode {:.2f} ns per pixel", jpeg.jpeg_quality,
+        notes["jpeg_quality"] = jpeg.frame.jpeg_quality;
+        spdlog::info("JPEG frames (q{}): {:.2f} bits per pixel, encode {:.2f} ns per pixel", jpeg.frame.jpeg_quality,
                      p.frame_bits_per_pixel, 1e9 * p.server_encode_pixel_s);
         // On-demand: what a frame fetches along the thesis's path with the default cache.
         auto od = co_await client::make_model(client::Mode::kOnDemand, *c, model_options);

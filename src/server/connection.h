@@ -1,0 +1,155 @@
+// Internal to src/server: one client connection as the request handlers (handlers.h) see it,
+// whatever transport carries it: its queue of replies, the requests in flight, the state the
+// protocol keeps per connection (HELLO, a dataset stream, BYE), and its loop and server. A
+// transport (TcpSession) derives from it, hands it each whole frame it reads (on_frame), writes
+// the replies it queues, and implements the hooks that wake and stop its reader and writer.
+#pragma once
+
+#include <spdlog/logger.h>
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "protocol/messages.h"
+#include "server/shared.h"
+
+namespace lf::server {
+
+// A reply on its way out, written with one gather write of its parts.
+struct Outgoing {
+  std::vector<std::uint8_t> head;        // header and fixed fields, or a whole small frame
+  std::vector<std::uint8_t> body;        // owned data (a pooled buffer), or empty
+  std::span<const std::uint8_t> mapped;  // data in a dataset mapping, or empty
+  std::size_t size() const { return head.size() + body.size() + mapped.size(); }
+};
+
+// A dataset stream in progress (GET_DATASET): where it is, and what it has sent.
+struct DatasetStream {
+  std::uint32_t request_id = 0;
+  int dataset = 0;         // catalog index
+  bool transcode = false;  // a JPEG dataset sent as raw: each image is decoded by a job
+  int camera = 0, tile = 0;
+  std::uint32_t parts = 0;
+  std::uint64_t bytes = 0;
+  bool job_pending = false;
+};
+
+class Connection : public std::enable_shared_from_this<Connection> {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  Connection(Loop& loop, Shared& shared, std::string peer);
+  virtual ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  Loop& loop() const { return loop_; }
+  Shared& shared() const { return shared_; }
+  const ServerConfig& config() const { return shared_.config; }
+  const std::string& peer() const { return peer_; }
+
+  // ---- What the transport calls ----
+
+  // A whole frame arrived (`arrival`: when its last byte was read): its request is answered.
+  void on_frame(const protocol::FrameHeader& header, std::span<const std::uint8_t> payload,
+                Clock::time_point arrival);
+  // A header the stream cannot go on from: the fatal ERROR that says why, then the close.
+  void on_bad_header(protocol::HeaderStatus status, const protocol::FrameHeader& header);
+  // Whether the transport may hand over more frames: not while too many requests are in flight
+  // or too many reply bytes are queued (the client does not read), so that TCP pushes back.
+  bool may_read() const;
+
+  // What the writer does next: write the queued replies (replies()), wait for more, or close
+  // (all is answered, or the connection is being aborted).
+  enum class WriterStep { kWrite, kWait, kClose };
+  WriterStep next_writer_step();
+  const std::deque<Outgoing>& replies() const { return queue_; }
+  // The first `count` replies, `bytes` in all, were written.
+  void sent(std::size_t count, std::size_t bytes);
+
+  // Graceful: read no more requests, finish those in flight, then close.
+  void begin_shutdown();
+  // Now: pending replies are dropped.
+  void close();
+  bool closed() const { return closed_; }
+  bool reading_done() const { return reading_done_; }
+
+  // ---- What the handlers call ----
+
+  void reply(std::uint32_t id, const protocol::Message& message);
+  // An ERROR reply; a fatal one ends the connection once the replies queued before it are sent.
+  void reply_error(std::uint32_t id, protocol::ErrorCode code, const std::string& what,
+                   bool fatal = false);
+  void enqueue(Outgoing out);
+
+  // A request that needs work (a render, a cut image, a dataset stream) is in flight from
+  // begin_request() to end_request(); a dataset stream ends with end_stream().
+  void begin_request() { ++in_flight_; }
+  void end_request();
+  void end_stream();
+
+  // Runs job(*this) on the loop's work queue, behind the work already queued there, keeping the
+  // connection alive meanwhile and skipping the job if it has closed. The one failure policy: a
+  // job that throws costs request `id` an INTERNAL error (logged) and ends it with `end` (the
+  // request the job serves), and never costs the server or other clients anything.
+  template <class Job>
+  void run_job(std::uint32_t id, const char* what, Job job,
+               void (Connection::*end)() = &Connection::end_request);
+  // Logs an unexpected failure of request `id` and answers it with INTERNAL.
+  void report_failure(std::uint32_t id, const char* what, const std::exception& e);
+
+  // The access log's line, formatted only when the log is on (it is off on the hot path).
+  template <class... Args>
+  void log_access(fmt::format_string<Args...> format, Args&&... args) const {
+    if (shared_.access_log) {
+      shared_.access_log->info("{} {}", peer_, fmt::format(format, std::forward<Args>(args)...));
+    }
+  }
+
+  // ---- What the protocol remembers per connection (handlers.cpp) ----
+  bool hello_done = false;
+  std::optional<DatasetStream> stream;
+  std::optional<std::uint32_t> bye;  // BYE received: its id, answered last
+  std::size_t queued_bytes() const { return queued_bytes_; }
+
+ protected:
+  // The transport's part: wake its writer (replies were queued) and its reader (back-pressure
+  // eased), stop reading (no more requests will be handed over), and close its channel.
+  virtual void wake_writer() = 0;
+  virtual void wake_reader() = 0;
+  virtual void stop_reading() = 0;
+  virtual void close_transport() = 0;
+
+ private:
+  Loop& loop_;
+  Shared& shared_;
+  std::string peer_;
+  std::deque<Outgoing> queue_;
+  std::size_t queued_bytes_ = 0;
+  int in_flight_ = 0;
+  bool reading_done_ = false;  // no more requests will be read
+  bool abort_ = false;         // close after the queued replies even if work is in flight
+  bool closed_ = false;
+};
+
+template <class Job>
+void Connection::run_job(std::uint32_t id, const char* what, Job job, void (Connection::*end)()) {
+  loop_.post_work([self = shared_from_this(), id, what, end, job = std::move(job)]() mutable {
+    if (self->closed_) return;
+    try {
+      job(*self);
+    } catch (const std::exception& e) {
+      self->report_failure(id, what, e);
+      ((*self).*end)();
+    }
+  });
+}
+
+}  // namespace lf::server

@@ -1,0 +1,461 @@
+#include "server/handlers.h"
+
+#include <spdlog/spdlog.h>
+
+#include "common/crc32.h"
+#include "common/error.h"
+#include "convert/convert.h"
+#include "render/footprint.h"
+#include "render/render.h"
+#include "server/connection.h"
+
+namespace lf::server {
+namespace {
+
+namespace proto = protocol;
+using Clock = std::chrono::steady_clock;
+
+// What every handler knows of its request besides the message.
+struct Request {
+  std::uint32_t id = 0;
+  std::uint16_t flags = 0;
+  Clock::time_point arrival;
+};
+
+// The catalog index of a dataset, or -1 after answering UNKNOWN_DATASET.
+int find_dataset(Connection& c, std::uint32_t id, const std::string& name) {
+  const int index = c.shared().catalog.find(name);
+  if (index < 0) {
+    c.reply_error(id, proto::ErrorCode::kUnknownDataset, "no dataset named \"" + name + "\"");
+  }
+  return index;
+}
+
+const Dataset& dataset_at(const Connection& c, int index) {
+  return *c.shared().catalog.at(index).dataset;
+}
+
+// Adds the cache's hits and misses since `before` to the loop's counters.
+struct CacheCounts {
+  std::uint64_t hits, misses;
+};
+CacheCounts counts_of(const ImageCache& cache) { return {cache.hits(), cache.misses()}; }
+void count_cache(Loop& loop, const CacheCounts& before) {
+  loop.stats().add(loop.stats().cache_hits, loop.cache().hits() - before.hits);
+  loop.stats().add(loop.stats().cache_misses, loop.cache().misses() - before.misses);
+}
+
+// ---- HELLO, and the replies that need no work -----------------------------------------------
+
+void handle(Connection& c, const Request& r, const proto::Hello& m) {
+  if (c.hello_done) {
+    c.reply_error(r.id, proto::ErrorCode::kMalformed,
+                  "HELLO was already received on this connection");
+    return;
+  }
+  if (m.min_version > proto::kVersion || m.max_version < proto::kVersion ||
+      m.min_version > m.max_version) {
+    c.reply_error(r.id, proto::ErrorCode::kUnsupportedVersion,
+                  "client speaks versions " + std::to_string(m.min_version) + ".." +
+                      std::to_string(m.max_version) + ", this server speaks 1",
+                  true);
+    return;
+  }
+  const std::string& token = c.config().access_token;
+  if (!token.empty() && m.access_token != token) {
+    c.reply_error(r.id, proto::ErrorCode::kUnauthorized,
+                  m.access_token.empty() ? "an access token is required" : "wrong access token",
+                  true);
+    return;
+  }
+  c.hello_done = true;
+  c.log_access("hello client=\"{}\"", m.client_name);
+  c.reply(r.id, proto::Welcome{
+                    .version = proto::kVersion,
+                    .capabilities = proto::kCapabilityTiles | proto::kCapabilityJpegFrames |
+                                    proto::kCapabilityDatasetStream | proto::kCapabilityStats,
+                    .max_request_bytes = c.config().max_request_bytes,
+                    .max_in_flight = static_cast<std::uint32_t>(c.config().max_in_flight),
+                    .server_name = c.config().server_name,
+                });
+}
+
+void handle(Connection& c, const Request& r, const proto::Ping& m) {
+  c.reply(r.id, proto::Pong{m.payload, micros_between(c.shared().started, Clock::now())});
+}
+
+void handle(Connection& c, const Request& r, const proto::ListDatasets&) {
+  proto::DatasetList list;
+  for (const CatalogEntry& e : c.shared().catalog.entries()) {
+    list.datasets.push_back(convert::summary_of(e.name, *e.dataset));
+  }
+  c.reply(r.id, list);
+}
+
+void handle(Connection& c, const Request& r, const proto::GetMetadata& m) {
+  const int index = find_dataset(c, r.id, m.dataset);
+  if (index < 0) return;
+  c.reply(r.id, convert::metadata_of(m.dataset, dataset_at(c, index)));
+}
+
+void handle(Connection& c, const Request& r, const proto::GetStats&) {
+  c.reply(r.id, c.shared().stats());
+}
+
+void handle(Connection& c, const Request& r, const proto::Bye&) {
+  c.bye = r.id;  // answered by the writer once everything else is sent
+  c.begin_shutdown();
+}
+
+// ---- GET_IMAGE ------------------------------------------------------------------------------
+
+// A stored tile, straight from the dataset's mapping.
+void send_stored_tile(Connection& c, std::uint32_t id, const Dataset& d, int camera, int tile) {
+  const SlabGeometry& g = d.geometry();
+  const proto::ImageData image{
+      .camera_j = static_cast<std::uint16_t>(camera % g.cameras_u),
+      .camera_k = static_cast<std::uint16_t>(camera / g.cameras_u),
+      .rect = convert::wire_rect(d.tile_grid().rect(tile)),
+      .encoding = convert::wire_encoding(d.spec().encoding),
+      .crc32 = d.tile_crc(camera, tile),
+      .data = d.tile_bytes(camera, tile),
+  };
+  c.enqueue({proto::encode_prefix(id, image), {}, image.data});
+  c.loop().stats().add(c.loop().stats().image_parts);
+}
+
+// A rectangle of one camera image, decoded through the loop's cache and re-encoded: a job.
+struct CutImage {
+  std::uint32_t id;
+  int dataset;
+  int camera;
+  proto::PixelRect rect;
+  proto::ImageEncoding encoding;
+};
+
+void cut_image(Connection& c, const CutImage& job) {
+  Loop& loop = c.loop();
+  const Dataset& d = dataset_at(c, job.dataset);
+  const SlabGeometry& g = d.geometry();
+  const TileRect rect = convert::tile_rect(job.rect);
+  const CacheCounts before = counts_of(loop.cache());
+  const std::uint8_t* raster = loop.cache().raster(job.dataset, d, job.camera,
+                                                   d.tile_grid().tiles_overlapping(rect), loop.codec());
+  count_cache(loop, before);
+  Image cut(rect.width, rect.height);
+  const std::size_t pitch = static_cast<std::size_t>(g.image_width) * 3;
+  for (int y = 0; y < rect.height; ++y) {
+    const std::uint8_t* from = raster + (rect.y + y) * pitch + static_cast<std::size_t>(rect.x) * 3;
+    std::copy(from, from + cut.row_bytes(), cut.row(y));
+  }
+  std::vector<std::uint8_t> body = loop.take_buffer();
+  if (job.encoding == proto::ImageEncoding::kRaw) {
+    body.assign(cut.pixels.begin(), cut.pixels.end());
+  } else {
+    const int quality = d.spec().encoding == Encoding::kJpeg ? d.spec().jpeg_quality : 90;
+    loop.codec().encode_into(cut.pixels.data(), cut.width, cut.height, quality, d.spec().subsampling,
+                             body);
+  }
+  const proto::ImageData image{
+      .camera_j = static_cast<std::uint16_t>(job.camera % g.cameras_u),
+      .camera_k = static_cast<std::uint16_t>(job.camera / g.cameras_u),
+      .rect = job.rect,
+      .encoding = job.encoding,
+      .crc32 = crc32(body),
+      .data = body,
+  };
+  std::vector<std::uint8_t> head = proto::encode_prefix(job.id, image);
+  c.enqueue({std::move(head), std::move(body), {}});
+  loop.stats().add(loop.stats().image_parts);
+  c.end_request();
+}
+
+// The encoding a GET_IMAGE is answered in.
+proto::ImageEncoding answer_encoding(proto::WantedEncoding wanted, proto::ImageEncoding stored) {
+  switch (wanted) {
+    case proto::WantedEncoding::kStored: return stored;
+    case proto::WantedEncoding::kRaw: return proto::ImageEncoding::kRaw;
+    case proto::WantedEncoding::kJpeg: return proto::ImageEncoding::kJpeg;
+  }
+  return stored;
+}
+
+// Why a GET_IMAGE names no camera of the dataset, or "" when it does.
+std::string camera_problem(const proto::GetImage& m, const SlabGeometry& g) {
+  if (m.camera_j >= g.cameras_u || m.camera_k >= g.cameras_v) {
+    return "camera (" + std::to_string(m.camera_j) + "," + std::to_string(m.camera_k) +
+           ") is outside the " + std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+           " grid";
+  }
+  return {};
+}
+
+// Why a GET_IMAGE's rectangle leaves the image, or "" when it does not.
+std::string rect_problem(const proto::PixelRect& rect, const SlabGeometry& g) {
+  if (rect.whole() || (rect.x + rect.width <= g.image_width && rect.y + rect.height <= g.image_height)) {
+    return {};
+  }
+  return "rectangle " + std::to_string(rect.width) + "x" + std::to_string(rect.height) + " at (" +
+         std::to_string(rect.x) + "," + std::to_string(rect.y) + ") leaves the " +
+         std::to_string(g.image_width) + "x" + std::to_string(g.image_height) + " image";
+}
+
+void handle(Connection& c, const Request& r, const proto::GetImage& m) {
+  const int index = find_dataset(c, r.id, m.dataset);
+  if (index < 0) return;
+  const Dataset& d = dataset_at(c, index);
+  const SlabGeometry& g = d.geometry();
+  if (std::string problem = camera_problem(m, g); !problem.empty()) {
+    c.reply_error(r.id, proto::ErrorCode::kUnknownCamera, problem);
+    return;
+  }
+  if (std::string problem = rect_problem(m.rect, g); !problem.empty()) {
+    c.reply_error(r.id, proto::ErrorCode::kOutOfRange, problem);
+    return;
+  }
+  const int camera = g.camera_index(m.camera_j, m.camera_k);
+  const proto::ImageEncoding stored = convert::wire_encoding(d.spec().encoding);
+  const proto::ImageEncoding wanted = answer_encoding(m.encoding, stored);
+  const TileGrid& grid = d.tile_grid();
+  // Served as stored, straight from the mapping: a whole image (every stored tile of it, one
+  // IMAGE each), or exactly one stored tile.
+  if (wanted == stored) {
+    if (m.rect.whole()) {
+      for (int t = 0; t < grid.count(); ++t) send_stored_tile(c, r.id, d, camera, t);
+      c.log_access("image {} ({},{})", m.dataset, m.camera_j, m.camera_k);
+      return;
+    }
+    const int tile = grid.tile_at(m.rect.x, m.rect.y);
+    if (convert::wire_rect(grid.rect(tile)) == m.rect) {
+      send_stored_tile(c, r.id, d, camera, tile);
+      c.log_access("tile {} ({},{}) #{}", m.dataset, m.camera_j, m.camera_k, tile);
+      return;
+    }
+  }
+  // Anything else is cut or transcoded: CPU work, queued behind the loop's other work.
+  const proto::PixelRect rect =
+      m.rect.whole() ? convert::wire_rect({0, 0, g.image_width, g.image_height}) : m.rect;
+  c.begin_request();
+  c.run_job(r.id, "cutting an image",
+            [job = CutImage{r.id, index, camera, rect, wanted}](Connection& on) { cut_image(on, job); });
+}
+
+// ---- GET_DATASET ----------------------------------------------------------------------------
+
+// The next image of a JPEG dataset streamed as raw: decoded by a job.
+void send_transcoded_image(Connection& c) {
+  if (!c.stream) return;
+  DatasetStream& s = *c.stream;
+  const Dataset& d = dataset_at(c, s.dataset);
+  const SlabGeometry& g = d.geometry();
+  Image decoded;
+  decoded.pixels = c.loop().take_buffer();
+  d.decode_image(s.camera, decoded, c.loop().codec());
+  const proto::ImageData image{
+      .camera_j = static_cast<std::uint16_t>(s.camera % g.cameras_u),
+      .camera_k = static_cast<std::uint16_t>(s.camera / g.cameras_u),
+      .rect = convert::wire_rect({0, 0, g.image_width, g.image_height}),
+      .encoding = proto::ImageEncoding::kRaw,
+      .crc32 = crc32(decoded.pixels),
+      .data = decoded.pixels,
+  };
+  std::vector<std::uint8_t> head = proto::encode_prefix(s.request_id, image);
+  ++s.parts;
+  s.bytes += decoded.pixels.size();
+  c.enqueue({std::move(head), std::move(decoded.pixels), {}});
+  c.loop().stats().add(c.loop().stats().image_parts);
+  ++s.camera;
+  s.job_pending = false;
+}
+
+void handle(Connection& c, const Request& r, const proto::GetDataset& m) {
+  const int index = find_dataset(c, r.id, m.dataset);
+  if (index < 0) return;
+  if (c.stream) {
+    c.reply_error(r.id, proto::ErrorCode::kBusy,
+                  "a dataset stream is already running on this connection");
+    return;
+  }
+  const Dataset& d = dataset_at(c, index);
+  c.stream = DatasetStream{
+      .request_id = r.id,
+      .dataset = index,
+      .transcode = m.encoding == proto::WantedEncoding::kRaw && d.spec().encoding == Encoding::kJpeg,
+  };
+  c.begin_request();
+  c.log_access("dataset {}", m.dataset);
+  pump_stream(c);
+}
+
+// ---- RENDER ---------------------------------------------------------------------------------
+
+// A render, as its job needs it once the request's bytes are gone.
+struct RenderFrame {
+  std::uint32_t id;
+  int dataset;
+  proto::Render request;
+  Viewer viewer;
+  bool checksum;
+  Clock::time_point arrival;
+};
+
+// The light field a frame reads, and how long finding it took.
+struct FrameSources {
+  LightFieldView view;
+  Clock::time_point footprint_done, cache_done;
+};
+
+// A light field the cache holds whole and complete needs no footprint: the frame may read any
+// image. Until it is complete, frames take their footprints and the rest is decoded between
+// requests.
+FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds, Scheme scheme) {
+  ImageCache& cache = loop.cache();
+  const bool holds_whole = cache.holds_whole(ds);
+  const bool whole = holds_whole && cache.complete(job.dataset, ds);
+  const Footprint footprint =
+      whole ? Footprint()
+            : compute_footprint(ds.geometry(), job.viewer, scheme, ds.tile_grid().tile_size());
+  FrameSources sources;
+  sources.footprint_done = Clock::now();
+  const CacheCounts before = counts_of(cache);
+  sources.view = whole ? cache.whole(job.dataset, ds)
+                       : cache.view(job.dataset, ds, footprint, loop.codec());
+  if (holds_whole && !whole) loop.complete_in_background(job.dataset, ds);
+  count_cache(loop, before);
+  sources.cache_done = Clock::now();
+  return sources;
+}
+
+// The framebuffer as the request wants it sent: raw, or JPEG in a pooled buffer.
+std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const proto::Render& m, Image& frame) {
+  if (m.encoding != proto::ImageEncoding::kJpeg) return std::move(frame.pixels);
+  std::vector<std::uint8_t> body = loop.take_buffer();
+  loop.codec().encode_into(frame.pixels.data(), frame.width, frame.height, m.jpeg_quality,
+                           convert::chroma_subsampling(m.subsampling), body);
+  loop.give_buffer(std::move(frame.pixels));
+  return body;
+}
+
+void render_frame(Connection& c, const RenderFrame& job) {
+  Loop& loop = c.loop();
+  const Dataset& ds = dataset_at(c, job.dataset);
+  const Scheme scheme = convert::scheme_of(job.request);
+  const auto start = Clock::now();
+  const FrameSources sources = frame_sources(loop, job, ds, scheme);
+  Image frame;
+  frame.width = job.viewer.width;
+  frame.height = job.viewer.height;
+  frame.pixels = loop.take_buffer();
+  frame.pixels.resize(static_cast<std::size_t>(frame.width) * frame.height * 3);
+  render(sources.view, job.viewer, {scheme, ds.spec().background, 1}, frame);
+  const auto render_done = Clock::now();
+  std::vector<std::uint8_t> body = encode_frame_pixels(loop, job.request, frame);
+  const auto encode_done = Clock::now();
+
+  const auto us = [](Clock::time_point a, Clock::time_point b) {
+    return static_cast<std::uint32_t>(micros_between(a, b));
+  };
+  const proto::Frame reply{
+      .width = job.request.width,
+      .height = job.request.height,
+      .encoding = job.request.encoding,
+      .queued_us = us(job.arrival, start),
+      .cache_us = us(sources.footprint_done, sources.cache_done),
+      .render_us = us(start, sources.footprint_done) + us(sources.cache_done, render_done),
+      .encode_us = us(render_done, encode_done),
+      .crc32 = job.checksum ? crc32(body) : 0u,
+      .data = body,
+  };
+  std::vector<std::uint8_t> head = proto::encode_prefix(job.id, reply);
+  loop.stats().add(loop.stats().renders);
+  loop.stats().queue_us.record(reply.queued_us);
+  loop.stats().render_us.record(micros_between(start, encode_done));
+  if (c.shared().access_log) {  // its arguments alone would cost allocations
+    c.log_access("render {} eye ({:.6g},{:.6g},{:.6g}) {}x{} {} queued {} us served {} us {} bytes",
+                 ds.name(), job.viewer.eye.x, job.viewer.eye.y, job.viewer.eye.z, reply.width,
+                 reply.height, to_string(scheme), reply.queued_us, micros_between(start, encode_done),
+                 body.size());
+  }
+  c.enqueue({std::move(head), std::move(body), {}});
+  c.end_request();
+}
+
+void handle(Connection& c, const Request& r, const proto::Render& m) {
+  const int index = find_dataset(c, r.id, m.dataset);
+  if (index < 0) return;
+  const Viewer viewer = convert::viewer_of(m);
+  try {
+    validate(dataset_at(c, index).geometry(), viewer);
+  } catch (const Error& e) {
+    c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
+    return;
+  }
+  c.begin_request();
+  const RenderFrame job{r.id, index, m, viewer, (r.flags & proto::kFlagFrameChecksum) != 0,
+                        r.arrival};
+  c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
+}
+
+}  // namespace
+
+void pump_stream(Connection& c) {
+  // Tops the reply queue up to half its limit, so a stream never holds more than that in
+  // memory (stored tiles are only referenced) and other replies interleave with it.
+  while (c.stream && !c.stream->job_pending && c.queued_bytes() < c.config().max_queued_bytes / 2 &&
+         !c.closed()) {
+    DatasetStream& s = *c.stream;
+    const Dataset& d = dataset_at(c, s.dataset);
+    const SlabGeometry& g = d.geometry();
+    if (s.camera == g.camera_count()) {
+      c.reply(s.request_id,
+              proto::DatasetEnd{static_cast<std::uint32_t>(g.camera_count()), s.parts, s.bytes});
+      c.end_stream();
+      return;
+    }
+    if (s.transcode) {
+      // JPEG sent as raw: decoding is CPU work, queued like any other.
+      s.job_pending = true;
+      c.run_job(s.request_id, "dataset stream", send_transcoded_image, &Connection::end_stream);
+      return;
+    }
+    send_stored_tile(c, s.request_id, d, s.camera, s.tile);
+    ++s.parts;
+    s.bytes += d.tile_bytes(s.camera, s.tile).size();
+    if (++s.tile == d.tile_grid().count()) {
+      s.tile = 0;
+      ++s.camera;
+    }
+  }
+}
+
+void handle_frame(Connection& c, const proto::FrameHeader& header,
+                  std::span<const std::uint8_t> payload, Clock::time_point arrival) {
+  const Request request{header.request_id, header.flags, arrival};
+  if (!c.hello_done && header.type != proto::Hello::kType) {
+    c.reply_error(request.id, proto::ErrorCode::kHelloRequired, "the first message must be HELLO",
+                  true);
+    return;
+  }
+  proto::Decoded decoded = proto::decode_payload(header, payload);
+  if (!decoded.ok) {
+    c.reply_error(request.id, decoded.error, decoded.what);
+    return;
+  }
+  try {
+    std::visit(
+        [&](const auto& m) {
+          if constexpr (requires { handle(c, request, m); }) {
+            handle(c, request, m);
+          } else {
+            c.reply_error(request.id, proto::ErrorCode::kUnknownType,
+                          std::string(m.kName) + " is a server-to-client message");
+          }
+        },
+        decoded.message);
+  } catch (const std::exception& e) {
+    // A request that fails unexpectedly costs its client an error, never the server.
+    c.report_failure(request.id, proto::name_of(header.type), e);
+  }
+}
+
+}  // namespace lf::server
