@@ -20,6 +20,7 @@
 #include "client/connection.h"
 #include "common/error.h"
 #include "common/file_io.h"
+#include "convert/convert.h"
 #include "lfbench/server_bench.h"
 
 namespace lf::bench {
@@ -137,16 +138,10 @@ std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& 
   std::vector<StoredTile> tiles;
   for (int camera = 0; camera < g.camera_count(); ++camera) {
     for (int tile = 0; tile < grid.count(); ++tile) {
-      const TileRect r = grid.rect(tile);
       StoredTile t;
       t.camera = camera;
       t.tile = tile;
-      t.request = {served_name,
-                   static_cast<std::uint16_t>(camera % g.cameras_u),
-                   static_cast<std::uint16_t>(camera / g.cameras_u),
-                   {static_cast<std::uint16_t>(r.x), static_cast<std::uint16_t>(r.y), static_cast<std::uint16_t>(r.width),
-                    static_cast<std::uint16_t>(r.height)},
-                   proto::WantedEncoding::kStored};
+      t.request = convert::tile_request(served_name, g, grid, {camera, tile});
       t.bytes = dataset.tile_bytes(camera, tile);
       t.file = "/c" + std::to_string(camera) + "/t" + std::to_string(tile) + extension;
       tiles.push_back(std::move(t));
