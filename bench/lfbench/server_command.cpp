@@ -12,10 +12,10 @@
 
 #include "cli/cli.h"
 #include "common/file_io.h"
+#include "common/machine.h"
 #include "common/parallel.h"
 #include "common/parse.h"
 #include "lfbench/commands.h"
-#include "lfbench/machine.h"
 #include "lfbench/render_bench.h"
 #include "lfbench/server_bench.h"
 #include "lfbench/table.h"

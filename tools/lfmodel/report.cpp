@@ -2,14 +2,12 @@
 // the study section of docs/results.md (between its markers; the rest of the file is kept).
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
-#include <fstream>
 #include <iostream>
 #include <set>
 #include <sstream>
@@ -17,6 +15,7 @@
 #include "cli/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
+#include "common/machine.h"
 #include "common/parse.h"
 #include "lfmodel/lfmodel.h"
 
@@ -75,7 +74,7 @@ std::string saturation(const model::Prediction& y) {
 }
 
 // The study's clients ran on this machine, beside the server.
-int machine_cores() { return static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN))); }
+int machine_cores() { return describe_machine().cores; }
 
 std::string num(double v, int decimals = 2) {
   if (std::isinf(v)) return "∞";
@@ -90,15 +89,8 @@ std::string fps_cell(const Group* g) {
 }
 
 std::string machine() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(cpuinfo, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  }
-  return fmt::format("{} cores, {}", sysconf(_SC_NPROCESSORS_ONLN), model);
+  const Machine m = describe_machine();
+  return fmt::format("{} cores, {}", m.cores, m.cpu_model);
 }
 
 // Writes a gnuplot script and runs it; returns false (with a warning) if gnuplot is missing.
