@@ -37,8 +37,10 @@ int run_command(int argc, const char* const* argv) {
       ("token", po::value<std::string>(&cfg.token)->default_value(""), "access token, if the server wants one")
       ("dataset", po::value<std::string>(&cfg.model.dataset)->default_value(""), "dataset name (default: the server's first)")
       ("mode", po::value<std::string>()->default_value("all"), "local, remote, ondemand, or all (one after another)")
-      ("clients,n", po::value<int>(&cfg.clients)->default_value(cfg.clients), "concurrent simulated clients (1..100000)")
-      ("threads", po::value<int>(&cfg.threads)->default_value(0), "client threads; 0: one per core")
+      ("clients,n", po::value<int>(&cfg.clients)->default_value(cfg.clients),
+       "concurrent simulated clients (1..100000)");
+  cli::add_threads_option(options, &cfg.threads, "client threads; 0: one per core");
+  options.add_options()
       ("path", po::value<std::string>()->default_value("thesis"), "a path file (CSV), or thesis, orbit, pan, zoom, random")
       ("frames", po::value<int>(&cfg.frames)->default_value(0), "frames per client; 0: one pass over the path")
       ("duration", po::value<double>(&cfg.duration_s)->default_value(0), "stop starting frames after this many seconds; 0: no limit")
@@ -57,12 +59,13 @@ int run_command(int argc, const char* const* argv) {
       ("timeout", po::value<int>()->default_value(30000), "per-request timeout, ms")
       ("seed", po::value<std::uint64_t>(&cfg.seed)->default_value(1), "open-loop arrival seed")
       ("out", po::value<std::string>()->default_value("out/loadgen"), "directory for frames.csv, summary.csv and saved frames")
-      ("save-frames", po::value<int>(&cfg.save_frames)->default_value(3), "frames of client 0 to save as PNG, per mode")
-      ("quiet,q", "no progress line")
-      ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+      ("save-frames", po::value<int>(&cfg.save_frames)->default_value(3),
+       "frames of client 0 to save as PNG, per mode");
+  cli::add_quiet_option(options);
+  cli::add_log_level_option(options);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
-  cli::setup_logging(vm["log-level"].as<std::string>());
+  cli::setup_logging(vm);
 
   std::tie(cfg.host, cfg.port) = parse_server(vm["server"].as<std::string>());
   const long files = cli::raise_open_file_limit();
@@ -96,7 +99,7 @@ int run_command(int argc, const char* const* argv) {
   const int timeout = vm["timeout"].as<int>();
   if (timeout < 1) throw cli::UsageError("--timeout must be positive");
   cfg.model.timeout = std::chrono::milliseconds(timeout);
-  cfg.progress = vm.count("quiet") == 0;
+  cfg.progress = !cli::quiet(vm);
 
   const std::string path = vm["path"].as<std::string>();
   if (path == "thesis" || path == "orbit" || path == "pan" || path == "zoom" || path == "random") {

@@ -52,21 +52,22 @@ int render(int argc, const char* const* argv) {
         ("real-data", po::value<std::string>()->default_value("../shared/data/stanford-lego-knights-17x17"),
          "folder of real camera images for table 2 (skipped if absent)")
         ("real-config", po::value<std::string>()->default_value("configs/import/stanford-lego-knights.json"),
-         "its import settings (lfgen import --config)")
-        ("threads", po::value<int>()->default_value(hardware_threads()), "threads for generation and ray tracing")
-        ("quick", "tiny inputs, single frames: a smoke test of every table in seconds, not a measurement")
-        ("quiet,q", "no progress lines")
-        ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+         "its import settings (lfgen import --config)");
+    cli::add_threads_option(options, hardware_threads(), "threads for generation and ray tracing");
+    options.add_options()
+        ("quick", "tiny inputs, single frames: a smoke test of every table in seconds, not a measurement");
+    cli::add_quiet_option(options);
+    cli::add_log_level_option(options);
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
-    cli::setup_logging(vm["log-level"].as<std::string>());
+    cli::setup_logging(vm);
 
     RenderBenchSettings s;
     s.quick = vm.count("quick") > 0;
-    s.progress = vm.count("quiet") == 0;
+    s.progress = !cli::quiet(vm);
     s.out_dir = vm["out"].as<std::string>();
     s.cache_dir = vm.count("cache") ? fs::path(vm["cache"].as<std::string>()) : s.out_dir;
-    s.threads = std::max(1, vm["threads"].as<int>());
+    s.threads = cli::threads(vm);
     s.command = "lfbench " + cli::command_line(argc, argv);
     const auto int_option = [&](const char* name, int normal, int quick, int lo, int hi) {
       const int value = vm.count(name) ? vm[name].as<int>() : (s.quick ? quick : normal);

@@ -119,12 +119,12 @@ int server(int argc, const char* const* argv) {
         ("nginx", po::value<std::string>()->default_value("nginx"), "nginx (looked up on PATH and in /usr/sbin)")
         ("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)")
         ("nginx-sendfile", "nginx with sendfile on (default off: faster for files this small)")
-        ("quick", "a tiny dataset and one-second runs: a smoke test of every table, not a measurement")
-        ("quiet,q", "no progress lines")
-        ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+        ("quick", "a tiny dataset and one-second runs: a smoke test of every table, not a measurement");
+    cli::add_quiet_option(options);
+    cli::add_log_level_option(options);
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
-    cli::setup_logging(vm["log-level"].as<std::string>());
+    cli::setup_logging(vm);
 
     ServerBenchSettings s;
     s.quick = vm.count("quick") > 0;
@@ -164,7 +164,7 @@ int server(int argc, const char* const* argv) {
     RenderBenchSettings generation;
     generation.cache_dir = vm.count("cache") ? fs::path(vm["cache"].as<std::string>()) : s.out_dir;
     generation.threads = hardware_threads();
-    generation.progress = vm.count("quiet") == 0;
+    generation.progress = !cli::quiet(vm);
     generation.command = s.command;
     const Dataset dataset = vm.count("dataset") ? Dataset::open(vm["dataset"].as<std::string>(), Verify::kStructure)
                                                 : cached_synthetic_dataset(generation, s.quick ? "quick" : "default",

@@ -5,6 +5,7 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstring>
@@ -55,6 +56,31 @@ void setup_logging(const std::string& level) {
   const auto parsed = spdlog::level::from_str(level);
   if (parsed == spdlog::level::off && level != "off") throw UsageError("unknown log level '" + level + "'");
   spdlog::set_level(parsed);
+}
+
+void add_threads_option(po::options_description& options, int default_threads, const char* help) {
+  options.add_options()("threads", po::value<int>()->default_value(default_threads), help);
+}
+
+void add_threads_option(po::options_description& options, int* threads, const char* help) {
+  options.add_options()("threads", po::value<int>(threads)->default_value(*threads), help);
+}
+
+void add_quiet_option(po::options_description& options) {
+  options.add_options()("quiet,q", "no progress line");
+}
+
+void add_log_level_option(po::options_description& options) {
+  options.add_options()("log-level", po::value<std::string>()->default_value("info"),
+                        "trace, debug, info, warn, error, off");
+}
+
+int threads(const po::variables_map& vm) { return std::max(1, vm["threads"].as<int>()); }
+
+bool quiet(const po::variables_map& vm) { return vm.count("quiet") > 0; }
+
+void setup_logging(const po::variables_map& vm) {
+  setup_logging(vm["log-level"].as<std::string>());
 }
 
 long raise_open_file_limit() {

@@ -34,6 +34,25 @@ bool parse(int argc, const char* const* argv, const po::options_description& opt
 // spdlog's default logger to stderr, "[time] [level] message"; level by name (trace .. off).
 void setup_logging(const std::string& level);
 
+// ---- The options every program repeats: added where the program has them, read back after
+// parse().
+
+// --threads N, with the program's own default and meaning ("worker threads", "render threads").
+void add_threads_option(po::options_description& options, int default_threads, const char* help);
+// The same, parsed straight into `*threads` (a configuration's field), its value the default.
+void add_threads_option(po::options_description& options, int* threads, const char* help);
+// -q/--quiet: no progress line.
+void add_quiet_option(po::options_description& options);
+// --log-level: trace, debug, info (the default), warn, error or off.
+void add_log_level_option(po::options_description& options);
+
+// --threads as given, at least 1.
+int threads(const po::variables_map& vm);
+// Whether --quiet was given.
+bool quiet(const po::variables_map& vm);
+// setup_logging() at the level --log-level names.
+void setup_logging(const po::variables_map& vm);
+
 // Raises the soft limit on open files to the hard limit (servers and load generators hold a
 // socket per client); returns the new limit.
 long raise_open_file_limit();

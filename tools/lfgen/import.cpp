@@ -44,13 +44,13 @@ int import(int argc, const char* const* argv) {
         ("subsampling", po::value<std::string>(), "JPEG chroma subsampling when encoding: 444 (default) or 420")
         ("tile-size", po::value<int>(), "tile size when encoding (default 64; 0: whole images)")
         ("background", po::value<std::string>(), "colour of rays outside the slab (default 0,0,0)")
-        ("skip-unmatched", "ignore files whose names do not match the pattern")
-        ("threads", po::value<int>()->default_value(hardware_threads()), "worker threads")
-        ("quiet,q", "no progress line")
-        ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+        ("skip-unmatched", "ignore files whose names do not match the pattern");
+    cli::add_threads_option(options, hardware_threads(), "worker threads");
+    cli::add_quiet_option(options);
+    cli::add_log_level_option(options);
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
-    cli::setup_logging(vm["log-level"].as<std::string>());
+    cli::setup_logging(vm);
 
     ImportOptions o;
     if (vm.count("config")) {
@@ -106,9 +106,9 @@ int import(int argc, const char* const* argv) {
     spec.provenance["command"] = "lfgen " + cli::command_line(argc, argv);
 
     const std::string output = vm["output"].as<std::string>();
-    Progress progress("lfgen import", scan.views.size(), vm.count("quiet") == 0);
+    Progress progress("lfgen import", scan.views.size(), !cli::quiet(vm));
     cli::stop_on_signals();
-    write_imported_dataset(scan, spec, output, vm.count("force") > 0, std::max(1, vm["threads"].as<int>()), &progress,
+    write_imported_dataset(scan, spec, output, vm.count("force") > 0, cli::threads(vm), &progress,
                            cli::interrupted);
     spdlog::info("wrote {}", output);
     return 0;

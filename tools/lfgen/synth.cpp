@@ -35,13 +35,14 @@ int synth(int argc, const char* const* argv) {
         ("subsampling", po::value<std::string>()->default_value("420"), "JPEG chroma subsampling: 420 or 444")
         ("tile-size", po::value<int>()->default_value(64), "store images as independently decodable tiles of this size; 0: whole images")
         ("samples", po::value<int>()->default_value(2), "supersampling: samples per pixel along each axis (1..8)")
-        ("background", po::value<std::string>()->default_value("0,0,0"), "colour of rays outside the slab")
-        ("threads", po::value<int>()->default_value(hardware_threads()), "worker threads")
-        ("quiet,q", "no progress line")
-        ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+        ("background", po::value<std::string>()->default_value("0,0,0"),
+         "colour of rays outside the slab");
+    cli::add_threads_option(options, hardware_threads(), "worker threads");
+    cli::add_quiet_option(options);
+    cli::add_log_level_option(options);
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
-    cli::setup_logging(vm["log-level"].as<std::string>());
+    cli::setup_logging(vm);
 
     SynthParams params;
     params.cameras = parse_size(vm["cameras"].as<std::string>());
@@ -66,12 +67,12 @@ int synth(int argc, const char* const* argv) {
 
     const SlabGeometry& g = plan.spec.geometry;
     const std::string output = vm["output"].as<std::string>();
-    const int threads = std::max(1, vm["threads"].as<int>());
+    const int threads = cli::threads(vm);
     spdlog::info("building scene: {} primitives, seed {}", plan.scene.primitives, plan.scene.seed);
     spdlog::info("tracing {}x{} cameras at {}x{} px, {} samples per pixel, {} threads -> {}", g.cameras_u,
                  g.cameras_v, g.image_width, g.image_height, plan.samples_per_axis * plan.samples_per_axis, threads,
                  output);
-    Progress progress("lfgen synth", static_cast<std::uint64_t>(g.camera_count()), vm.count("quiet") == 0);
+    Progress progress("lfgen synth", static_cast<std::uint64_t>(g.camera_count()), !cli::quiet(vm));
     cli::stop_on_signals();
     write_synthetic_dataset(plan, output, vm.count("force") > 0, threads, &progress,
                             cli::interrupted);

@@ -35,11 +35,11 @@ int calibrate(int argc, const char* const* argv) {
       "token", po::value<std::string>(&token)->default_value(""), "access token")(
       "dataset", po::value<std::string>(&dataset)->default_value(""), "dataset (default: the server's first)")(
       "output,o", po::value<std::string>(&output)->default_value(output), "where to write the parameters (JSON)")(
-      "repeats", po::value<int>(&repeats)->default_value(repeats), "measurements per figure (medians are kept)")(
-      "log-level", po::value<std::string>()->default_value("info"), "log level");
+      "repeats", po::value<int>(&repeats)->default_value(repeats), "measurements per figure (medians are kept)");
+  cli::add_log_level_option(options);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
-  cli::setup_logging(vm["log-level"].as<std::string>());
+  cli::setup_logging(vm);
   const std::size_t colon = server.rfind(':');
   if (colon == std::string::npos) throw cli::UsageError("--server must be host:port");
   const std::string host = server.substr(0, colon);

@@ -145,11 +145,12 @@ int relay_main(int argc, const char* const* argv) {
       "Forwards TCP connections, delaying the bytes in each direction by MS milliseconds.\n\noptions");
   options.add_options()("help,h", "show this help")("listen", po::value<std::string>(&listen)->required(), "address:port to accept on")(
       "target", po::value<std::string>(&target)->required(), "address:port to forward to")(
-      "delay-ms", po::value<double>(&delay_ms)->default_value(0), "one-way delay added in each direction")(
-      "log-level", po::value<std::string>()->default_value("info"), "log level");
+      "delay-ms", po::value<double>(&delay_ms)->default_value(0),
+      "one-way delay added in each direction");
+  cli::add_log_level_option(options);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
-  cli::setup_logging(vm["log-level"].as<std::string>());
+  cli::setup_logging(vm);
   if (!(delay_ms >= 0) || delay_ms > 60000) throw cli::UsageError("--delay-ms must be 0..60000");
   const tcp::endpoint from = parse_endpoint(listen, "--listen"), to = parse_endpoint(target, "--target");
   asio::io_context io(1);

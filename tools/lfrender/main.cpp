@@ -48,12 +48,12 @@ int lfrender_main(int argc, const char* const* argv) {
       ("ground-truth", po::value<std::string>(), "also ray trace the same view into this file (synthetic datasets)")
       ("diff", po::value<std::string>(), "write an error heat map against the ground truth, and print PSNR")
       ("samples", po::value<int>(), "ground truth samples per pixel per axis (default: the dataset's)")
-      ("quality", po::value<int>()->default_value(95), "JPEG quality of .jpg outputs")
-      ("threads", po::value<int>()->default_value(1), "render threads")
-      ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+      ("quality", po::value<int>()->default_value(95), "JPEG quality of .jpg outputs");
+  cli::add_threads_option(options, 1, "render threads");
+  cli::add_log_level_option(options);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
-  cli::setup_logging(vm["log-level"].as<std::string>());
+  cli::setup_logging(vm);
 
   const Dataset dataset = Dataset::open(vm["dataset"].as<std::string>());
   const SlabGeometry& g = dataset.geometry();
@@ -76,7 +76,7 @@ int lfrender_main(int argc, const char* const* argv) {
   RenderOptions render_options;
   render_options.scheme = scheme;
   render_options.background = dataset.spec().background;
-  render_options.threads = std::max(1, vm["threads"].as<int>());
+  render_options.threads = cli::threads(vm);
 
   const auto load_start = std::chrono::steady_clock::now();
   const DecodedLightField light_field = decode_all(dataset, hardware_threads());

@@ -19,8 +19,10 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   o.add_options()
       ("dataset,d", po::value<std::vector<std::string>>(&datasets), "dataset directory to serve (repeatable); served under its directory name")
       ("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address), "address to listen on")
-      ("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port), "TCP port; 0 picks a free one (see --port-file)")
-      ("threads", po::value<int>(&c.threads)->default_value(c.threads), "event loops, one thread each; 0: one per core")
+      ("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port),
+       "TCP port; 0 picks a free one (see --port-file)");
+  cli::add_threads_option(o, &c.threads, "event loops, one thread each; 0: one per core");
+  o.add_options()
       ("max-connections", po::value<int>(&c.max_connections)->default_value(c.max_connections), "connections beyond this are refused with a BUSY error")
       ("max-request-bytes", po::value<std::uint32_t>(&c.max_request_bytes)->default_value(c.max_request_bytes), "largest request payload; larger frames close the connection")
       ("max-in-flight", po::value<int>(&c.max_in_flight)->default_value(c.max_in_flight), "requests a connection may have outstanding before the server stops reading from it")
@@ -33,8 +35,9 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
       ("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log), "log every connection and request: '-' to stderr, or a file")
       ("stats-interval", po::value<double>(&c.stats_interval_s)->default_value(c.stats_interval_s), "seconds between stats lines; 0: none")
       ("shutdown-grace", po::value<double>(&c.shutdown_grace_s)->default_value(c.shutdown_grace_s), "seconds in-flight work may take after SIGINT/SIGTERM")
-      ("verify", po::value<std::string>()->default_value("full"), "dataset checks at start-up: full (all checksums) or structure")
-      ("log-level", po::value<std::string>()->default_value("info"), "trace, debug, info, warn, error, off");
+      ("verify", po::value<std::string>()->default_value("full"),
+       "dataset checks at start-up: full (all checksums) or structure");
+  cli::add_log_level_option(o);
   return o;
 }
 
@@ -63,7 +66,7 @@ int lfserver_main(int argc, const char* const* argv) {
     }
     po::notify(vm);
   }
-  cli::setup_logging(vm["log-level"].as<std::string>());
+  cli::setup_logging(vm);
   for (const auto& d : datasets) config.datasets.emplace_back(d);
   const std::string verify = vm["verify"].as<std::string>();
   if (verify != "full" && verify != "structure") throw cli::UsageError("--verify must be full or structure");
