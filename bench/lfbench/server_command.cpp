@@ -32,7 +32,8 @@ namespace {
 std::vector<int> int_list(const std::string& option, const std::string& text, int lo, int hi) {
   std::vector<int> values;
   try {
-    for (const std::string& item : parse_list(text)) values.push_back(static_cast<int>(parse_int(item, lo, hi)));
+    for (const std::string& item : parse_list(text))
+      values.push_back(static_cast<int>(parse_int(item, lo, hi)));
   } catch (const Error& e) {
     throw cli::UsageError("--" + option + ": " + e.what());
   }
@@ -44,21 +45,26 @@ double per_request_us(double seconds, std::uint64_t requests) {
   return requests == 0 ? 0.0 : seconds * 1e6 / static_cast<double>(requests);
 }
 
-std::string mb_per_s(std::uint64_t bytes, double seconds) { return fixed(static_cast<double>(bytes) / seconds / 1e6, 2); }
+std::string mb_per_s(std::uint64_t bytes, double seconds) {
+  return fixed(static_cast<double>(bytes) / seconds / 1e6, 2);
+}
 
 // Of repeated measurements of one case, the one of median rate (the upper median of an even count).
 template <class T>
-const T& median_run(const std::vector<T>& runs, const std::function<const Measurement&(const T&)>& load) {
+const T& median_run(const std::vector<T>& runs,
+                    const std::function<const Measurement&(const T&)>& load) {
   std::vector<const T*> sorted;
   for (const T& r : runs) sorted.push_back(&r);
-  std::sort(sorted.begin(), sorted.end(),
-            [&](const T* a, const T* b) { return load(*a).requests_per_s() < load(*b).requests_per_s(); });
+  std::sort(sorted.begin(), sorted.end(), [&](const T* a, const T* b) {
+    return load(*a).requests_per_s() < load(*b).requests_per_s();
+  });
   return *sorted[sorted.size() / 2];
 }
 
 // The columns every load shares: the median run's rates, CPU per request on both sides and how
 // busy each side was, with the spread of the rate over the runs.
-std::vector<std::string> load_cells(const Measurement& m, const std::vector<double>& rates, bool latency) {
+std::vector<std::string> load_cells(const Measurement& m, const std::vector<double>& rates,
+                                    bool latency) {
   const auto cpu_us = [&](double s) { return fixed(per_request_us(s, m.requests), 2); };
   return {std::to_string(rates.size()),
           std::to_string(m.requests),
@@ -79,234 +85,368 @@ std::vector<std::string> load_cells(const Measurement& m, const std::vector<doub
           fixed(m.client_cpu.total_s() / m.seconds, 2)};
 }
 
-const std::vector<std::string> kLoadColumns = {
-    "runs", "requests", "seconds", "requests_per_s", "requests_per_s_min", "requests_per_s_max", "payload_mb_per_s",
-    "wire_mb_per_s", "latency_us_mean", "latency_us_p50", "latency_us_p99", "server_cpu_us_per_request",
-    "server_user_us_per_request", "server_system_us_per_request", "server_cores_busy", "client_cpu_us_per_request",
-    "client_cores_busy"};
+const std::vector<std::string> kLoadColumns = {"runs",
+                                               "requests",
+                                               "seconds",
+                                               "requests_per_s",
+                                               "requests_per_s_min",
+                                               "requests_per_s_max",
+                                               "payload_mb_per_s",
+                                               "wire_mb_per_s",
+                                               "latency_us_mean",
+                                               "latency_us_p50",
+                                               "latency_us_p99",
+                                               "server_cpu_us_per_request",
+                                               "server_user_us_per_request",
+                                               "server_system_us_per_request",
+                                               "server_cores_busy",
+                                               "client_cpu_us_per_request",
+                                               "client_cores_busy"};
 
 std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
   a.insert(a.end(), b.begin(), b.end());
   return a;
 }
 
+// ---- Setting up ------------------------------------------------------------------------------
+
+po::options_description server_options() {
+  po::options_description options(
+      "lfbench server [options]\n\n"
+      "Measures lfserver on loopback: on-demand fetches of stored tiles against nginx serving the\n"
+      "same bytes as files to wrk (same connections, as many nginx workers as lfserver loops);\n"
+      "remote renders per second and per core, raw and JPEG q90; CPU time per request of each\n"
+      "server. Prints the tables and writes them as CSV into --out (server-*.csv).\n\noptions");
+  // --threads is not the cli helper's: it lists the server's thread counts to measure.
+  options.add_options()
+      ("help,h", "show this help")
+      ("out,o", po::value<std::string>()->default_value("out/bench"),
+       "directory for the CSVs, the report and scratch files")
+      ("cache", po::value<std::string>(),
+       "directory of generated datasets (default: --out, shared with lfbench render)")
+      ("dataset", po::value<std::string>(),
+       "the dataset to serve (default: generated like lfgen synth's default)")
+      ("tables", po::value<std::string>()->default_value("fetch,render"),
+       "tables to make: fetch, render")
+      ("threads", po::value<std::string>(),
+       "lfserver event loops = nginx workers, a list (default 1,2)")
+      ("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)")
+      ("windows", po::value<std::string>(),
+       "fetch requests in flight per connection, a list (default 1,16)")
+      ("render-connections", po::value<std::string>(), "render connections, a list (default 1,8)")
+      ("sizes", po::value<std::string>(), "square frame sizes of the renders (default 256,512)")
+      ("client-threads", po::value<int>()->default_value(0),
+       "threads of each load generator (ours and wrk's -t); 0: as many as the server's")
+      ("duration", po::value<int>(),
+       "seconds per measurement (default 4; wrk counts whole seconds)")
+      ("repeats", po::value<int>(), "measurements per case, the median reported (default 3)")
+      ("warmup", po::value<double>(),
+       "seconds of load before each of our measurements (default 0.5)")
+      ("lfserver", po::value<std::string>(), "the lfserver program (default: beside lfbench)")
+      ("nginx", po::value<std::string>()->default_value("nginx"),
+       "nginx (looked up on PATH and in /usr/sbin)")
+      ("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)")
+      ("nginx-sendfile", "nginx with sendfile on (default off: faster for files this small)")
+      ("quick",
+       "a tiny dataset and one-second runs: a smoke test of every table, not a measurement");
+  cli::add_quiet_option(options);
+  cli::add_log_level_option(options);
+  return options;
+}
+
+// A run as the command line asks for it: the settings, the tables, and whether nginx is measured.
+struct Run {
+  ServerBenchSettings s;
+  std::set<std::string> tables;  // fetch, render
+  bool baseline = false;         // the fetch table with nginx's rows: nginx and wrk were found
+  bool wants(const char* table) const { return tables.count(table) > 0; }
+};
+
+// The load's settings: the lists of cases, the measurement window, the tables.
+void read_load_settings(const po::variables_map& vm, Run& run) {
+  ServerBenchSettings& s = run.s;
+  const auto list = [&](const char* name, const char* normal, const char* quick, int lo, int hi) {
+    return int_list(name, vm.count(name) ? vm[name].as<std::string>() : (s.quick ? quick : normal),
+                    lo, hi);
+  };
+  s.threads = list("threads", "1,2", "1", 1, 256);
+  s.connections = list("connections", "1,8,64", "2", 1, 4096);
+  s.windows = list("windows", "1,16", "1,4", 1, 64);
+  s.render_connections = list("render-connections", "1,8", "2", 1, 4096);
+  s.sizes = list("sizes", "256,512", "32", 1, 4096);
+  s.client_threads = vm["client-threads"].as<int>();
+  if (s.client_threads < 0 || s.client_threads > 64) {
+    throw cli::UsageError("--client-threads must be 0..64");
+  }
+  s.duration_s = vm.count("duration") ? vm["duration"].as<int>() : (s.quick ? 1 : 4);
+  if (s.duration_s < 1 || s.duration_s > 3600) {
+    throw cli::UsageError("--duration must be 1..3600 seconds");
+  }
+  s.repeats = vm.count("repeats") ? vm["repeats"].as<int>() : (s.quick ? 1 : 3);
+  if (s.repeats < 1 || s.repeats > 100) throw cli::UsageError("--repeats must be 1..100");
+  s.nginx_sendfile = vm.count("nginx-sendfile") > 0;
+  s.warmup_s = vm.count("warmup") ? vm["warmup"].as<double>() : (s.quick ? 0.2 : 0.5);
+  if (!(s.warmup_s >= 0 && s.warmup_s <= 600)) {
+    throw cli::UsageError("--warmup must be 0..600 seconds");
+  }
+  for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
+    if (t != "fetch" && t != "render") {
+      throw cli::UsageError("unknown table '" + t + "' (fetch, render)");
+    }
+    run.tables.insert(t);
+  }
+}
+
+// The run from the command line, its programs found (lfserver must be, nginx and wrk may be).
+Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
+  Run run;
+  ServerBenchSettings& s = run.s;
+  s.quick = vm.count("quick") > 0;
+  s.out_dir = vm["out"].as<std::string>();
+  s.command = "lfbench " + cli::command_line(argc, argv);
+  read_load_settings(vm, run);
+  s.lfserver = vm.count("lfserver") ? fs::path(vm["lfserver"].as<std::string>())
+                                    : fs::read_symlink("/proc/self/exe").parent_path() / "lfserver";
+  if (find_program(s.lfserver.string()).empty()) {
+    throw Error("no lfserver program at " + s.lfserver.string() + " (give --lfserver)");
+  }
+  s.nginx = find_program(vm["nginx"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
+  s.wrk = find_program(vm["wrk"].as<std::string>());
+  run.baseline = run.wants("fetch") && !s.nginx.empty() && !s.wrk.empty();
+  return run;
+}
+
+// The dataset: the one given, or lfbench render's default (generated once, then reused).
+Dataset open_dataset(const po::variables_map& vm, const ServerBenchSettings& s) {
+  if (vm.count("dataset")) {
+    return Dataset::open(vm["dataset"].as<std::string>(), Verify::kStructure);
+  }
+  RenderBenchSettings generation;
+  generation.cache_dir = vm.count("cache") ? fs::path(vm["cache"].as<std::string>()) : s.out_dir;
+  generation.threads = hardware_threads();
+  generation.progress = !cli::quiet(vm);
+  generation.command = s.command;
+  return cached_synthetic_dataset(generation, s.quick ? "quick" : "default",
+                                  runtime_dataset_params(s.quick));
+}
+
+// The run's circumstances: what a reader needs to judge every figure below.
+std::string circumstances(const Run& run, const Dataset& dataset,
+                          const std::vector<StoredTile>& tiles) {
+  const ServerBenchSettings& s = run.s;
+  double tile_bytes = 0;
+  for (const StoredTile& t : tiles) tile_bytes += static_cast<double>(t.bytes.size());
+  tile_bytes /= static_cast<double>(tiles.size());
+  std::ostringstream report;
+  const Machine machine = describe_machine();
+  const SlabGeometry& g = dataset.geometry();
+  report << "lfbench server" << (s.quick ? " (quick: a smoke test, not a measurement)" : "") << "\n"
+         << "command: " << s.command << "\n"
+         << "machine: " << machine.cpu_model << ", " << machine.cores << " cores, load average "
+         << machine.load_average << " at start\n"
+         << "dataset: " << s.dataset.string() << ": " << g.cameras_u << "x" << g.cameras_v
+         << " cameras, " << g.image_width << "x" << g.image_height << " px, "
+         << to_string(dataset.spec().encoding) << ", " << tiles.size() << " stored tiles of "
+         << fixed(tile_bytes, 0) << " bytes on average\n"
+         << "load generators: "
+         << (s.client_threads == 0 ? std::string("as many threads as the server")
+                                   : std::to_string(s.client_threads) + " thread(s)")
+         << " each, on the same machine as the servers; " << s.duration_s << " s per measurement, "
+         << s.repeats << " measurements per case (the median reported)\n";
+  if (run.wants("fetch")) {
+    report << "baseline: "
+           << (run.baseline ? s.nginx.string() + " and " + s.wrk.string()
+                            : std::string("skipped: ") + (s.nginx.empty() ? "no nginx" : "") +
+                                  (s.nginx.empty() && s.wrk.empty() ? " and " : "") +
+                                  (s.wrk.empty() ? "no wrk" : "") +
+                                  " installed (scripts/install-deps --bench)")
+           << "\n";
+  }
+  return report.str();
+}
+
+// ---- Measuring -------------------------------------------------------------------------------
+
+// The tables, filled as the run goes.
+struct Tables {
+  Table fetch{"On-demand fetches of stored tiles: lfserver (our client) and nginx (wrk), loopback",
+              concat({"server", "threads", "connections", "window", "client", "client_threads"},
+                     kLoadColumns)};
+  Table ratio{
+      "lfserver against nginx, the same tiles, threads and connections",
+      {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s",
+       "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"}};
+  Table renders{"Remote renders, thesis path, uv-bilinear, closed loop",
+                concat({"threads", "size", "encoding", "connections", "client_threads"},
+                       concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
+                                             "queued_us_p50", "cache_us_p50", "render_us_p50",
+                                             "encode_us_p50", "frame_kb_mean"}))};
+};
+
+// The servers of one thread count, and what their loads fetch and render.
+struct Servers {
+  const ServerBenchSettings& s;  // client_threads as this thread count's
+  int threads = 1;
+  const ServerUnderTest& lfserver;
+  const ServerUnderTest* nginx = nullptr;  // without the baseline, none
+  fs::path nginx_dir;
+  const std::vector<StoredTile>& tiles;
+};
+
+// One fetch case, lfserver's and nginx's measurements alternating so that a change in the
+// machine's load falls on both alike: a row of the fetch table per server, and of the ratio's.
+void fetch_case(const Servers& at, int connections, int window, Tables& out) {
+  const ServerBenchSettings& s = at.s;
+  const std::string t = std::to_string(at.threads), c = std::to_string(connections),
+                    w = std::to_string(window);
+  const std::string ct = std::to_string(std::min(s.client_threads, connections));
+  spdlog::info("fetch: {} threads, {} connections, window {}", at.threads, connections, window);
+  std::vector<Measurement> ours, theirs;
+  std::vector<double> our_rates, their_rates;
+  for (int run = 0; run < s.repeats; ++run) {
+    ours.push_back(fetch_from_lfserver(s, at.lfserver, at.tiles, connections, window));
+    our_rates.push_back(ours.back().requests_per_s());
+    if (at.nginx == nullptr) continue;
+    theirs.push_back(fetch_from_nginx(s, *at.nginx, at.tiles, at.nginx_dir, connections, window));
+    their_rates.push_back(theirs.back().requests_per_s());
+  }
+  const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
+  const Measurement& mine = median_run<Measurement>(ours, itself);
+  out.fetch.add_row(
+      concat({"lfserver", t, c, w, "lfbench", ct}, load_cells(mine, our_rates, true)));
+  if (at.nginx == nullptr) return;
+  const Measurement& other = median_run<Measurement>(theirs, itself);
+  out.fetch.add_row(
+      concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
+  const double mine_cpu = per_request_us(mine.server_cpu.total_s(), mine.requests);
+  const double other_cpu = per_request_us(other.server_cpu.total_s(), other.requests);
+  out.ratio.add_row({t, c, w, fixed(mine.requests_per_s(), 0), fixed(other.requests_per_s(), 0),
+                     fixed(mine.requests_per_s() / other.requests_per_s(), 2), fixed(mine_cpu, 2),
+                     fixed(other_cpu, 2), fixed(mine_cpu / other_cpu, 2)});
+}
+
+// The fetch table at one thread count: nginx started beside lfserver when the baseline runs
+// (its files read once into its cache), then every connection count and window.
+void fetch_table(const Run& run, Servers at, const fs::path& scratch, const fs::path& root,
+                 Tables& out) {
+  std::unique_ptr<ServerUnderTest> nginx;
+  if (run.baseline) {
+    at.nginx_dir = scratch / ("nginx-" + std::to_string(at.threads));
+    nginx = start_nginx(at.s, at.nginx_dir, root, at.threads);
+    verify_nginx_files(nginx->port(), at.tiles);
+    ServerBenchSettings warm = at.s;
+    warm.duration_s = 1;
+    // Its files into nginx's cache.
+    fetch_from_nginx(warm, *nginx, at.tiles, at.nginx_dir, at.s.connections.back(), 1);
+    at.nginx = nginx.get();
+  }
+  for (const int connections : at.s.connections) {
+    for (const int window : at.s.windows) fetch_case(at, connections, window, out);
+  }
+}
+
+// One render case: its measurements, the median's row of the render table.
+void render_case(const Servers& at, const Dataset& dataset, int size, proto::ImageEncoding encoding,
+                 int connections, Table& renders) {
+  const ServerBenchSettings& s = at.s;
+  const std::string e = encoding == proto::ImageEncoding::kRaw ? "raw" : "jpeg-q90";
+  spdlog::info("render: {} threads, {} px, {}, {} connections", at.threads, size, e, connections);
+  std::vector<RenderMeasurement> runs;
+  std::vector<double> rates;
+  for (int run = 0; run < s.repeats; ++run) {
+    runs.push_back(
+        render_on_lfserver(s, at.lfserver, dataset, dataset.name(), size, encoding, connections));
+    rates.push_back(runs.back().load.requests_per_s());
+  }
+  const RenderMeasurement& r = median_run<RenderMeasurement>(
+      runs, [](const RenderMeasurement& x) -> const Measurement& { return x.load; });
+  const Measurement& m = r.load;
+  const double cpu_us = per_request_us(m.server_cpu.total_s(), m.requests);
+  const double frame_kb = static_cast<double>(m.payload_bytes) /
+                          static_cast<double>(std::max<std::uint64_t>(1, m.requests)) / 1e3;
+  renders.add_row(concat(
+      {std::to_string(at.threads), std::to_string(size), e, std::to_string(connections),
+       std::to_string(std::min(s.client_threads, connections))},
+      concat(load_cells(m, rates, true),
+             {fixed(m.requests_per_s() / at.threads, 0), fixed(cpu_us > 0 ? 1e6 / cpu_us : 0, 0),
+              fixed(r.queued_us_p50, 0), fixed(r.cache_us_p50, 0), fixed(r.render_us_p50, 0),
+              fixed(r.encode_us_p50, 0), fixed(frame_kb, 1)})));
+}
+
+// The render table at one thread count: every size, raw and JPEG, every connection count.
+void render_table(const Servers& at, const Dataset& dataset, Table& renders) {
+  for (const int size : at.s.sizes) {
+    for (const proto::ImageEncoding encoding :
+         {proto::ImageEncoding::kRaw, proto::ImageEncoding::kJpeg}) {
+      for (const int connections : at.s.render_connections) {
+        render_case(at, dataset, size, encoding, connections, renders);
+      }
+    }
+  }
+}
+
+// Every table at every thread count, lfserver started (and its tiles checked) once for each.
+void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTile>& tiles,
+             Tables& out) {
+  const fs::path scratch = run.s.out_dir / "server-run";
+  const fs::path root = scratch / "www";
+  if (run.baseline) write_tile_files(tiles, root);
+  for (const int threads : run.s.threads) {
+    ServerBenchSettings s = run.s;
+    s.client_threads = run.s.client_threads == 0 ? threads : run.s.client_threads;
+    const auto lfserver =
+        start_lfserver(s, scratch / ("lfserver-" + std::to_string(threads)), threads);
+    verify_lfserver_tiles(lfserver->port(), tiles);
+    const Servers at{s, threads, *lfserver, nullptr, {}, tiles};
+    if (run.wants("fetch")) fetch_table(run, at, scratch, root, out);
+    if (run.wants("render")) render_table(at, dataset, out.renders);
+  }
+}
+
+// ---- Reporting -------------------------------------------------------------------------------
+
+// The tables asked for, printed, added to the report and written as CSV; then the report.
+void write_tables(const Run& run, const Tables& tables, std::ostringstream& report) {
+  const fs::path& dir = run.s.out_dir;
+  const auto emit = [&](const Table& table, const std::string& file) {
+    std::ostringstream text;
+    table.print(text);
+    std::cout << text.str() << std::flush;
+    report << text.str();
+    table.write_csv(dir / file);
+    spdlog::info("wrote {}", (dir / file).string());
+  };
+  if (run.wants("fetch")) {
+    emit(tables.fetch, "server-fetch.csv");
+    if (run.baseline) emit(tables.ratio, "server-fetch-ratio.csv");
+  }
+  if (run.wants("render")) emit(tables.renders, "server-render.csv");
+  const std::string tail = "\nload average " + describe_machine().load_average + " at the end\n";
+  report << tail;
+  std::cout << tail;
+  write_file_atomic(dir / "server-report.txt", report.str());
+  spdlog::info("wrote {}", (dir / "server-report.txt").string());
+}
+
 }  // namespace
 
 int server(int argc, const char* const* argv) {
   return cli::run("lfbench server", [&] {
-    po::options_description options(
-        "lfbench server [options]\n\n"
-        "Measures lfserver on loopback: on-demand fetches of stored tiles against nginx serving the\n"
-        "same bytes as files to wrk (same connections, as many nginx workers as lfserver loops);\n"
-        "remote renders per second and per core, raw and JPEG q90; CPU time per request of each\n"
-        "server. Prints the tables and writes them as CSV into --out (server-*.csv).\n\noptions");
-    options.add_options()
-        ("help,h", "show this help")
-        ("out,o", po::value<std::string>()->default_value("out/bench"), "directory for the CSVs, the report and scratch files")
-        ("cache", po::value<std::string>(), "directory of generated datasets (default: --out, shared with lfbench render)")
-        ("dataset", po::value<std::string>(), "the dataset to serve (default: generated like lfgen synth's default)")
-        ("tables", po::value<std::string>()->default_value("fetch,render"), "tables to make: fetch, render")
-        ("threads", po::value<std::string>(), "lfserver event loops = nginx workers, a list (default 1,2)")
-        ("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)")
-        ("windows", po::value<std::string>(), "fetch requests in flight per connection, a list (default 1,16)")
-        ("render-connections", po::value<std::string>(), "render connections, a list (default 1,8)")
-        ("sizes", po::value<std::string>(), "square frame sizes of the renders (default 256,512)")
-        ("client-threads", po::value<int>()->default_value(0), "threads of each load generator (ours and wrk's -t); 0: as many as the server's")
-        ("duration", po::value<int>(), "seconds per measurement (default 4; wrk counts whole seconds)")
-        ("repeats", po::value<int>(), "measurements per case, the median reported (default 3)")
-        ("warmup", po::value<double>(), "seconds of load before each of our measurements (default 0.5)")
-        ("lfserver", po::value<std::string>(), "the lfserver program (default: beside lfbench)")
-        ("nginx", po::value<std::string>()->default_value("nginx"), "nginx (looked up on PATH and in /usr/sbin)")
-        ("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)")
-        ("nginx-sendfile", "nginx with sendfile on (default off: faster for files this small)")
-        ("quick", "a tiny dataset and one-second runs: a smoke test of every table, not a measurement");
-    cli::add_quiet_option(options);
-    cli::add_log_level_option(options);
+    const po::options_description options = server_options();
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
     cli::setup_logging(vm);
-
-    ServerBenchSettings s;
-    s.quick = vm.count("quick") > 0;
-    s.out_dir = vm["out"].as<std::string>();
-    s.command = "lfbench " + cli::command_line(argc, argv);
-    const auto list = [&](const char* name, const char* normal, const char* quick, int lo, int hi) {
-      return int_list(name, vm.count(name) ? vm[name].as<std::string>() : (s.quick ? quick : normal), lo, hi);
-    };
-    s.threads = list("threads", "1,2", "1", 1, 256);
-    s.connections = list("connections", "1,8,64", "2", 1, 4096);
-    s.windows = list("windows", "1,16", "1,4", 1, 64);
-    s.render_connections = list("render-connections", "1,8", "2", 1, 4096);
-    s.sizes = list("sizes", "256,512", "32", 1, 4096);
-    s.client_threads = vm["client-threads"].as<int>();
-    if (s.client_threads < 0 || s.client_threads > 64) throw cli::UsageError("--client-threads must be 0..64");
-    s.duration_s = vm.count("duration") ? vm["duration"].as<int>() : (s.quick ? 1 : 4);
-    if (s.duration_s < 1 || s.duration_s > 3600) throw cli::UsageError("--duration must be 1..3600 seconds");
-    s.repeats = vm.count("repeats") ? vm["repeats"].as<int>() : (s.quick ? 1 : 3);
-    if (s.repeats < 1 || s.repeats > 100) throw cli::UsageError("--repeats must be 1..100");
-    s.nginx_sendfile = vm.count("nginx-sendfile") > 0;
-    s.warmup_s = vm.count("warmup") ? vm["warmup"].as<double>() : (s.quick ? 0.2 : 0.5);
-    if (!(s.warmup_s >= 0 && s.warmup_s <= 600)) throw cli::UsageError("--warmup must be 0..600 seconds");
-    std::set<std::string> tables;
-    for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
-      if (t != "fetch" && t != "render") throw cli::UsageError("unknown table '" + t + "' (fetch, render)");
-      tables.insert(t);
-    }
-    s.lfserver = vm.count("lfserver") ? fs::path(vm["lfserver"].as<std::string>())
-                                      : fs::read_symlink("/proc/self/exe").parent_path() / "lfserver";
-    if (find_program(s.lfserver.string()).empty()) throw Error("no lfserver program at " + s.lfserver.string() + " (give --lfserver)");
-    s.nginx = find_program(vm["nginx"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
-    s.wrk = find_program(vm["wrk"].as<std::string>());
-    const bool baseline = tables.count("fetch") && !s.nginx.empty() && !s.wrk.empty();
-
-    // The dataset: the one given, or lfbench render's default (generated once, then reused).
-    fs::create_directories(s.out_dir);
-    RenderBenchSettings generation;
-    generation.cache_dir = vm.count("cache") ? fs::path(vm["cache"].as<std::string>()) : s.out_dir;
-    generation.threads = hardware_threads();
-    generation.progress = !cli::quiet(vm);
-    generation.command = s.command;
-    const Dataset dataset = vm.count("dataset") ? Dataset::open(vm["dataset"].as<std::string>(), Verify::kStructure)
-                                                : cached_synthetic_dataset(generation, s.quick ? "quick" : "default",
-                                                                           runtime_dataset_params(s.quick));
-    s.dataset = fs::absolute(dataset.path());
-    const std::string served = dataset.name();
-    const std::vector<StoredTile> tiles = stored_tiles(dataset, served);
-    double tile_bytes = 0;
-    for (const StoredTile& t : tiles) tile_bytes += static_cast<double>(t.bytes.size());
-    tile_bytes /= static_cast<double>(tiles.size());
-
-    // The run's circumstances first: what a reader needs to judge every figure below.
+    Run run = read_run(vm, argc, argv);
+    fs::create_directories(run.s.out_dir);
+    const Dataset dataset = open_dataset(vm, run.s);
+    run.s.dataset = fs::absolute(dataset.path());
+    const std::vector<StoredTile> tiles = stored_tiles(dataset, dataset.name());
     std::ostringstream report;
-    const Machine machine = describe_machine();
-    const SlabGeometry& g = dataset.geometry();
-    report << "lfbench server" << (s.quick ? " (quick: a smoke test, not a measurement)" : "") << "\n"
-           << "command: " << s.command << "\n"
-           << "machine: " << machine.cpu_model << ", " << machine.cores << " cores, load average "
-           << machine.load_average << " at start\n"
-           << "dataset: " << s.dataset.string() << ": " << g.cameras_u << "x" << g.cameras_v << " cameras, "
-           << g.image_width << "x" << g.image_height << " px, " << to_string(dataset.spec().encoding) << ", "
-           << tiles.size() << " stored tiles of " << fixed(tile_bytes, 0) << " bytes on average\n"
-           << "load generators: "
-           << (s.client_threads == 0 ? std::string("as many threads as the server") : std::to_string(s.client_threads) + " thread(s)")
-           << " each, on the same machine as the servers; "
-           << s.duration_s << " s per measurement, " << s.repeats << " measurements per case (the median reported)\n";
-    if (tables.count("fetch")) {
-      report << "baseline: "
-             << (baseline ? s.nginx.string() + " and " + s.wrk.string()
-                          : std::string("skipped: ") + (s.nginx.empty() ? "no nginx" : "") +
-                                (s.nginx.empty() && s.wrk.empty() ? " and " : "") + (s.wrk.empty() ? "no wrk" : "") +
-                                " installed (scripts/install-deps --bench)")
-             << "\n";
-    }
+    report << circumstances(run, dataset, tiles);
     std::cout << report.str() << std::flush;
-
-    Table fetch("On-demand fetches of stored tiles: lfserver (our client) and nginx (wrk), loopback",
-                concat({"server", "threads", "connections", "window", "client", "client_threads"}, kLoadColumns));
-    Table ratio("lfserver against nginx, the same tiles, threads and connections",
-                {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s", "ratio",
-                 "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"});
-    Table renders("Remote renders, thesis path, uv-bilinear, closed loop",
-                  concat({"threads", "size", "encoding", "connections", "client_threads"},
-                         concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
-                                               "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})));
-    const fs::path scratch = s.out_dir / "server-run";
-    const fs::path root = scratch / "www";
-    if (baseline) write_tile_files(tiles, root);
-
-    const int client_threads = s.client_threads;
-    for (const int threads : s.threads) {
-      const std::string t = std::to_string(threads);
-      s.client_threads = client_threads == 0 ? threads : client_threads;
-      const auto lfserver = start_lfserver(s, scratch / ("lfserver-" + t), threads);
-      verify_lfserver_tiles(lfserver->port(), tiles);
-      if (tables.count("fetch")) {
-        std::unique_ptr<ServerUnderTest> nginx;
-        const fs::path nginx_dir = scratch / ("nginx-" + t);
-        if (baseline) {
-          nginx = start_nginx(s, nginx_dir, root, threads);
-          verify_nginx_files(nginx->port(), tiles);
-          ServerBenchSettings warm = s;
-          warm.duration_s = 1;
-          fetch_from_nginx(warm, *nginx, tiles, nginx_dir, s.connections.back(), 1);  // files into nginx's cache
-        }
-        for (const int connections : s.connections) {
-          for (const int window : s.windows) {
-            const std::string c = std::to_string(connections), w = std::to_string(window);
-            const std::string ct = std::to_string(std::min(s.client_threads, connections));
-            spdlog::info("fetch: {} threads, {} connections, window {}", threads, connections, window);
-            // Alternating, so that a change in the machine's load falls on both alike.
-            std::vector<Measurement> ours, theirs;
-            std::vector<double> our_rates, their_rates;
-            for (int run = 0; run < s.repeats; ++run) {
-              ours.push_back(fetch_from_lfserver(s, *lfserver, tiles, connections, window));
-              our_rates.push_back(ours.back().requests_per_s());
-              if (!nginx) continue;
-              theirs.push_back(fetch_from_nginx(s, *nginx, tiles, nginx_dir, connections, window));
-              their_rates.push_back(theirs.back().requests_per_s());
-            }
-            const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
-            const Measurement& mine = median_run<Measurement>(ours, itself);
-            fetch.add_row(concat({"lfserver", t, c, w, "lfbench", ct}, load_cells(mine, our_rates, true)));
-            if (!nginx) continue;
-            const Measurement& other = median_run<Measurement>(theirs, itself);
-            fetch.add_row(concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
-            const double mine_cpu = per_request_us(mine.server_cpu.total_s(), mine.requests);
-            const double other_cpu = per_request_us(other.server_cpu.total_s(), other.requests);
-            ratio.add_row({t, c, w, fixed(mine.requests_per_s(), 0), fixed(other.requests_per_s(), 0),
-                           fixed(mine.requests_per_s() / other.requests_per_s(), 2), fixed(mine_cpu, 2),
-                           fixed(other_cpu, 2), fixed(mine_cpu / other_cpu, 2)});
-          }
-        }
-      }
-      if (tables.count("render")) {
-        for (const int size : s.sizes) {
-          for (const proto::ImageEncoding encoding : {proto::ImageEncoding::kRaw, proto::ImageEncoding::kJpeg}) {
-            for (const int connections : s.render_connections) {
-              const std::string e = encoding == proto::ImageEncoding::kRaw ? "raw" : "jpeg-q90";
-              spdlog::info("render: {} threads, {} px, {}, {} connections", threads, size, e, connections);
-              std::vector<RenderMeasurement> runs;
-              std::vector<double> rates;
-              for (int run = 0; run < s.repeats; ++run) {
-                runs.push_back(render_on_lfserver(s, *lfserver, dataset, served, size, encoding, connections));
-                rates.push_back(runs.back().load.requests_per_s());
-              }
-              const RenderMeasurement& r =
-                  median_run<RenderMeasurement>(runs, [](const RenderMeasurement& x) -> const Measurement& { return x.load; });
-              const Measurement& m = r.load;
-              const double cpu_us = per_request_us(m.server_cpu.total_s(), m.requests);
-              renders.add_row(concat({t, std::to_string(size), e, std::to_string(connections),
-                                      std::to_string(std::min(s.client_threads, connections))},
-                                     concat(load_cells(m, rates, true),
-                                            {fixed(m.requests_per_s() / threads, 0), fixed(cpu_us > 0 ? 1e6 / cpu_us : 0, 0),
-                                             fixed(r.queued_us_p50, 0), fixed(r.cache_us_p50, 0), fixed(r.render_us_p50, 0),
-                                             fixed(r.encode_us_p50, 0),
-                                             fixed(static_cast<double>(m.payload_bytes) / static_cast<double>(std::max<std::uint64_t>(1, m.requests)) / 1e3, 1)})));
-            }
-          }
-        }
-      }
-    }
-
-    const auto emit = [&](const Table& table, const std::string& file) {
-      std::ostringstream text;
-      table.print(text);
-      std::cout << text.str() << std::flush;
-      report << text.str();
-      table.write_csv(s.out_dir / file);
-      spdlog::info("wrote {}", (s.out_dir / file).string());
-    };
-    if (tables.count("fetch")) {
-      emit(fetch, "server-fetch.csv");
-      if (baseline) emit(ratio, "server-fetch-ratio.csv");
-    }
-    if (tables.count("render")) emit(renders, "server-render.csv");
-    const Machine end = describe_machine();
-    const std::string tail = "\nload average " + end.load_average + " at the end\n";
-    report << tail;
-    std::cout << tail;
-    write_file_atomic(s.out_dir / "server-report.txt", report.str());
-    spdlog::info("wrote {}", (s.out_dir / "server-report.txt").string());
+    Tables tables;
+    measure(run, dataset, tiles, tables);
+    write_tables(run, tables, report);
     return 0;
   });
 }
