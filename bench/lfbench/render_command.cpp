@@ -3,6 +3,7 @@
 // run. docs/results.md describes each table and how its figures are defined.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <iostream>
 #include <set>
 #include <sstream>
@@ -26,134 +27,203 @@ namespace {
 
 const std::vector<std::string> kTables = {"runtime", "real", "jpeg", "complexity"};
 
+po::options_description render_options() {
+  po::options_description options(
+      "lfbench render [options]\n\n"
+      "Measures the renderer: run time against error per scheme and output size (table 1), error\n"
+      "on real images by leaving views out (2), JPEG settings (3), scene complexity (4), and a "
+      "plot\nof table 1. Prints the tables and writes them as CSV into --out.\n\noptions");
+  options.add_options()
+      ("help,h", "show this help")
+      ("out,o", po::value<std::string>()->default_value("out/bench"),
+       "directory for the CSVs, the plot and the report")
+      ("cache", po::value<std::string>(),
+       "directory for generated datasets and ground truths (default: --out)")
+      ("tables", po::value<std::string>()->default_value("runtime,real,jpeg,complexity"),
+       "tables to make")
+      ("headline", "table 1 for the default scheme only (what scripts/demo prints)")
+      ("dataset", po::value<std::string>(),
+       "synthetic dataset for table 1 (default: generated like lfgen synth's default)")
+      ("schemes",
+       po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"),
+       "schemes of table 1")
+      ("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)")
+      ("views", po::value<int>(), "viewpoints of the thesis's path, 1..11 (default 11)")
+      ("warmup", po::value<int>(), "untimed frames per view (default 2)")
+      ("repeats", po::value<int>(), "timed frames per view (default 10)")
+      ("reference-repeats", po::value<int>(), "timed reference frames per view (default 1)")
+      ("memcpy-mib", po::value<int>(), "memcpy buffer size, MiB (default 256)")
+      ("real-data",
+       po::value<std::string>()->default_value("../shared/data/stanford-lego-knights-17x17"),
+       "folder of real camera images for table 2 (skipped if absent)")
+      ("real-config",
+       po::value<std::string>()->default_value("configs/import/stanford-lego-knights.json"),
+       "its import settings (lfgen import --config)");
+  cli::add_threads_option(options, hardware_threads(), "threads for generation and ray tracing");
+  options.add_options()
+      ("quick",
+       "tiny inputs, single frames: a smoke test of every table in seconds, not a measurement");
+  cli::add_quiet_option(options);
+  cli::add_log_level_option(options);
+  return options;
+}
+
+// A run as the command line asks for it: the settings every table shares, the tables, and the
+// memory-copy buffer.
+struct Run {
+  RenderBenchSettings s;
+  std::set<std::string> tables;
+  int memcpy_mib = 256;
+  bool wants(const char* table) const { return tables.count(table) > 0; }
+};
+
+Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
+  Run run;
+  RenderBenchSettings& s = run.s;
+  s.quick = vm.count("quick") > 0;
+  s.progress = !cli::quiet(vm);
+  s.out_dir = vm["out"].as<std::string>();
+  s.cache_dir = vm.count("cache") ? fs::path(vm["cache"].as<std::string>()) : s.out_dir;
+  s.threads = cli::threads(vm);
+  s.command = "lfbench " + cli::command_line(argc, argv);
+  const auto int_option = [&](const char* name, int normal, int quick, int lo, int hi) {
+    const int value = vm.count(name) ? vm[name].as<int>() : (s.quick ? quick : normal);
+    if (value < lo || value > hi) {
+      throw cli::UsageError("--" + std::string(name) + " must be in " + std::to_string(lo) + ".." +
+                            std::to_string(hi));
+    }
+    return value;
+  };
+  s.views = int_option("views", 11, 2, 1, 11);
+  s.warmup = int_option("warmup", 2, 0, 0, 1000);
+  s.repeats = int_option("repeats", 10, 1, 1, 100000);
+  s.reference_repeats = int_option("reference-repeats", 1, 1, 1, 1000);
+  run.memcpy_mib = int_option("memcpy-mib", 256, 16, 1, 16384);
+  for (const std::string& name : parse_list(vm["schemes"].as<std::string>())) {
+    s.schemes.push_back(parse_scheme(name));
+  }
+  const std::string sizes =
+      vm.count("sizes") ? vm["sizes"].as<std::string>() : (s.quick ? "16,32" : "128,256,512,640");
+  for (const std::string& size : parse_list(sizes)) {
+    s.sizes.push_back(static_cast<int>(parse_int(size, 1, kMaxViewSize)));
+  }
+  for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
+    if (std::find(kTables.begin(), kTables.end(), t) == kTables.end()) {
+      throw cli::UsageError("unknown table '" + t + "' (runtime, real, jpeg, complexity)");
+    }
+    run.tables.insert(t);
+  }
+  if (vm.count("headline")) {
+    run.tables = {"runtime"};
+    s.schemes = {Scheme::kUVBilinear};
+  }
+  if (vm.count("dataset")) s.dataset = vm["dataset"].as<std::string>();
+  s.real_data = vm["real-data"].as<std::string>();
+  s.real_config = vm["real-config"].as<std::string>();
+  return run;
+}
+
+// One core's memory-copy bandwidth, what the run-time table compares the renderer with.
+Summary copy_bandwidth(const Run& run) {
+  return memcpy_bandwidth(static_cast<std::size_t>(run.memcpy_mib) << 20, run.s.quick ? 2 : 7);
+}
+
+// What the tables write: to stdout and the report alike.
+class Report {
+ public:
+  explicit Report(const fs::path& dir) : dir_(dir) {}
+  // Text that is not a table.
+  void add(const std::string& text) {
+    text_ << text;
+    std::cout << text;
+  }
+  // A table, printed and written as CSV.
+  void emit(const Table& table, const std::string& file) {
+    table.print(std::cout);
+    std::cout << std::flush;
+    std::ostringstream text;
+    table.print(text);
+    text_ << text.str();
+    table.write_csv(dir_ / file);
+    spdlog::info("wrote {}", (dir_ / file).string());
+  }
+  void write(const std::string& file) const {
+    write_file_atomic(dir_ / file, text_.str());
+    spdlog::info("wrote {}", (dir_ / file).string());
+  }
+
+ private:
+  fs::path dir_;
+  std::ostringstream text_;
+};
+
+// The run's circumstances first, what a reader needs to judge every figure below: the command,
+// the machine and its memory-copy bandwidth (measured here, and returned).
+Summary write_circumstances(const Run& run, Report& report) {
+  std::ostringstream text;
+  const Machine machine = describe_machine();
+  text << "lfbench render" << (run.s.quick ? " (quick: a smoke test, not a measurement)" : "")
+       << "\n"
+       << "command: " << run.s.command << "\n"
+       << "machine: " << machine.cpu_model << ", " << machine.cores << " cores, load average "
+       << machine.load_average << " at start\n";
+  const Summary copy = copy_bandwidth(run);
+  text << "memcpy, one core, " << run.memcpy_mib << " MiB x " << copy.count
+       << ", bytes read + written: median " << fixed(copy.median, 2) << " GB/s (min "
+       << fixed(copy.min, 2) << ", max " << fixed(copy.max, 2) << ")\n";
+  report.add(text.str());
+  std::cout << std::flush;
+  return copy;
+}
+
+// Table 1 (run time against error) and its plot.
+void runtime_table_and_plot(const RenderBenchSettings& s, double memcpy_gb_per_s, Report& report) {
+  const Dataset dataset = s.dataset.empty()
+                              ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
+                                                         runtime_dataset_params(s.quick))
+                              : Dataset::open(s.dataset, Verify::kStructure);
+  const Table runtime = runtime_table(s, dataset, memcpy_gb_per_s);
+  report.emit(runtime, "runtime.csv");
+  report.add(plot_runtime(s, runtime) + "\n");
+}
+
+// Table 2 (real data), or a note that its folder is missing.
+void real_tables(const RenderBenchSettings& s, Report& report) {
+  if (const auto real = real_data_tables(s)) {
+    report.emit(real->fit, "real_fit.csv");
+    report.emit(real->leave_out, "real.csv");
+  } else {
+    report.add("\nReal data: skipped, no folder " + s.real_data.string() + "\n");
+  }
+}
+
 }  // namespace
 
 int render(int argc, const char* const* argv) {
   return cli::run("lfbench render", [&] {
-    po::options_description options(
-        "lfbench render [options]\n\n"
-        "Measures the renderer: run time against error per scheme and output size (table 1), error\n"
-        "on real images by leaving views out (2), JPEG settings (3), scene complexity (4), and a plot\n"
-        "of table 1. Prints the tables and writes them as CSV into --out.\n\noptions");
-    options.add_options()
-        ("help,h", "show this help")
-        ("out,o", po::value<std::string>()->default_value("out/bench"), "directory for the CSVs, the plot and the report")
-        ("cache", po::value<std::string>(), "directory for generated datasets and ground truths (default: --out)")
-        ("tables", po::value<std::string>()->default_value("runtime,real,jpeg,complexity"), "tables to make")
-        ("headline", "table 1 for the default scheme only (what scripts/demo prints)")
-        ("dataset", po::value<std::string>(), "synthetic dataset for table 1 (default: generated like lfgen synth's default)")
-        ("schemes", po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"), "schemes of table 1")
-        ("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)")
-        ("views", po::value<int>(), "viewpoints of the thesis's path, 1..11 (default 11)")
-        ("warmup", po::value<int>(), "untimed frames per view (default 2)")
-        ("repeats", po::value<int>(), "timed frames per view (default 10)")
-        ("reference-repeats", po::value<int>(), "timed reference frames per view (default 1)")
-        ("memcpy-mib", po::value<int>(), "memcpy buffer size, MiB (default 256)")
-        ("real-data", po::value<std::string>()->default_value("../shared/data/stanford-lego-knights-17x17"),
-         "folder of real camera images for table 2 (skipped if absent)")
-        ("real-config", po::value<std::string>()->default_value("configs/import/stanford-lego-knights.json"),
-         "its import settings (lfgen import --config)");
-    cli::add_threads_option(options, hardware_threads(), "threads for generation and ray tracing");
-    options.add_options()
-        ("quick", "tiny inputs, single frames: a smoke test of every table in seconds, not a measurement");
-    cli::add_quiet_option(options);
-    cli::add_log_level_option(options);
+    const po::options_description options = render_options();
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
     cli::setup_logging(vm);
-
-    RenderBenchSettings s;
-    s.quick = vm.count("quick") > 0;
-    s.progress = !cli::quiet(vm);
-    s.out_dir = vm["out"].as<std::string>();
-    s.cache_dir = vm.count("cache") ? fs::path(vm["cache"].as<std::string>()) : s.out_dir;
-    s.threads = cli::threads(vm);
-    s.command = "lfbench " + cli::command_line(argc, argv);
-    const auto int_option = [&](const char* name, int normal, int quick, int lo, int hi) {
-      const int value = vm.count(name) ? vm[name].as<int>() : (s.quick ? quick : normal);
-      if (value < lo || value > hi) {
-        throw cli::UsageError("--" + std::string(name) + " must be in " + std::to_string(lo) + ".." + std::to_string(hi));
-      }
-      return value;
-    };
-    s.views = int_option("views", 11, 2, 1, 11);
-    s.warmup = int_option("warmup", 2, 0, 0, 1000);
-    s.repeats = int_option("repeats", 10, 1, 1, 100000);
-    s.reference_repeats = int_option("reference-repeats", 1, 1, 1, 1000);
-    const int memcpy_mib = int_option("memcpy-mib", 256, 16, 1, 16384);
-    for (const std::string& name : parse_list(vm["schemes"].as<std::string>())) s.schemes.push_back(parse_scheme(name));
-    const std::string sizes = vm.count("sizes") ? vm["sizes"].as<std::string>() : (s.quick ? "16,32" : "128,256,512,640");
-    for (const std::string& size : parse_list(sizes)) s.sizes.push_back(static_cast<int>(parse_int(size, 1, kMaxViewSize)));
-    std::set<std::string> tables;
-    for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
-      if (std::find(kTables.begin(), kTables.end(), t) == kTables.end()) {
-        throw cli::UsageError("unknown table '" + t + "' (runtime, real, jpeg, complexity)");
-      }
-      tables.insert(t);
-    }
-    if (vm.count("headline")) {
-      tables = {"runtime"};
-      s.schemes = {Scheme::kUVBilinear};
-    }
-    if (vm.count("dataset")) s.dataset = vm["dataset"].as<std::string>();
-    s.real_data = vm["real-data"].as<std::string>();
-    s.real_config = vm["real-config"].as<std::string>();
+    const Run run = read_run(vm, argc, argv);
+    const RenderBenchSettings& s = run.s;
     fs::create_directories(s.out_dir);
 
-    // The run's circumstances first: what a reader needs to judge every figure below.
-    std::ostringstream report;
-    const Machine machine = describe_machine();
-    report << "lfbench render" << (s.quick ? " (quick: a smoke test, not a measurement)" : "") << "\n"
-           << "command: " << s.command << "\n"
-           << "machine: " << machine.cpu_model << ", " << machine.cores << " cores, load average "
-           << machine.load_average << " at start\n";
-    const Summary copy = memcpy_bandwidth(static_cast<std::size_t>(memcpy_mib) << 20, s.quick ? 2 : 7);
-    report << "memcpy, one core, " << memcpy_mib << " MiB x " << copy.count << ", bytes read + written: median "
-           << fixed(copy.median, 2) << " GB/s (min " << fixed(copy.min, 2) << ", max " << fixed(copy.max, 2) << ")\n";
-    std::cout << report.str() << std::flush;
-
-    const auto emit = [&](const Table& table, const std::string& file) {
-      table.print(std::cout);
-      std::cout << std::flush;
-      std::ostringstream text;
-      table.print(text);
-      report << text.str();
-      table.write_csv(s.out_dir / file);
-      spdlog::info("wrote {}", (s.out_dir / file).string());
-    };
-    if (tables.count("runtime")) {
-      const Dataset dataset = s.dataset.empty()
-                                  ? cached_synthetic_dataset(s, s.quick ? "quick" : "default", runtime_dataset_params(s.quick))
-                                  : Dataset::open(s.dataset, Verify::kStructure);
-      const Table runtime = runtime_table(s, dataset, copy.median);
-      emit(runtime, "runtime.csv");
-      const std::string plot = plot_runtime(s, runtime);
-      report << plot << "\n";
-      std::cout << plot << "\n";
-    }
-    if (tables.count("real")) {
-      if (const auto real = real_data_tables(s)) {
-        emit(real->fit, "real_fit.csv");
-        emit(real->leave_out, "real.csv");
-      } else {
-        const std::string note = "\nReal data: skipped, no folder " + s.real_data.string();
-        report << note << "\n";
-        std::cout << note << "\n";
-      }
-    }
-    if (tables.count("jpeg")) emit(jpeg_table(s), "jpeg.csv");
-    if (tables.count("complexity")) emit(complexity_table(s), "complexity.csv");
+    Report report(s.out_dir);
+    const Summary copy = write_circumstances(run, report);
+    if (run.wants("runtime")) runtime_table_and_plot(s, copy.median, report);
+    if (run.wants("real")) real_tables(s, report);
+    if (run.wants("jpeg")) report.emit(jpeg_table(s), "jpeg.csv");
+    if (run.wants("complexity")) report.emit(complexity_table(s), "complexity.csv");
 
     // Noise: the same copy again after all the work; a wide gap says the machine was busy.
-    const Summary after = memcpy_bandwidth(static_cast<std::size_t>(memcpy_mib) << 20, s.quick ? 2 : 7);
-    const Machine end = describe_machine();
+    const Summary after = copy_bandwidth(run);
     std::ostringstream tail;
-    tail << "\nmemcpy again at the end: median " << fixed(after.median, 2) << " GB/s (min " << fixed(after.min, 2)
-         << ", max " << fixed(after.max, 2) << "); load average " << end.load_average << " at the end\n";
-    report << tail.str();
-    std::cout << tail.str();
-    write_file_atomic(s.out_dir / "report.txt", report.str());
-    spdlog::info("wrote {}", (s.out_dir / "report.txt").string());
+    tail << "\nmemcpy again at the end: median " << fixed(after.median, 2) << " GB/s (min "
+         << fixed(after.min, 2) << ", max " << fixed(after.max, 2) << "); load average "
+         << describe_machine().load_average << " at the end\n";
+    report.add(tail.str());
+    report.write("report.txt");
     return 0;
   });
 }
