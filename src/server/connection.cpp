@@ -2,14 +2,25 @@
 
 #include <spdlog/spdlog.h>
 
+#include <boost/asio/redirect_error.hpp>
+#include <boost/asio/use_awaitable.hpp>
+
 #include "server/handlers.h"
 
 namespace lf::server {
 
 namespace proto = protocol;
 
+namespace asio = boost::asio;
+using boost::system::error_code;
+
 Connection::Connection(Loop& loop, Shared& shared, std::string peer)
-    : loop_(loop), shared_(shared), peer_(std::move(peer)) {
+    : loop_(loop),
+      shared_(shared),
+      peer_(std::move(peer)),
+      reader_wake_(loop.io()),
+      writer_wake_(loop.io()),
+      watchdog_(loop.io()) {
   loop_.connections().insert(this);
   loop_.stats().connections_open.fetch_add(1, std::memory_order_relaxed);
   loop_.stats().add(loop_.stats().connections_total);
@@ -78,10 +89,56 @@ void Connection::sent(std::size_t count, std::size_t bytes) {
   if (stream) pump_stream(*this);
 }
 
+asio::awaitable<void> Connection::writer_pause() {
+  error_code ec;
+  writer_wake_.expires_at(Clock::time_point::max());
+  co_await writer_wake_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+}
+
+asio::awaitable<void> Connection::reader_pause() {
+  // Not reading: no read deadline meanwhile.
+  clear_read_deadline();
+  error_code ec;
+  reader_wake_.expires_at(Clock::time_point::max());
+  co_await reader_wake_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+}
+
+void Connection::set_read_deadline(Clock::time_point t) {
+  read_deadline_ = t;
+  if (t < watchdog_.expiry()) watchdog_.cancel();
+}
+
+void Connection::set_write_deadline(Clock::time_point t) {
+  write_deadline_ = t;
+  if (t < watchdog_.expiry()) watchdog_.cancel();
+}
+
+asio::awaitable<void> Connection::watchdog(std::shared_ptr<Connection>) {
+  error_code ec;
+  while (!closed_) {
+    watchdog_.expires_at(std::min(read_deadline_, write_deadline_));
+    co_await watchdog_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+    if (closed_) break;
+    const auto now = Clock::now();
+    if (now >= write_deadline_) {
+      spdlog::debug("{}: replies not read within {} s, closing", peer_, config().write_timeout_s);
+      close();
+      break;
+    }
+    if (now >= read_deadline_) {
+      clear_read_deadline();
+      reply_error(0, proto::ErrorCode::kTimeout,
+                  "timed out waiting for a request or for the rest of a frame", true);
+      begin_shutdown();
+    }
+  }
+}
+
 void Connection::begin_shutdown() {
   if (closed_ || reading_done_) return;
   reading_done_ = true;
   stop_reading();
+  wake_reader();
   wake_writer();
 }
 
@@ -90,6 +147,9 @@ void Connection::close() {
   closed_ = true;
   reading_done_ = true;
   close_transport();
+  reader_wake_.cancel();
+  writer_wake_.cancel();
+  watchdog_.cancel();
   log_access("close");
 }
 

@@ -1,12 +1,17 @@
 // Internal to src/server: one client connection as the request handlers (handlers.h) see it,
 // whatever transport carries it: its queue of replies, the requests in flight, the state the
-// protocol keeps per connection (HELLO, a dataset stream, BYE), and its loop and server. A
-// transport (TcpSession) derives from it, hands it each whole frame it reads (on_frame), writes
-// the replies it queues, and implements the hooks that wake and stop its reader and writer.
+// protocol keeps per connection (HELLO, a dataset stream, BYE), its deadlines, and its loop and
+// server. A transport (TcpSession, WebSocketSession) derives from it: its reader hands over each
+// whole frame (on_frame) while may_read() allows and otherwise pauses, its writer writes what
+// next_writer_step() says, and it implements how its channel stops reading and closes.
 #pragma once
+
+#include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
 
 #include <spdlog/logger.h>
 
+#include <boost/asio/awaitable.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -41,6 +46,12 @@ struct DatasetStream {
   bool job_pending = false;
 };
 
+// A duration of seconds from the configuration, for deadlines.
+inline std::chrono::steady_clock::duration seconds(double s) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(s));
+}
+
 class Connection : public std::enable_shared_from_this<Connection> {
  public:
   using Clock = std::chrono::steady_clock;
@@ -73,6 +84,20 @@ class Connection : public std::enable_shared_from_this<Connection> {
   const std::deque<Outgoing>& replies() const { return queue_; }
   // The first `count` replies, `bytes` in all, were written.
   void sent(std::size_t count, std::size_t bytes);
+
+  // Waits until the handlers queue replies or ease back-pressure (or the connection closes).
+  boost::asio::awaitable<void> writer_pause();
+  boost::asio::awaitable<void> reader_pause();
+
+  // Between frames a client may stay quiet up to the idle timeout; a started frame must arrive
+  // whole within the read timeout; a write must drain within the write timeout. The watchdog
+  // (started by the transport) closes a connection whose write deadline passes, and answers a
+  // read deadline with a fatal TIMEOUT.
+  void set_read_deadline(Clock::time_point t);
+  void set_write_deadline(Clock::time_point t);
+  void clear_read_deadline() { read_deadline_ = Clock::time_point::max(); }
+  void clear_write_deadline() { write_deadline_ = Clock::time_point::max(); }
+  boost::asio::awaitable<void> watchdog(std::shared_ptr<Connection>);
 
   // Graceful: read no more requests, finish those in flight, then close.
   void begin_shutdown();
@@ -120,17 +145,21 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::size_t queued_bytes() const { return queued_bytes_; }
 
  protected:
-  // The transport's part: wake its writer (replies were queued) and its reader (back-pressure
-  // eased), stop reading (no more requests will be handed over), and close its channel.
-  virtual void wake_writer() = 0;
-  virtual void wake_reader() = 0;
+  // The transport's part: stop reading (no more requests will be handed over; a pending read
+  // ends), and close its channel.
   virtual void stop_reading() = 0;
   virtual void close_transport() = 0;
 
  private:
+  void wake_writer() { writer_wake_.cancel(); }
+  void wake_reader() { reader_wake_.cancel(); }
+
   Loop& loop_;
   Shared& shared_;
   std::string peer_;
+  boost::asio::steady_timer reader_wake_, writer_wake_, watchdog_;
+  Clock::time_point read_deadline_ = Clock::time_point::max();
+  Clock::time_point write_deadline_ = Clock::time_point::max();
   std::deque<Outgoing> queue_;
   std::size_t queued_bytes_ = 0;
   int in_flight_ = 0;

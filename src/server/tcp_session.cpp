@@ -1,7 +1,5 @@
 #include "server/tcp_session.h"
 
-#include <spdlog/spdlog.h>
-
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/detached.hpp>
 #include <boost/asio/redirect_error.hpp>
@@ -18,10 +16,12 @@ namespace proto = protocol;
 
 namespace {
 
-std::chrono::steady_clock::duration seconds(double s) {
-  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(s));
+// Room for any request the server accepts, so a whole one always fits.
+std::size_t read_buffer_bytes(const ServerConfig& config) {
+  return std::max<std::size_t>(64 * 1024, proto::kHeaderBytes + config.max_request_bytes);
 }
+
+}  // namespace
 
 std::string peer_name(const tcp::socket& socket) {
   error_code ec;
@@ -30,19 +30,9 @@ std::string peer_name(const tcp::socket& socket) {
             : endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
 }
 
-// Room for any request the server accepts, so a whole one always fits.
-std::size_t read_buffer_bytes(const ServerConfig& config) {
-  return std::max<std::size_t>(64 * 1024, proto::kHeaderBytes + config.max_request_bytes);
-}
-
-}  // namespace
-
 TcpSession::TcpSession(Loop& loop, Shared& shared, tcp::socket socket)
     : Connection(loop, shared, peer_name(socket)),
       socket_(std::move(socket)),
-      reader_wake_(loop.io()),
-      writer_wake_(loop.io()),
-      watchdog_(loop.io()),
       reader_(shared.config.max_request_bytes, read_buffer_bytes(shared.config)) {
   error_code ignored;
   socket_.set_option(tcp::no_delay(true), ignored);
@@ -50,34 +40,21 @@ TcpSession::TcpSession(Loop& loop, Shared& shared, tcp::socket socket)
 
 void TcpSession::start() {
   log_access("connect");
-  asio::co_spawn(loop().io(), read_loop(self()), asio::detached);
-  asio::co_spawn(loop().io(), write_loop(self()), asio::detached);
-  asio::co_spawn(loop().io(), watchdog(self()), asio::detached);
+  const auto self = std::static_pointer_cast<TcpSession>(shared_from_this());
+  asio::co_spawn(loop().io(), read_loop(self), asio::detached);
+  asio::co_spawn(loop().io(), write_loop(self), asio::detached);
+  asio::co_spawn(loop().io(), watchdog(self), asio::detached);
 }
 
 void TcpSession::stop_reading() {
   error_code ignored;
   socket_.shutdown(tcp::socket::shutdown_receive, ignored);  // ends a pending read
-  reader_wake_.cancel();
 }
 
 void TcpSession::close_transport() {
   error_code ignored;
   socket_.shutdown(tcp::socket::shutdown_both, ignored);
   socket_.close(ignored);
-  reader_wake_.cancel();
-  writer_wake_.cancel();
-  watchdog_.cancel();
-}
-
-void TcpSession::set_read_deadline(Clock::time_point t) {
-  read_deadline_ = t;
-  if (t < watchdog_.expiry()) watchdog_.cancel();
-}
-
-void TcpSession::set_write_deadline(Clock::time_point t) {
-  write_deadline_ = t;
-  if (t < watchdog_.expiry()) watchdog_.cancel();
 }
 
 asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
@@ -102,15 +79,10 @@ asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
     if (reading_done()) break;
     if (!may_read()) {
       // A client that does not read its replies, or has too much outstanding, is not read
-      // from until that drains.
-      read_deadline_ = Clock::time_point::max();
-      reader_wake_.expires_at(Clock::time_point::max());
-      co_await reader_wake_.async_wait(asio::redirect_error(use_awaitable, ec));
+      // from until that drains: TCP pushes back.
+      co_await reader_pause();
       continue;
     }
-    // Between frames a client may stay quiet up to the idle timeout; once a frame has started,
-    // all of it must arrive within the read timeout from its first byte (a client trickling
-    // bytes is dropped).
     if (reader_.buffered() == 0) {
       set_read_deadline(Clock::now() + seconds(c.idle_timeout_s));
       frame_started = false;
@@ -126,9 +98,8 @@ asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
   }
   // The client closed its side, vanished, or we stopped reading: the writer finishes what is
   // in flight and closes.
+  clear_read_deadline();
   begin_shutdown();
-  read_deadline_ = Clock::time_point::max();
-  writer_wake_.cancel();
 }
 
 asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
@@ -139,8 +110,7 @@ asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
     const WriterStep step = next_writer_step();
     if (step == WriterStep::kClose) break;
     if (step == WriterStep::kWait) {
-      writer_wake_.expires_at(Clock::time_point::max());
-      co_await writer_wake_.async_wait(asio::redirect_error(use_awaitable, ec));
+      co_await writer_pause();
       continue;
     }
     // Gather what is queued, up to a bound, into one write.
@@ -156,32 +126,11 @@ asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
     }
     set_write_deadline(Clock::now() + seconds(c.write_timeout_s));
     co_await asio::async_write(socket_, buffers, asio::redirect_error(use_awaitable, ec));
-    write_deadline_ = Clock::time_point::max();
+    clear_write_deadline();
     if (ec) break;  // the client vanished mid-transfer
     sent(count, bytes);
   }
   close();
-}
-
-asio::awaitable<void> TcpSession::watchdog(std::shared_ptr<TcpSession>) {
-  error_code ec;
-  while (!closed()) {
-    watchdog_.expires_at(std::min(read_deadline_, write_deadline_));
-    co_await watchdog_.async_wait(asio::redirect_error(use_awaitable, ec));
-    if (closed()) break;
-    const auto now = Clock::now();
-    if (now >= write_deadline_) {
-      spdlog::debug("{}: replies not read within {} s, closing", peer(), config().write_timeout_s);
-      close();
-      break;
-    }
-    if (now >= read_deadline_) {
-      read_deadline_ = Clock::time_point::max();
-      reply_error(0, proto::ErrorCode::kTimeout,
-                  "timed out waiting for a request or for the rest of a frame", true);
-      begin_shutdown();
-    }
-  }
 }
 
 }  // namespace lf::server
