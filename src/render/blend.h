@@ -1,29 +1,37 @@
 // Internal to src/render: the fast path's per-pixel blend in exact fixed-point integer arithmetic,
-// one specialised form per scheme. Every instruction set's loop (render.cpp, simd_avx2.h) computes
-// exactly these values.
+// one specialised form per scheme, and the portable loop over a chunk's pixels. Every instruction
+// set's loop (loops_portable.cpp, loops_avx2.cpp, loops_avx512.cpp) computes exactly these values.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
+#include "common/image.h"
+#include "render/isa_namespace.h"
 #include "render/kernel.h"
 #include "render/light_field.h"
 
 namespace lf::detail {
 
 // What the per-pixel code needs of the light field: whole camera rasters. (render_tiles.cpp has
-// the same interface over separately stored tiles.)
+// the same interface over separately stored tiles.) Data only, shared by every instruction set's
+// loops; camera_pixel() below finds a pixel in it.
 struct Sources {
   const std::uint8_t* const* images;  // by camera index
   int cameras_u;
   std::size_t row_bytes;    // of a camera image
   std::size_t image_bytes;  // of a camera image: vector loads must end within it
-
-  // Raster pixel (x, y) of camera (j, k).
-  const std::uint8_t* pixel(int j, int k, int x, int y) const {
-    return images[k * cameras_u + j] + row_bytes * static_cast<std::size_t>(y) + 3 * static_cast<std::size_t>(x);
-  }
 };
+
+}  // namespace lf::detail
+
+namespace lf::detail::inline LF_RENDER_ISA {
+
+// Raster pixel (x, y) of camera (j, k).
+inline const std::uint8_t* camera_pixel(const Sources& src, int j, int k, int x, int y) {
+  return src.images[k * src.cameras_u + j] + src.row_bytes * static_cast<std::size_t>(y) +
+         3 * static_cast<std::size_t>(x);
+}
 
 inline Sources sources(const LightFieldView& lf) {
   return {lf.images.data(), lf.geometry.cameras_u, static_cast<std::size_t>(lf.geometry.image_width) * 3,
@@ -50,30 +58,31 @@ inline std::uint32_t blend4(const Weights4& w, const std::uint8_t* p00, const st
   return w.w00 * p00[c] + w.w10 * p10[c] + w.w01 * p01[c] + w.w11 * p11[c];
 }
 
-// One covered pixel of scheme S from its taps (chunk index i), written to out[0..2].
-// Src is anything with pixel(j, k, x, y): Sources, or render_tiles.cpp's tiled sources.
-template <Scheme S, class Src = Sources>
+// One covered pixel of scheme S from its taps (chunk index i), written to out[0..2]. Src is
+// anything camera_pixel(src, j, k, x, y) finds pixels in: Sources, or render_tiles.cpp's tiled
+// sources.
+template <Scheme S, class Src>
 inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   if constexpr (S == Scheme::kNearest) {
-    const std::uint8_t* p = src.pixel(t.u0[i], t.v0[i], t.s0[i], t.t0[i]);
+    const std::uint8_t* p = camera_pixel(src, t.u0[i], t.v0[i], t.s0[i], t.t0[i]);
     out[0] = p[0];
     out[1] = p[1];
     out[2] = p[2];
   } else if constexpr (S == Scheme::kUVBilinear) {
     const Weights4 w = weights4(t.wu[i], t.wv[i]);
     const int x = t.s0[i], y = t.t0[i];
-    const std::uint8_t* p00 = src.pixel(t.u0[i], t.v0[i], x, y);
-    const std::uint8_t* p10 = src.pixel(t.u1[i], t.v0[i], x, y);
-    const std::uint8_t* p01 = src.pixel(t.u0[i], t.v1[i], x, y);
-    const std::uint8_t* p11 = src.pixel(t.u1[i], t.v1[i], x, y);
+    const std::uint8_t* p00 = camera_pixel(src, t.u0[i], t.v0[i], x, y);
+    const std::uint8_t* p10 = camera_pixel(src, t.u1[i], t.v0[i], x, y);
+    const std::uint8_t* p01 = camera_pixel(src, t.u0[i], t.v1[i], x, y);
+    const std::uint8_t* p11 = camera_pixel(src, t.u1[i], t.v1[i], x, y);
     for (int c = 0; c < 3; ++c) out[c] = round2(blend4(w, p00, p10, p01, p11, c));
   } else if constexpr (S == Scheme::kSTBilinear) {
     const Weights4 w = weights4(t.ws[i], t.wt[i]);
     const int j = t.u0[i], k = t.v0[i];
-    const std::uint8_t* p00 = src.pixel(j, k, t.s0[i], t.t0[i]);
-    const std::uint8_t* p10 = src.pixel(j, k, t.s1[i], t.t0[i]);
-    const std::uint8_t* p01 = src.pixel(j, k, t.s0[i], t.t1[i]);
-    const std::uint8_t* p11 = src.pixel(j, k, t.s1[i], t.t1[i]);
+    const std::uint8_t* p00 = camera_pixel(src, j, k, t.s0[i], t.t0[i]);
+    const std::uint8_t* p10 = camera_pixel(src, j, k, t.s1[i], t.t0[i]);
+    const std::uint8_t* p01 = camera_pixel(src, j, k, t.s0[i], t.t1[i]);
+    const std::uint8_t* p11 = camera_pixel(src, j, k, t.s1[i], t.t1[i]);
     for (int c = 0; c < 3; ++c) out[c] = round2(blend4(w, p00, p10, p01, p11, c));
   } else {
     // Quadrilinear: the (s,t) blend of each of the four images exactly, then the (u,v) blend of
@@ -85,10 +94,10 @@ inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t*
     std::uint64_t sum[3] = {0, 0, 0};
     for (int corner = 0; corner < 4; ++corner) {
       const int j = js[corner & 1], k = ks[corner >> 1];
-      const std::uint8_t* p00 = src.pixel(j, k, t.s0[i], t.t0[i]);
-      const std::uint8_t* p10 = src.pixel(j, k, t.s1[i], t.t0[i]);
-      const std::uint8_t* p01 = src.pixel(j, k, t.s0[i], t.t1[i]);
-      const std::uint8_t* p11 = src.pixel(j, k, t.s1[i], t.t1[i]);
+      const std::uint8_t* p00 = camera_pixel(src, j, k, t.s0[i], t.t0[i]);
+      const std::uint8_t* p10 = camera_pixel(src, j, k, t.s1[i], t.t0[i]);
+      const std::uint8_t* p01 = camera_pixel(src, j, k, t.s0[i], t.t1[i]);
+      const std::uint8_t* p11 = camera_pixel(src, j, k, t.s1[i], t.t1[i]);
       for (int c = 0; c < 3; ++c) sum[c] += std::uint64_t{w_uv[corner]} * blend4(wst, p00, p10, p01, p11, c);
     }
     constexpr std::uint64_t kHalf4 = std::uint64_t{1} << (4 * kWeightBits - 1);
@@ -96,4 +105,32 @@ inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t*
   }
 }
 
-}  // namespace lf::detail
+// The portable loop over pixels [begin, end) of a chunk whose taps are computed: each covered pixel
+// blended, the others given the background. `row` is the chunk's first output pixel. The vector
+// loops end here for the pixels they do not handle.
+template <Scheme S, class Src>
+inline void blend_span(const Src& src, const ChunkTaps& t, int begin, int end, Rgb8 background,
+                       std::uint8_t* row) {
+  for (int i = begin; i < end; ++i) {
+    std::uint8_t* p = row + 3 * i;
+    if (t.inside[i]) {
+      blend_pixel<S>(src, t, i, p);
+    } else {
+      p[0] = background.r;
+      p[1] = background.g;
+      p[2] = background.b;
+    }
+  }
+}
+
+// The portable loop over one chunk of a row (pixels x0 .. x0+n-1, written from `row` on): its
+// taps, then its pixels. render() runs it from loops_portable.cpp, the tiled render() with its own
+// sources.
+template <Scheme S, class Src>
+inline void render_chunk(const FramePlan& plan, const RowForms& forms, int x0, int n, ChunkTaps& t,
+                         const Src& src, Rgb8 background, std::uint8_t* row) {
+  chunk_taps<S>(plan, forms, x0, n, t);
+  blend_span<S>(src, t, 0, n, background, row);
+}
+
+}  // namespace lf::detail::inline LF_RENDER_ISA

@@ -4,9 +4,7 @@
 #include <array>
 
 #include "render/kernel.h"
-#if LF_RENDER_X86
-#include "render/simd_avx512.h"  // LF_AVX512_TARGET
-#endif
+#include "render/loops.h"
 
 namespace lf {
 
@@ -47,44 +45,6 @@ int Footprint::tile_count() const {
   return static_cast<int>(std::count_if(flags_.begin(), flags_.end(), [](std::uint8_t f) { return f != 0; }));
 }
 
-namespace {
-
-// The renderer's taps of one chunk, compiled for each instruction set the renderer uses (so that
-// they vectorise for it, as in render.cpp); all give the same taps, the arithmetic being IEEE
-// single precision without contraction.
-using TapsFunction = void (*)(const detail::FramePlan&, const detail::RowForms&, int, int, detail::ChunkTaps&);
-
-template <Scheme S>
-void taps_portable(const detail::FramePlan& plan, const detail::RowForms& forms, int x0, int n, detail::ChunkTaps& t) {
-  detail::chunk_taps<S>(plan, forms, x0, n, t);
-}
-#if LF_RENDER_X86
-template <Scheme S>
-[[gnu::target("avx2")]] void taps_avx2(const detail::FramePlan& plan, const detail::RowForms& forms, int x0, int n,
-                                       detail::ChunkTaps& t) {
-  detail::chunk_taps<S>(plan, forms, x0, n, t);
-}
-template <Scheme S>
-[[gnu::target(LF_AVX512_TARGET)]] void taps_avx512(const detail::FramePlan& plan, const detail::RowForms& forms, int x0,
-                                                   int n, detail::ChunkTaps& t) {
-  detail::chunk_taps<S>(plan, forms, x0, n, t);
-}
-#endif
-
-template <Scheme S>
-TapsFunction taps_function() {
-#if LF_RENDER_X86
-  switch (detail::simd_level()) {
-    case detail::SimdLevel::kAvx512: return taps_avx512<S>;
-    case detail::SimdLevel::kAvx2: return taps_avx2<S>;
-    case detail::SimdLevel::kPortable: break;
-  }
-#endif
-  return taps_portable<S>;
-}
-
-}  // namespace
-
 Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
   validate(g);
   validate(g, viewer);
@@ -99,10 +59,11 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
   detail::dispatch_scheme(scheme, [&]<Scheme S>() {
     constexpr bool kUvLinear = bilinear_in_uv(S);
     constexpr bool kStLinear = bilinear_in_st(S);
-    // The renderer's own taps, read straight from their arrays. Neighbouring
+    // The renderer's own taps, computed by the loops of its instruction set (any set gives the
+    // same taps; this one is the fastest) and read straight from their arrays. Neighbouring
     // pixels nearly always fall in the same cameras and tiles: a pixel whose cells equal the
     // previous covered pixel's adds nothing and costs only the comparison.
-    const TapsFunction taps = taps_function<S>();
+    const detail::ChunkTapsFunction taps = detail::chunk_loops(S).taps;
     detail::ChunkTaps t;
     std::array<int, 8> last{};
     last.fill(-1);

@@ -1,7 +1,5 @@
 #include "render/kernel.h"
 
-#include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <numbers>
 
@@ -15,37 +13,7 @@ Affine combine(double a, const Affine& p, double b, const Affine& q) {
 
 Affine scaled(const Affine& a, double k) { return {a.c0 * k, a.cx * k, a.cy * k}; }
 
-SimdLevel detect_simd_level() {
-#if LF_RENDER_X86
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
-      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vbmi")) {
-    return SimdLevel::kAvx512;
-  }
-  if (__builtin_cpu_supports("avx2")) return SimdLevel::kAvx2;
-#endif
-  return SimdLevel::kPortable;
-}
-
-const SimdLevel g_best_level = detect_simd_level();
-std::atomic<SimdLevel> g_level{g_best_level};
-
 }  // namespace
-
-SimdLevel best_simd_level() { return g_best_level; }
-
-SimdLevel simd_level() { return g_level.load(std::memory_order_relaxed); }
-
-void set_simd_level(SimdLevel level) { g_level = std::min(level, g_best_level); }
-
-const char* to_string(SimdLevel level) {
-  switch (level) {
-    case SimdLevel::kPortable: return "portable";
-    case SimdLevel::kAvx2: return "avx2";
-    case SimdLevel::kAvx512: return "avx512";
-  }
-  return "?";
-}
 
 FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   // The ray direction through the centre of raster pixel (x, y), as geometry.h's ViewerRays

@@ -9,14 +9,15 @@
 // divides once per pixel.
 #pragma once
 
-#include <algorithm>
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
 #include "render/geometry.h"
+#include "render/isa_namespace.h"
 #include "render/scheme.h"
 
+// The data the renderer, the footprint and the vector loops exchange: plain types, shared by every
+// instruction set's code (isa_namespace.h says why their functions are not).
 namespace lf::detail {
 
 // Interpolation weights are fixed point: an axis's weight is the exact (float) weight rounded to
@@ -29,7 +30,6 @@ inline constexpr int kWeightOne = 1 << kWeightBits;
 
 struct Affine {
   double c0 = 0, cx = 0, cy = 0;
-  double at(double x, double y) const { return c0 + cx * x + cy * y; }
 };
 
 struct FramePlan {
@@ -48,20 +48,7 @@ struct RowForms {
   float x_base, x_slope, y_base, y_slope;
 };
 
-inline RowForms row_forms(const FramePlan& plan, int y) {
-  const auto base = [y](const Affine& a) { return static_cast<float>(a.c0 + a.cy * y); };
-  const auto slope = [](const Affine& a) { return static_cast<float>(a.cx); };
-  return {base(plan.dz), slope(plan.dz),      base(plan.grid_u),  slope(plan.grid_u),
-          base(plan.grid_v), slope(plan.grid_v), base(plan.pixel_x), slope(plan.pixel_x),
-          base(plan.pixel_y), slope(plan.pixel_y)};
-}
-
 inline constexpr int kChunk = 128;  // pixels whose taps are computed together
-
-// The slab's edges are widened by a few float rounding errors (edge_slack, in index units), so that
-// a ray exactly on the first or last camera, or on the focal rectangle's border, is inside whatever
-// the float arithmetic rounds to; the taps clamp such coordinates onto the edge.
-inline float edge_slack(int n) { return std::max(1e-5f, 1e-6f * static_cast<float>(n)); }
 
 // The taps of a run of pixels, one array per quantity so that the loop computing them vectorises.
 // `inside` is 0 for pixels whose ray misses the slab. Per axis (u, v: camera columns and rows;
@@ -83,6 +70,34 @@ struct ChunkTaps {
 // factor, a power of two, so the float values are exactly kCoordinateUnit times what unscaled forms
 // would give, and truncating them finds the half-unit each lies in without any float addition.
 inline constexpr int kCoordinateUnit = 2 * kWeightOne;
+
+// One pixel's taps along one axis, for code that walks them one by one; weights are non-zero.
+struct AxisTaps {
+  int count;
+  int index[2];
+  float weight[2];
+};
+
+}  // namespace lf::detail
+
+// The code over those types, compiled separately for each instruction set (isa_namespace.h).
+namespace lf::detail::inline LF_RENDER_ISA {
+
+inline RowForms row_forms(const FramePlan& plan, int y) {
+  const auto base = [y](const Affine& a) { return static_cast<float>(a.c0 + a.cy * y); };
+  const auto slope = [](const Affine& a) { return static_cast<float>(a.cx); };
+  return {base(plan.dz),      slope(plan.dz),     base(plan.grid_u),  slope(plan.grid_u),
+          base(plan.grid_v),  slope(plan.grid_v), base(plan.pixel_x), slope(plan.pixel_x),
+          base(plan.pixel_y), slope(plan.pixel_y)};
+}
+
+// The slab's edges are widened by a few float rounding errors (edge_slack, in index units), so that
+// a ray exactly on the first or last camera, or on the focal rectangle's border, is inside whatever
+// the float arithmetic rounds to; the taps clamp such coordinates onto the edge.
+inline float edge_slack(int n) {
+  const float relative = 1e-6f * static_cast<float>(n);
+  return relative > 1e-5f ? relative : 1e-5f;
+}
 
 // One axis's taps from its coordinate c (exact multiple of 1/kCoordinateUnit index units, in the
 // widened slab). Nearest: index floor(c + 1/2) (ties round up), clamped to the axis. Linear:
@@ -146,13 +161,6 @@ inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, 
   }
 }
 
-// One pixel's taps along one axis, for code that walks them one by one; weights are non-zero.
-struct AxisTaps {
-  int count;
-  int index[2];
-  float weight[2];
-};
-
 template <bool Linear>
 inline AxisTaps axis_at(const int* first, const int* second, const int* weight, int i) {
   constexpr float kUnit = 1.0f / static_cast<float>(kWeightOne);
@@ -162,7 +170,8 @@ inline AxisTaps axis_at(const int* first, const int* second, const int* weight, 
 }
 
 // Iterates over one row's pixels: calls background(x) for rays that miss the slab and
-// pixel(x, u, v, s, t) with the four axes' taps otherwise. The footprint goes through here.
+// pixel(x, u, v, s, t) with the four axes' taps otherwise, one tap at a time: what the frame cost
+// and the tests walk (the renderer and the footprint read the chunk's arrays themselves).
 template <Scheme S, class Background, class Pixel>
 inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& background,
                                   Pixel&& pixel) {
@@ -171,7 +180,7 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
   const RowForms forms = row_forms(plan, y);
   ChunkTaps t;
   for (int x0 = 0; x0 < plan.width; x0 += kChunk) {
-    const int n = std::min(kChunk, plan.width - x0);
+    const int n = plan.width - x0 < kChunk ? plan.width - x0 : kChunk;
     chunk_taps<S>(plan, forms, x0, n, t);
     for (int i = 0; i < n; ++i) {
       if (!t.inside[i]) {
@@ -183,20 +192,6 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
     }
   }
 }
-
-// Which of the renderer's loops runs: the portable one, or the vector ones for processors with
-// AVX2 or with AVX-512 (F, BW, VL, DQ and VBMI). All give identical pixels; tests pick each level
-// in turn to compare them.
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define LF_RENDER_X86 1
-#else
-#define LF_RENDER_X86 0
-#endif
-enum class SimdLevel { kPortable, kAvx2, kAvx512 };
-SimdLevel best_simd_level();  // what this processor has
-SimdLevel simd_level();       // what the renderer uses: the best, unless set_simd_level chose less
-void set_simd_level(SimdLevel level);  // clamped to best_simd_level()
-const char* to_string(SimdLevel level);
 
 // Calls f.template operator()<S>() with the scheme as a compile-time constant.
 template <class F>
@@ -222,4 +217,4 @@ inline void for_each_covered_pixel(const FramePlan& plan, Scheme scheme, Pixel&&
   });
 }
 
-}  // namespace lf::detail
+}  // namespace lf::detail::inline LF_RENDER_ISA

@@ -1,7 +1,8 @@
-// Rendering from tiles: the fast path's taps (kernel.h) and exact blend (blend.h), with each
+// Rendering from tiles: the fast path's portable chunk loop (blend.h's render_chunk), with each
 // sample found in the tile that holds it; column and row lookup tables replace the divisions.
 // The portable loop only: on-demand clients render small frames, and the pixels are identical to
 // render() of the same data whatever loop either uses.
+#include <algorithm>
 #include <vector>
 
 #include "common/error.h"
@@ -12,7 +13,7 @@
 namespace lf {
 namespace {
 
-// blend.h's source interface over separately stored tiles.
+// blend.h's sources over separately stored tiles.
 struct TiledSources {
   const std::uint8_t* const* tiles;  // camera-major, grid.count() per camera
   int cameras_u;
@@ -22,13 +23,17 @@ struct TiledSources {
   const int* tile_of_row;     // per raster row: the first tile of its tile row
   const int* row_in_tile;     // per raster row: the row inside its tile
   const int* pitch;           // per tile column: the tile's row bytes
-
-  const std::uint8_t* pixel(int j, int k, int x, int y) const {
-    const int column = tile_of_column[x];
-    const std::uint8_t* tile = tiles[static_cast<std::size_t>(k * cameras_u + j) * per_camera + tile_of_row[y] + column];
-    return tile + static_cast<std::size_t>(row_in_tile[y]) * pitch[column] + offset_in_row[x];
-  }
 };
+
+// Raster pixel (x, y) of camera (j, k), as blend.h's camera_pixel finds it in whole images.
+const std::uint8_t* camera_pixel(const TiledSources& src, int j, int k, int x, int y) {
+  const int column = src.tile_of_column[x];
+  const std::uint8_t* tile =
+      src.tiles[static_cast<std::size_t>(k * src.cameras_u + j) * src.per_camera +
+                src.tile_of_row[y] + column];
+  return tile + static_cast<std::size_t>(src.row_in_tile[y]) * src.pitch[column] +
+         src.offset_in_row[x];
+}
 
 }  // namespace
 
@@ -58,25 +63,13 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
                          tile_of_row.data(), row_in_tile.data(), pitch.data()};
 
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
-  const Rgb8 bg = options.background;
   detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
     detail::ChunkTaps t;
     for (int y = 0; y < viewer.height; ++y) {
       const detail::RowForms forms = detail::row_forms(plan, y);
-      std::uint8_t* row = out.row(y);
       for (int x0 = 0; x0 < viewer.width; x0 += detail::kChunk) {
-        const int n = std::min(detail::kChunk, viewer.width - x0);
-        detail::chunk_taps<S>(plan, forms, x0, n, t);
-        for (int i = 0; i < n; ++i) {
-          std::uint8_t* p = row + 3 * (x0 + i);
-          if (t.inside[i]) {
-            detail::blend_pixel<S>(src, t, i, p);
-          } else {
-            p[0] = bg.r;
-            p[1] = bg.g;
-            p[2] = bg.b;
-          }
-        }
+        detail::render_chunk<S>(plan, forms, x0, std::min(detail::kChunk, viewer.width - x0), t,
+                                src, options.background, out.row(y) + 3 * x0);
       }
     }
   });

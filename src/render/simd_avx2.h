@@ -1,20 +1,25 @@
-// Internal to src/render: AVX2 blends of eight pixels at a time, for render.cpp's AVX2 loop. Each
-// computes exactly what blend.h's blend_pixel computes for the same taps (the arithmetic is exact
-// integer arithmetic), and returns false, writing nothing, for a group it does not handle: pixels
-// outside the slab, cameras that differ within the group, or samples too near an image's end for
-// a four-byte load. The caller then blends those eight pixels one by one.
+// Internal to src/render: AVX2 blends of eight pixels at a time, for the AVX2 loops
+// (loops_avx2.cpp) and the AVX-512 ones' fallback (loops_avx512.cpp); only files compiled with
+// -mavx2 include it. Each computes exactly what blend.h's blend_pixel computes for the same taps
+// (the arithmetic is exact integer arithmetic), and returns false, writing nothing, for a group it
+// does not handle: pixels outside the slab, cameras that differ within the group, or samples too
+// near an image's end for a four-byte load. The caller then blends those eight pixels one by one.
 #pragma once
 
 #include <immintrin.h>
 
-#include <algorithm>
 #include <cstring>
 
 #include "render/blend.h"
+#include "render/isa_namespace.h"
 
-namespace lf::detail::avx2 {
+#if !defined(__AVX2__)
+#error "simd_avx2.h needs a file compiled with -mavx2"
+#endif
 
-#define LF_AVX2 [[gnu::target("avx2"), gnu::always_inline]] inline
+namespace lf::detail::inline LF_RENDER_ISA::avx2 {
+
+#define LF_AVX2 [[gnu::always_inline]] inline
 
 LF_AVX2 __m256i load8(const int* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
 
@@ -91,8 +96,6 @@ LF_AVX2 bool loadable(__m256i offset, std::size_t image_bytes) {
   return _mm256_movemask_epi8(_mm256_cmpgt_epi32(offset, limit)) == 0;
 }
 
-// (No lambdas in this file: they would not inherit the target attribute.)
-
 // Eight pixels' samples from one raster row within a 16-byte window: the window's byte offset in
 // the image and, per channel, the byte shuffle that zero-extends each lane's sample into a dword.
 struct Window {
@@ -105,7 +108,7 @@ LF_AVX2 Window row_window(const Sources& src, const int* s, const int* t, int i)
   Window w;
   const __m256i column = load8(s + i);
   if (!uniform(load8(t + i))) return w;
-  const int low = std::min(s[i], s[i + 7]);
+  const int low = s[i] < s[i + 7] ? s[i] : s[i + 7];
   const __m256i rel = _mm256_sub_epi32(column, _mm256_set1_epi32(low));
   // Every lane within pixels low .. low+4 (15 bytes); unsigned, so negative lanes fail too.
   if (_mm256_movemask_epi8(_mm256_cmpeq_epi32(_mm256_min_epu32(rel, _mm256_set1_epi32(4)), rel)) != -1) return w;
@@ -181,6 +184,25 @@ LF_AVX2 bool blend8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t*
   }
 }
 
+// Pixels [begin, end) of a chunk whose taps are computed: blend8 for each group of eight, the
+// portable code for the groups it does not handle and the rest. Returns how many pixels blend8
+// blended.
+template <Scheme S>
+inline int blend_span8(const Sources& src, const ChunkTaps& t, int begin, int end, Rgb8 background,
+                       std::uint8_t* row) {
+  int vector_pixels = 0;
+  int i = begin;
+  for (; i + 8 <= end; i += 8) {
+    if (blend8<S>(src, t, i, row + 3 * i)) {
+      vector_pixels += 8;
+    } else {
+      blend_span<S>(src, t, i, i + 8, background, row);
+    }
+  }
+  blend_span<S>(src, t, i, end, background, row);
+  return vector_pixels;
+}
+
 #undef LF_AVX2
 
-}  // namespace lf::detail::avx2
+}  // namespace lf::detail::inline LF_RENDER_ISA::avx2

@@ -1,5 +1,6 @@
 // Internal to src/render: AVX-512 blends of sixteen pixels at a time (with VBMI's byte
-// permutes), for render.cpp's AVX-512 loop. Like simd_avx2.h's, each computes exactly what
+// permutes), for the AVX-512 loops (loops_avx512.cpp, the only file compiled with the flags this
+// needs). Like simd_avx2.h's, each computes exactly what
 // blend.h's blend_pixel computes for the same taps, and returns false, writing nothing, for a
 // group it does not handle; the caller then tries the eight-pixel code, then the portable code.
 //
@@ -10,20 +11,18 @@
 
 #include <immintrin.h>
 
-#include <algorithm>
-
 #include "render/blend.h"
+#include "render/isa_namespace.h"
+#include "render/simd_avx2.h"
 
-namespace lf::detail::avx512 {
-
-#if defined(__clang__)
-#define LF_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi"
-#else
-#define LF_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi,prefer-vector-width=512"
+#if !defined(__AVX512F__) || !defined(__AVX512BW__) || !defined(__AVX512VL__) || \
+    !defined(__AVX512DQ__) || !defined(__AVX512VBMI__)
+#error "simd_avx512.h needs a file compiled with -mavx512{f,bw,vl,dq,vbmi}"
 #endif
-#define LF_AVX512 [[gnu::target(LF_AVX512_TARGET), gnu::always_inline]] inline
 
-// (No lambdas in this file: they would not inherit the target attribute.)
+namespace lf::detail::inline LF_RENDER_ISA::avx512 {
+
+#define LF_AVX512 [[gnu::always_inline]] inline
 
 constexpr __mmask16 kAll = 0xFFFF;
 constexpr int kSpan = 41;  // the largest distance (pixels) within a group that the window holds
@@ -64,7 +63,7 @@ struct Window {
 
 LF_AVX512 Window row_window(const Sources& src, const int* s, int row, int i) {
   Window w;
-  const int low = std::min(s[i], s[i + 15]);
+  const int low = s[i] < s[i + 15] ? s[i] : s[i + 15];
   const __m512i rel = _mm512_sub_epi32(load16(s + i), _mm512_set1_epi32(low));
   // Unsigned: lanes left of `low` fail too.
   if (_mm512_cmpgt_epu32_mask(rel, _mm512_set1_epi32(kSpan)) != 0) return w;
@@ -138,7 +137,7 @@ struct CellWindows {
 LF_AVX512 CellWindows cell_windows(const Sources& src, const ChunkTaps& t, int i) {
   CellWindows w;
   if (same_as(t.t0, i, 0) != kAll || same_as(t.t1, i, 0) != kAll) return w;
-  const int low = std::min(t.s0[i], t.s0[i + 15]);
+  const int low = t.s0[i] < t.s0[i + 15] ? t.s0[i] : t.s0[i + 15];
   const __m512i rel0 = _mm512_sub_epi32(load16(t.s0 + i), _mm512_set1_epi32(low));
   const __m512i rel1 = _mm512_sub_epi32(load16(t.s1 + i), _mm512_set1_epi32(low));
   const __m512i span = _mm512_set1_epi32(kSpan);
@@ -314,6 +313,25 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
   }
 }
 
+// Pixels [begin, end) of a chunk whose taps are computed: blend16 for each group of sixteen, the
+// AVX2 code for the groups it does not handle and the rest. Returns how many pixels blend16
+// blended.
+template <Scheme S>
+inline int blend_span16(const Sources& src, const ChunkTaps& t, int begin, int end, Rgb8 background,
+                        std::uint8_t* row) {
+  int vector_pixels = 0;
+  int i = begin;
+  for (; i + 16 <= end; i += 16) {
+    if (blend16<S>(src, t, i, row + 3 * i)) {
+      vector_pixels += 16;
+    } else {
+      avx2::blend_span8<S>(src, t, i, i + 16, background, row);
+    }
+  }
+  avx2::blend_span8<S>(src, t, i, end, background, row);
+  return vector_pixels;
+}
+
 #undef LF_AVX512
 
-}  // namespace lf::detail::avx512
+}  // namespace lf::detail::inline LF_RENDER_ISA::avx512

@@ -3,6 +3,7 @@
 #include "fixture.h"
 #include "render/kernel.h"
 #include "render/render.h"
+#include "render/simd.h"
 #include "testing/testing.h"
 
 namespace lf {
@@ -64,12 +65,12 @@ TEST_CASE("the footprint is every cell the per-pixel walk reads, with every inst
   for (const Vec3 eye : {Vec3{0.2, -0.1, 2}, Vec3{-0.6, 0.5, 9}}) {
     views.push_back(default_viewer(g, eye, 301, 203));
   }
-  for (const detail::SimdLevel level : {detail::SimdLevel::kPortable, detail::SimdLevel::kAvx2, detail::SimdLevel::kAvx512}) {
-    detail::set_simd_level(level);
+  for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    set_simd_level(level);
     for (const int tile_size : {3, 8, 64}) {
       for (const Scheme scheme : kAllSchemes) {
         for (const Viewer& viewer : views) {
-          CAPTURE(detail::to_string(detail::simd_level()));
+          CAPTURE(to_string(simd_level()));
           CAPTURE(tile_size);
           CAPTURE(to_string(scheme));
           CAPTURE(viewer.width);
@@ -81,7 +82,7 @@ TEST_CASE("the footprint is every cell the per-pixel walk reads, with every inst
       }
     }
   }
-  detail::set_simd_level(detail::best_simd_level());
+  set_simd_level(best_simd_level());
 }
 
 TEST_CASE("the footprint holds nothing the reference weighs zero") {

@@ -4,8 +4,8 @@
 
 #include "common/error.h"
 #include "fixture.h"
-#include "render/kernel.h"
 #include "render/reference.h"
+#include "render/simd.h"
 #include "testing/testing.h"
 
 namespace lf {
@@ -140,13 +140,13 @@ TEST_CASE("threads and a reused output buffer give the same pixels") {
 
 // Runs the renderer at another level of its vector loops until the end of the scope.
 struct SimdLevelScope {
-  explicit SimdLevelScope(detail::SimdLevel level) { detail::set_simd_level(level); }
-  ~SimdLevelScope() { detail::set_simd_level(detail::best_simd_level()); }
+  explicit SimdLevelScope(SimdLevel level) { set_simd_level(level); }
+  ~SimdLevelScope() { set_simd_level(best_simd_level()); }
 };
 
 TEST_CASE("the vector loops give exactly the portable loop's pixels, with everything or only the footprint loaded") {
-  const detail::SimdLevel best = detail::best_simd_level();
-  MESSAGE("this processor's best vector loop: " << detail::to_string(best));
+  const SimdLevel best = best_simd_level();
+  MESSAGE("this processor's best vector loop: " << to_string(best));
   std::mt19937_64 rng(5);
   const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   SlabGeometry big = testing::small_geometry();
@@ -169,13 +169,13 @@ TEST_CASE("the vector loops give exactly the portable loop's pixels, with everyt
       CAPTURE(to_string(options.scheme));
       Image portable;
       {
-        const SimdLevelScope scope(detail::SimdLevel::kPortable);
+        const SimdLevelScope scope(SimdLevel::kPortable);
         render(lf.view(), viewer, options, portable);
       }
       const Footprint footprint = compute_footprint(g, viewer, options.scheme, 8);
-      for (const detail::SimdLevel level : {detail::SimdLevel::kAvx2, detail::SimdLevel::kAvx512}) {
+      for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
         if (level > best) continue;
-        CAPTURE(detail::to_string(level));
+        CAPTURE(to_string(level));
         const SimdLevelScope scope(level);
         Image vector;
         render(lf.view(), viewer, options, vector);

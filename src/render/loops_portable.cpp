@@ -1,0 +1,28 @@
+// The portable loops: blend.h's per-pixel blend over each chunk, for processors without the vector
+// instruction sets (and as the reference the vector loops are tested against).
+#include "render/blend.h"
+#include "render/kernel.h"
+#include "render/loops.h"
+
+namespace lf::detail {
+namespace {
+
+template <Scheme S>
+struct PortableLoops {
+  static void taps(const FramePlan& plan, const RowForms& forms, int x0, int n, ChunkTaps& t) {
+    chunk_taps<S>(plan, forms, x0, n, t);
+  }
+  static int render(const FramePlan& plan, const RowForms& forms, int x0, int n, ChunkTaps& t,
+                    const Sources& src, Rgb8 background, std::uint8_t* row) {
+    render_chunk<S>(plan, forms, x0, n, t, src, background, row);
+    return 0;
+  }
+};
+
+constexpr LoopTable kPortableLoops = loop_table<PortableLoops>();
+
+}  // namespace
+
+const LoopTable& portable_loops() { return kPortableLoops; }
+
+}  // namespace lf::detail
