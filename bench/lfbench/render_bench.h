@@ -14,6 +14,7 @@
 #include "lfbench/table.h"
 #include "render/geometry.h"
 #include "render/scheme.h"
+#include "render/simd.h"
 
 namespace lf::bench {
 
@@ -25,6 +26,9 @@ struct RenderBenchSettings {
   int threads = 1;                  // for dataset generation and ray tracing; renders use one core
   std::vector<Scheme> schemes;
   std::vector<int> sizes;           // square output sizes of the run-time table
+  // The run-time table's instruction set levels, each forced in turn (ascending, all available on
+  // this processor); the other tables run the processor's best.
+  std::vector<SimdLevel> simd_levels = {best_simd_level()};
   int views = 11;                   // viewpoints of the thesis's recorded path
   int warmup = 2;                   // untimed frames per view before timing
   int repeats = 10;                 // timed frames per view
@@ -58,7 +62,8 @@ Image cached_ground_truth(const RenderBenchSettings& settings, const Dataset& da
 template <class Frame>
 std::vector<double> time_frames(int warmup, int repeats, Frame&& frame);
 
-// Table 1: run time against error per scheme and output size, with bandwidth and speed-up.
+// Table 1: run time against error per scheme, instruction set level and output size, with bandwidth
+// and speed-up.
 Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset, double memcpy_gbps);
 // Table 2: leave-out error on real images, and the grid fit of their recorded positions; empty
 // when the folder is absent.

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/cli.h"
+#include "common/error.h"
 #include "common/file_io.h"
 #include "common/parallel.h"
 #include "common/parse.h"
@@ -26,15 +27,36 @@ namespace {
 
 const std::vector<std::string> kTables = {"runtime", "real", "jpeg", "complexity"};
 
+// The levels named by --simd, ascending.
+std::set<SimdLevel> named_simd_levels(const std::string& list) {
+  std::set<SimdLevel> levels;
+  for (const std::string& name : parse_list(list)) {
+    try {
+      levels.insert(parse_simd_level(name));
+    } catch (const Error& e) {
+      throw cli::UsageError(std::string("--simd: ") + e.what());
+    }
+  }
+  return levels;
+}
+
+// "portable, avx2", for the report.
+std::string joined(const std::vector<SimdLevel>& levels) {
+  std::string text;
+  for (const SimdLevel level : levels) text += (text.empty() ? "" : ", ") + to_string(level);
+  return text;
+}
+
 }  // namespace
 
 int render(int argc, const char* const* argv) {
   return cli::run("lfbench render", [&] {
     po::options_description options(
         "lfbench render [options]\n\n"
-        "Measures the renderer: run time against error per scheme and output size (table 1), error\n"
-        "on real images by leaving views out (2), JPEG settings (3), scene complexity (4), and a plot\n"
-        "of table 1. Prints the tables and writes them as CSV into --out.\n\noptions");
+        "Measures the renderer: run time against error per scheme, output size and instruction\n"
+        "set level (table 1), error on real images by leaving views out (2), JPEG settings (3),\n"
+        "scene complexity (4), and a plot of table 1. Prints the tables and writes them as CSV\n"
+        "into --out.\n\noptions");
     options.add_options()
         ("help,h", "show this help")
         ("out,o", po::value<std::string>()->default_value("out/bench"), "directory for the CSVs, the plot and the report")
@@ -44,6 +66,11 @@ int render(int argc, const char* const* argv) {
         ("dataset", po::value<std::string>(), "synthetic dataset for table 1 (default: generated like lfgen synth's default)")
         ("schemes", po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"), "schemes of table 1")
         ("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)")
+        ("simd", po::value<std::string>(),
+         ("instruction set levels of table 1, each forced in turn: portable, avx2, avx512; "
+          "levels this processor lacks are skipped (default: its best, " +
+          to_string(best_simd_level()) + ")")
+             .c_str())
         ("views", po::value<int>(), "viewpoints of the thesis's path, 1..11 (default 11)")
         ("warmup", po::value<int>(), "untimed frames per view (default 2)")
         ("repeats", po::value<int>(), "timed frames per view (default 10)")
@@ -83,6 +110,18 @@ int render(int argc, const char* const* argv) {
     for (const std::string& name : parse_list(vm["schemes"].as<std::string>())) s.schemes.push_back(parse_scheme(name));
     const std::string sizes = vm.count("sizes") ? vm["sizes"].as<std::string>() : (s.quick ? "16,32" : "128,256,512,640");
     for (const std::string& size : parse_list(sizes)) s.sizes.push_back(static_cast<int>(parse_int(size, 1, kMaxViewSize)));
+    // Table 1's levels: those named that this processor has (the report names the others).
+    const std::set<SimdLevel> named_levels = vm.count("simd")
+                                                 ? named_simd_levels(vm["simd"].as<std::string>())
+                                                 : std::set<SimdLevel>{best_simd_level()};
+    s.simd_levels.clear();
+    for (const SimdLevel level : named_levels) {
+      if (level <= best_simd_level()) s.simd_levels.push_back(level);
+    }
+    if (s.simd_levels.empty()) {
+      throw cli::UsageError("--simd: this processor has none of the levels named (its best is " +
+                            to_string(best_simd_level()) + ")");
+    }
     std::set<std::string> tables;
     for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
       if (std::find(kTables.begin(), kTables.end(), t) == kTables.end()) {
@@ -106,6 +145,16 @@ int render(int argc, const char* const* argv) {
            << "command: " << s.command << "\n"
            << "machine: " << machine.cpu_model << ", " << machine.cores << " cores, load average "
            << machine.load_average << " at start\n";
+    if (tables.count("runtime")) {
+      report << "instruction set levels of table 1: " << joined(s.simd_levels)
+             << (s.simd_levels.size() > 1 ? ", forced in turn" : "")
+             << " (this processor's best: " << to_string(best_simd_level()) << ")\n";
+      for (const SimdLevel level : named_levels) {
+        if (level > best_simd_level()) {
+          report << "  " << to_string(level) << ": skipped, this processor lacks it\n";
+        }
+      }
+    }
     const Summary copy = memcpy_bandwidth(static_cast<std::size_t>(memcpy_mib) << 20, s.quick ? 2 : 7);
     report << "memcpy, one core, " << memcpy_mib << " MiB x " << copy.count << ", bytes read + written: median "
            << fixed(copy.median, 2) << " GB/s (min " << fixed(copy.min, 2) << ", max " << fixed(copy.max, 2) << ")\n";

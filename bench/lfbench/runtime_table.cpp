@@ -1,6 +1,8 @@
-// Table 1: for each scheme and output size, the fast path's time per frame over the thesis's
-// viewpoints against its error to the ray-traced ground truth, with the bytes it moves as a
-// fraction of memory-copy bandwidth and its speed-up over the double-precision reference.
+// Table 1: for each scheme, instruction set level and output size, the fast path's time per frame
+// over the thesis's viewpoints against its error to the ray-traced ground truth, with the bytes it
+// moves as a fraction of memory-copy bandwidth and its speed-up over the double-precision
+// reference. The levels are timed in turn at each viewpoint, so that they share the machine's
+// moments; the reference, the same at every level, is timed once.
 #include <algorithm>
 
 #include "common/image_metrics.h"
@@ -11,6 +13,7 @@
 #include "lfbench/render_bench.h"
 #include "render/frame_cost.h"
 #include "render/render.h"
+#include "render/simd.h"
 
 namespace lf::bench {
 
@@ -21,13 +24,15 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
   const std::vector<Vec3> path = thesis_path(settings.views);
   Table table("Run time against error: " + dataset.name() + ", " + std::to_string(path.size()) +
                   " viewpoints of the thesis's path, one core",
-              {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s", "psnr_db", "max_error",
-               "samples_per_pixel", "mb_per_frame", "effective_gb_per_s", "memcpy_gb_per_s", "fraction_of_memcpy",
-               "reference_ms_median", "speedup_vs_reference", "reference_psnr_db"});
+              {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s",
+               "psnr_db", "max_error", "samples_per_pixel", "mb_per_frame", "effective_gb_per_s",
+               "memcpy_gb_per_s", "fraction_of_memcpy", "reference_ms_median",
+               "speedup_vs_reference", "reference_psnr_db", "simd"});
 
   Progress progress("run time against error", settings.sizes.size() * (1 + settings.schemes.size()) * path.size(),
                     settings.progress);
-  // Rows scheme by scheme, each through the sizes: the order the plot draws its lines in.
+  // Rows scheme by scheme, level by level, each through the sizes: the order the plot draws its
+  // lines in. (The level is the last column, so that columns read by position keep theirs.)
   std::vector<std::vector<Viewer>> viewers_by_size;
   std::vector<std::vector<Image>> truths_by_size;
   for (const int size : settings.sizes) {
@@ -39,7 +44,10 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
       progress.advance();
     }
   }
+  const std::vector<SimdLevel>& levels = settings.simd_levels;
   for (const Scheme scheme : settings.schemes) {
+    // Each level's rows through the sizes, added level by level once the scheme is done.
+    std::vector<std::vector<std::vector<std::string>>> rows_by_level(levels.size());
     for (std::size_t size_index = 0; size_index < settings.sizes.size(); ++size_index) {
       const int size = settings.sizes[size_index];
       const std::vector<Viewer>& viewers = viewers_by_size[size_index];
@@ -48,20 +56,29 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
       options.scheme = scheme;
       options.background = dataset.spec().background;
       options.threads = 1;
-      std::vector<double> fast_ms, reference_ms, psnr, reference_psnr;
-      int max_error = 0;
+      struct LevelFigures {
+        std::vector<double> ms, psnr;
+        int max_error = 0;
+      };
+      std::vector<LevelFigures> by_level(levels.size());
+      std::vector<double> reference_ms, reference_psnr;
       double bytes = 0, samples = 0, pixels = 0;
       Image frame, reference;
       for (std::size_t i = 0; i < viewers.size(); ++i) {
         const Viewer& viewer = viewers[i];
-        const auto ms = time_frames(settings.warmup, settings.repeats, [&] { render(light_field, viewer, options, frame); });
-        fast_ms.insert(fast_ms.end(), ms.begin(), ms.end());
+        for (std::size_t k = 0; k < levels.size(); ++k) {
+          set_simd_level(levels[k]);
+          LevelFigures& figures = by_level[k];
+          const auto ms = time_frames(settings.warmup, settings.repeats,
+                                      [&] { render(light_field, viewer, options, frame); });
+          figures.ms.insert(figures.ms.end(), ms.begin(), ms.end());
+          const ImageError error = compare_images(frame, truths[i]);
+          figures.psnr.push_back(error.psnr_db);
+          figures.max_error = std::max(figures.max_error, error.max_abs);
+        }
         const auto ref = time_frames(0, settings.reference_repeats,
                                      [&] { render_reference(light_field, viewer, options, reference); });
         reference_ms.insert(reference_ms.end(), ref.begin(), ref.end());
-        const ImageError error = compare_images(frame, truths[i]);
-        psnr.push_back(error.psnr_db);
-        max_error = std::max(max_error, error.max_abs);
         reference_psnr.push_back(compare_images(reference, truths[i]).psnr_db);
         const FrameCost cost = frame_cost(g, viewer, scheme);
         bytes += static_cast<double>(frame_bytes(cost));
@@ -70,17 +87,27 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
         progress.advance();
       }
       const double n = static_cast<double>(viewers.size());
-      const Summary fast = summarize(fast_ms), ref = summarize(reference_ms);
-      const double gbps = gigabytes_per_second(bytes / n, fast.median);
-      table.add_row({to_string(scheme), std::to_string(size), std::to_string(viewers.size()),
-                     std::to_string(fast.count), fixed(fast.median, 3), fixed(fast.p95, 3),
-                     fixed(megapixels_per_second(static_cast<std::uint64_t>(size) * size, fast.median), 1),
-                     fixed(summarize(psnr).mean, 2), std::to_string(max_error),
-                     fixed(samples / pixels, 2), fixed(bytes / n / 1e6, 3), fixed(gbps, 2), fixed(memcpy_gbps, 2),
-                     fixed(gbps / memcpy_gbps, 3), fixed(ref.median, 3), fixed(speedup(ref.median, fast.median), 2),
-                     fixed(summarize(reference_psnr).mean, 2)});
+      const Summary ref = summarize(reference_ms);
+      for (std::size_t k = 0; k < levels.size(); ++k) {
+        const LevelFigures& figures = by_level[k];
+        const Summary fast = summarize(figures.ms);
+        const double gbps = gigabytes_per_second(bytes / n, fast.median);
+        rows_by_level[k].push_back(
+            {to_string(scheme), std::to_string(size), std::to_string(viewers.size()),
+             std::to_string(fast.count), fixed(fast.median, 3), fixed(fast.p95, 3),
+             fixed(megapixels_per_second(static_cast<std::uint64_t>(size) * size, fast.median), 1),
+             fixed(summarize(figures.psnr).mean, 2), std::to_string(figures.max_error),
+             fixed(samples / pixels, 2), fixed(bytes / n / 1e6, 3), fixed(gbps, 2),
+             fixed(memcpy_gbps, 2), fixed(gbps / memcpy_gbps, 3), fixed(ref.median, 3),
+             fixed(speedup(ref.median, fast.median), 2), fixed(summarize(reference_psnr).mean, 2),
+             to_string(levels[k])});
+      }
+    }
+    for (auto& rows : rows_by_level) {
+      for (auto& row : rows) table.add_row(std::move(row));
     }
   }
+  set_simd_level(best_simd_level());
   progress.finish();
   return table;
 }

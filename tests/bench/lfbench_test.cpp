@@ -5,6 +5,7 @@
 
 #include "codec/image_file.h"
 #include "common/file_io.h"
+#include "render/simd.h"
 #include "testing/testing.h"
 
 namespace lf {
@@ -74,16 +75,20 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
     return check_csv(dir / "out" / file, columns, rows);
   };
   // Four schemes at the two quick sizes, scheme by scheme.
-  const Csv runtime = check("runtime.csv",
-                            {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s", "psnr_db",
-                             "max_error", "samples_per_pixel", "mb_per_frame", "effective_gb_per_s", "memcpy_gb_per_s",
-                             "fraction_of_memcpy", "reference_ms_median", "speedup_vs_reference", "reference_psnr_db"},
-                            8);
+  const Csv runtime =
+      check("runtime.csv",
+            {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s", "psnr_db",
+             "max_error", "samples_per_pixel", "mb_per_frame", "effective_gb_per_s",
+             "memcpy_gb_per_s", "fraction_of_memcpy", "reference_ms_median", "speedup_vs_reference",
+             "reference_psnr_db", "simd"},
+            8);
   // Scheme by scheme, each through the sizes.
   CHECK(runtime.rows[0][0] == "nearest");
   CHECK(runtime.rows[1][0] == "nearest");
   CHECK(runtime.rows[1][1] == "32");
   CHECK(runtime.rows[2][0] == "uv-bilinear");
+  // By default at this processor's best level only.
+  for (const auto& row : runtime.rows) CHECK(row.back() == to_string(best_simd_level()));
   check("real_fit.csv",
         {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual", "max_residual",
          "rms_residual_spacings", "max_residual_spacings", "worst_file"},
@@ -110,6 +115,31 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
                                              "--log-level warn --out '" + (dir / "out").string() + "'");
   REQUIRE_MESSAGE(headline.exit_code == 0, headline.output);
   CHECK(check("runtime.csv", runtime.header, 2).rows[1][0] == "uv-bilinear");
+
+  // Every level forced in turn: rows level by level through the sizes, levels this processor
+  // lacks skipped with a note.
+  const auto levels = testing::run_command(testing::program("lfbench") +
+                                           " render --quick --headline --quiet "
+                                           "--log-level warn --simd avx512,portable,avx2 --out '" +
+                                           (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(levels.exit_code == 0, levels.output);
+  std::vector<std::string> expected;
+  for (const SimdLevel level : kAllSimdLevels) {
+    if (level <= best_simd_level()) {
+      expected.insert(expected.end(), 2, to_string(level));
+    } else {
+      CHECK(levels.output.find(to_string(level) + ": skipped, this processor lacks it") !=
+            std::string::npos);
+    }
+  }
+  const Csv by_level = check("runtime.csv", runtime.header, expected.size());
+  for (std::size_t i = 0; i < by_level.rows.size(); ++i) {
+    CAPTURE(i);
+    CHECK(by_level.rows[i].back() == expected[i]);
+    CHECK(by_level.rows[i][1] == (i % 2 == 0 ? "16" : "32"));
+    // Identical pixels at every level: the same error to the ground truth.
+    CHECK(by_level.rows[i][7] == by_level.rows[i % 2][7]);
+  }
 }
 
 TEST_CASE("lfbench server --quick writes its tables with their documented columns and rows") {
@@ -169,6 +199,9 @@ TEST_CASE("lfbench refuses bad usage") {
   CHECK(r.exit_code == 2);
   r = testing::run_command(lfbench + " frobnicate");
   CHECK(r.exit_code == 2);
+  r = testing::run_command(lfbench + " render --simd avx3");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("unknown instruction set level 'avx3'") != std::string::npos);
   CHECK(testing::run_command(lfbench + " render --help").exit_code == 0);
   r = testing::run_command(lfbench + " server --tables fetch,bogus");
   CHECK(r.exit_code == 2);
