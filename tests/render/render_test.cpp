@@ -1,9 +1,16 @@
 #include "render/render.h"
 
+#include <algorithm>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "common/error.h"
 #include "fixture.h"
+#include "render/blend.h"
+#include "render/frame_cost.h"
+#include "render/kernel.h"
+#include "render/loops.h"
 #include "render/reference.h"
 #include "render/simd.h"
 #include "testing/testing.h"
@@ -144,43 +151,145 @@ struct SimdLevelScope {
   ~SimdLevelScope() { set_simd_level(best_simd_level()); }
 };
 
-TEST_CASE("the vector loops give exactly the portable loop's pixels, with everything or only the footprint loaded") {
-  const SimdLevel best = best_simd_level();
-  MESSAGE("this processor's best vector loop: " << to_string(best));
-  std::mt19937_64 rng(5);
-  const auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+// Light fields whose images are large enough for the vector loops' windows, and the small one.
+std::vector<SlabGeometry> vector_test_geometries() {
   SlabGeometry big = testing::small_geometry();
   big.image_width = 64;
   big.image_height = 48;
   big.pixel_pitch_s = 0.04;
   big.pixel_pitch_t = 0.05;
-  for (const SlabGeometry& g : {testing::small_geometry(), big}) {
+  return {testing::small_geometry(), big};
+}
+
+struct NamedViewer {
+  std::string name;
+  Viewer viewer;
+};
+
+// Views chosen for the vector loops' paths: each half-group's window (magnified output), its limit
+// (output just larger than the images), gathers (minified), camera boundaries inside groups (an eye
+// near the slab, where a row crosses many cells), groups partly outside the slab and windows
+// running past an image's end (the slab's edges and corners in view), rows that change within a
+// group (tilted), and axes with a single tap (an eye on a camera).
+std::vector<NamedViewer> vector_path_viewers(const SlabGeometry& g) {
+  const int w = g.image_width, h = g.image_height;
+  std::vector<NamedViewer> out;
+  out.push_back({"magnified", default_viewer(g, {0.3, -0.2, 6}, 5 * w, 5 * h)});
+  out.push_back({"just magnified", default_viewer(g, {-0.4, 0.1, 8}, w + w / 5, h + h / 5)});
+  out.push_back({"minified", default_viewer(g, {0.2, 0.4, 9}, w / 3, h / 3)});
+  out.push_back({"near the slab, many cells", default_viewer(g, {0.1, -0.1, 0.4}, 3 * w, 3 * h)});
+  Viewer edges = default_viewer(g, {-0.7, 0.6, 5}, 3 * w, 3 * h);
+  edges.fov_y_degrees *= 1.6;
+  out.push_back({"slab edges in view", edges});
+  for (const double sx : {-1.0, 1.0}) {
+    Viewer corner = default_viewer(g, {0.2 * sx, -0.3, 4}, 2 * w, 2 * h);
+    corner.look_at = {sx * (g.s0() + g.image_width * g.pixel_pitch_s), g.t0(), -g.focal_distance};
+    corner.fov_y_degrees *= 0.4;
+    out.push_back(
+        {sx > 0 ? "the images' last pixels" : "the images' last row, first pixels", corner});
+  }
+  Viewer tilted = default_viewer(g, {0.5, 0.4, 5}, 4 * w, 4 * h);
+  tilted.up = {0.35, 1, 0.1};
+  out.push_back({"tilted", tilted});
+  out.push_back({"on a camera", default_viewer(g, g.camera_position(2, 1), 3 * w, 3 * h)});
+  return out;
+}
+
+// How many of a frame's pixels the widest code of the level's loops blends (the rest take
+// narrower code): that the identical-pixel test below reaches both.
+int vector_pixels(const testing::TestLightField& lf, const Viewer& viewer, Scheme scheme,
+                  SimdLevel level) {
+  const LightFieldView view = lf.view();
+  const detail::Sources src = detail::sources(view);
+  const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
+  const detail::ChunkLoops& loops = detail::chunk_loops(scheme, level);
+  Image out(viewer.width, viewer.height);
+  detail::ChunkTaps t;
+  int count = 0;
+  for (int y = 0; y < viewer.height; ++y) {
+    const detail::RowForms forms = detail::row_forms(plan, y);
+    for (int x0 = 0; x0 < viewer.width; x0 += detail::kChunk) {
+      count += loops.render(plan, forms, x0, std::min(detail::kChunk, viewer.width - x0), t, src,
+                            {}, out.row(y) + 3 * x0);
+    }
+  }
+  return count;
+}
+
+// Renders `viewer` at every vector level this processor has and requires the portable loop's
+// pixels, with everything loaded and with only the footprint.
+void require_identical_at_every_level(const testing::TestLightField& lf, const Viewer& viewer,
+                                      const RenderOptions& options) {
+  Image portable;
+  {
+    const SimdLevelScope scope(SimdLevel::kPortable);
+    render(lf.view(), viewer, options, portable);
+  }
+  const Footprint footprint = compute_footprint(lf.geometry, viewer, options.scheme, 8);
+  for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    if (level > best_simd_level()) continue;
+    CAPTURE(to_string(level));
+    const SimdLevelScope scope(level);
+    Image vector;
+    render(lf.view(), viewer, options, vector);
+    REQUIRE(vector.pixels == portable.pixels);
+    REQUIRE(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels ==
+            portable.pixels);
+  }
+}
+
+TEST_CASE("every vector level gives the portable loop's pixels, with all or only the footprint") {
+  MESSAGE("this processor's best vector loop: " << to_string(best_simd_level()));
+  std::mt19937_64 rng(5);
+  const auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  for (const SlabGeometry& g : vector_test_geometries()) {
     const testing::TestLightField lf = testing::noise_light_field(g, 21);
+    CAPTURE(g.image_width);
+    std::vector<NamedViewer> viewers = vector_path_viewers(g);
     for (int n = 0; n < 200; ++n) {
-      // Magnified and minified, straight and tilted, near and far: every path of the vector loops.
+      // Magnified and minified, straight and tilted, near and far.
       Viewer viewer = default_viewer(g, {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.2, 15)},
                                      static_cast<int>(uniform(8, 140)), static_cast<int>(uniform(8, 100)));
       viewer.fov_y_degrees *= uniform(0.5, 1.6);
       if (n % 3 == 0) viewer.up = {uniform(-0.5, 0.5), 1, uniform(-0.2, 0.2)};
-      RenderOptions options;
-      options.scheme = kAllSchemes[static_cast<std::size_t>(n % 4)];
-      options.background = {9, 8, 7};
-      CAPTURE(n);
-      CAPTURE(to_string(options.scheme));
-      Image portable;
-      {
-        const SimdLevelScope scope(SimdLevel::kPortable);
-        render(lf.view(), viewer, options, portable);
+      viewers.push_back({"random " + std::to_string(n), viewer});
+    }
+    for (const NamedViewer& named : viewers) {
+      for (const Scheme scheme : kAllSchemes) {
+        CAPTURE(named.name);
+        CAPTURE(to_string(scheme));
+        RenderOptions options;
+        options.scheme = scheme;
+        options.background = {9, 8, 7};
+        require_identical_at_every_level(lf, named.viewer, options);
       }
-      const Footprint footprint = compute_footprint(g, viewer, options.scheme, 8);
-      for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
-        if (level > best) continue;
+    }
+  }
+}
+
+TEST_CASE("the identical-pixel views reach the vector code and the narrower code") {
+  for (const SimdLevel level : {SimdLevel::kAvx2, SimdLevel::kAvx512}) {
+    if (level > best_simd_level()) continue;
+    for (const SlabGeometry& g : vector_test_geometries()) {
+      const testing::TestLightField lf = testing::noise_light_field(g, 21);
+      for (const Scheme scheme : kAllSchemes) {
         CAPTURE(to_string(level));
-        const SimdLevelScope scope(level);
-        Image vector;
-        render(lf.view(), viewer, options, vector);
-        REQUIRE(vector.pixels == portable.pixels);
-        REQUIRE(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels == portable.pixels);
+        CAPTURE(g.image_width);
+        CAPTURE(to_string(scheme));
+        // Covered pixels that the vector code leaves to narrower code, not only the background.
+        long long vector = 0, covered = 0;
+        for (const NamedViewer& named : vector_path_viewers(g)) {
+          const int count = vector_pixels(lf, named.viewer, scheme, level);
+          const auto in_slab = static_cast<long long>(frame_cost(g, named.viewer, scheme).covered);
+          // (The AVX-512 loops leave row ends shorter than sixteen pixels to the AVX2 code.)
+          if (named.name == "magnified") CHECK(count * 10 >= in_slab * 7);
+          vector += count;
+          covered += in_slab;
+        }
+        CHECK(vector * 3 > covered);
+        CHECK(vector < covered);
       }
     }
   }
