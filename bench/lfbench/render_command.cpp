@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/cli.h"
+#include "common/error.h"
 #include "common/file_io.h"
 #include "common/machine.h"
 #include "common/parallel.h"
@@ -30,9 +31,10 @@ const std::vector<std::string> kTables = {"runtime", "real", "jpeg", "complexity
 po::options_description render_options() {
   po::options_description options(
       "lfbench render [options]\n\n"
-      "Measures the renderer: run time against error per scheme and output size (table 1), error\n"
-      "on real images by leaving views out (2), JPEG settings (3), scene complexity (4), and a "
-      "plot\nof table 1. Prints the tables and writes them as CSV into --out.\n\noptions");
+      "Measures the renderer: run time against error per scheme, output size and instruction\n"
+      "set level (table 1), error on real images by leaving views out (2), JPEG settings (3),\n"
+      "scene complexity (4), and a plot of table 1. Prints the tables and writes them as CSV\n"
+      "into --out.\n\noptions");
   options.add_options()
       ("help,h", "show this help")
       ("out,o", po::value<std::string>()->default_value("out/bench"),
@@ -48,6 +50,11 @@ po::options_description render_options() {
        po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"),
        "schemes of table 1")
       ("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)")
+      ("simd", po::value<std::string>(),
+       ("instruction set levels of table 1, each forced in turn: portable, avx2, avx512; "
+        "levels this processor lacks are skipped (default: its best, " +
+        to_string(best_simd_level()) + ")")
+           .c_str())
       ("views", po::value<int>(), "viewpoints of the thesis's path, 1..11 (default 11)")
       ("warmup", po::value<int>(), "untimed frames per view (default 2)")
       ("repeats", po::value<int>(), "timed frames per view (default 10)")
@@ -68,10 +75,31 @@ po::options_description render_options() {
   return options;
 }
 
+// The levels named by --simd, ascending.
+std::set<SimdLevel> named_simd_levels(const std::string& list) {
+  std::set<SimdLevel> levels;
+  for (const std::string& name : parse_list(list)) {
+    try {
+      levels.insert(parse_simd_level(name));
+    } catch (const Error& e) {
+      throw cli::UsageError(std::string("--simd: ") + e.what());
+    }
+  }
+  return levels;
+}
+
+// "portable, avx2", for the report.
+std::string joined(const std::vector<SimdLevel>& levels) {
+  std::string text;
+  for (const SimdLevel level : levels) text += (text.empty() ? "" : ", ") + to_string(level);
+  return text;
+}
+
 // A run as the command line asks for it: the settings every table shares, the tables, and the
 // memory-copy buffer.
 struct Run {
   RenderBenchSettings s;
+  std::set<SimdLevel> named_levels;  // by --simd, including levels this processor lacks
   std::set<std::string> tables;
   int memcpy_mib = 256;
   bool wants(const char* table) const { return tables.count(table) > 0; }
@@ -106,6 +134,17 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
       vm.count("sizes") ? vm["sizes"].as<std::string>() : (s.quick ? "16,32" : "128,256,512,640");
   for (const std::string& size : parse_list(sizes)) {
     s.sizes.push_back(static_cast<int>(parse_int(size, 1, kMaxViewSize)));
+  }
+  // Table 1's levels: those named that this processor has (the report names the others).
+  run.named_levels = vm.count("simd") ? named_simd_levels(vm["simd"].as<std::string>())
+                                      : std::set<SimdLevel>{best_simd_level()};
+  s.simd_levels.clear();
+  for (const SimdLevel level : run.named_levels) {
+    if (level <= best_simd_level()) s.simd_levels.push_back(level);
+  }
+  if (s.simd_levels.empty()) {
+    throw cli::UsageError("--simd: this processor has none of the levels named (its best is " +
+                          to_string(best_simd_level()) + ")");
   }
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
     if (std::find(kTables.begin(), kTables.end(), t) == kTables.end()) {
@@ -167,6 +206,16 @@ Summary write_circumstances(const Run& run, Report& report) {
        << "command: " << run.s.command << "\n"
        << "machine: " << machine.cpu_model << ", " << machine.cores << " cores, load average "
        << machine.load_average << " at start\n";
+  if (run.wants("runtime")) {
+    text << "instruction set levels of table 1: " << joined(run.s.simd_levels)
+         << (run.s.simd_levels.size() > 1 ? ", forced in turn" : "")
+         << " (this processor's best: " << to_string(best_simd_level()) << ")\n";
+    for (const SimdLevel level : run.named_levels) {
+      if (level > best_simd_level()) {
+        text << "  " << to_string(level) << ": skipped, this processor lacks it\n";
+      }
+    }
+  }
   const Summary copy = copy_bandwidth(run);
   text << "memcpy, one core, " << run.memcpy_mib << " MiB x " << copy.count
        << ", bytes read + written: median " << fixed(copy.median, 2) << " GB/s (min "
