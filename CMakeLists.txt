@@ -46,6 +46,14 @@ add_subdirectory(tools)
 add_subdirectory(loadgen)
 add_subdirectory(bench)
 
+# The browser viewer's files beside the programs (build/web, where lfserver looks by default),
+# with the navigation paths it replays; copied afresh by every build.
+add_custom_target(viewer_files ALL
+  COMMAND ${CMAKE_COMMAND} -E rm -rf ${PROJECT_BINARY_DIR}/web
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/web ${PROJECT_BINARY_DIR}/web
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/configs/paths ${PROJECT_BINARY_DIR}/web/paths
+  COMMENT "The viewer's files into ${PROJECT_BINARY_DIR}/web")
+
 if(LF_BUILD_TESTS)
   enable_testing()
   find_package(doctest REQUIRED)

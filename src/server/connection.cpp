@@ -66,9 +66,9 @@ bool Connection::may_read() const {
 }
 
 Connection::WriterStep Connection::next_writer_step() {
-  if (queue_.empty() && stream) pump_stream(*this);
+  if (queue_.empty() && dataset_stream) pump_stream(*this);
   if (!queue_.empty()) return WriterStep::kWrite;
-  const bool finished = reading_done_ && in_flight_ == 0 && !stream;
+  const bool finished = reading_done_ && in_flight_ == 0 && !dataset_stream;
   if (finished && bye && !abort_) {
     // BYE's answer is the last frame on the connection.
     reply(*bye, proto::Bye{});
@@ -86,7 +86,7 @@ void Connection::sent(std::size_t count, std::size_t bytes) {
   queued_bytes_ -= bytes;
   loop_.stats().add(loop_.stats().bytes_out, bytes);
   if (may_read()) wake_reader();
-  if (stream) pump_stream(*this);
+  if (dataset_stream) pump_stream(*this);
 }
 
 asio::awaitable<void> Connection::writer_pause() {
@@ -183,7 +183,7 @@ void Connection::enqueue(Outgoing out) {
 }
 
 void Connection::end_stream() {
-  stream.reset();
+  dataset_stream.reset();
   end_request();
 }
 

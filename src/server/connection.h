@@ -140,7 +140,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   // ---- What the protocol remembers per connection (handlers.cpp) ----
   bool hello_done = false;
-  std::optional<DatasetStream> stream;
+  std::optional<DatasetStream> dataset_stream;
   std::optional<std::uint32_t> bye;  // BYE received: its id, answered last
   std::size_t queued_bytes() const { return queued_bytes_; }
 

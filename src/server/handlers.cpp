@@ -244,8 +244,8 @@ void handle(Connection& c, const Request& r, const proto::GetImage& m) {
 
 // The next image of a JPEG dataset streamed as raw: decoded by a job.
 void send_transcoded_image(Connection& c) {
-  if (!c.stream) return;
-  DatasetStream& s = *c.stream;
+  if (!c.dataset_stream) return;
+  DatasetStream& s = *c.dataset_stream;
   const Dataset& d = dataset_at(c, s.dataset);
   const SlabGeometry& g = d.geometry();
   Image decoded;
@@ -271,13 +271,13 @@ void send_transcoded_image(Connection& c) {
 void handle(Connection& c, const Request& r, const proto::GetDataset& m) {
   const int index = find_dataset(c, r.id, m.dataset);
   if (index < 0) return;
-  if (c.stream) {
+  if (c.dataset_stream) {
     c.reply_error(r.id, proto::ErrorCode::kBusy,
                   "a dataset stream is already running on this connection");
     return;
   }
   const Dataset& d = dataset_at(c, index);
-  c.stream = DatasetStream{
+  c.dataset_stream = DatasetStream{
       .request_id = r.id,
       .dataset = index,
       .transcode = m.encoding == proto::WantedEncoding::kRaw && d.spec().encoding == Encoding::kJpeg,
@@ -401,9 +401,9 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
 void pump_stream(Connection& c) {
   // Tops the reply queue up to half its limit, so a stream never holds more than that in
   // memory (stored tiles are only referenced) and other replies interleave with it.
-  while (c.stream && !c.stream->job_pending && c.queued_bytes() < c.config().max_queued_bytes / 2 &&
+  while (c.dataset_stream && !c.dataset_stream->job_pending && c.queued_bytes() < c.config().max_queued_bytes / 2 &&
          !c.closed()) {
-    DatasetStream& s = *c.stream;
+    DatasetStream& s = *c.dataset_stream;
     const Dataset& d = dataset_at(c, s.dataset);
     const SlabGeometry& g = d.geometry();
     if (s.camera == g.camera_count()) {

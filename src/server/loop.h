@@ -20,6 +20,7 @@
 namespace lf::server {
 
 class Connection;
+class HttpSession;
 
 struct LoopStats {
   std::atomic<std::uint32_t> connections_open{0};
@@ -48,6 +49,7 @@ class Loop {
   JpegCodec& codec() { return codec_; }
   LoopStats& stats() { return stats_; }
   std::unordered_set<Connection*>& connections() { return connections_; }
+  std::unordered_set<HttpSession*>& http_sessions() { return http_sessions_; }
 
   // Queues a job behind those already queued on this loop; jobs run in order, one per turn of
   // the loop, so reads and writes of other connections proceed between them.
@@ -73,6 +75,7 @@ class Loop {
   JpegCodec codec_;
   LoopStats stats_;
   std::unordered_set<Connection*> connections_;
+  std::unordered_set<HttpSession*> http_sessions_;
   std::deque<std::function<void()>> work_;
   // Background work, run only when work_ is empty: each call does a slice, true when finished.
   std::deque<std::function<bool()>> idle_;

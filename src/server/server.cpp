@@ -18,6 +18,7 @@
 #include "common/parallel.h"
 #include "server/catalog.h"
 #include "server/loop.h"
+#include "server/http_session.h"
 #include "server/tcp_session.h"
 #include "server/shared.h"
 
@@ -42,6 +43,9 @@ void ServerConfig::validate() const {
     require(std::isfinite(t) && t > 0, "timeouts must be positive numbers of seconds");
   }
   require(std::isfinite(stats_interval_s) && stats_interval_s >= 0, "stats-interval must be 0 (off) or positive");
+  require(http_port <= 65535, "http-port must be a port number (or negative: off)");
+  require(http_port < 0 || !web_root.empty(), "the HTTP listener needs the viewer's files (--web-root)");
+  require(max_http_request_bytes >= 1024, "max-http-request-bytes must be at least 1024");
 }
 
 std::string ServerConfig::describe() const {
@@ -60,6 +64,15 @@ std::string ServerConfig::describe() const {
       << "  access-log        " << (access_log.empty() ? "(off)" : access_log) << "\n"
       << "  stats-interval    " << stats_interval_s << " s\n"
       << "  verify            " << (verify == Verify::kFull ? "full" : "structure") << "\n";
+  out << "  http              ";
+  if (http_port < 0) {
+    out << "(off)\n";
+  } else {
+    out << listen_address << ":" << http_port << ", viewer " << web_root.string() << ", origins";
+    if (allowed_origins.empty()) out << " (the page's own)";
+    for (const std::string& origin : allowed_origins) out << " " << origin;
+    out << ", requests up to " << max_http_request_bytes << " bytes\n";
+  }
   return out.str();
 }
 
@@ -100,6 +113,7 @@ struct Server::Impl {
   std::vector<std::unique_ptr<server::Loop>> loops;
   std::unique_ptr<server::Shared> shared;
   std::unique_ptr<tcp::acceptor> acceptor;
+  std::unique_ptr<tcp::acceptor> http_acceptor;  // null when the HTTP listener is off
   std::unique_ptr<asio::signal_set> signals;
   std::unique_ptr<asio::steady_timer> stats_timer;
   std::unique_ptr<asio::steady_timer> grace_timer;
@@ -111,8 +125,14 @@ struct Server::Impl {
   std::chrono::steady_clock::time_point last_stats_time;
 
   server::Loop& loop0() { return *loops.front(); }
+  // Binds a listening socket on the configured address.
+  std::unique_ptr<tcp::acceptor> listen(std::uint16_t port, const char* what);
+  // Accepts on `on`, handing each connection to the next loop in turn, where start(loop, socket)
+  // makes its session.
+  template <class Start>
+  void accept(tcp::acceptor& on, Start start);
   void accept();
-  void reject(server::Loop& loop, tcp::socket socket);
+  void reject(server::Loop& loop, tcp::socket socket, bool http);
   void schedule_stats();
   void shutdown();
   void watch_drained();
@@ -147,51 +167,86 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
     s.shared->access_log->flush_on(spdlog::level::info);
   }
 
-  error_code ec;
-  const auto address = asio::ip::make_address(s.config.listen_address, ec);
-  if (ec) throw Error("'" + s.config.listen_address + "' is not an IP address");
-  s.acceptor = std::make_unique<tcp::acceptor>(s.loop0().io());
-  const tcp::endpoint endpoint(address, s.config.port);
-  s.acceptor->open(endpoint.protocol(), ec);
-  if (!ec) s.acceptor->set_option(tcp::acceptor::reuse_address(true), ec);
-  if (!ec) s.acceptor->bind(endpoint, ec);
-  if (!ec) s.acceptor->listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    throw Error("cannot listen on " + s.config.listen_address + ":" + std::to_string(s.config.port) + ": " + ec.message());
+  s.acceptor = s.listen(s.config.port, "");
+  if (s.config.http_port >= 0) {
+    s.shared->web = server::StaticFiles::load(s.config.web_root);
+    spdlog::info("viewer: {} files, {} bytes, from {}", s.shared->web.count(), s.shared->web.bytes(),
+                 s.config.web_root.string());
+    s.http_acceptor = s.listen(static_cast<std::uint16_t>(s.config.http_port), "HTTP ");
   }
+}
+
+std::unique_ptr<tcp::acceptor> Server::Impl::listen(std::uint16_t port, const char* what) {
+  error_code ec;
+  const auto address = asio::ip::make_address(config.listen_address, ec);
+  if (ec) throw Error("'" + config.listen_address + "' is not an IP address");
+  auto bound = std::make_unique<tcp::acceptor>(loop0().io());
+  const tcp::endpoint endpoint(address, port);
+  bound->open(endpoint.protocol(), ec);
+  if (!ec) bound->set_option(tcp::acceptor::reuse_address(true), ec);
+  if (!ec) bound->bind(endpoint, ec);
+  if (!ec) bound->listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) {
+    throw Error(std::string("cannot listen for ") + what + "connections on " + config.listen_address + ":" +
+                std::to_string(port) + ": " + ec.message());
+  }
+  return bound;
 }
 
 Server::~Server() = default;
 
 std::uint16_t Server::port() const { return impl_->acceptor->local_endpoint().port(); }
 
-void Server::Impl::accept() {
+int Server::http_port() const {
+  return impl_->http_acceptor ? impl_->http_acceptor->local_endpoint().port() : -1;
+}
+
+template <class Start>
+void Server::Impl::accept(tcp::acceptor& on, Start start) {
   server::Loop& target = *loops[next_loop];
   next_loop = (next_loop + 1) % loops.size();
-  acceptor->async_accept(target.io(), [this, &target](error_code ec, tcp::socket socket) {
-    if (ec == asio::error::operation_aborted || !acceptor->is_open()) return;
+  on.async_accept(target.io(), [this, &on, &target, start](error_code ec, tcp::socket socket) {
+    if (ec == asio::error::operation_aborted || !on.is_open()) return;
     if (ec) {
       spdlog::warn("accept failed: {}", ec.message());
     } else if (shared->open_connections.load() >= config.max_connections) {
-      reject(target, std::move(socket));
+      reject(target, std::move(socket), &on == http_acceptor.get());
     } else {
-      // Counted here, on the accepting thread, so the limit holds exactly; the session
-      // uncounts itself when it is destroyed.
+      // Counted here, on the accepting thread, so the limit holds exactly (HTTP and protocol
+      // connections alike); the session uncounts itself when it is destroyed.
       shared->open_connections.fetch_add(1);
-      asio::post(target.io(), [this, &target, socket = std::move(socket)]() mutable {
-        std::make_shared<server::TcpSession>(target, *shared, std::move(socket))->start();
+      asio::post(target.io(), [&target, start, socket = std::move(socket)]() mutable {
+        start(target, std::move(socket));
       });
     }
-    accept();
+    accept(on, start);
   });
 }
 
-void Server::Impl::reject(server::Loop& loop, tcp::socket socket) {
-  // Over the limit: tell the client why, then close.
+void Server::Impl::accept() {
+  accept(*acceptor, [this](server::Loop& loop, tcp::socket socket) {
+    std::make_shared<server::TcpSession>(loop, *shared, std::move(socket))->start();
+  });
+  if (http_acceptor) {
+    accept(*http_acceptor, [this](server::Loop& loop, tcp::socket socket) {
+      std::make_shared<server::HttpSession>(loop, *shared, std::move(socket))->start();
+    });
+  }
+}
+
+void Server::Impl::reject(server::Loop& loop, tcp::socket socket, bool http) {
+  // Over the limit: tell the client why, in its protocol, then close.
   auto sock = std::make_shared<tcp::socket>(std::move(socket));
-  auto bytes = std::make_shared<std::vector<std::uint8_t>>(protocol::encode_frame(
-      0, protocol::ErrorReply{protocol::ErrorCode::kBusy,
-                              "too many connections (limit " + std::to_string(config.max_connections) + ")"}));
+  const std::string why = "too many connections (limit " + std::to_string(config.max_connections) + ")";
+  auto bytes = std::make_shared<std::vector<std::uint8_t>>();
+  if (http) {
+    const std::string response = "HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain; charset=utf-8\r\n"
+                                 "Connection: close\r\nContent-Length: " +
+                                 std::to_string(why.size() + 1) + "\r\n\r\n" + why + "\n";
+    bytes->assign(response.begin(), response.end());
+  } else {
+    *bytes = protocol::encode_frame(0, protocol::ErrorReply{protocol::ErrorCode::kBusy, why});
+  }
   asio::post(loop.io(), [sock, bytes] {
     asio::async_write(*sock, asio::buffer(*bytes), [sock, bytes](error_code, std::size_t) {
       error_code ignored;
@@ -229,6 +284,7 @@ void Server::Impl::shutdown() {
       spdlog::info("shutting down: no new connections, finishing work in flight");
       error_code ignored;
       acceptor->close(ignored);
+      if (http_acceptor) http_acceptor->close(ignored);
       if (signals) signals->cancel(ignored);
       if (stats_timer) stats_timer->cancel();
       for (auto& loop : loops) {
@@ -236,6 +292,8 @@ void Server::Impl::shutdown() {
           // Copy: connections leave the set as they close.
           const std::vector<server::Connection*> open(l->connections().begin(), l->connections().end());
           for (server::Connection* c : open) c->begin_shutdown();
+          const std::vector<server::HttpSession*> http(l->http_sessions().begin(), l->http_sessions().end());
+          for (server::HttpSession* h : http) h->close();
         });
       }
       grace_timer = std::make_unique<asio::steady_timer>(loop0().io());

@@ -20,6 +20,12 @@ struct ServerConfig {
   std::vector<std::filesystem::path> datasets;  // each served under its directory name
   std::string listen_address = "127.0.0.1";
   std::uint16_t port = 7420;                    // 0: any free port (see Server::port())
+  // The HTTP listener (the browser viewer's page and its WebSocket, docs/protocol.md): off when
+  // negative, 0 for any free port (see Server::http_port()).
+  int http_port = -1;
+  std::filesystem::path web_root;               // the viewer's files; needed with http_port
+  std::vector<std::string> allowed_origins;     // WebSocket origins; empty: the page's own only
+  std::size_t max_http_request_bytes = 16 * 1024;  // an HTTP request's head, and its body
   int threads = 0;                              // event loops; 0: one per core
   int max_connections = 1024;
   std::uint32_t max_request_bytes = 64 * 1024;  // largest request payload accepted
@@ -51,6 +57,7 @@ class Server {
   Server& operator=(const Server&) = delete;
 
   std::uint16_t port() const;  // the bound port
+  int http_port() const;       // the HTTP listener's bound port, or -1 when it is off
 
   // Serves until stop() or SIGINT/SIGTERM (when handle_signals), then finishes in-flight work
   // within the grace period and returns.

@@ -12,6 +12,7 @@
 #include "server/catalog.h"
 #include "server/loop.h"
 #include "server/server.h"
+#include "server/static_files.h"
 
 namespace lf::server {
 
@@ -20,6 +21,7 @@ struct Shared {
 
   const ServerConfig& config;
   const Catalog& catalog;
+  StaticFiles web;  // the viewer's files, when the HTTP listener is on
   std::vector<Loop*> loops;
   std::atomic<int> open_connections{0};
   std::shared_ptr<spdlog::logger> access_log;  // null when off

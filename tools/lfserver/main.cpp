@@ -20,7 +20,15 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
       ("dataset,d", po::value<std::vector<std::string>>(&datasets), "dataset directory to serve (repeatable); served under its directory name")
       ("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address), "address to listen on")
       ("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port),
-       "TCP port; 0 picks a free one (see --port-file)");
+       "TCP port; 0 picks a free one (see --port-file)")
+      ("http-port", po::value<int>(&c.http_port)->default_value(c.http_port),
+       "HTTP port of the browser viewer and its WebSocket (docs/protocol.md); negative: off, 0: a free one (see --http-port-file)")
+      ("web-root", po::value<std::string>(),
+       "the viewer's files (default: web/ beside the programs)")
+      ("allowed-origin", po::value<std::vector<std::string>>(&c.allowed_origins),
+       "a page origin (http://host:port) whose scripts may open the WebSocket (repeatable; '*': any); none: only the viewer's own page")
+      ("max-http-request-bytes", po::value<std::size_t>(&c.max_http_request_bytes)->default_value(c.max_http_request_bytes),
+       "largest HTTP request head, and body; larger requests get 431 or 413");
   cli::add_threads_option(o, &c.threads, "event loops, one thread each; 0: one per core");
   o.add_options()
       ("max-connections", po::value<int>(&c.max_connections)->default_value(c.max_connections), "connections beyond this are refused with a BUSY error")
@@ -41,6 +49,19 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   return o;
 }
 
+// The viewer's files where the build or an install puts them: web/ beside bin/, or the shared data
+// folder of an install; "" when neither exists (validate() then says what to give).
+std::filesystem::path installed_web_root() {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const std::filesystem::path prefix = exe.parent_path().parent_path();
+  for (const auto& candidate : {prefix / "web", prefix / "share" / "lightfield-serve" / "web"}) {
+    if (std::filesystem::is_directory(candidate / "", ec)) return candidate;
+  }
+  return {};
+}
+
 int lfserver_main(int argc, const char* const* argv) {
   ServerConfig config;
   std::vector<std::string> datasets;
@@ -48,7 +69,8 @@ int lfserver_main(int argc, const char* const* argv) {
   general.add_options()
       ("help,h", "show this help")
       ("config,c", po::value<std::string>(), "read options from this file (configs/server.ini)")
-      ("port-file", po::value<std::string>(), "write the bound port to this file once listening");
+      ("port-file", po::value<std::string>(), "write the bound port to this file once listening")
+      ("http-port-file", po::value<std::string>(), "write the bound HTTP port to this file once listening");
   po::options_description serving = server_options(config, datasets);
   po::options_description all;
   all.add(general).add(serving);
@@ -68,6 +90,11 @@ int lfserver_main(int argc, const char* const* argv) {
   }
   cli::setup_logging(vm);
   for (const auto& d : datasets) config.datasets.emplace_back(d);
+  if (vm.count("web-root")) {
+    config.web_root = vm["web-root"].as<std::string>();
+  } else if (config.http_port >= 0) {
+    config.web_root = installed_web_root();
+  }
   const std::string verify = vm["verify"].as<std::string>();
   if (verify != "full" && verify != "structure") throw cli::UsageError("--verify must be full or structure");
   config.verify = verify == "full" ? Verify::kFull : Verify::kStructure;
@@ -85,6 +112,12 @@ int lfserver_main(int argc, const char* const* argv) {
   }
   Server server(config);
   if (vm.count("port-file")) write_file_atomic(vm["port-file"].as<std::string>(), std::to_string(server.port()) + "\n");
+  if (server.http_port() >= 0) {
+    spdlog::info("viewer: open http://{}:{}/", config.listen_address, server.http_port());
+    if (vm.count("http-port-file")) {
+      write_file_atomic(vm["http-port-file"].as<std::string>(), std::to_string(server.http_port()) + "\n");
+    }
+  }
   server.run();
   return 0;
 }

@@ -1,0 +1,94 @@
+#include "server/http_routes.h"
+
+#include <boost/beast/http/field.hpp>
+#include <boost/beast/http/verb.hpp>
+#include <boost/beast/version.hpp>
+
+namespace lf::server {
+
+namespace http = boost::beast::http;
+
+namespace {
+
+// The path of a request target: without its query, "/" meaning the viewer's page.
+std::string target_path(const HttpRequest& request) {
+  std::string path(request.target().substr(0, request.target().find('?')));
+  return path == "/" ? "/index.html" : path;
+}
+
+HttpResponse response(http::status status, const HttpRequest& request,
+                      const std::string& server_name) {
+  HttpResponse r(status, request.version());
+  r.set(http::field::server, server_name);
+  r.keep_alive(request.keep_alive());
+  return r;
+}
+
+}  // namespace
+
+HttpResponse error_response(http::status status, const std::string& text,
+                            const HttpRequest& request, const std::string& server_name) {
+  HttpResponse r = response(status, request, server_name);
+  r.set(http::field::content_type, "text/plain; charset=utf-8");
+  r.set(http::field::cache_control, "no-store");
+  r.body() = text + "\n";
+  r.prepare_payload();
+  return r;
+}
+
+HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
+                    const std::string& server_name) {
+  const std::string path = target_path(request);
+  if (request.method() != http::verb::get && request.method() != http::verb::head) {
+    HttpResponse r = error_response(http::status::method_not_allowed,
+                                    std::string(request.method_string()) + " is not allowed here",
+                                    request, server_name);
+    r.set(http::field::allow, "GET, HEAD");
+    return r;
+  }
+  if (path == kWebSocketPath) {
+    HttpResponse r = error_response(http::status::upgrade_required,
+                                    "this is the protocol's WebSocket: connect with a WebSocket",
+                                    request, server_name);
+    r.set(http::field::upgrade, "websocket");
+    return r;
+  }
+  const StaticFile* file = files.find(path);
+  if (file == nullptr) {
+    return error_response(http::status::not_found, "no such file: " + path, request, server_name);
+  }
+  const bool unchanged = request[http::field::if_none_match] == file->etag;
+  HttpResponse r = response(unchanged ? http::status::not_modified : http::status::ok, request,
+                            server_name);
+  r.set(http::field::etag, file->etag);
+  // The viewer's files change with the server's version under the same names: revalidate each
+  // time (a 304 for unchanged ones).
+  r.set(http::field::cache_control, "no-cache");
+  if (unchanged) return r;
+  r.set(http::field::content_type, file->content_type);
+  if (request.method() == http::verb::head) {
+    r.content_length(file->body.size());
+    return r;
+  }
+  r.body() = file->body;
+  r.prepare_payload();
+  return r;
+}
+
+std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed) {
+  const auto origin = request.find(http::field::origin);
+  if (origin == request.end()) return {};
+  const std::string value(origin->value());
+  if (allowed.empty()) {
+    const std::string own = "http://" + std::string(request[http::field::host]);
+    if (value == own) return {};
+    return "origin " + value + " is not this server's (" + own +
+           "); list it in --allowed-origin";
+  }
+  for (const std::string& a : allowed) {
+    if (a == "*" || a == value) return {};
+  }
+  return "origin " + value + " is not among the allowed origins";
+}
+
+}  // namespace lf::server

@@ -1,0 +1,106 @@
+#include "server/http_session.h"
+
+#include <spdlog/spdlog.h>
+
+#include <boost/asio/co_spawn.hpp>
+#include <boost/asio/detached.hpp>
+#include <boost/asio/redirect_error.hpp>
+#include <boost/asio/use_awaitable.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/http/error.hpp>
+#include <boost/beast/http/parser.hpp>
+#include <boost/beast/http/read.hpp>
+#include <boost/beast/http/write.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
+
+#include "server/http_routes.h"
+#include "server/tcp_session.h"
+#include "server/websocket_session.h"
+
+namespace lf::server {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using asio::use_awaitable;
+using boost::system::error_code;
+
+HttpSession::HttpSession(Loop& loop, Shared& shared, asio::ip::tcp::socket socket)
+    : loop_(loop), shared_(shared), stream_(std::move(socket)), peer_(peer_name(stream_.socket())) {
+  loop_.http_sessions().insert(this);
+}
+
+HttpSession::~HttpSession() {
+  loop_.http_sessions().erase(this);
+  if (!handed_over_) shared_.open_connections.fetch_sub(1, std::memory_order_relaxed);
+}
+
+void HttpSession::start() {
+  asio::co_spawn(loop_.io(), run(shared_from_this()), asio::detached);
+}
+
+void HttpSession::close() {
+  error_code ignored;
+  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_receive, ignored);
+}
+
+asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
+  const ServerConfig& config = shared_.config;
+  beast::flat_buffer buffer;
+  error_code ec;
+  while (true) {
+    // A whole request, head and body, within the read timeout and the size limit.
+    http::request_parser<http::string_body> parser;
+    parser.header_limit(static_cast<std::uint32_t>(config.max_http_request_bytes));
+    parser.body_limit(config.max_http_request_bytes);
+    stream_.expires_after(seconds(config.read_timeout_s));
+    co_await http::async_read(stream_, buffer, parser, asio::redirect_error(use_awaitable, ec));
+    if (ec == http::error::end_of_stream || ec == asio::error::eof) break;
+    HttpRequest request = parser.release();
+    HttpResponse response;
+    if (ec == http::error::body_limit || ec == http::error::header_limit) {
+      // The rest of an oversized request is not read: answer, then close.
+      request.keep_alive(false);
+      response = error_response(
+          ec == http::error::body_limit ? http::status::payload_too_large
+                                        : http::status::request_header_fields_too_large,
+          "requests are limited to " + std::to_string(config.max_http_request_bytes) + " bytes",
+          request, config.server_name);
+    } else if (ec) {
+      if (ec == beast::error::timeout || ec == asio::error::operation_aborted) break;
+      request.keep_alive(false);
+      response = error_response(http::status::bad_request, "malformed request: " + ec.message(),
+                                request, config.server_name);
+    } else if (beast::websocket::is_upgrade(request) &&
+               request.target().substr(0, request.target().find('?')) == kWebSocketPath) {
+      if (const std::string refusal = origin_refusal(request, config.allowed_origins);
+          !refusal.empty()) {
+        spdlog::info("{}: WebSocket refused: {}", peer_, refusal);
+        request.keep_alive(false);
+        response = error_response(http::status::forbidden, refusal, request, config.server_name);
+      } else {
+        // The connection becomes a protocol connection; its count goes with it.
+        handed_over_ = true;
+        stream_.expires_never();
+        std::make_shared<WebSocketSession>(loop_, shared_, std::move(stream_), peer_)
+            ->start(std::move(request));
+        co_return;
+      }
+    } else {
+      response = answer(request, shared_.web, config.server_name);
+    }
+    if (shared_.access_log) {
+      shared_.access_log->info("{} http {} {} {}", peer_, std::string(request.method_string()),
+                               std::string(request.target()), response.result_int());
+    }
+    const bool keep_alive = response.keep_alive();
+    stream_.expires_after(seconds(config.write_timeout_s));
+    co_await http::async_write(stream_, response, asio::redirect_error(use_awaitable, ec));
+    if (ec || !keep_alive) break;
+  }
+  error_code ignored;
+  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+  stream_.close();
+}
+
+}  // namespace lf::server
