@@ -7,6 +7,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <fstream>
 #include <thread>
@@ -22,14 +23,19 @@ ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>
   static int counter = 0;
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const fs::path port_file = dir / ("port-" + tag);
+  const fs::path http_port_file = dir / ("http-port-" + tag);
   std::vector<std::string> argv = {program("lfserver"), "--port", "0", "--port-file", port_file.string(),
                                    "--stats-interval", "0", "--log-level", "debug"};
   argv.insert(argv.end(), args.begin(), args.end());
+  const bool http = std::find(args.begin(), args.end(), "--http-port") != args.end();
+  if (http) argv.insert(argv.end(), {"--http-port-file", http_port_file.string()});
   process_.emplace(argv, dir / ("server-" + tag + ".log"));
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (std::chrono::steady_clock::now() < deadline) {
-    if (fs::exists(port_file)) {
+    // The HTTP port file is written after the TCP one.
+    if (fs::exists(port_file) && (!http || fs::exists(http_port_file))) {
       port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(port_file)));
+      if (http) http_port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(http_port_file)));
       return;
     }
     if (!process_->running()) FAIL("lfserver exited at start-up:\n" << log());

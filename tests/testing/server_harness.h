@@ -17,12 +17,14 @@
 namespace lf::testing {
 
 // lfserver started with the given extra arguments plus --port 0, a port file and its log in
-// `dir`; stopped (SIGTERM) by stop() or killed by the destructor.
+// `dir` (and an HTTP port file when the arguments have --http-port); stopped (SIGTERM) by stop()
+// or killed by the destructor.
 class ServerProcess {
  public:
   ServerProcess(const std::filesystem::path& dir, const std::vector<std::string>& args);
 
   std::uint16_t port() const { return port_; }
+  std::uint16_t http_port() const { return http_port_; }  // with --http-port
   // Sends `signal` and waits; returns the exit status (-1 if it died of a signal).
   int stop(int signal = 15);
   bool running();
@@ -31,6 +33,7 @@ class ServerProcess {
  private:
   std::optional<ChildProcess> process_;
   std::uint16_t port_ = 0;
+  std::uint16_t http_port_ = 0;
 };
 
 struct Reply {
