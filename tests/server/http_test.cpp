@@ -1,0 +1,397 @@
+// The HTTP listener: its routes as pure functions, then a real lfserver answering plain HTTP
+// clients (static files, error statuses, limits) and WebSocket clients (the protocol unchanged,
+// the same answers as over TCP, and every refusal clear while others keep being served).
+#include <sys/socket.h>
+#include <sys/time.h>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <csignal>
+
+#include "common/error.h"
+#include "common/file_io.h"
+#include "server/http_routes.h"
+#include "server/static_files.h"
+#include "testing/server_harness.h"
+
+namespace lf {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace proto = protocol;
+using server::HttpRequest;
+using server::HttpResponse;
+using testing::as;
+
+// A web root with a page, a module, a nested data file and a file of no known type.
+void write_web_root(const std::filesystem::path& root) {
+  std::filesystem::create_directories(root / "paths");
+  write_file_atomic(root / "index.html", std::string_view("<!doctype html><title>t</title>"));
+  write_file_atomic(root / "app.js", std::string_view("export const x = 1;\n"));
+  write_file_atomic(root / "paths" / "thesis.csv", std::string_view("0, 0, 0, 4\n"));
+  write_file_atomic(root / "blob.bin", std::string_view("\x01\x02"));
+}
+
+HttpRequest request(http::verb verb, const std::string& target) {
+  HttpRequest r(verb, target, 11);
+  r.set(http::field::host, "127.0.0.1:8080");
+  return r;
+}
+
+TEST_CASE("static files: types, tags, conditional and HEAD requests, and nothing else") {
+  testing::TempDir dir;
+  write_web_root(dir.path());
+  const server::StaticFiles files = server::StaticFiles::load(dir.path());
+  CHECK(files.count() == 4);
+  REQUIRE(files.find("/paths/thesis.csv") != nullptr);
+  CHECK(files.find("/paths/thesis.csv")->content_type == "text/csv; charset=utf-8");
+  CHECK(files.find("/app.js")->content_type == "text/javascript; charset=utf-8");
+  CHECK(files.find("/blob.bin")->content_type == "application/octet-stream");
+
+  const HttpResponse page = server::answer(request(http::verb::get, "/"), files, "lfserver");
+  CHECK(page.result() == http::status::ok);
+  CHECK(page[http::field::content_type] == "text/html; charset=utf-8");
+  CHECK(page.body() == "<!doctype html><title>t</title>");
+  CHECK(page[http::field::cache_control] == "no-cache");
+  const std::string etag(page[http::field::etag]);
+  CHECK(etag.size() > 2);
+  CHECK(etag.front() == '"');
+  // The same file under its name and with a query; another file has another tag.
+  CHECK(server::answer(request(http::verb::get, "/index.html?v=2"), files, "x").body() ==
+        page.body());
+  CHECK(server::answer(request(http::verb::get, "/app.js"), files, "x")[http::field::etag] != etag);
+
+  HttpRequest again = request(http::verb::get, "/");
+  again.set(http::field::if_none_match, etag);
+  const HttpResponse unchanged = server::answer(again, files, "x");
+  CHECK(unchanged.result() == http::status::not_modified);
+  CHECK(unchanged.body().empty());
+
+  const HttpResponse head = server::answer(request(http::verb::head, "/app.js"), files, "x");
+  CHECK(head.result() == http::status::ok);
+  CHECK(head.body().empty());
+  CHECK(head[http::field::content_length] == "20");
+}
+
+TEST_CASE("static files: missing files, other methods, the WebSocket path and escapes") {
+  testing::TempDir dir;
+  write_web_root(dir.path());
+  const server::StaticFiles files = server::StaticFiles::load(dir.path());
+  const auto status = [&](http::verb verb, const std::string& target) {
+    return server::answer(request(verb, target), files, "x").result();
+  };
+  CHECK(status(http::verb::get, "/nope.html") == http::status::not_found);
+  CHECK(status(http::verb::get, "/../secret.txt") == http::status::not_found);
+  CHECK(status(http::verb::get, "/paths/../index.html") == http::status::not_found);
+  CHECK(status(http::verb::get, "/ws") == http::status::upgrade_required);
+  const HttpResponse post = server::answer(request(http::verb::post, "/"), files, "x");
+  CHECK(post.result() == http::status::method_not_allowed);
+  CHECK(post[http::field::allow] == "GET, HEAD");
+  CHECK(post.body() == "POST is not allowed here\n");
+  CHECK_THROWS_WITH_AS(server::StaticFiles::load(dir / "missing"),
+                       doctest::Contains("is not a directory"), Error);
+}
+
+TEST_CASE("WebSocket origins: the page's own, listed ones, any, and no browser at all") {
+  HttpRequest r = request(http::verb::get, "/ws");
+  CHECK(server::origin_refusal(r, {}).empty());  // no Origin: not a browser
+  r.set(http::field::origin, "http://127.0.0.1:8080");
+  CHECK(server::origin_refusal(r, {}).empty());
+  r.set(http::field::origin, "http://evil.example");
+  CHECK(server::origin_refusal(r, {}) ==
+        "origin http://evil.example is not this server's (http://127.0.0.1:8080); list it in "
+        "--allowed-origin");
+  CHECK(server::origin_refusal(r, {"http://evil.example"}).empty());
+  CHECK(server::origin_refusal(r, {"*"}).empty());
+  CHECK(server::origin_refusal(r, {"http://good.example"}) ==
+        "origin http://evil.example is not among the allowed origins");
+}
+
+// ---- Against a real server -------------------------------------------------------------
+
+struct Fixture {
+  testing::TempDir dir;
+  std::unique_ptr<testing::ServerProcess> server;
+  explicit Fixture(std::vector<std::string> extra = {}) {
+    testing::write_test_datasets(dir.path());
+    write_web_root(dir / "web");
+    std::vector<std::string> args = {"--dataset", (dir / "tiled").string(), "--dataset",
+                                     (dir / "raw").string(), "--http-port", "0", "--web-root",
+                                     (dir / "web").string(), "--max-request-bytes", "4096"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server = std::make_unique<testing::ServerProcess>(dir.path(), args);
+  }
+};
+
+// Bounds every blocking read of a test's socket, so a server that never answers fails the test.
+void bound_reads(asio::ip::tcp::socket& socket) {
+  const timeval timeout{10, 0};
+  ::setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+}
+
+asio::ip::tcp::endpoint loopback(std::uint16_t port) {
+  return {asio::ip::address_v4::loopback(), port};
+}
+
+// One HTTP exchange on a fresh connection.
+http::response<http::string_body> fetch(std::uint16_t port, HttpRequest r) {
+  asio::io_context io;
+  asio::ip::tcp::socket socket(io);
+  socket.connect(loopback(port));
+  bound_reads(socket);
+  r.prepare_payload();
+  http::write(socket, r);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> response;
+  http::read(socket, buffer, response);
+  return response;
+}
+
+// A WebSocket client speaking the protocol: one frame per binary message.
+class WsClient {
+ public:
+  explicit WsClient(std::uint16_t port, const std::string& origin = "") : ws_(io_) {
+    ws_.next_layer().connect(loopback(port));
+    bound_reads(ws_.next_layer());
+    ws_.set_option(websocket::stream_base::decorator([origin](websocket::request_type& r) {
+      if (!origin.empty()) r.set(http::field::origin, origin);
+    }));
+    ws_.handshake(response_, "127.0.0.1:" + std::to_string(port), "/ws", error_);
+    ws_.binary(true);
+  }
+  const beast::error_code& error() const { return error_; }
+
+  void send_bytes(const std::vector<std::uint8_t>& bytes, bool binary = true) {
+    ws_.binary(binary);
+    ws_.write(asio::buffer(bytes));
+    ws_.binary(true);
+  }
+  void send(std::uint32_t id, const proto::Message& m, std::uint16_t flags = 0) {
+    send_bytes(proto::encode_frame(id, m, flags));
+  }
+  // The next message as a decoded frame; nothing once the server has closed.
+  std::optional<testing::Reply> receive() {
+    beast::flat_buffer buffer;
+    beast::error_code ec;
+    ws_.read(buffer, ec);
+    if (ec) return std::nullopt;
+    testing::Reply r;
+    const auto* bytes = static_cast<const std::uint8_t*>(buffer.data().data());
+    REQUIRE(proto::parse_header(std::span(bytes, buffer.size()), r.header) ==
+            proto::HeaderStatus::kOk);
+    REQUIRE(buffer.size() == proto::kHeaderBytes + r.header.payload_length);
+    r.payload.assign(bytes + proto::kHeaderBytes, bytes + buffer.size());
+    proto::Decoded d = proto::decode_payload(r.header, r.payload);
+    r.ok = d.ok;
+    r.message = std::move(d.message);
+    return r;
+  }
+  proto::Welcome hello(const std::string& token = "") {
+    send(1, proto::Hello{.client_name = "http_test", .access_token = token});
+    const auto r = receive();
+    REQUIRE(r);
+    return as<proto::Welcome>(*r);
+  }
+  // True once the server has closed the WebSocket (after any messages still in flight).
+  bool closed_by_server() {
+    while (receive()) {
+    }
+    return true;
+  }
+
+ private:
+  asio::io_context io_;
+  websocket::stream<asio::ip::tcp::socket> ws_;
+  websocket::response_type response_;
+  beast::error_code error_;
+};
+
+TEST_CASE("a real server's HTTP listener: files, statuses and limits") {
+  Fixture f;
+  const std::uint16_t port = f.server->http_port();
+  const auto page = fetch(port, request(http::verb::get, "/"));
+  CHECK(page.result() == http::status::ok);
+  CHECK(page.body() == "<!doctype html><title>t</title>");
+  CHECK(page[http::field::server] == "lfserver");
+  CHECK(fetch(port, request(http::verb::get, "/paths/thesis.csv")).body() == "0, 0, 0, 4\n");
+  CHECK(fetch(port, request(http::verb::get, "/nope")).result() == http::status::not_found);
+  CHECK(fetch(port, request(http::verb::delete_, "/")).result() ==
+        http::status::method_not_allowed);
+
+  // Bodies and heads beyond the limit (16 KiB by default) are refused without reading on.
+  HttpRequest big = request(http::verb::post, "/");
+  big.body() = std::string(20000, 'x');
+  const auto too_big = fetch(port, big);
+  CHECK(too_big.result() == http::status::payload_too_large);
+  CHECK(too_big.body() == "requests are limited to 16384 bytes\n");
+  HttpRequest long_head = request(http::verb::get, "/");
+  long_head.set("X-Padding", std::string(20000, 'y'));
+  CHECK(fetch(port, long_head).result() == http::status::request_header_fields_too_large);
+
+  // Keep-alive: several requests on one connection.
+  asio::io_context io;
+  asio::ip::tcp::socket socket(io);
+  socket.connect(loopback(port));
+  bound_reads(socket);
+  beast::flat_buffer buffer;
+  for (int i = 0; i < 3; ++i) {
+    http::write(socket, request(http::verb::get, "/app.js"));
+    http::response<http::string_body> r;
+    http::read(socket, buffer, r);
+    CHECK(r.result() == http::status::ok);
+    CHECK(r.body() == "export const x = 1;\n");
+  }
+}
+
+TEST_CASE("the protocol over the WebSocket answers as it does over TCP") {
+  Fixture f;
+  WsClient ws(f.server->http_port());
+  REQUIRE_MESSAGE(!ws.error(), ws.error().message());
+  testing::Connection tcp(f.server->port());
+  CHECK(ws.hello() == tcp.hello());
+
+  // Metadata, a stored tile, a cut image and a rendered frame: the same bytes both ways.
+  const std::vector<proto::Message> requests = {
+      proto::GetMetadata{"tiled"},
+      proto::GetImage{"tiled", 1, 2, {16, 16, 16, 16}, proto::WantedEncoding::kStored},
+      proto::GetImage{"raw", 2, 1, {3, 4, 10, 7}, proto::WantedEncoding::kRaw},
+      proto::Render{.dataset = "raw",
+                    .eye = {0.1, -0.05, 5},
+                    .look_at = {0, 0, -3},
+                    .fov_y_degrees = 20,
+                    .width = 24,
+                    .height = 16,
+                    .scheme = 3},
+  };
+  std::uint32_t id = 10;
+  for (const proto::Message& m : requests) {
+    CAPTURE(proto::name_of(proto::type_of(m)));
+    ws.send(id, m, proto::kFlagFrameChecksum);
+    tcp.send(id, m, proto::kFlagFrameChecksum);
+    const auto a = ws.receive();
+    const auto b = tcp.receive();
+    REQUIRE(a);
+    REQUIRE(b);
+    CHECK(a->header.request_id == id);
+    CHECK(a->header.type == b->header.type);
+    if (const auto* frame = std::get_if<proto::Frame>(&a->message)) {
+      // Timings differ; the pixels may not.
+      const auto& other = as<proto::Frame>(*b);
+      CHECK(frame->crc32 == other.crc32);
+      CHECK(std::equal(frame->data.begin(), frame->data.end(), other.data.begin(),
+                       other.data.end()));
+    } else {
+      CHECK(a->payload == b->payload);
+    }
+    ++id;
+  }
+
+  // BYE: its answer is the last message, then the server closes.
+  ws.send(99, proto::Bye{});
+  const auto bye = ws.receive();
+  REQUIRE(bye);
+  CHECK(bye->header.type == proto::Bye::kType);
+  CHECK(ws.closed_by_server());
+}
+
+TEST_CASE("WebSocket refusals are clear and cost only the client that earned them") {
+  Fixture f({"--access-token", "sesame"});
+  const std::uint16_t port = f.server->http_port();
+
+  SUBCASE("an origin that is not the page's") {
+    WsClient c(port, "http://evil.example");
+    CHECK(c.error() == websocket::error::upgrade_declined);
+    // What the refusal says, seen as plain HTTP.
+    HttpRequest upgrade = request(http::verb::get, "/ws");
+    upgrade.set(http::field::connection, "Upgrade");
+    upgrade.set(http::field::upgrade, "websocket");
+    upgrade.set(http::field::sec_websocket_version, "13");
+    upgrade.set(http::field::sec_websocket_key, "dGhlIHNhbXBsZSBub25jZQ==");
+    upgrade.set(http::field::origin, "http://evil.example");
+    const auto refused = fetch(port, upgrade);
+    CHECK(refused.result() == http::status::forbidden);
+    CHECK(refused.body() ==
+          "origin http://evil.example is not this server's (http://127.0.0.1:8080); list it in "
+          "--allowed-origin\n");
+  }
+  SUBCASE("the page's own origin is welcome") {
+    WsClient c(port, "http://127.0.0.1:" + std::to_string(port));
+    REQUIRE_FALSE(c.error());
+    c.hello("sesame");
+  }
+  SUBCASE("a wrong token") {
+    WsClient c(port);
+    c.send(1, proto::Hello{.client_name = "http_test", .access_token = "open"});
+    const auto r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kUnauthorized);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("a frame over the request limit") {
+    WsClient c(port);
+    c.hello("sesame");
+    std::vector<std::uint8_t> bytes;
+    proto::append_header(bytes, proto::Render::kType, 5, 10000);  // the limit is 4096
+    bytes.resize(bytes.size() + 10000, 0);
+    c.send_bytes(bytes);
+    const auto r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 5);
+    CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kFrameTooLarge);
+    CHECK(as<proto::ErrorReply>(*r).message == "payload of 10000 bytes exceeds the limit of 4096");
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("a message that is not exactly one frame") {
+    WsClient c(port);
+    c.hello("sesame");
+    std::vector<std::uint8_t> two = proto::encode_frame(6, proto::Ping{1});
+    const std::vector<std::uint8_t> second = proto::encode_frame(7, proto::Ping{2});
+    two.insert(two.end(), second.begin(), second.end());
+    c.send_bytes(two);
+    const auto r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kMalformed);
+    CHECK(as<proto::ErrorReply>(*r).message ==
+          "a WebSocket message of 48 bytes is not exactly one protocol frame");
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("a text message") {
+    WsClient c(port);
+    c.hello("sesame");
+    c.send_bytes(proto::encode_frame(8, proto::Ping{3}), false);
+    const auto r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kMalformed);
+    CHECK(c.closed_by_server());
+  }
+  // Whatever the last client did, the next one is served.
+  WsClient next(port);
+  REQUIRE_FALSE(next.error());
+  next.hello("sesame");
+  next.send(2, proto::Ping{77});
+  const auto pong = next.receive();
+  REQUIRE(pong);
+  CHECK(as<proto::Pong>(*pong).payload == 77);
+}
+
+TEST_CASE("HTTP and protocol connections share the connection limit; the server stops cleanly") {
+  Fixture f({"--max-connections", "1"});
+  WsClient first(f.server->http_port());
+  REQUIRE_FALSE(first.error());
+  first.hello();
+  const auto refused = fetch(f.server->http_port(), request(http::verb::get, "/"));
+  CHECK(refused.result() == http::status::service_unavailable);
+  CHECK(refused.body() == "too many connections (limit 1)\n");
+  // SIGTERM with a WebSocket open: it is closed after its replies, and the server exits 0.
+  CHECK(f.server->stop(SIGTERM) == 0);
+  CHECK(first.closed_by_server());
+}
+
+}  // namespace
+}  // namespace lf
