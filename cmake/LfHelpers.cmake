@@ -31,6 +31,12 @@ endif()
 if(LF_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+  # GCC documents that -fsanitize=address makes -Wmaybe-uninitialized report false positives;
+  # GCC 12 reports one inside Beast's HTTP parser (an engaged boost::optional). The release build
+  # keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
 endif()
 
 # lf_add_library(name SOURCES... DEPS...): a project library `lf_<name>` with alias `lf::<name>`;
