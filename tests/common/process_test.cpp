@@ -23,10 +23,12 @@ TEST_CASE("/proc stat lines are read past a command holding spaces and parenthes
 }
 
 TEST_CASE("a process's CPU time grows with the work it does, and a child's is known when it exits") {
+  // Work until getrusage counts 150 ms of CPU time (more than 150 ms of wall time on a busy
+  // machine): /proc must have seen most of it.
   const CpuTime before = process_cpu(::getpid());
-  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(150);
+  const double self_before = self_cpu().total_s();
   volatile std::uint64_t sink = 0;
-  while (std::chrono::steady_clock::now() < until) sink = sink + 1;
+  while (self_cpu().total_s() - self_before < 0.15) sink = sink + 1;
   const CpuTime spent = process_cpu(::getpid()) - before;
   CHECK(spent.total_s() > 0.05);
   CHECK(self_cpu().total_s() >= process_cpu(::getpid()).total_s() - 0.05);

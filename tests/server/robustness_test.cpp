@@ -1,5 +1,10 @@
 // Bad input never crashes the server or harms other clients: a campaign of malformed, slow,
 // greedy and vanishing clients runs while good clients keep checking their answers.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <array>
 #include <atomic>
 #include <limits>
 #include <thread>
@@ -31,6 +36,18 @@ std::vector<std::uint8_t> frame(proto::MessageType type, std::uint32_t id, std::
   proto::append_header(out, type, id, static_cast<std::uint32_t>(payload.size()));
   out.insert(out.end(), payload.begin(), payload.end());
   return out;
+}
+
+// This end's address as the server names its peer: "127.0.0.1:54321" (empty if unknown).
+std::string local_address(const testing::Connection& c) {
+  sockaddr_in addr{};
+  socklen_t size = sizeof addr;
+  char ip[INET_ADDRSTRLEN];
+  if (::getsockname(c.fd(), reinterpret_cast<sockaddr*>(&addr), &size) != 0 ||
+      ::inet_ntop(AF_INET, &addr.sin_addr, ip, sizeof ip) == nullptr) {
+    return {};
+  }
+  return std::string(ip) + ":" + std::to_string(ntohs(addr.sin_port));
 }
 
 proto::Render good_render(const Dataset& d, double x) {
@@ -191,8 +208,9 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
     bool dropped = false;
     for (std::size_t i = 0; i < bytes.size(); ++i) {
       c.send_bytes(std::span(&bytes[i], 1));
-      std::this_thread::sleep_for(std::chrono::milliseconds(400));
-      if (auto r = c.receive(0.05)) {
+      // The trickle is the test: a byte every 400 ms, unless the server answers first. With a
+      // read timeout of 1 s the frame cannot be complete in time.
+      if (auto r = c.receive(0.4)) {
         CHECK(error_of(*r) == proto::ErrorCode::kTimeout);
         dropped = true;
         break;
@@ -214,9 +232,11 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
   const DecodedLightField light_field = decode_all(d, 1);
 
   std::atomic<bool> done{false};
-  std::atomic<int> good_frames{0}, wrong_frames{0};
+  std::atomic<int> good_frames{0}, wrong_frames{0}, unanswered{0};
+  constexpr int kGood = 3;
+  std::array<std::atomic<int>, kGood> frames_of{};  // per good client
   std::vector<std::thread> good;
-  for (int g = 0; g < 3; ++g) {
+  for (int g = 0; g < kGood; ++g) {
     good.emplace_back([&, g] {
       testing::Connection c(port);
       c.hello();
@@ -235,6 +255,7 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
         const auto& frame = std::get<proto::Frame>(r->message);
         if (std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end())) {
           ++good_frames;
+          ++frames_of[static_cast<std::size_t>(g)];
         } else {
           ++wrong_frames;
         }
@@ -261,7 +282,7 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
       case 2: {  // a dataset stream, never read, then gone mid-transfer
         c.hello();
         c.send(1, proto::GetDataset{"tiled", proto::WantedEncoding::kRaw});
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (!c.readable(30)) ++unanswered;  // the stream has started
         break;
       }
       case 3: {  // many renders, replies never read: back-pressure, then the write timeout
@@ -271,7 +292,15 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
           r.width = r.height = 256;
           c.send(i, r);
         }
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        // Its writes stall until the write timeout closes the connection; the server's log
+        // tells when, by this client's address.
+        const std::string address = local_address(c);
+        const auto timed_out = [&] {
+          return server.log().find(address + ": replies not read within") != std::string::npos;
+        };
+        if (address.empty() || !testing::wait_until(timed_out, std::chrono::seconds(30))) {
+          ++unanswered;
+        }
         break;
       }
       case 4: {  // oversized header claim
@@ -280,7 +309,7 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
         c.send_bytes(bytes);
         break;
       }
-      case 5: {  // silent: opens and says nothing
+      case 5: {  // silent: opens and says nothing for a while (the pause is the attack), then goes
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
         break;
       }
@@ -306,11 +335,23 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
     });
   }
   for (auto& t : attackers) t.join();
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // After the campaign every good client still gets its frames: a few more each (unless one
+  // has failed already, which the checks below report).
+  std::array<int, kGood> after_campaign{};
+  for (std::size_t g = 0; g < after_campaign.size(); ++g) after_campaign[g] = frames_of[g];
+  const auto served_again = [&] {
+    for (std::size_t g = 0; g < after_campaign.size(); ++g) {
+      if (frames_of[g] < after_campaign[g] + 3) return wrong_frames > 0;
+    }
+    return true;
+  };
+  CHECK_MESSAGE(testing::wait_until(served_again, std::chrono::seconds(30)),
+                "good clients stalled after the campaign");
   done = true;
   for (auto& t : good) t.join();
 
   CHECK(wrong_frames == 0);
+  CHECK(unanswered == 0);
   CHECK(good_frames > 30);
   CHECK(server.running());
   testing::Connection probe(port);

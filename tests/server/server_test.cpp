@@ -418,9 +418,20 @@ TEST_CASE("access token, connection limit and config file") {
     CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kUnauthorized);
     CHECK(anonymous.closed_by_server());
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // until the server has let it go
-  testing::Connection a(server.port()), b(server.port());
+  // The refused connection counts against the limit until the server has let it go: the first
+  // of the two allowed connections watches for that.
+  testing::Connection a(server.port());
   a.hello("secret");
+  std::uint32_t id = 10;
+  const auto only_a_open = [&] {
+    a.send(++id, proto::GetStats{});
+    auto s = a.receive();
+    REQUIRE(s);
+    return as<proto::Stats>(*s).connections_open == 1;
+  };
+  REQUIRE_MESSAGE(testing::wait_until(only_a_open, std::chrono::seconds(30)),
+                  "the refused connection stayed open");
+  testing::Connection b(server.port());
   b.hello("secret");
   testing::Connection third(server.port());
   auto r = third.receive();

@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cerrno>
 #include <fstream>
-#include <thread>
 
 #include "common/file_io.h"
 #include "dataset/dataset.h"
@@ -30,18 +29,17 @@ ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>
   const bool http = std::find(args.begin(), args.end(), "--http-port") != args.end();
   if (http) argv.insert(argv.end(), {"--http-port-file", http_port_file.string()});
   process_.emplace(argv, dir / ("server-" + tag + ".log"));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline) {
-    // The HTTP port file is written after the TCP one.
-    if (fs::exists(port_file) && (!http || fs::exists(http_port_file))) {
-      port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(port_file)));
-      if (http) http_port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(http_port_file)));
-      return;
-    }
-    if (!process_->running()) FAIL("lfserver exited at start-up:\n" << log());
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  FAIL("lfserver did not start:\n" << log());
+  // The port files appear (written atomically) once the server listens; the HTTP one, when
+  // asked for, after the TCP one.
+  const auto listening = [&] {
+    return fs::exists(port_file) && (!http || fs::exists(http_port_file));
+  };
+  const bool ready =
+      wait_until([&] { return listening() || !process_->running(); }, std::chrono::seconds(30));
+  if (!ready) FAIL("lfserver did not start within 30 s:\n" << log());
+  if (!listening()) FAIL("lfserver exited at start-up:\n" << log());
+  port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(port_file)));
+  if (http) http_port_ = static_cast<std::uint16_t>(std::stoi(read_text_file(http_port_file)));
 }
 
 int ServerProcess::stop(int signal) {
@@ -131,6 +129,18 @@ bool Connection::closed_by_server(double timeout_s) {
     const ssize_t r = ::recv(fd_, sink, sizeof sink, 0);
     if (r == 0 || (r < 0 && errno == ECONNRESET)) return true;
     if (r < 0 && errno != EINTR) return true;
+  }
+}
+
+bool Connection::readable(double timeout_s) {
+  using namespace std::chrono;
+  const auto deadline = steady_clock::now() + milliseconds(static_cast<long>(timeout_s * 1000));
+  while (true) {
+    const auto left = duration_cast<milliseconds>(deadline - steady_clock::now()).count();
+    pollfd p{fd_, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(std::max<long>(left, 0)));
+    if (ready < 0 && errno == EINTR) continue;
+    return ready > 0;
   }
 }
 

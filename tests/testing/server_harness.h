@@ -57,6 +57,9 @@ class Connection {
   std::optional<Reply> receive(double timeout_s = 20);
   // True if the server closes the connection within the timeout (after any pending frames).
   bool closed_by_server(double timeout_s = 10);
+  // True once bytes from the server wait to be read (or it has closed) within the timeout;
+  // reads nothing.
+  bool readable(double timeout_s = 10);
   // HELLO, and the WELCOME.
   protocol::Welcome hello(const std::string& token = "");
   void close();

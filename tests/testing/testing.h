@@ -1,11 +1,13 @@
 // Helpers shared by the test suites: temporary directories, running the project's programs,
-// deterministic test images.
+// deterministic test images, waiting for a condition.
 #pragma once
 
 #include <doctest/doctest.h>
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "common/image.h"
@@ -43,6 +45,12 @@ CommandResult run_command(const std::string& command_line);
 Image noise_image(int width, int height, std::uint64_t seed);
 // Smooth gradients with some structure: what JPEG round trips are judged on.
 Image smooth_image(int width, int height, std::uint64_t seed);
+
+// Polls `condition` (after 1 ms, then at doubling intervals up to 50 ms) until it holds or
+// `timeout` has passed; returns whether it held. What tests wait on instead of sleeping for a
+// guessed time: REQUIRE_MESSAGE(wait_until(...), "what did not happen").
+[[nodiscard]] bool wait_until(const std::function<bool()>& condition,
+                              std::chrono::milliseconds timeout);
 
 // The data folder of ../shared beside the project (LF_SHARED_DIR overrides the shared folder),
 // or empty if absent: tests that need it skip.

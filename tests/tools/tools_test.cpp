@@ -2,7 +2,6 @@
 #include <signal.h>
 
 #include <chrono>
-#include <thread>
 
 #include "codec/image_file.h"
 #include "common/file_io.h"
@@ -131,7 +130,10 @@ TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") 
   ChildProcess lfgen({testing::program("lfgen"), "synth", "--quiet", "--cameras", "16x16", "--size", "256",
                       "--samples", "2", "--output", out},
                      logs / "lfgen.log");
-  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  // Interrupted once the generation is under way: its staging directory has appeared.
+  REQUIRE_MESSAGE(testing::wait_until([&] { return !fs::is_empty(dir.path()) || !lfgen.running(); },
+                                      std::chrono::seconds(60)),
+                  "lfgen staged nothing within 60 s:\n" << lfgen.log());
   const bool succeeded = lfgen.stop(SIGINT, 60) == 0;
   CHECK_FALSE(succeeded);
   CHECK_FALSE(fs::exists(dir / "ds"));
