@@ -81,7 +81,8 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
       CHECK(num(r, "height") == 30);
       if (mode == "local") CHECK(num(r, "bytes") == 0);
       if (mode == "remote") CHECK(num(r, "bytes") >= 40 * 30 * 3);
-      CHECK(num(r, "render_ms") >= 0);
+      // CPU time spent on the frame, and waiting, lie within its wall time.
+      CHECK(num(r, "total_ms") + 0.01 >= num(r, "render_ms"));
       CHECK(num(r, "total_ms") + 0.01 >= num(r, "transfer_ms"));
     }
     CHECK(num(s, "frames") == frames);

@@ -92,7 +92,10 @@ TEST_CASE("the local model contacts the server only for the download") {
     auto model = co_await make_model(Mode::kLocal, *c, options);
     const FrameCost download = co_await model->setup();
     CHECK(download.fetched == 20 * 12);  // every stored tile
-    CHECK(download.bytes > 0);
+    const Dataset stored = Dataset::open(f.dir / "tiled");
+    std::uint64_t stored_bytes = 0;
+    for (int camera = 0; camera < 20; ++camera) stored_bytes += stored.image_stored_bytes(camera);
+    CHECK(download.bytes > stored_bytes);  // every stored byte, and the frames' headers
     const auto requests = [&]() -> asio::awaitable<std::uint64_t> {
       const std::uint32_t id = probe->send(proto::GetStats{});
       Reply r = co_await probe->receive(id, std::chrono::milliseconds(5000));
@@ -201,8 +204,10 @@ TEST_CASE("a server error for a frame is reported, the connection carries on") {
       CHECK(std::string(e.what()).find("not in front of the focal plane") != std::string::npos);
     }
     CHECK(failed);
-    const FrameCost cost = co_await model->render_frame(viewer_at(model->dataset().geometry, {0, {0, 0, 4}, std::nullopt}, 16, 16), frame);
-    CHECK(cost.total_ms > 0);
+    // The next frame on the same connection is served, and right.
+    const Viewer good = viewer_at(model->dataset().geometry, {0, {0, 0, 4}, std::nullopt}, 16, 16);
+    co_await model->render_frame(good, frame);
+    CHECK(frame.pixels == local_reference(f.dir / "raw", good, options.scheme).pixels);
   });
   // Unknown datasets and unreachable servers.
   run_client([&](asio::io_context& io) -> asio::awaitable<void> {

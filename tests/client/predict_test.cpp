@@ -31,11 +31,6 @@ TEST_CASE("the Kalman filter learns a steady motion and resists jitter better th
   for (int i = 0; i < 200; ++i) {
     const Vec3 truth{0.01 * i, -0.004 * i, 4};
     const Vec3 seen = truth + Vec3{jitter(rng), jitter(rng), 0};
-    if (i >= 20) {
-      const Vec3 next{0.01 * (i + 1), -0.004 * (i + 1), 4};
-      // Predictions made before seeing step i, for step i; compare the one-step-ahead ones.
-      (void)next;
-    }
     kalman.observe(seen);
     velocity.observe(seen);
     if (i >= 20 && i < 199) {

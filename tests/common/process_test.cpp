@@ -43,10 +43,20 @@ TEST_CASE("a process's CPU time grows with the work it does, and a child's is kn
   CHECK(child.final_cpu().total_s() > 0);
   CHECK_FALSE(child.running());
 
-  ChildProcess sleeper({sh.string(), "-c", "exec sleep 30"}, dir / "sleep.log");
-  CHECK(sleeper.running());
-  CHECK(process_tree_cpu(sleeper.pid()).total_s() >= 0);
-  CHECK(sleeper.stop(15, 5) == -1);  // ended by the signal
+  // A living process's tree counts its children: a shell waiting for a busy child spends almost
+  // nothing itself (the child spins until its parent is gone).
+  const std::string busy_child = "sh -c 'while kill -0 $0 2>/dev/null; do :; done' $$";
+  ChildProcess parent({sh.string(), "-c", busy_child + " & wait"}, dir / "parent.log");
+  CHECK(parent.running());
+  double own_s = 0, tree_s = 0;
+  const auto child_counted = [&] {
+    own_s = process_cpu(parent.pid()).total_s();
+    tree_s = process_tree_cpu(parent.pid()).total_s();
+    return tree_s > own_s + 0.05;
+  };
+  CHECK_MESSAGE(testing::wait_until(child_counted, std::chrono::seconds(30)),
+                "tree " << tree_s << " s, the parent alone " << own_s << " s");
+  CHECK(parent.stop(15, 5) == -1);  // ended by the signal
   CHECK(find_program("no-such-program-here").empty());
   CHECK_THROWS_AS(process_cpu(999999999), Error);  // no such process
 }

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 
 #include "protocol/wire.h"
 #include "sample_messages.h"
@@ -144,17 +145,20 @@ TEST_CASE("unknown types and over-long strings") {
 
 TEST_CASE("the fuzzing corpus holds valid frames of every type") {
   namespace fs = std::filesystem;
-  int valid = 0;
+  std::set<MessageType> valid_types;  // of the files holding exactly one valid frame
   for (const auto& entry : fs::directory_iterator(LF_FUZZ_CORPUS)) {
     std::ifstream in(entry.path(), std::ios::binary);
     const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     FrameHeader h;
     if (parse_header(bytes, h) == HeaderStatus::kOk && bytes.size() == kHeaderBytes + h.payload_length &&
         decode_payload(h, std::span(bytes).subspan(kHeaderBytes)).ok) {
-      ++valid;
+      valid_types.insert(h.type);
     }
   }
-  CHECK(valid >= static_cast<int>(every_message().size()));
+  for (const Message& m : every_message()) {
+    CAPTURE(name_of(type_of(m)));
+    CHECK(valid_types.count(type_of(m)) == 1);
+  }
 }
 
 }  // namespace

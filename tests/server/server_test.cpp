@@ -14,6 +14,7 @@
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
 #include "testing/server_harness.h"
+#include "render/footprint.h"
 #include "render/render.h"
 
 namespace lf {
@@ -247,26 +248,61 @@ TEST_CASE("a light field the cache holds whole is decoded between requests after
     REQUIRE(r);
     return as<proto::Stats>(*r).cache_misses;
   };
+  const auto check_frame = [&](const proto::Render& req, const testing::Reply& r) {
+    const Image local = local_render(d, req);
+    const auto& data = as<proto::Frame>(r).data;
+    CHECK(std::equal(data.begin(), data.end(), local.pixels.begin(), local.pixels.end()));
+  };
   const auto render_and_check = [&](std::uint32_t id, Vec3 eye) {
     const proto::Render req = render_request("tiled", d, eye, 24, Scheme::kUVBilinear, proto::ImageEncoding::kRaw);
     c.send(id, req);
     auto r = c.receive();
     REQUIRE(r);
-    const Image local = local_render(d, req);
-    const auto& frame = as<proto::Frame>(*r);
-    CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+    check_frame(req, *r);
   };
-  // The first frame decodes its footprint (a close view needs a few of the images), not everything.
-  render_and_check(1, {0.2, -0.1, 3});
-  const std::uint64_t first = decoded(2);
-  CHECK(first > 0);
-  // The rest follows while the connection is idle.
-  std::uint64_t now = first;
-  for (int i = 0; i < 2000 && now < all; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    now = decoded(3);
+  // The first frame decodes exactly its footprint (a close view needs a few of the tiles), not
+  // everything. The background decodes only while no job is queued, so the count is read while
+  // renders of the raw dataset (which decode nothing) still wait in the loop's queue: all sent
+  // in one burst behind the first frame, the stats request sent as soon as that frame is back.
+  const Scheme scheme = Scheme::kUVBilinear;
+  const proto::Render first_req =
+      render_request("tiled", d, {0.2, -0.1, 3}, 24, scheme, proto::ImageEncoding::kRaw);
+  const Footprint footprint =
+      compute_footprint(d.geometry(), convert::viewer_of(first_req), scheme, d.tile_grid().tile_size());
+  const Dataset raw = Dataset::open(f.dir / "raw");
+  const proto::Render busy = render_request("raw", raw, {0.1, 0.1, 6}, 512, Scheme::kQuadrilinear,
+                                            proto::ImageEncoding::kJpeg);
+  constexpr std::uint32_t kBusy = 20;
+  std::vector<std::uint8_t> burst = proto::encode_frame(1, first_req);
+  for (std::uint32_t i = 0; i < kBusy; ++i) proto::append_frame(burst, 100 + i, busy);
+  c.send_bytes(burst);
+  auto r = c.receive();
+  REQUIRE(r);
+  REQUIRE(r->header.request_id == 1);
+  c.send(2, proto::GetStats{});
+  std::optional<std::uint64_t> first;
+  std::uint32_t busy_before_stats = 0;
+  for (std::uint32_t n = 0; n <= kBusy; ++n) {
+    auto reply = c.receive();
+    REQUIRE(reply);
+    if (reply->header.request_id == 2) {
+      first = as<proto::Stats>(*reply).cache_misses;
+    } else if (!first) {
+      ++busy_before_stats;
+    }
   }
-  CHECK(now == all);
+  REQUIRE(first);
+  REQUIRE_MESSAGE(busy_before_stats < kBusy,
+                  "every queued render finished before the stats were read");
+  const auto needed = static_cast<std::uint64_t>(footprint.tile_count());
+  CHECK(*first == needed);
+  CHECK(needed < all);
+  check_frame(first_req, *r);
+  // The rest follows while the connection is idle.
+  std::uint64_t now = *first;
+  const auto complete = [&] { return (now = decoded(3)) == all; };
+  REQUIRE_MESSAGE(testing::wait_until(complete, std::chrono::seconds(30)),
+                  now << " of " << all << " tiles decoded");
   // From then on frames decode nothing, from any viewpoint.
   render_and_check(4, {-0.4, 0.3, 7});
   render_and_check(5, {0.1, 0.1, 20});
@@ -302,13 +338,21 @@ TEST_CASE("remote frames are the local renderer's pixels, with the server's timi
       CAPTURE(name);
       CAPTURE(to_string(scheme));
       const proto::Render req = render_request(name, d, {0.3, -0.2, 9}, 48, scheme, proto::ImageEncoding::kRaw);
+      const auto sent = std::chrono::steady_clock::now();
       c.send(30, req, 1 /* checksum */);
       auto r = c.receive();
+      const auto round_trip = std::chrono::steady_clock::now() - sent;
       REQUIRE(r);
       const auto& frame = as<proto::Frame>(*r);
       CHECK(frame.width == 48);
       CHECK(frame.crc32 == crc32(frame.data));
+      // The server's timings: the render took time, and all of them (from the request's arrival
+      // to the encoded frame) lie within the round trip the client saw.
       CHECK(frame.render_us > 0);
+      const std::uint64_t server_us =
+          std::uint64_t{frame.queued_us} + frame.cache_us + frame.render_us + frame.encode_us;
+      const auto round_trip_us = std::chrono::duration_cast<std::chrono::microseconds>(round_trip);
+      CHECK(server_us <= static_cast<std::uint64_t>(round_trip_us.count()));
       const Image local = local_render(d, req);
       CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
     }
