@@ -11,6 +11,7 @@ endif()
 
 option(LF_WERROR "Treat compiler warnings as errors" OFF)
 option(LF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(LF_TSAN "Build with ThreadSanitizer (not with LF_SANITIZE or LF_FUZZ)" OFF)
 option(LF_BUILD_TESTS "Build the doctest suites" ON)
 option(LF_FUZZ "Build the libFuzzer targets (clang only; instruments everything for coverage)" OFF)
 

@@ -1,5 +1,5 @@
-# Project-wide build settings: one warnings target every part links, the sanitizer switch, and the
-# helper that registers a doctest suite with ctest.
+# Project-wide build settings: one warnings target every part links, the sanitizer switches, and
+# the helper that registers a doctest suite with ctest.
 
 add_library(lf_warnings INTERFACE)
 add_library(lf::warnings ALIAS lf_warnings)
@@ -31,6 +31,20 @@ endif()
 if(LF_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ThreadSanitizer has its own runtime, which cannot be linked with ASan's or libFuzzer's.
+if(LF_TSAN)
+  if(LF_SANITIZE OR LF_FUZZ)
+    message(FATAL_ERROR "LF_TSAN cannot be combined with LF_SANITIZE or LF_FUZZ")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+  # This is GCC's TSan (Boost 1.74's Asio has coroutines only with GCC), which does not model
+  # std::atomic_thread_fence and warns where it is used. Asio's fenced blocks around handler
+  # calls are such fences; on Linux the scheduler's mutex already orders a handler's memory
+  # between the threads that queue and run it, which TSan does see.
+  add_compile_definitions(BOOST_ASIO_DISABLE_FENCED_BLOCK)
 endif()
 
 # lf_add_library(name SOURCES... DEPS...): a project library `lf_<name>` with alias `lf::<name>`;
