@@ -73,6 +73,7 @@ function(lf_add_test name)
   add_executable(test_${name} ${ARG_SOURCES})
   target_link_libraries(test_${name} PRIVATE lf::warnings lf::testing ${ARG_DEPS})
   set_target_properties(test_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  add_dependencies(test_suites test_${name})
   doctest_discover_tests(test_${name}
     TEST_PREFIX "${name}: "
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}

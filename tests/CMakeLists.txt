@@ -1,3 +1,7 @@
+# Every suite with the programs it runs (each suite's add_dependencies): what a sanitizer build
+# needs to run them all (scripts/build --sanitize builds just this).
+add_custom_target(test_suites)
+
 # Test support shared by all suites: doctest's main and small helpers.
 add_library(lf_testing STATIC testing/main.cpp testing/testing.cpp)
 add_library(lf::testing ALIAS lf_testing)
