@@ -1,5 +1,5 @@
-# Project-wide build settings: one warnings target every part links, the sanitizer switch, and the
-# helper that registers a doctest suite with ctest.
+# Project-wide build settings: one warnings target every part links, the sanitizer switches, and
+# the helper that registers a doctest suite with ctest.
 
 add_library(lf_warnings INTERFACE)
 add_library(lf::warnings ALIAS lf_warnings)
@@ -39,6 +39,20 @@ if(LF_SANITIZE)
   endif()
 endif()
 
+# ThreadSanitizer has its own runtime, which cannot be linked with ASan's or libFuzzer's.
+if(LF_TSAN)
+  if(LF_SANITIZE OR LF_FUZZ)
+    message(FATAL_ERROR "LF_TSAN cannot be combined with LF_SANITIZE or LF_FUZZ")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+  # This is GCC's TSan (Boost 1.74's Asio has coroutines only with GCC), which does not model
+  # std::atomic_thread_fence and warns where it is used. Asio's fenced blocks around handler
+  # calls are such fences; on Linux the scheduler's mutex already orders a handler's memory
+  # between the threads that queue and run it, which TSan does see.
+  add_compile_definitions(BOOST_ASIO_DISABLE_FENCED_BLOCK)
+endif()
+
 # lf_add_library(name SOURCES... DEPS...): a project library `lf_<name>` with alias `lf::<name>`;
 # public includes are root-relative (`#include "render/footprint.h"`).
 function(lf_add_library name)
@@ -65,6 +79,7 @@ function(lf_add_test name)
   add_executable(test_${name} ${ARG_SOURCES})
   target_link_libraries(test_${name} PRIVATE lf::warnings lf::testing ${ARG_DEPS})
   set_target_properties(test_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  add_dependencies(test_suites test_${name})
   doctest_discover_tests(test_${name}
     TEST_PREFIX "${name}: "
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}

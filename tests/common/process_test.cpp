@@ -23,10 +23,12 @@ TEST_CASE("/proc stat lines are read past a command holding spaces and parenthes
 }
 
 TEST_CASE("a process's CPU time grows with the work it does, and a child's is known when it exits") {
+  // Work until getrusage counts 150 ms of CPU time (more than 150 ms of wall time on a busy
+  // machine): /proc must have seen most of it.
   const CpuTime before = process_cpu(::getpid());
-  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(150);
+  const double self_before = self_cpu().total_s();
   volatile std::uint64_t sink = 0;
-  while (std::chrono::steady_clock::now() < until) sink = sink + 1;
+  while (self_cpu().total_s() - self_before < 0.15) sink = sink + 1;
   const CpuTime spent = process_cpu(::getpid()) - before;
   CHECK(spent.total_s() > 0.05);
   CHECK(self_cpu().total_s() >= process_cpu(::getpid()).total_s() - 0.05);
@@ -41,10 +43,20 @@ TEST_CASE("a process's CPU time grows with the work it does, and a child's is kn
   CHECK(child.final_cpu().total_s() > 0);
   CHECK_FALSE(child.running());
 
-  ChildProcess sleeper({sh.string(), "-c", "exec sleep 30"}, dir / "sleep.log");
-  CHECK(sleeper.running());
-  CHECK(process_tree_cpu(sleeper.pid()).total_s() >= 0);
-  CHECK(sleeper.stop(15, 5) == -1);  // ended by the signal
+  // A living process's tree counts its children: a shell waiting for a busy child spends almost
+  // nothing itself (the child spins until its parent is gone).
+  const std::string busy_child = "sh -c 'while kill -0 $0 2>/dev/null; do :; done' $$";
+  ChildProcess parent({sh.string(), "-c", busy_child + " & wait"}, dir / "parent.log");
+  CHECK(parent.running());
+  double own_s = 0, tree_s = 0;
+  const auto child_counted = [&] {
+    own_s = process_cpu(parent.pid()).total_s();
+    tree_s = process_tree_cpu(parent.pid()).total_s();
+    return tree_s > own_s + 0.05;
+  };
+  CHECK_MESSAGE(testing::wait_until(child_counted, std::chrono::seconds(30)),
+                "tree " << tree_s << " s, the parent alone " << own_s << " s");
+  CHECK(parent.stop(15, 5) == -1);  // ended by the signal
   CHECK(find_program("no-such-program-here").empty());
   CHECK_THROWS_AS(process_cpu(999999999), Error);  // no such process
 }
