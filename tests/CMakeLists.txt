@@ -26,3 +26,8 @@ add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(model)
 add_subdirectory(bench)
+# The browser's tests run once, in the release build: the sanitizers would instrument the server
+# alone, at twice the time of a suite that is mostly Chromium's.
+if(NOT LF_SANITIZE)
+  add_subdirectory(viewer)
+endif()

@@ -1,0 +1,508 @@
+// The browser viewer (web/) in a real headless Chromium, against a real lfserver: each model
+// replays the thesis's path and its canvas is compared with lfrender's image of the same
+// viewpoint, scheme and size; the HUD's counters add up; models and datasets switch mid-session;
+// the server's WebSocket limits (oversized frames, tokens, origins) show as clear errors in the
+// page; the page's protocol module writes docs/protocol.md's example frames.
+//
+// Environment: LF_VIEWER_FIGURES=1 writes the screenshots into docs/figures/viewer/ (otherwise
+// into the test's temporary directory); LF_VIEWER_MEASURE=FILE runs the measurement case
+// (frames per second, time to first frame, bytes per frame per model at 256 and 512 px) and
+// writes its table to FILE (scripts/viewer-bench).
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "codec/image_file.h"
+#include "codec/jpeg.h"
+#include "common/file_io.h"
+#include "common/image_metrics.h"
+#include "dataset/dataset.h"
+#include "render/footprint.h"
+#include "render/geometry.h"
+#include "testing/server_harness.h"
+#include "testing/testing.h"
+#include "webdriver.h"
+
+namespace lf::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+// ---- Datasets ---------------------------------------------------------------------------------
+
+// The synthetic datasets, generated once into the build tree (lfgen writes a dataset as a whole
+// directory, and a concurrent test that finds one there uses it).
+fs::path data_dir() { return fs::path(program("lfgen")).parent_path().parent_path() / "tests" / "viewer-data"; }
+
+fs::path synth_dataset(const std::string& name, const std::string& options) {
+  const fs::path dir = data_dir() / name;
+  if (fs::exists(dir / "manifest.json")) return dir;
+  fs::create_directories(data_dir());
+  const fs::path scratch = data_dir() / (name + ".tmp-" + std::to_string(::getpid()));
+  const CommandResult r = run_command(program("lfgen") + " synth -q --samples 1 --threads 2 --force --output " + scratch.string() + " " + options);
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  std::error_code ec;
+  fs::rename(scratch, dir, ec);
+  if (ec) fs::remove_all(scratch, ec);  // another test made it meanwhile
+  REQUIRE(fs::exists(dir / "manifest.json"));
+  return dir;
+}
+
+// Everything the tests serve: two synthetic light fields (JPEG q90 4:2:0 in 64 px tiles; raw,
+// non-square, in 32 px tiles that do not divide it, on a coloured background) and the harness's
+// two (JPEG q95 4:4:4 in 16 px tiles; raw whole images of noise).
+struct Datasets {
+  fs::path synth_jpeg, synth_raw, tiled, raw;
+  std::vector<std::string> server_args() const {
+    std::vector<std::string> args;
+    for (const fs::path& d : {synth_jpeg, synth_raw, tiled, raw}) args.insert(args.end(), {"--dataset", d.string()});
+    return args;
+  }
+  fs::path path(const std::string& name) const {
+    if (name == "synth-jpeg") return synth_jpeg;
+    if (name == "synth-raw") return synth_raw;
+    if (name == "tiled") return tiled;
+    return raw;
+  }
+};
+
+Datasets make_datasets(const TempDir& tmp) {
+  Datasets d;
+  d.synth_jpeg = synth_dataset("synth-jpeg", "--cameras 8x8 --size 128 --tile-size 64 --encoding jpeg --quality 90 --subsampling 420");
+  d.synth_raw = synth_dataset("synth-raw", "--cameras 8x6 --size 96x80 --tile-size 32 --encoding raw --background 30,60,90");
+  write_test_datasets(tmp.path());
+  d.tiled = tmp / "tiled";
+  d.raw = tmp / "raw";
+  return d;
+}
+
+std::vector<std::string> with(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// ---- Pixels -----------------------------------------------------------------------------------
+
+// lfrender's image of a thesis viewpoint.
+Image lfrender(const TempDir& tmp, const fs::path& dataset, const json& view, const std::string& scheme, int width, int height) {
+  static int counter = 0;
+  const fs::path out = tmp / ("lfrender-" + std::to_string(counter++) + ".png");
+  std::ostringstream cmd;
+  cmd.precision(17);
+  cmd << program("lfrender") << " --log-level off --dataset " << dataset.string() << " --view " << view["x"].get<double>() << ","
+      << view["y"].get<double>() << "," << view["z"].get<double>() << " --scheme " << scheme << " --size " << width << "x" << height
+      << " --output " << out.string();
+  const CommandResult r = run_command(cmd.str());
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  return read_image_file(out);
+}
+
+Image canvas_image(const json& capture) {
+  Image image(capture["width"].get<int>(), capture["height"].get<int>());
+  const std::vector<std::uint8_t> rgb = decode_base64(capture["rgb_base64"].get<std::string>());
+  REQUIRE(rgb.size() == image.pixels.size());
+  image.pixels = rgb;
+  return image;
+}
+
+struct Agreement {
+  int pixels = 0;
+  int within = 0;  // pixels whose every channel is within the tolerance
+  int max_abs = 0;
+  double fraction() const { return pixels ? static_cast<double>(within) / pixels : 0; }
+};
+
+Agreement agreement(const Image& a, const Image& b, int tolerance) {
+  REQUIRE(a.width == b.width);
+  REQUIRE(a.height == b.height);
+  Agreement r;
+  r.pixels = a.width * a.height;
+  for (std::size_t i = 0; i < a.pixels.size(); i += 3) {
+    int worst = 0;
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int{a.pixels[i + c]} - int{b.pixels[i + c]}));
+    r.max_abs = std::max(r.max_abs, worst);
+    if (worst <= tolerance) ++r.within;
+  }
+  return r;
+}
+
+// The bound every comparison asserts: within 2 per channel on at least 99.9% of pixels. Raw data
+// and JPEG tiles (which Chromium decodes with the same libjpeg-turbo and settings as TurboJPEG)
+// measure 0 everywhere here; the bound is the issue's, and leaves room for a GPU whose division
+// is not correctly rounded (a coordinate one float step off moves a weight by 1/1024).
+constexpr int kTolerance = 2;
+constexpr double kFraction = 0.999;
+
+// A remote JPEG frame's reference: lfrender's frame through the server's own encoder (TurboJPEG,
+// the request's quality, 4:2:0) and TurboJPEG's decoder. What is left is the browser's decoding
+// of the same JPEG bytes; the codec's own error (reference against the raw frame) is printed.
+Image as_server_jpeg(const Image& frame, int quality) {
+  const std::vector<std::uint8_t> jpeg = encode_jpeg(frame, quality, ChromaSubsampling::k420);
+  return decode_jpeg(jpeg);
+}
+
+// ---- The page ---------------------------------------------------------------------------------
+
+std::string page_url(std::uint16_t http_port, const std::string& query) {
+  return "http://127.0.0.1:" + std::to_string(http_port) + "/" + (query.empty() ? "" : "?" + query);
+}
+
+// Opens the viewer and waits for it to be ready (connected, the first model set up and its first
+// frame shown); returns "" or the error it failed with.
+std::string open_viewer(Browser& browser, std::uint16_t http_port, const std::string& query) {
+  browser.open(page_url(http_port, query));
+  json value;
+  return browser.run_error("return lf.ready.then(() => true)", &value);
+}
+
+json errors(Browser& browser) { return browser.run("return lf.errors"); }
+
+void require_no_errors(Browser& browser) {
+  const json e = errors(browser);
+  CHECK_MESSAGE(e.empty(), "the page logged errors: " << e.dump());
+}
+
+std::vector<std::uint8_t> screenshot(Browser& browser, const TempDir& tmp, const std::string& name) {
+  const std::vector<std::uint8_t> png = browser.screenshot_png();
+  const char* figures = std::getenv("LF_VIEWER_FIGURES");
+  const fs::path dir = figures != nullptr && std::string(figures) == "1" ? source_dir() / "docs" / "figures" / "viewer" : tmp.path();
+  fs::create_directories(dir);
+  write_file_atomic(dir / (name + ".png"), std::string(png.begin(), png.end()));
+  return png;
+}
+
+const char* const kSchemes[] = {"nearest", "uv-bilinear", "st-bilinear", "quadrilinear"};
+
+// Compares one canvas capture with lfrender's image of its viewpoint.
+void check_capture(const TempDir& tmp, const fs::path& dataset, const json& capture, const std::string& scheme, bool jpeg_frames,
+                   const std::string& what) {
+  const Image canvas = canvas_image(capture);
+  const Image rendered = lfrender(tmp, dataset, capture["view"], scheme, canvas.width, canvas.height);
+  const Image reference = jpeg_frames ? as_server_jpeg(rendered, 90) : rendered;
+  const Agreement a = agreement(canvas, reference, kTolerance);
+  INFO(what << " at view " << capture["view"].dump() << ": " << a.within << " of " << a.pixels << " pixels within " << kTolerance
+            << ", max difference " << a.max_abs);
+  CHECK(a.fraction() >= kFraction);
+}
+
+// The counters after a run add up: every byte received is control, setup, frames, waiting or
+// discarded; frames as many as shown; on demand, hits and misses those of the cache.
+void check_counters(const json& c, int frames, const std::string& model) {
+  INFO("counters: " << c.dump());
+  CHECK(c["frames"].get<int>() == frames);
+  CHECK(c["frame_errors"].get<int>() == 0);
+  const auto n = [&](const json& v) { return v.is_null() ? 0.0 : v.get<double>(); };
+  const double setup = c["setup"].is_null() ? 0 : n(c["setup"]["bytes"]);
+  CHECK(n(c["run_bytes"]) == n(c["control_bytes"]) + setup + n(c["totals"]["bytes"]) + n(c["waiting_bytes"]) + n(c["discarded_bytes"]));
+  CHECK(n(c["run_bytes"]) > 0);
+  if (model == "local") CHECK(n(c["totals"]["bytes"]) == 0);  // never contacts the server again
+  if (model == "remote") CHECK(n(c["totals"]["bytes"]) > 0);
+  if (model == "ondemand") {
+    REQUIRE(c["cache"].is_object());
+    CHECK(c["cache"]["hits"].get<int>() == c["totals"]["cache_hits"].get<int>());
+    CHECK(c["cache"]["misses"].get<int>() == c["totals"]["fetched"].get<int>());
+    CHECK(c["cache"]["prefetch_used"].get<int>() <= c["cache"]["prefetched"].get<int>());
+  }
+}
+
+// ---- One model through the thesis path --------------------------------------------------------
+
+struct ModelRun {
+  std::string model;
+  std::string dataset;
+  std::string frames = "jpeg";  // remote frames
+};
+
+void replay_and_compare(Browser& browser, const TempDir& tmp, const Datasets& d, std::uint16_t http_port, const ModelRun& run) {
+  const int width = 128, height = 112;
+  const bool jpeg_frames = run.model == "remote" && run.frames == "jpeg";
+  const std::string what = run.model + " " + run.dataset + (run.model == "remote" ? " " + run.frames + " frames" : "");
+  INFO(what);
+  REQUIRE(open_viewer(browser, http_port, "model=" + run.model + "&dataset=" + run.dataset + "&size=" + std::to_string(width) + "x" +
+                                              std::to_string(height) + "&scheme=uv-bilinear&encoding=" + run.frames) == "");
+  const json before = browser.run("return lf.server_stats()");
+  const json replay = browser.run("return lf.replay('thesis', {capture: [1, 6, 10]})");
+  REQUIRE(replay["points"].get<int>() == 11);
+  for (const json& capture : replay["captures"]) check_capture(tmp, d.path(run.dataset), capture, "uv-bilinear", jpeg_frames, what);
+  const json c = browser.run("return lf.counters()");
+  check_counters(c, 12, run.model);  // the first view, then the path's 11
+  const std::string hud = browser.run("return lf.hud_text()").get<std::string>();
+  CHECK(hud.find("12 frames") != std::string::npos);
+  CHECK(hud.find(run.model) != std::string::npos);
+  if (run.model == "remote") {
+    // One RENDER per frame shown (the first view's was before `before`).
+    const json after = browser.run("return lf.server_stats()");
+    CHECK(after["renders"].get<int>() - before["renders"].get<int>() == 11);
+  }
+
+  // The other schemes at the path's last viewpoint.
+  for (const char* scheme : kSchemes) {
+    const json capture = browser.run(
+        "const s = arguments[0]; return lf.configure({scheme: s}).then(() => lf.view({x: -0.920195, y: -0.357611, z: 4}))"
+        ".then(() => ({...lf.read_pixels(), view: {x: -0.920195, y: -0.357611, z: 4}}))",
+        json::array({std::find(std::begin(kSchemes), std::end(kSchemes), std::string(scheme)) - std::begin(kSchemes)}));
+    check_capture(tmp, d.path(run.dataset), capture, scheme, jpeg_frames, what + " " + scheme);
+  }
+  require_no_errors(browser);
+}
+
+// The footprints the page computes are the C++ footprints.
+void check_footprints(Browser& browser, const fs::path& dataset_dir) {
+  const Dataset dataset = Dataset::open(dataset_dir);
+  const SlabGeometry& g = dataset.geometry();
+  for (const auto& [vx, vy, vz] : {std::tuple{0.0, 0.0, 4.0}, {-0.920195, -0.357611, 4.0}, {0.3, 0.7, 1.5}, {0.95, -0.95, 0.2}}) {
+    const json js = browser.run("return lf.footprint({x: arguments[0], y: arguments[1], z: arguments[2]})", json::array({vx, vy, vz}));
+    const json c = browser.run("return lf.counters()");
+    const Viewer viewer = default_viewer(g, eye_from_thesis_viewpoint(g, vx, vy, vz), c["width"].get<int>(), c["height"].get<int>());
+    const Footprint footprint = compute_footprint(g, viewer, static_cast<Scheme>(c["scheme"].get<int>()), dataset.tile_grid().tile_size());
+    json expected = json::array();
+    for (const TileId t : footprint.tiles()) expected.push_back({t.camera, t.tile});
+    CAPTURE(vx);
+    CAPTURE(vy);
+    CAPTURE(vz);
+    CHECK(js == expected);
+  }
+}
+
+struct Stage {
+  TempDir tmp;
+  Datasets datasets = make_datasets(tmp);
+  ServerProcess server{tmp.path(), with(datasets.server_args(), {"--http-port", "0", "--threads", "1"})};
+  Browser browser{tmp.path()};
+};
+
+TEST_CASE("local: the thesis path in the browser gives lfrender's pixels, every dataset and scheme") {
+  Stage s;
+  for (const char* dataset : {"synth-raw", "synth-jpeg", "tiled", "raw"}) {
+    replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"local", dataset});
+  }
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-jpeg&size=256") == "");
+  s.browser.run("return lf.replay('thesis')");
+  screenshot(s.browser, s.tmp, "local");
+}
+
+TEST_CASE("on-demand: the thesis path gives lfrender's pixels from exactly the C++ footprints, and corrupt tiles are errors") {
+  Stage s;
+  for (const char* dataset : {"synth-raw", "synth-jpeg", "tiled", "raw"}) {
+    replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"ondemand", dataset});
+    check_footprints(s.browser, s.datasets.path(dataset));
+  }
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=ondemand&dataset=synth-jpeg&size=256") == "");
+  s.browser.run("return lf.replay('thesis')");
+  screenshot(s.browser, s.tmp, "ondemand");
+
+  // A tile whose bytes do not match its CRC-32 is an error the page shows, not a picture.
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=ondemand&dataset=synth-raw&size=64&prefetch=none") == "");
+  const json failed = s.browser.run(R"(
+    const c = lf.session.connection, take = c.take_message.bind(c);
+    c.take_message = (data) => {
+      const b = new Uint8Array(data);
+      if (b[5] === 8) b[b.length - 1] ^= 0x55;  // every IMAGE's last data byte
+      take(data);
+    };
+    return lf.view({x: 0.9, y: 0.9, z: 2}).then(() => 'rendered', (e) => e.message);)");
+  CHECK(failed.get<std::string>().find("fails its CRC-32") != std::string::npos);
+  CHECK(s.browser.run("return lf.error_text()").get<std::string>().find("corrupt data") != std::string::npos);
+}
+
+TEST_CASE("remote: the thesis path gives lfrender's frames, raw exactly and JPEG as TurboJPEG decodes them, and stale views are never requested") {
+  Stage s;
+  for (const char* frames : {"raw", "jpeg"}) {
+    for (const char* dataset : {"synth-raw", "synth-jpeg"}) {
+      replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"remote", dataset, frames});
+    }
+  }
+  // A burst of viewpoints while frames are in flight: each new one replaces the pending one, so
+  // the server renders a few, not all, and every one it renders is shown.
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=remote&dataset=synth-jpeg&size=256") == "");
+  const json burst = s.browser.run(R"(
+    const before = lf.counters().frames;
+    return lf.server_stats().then((stats) => {
+      const shown = [];
+      for (let i = 0; i < 40; ++i) shown.push(lf.view({x: -0.8 + 0.04 * i, y: 0.1, z: 4}));
+      return Promise.all(shown).then((results) => lf.server_stats().then((after) => ({
+        superseded: results.filter((r) => r.superseded).length,
+        frames: lf.counters().frames - before,
+        renders: after.renders - stats.renders,
+      })));
+    });)");
+  INFO(burst.dump());
+  CHECK(burst["frames"].get<int>() + burst["superseded"].get<int>() == 40);
+  CHECK(burst["superseded"].get<int>() >= 20);
+  CHECK(burst["renders"].get<int>() == burst["frames"].get<int>());
+  s.browser.run("return lf.replay('thesis')");
+  screenshot(s.browser, s.tmp, "remote");
+  require_no_errors(s.browser);
+}
+
+TEST_CASE("models and datasets switch mid-session, each frame still lfrender's") {
+  Stage s;
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-raw&size=96x64") == "");
+  const json view = {{"x", -0.675972}, {"y", -0.357611}, {"z", 4}};
+  for (const auto& [model, dataset, frames] : {std::tuple{"remote", "synth-jpeg", "jpeg"}, {"ondemand", "tiled", "jpeg"},
+                                               {"local", "synth-jpeg", "jpeg"}, {"remote", "raw", "raw"},
+                                               {"ondemand", "synth-raw", "jpeg"}, {"local", "tiled", "jpeg"}}) {
+    const json capture = s.browser.run(
+        "return lf.configure({model: arguments[0], dataset: arguments[1], frame_encoding: arguments[2], scheme: 3})"
+        ".then(() => lf.view(arguments[3])).then(() => ({...lf.read_pixels(), view: arguments[3], counters: lf.counters()}))",
+        json::array({model, dataset, frames, view}));
+    CHECK(capture["counters"]["model"] == model);
+    CHECK(capture["counters"]["dataset"] == dataset);
+    check_capture(s.tmp, s.datasets.path(dataset), capture, "quadrilinear", std::string(model) == "remote" && std::string(frames) == "jpeg",
+                  std::string("after switching to ") + model + " " + dataset);
+  }
+  require_no_errors(s.browser);
+}
+
+// ---- The server's limits, from the browser ----------------------------------------------------
+
+std::map<std::string, std::string> documented_frames_hex() {
+  const std::string doc = read_text_file(source_dir() / "docs" / "protocol.md");
+  std::map<std::string, std::string> frames;
+  const std::string marker = "<!-- frame: ";
+  for (std::size_t at = doc.find(marker); at != std::string::npos; at = doc.find(marker, at + 1)) {
+    const std::size_t name_end = doc.find(" -->", at);
+    const std::string name = doc.substr(at + marker.size(), name_end - at - marker.size());
+    const std::size_t open = doc.find("```text\n", name_end);
+    const std::size_t close = doc.find("```", open + 8);
+    std::istringstream hex(doc.substr(open + 8, close - open - 8));
+    std::string byte, all;
+    while (hex >> byte) all += byte;
+    frames[name] = all;
+  }
+  return frames;
+}
+
+TEST_CASE("the server's WebSocket limits show as errors in the page: oversized frames, bad tokens, other origins") {
+  TempDir tmp;
+  write_test_datasets(tmp.path());
+  ServerProcess server(tmp.path(), {"--dataset", (tmp / "tiled").string(), "--http-port", "0", "--threads", "1",
+                                    "--max-request-bytes", "1024", "--access-token", "s3cret"});
+  const std::uint16_t port = server.http_port();
+  Browser browser(tmp.path());
+
+  SUBCASE("a wrong token is refused, the right one accepted") {
+    const std::string refused = open_viewer(browser, port, "token=wrong&size=64");
+    CHECK(refused.find("unauthorized") != std::string::npos);
+    CHECK(browser.run("return lf.error_text()").get<std::string>().find("unauthorized") != std::string::npos);
+    CHECK(browser.run("return document.getElementById('errors').hidden") == false);
+    CHECK(open_viewer(browser, port, "token=s3cret&size=64") == "");
+    require_no_errors(browser);
+  }
+
+  SUBCASE("a frame over --max-request-bytes closes that connection only") {
+    REQUIRE(open_viewer(browser, port, "token=s3cret&size=64&model=remote") == "");
+    const json text = browser.run(R"(
+      lf.send_raw_frame(11, 4096);
+      return new Promise((resolve) => {
+        const poll = () => (lf.counters().connected ? setTimeout(poll, 50) : resolve(lf.error_text()));
+        poll();
+      });)");
+    CHECK(text.get<std::string>().find("frame too large") != std::string::npos);
+    CHECK(text.get<std::string>().find("closed the connection") != std::string::npos);
+    CHECK(server.running());
+    // The server serves another page at once, and this one after reconnecting.
+    CHECK(open_viewer(browser, port, "token=s3cret&size=64&model=ondemand") == "");
+    require_no_errors(browser);
+    CHECK(browser.run("return lf.session.connection.close(), lf.reconnect().then(() => lf.configure({})).then(() => lf.counters().frames)") == 1);
+  }
+
+  SUBCASE("other origins get 403, from a forged header and from another server's page") {
+    const UpgradeResult forged = websocket_upgrade(port, "http://evil.example");
+    CHECK(forged.status == 403);
+    CHECK(forged.body.find("origin http://evil.example is not this server's") != std::string::npos);
+    CHECK(websocket_upgrade(port, "http://127.0.0.1:" + std::to_string(port)).status == 101);
+    ServerProcess other(tmp.path(), {"--dataset", (tmp / "tiled").string(), "--http-port", "0", "--threads", "1"});
+    const std::string refused = open_viewer(browser, other.http_port(),
+                                            "token=s3cret&server=ws://127.0.0.1:" + std::to_string(port) + "/ws");
+    CHECK(refused.find("refused") != std::string::npos);
+    CHECK(browser.run("return lf.error_text()").get<std::string>().find("other origins (403)") != std::string::npos);
+    CHECK(server.log().find("WebSocket refused: origin http://127.0.0.1:" + std::to_string(other.http_port())) != std::string::npos);
+  }
+
+  SUBCASE("the page's protocol module writes the protocol document's example frames") {
+    browser.open(page_url(port, "token=s3cret&autostart=0"));
+    const json js = browser.run(R"(
+      const p = lf.protocol;
+      const hex = (b) => Array.from(b, (x) => x.toString(16).padStart(2, '0')).join('');
+      const jpeg = new Uint8Array([0xff, 0xd8, 0xff, 0xe0]);
+      const prefix = (b) => hex(b.subarray(0, b.length - 4));
+      const frames = {
+        HELLO: hex(p.encode_frame(1, p.Hello, {min_version: 1, max_version: 1, capabilities: 0, client_name: 'lfloadgen', access_token: ''})),
+        WELCOME: hex(p.encode_frame(1, p.Welcome, {version: 1, capabilities: 15, max_request_bytes: 65536, max_in_flight: 64, server_name: 'lfserver'})),
+        GET_IMAGE: hex(p.encode_frame(3, p.GetImage, {dataset: 'default', camera_j: 7, camera_k: 8, rect: {x: 64, y: 128, width: 64, height: 64}, encoding: 0})),
+        IMAGE_PREFIX: prefix(p.encode_frame(3, p.ImageData, {camera_j: 7, camera_k: 8, rect: {x: 64, y: 128, width: 64, height: 64}, encoding: 1, crc32: 0x1a2b3c4d, data: jpeg})),
+        RENDER: hex(p.encode_frame(4, p.Render, {dataset: 'default', eye: {x: -0.649806, y: -0.375056, z: 16}, look_at: {x: 0, y: 0, z: -4},
+                                                 up: {x: 0, y: 1, z: 0}, fov_y_degrees: 5.72, width: 256, height: 256, scheme: 1, encoding: 1,
+                                                 jpeg_quality: 90, subsampling: 0})),
+        FRAME_PREFIX: prefix(p.encode_frame(4, p.Frame, {width: 256, height: 256, encoding: 1, queued_us: 35, cache_us: 1200, render_us: 2400,
+                                                         encode_us: 800, crc32: 0, data: jpeg})),
+        ERROR: hex(p.encode_frame(5, p.ErrorReply, {code: 7, message: 'no dataset named "x"'})),
+        PING: hex(p.encode_frame(6, p.Ping, {payload: 42})),
+        GET_DATASET: hex(p.encode_frame(7, p.GetDataset, {dataset: 'default', encoding: 0})),
+        DATASET_END: hex(p.encode_frame(7, p.DatasetEnd, {images: 256, parts: 4096, bytes: 9298612})),
+      };
+      // And back: every whole frame decodes to what was encoded.
+      const render = p.decode_frame(p.encode_frame(4, p.Render, {dataset: 'd', eye: {x: 1, y: 2, z: 3}, look_at: {x: 0, y: 0, z: -4},
+        up: {x: 0, y: 1, z: 0}, fov_y_degrees: 5, width: 2, height: 3, scheme: 3, encoding: 0, jpeg_quality: 1, subsampling: 1}));
+      return {frames, render: render.decoded.message, type: render.decoded.type.kName};)");
+    for (const auto& [name, hex] : documented_frames_hex()) {
+      CAPTURE(name);
+      CHECK(js["frames"][name] == hex);
+    }
+    CHECK(js["type"] == "RENDER");
+    CHECK(js["render"]["eye"]["z"] == 3.0);
+    CHECK(js["render"]["scheme"] == 3);
+  }
+}
+
+// ---- Measurement ------------------------------------------------------------------------------
+
+TEST_CASE("measure (with LF_VIEWER_MEASURE set: scripts/viewer-bench): frames per second, first frame, bytes per frame") {
+  const char* out = std::getenv("LF_VIEWER_MEASURE");
+  if (out == nullptr || *out == '\0') return;  // scripts/viewer-bench runs it
+  const char* dataset_env = std::getenv("LF_VIEWER_DATASET");
+  TempDir tmp;
+  const fs::path dataset = dataset_env != nullptr && *dataset_env != '\0'
+                               ? fs::path(dataset_env)
+                               : synth_dataset("bench-default", "--cameras 16x16 --size 256 --tile-size 64 --encoding jpeg --quality 90");
+  const std::string name = dataset.filename().string();
+  ServerProcess server(tmp.path(), {"--dataset", dataset.string(), "--http-port", "0"});
+  Browser browser(tmp.path(), {.window_width = 900, .window_height = 900});
+  std::ostringstream table;
+  table << "| model | size | frames | fps | first frame ms | setup MB | setup ms | KB/frame | render ms | transfer ms | queue ms | server ms |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const char* model : {"local", "remote", "ondemand"}) {
+    for (const int size : {256, 512}) {
+      // A fresh page per run: time to first frame counts from the page's first request.
+      const auto start = std::chrono::steady_clock::now();
+      REQUIRE(open_viewer(browser, server.http_port(), std::string("model=") + model + "&dataset=" + name + "&size=" + std::to_string(size)) == "");
+      const double first_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+      const json r = browser.run("return lf.replay('orbit').then((r) => ({wall_ms: r.wall_ms, points: r.points, c: lf.counters()}))");
+      const json& c = r["c"];
+      const int frames = r["points"].get<int>();
+      const json& t = c["totals"];
+      // Per frame over every frame shown: the first view and the path's.
+      const double shown = c["frames"].get<double>();
+      const auto per = [&](const char* k) { return t[k].get<double>() / shown; };
+      const double fps = frames / (r["wall_ms"].get<double>() / 1000);
+      const double setup_mb = c["setup"]["bytes"].get<double>() / 1e6;
+      char line[512];
+      std::snprintf(line, sizeof line, "| %s | %d | %d | %.1f | %.0f | %.2f | %.0f | %.1f | %.2f | %.2f | %.2f | %.2f |\n", model, size, frames, fps,
+                    first_ms, setup_mb, c["setup"]["total_ms"].get<double>(), per("bytes") / 1e3, per("render_ms"), per("transfer_ms"),
+                    per("queue_ms"), per("server_ms"));
+      table << line;
+      require_no_errors(browser);
+    }
+  }
+  write_file_atomic(out, table.str());
+  MESSAGE("\n" << table.str());
+}
+
+}  // namespace
+}  // namespace lf::testing
