@@ -178,6 +178,20 @@ std::vector<std::uint8_t> screenshot(Browser& browser, const TempDir& tmp, const
 
 const char* const kSchemes[] = {"nearest", "uv-bilinear", "st-bilinear", "quadrilinear"};
 
+// The largest difference and the pixels that differ at all, over the captures since the last
+// report: what docs/viewer.md states as measured.
+struct Measured {
+  int captures = 0, max_abs = 0;
+  long differing = 0, pixels = 0;
+};
+Measured g_measured;
+
+void report_measured(const std::string& what) {
+  MESSAGE(what << ": " << g_measured.captures << " canvases against lfrender, " << g_measured.differing << " of " << g_measured.pixels
+               << " pixels differ, by at most " << g_measured.max_abs);
+  g_measured = {};
+}
+
 // Compares one canvas capture with lfrender's image of its viewpoint.
 void check_capture(const TempDir& tmp, const fs::path& dataset, const json& capture, const std::string& scheme, bool jpeg_frames,
                    const std::string& what) {
@@ -185,6 +199,11 @@ void check_capture(const TempDir& tmp, const fs::path& dataset, const json& capt
   const Image rendered = lfrender(tmp, dataset, capture["view"], scheme, canvas.width, canvas.height);
   const Image reference = jpeg_frames ? as_server_jpeg(rendered, 90) : rendered;
   const Agreement a = agreement(canvas, reference, kTolerance);
+  const Agreement exact = agreement(canvas, reference, 0);
+  ++g_measured.captures;
+  g_measured.max_abs = std::max(g_measured.max_abs, a.max_abs);
+  g_measured.differing += exact.pixels - exact.within;
+  g_measured.pixels += exact.pixels;
   INFO(what << " at view " << capture["view"].dump() << ": " << a.within << " of " << a.pixels << " pixels within " << kTolerance
             << ", max difference " << a.max_abs);
   CHECK(a.fraction() >= kFraction);
@@ -248,6 +267,7 @@ void replay_and_compare(Browser& browser, const TempDir& tmp, const Datasets& d,
         json::array({std::find(std::begin(kSchemes), std::end(kSchemes), std::string(scheme)) - std::begin(kSchemes)}));
     check_capture(tmp, d.path(run.dataset), capture, scheme, jpeg_frames, what + " " + scheme);
   }
+  report_measured(what);
   require_no_errors(browser);
 }
 
@@ -317,9 +337,12 @@ TEST_CASE("remote: the thesis path gives lfrender's frames, raw exactly and JPEG
       replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"remote", dataset, frames});
     }
   }
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=remote&dataset=synth-jpeg&size=256") == "");
+  s.browser.run("return lf.replay('thesis')");
+  screenshot(s.browser, s.tmp, "remote");
+
   // A burst of viewpoints while frames are in flight: each new one replaces the pending one, so
   // the server renders a few, not all, and every one it renders is shown.
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=remote&dataset=synth-jpeg&size=256") == "");
   const json burst = s.browser.run(R"(
     const before = lf.counters().frames;
     return lf.server_stats().then((stats) => {
@@ -335,8 +358,6 @@ TEST_CASE("remote: the thesis path gives lfrender's frames, raw exactly and JPEG
   CHECK(burst["frames"].get<int>() + burst["superseded"].get<int>() == 40);
   CHECK(burst["superseded"].get<int>() >= 20);
   CHECK(burst["renders"].get<int>() == burst["frames"].get<int>());
-  s.browser.run("return lf.replay('thesis')");
-  screenshot(s.browser, s.tmp, "remote");
   require_no_errors(s.browser);
 }
 
@@ -356,6 +377,49 @@ TEST_CASE("models and datasets switch mid-session, each frame still lfrender's")
     check_capture(s.tmp, s.datasets.path(dataset), capture, "quadrilinear", std::string(model) == "remote" && std::string(frames) == "jpeg",
                   std::string("after switching to ") + model + " " + dataset);
   }
+  report_measured("switching models and datasets");
+  require_no_errors(s.browser);
+}
+
+TEST_CASE("keys, the mouse, the wheel and touches move the eye in thesis units, and each move is drawn") {
+  Stage s;
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-raw&size=96x64") == "");
+  const json moves = s.browser.run(R"(
+    const canvas = document.getElementById('view');
+    const settle = () => lf.session.idle().then(() => lf.navigation.state());
+    const key = (k, shift = false) => document.dispatchEvent(new KeyboardEvent('keydown', {key: k, shiftKey: shift, bubbles: true}));
+    const pointer = (type, x, y, extra = {}) => canvas.dispatchEvent(new PointerEvent(type, {clientX: x, clientY: y, pointerId: 1, pointerType: 'mouse', bubbles: true, ...extra}));
+    const touch = (type, points) => canvas.dispatchEvent(new TouchEvent(type, {cancelable: true, bubbles: true,
+      touches: points.map(([x, y], i) => new Touch({identifier: i, target: canvas, clientX: x, clientY: y}))}));
+    const out = {};
+    const frames = () => lf.counters().frames;
+    return (async () => {
+      const start = frames();
+      key('ArrowLeft'); out.orbit_key = await settle();
+      key('ArrowUp', true); out.pan_key = await settle();
+      key('-'); out.zoom_key = await settle();
+      key('r'); out.reset = await settle();
+      pointer('pointerdown', 10, 10, {button: 0}); pointer('pointermove', 58, 10); pointer('pointerup', 58, 10);
+      out.drag = await settle();
+      canvas.dispatchEvent(new WheelEvent('wheel', {deltaY: 500, bubbles: true, cancelable: true})); out.wheel = await settle();
+      key('Home'); await settle();
+      touch('touchstart', [[10, 10], [30, 10]]); touch('touchmove', [[0, 10], [40, 10]]); touch('touchend', []);
+      out.pinch = await settle();
+      out.frames = frames() - start;
+      return out;
+    })();)");
+  INFO(moves.dump());
+  CHECK(moves["orbit_key"]["view"]["x"].get<double>() == doctest::Approx(-0.05));
+  CHECK(moves["orbit_key"]["look"]["x"].get<double>() == 0);
+  CHECK(moves["pan_key"]["view"]["y"].get<double>() == doctest::Approx(0.05));
+  CHECK(moves["pan_key"]["look"]["y"].get<double>() == doctest::Approx(0.05));
+  CHECK(moves["zoom_key"]["view"]["z"].get<double>() > 4);
+  CHECK(moves["reset"]["view"] == json({{"x", 0}, {"y", 0}, {"z", 4}}));
+  CHECK(moves["drag"]["view"]["x"].get<double>() < 0);  // dragging the scene right moves the eye left
+  CHECK(moves["drag"]["look"]["x"].get<double>() == 0);
+  CHECK(moves["wheel"]["view"]["z"].get<double>() > moves["drag"]["view"]["z"].get<double>());
+  CHECK(moves["pinch"]["view"]["z"].get<double>() < 4);  // fingers apart: closer
+  CHECK(moves["frames"].get<int>() >= 7);
   require_no_errors(s.browser);
 }
 

@@ -18,8 +18,8 @@
 namespace lf::testing {
 
 struct BrowserOptions {
-  int window_width = 640;
-  int window_height = 560;
+  int window_width = 900;
+  int window_height = 600;
   int script_timeout_ms = 120000;
 };
 

@@ -24,6 +24,7 @@ function report(source, message) {
   const item = document.createElement('li');
   item.textContent = `${source}: ${message}`;
   $('errors').append(item);
+  while ($('errors').children.length > 50) $('errors').firstElementChild.remove();  // all are in lf.errors
   $('errors').hidden = false;
 }
 window.addEventListener('error', (e) => report('script', e.message || String(e.error)));

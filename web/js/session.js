@@ -129,7 +129,8 @@ export class Session {
         for (const w of waiters) w.resolve(cost);
       } catch (e) {
         ++this.run.errors;
-        this.report('frame', e.message);
+        // A lost connection is reported once, when it is lost, not again by every frame.
+        if (!(this.connection && e === this.connection.failure)) this.report('frame', e.message);
         for (const w of waiters) w.reject(e);
       }
       this.notify();
