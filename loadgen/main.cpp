@@ -21,8 +21,10 @@ namespace {
 
 std::pair<std::string, std::uint16_t> parse_server(const std::string& text) {
   const std::size_t colon = text.rfind(':');
-  if (colon == std::string::npos) throw cli::UsageError("--server must be host:port, not '" + text + "'");
-  return {text.substr(0, colon), static_cast<std::uint16_t>(parse_int(text.substr(colon + 1), 1, 65535))};
+  if (colon == std::string::npos)
+    throw cli::UsageError("--server must be host:port, not '" + text + "'");
+  return {text.substr(0, colon),
+          static_cast<std::uint16_t>(parse_int(text.substr(colon + 1), 1, 65535))};
 }
 
 int run_command(int argc, const char* const* argv) {
@@ -31,36 +33,52 @@ int run_command(int argc, const char* const* argv) {
       "lfloadgen [run] [options]\n\n"
       "Simulated clients replay a navigation path against lfserver and record every frame's\n"
       "render, transfer and queue time (docs/client.md).\n\noptions");
-  options.add_options()
-      ("help,h", "show this help")
-      ("server", po::value<std::string>()->default_value("127.0.0.1:7420"), "host:port of lfserver")
-      ("token", po::value<std::string>(&cfg.token)->default_value(""), "access token, if the server wants one")
-      ("dataset", po::value<std::string>(&cfg.model.dataset)->default_value(""), "dataset name (default: the server's first)")
-      ("mode", po::value<std::string>()->default_value("all"), "local, remote, ondemand, or all (one after another)")
-      ("clients,n", po::value<int>(&cfg.clients)->default_value(cfg.clients),
-       "concurrent simulated clients (1..100000)");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("server", po::value<std::string>()->default_value("127.0.0.1:7420"), "host:port of lfserver");
+  add("token", po::value<std::string>(&cfg.token)->default_value(""),
+      "access token, if the server wants one");
+  add("dataset", po::value<std::string>(&cfg.model.dataset)->default_value(""),
+      "dataset name (default: the server's first)");
+  add("mode", po::value<std::string>()->default_value("all"),
+      "local, remote, ondemand, or all (one after another)");
+  add("clients,n", po::value<int>(&cfg.clients)->default_value(cfg.clients),
+      "concurrent simulated clients (1..100000)");
   cli::add_threads_option(options, &cfg.threads, "client threads; 0: one per core");
-  options.add_options()
-      ("path", po::value<std::string>()->default_value("thesis"), "a path file (CSV), or thesis, orbit, pan, zoom, random")
-      ("frames", po::value<int>(&cfg.frames)->default_value(0), "frames per client; 0: one pass over the path")
-      ("duration", po::value<double>(&cfg.duration_s)->default_value(0), "stop starting frames after this many seconds; 0: no limit")
-      ("loop", po::value<std::string>()->default_value("closed"), "closed (next frame when the last is shown) or open (Poisson arrivals)")
-      ("rate", po::value<double>(&cfg.rate)->default_value(cfg.rate), "open loop: frames per second per client")
-      ("scheme", po::value<std::string>()->default_value("uv-bilinear"), "nearest, uv-bilinear, st-bilinear, quadrilinear")
-      ("size", po::value<std::string>(), "frame size W or WxH (default: the dataset's image size)")
-      ("encoding", po::value<std::string>()->default_value("raw"), "remote frames: raw or jpeg")
-      ("quality", po::value<int>(&cfg.model.frame.jpeg_quality)->default_value(90), "remote JPEG frames: quality")
-      ("subsampling", po::value<std::string>()->default_value("420"), "remote JPEG frames: 420 or 444")
-      ("cache-bytes", po::value<std::size_t>(&cfg.model.cache_bytes)->default_value(0), "on-demand cache, bytes of decoded pixels; 0: three frames' footprints")
-      ("cache-images", po::value<int>()->default_value(0), "on-demand cache in whole images' worth (overrides --cache-bytes)")
-      ("prefetch", po::value<std::string>()->default_value("kalman"), "on-demand prefetch: none, velocity, kalman")
-      ("prefetch-horizon", po::value<int>(&cfg.model.prefetch_horizon)->default_value(2), "predicted frames to prefetch")
-      ("prefetch-limit", po::value<int>(&cfg.model.prefetch_limit)->default_value(64), "prefetch requests in flight at most")
-      ("timeout", po::value<int>()->default_value(30000), "per-request timeout, ms")
-      ("seed", po::value<std::uint64_t>(&cfg.seed)->default_value(1), "open-loop arrival seed")
-      ("out", po::value<std::string>()->default_value("out/loadgen"), "directory for frames.csv, summary.csv and saved frames")
-      ("save-frames", po::value<int>(&cfg.save_frames)->default_value(3),
-       "frames of client 0 to save as PNG, per mode");
+  add("path", po::value<std::string>()->default_value("thesis"),
+      "a path file (CSV), or thesis, orbit, pan, zoom, random");
+  add("frames", po::value<int>(&cfg.frames)->default_value(0),
+      "frames per client; 0: one pass over the path");
+  add("duration", po::value<double>(&cfg.duration_s)->default_value(0),
+      "stop starting frames after this many seconds; 0: no limit");
+  add("loop", po::value<std::string>()->default_value("closed"),
+      "closed (next frame when the last is shown) or open (Poisson arrivals)");
+  add("rate", po::value<double>(&cfg.rate)->default_value(cfg.rate),
+      "open loop: frames per second per client");
+  add("scheme", po::value<std::string>()->default_value("uv-bilinear"),
+      "nearest, uv-bilinear, st-bilinear, quadrilinear");
+  add("size", po::value<std::string>(), "frame size W or WxH (default: the dataset's image size)");
+  add("encoding", po::value<std::string>()->default_value("raw"), "remote frames: raw or jpeg");
+  add("quality", po::value<int>(&cfg.model.frame.jpeg_quality)->default_value(90),
+      "remote JPEG frames: quality");
+  add("subsampling", po::value<std::string>()->default_value("420"),
+      "remote JPEG frames: 420 or 444");
+  add("cache-bytes", po::value<std::size_t>(&cfg.model.cache_bytes)->default_value(0),
+      "on-demand cache, bytes of decoded pixels; 0: three frames' footprints");
+  add("cache-images", po::value<int>()->default_value(0),
+      "on-demand cache in whole images' worth (overrides --cache-bytes)");
+  add("prefetch", po::value<std::string>()->default_value("kalman"),
+      "on-demand prefetch: none, velocity, kalman");
+  add("prefetch-horizon", po::value<int>(&cfg.model.prefetch_horizon)->default_value(2),
+      "predicted frames to prefetch");
+  add("prefetch-limit", po::value<int>(&cfg.model.prefetch_limit)->default_value(64),
+      "prefetch requests in flight at most");
+  add("timeout", po::value<int>()->default_value(30000), "per-request timeout, ms");
+  add("seed", po::value<std::uint64_t>(&cfg.seed)->default_value(1), "open-loop arrival seed");
+  add("out", po::value<std::string>()->default_value("out/loadgen"),
+      "directory for frames.csv, summary.csv and saved frames");
+  add("save-frames", po::value<int>(&cfg.save_frames)->default_value(3),
+      "frames of client 0 to save as PNG, per mode");
   cli::add_quiet_option(options);
   cli::add_log_level_option(options);
   po::variables_map vm;
@@ -70,8 +88,8 @@ int run_command(int argc, const char* const* argv) {
   std::tie(cfg.host, cfg.port) = parse_server(vm["server"].as<std::string>());
   const long files = cli::raise_open_file_limit();
   if (files > 0 && files < cfg.clients + 64) {
-    throw Error("the open-file limit (" + std::to_string(files) + ") is too low for " + std::to_string(cfg.clients) +
-                " clients: raise it (ulimit -n)");
+    throw Error("the open-file limit (" + std::to_string(files) + ") is too low for " +
+                std::to_string(cfg.clients) + " clients: raise it (ulimit -n)");
   }
   if (cfg.clients < 1 || cfg.clients > 100000) throw cli::UsageError("--clients must be 1..100000");
   if (cfg.threads < 0 || cfg.threads > 1024) throw cli::UsageError("--threads must be 0..1024");
@@ -88,14 +106,20 @@ int run_command(int argc, const char* const* argv) {
     cfg.height = size.height;
   }
   const std::string encoding = vm["encoding"].as<std::string>();
-  if (encoding != "raw" && encoding != "jpeg") throw cli::UsageError("--encoding must be raw or jpeg");
-  cfg.model.frame.encoding = encoding == "jpeg" ? protocol::ImageEncoding::kJpeg : protocol::ImageEncoding::kRaw;
-  if (cfg.model.frame.jpeg_quality < 1 || cfg.model.frame.jpeg_quality > 100) throw cli::UsageError("--quality must be 1..100");
+  if (encoding != "raw" && encoding != "jpeg")
+    throw cli::UsageError("--encoding must be raw or jpeg");
+  cfg.model.frame.encoding =
+      encoding == "jpeg" ? protocol::ImageEncoding::kJpeg : protocol::ImageEncoding::kRaw;
+  if (cfg.model.frame.jpeg_quality < 1 || cfg.model.frame.jpeg_quality > 100)
+    throw cli::UsageError("--quality must be 1..100");
   const std::string subsampling = vm["subsampling"].as<std::string>();
-  if (subsampling != "420" && subsampling != "444") throw cli::UsageError("--subsampling must be 420 or 444");
-  cfg.model.frame.subsampling = subsampling == "444" ? protocol::Subsampling::k444 : protocol::Subsampling::k420;
+  if (subsampling != "420" && subsampling != "444")
+    throw cli::UsageError("--subsampling must be 420 or 444");
+  cfg.model.frame.subsampling =
+      subsampling == "444" ? protocol::Subsampling::k444 : protocol::Subsampling::k420;
   cfg.model.prefetch = client::parse_prefetch_mode(vm["prefetch"].as<std::string>());
-  if (cfg.model.prefetch_horizon < 1 || cfg.model.prefetch_limit < 1) throw cli::UsageError("prefetch horizon and limit must be positive");
+  if (cfg.model.prefetch_horizon < 1 || cfg.model.prefetch_limit < 1)
+    throw cli::UsageError("prefetch horizon and limit must be positive");
   const int timeout = vm["timeout"].as<int>();
   if (timeout < 1) throw cli::UsageError("--timeout must be positive");
   cfg.model.timeout = std::chrono::milliseconds(timeout);
@@ -128,16 +152,19 @@ int run_command(int argc, const char* const* argv) {
   std::vector<RunResult> runs;
   std::vector<Summary> summaries;
   for (const client::Mode m : modes) {
-    spdlog::info("{}: {} clients, {} loop, path {} ({} points), scheme {}{}", client::to_string(m), cfg.clients, loop,
-                 cfg.path.name, cfg.path.points.size(), to_string(cfg.model.scheme),
-                 m == client::Mode::kOnDemand ? ", prefetch " + client::to_string(cfg.model.prefetch) : std::string());
+    spdlog::info(
+        "{}: {} clients, {} loop, path {} ({} points), scheme {}{}", client::to_string(m),
+        cfg.clients, loop, cfg.path.name, cfg.path.points.size(), to_string(cfg.model.scheme),
+        m == client::Mode::kOnDemand ? ", prefetch " + client::to_string(cfg.model.prefetch)
+                                     : std::string());
     runs.push_back(run_mode(cfg, m));
     summaries.push_back(summarize(runs.back()));
   }
   write_frames_csv(out / "frames.csv", runs);
   write_summary_csv(out / "summary.csv", summaries);
   std::cout << summary_table(summaries);
-  std::cout << "frames: " << (out / "frames.csv").string() << "\nsummary: " << (out / "summary.csv").string() << "\n";
+  std::cout << "frames: " << (out / "frames.csv").string()
+            << "\nsummary: " << (out / "summary.csv").string() << "\n";
   int failures = 0;
   for (const Summary& s : summaries) failures += s.connect_failures;
   return failures == cfg.clients * static_cast<int>(modes.size()) ? cli::kExitFailure : 0;
@@ -149,21 +176,27 @@ int path_command(int argc, const char* const* argv) {
       "lfloadgen path --kind KIND --output FILE [options]\n\n"
       "Writes a navigation path (docs/client.md): the thesis's recorded path, coherent orbit,\n"
       "pan and zoom paths, or random jumps.\n\noptions");
-  options.add_options()
-      ("help,h", "show this help")
-      ("kind", po::value<std::string>()->required(), "thesis, orbit, pan, zoom or random")
-      ("output,o", po::value<std::string>()->required(), "the CSV file to write")
-      ("points", po::value<int>(&spec.points)->default_value(spec.points), "viewpoints (not for thesis)")
-      ("interval", po::value<double>(&spec.frame_interval_s)->default_value(spec.frame_interval_s), "seconds between viewpoints")
-      ("radius", po::value<double>(&spec.radius)->default_value(spec.radius), "orbit radius, pan half-length, in grid half-extents")
-      ("depth", po::value<double>(&spec.depth)->default_value(spec.depth), "Vz of orbit, pan and random paths")
-      ("zoom-from", po::value<double>(&spec.zoom_from)->default_value(spec.zoom_from), "zoom: first Vz")
-      ("zoom-to", po::value<double>(&spec.zoom_to)->default_value(spec.zoom_to), "zoom: last Vz")
-      ("seed", po::value<std::uint64_t>(&spec.seed)->default_value(spec.seed), "random paths: seed");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("kind", po::value<std::string>()->required(), "thesis, orbit, pan, zoom or random");
+  add("output,o", po::value<std::string>()->required(), "the CSV file to write");
+  add("points", po::value<int>(&spec.points)->default_value(spec.points),
+      "viewpoints (not for thesis)");
+  add("interval", po::value<double>(&spec.frame_interval_s)->default_value(spec.frame_interval_s),
+      "seconds between viewpoints");
+  add("radius", po::value<double>(&spec.radius)->default_value(spec.radius),
+      "orbit radius, pan half-length, in grid half-extents");
+  add("depth", po::value<double>(&spec.depth)->default_value(spec.depth),
+      "Vz of orbit, pan and random paths");
+  add("zoom-from", po::value<double>(&spec.zoom_from)->default_value(spec.zoom_from),
+      "zoom: first Vz");
+  add("zoom-to", po::value<double>(&spec.zoom_to)->default_value(spec.zoom_to), "zoom: last Vz");
+  add("seed", po::value<std::uint64_t>(&spec.seed)->default_value(spec.seed), "random paths: seed");
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
   spec.kind = client::parse_path_kind(vm["kind"].as<std::string>());
-  if (spec.points < 2 || spec.points > 10'000'000) throw cli::UsageError("--points must be 2..10000000");
+  if (spec.points < 2 || spec.points > 10'000'000)
+    throw cli::UsageError("--points must be 2..10000000");
   if (!(spec.depth > -1) || !(spec.zoom_from > -1) || !(spec.zoom_to > -1)) {
     throw cli::UsageError("Vz must be greater than -1 (in front of the focal plane)");
   }
@@ -178,7 +211,8 @@ int path_command(int argc, const char* const* argv) {
 
 int main(int argc, char** argv) {
   if (argc >= 2 && std::strcmp(argv[1], "path") == 0) {
-    return lf::cli::run("lfloadgen path", [&] { return lf::loadgen::path_command(argc - 1, argv + 1); });
+    return lf::cli::run("lfloadgen path",
+                        [&] { return lf::loadgen::path_command(argc - 1, argv + 1); });
   }
   if (argc >= 2 && std::strcmp(argv[1], "run") == 0) {
     return lf::cli::run("lfloadgen", [&] { return lf::loadgen::run_command(argc - 1, argv + 1); });

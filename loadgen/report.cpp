@@ -31,7 +31,8 @@ std::string csv_field(const std::string& s) {
 }  // namespace
 
 std::string csv_header() {
-  return "clients,width,height,scheme,client,frame,mode,vx,vy,vz,start_ms,render_ms,transfer_ms,queue_ms,server_ms,total_ms,"
+  return "clients,width,height,scheme,client,frame,mode,vx,vy,vz,start_ms,render_ms,transfer_ms,"
+         "queue_ms,server_ms,total_ms,"
          "bytes,images_fetched,cache_hits,prefetch_hits,status,error\n";
 }
 
@@ -39,13 +40,14 @@ std::string csv_rows(const RunResult& result) {
   std::ostringstream out;
   for (const FrameRecord& r : result.records) {
     const client::FrameCost& c = r.cost;
-    out << result.clients_requested << ',' << result.width << ',' << result.height << ',' << to_string(result.scheme) << ','
-        << r.client << ',' << r.frame
-        << ',' << client::to_string(r.mode) << ',' << number(r.view.x, 6) << ','
-        << number(r.view.y, 6) << ',' << number(r.view.z, 6) << ',' << number(r.start_ms) << ',' << number(c.render_ms) << ','
-        << number(c.transfer_ms) << ',' << number(c.queue_ms) << ',' << number(c.server_ms) << ',' << number(c.total_ms)
-        << ',' << c.bytes << ',' << c.fetched << ',' << c.cache_hits << ',' << c.prefetch_hits << ','
-        << (r.ok ? "ok" : "error") << ',' << csv_field(r.error) << '\n';
+    out << result.clients_requested << ',' << result.width << ',' << result.height << ','
+        << to_string(result.scheme) << ',' << r.client << ',' << r.frame << ','
+        << client::to_string(r.mode) << ',' << number(r.view.x, 6) << ',' << number(r.view.y, 6)
+        << ',' << number(r.view.z, 6) << ',' << number(r.start_ms) << ',' << number(c.render_ms)
+        << ',' << number(c.transfer_ms) << ',' << number(c.queue_ms) << ',' << number(c.server_ms)
+        << ',' << number(c.total_ms) << ',' << c.bytes << ',' << c.fetched << ',' << c.cache_hits
+        << ',' << c.prefetch_hits << ',' << (r.ok ? "ok" : "error") << ',' << csv_field(r.error)
+        << '\n';
   }
   return out.str();
 }
@@ -121,7 +123,8 @@ Summary summarize(const RunResult& result) {
   if (!span.empty()) s.fps_mean = fps_sum / static_cast<double>(span.size());
   if (result.wall_s > 0) s.mb_per_s = static_cast<double>(bytes) / result.wall_s / 1e6;
   const auto& c = result.cache;
-  if (c.hits + c.misses > 0) s.cache_hit_rate = static_cast<double>(c.hits) / static_cast<double>(c.hits + c.misses);
+  if (c.hits + c.misses > 0)
+    s.cache_hit_rate = static_cast<double>(c.hits) / static_cast<double>(c.hits + c.misses);
   s.prefetch_used = c.prefetch_used;
   s.prefetch_wasted = c.prefetch_wasted;
   if (setups > 0) s.setup_ms = setup_sum / setups;
@@ -133,28 +136,34 @@ Summary summarize(const RunResult& result) {
     s.server_mb_out = static_cast<double>(b.bytes_out - a.bytes_out) / 1e6;
     s.server_queue_p50_ms = b.queue_p50_us / 1000.0;
     s.server_queue_p99_ms = b.queue_p99_us / 1000.0;
-    const std::uint64_t hits = b.cache_hits - a.cache_hits, misses = b.cache_misses - a.cache_misses;
-    if (hits + misses > 0) s.server_cache_hit_rate = static_cast<double>(hits) / static_cast<double>(hits + misses);
+    const std::uint64_t hits = b.cache_hits - a.cache_hits,
+                        misses = b.cache_misses - a.cache_misses;
+    if (hits + misses > 0)
+      s.server_cache_hit_rate = static_cast<double>(hits) / static_cast<double>(hits + misses);
   }
   return s;
 }
 
 void write_summary_csv(const std::filesystem::path& file, const std::vector<Summary>& summaries) {
   std::ostringstream out;
-  out << "mode,clients,frames,errors,timeouts,connect_failures,wall_s,fps_mean,fps_worst,latency_p50_ms,latency_p90_ms,"
-         "latency_p99_ms,latency_max_ms,render_ms,transfer_ms,queue_ms,server_ms,total_ms,mb_per_s,cache_hit_rate,"
-         "prefetch_used,prefetch_wasted,setup_ms,server_renders,server_image_parts,server_mb_out,server_queue_p50_ms,"
+  out << "mode,clients,frames,errors,timeouts,connect_failures,wall_s,fps_mean,fps_worst,latency_"
+         "p50_ms,latency_p90_ms,"
+         "latency_p99_ms,latency_max_ms,render_ms,transfer_ms,queue_ms,server_ms,total_ms,mb_per_s,"
+         "cache_hit_rate,"
+         "prefetch_used,prefetch_wasted,setup_ms,server_renders,server_image_parts,server_mb_out,"
+         "server_queue_p50_ms,"
          "server_queue_p99_ms,server_cache_hit_rate\n";
   for (const Summary& s : summaries) {
-    out << s.mode << ',' << s.clients << ',' << s.frames << ',' << s.errors << ',' << s.timeouts << ',' << s.connect_failures
-        << ',' << number(s.wall_s) << ',' << number(s.fps_mean) << ',' << number(s.fps_worst) << ','
-        << number(s.latency_p50_ms) << ',' << number(s.latency_p90_ms) << ',' << number(s.latency_p99_ms) << ','
-        << number(s.latency_max_ms) << ',' << number(s.render_ms) << ',' << number(s.transfer_ms) << ','
-        << number(s.queue_ms) << ',' << number(s.server_ms) << ',' << number(s.total_ms) << ',' << number(s.mb_per_s) << ','
-        << number(s.cache_hit_rate, 4) << ',' << s.prefetch_used << ',' << s.prefetch_wasted << ',' << number(s.setup_ms)
-        << ',' << s.server_renders << ',' << s.server_image_parts << ',' << number(s.server_mb_out) << ','
-        << number(s.server_queue_p50_ms) << ',' << number(s.server_queue_p99_ms) << ',' << number(s.server_cache_hit_rate, 4)
-        << '\n';
+    out << s.mode << ',' << s.clients << ',' << s.frames << ',' << s.errors << ',' << s.timeouts
+        << ',' << s.connect_failures << ',' << number(s.wall_s) << ',' << number(s.fps_mean) << ','
+        << number(s.fps_worst) << ',' << number(s.latency_p50_ms) << ',' << number(s.latency_p90_ms)
+        << ',' << number(s.latency_p99_ms) << ',' << number(s.latency_max_ms) << ','
+        << number(s.render_ms) << ',' << number(s.transfer_ms) << ',' << number(s.queue_ms) << ','
+        << number(s.server_ms) << ',' << number(s.total_ms) << ',' << number(s.mb_per_s) << ','
+        << number(s.cache_hit_rate, 4) << ',' << s.prefetch_used << ',' << s.prefetch_wasted << ','
+        << number(s.setup_ms) << ',' << s.server_renders << ',' << s.server_image_parts << ','
+        << number(s.server_mb_out) << ',' << number(s.server_queue_p50_ms) << ','
+        << number(s.server_queue_p99_ms) << ',' << number(s.server_cache_hit_rate, 4) << '\n';
   }
   write_file_atomic(file, out.str());
 }
@@ -162,36 +171,46 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
 std::string summary_table(const std::vector<Summary>& summaries) {
   std::ostringstream out;
   char line[512];
-  std::snprintf(line, sizeof line, "%-9s %7s %7s %6s  %8s %8s  %8s %8s %8s %8s  %8s %8s %8s %8s  %8s %7s\n", "mode", "clients",
-                "frames", "errors", "fps/cl", "worst", "p50 ms", "p90 ms", "p99 ms", "max ms", "render", "transfer", "queue",
-                "server", "MB/s", "hits");
+  std::snprintf(line, sizeof line,
+                "%-9s %7s %7s %6s  %8s %8s  %8s %8s %8s %8s  %8s %8s %8s %8s  %8s %7s\n", "mode",
+                "clients", "frames", "errors", "fps/cl", "worst", "p50 ms", "p90 ms", "p99 ms",
+                "max ms", "render", "transfer", "queue", "server", "MB/s", "hits");
   out << line;
   for (const Summary& s : summaries) {
     const std::string hits = s.cache_hit_rate < 0 ? "-" : number(100 * s.cache_hit_rate, 1) + "%";
     std::snprintf(line, sizeof line,
-                  "%-9s %7d %7d %6d  %8.2f %8.2f  %8.2f %8.2f %8.2f %8.2f  %8.2f %8.2f %8.2f %8.2f  %8.2f %7s\n",
-                  s.mode.c_str(), s.clients, s.frames, s.errors, s.fps_mean, s.fps_worst, s.latency_p50_ms, s.latency_p90_ms,
-                  s.latency_p99_ms, s.latency_max_ms, s.render_ms, s.transfer_ms, s.queue_ms, s.server_ms, s.mb_per_s,
-                  hits.c_str());
+                  "%-9s %7d %7d %6d  %8.2f %8.2f  %8.2f %8.2f %8.2f %8.2f  %8.2f %8.2f %8.2f %8.2f "
+                  " %8.2f %7s\n",
+                  s.mode.c_str(), s.clients, s.frames, s.errors, s.fps_mean, s.fps_worst,
+                  s.latency_p50_ms, s.latency_p90_ms, s.latency_p99_ms, s.latency_max_ms,
+                  s.render_ms, s.transfer_ms, s.queue_ms, s.server_ms, s.mb_per_s, hits.c_str());
     out << line;
   }
-  out << "(fps/cl: frames per second per client, mean and worst; latency percentiles of the frame time; render,\n"
-         " transfer, queue, server: mean ms per frame; MB/s received by all clients; hits: client cache hit rate)\n";
+  out << "(fps/cl: frames per second per client, mean and worst; latency percentiles of the frame "
+         "time; render,\n"
+         " transfer, queue, server: mean ms per frame; MB/s received by all clients; hits: client "
+         "cache hit rate)\n";
   for (const Summary& s : summaries) {
-    if (s.setup_ms > 0) out << s.mode << ": the whole-dataset download took " << number(s.setup_ms, 1) << " ms per client\n";
+    if (s.setup_ms > 0)
+      out << s.mode << ": the whole-dataset download took " << number(s.setup_ms, 1)
+          << " ms per client\n";
     if (s.prefetch_used + s.prefetch_wasted > 0) {
-      out << s.mode << ": prefetched tiles used " << s.prefetch_used << ", wasted " << s.prefetch_wasted << "\n";
+      out << s.mode << ": prefetched tiles used " << s.prefetch_used << ", wasted "
+          << s.prefetch_wasted << "\n";
     }
     std::snprintf(line, sizeof line,
-                  "%s: server: %llu renders, %llu image parts, %.2f MB out, queue p50 %.2f ms p99 %.2f ms (since start)%s\n",
+                  "%s: server: %llu renders, %llu image parts, %.2f MB out, queue p50 %.2f ms p99 "
+                  "%.2f ms (since start)%s\n",
                   s.mode.c_str(), static_cast<unsigned long long>(s.server_renders),
-                  static_cast<unsigned long long>(s.server_image_parts), s.server_mb_out, s.server_queue_p50_ms,
-                  s.server_queue_p99_ms,
-                  s.server_cache_hit_rate < 0 ? "" : (", cache hit " + number(100 * s.server_cache_hit_rate, 1) + "%").c_str());
+                  static_cast<unsigned long long>(s.server_image_parts), s.server_mb_out,
+                  s.server_queue_p50_ms, s.server_queue_p99_ms,
+                  s.server_cache_hit_rate < 0
+                      ? ""
+                      : (", cache hit " + number(100 * s.server_cache_hit_rate, 1) + "%").c_str());
     out << line;
     if (s.errors > 0 || s.connect_failures > 0) {
-      out << s.mode << ": " << s.errors << " failed frames (" << s.timeouts << " timeouts), " << s.connect_failures
-          << " connection failures\n";
+      out << s.mode << ": " << s.errors << " failed frames (" << s.timeouts << " timeouts), "
+          << s.connect_failures << " connection failures\n";
     }
   }
   return out.str();

@@ -16,9 +16,11 @@ struct Summary {
   int frames = 0;  // successful frames (the local download not counted)
   int errors = 0, timeouts = 0, connect_failures = 0;
   double wall_s = 0;
-  double fps_mean = 0, fps_worst = 0;  // per client: frames over the span from its first start to its last end
-  double latency_p50_ms = 0, latency_p90_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;  // total_ms, log-bucketed
-  double render_ms = 0, transfer_ms = 0, queue_ms = 0, server_ms = 0, total_ms = 0;       // means
+  double fps_mean = 0,
+         fps_worst = 0;  // per client: frames over the span from its first start to its last end
+  double latency_p50_ms = 0, latency_p90_ms = 0, latency_p99_ms = 0,
+         latency_max_ms = 0;  // total_ms, log-bucketed
+  double render_ms = 0, transfer_ms = 0, queue_ms = 0, server_ms = 0, total_ms = 0;  // means
   double mb_per_s = 0;  // bytes received by all clients over the wall time, 10^6 bytes per second
   double cache_hit_rate = -1;  // on-demand; -1 when not applicable
   std::uint64_t prefetch_used = 0, prefetch_wasted = 0;

@@ -27,7 +27,9 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double ms_since(Clock::time_point start, Clock::time_point t) { return std::chrono::duration<double, std::milli>(t - start).count(); }
+double ms_since(Clock::time_point start, Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(t - start).count();
+}
 
 // The server's dataset list and totals, over a short-lived connection of its own.
 struct Probe {
@@ -46,7 +48,8 @@ Probe probe(const RunConfig& cfg) {
         co_await c->open(cfg.host, cfg.port, "lfloadgen-probe", cfg.token, cfg.connect_timeout);
         std::uint32_t id = c->send(proto::ListDatasets{});
         client::Reply r = co_await c->receive(id, cfg.model.timeout);
-        if (const auto* list = std::get_if<proto::DatasetList>(&r.message)) out.datasets = list->datasets;
+        if (const auto* list = std::get_if<proto::DatasetList>(&r.message))
+          out.datasets = list->datasets;
         c->forget(id);
         id = c->send(proto::GetStats{});
         r = co_await c->receive(id, cfg.model.timeout);
@@ -66,13 +69,15 @@ Probe probe(const RunConfig& cfg) {
 }
 
 struct Shared {
-  Shared(const RunConfig& c, client::Mode m, client::ModelOptions o) : config(c), mode(m), options(std::move(o)) {}
+  Shared(const RunConfig& c, client::Mode m, client::ModelOptions o)
+      : config(c), mode(m), options(std::move(o)) {}
 
   const RunConfig& config;
   client::Mode mode;
   client::ModelOptions options;
   Clock::time_point start = Clock::now();
-  Clock::time_point stop_starting = Clock::time_point::max();  // no frame starts after this (duration bound)
+  Clock::time_point stop_starting =
+      Clock::time_point::max();  // no frame starts after this (duration bound)
   std::atomic<int> frames_done{0};
   std::atomic<int> frame_errors{0};
   std::atomic<int> timeouts{0};
@@ -94,7 +99,8 @@ void add(client::CacheCounters& into, const client::CacheCounters& c) {
 
 class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
  public:
-  SimulatedClient(asio::io_context& io, Shared& shared, int index, std::vector<FrameRecord>& records)
+  SimulatedClient(asio::io_context& io, Shared& shared, int index,
+                  std::vector<FrameRecord>& records)
       : io_(io), shared_(shared), index_(index), records_(records), wake_(io) {}
 
   asio::awaitable<void> run() {
@@ -121,7 +127,8 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     const RunConfig& cfg = shared_.config;
     connection_ = std::make_shared<Connection>(io_);
     try {
-      co_await connection_->open(cfg.host, cfg.port, "lfloadgen-" + std::to_string(index_), cfg.token, cfg.connect_timeout);
+      co_await connection_->open(cfg.host, cfg.port, "lfloadgen-" + std::to_string(index_),
+                                 cfg.token, cfg.connect_timeout);
     } catch (const ClientError& e) {
       ++shared_.connect_failures;
       record_error(-1, {}, shared_.start, e.what());
@@ -149,10 +156,13 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
       records_.push_back(r);
     }
     const int n = static_cast<int>(cfg.path.points.size());
-    const int offset = static_cast<int>(static_cast<long long>(index_) * n / std::max(1, cfg.clients)) % n;
+    const int offset =
+        static_cast<int>(static_cast<long long>(index_) * n / std::max(1, cfg.clients)) % n;
     if (cfg.loop == Loop::kClosed) {
       for (int k = 0; k < shared_.frames_per_client && Clock::now() < shared_.stop_starting; ++k) {
-        if (!co_await frame(k, cfg.path.points[static_cast<std::size_t>((offset + k) % n)], Clock::now())) break;
+        if (!co_await frame(k, cfg.path.points[static_cast<std::size_t>((offset + k) % n)],
+                            Clock::now()))
+          break;
       }
     } else {
       co_await open_loop(offset, n);
@@ -222,7 +232,9 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     ++shared_.frames_done;
     const RunConfig& cfg = shared_.config;
     if (index_ == 0 && k < cfg.save_frames && !cfg.frames_dir.empty()) {
-      write_image_file(cfg.frames_dir / (client::to_string(shared_.mode) + "_client0_frame" + std::to_string(k) + ".png"), image);
+      write_image_file(cfg.frames_dir / (client::to_string(shared_.mode) + "_client0_frame" +
+                                         std::to_string(k) + ".png"),
+                       image);
     }
     co_return true;
   }
@@ -274,7 +286,9 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
     if (d.name != options.dataset) continue;
     result.width = cfg.width > 0 ? cfg.width : d.image_width;
     result.height = cfg.height > 0 ? cfg.height : d.image_height;
-    if (cfg.cache_images > 0) options.cache_bytes = static_cast<std::size_t>(cfg.cache_images) * d.image_width * d.image_height * 3;
+    if (cfg.cache_images > 0)
+      options.cache_bytes =
+          static_cast<std::size_t>(cfg.cache_images) * d.image_width * d.image_height * 3;
   }
   result.have_server_stats = true;
   result.server_before = before.stats;
@@ -288,13 +302,15 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
 
   shared.start = Clock::now();
   if (cfg.duration_s > 0) {
-    shared.stop_starting = shared.start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(cfg.duration_s));
+    shared.stop_starting = shared.start + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(cfg.duration_s));
     shared.options.deadline = shared.stop_starting;
   }
   for (int c = 0; c < cfg.clients; ++c) {
     const auto t = static_cast<std::size_t>(c % threads);
     auto client = std::make_shared<SimulatedClient>(*loops[t], shared, c, records[t]);
-    asio::co_spawn(*loops[t], [client]() { return client->run(); }, asio::detached);
+    asio::co_spawn(
+        *loops[t], [client]() { return client->run(); }, asio::detached);
   }
 
   std::atomic<bool> running{true};
@@ -307,11 +323,14 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
       while (running) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
         if (Clock::now() < next) continue;
-        next = Clock::now() + (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(5000));
+        next =
+            Clock::now() + (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(5000));
         const double s = std::chrono::duration<double>(Clock::now() - shared.start).count();
-        std::fprintf(stderr, "%s[%s] %d/%d frames, %.1f frames/s, %d clients running, %d errors%s", tty ? "\r" : "",
-                     client::to_string(mode).c_str(), shared.frames_done.load(), total, shared.frames_done.load() / std::max(s, 1e-9),
-                     shared.clients_running.load(), shared.frame_errors.load(), tty ? "\033[K" : "\n");
+        std::fprintf(stderr, "%s[%s] %d/%d frames, %.1f frames/s, %d clients running, %d errors%s",
+                     tty ? "\r" : "", client::to_string(mode).c_str(), shared.frames_done.load(),
+                     total, shared.frames_done.load() / std::max(s, 1e-9),
+                     shared.clients_running.load(), shared.frame_errors.load(),
+                     tty ? "\033[K" : "\n");
         std::fflush(stderr);
       }
       if (tty) std::fprintf(stderr, "\r\033[K");
@@ -319,7 +338,8 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   }
   {
     std::vector<std::jthread> workers;
-    for (int t = 1; t < threads; ++t) workers.emplace_back([&loops, t] { loops[static_cast<std::size_t>(t)]->run(); });
+    for (int t = 1; t < threads; ++t)
+      workers.emplace_back([&loops, t] { loops[static_cast<std::size_t>(t)]->run(); });
     loops[0]->run();
   }
   result.wall_s = std::chrono::duration<double>(Clock::now() - shared.start).count();
@@ -327,9 +347,10 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   if (progress.joinable()) progress.join();
 
   for (auto& r : records) result.records.insert(result.records.end(), r.begin(), r.end());
-  std::sort(result.records.begin(), result.records.end(), [](const FrameRecord& a, const FrameRecord& b) {
-    return a.client != b.client ? a.client < b.client : a.frame < b.frame;
-  });
+  std::sort(result.records.begin(), result.records.end(),
+            [](const FrameRecord& a, const FrameRecord& b) {
+              return a.client != b.client ? a.client < b.client : a.frame < b.frame;
+            });
   result.clients_connected = shared.connected;
   result.connect_failures = shared.connect_failures;
   result.frame_errors = shared.frame_errors;

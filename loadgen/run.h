@@ -22,17 +22,17 @@ struct RunConfig {
   std::uint16_t port = 7420;
   std::string token;
   int clients = 4;
-  int threads = 0;  // 0: one per core
+  int threads = 0;            // 0: one per core
   int width = 0, height = 0;  // 0: the dataset's image size
   client::ModelOptions model;
-  int cache_images = 0;     // on-demand cache in whole images' worth; 0: model.cache_bytes
+  int cache_images = 0;  // on-demand cache in whole images' worth; 0: model.cache_bytes
   client::Path path;
-  int frames = 0;           // per client; 0: one pass over the path
-  double duration_s = 0;    // 0: no limit
+  int frames = 0;         // per client; 0: one pass over the path
+  double duration_s = 0;  // 0: no limit
   Loop loop = Loop::kClosed;
-  double rate = 10;         // open loop: frames per second per client (Poisson)
+  double rate = 10;  // open loop: frames per second per client (Poisson)
   std::uint64_t seed = 1;
-  int save_frames = 0;      // frames of client 0 to save as PNG
+  int save_frames = 0;  // frames of client 0 to save as PNG
   std::filesystem::path frames_dir;
   bool progress = true;
   std::chrono::milliseconds connect_timeout{10000};
@@ -43,11 +43,11 @@ struct FrameRecord {
   int client = 0;
   int frame = 0;
   client::Mode mode = client::Mode::kRemote;
-  Vec3 view;                 // thesis-style viewpoint
-  double start_ms = 0;       // from the run's start; open loop: the intended start
-  client::FrameCost cost;    // total_ms counts from start_ms
+  Vec3 view;               // thesis-style viewpoint
+  double start_ms = 0;     // from the run's start; open loop: the intended start
+  client::FrameCost cost;  // total_ms counts from start_ms
   bool ok = true;
-  std::string error;         // when !ok
+  std::string error;  // when !ok
 };
 
 struct RunResult {

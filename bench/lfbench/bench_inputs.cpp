@@ -34,7 +34,8 @@ std::vector<Vec3> thesis_path(int count) {
       {-0.920195, -0.357611, 4},
   };
   if (count < 1 || count > static_cast<int>(path.size())) {
-    throw Error("the thesis's path has 1.." + std::to_string(path.size()) + " viewpoints, not " + std::to_string(count));
+    throw Error("the thesis's path has 1.." + std::to_string(path.size()) + " viewpoints, not " +
+                std::to_string(count));
   }
   return {path.begin(), path.begin() + count};
 }
@@ -52,7 +53,8 @@ SynthParams runtime_dataset_params(bool quick) {
 }
 
 ImportOptions real_import_options(const RenderBenchSettings& s) {
-  if (!fs::exists(s.real_config)) throw Error("no import settings for the real data: " + s.real_config.string() + " is missing");
+  if (!fs::exists(s.real_config))
+    throw Error("no import settings for the real data: " + s.real_config.string() + " is missing");
   ImportOptions o;
   try {
     o = import_options_from_json(nlohmann::json::parse(read_text_file(s.real_config)), o);
@@ -79,37 +81,46 @@ Dataset cached_synthetic_dataset(const RenderBenchSettings& settings, const std:
     }
   }
   const SlabGeometry& g = plan.spec.geometry;
-  spdlog::info("generating {}: {}x{} cameras, {}x{} px, {} primitives", directory.string(), g.cameras_u, g.cameras_v,
-               g.image_width, g.image_height, plan.scene.primitives);
+  spdlog::info("generating {}: {}x{} cameras, {}x{} px, {} primitives", directory.string(),
+               g.cameras_u, g.cameras_v, g.image_width, g.image_height, plan.scene.primitives);
   plan.spec.provenance["command"] = settings.command;
   fs::create_directories(directory.parent_path());
-  Progress progress("dataset " + name, static_cast<std::uint64_t>(g.camera_count()), settings.progress);
+  Progress progress("dataset " + name, static_cast<std::uint64_t>(g.camera_count()),
+                    settings.progress);
   write_synthetic_dataset(plan, directory, true, settings.threads, &progress);
   return Dataset::open(directory, Verify::kStructure);
 }
 
-Image cached_ground_truth(const RenderBenchSettings& settings, const Dataset& dataset, const Viewer& viewer) {
+Image cached_ground_truth(const RenderBenchSettings& settings, const Dataset& dataset,
+                          const Viewer& viewer) {
   const auto source = synthetic_source(dataset.spec().provenance);
-  if (!source) throw Error(dataset.path().string() + " is not a synthetic dataset: no ground truth can be traced");
+  if (!source)
+    throw Error(dataset.path().string() +
+                " is not a synthetic dataset: no ground truth can be traced");
   const SlabGeometry& g = dataset.geometry();
   const Rgb8 bg = dataset.spec().background;
   // Everything the traced image depends on, at full precision: the key of the cache entry.
   char geometry[512], view[512];
-  std::snprintf(geometry, sizeof geometry, "geometry %d %d %.17g %.17g %.17g %d %d %.17g %.17g background %d %d %d",
-                g.cameras_u, g.cameras_v, g.camera_spacing_u, g.camera_spacing_v, g.focal_distance, g.image_width,
-                g.image_height, g.pixel_pitch_s, g.pixel_pitch_t, bg.r, bg.g, bg.b);
-  std::snprintf(view, sizeof view,
-                "viewer %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g",
-                viewer.eye.x, viewer.eye.y, viewer.eye.z, viewer.look_at.x, viewer.look_at.y, viewer.look_at.z,
-                viewer.up.x, viewer.up.y, viewer.up.z, viewer.fov_y_degrees, viewer.width, viewer.height,
-                viewer.shift_x, viewer.shift_y);
+  std::snprintf(geometry, sizeof geometry,
+                "geometry %d %d %.17g %.17g %.17g %d %d %.17g %.17g background %d %d %d",
+                g.cameras_u, g.cameras_v, g.camera_spacing_u, g.camera_spacing_v, g.focal_distance,
+                g.image_width, g.image_height, g.pixel_pitch_s, g.pixel_pitch_t, bg.r, bg.g, bg.b);
+  std::snprintf(
+      view, sizeof view,
+      "viewer %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d %d %.17g %.17g",
+      viewer.eye.x, viewer.eye.y, viewer.eye.z, viewer.look_at.x, viewer.look_at.y,
+      viewer.look_at.z, viewer.up.x, viewer.up.y, viewer.up.z, viewer.fov_y_degrees, viewer.width,
+      viewer.height, viewer.shift_x, viewer.shift_y);
   const std::string key = "scene " + to_json(source->scene).dump() + " samples " +
-                          std::to_string(source->samples_per_axis) + " " + geometry + " " + view + "\n";
+                          std::to_string(source->samples_per_axis) + " " + geometry + " " + view +
+                          "\n";
   char name[64];
   std::snprintf(name, sizeof name, "truth-%08x-%dx%d",
-                crc32({reinterpret_cast<const std::uint8_t*>(key.data()), key.size()}), viewer.width, viewer.height);
+                crc32({reinterpret_cast<const std::uint8_t*>(key.data()), key.size()}),
+                viewer.width, viewer.height);
   const fs::path dir = settings.cache_dir / "truth";
-  const fs::path image_path = dir / (std::string(name) + ".png"), key_path = dir / (std::string(name) + ".key");
+  const fs::path image_path = dir / (std::string(name) + ".png"),
+                 key_path = dir / (std::string(name) + ".key");
   if (fs::exists(image_path) && fs::exists(key_path) && read_text_file(key_path) == key) {
     return read_image_file(image_path);
   }

@@ -37,7 +37,8 @@ bool next_frame(proto::FrameReader& reader, proto::FrameHeader& header) {
 // Reads once from the socket into the reader.
 asio::awaitable<void> read_some(tcp::socket& socket, proto::FrameReader& reader) {
   const std::span<std::uint8_t> space = reader.space();
-  reader.filled(co_await socket.async_read_some(asio::buffer(space.data(), space.size()), use_awaitable));
+  reader.filled(
+      co_await socket.async_read_some(asio::buffer(space.data(), space.size()), use_awaitable));
 }
 
 std::string error_text(const proto::FrameHeader& header, std::span<const std::uint8_t> payload) {
@@ -55,15 +56,16 @@ struct FetchShared {
   LoadControl* control;
 };
 
-asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t first, LoadCounters& counters,
-                                       LogHistogram& latency_us) {
+asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t first,
+                                       LoadCounters& counters, LogHistogram& latency_us) {
   LoadControl& control = *shared.control;
   tcp::socket socket(co_await asio::this_coro::executor);
   co_await socket.async_connect(shared.server, use_awaitable);
   socket.set_option(tcp::no_delay(true));
   proto::FrameReader reader(proto::kMaxPayloadBytes, 256 * 1024);
   proto::FrameHeader header;
-  std::vector<std::uint8_t> out = proto::encode_frame(1, proto::Hello{1, 1, 0, "lfbench-fetch", ""});
+  std::vector<std::uint8_t> out =
+      proto::encode_frame(1, proto::Hello{1, 1, 0, "lfbench-fetch", ""});
   co_await asio::async_write(socket, asio::buffer(out), use_awaitable);
   while (!next_frame(reader, header)) co_await read_some(socket, reader);
   if (header.type != proto::Welcome::kType) {
@@ -84,7 +86,8 @@ asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t fi
     const std::vector<std::uint8_t>& frame = requests[next];
     const std::size_t at = out.size();
     out.insert(out.end(), frame.begin(), frame.end());
-    for (int b = 0; b < 4; ++b) out[at + 8 + b] = static_cast<std::uint8_t>(next_id >> (8 * b));  // the request id
+    for (int b = 0; b < 4; ++b)
+      out[at + 8 + b] = static_cast<std::uint8_t>(next_id >> (8 * b));  // the request id
     sent_id[next_id % window] = next_id;
     sent_at[next_id % window] = Clock::now();
     ++next_id;
@@ -101,14 +104,15 @@ asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t fi
     const bool stopping = control.stop.load(std::memory_order_relaxed);
     const auto now = Clock::now();
     while (next_frame(reader, header)) {
-      if (header.type != proto::ImageData::kType ||
-          header.payload_length < kImageFixedBytes) {
+      if (header.type != proto::ImageData::kType || header.payload_length < kImageFixedBytes) {
         throw Error("lfserver answered GET_IMAGE with " + error_text(header, reader.payload()));
       }
-      counters.add(header.payload_length - kImageFixedBytes, proto::kHeaderBytes + header.payload_length);
+      counters.add(header.payload_length - kImageFixedBytes,
+                   proto::kHeaderBytes + header.payload_length);
       const std::size_t slot = header.request_id % window;
       if (measuring && sent_id[slot] == header.request_id) {
-        latency_us.record(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(now - sent_at[slot]).count()));
+        latency_us.record(static_cast<std::uint64_t>(
+            std::chrono::duration_cast<std::chrono::microseconds>(now - sent_at[slot]).count()));
       }
       --outstanding;
       if (!stopping) queue_request();
@@ -131,7 +135,8 @@ Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const Serve
   std::vector<std::vector<std::uint8_t>> requests;
   for (const StoredTile& t : tiles) requests.push_back(proto::encode_frame(0, t.request));
   LoadControl control;
-  const FetchShared shared{{asio::ip::address_v4::loopback(), server.port()}, &requests, window, &control};
+  const FetchShared shared{
+      {asio::ip::address_v4::loopback(), server.port()}, &requests, window, &control};
   std::vector<LoadCounters> counters(static_cast<std::size_t>(connections));
   std::vector<LogHistogram> latencies(static_cast<std::size_t>(connections));
   const LoadRun run{connections, std::min(settings.client_threads, connections), settings.warmup_s,
@@ -139,8 +144,11 @@ Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const Serve
   Measurement m = measure_load(
       run, counters, control,
       [&](asio::io_context& io, int c) {
-        const std::size_t first = static_cast<std::size_t>(c) * tiles.size() / static_cast<std::size_t>(connections);
-        spawn_connection(io, control, fetch_connection(shared, first, counters[static_cast<std::size_t>(c)], latencies[static_cast<std::size_t>(c)]));
+        const std::size_t first =
+            static_cast<std::size_t>(c) * tiles.size() / static_cast<std::size_t>(connections);
+        spawn_connection(io, control,
+                         fetch_connection(shared, first, counters[static_cast<std::size_t>(c)],
+                                          latencies[static_cast<std::size_t>(c)]));
       },
       [&server] { return server.cpu(); });
   add_latencies(m, latencies);
@@ -148,17 +156,19 @@ Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const Serve
 }
 
 Measurement fetch_from_nginx(const ServerBenchSettings& settings, const ServerUnderTest& server,
-                             const std::vector<StoredTile>& tiles, const fs::path& dir, int connections, int pipeline) {
+                             const std::vector<StoredTile>& tiles, const fs::path& dir,
+                             int connections, int pipeline) {
   std::vector<std::string> paths;
   for (const StoredTile& t : tiles) paths.push_back(t.file);
   const fs::path script = fs::absolute(dir / ("wrk-pipeline-" + std::to_string(pipeline) + ".lua"));
   write_file_atomic(script, wrk_script(paths, pipeline));
   const int threads = std::min(settings.client_threads, connections);
   const CpuTime before = server.cpu();
-  ChildProcess wrk({settings.wrk.string(), "-t", std::to_string(threads), "-c", std::to_string(connections), "-d",
-                    std::to_string(settings.duration_s) + "s", "--timeout", "10s", "-s", script.string(),
-                    "http://127.0.0.1:" + std::to_string(server.port()) + "/"},
-                   dir / "wrk.log");
+  ChildProcess wrk(
+      {settings.wrk.string(), "-t", std::to_string(threads), "-c", std::to_string(connections),
+       "-d", std::to_string(settings.duration_s) + "s", "--timeout", "10s", "-s", script.string(),
+       "http://127.0.0.1:" + std::to_string(server.port()) + "/"},
+      dir / "wrk.log");
   const int status = wrk.wait();
   const CpuTime after = server.cpu();
   const std::string output = wrk.log();

@@ -27,8 +27,8 @@ struct Source {
 
 // Mean PSNR against the ground truth of uv-bilinear views of `images` (a light field of the
 // dataset's geometry) at the thesis's first viewpoints.
-double view_psnr(const Dataset& dataset, const std::vector<Image>& images, const std::vector<Viewer>& viewers,
-                 const std::vector<Image>& truths) {
+double view_psnr(const Dataset& dataset, const std::vector<Image>& images,
+                 const std::vector<Viewer>& viewers, const std::vector<Image>& truths) {
   LightFieldView light_field{dataset.geometry(), {}};
   for (const Image& image : images) light_field.images.push_back(image.pixels.data());
   RenderOptions options;
@@ -45,17 +45,22 @@ double view_psnr(const Dataset& dataset, const std::vector<Image>& images, const
 }  // namespace
 
 Table jpeg_table(const RenderBenchSettings& settings) {
-  const std::vector<int> qualities = settings.quick ? std::vector<int>{50, 95} : std::vector<int>{50, 60, 70, 80, 90, 95};
-  const std::vector<ChromaSubsampling> subsamplings = {ChromaSubsampling::k420, ChromaSubsampling::k444};
+  const std::vector<int> qualities =
+      settings.quick ? std::vector<int>{50, 95} : std::vector<int>{50, 60, 70, 80, 90, 95};
+  const std::vector<ChromaSubsampling> subsamplings = {ChromaSubsampling::k420,
+                                                       ChromaSubsampling::k444};
 
   // The synthetic light field stored losslessly: the default dataset's scene and geometry, raw.
   SynthParams params = runtime_dataset_params(settings.quick);
   params.encoding = Encoding::kRaw;
-  const Dataset raw = cached_synthetic_dataset(settings, settings.quick ? "quick-raw" : "default-raw", params);
+  const Dataset raw =
+      cached_synthetic_dataset(settings, settings.quick ? "quick-raw" : "default-raw", params);
   std::vector<Source> sources;
   sources.push_back({"synthetic", decode_all(raw, settings.threads).images, &raw});
   if (fs::exists(settings.real_data)) {
-    sources.push_back({"real", read_views(scan_folder(real_import_options(settings)), settings.threads), nullptr});
+    sources.push_back({"real",
+                       read_views(scan_folder(real_import_options(settings)), settings.threads),
+                       nullptr});
   }
 
   // The views the synthetic rows are scored on, at the dataset's own size.
@@ -63,20 +68,24 @@ Table jpeg_table(const RenderBenchSettings& settings) {
   std::vector<Viewer> viewers;
   std::vector<Image> truths;
   for (const Vec3 v : thesis_path(std::min(settings.views, 4))) {
-    viewers.push_back(default_viewer(g, eye_from_thesis_viewpoint(g, v.x, v.y, v.z), g.image_width, g.image_height));
+    viewers.push_back(default_viewer(g, eye_from_thesis_viewpoint(g, v.x, v.y, v.z), g.image_width,
+                                     g.image_height));
     truths.push_back(cached_ground_truth(settings, raw, viewers.back()));
   }
   const double lossless_psnr = view_psnr(raw, sources[0].images, viewers, truths);
 
-  Table table("JPEG settings on dataset images (" + std::to_string(sources[0].images.size()) + " synthetic, " +
-                  (sources.size() > 1 ? std::to_string(sources[1].images.size()) + " real" : std::string("no real")) +
+  Table table("JPEG settings on dataset images (" + std::to_string(sources[0].images.size()) +
+                  " synthetic, " +
+                  (sources.size() > 1 ? std::to_string(sources[1].images.size()) + " real"
+                                      : std::string("no real")) +
                   "); views: uv-bilinear at the thesis's first " + std::to_string(viewers.size()) +
                   " viewpoints, lossless " + fixed(lossless_psnr, 2) + " dB",
-              {"source", "quality", "subsampling", "images", "bytes_per_image", "bits_per_pixel", "encode_ms",
-               "decode_ms", "image_psnr_db", "view_psnr_db", "view_psnr_lost_db"});
+              {"source", "quality", "subsampling", "images", "bytes_per_image", "bits_per_pixel",
+               "encode_ms", "decode_ms", "image_psnr_db", "view_psnr_db", "view_psnr_lost_db"});
   std::size_t total = 0;
   for (const Source& source : sources) total += source.images.size();
-  Progress progress("JPEG settings", total * qualities.size() * subsamplings.size(), settings.progress);
+  Progress progress("JPEG settings", total * qualities.size() * subsamplings.size(),
+                    settings.progress);
   JpegCodec codec;
   for (const Source& source : sources) {
     for (const ChromaSubsampling subsampling : subsamplings) {
@@ -106,9 +115,11 @@ Table jpeg_table(const RenderBenchSettings& settings) {
           view = fixed(p, 2);
           lost = fixed(lossless_psnr - p, 2);
         }
-        table.add_row({source.name, std::to_string(quality), to_string(subsampling), std::to_string(source.images.size()),
-                       fixed(bytes / n, 0), fixed(8 * bytes / n / pixels, 3), fixed(summarize(encode_ms).median, 3),
-                       fixed(summarize(decode_ms).median, 3), fixed(summarize(psnr).mean, 2), view, lost});
+        table.add_row({source.name, std::to_string(quality), to_string(subsampling),
+                       std::to_string(source.images.size()), fixed(bytes / n, 0),
+                       fixed(8 * bytes / n / pixels, 3), fixed(summarize(encode_ms).median, 3),
+                       fixed(summarize(decode_ms).median, 3), fixed(summarize(psnr).mean, 2), view,
+                       lost});
       }
     }
   }

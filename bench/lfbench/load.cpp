@@ -19,7 +19,8 @@ void LoadControl::fail(const std::string& what) {
   if (errors.fetch_add(1) == 0) first_error = what;
 }
 
-void spawn_connection(asio::io_context& io, LoadControl& control, asio::awaitable<void> connection) {
+void spawn_connection(asio::io_context& io, LoadControl& control,
+                      asio::awaitable<void> connection) {
   asio::co_spawn(io, std::move(connection), [&control](std::exception_ptr e) {
     if (e) {
       try {
@@ -47,7 +48,8 @@ struct Snapshot {
   CpuTime server, client;
 };
 
-Snapshot snapshot(const std::vector<LoadCounters>& counters, const std::function<CpuTime()>& server_cpu) {
+Snapshot snapshot(const std::vector<LoadCounters>& counters,
+                  const std::function<CpuTime()>& server_cpu) {
   Snapshot s;
   s.server = server_cpu();
   s.client = self_cpu();
@@ -63,34 +65,42 @@ Snapshot snapshot(const std::vector<LoadCounters>& counters, const std::function
 // Sleeps until `until`, or until a connection has failed.
 void wait_until(Clock::time_point until, const LoadControl& control) {
   while (Clock::now() < until && control.errors.load() == 0) {
-    std::this_thread::sleep_for(std::min<Clock::duration>(until - Clock::now(), std::chrono::milliseconds(20)));
+    std::this_thread::sleep_for(
+        std::min<Clock::duration>(until - Clock::now(), std::chrono::milliseconds(20)));
   }
 }
 
 }  // namespace
 
-Measurement measure_load(const LoadRun& run, std::vector<LoadCounters>& counters, LoadControl& control,
+Measurement measure_load(const LoadRun& run, std::vector<LoadCounters>& counters,
+                         LoadControl& control,
                          const std::function<void(asio::io_context&, int)>& start,
                          const std::function<CpuTime()>& server_cpu) {
   std::vector<std::unique_ptr<asio::io_context>> contexts;
   for (int t = 0; t < run.threads; ++t) contexts.push_back(std::make_unique<asio::io_context>(1));
-  for (int c = 0; c < run.connections; ++c) start(*contexts[static_cast<std::size_t>(c % run.threads)], c);
+  for (int c = 0; c < run.connections; ++c)
+    start(*contexts[static_cast<std::size_t>(c % run.threads)], c);
   Measurement m;
   {
     std::vector<std::jthread> threads;
     for (auto& io : contexts) threads.emplace_back([&io] { io->run(); });
     const auto connect_deadline = Clock::now() + std::chrono::seconds(30);
-    while (control.connected.load() < run.connections && control.errors.load() == 0 && Clock::now() < connect_deadline) {
+    while (control.connected.load() < run.connections && control.errors.load() == 0 &&
+           Clock::now() < connect_deadline) {
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     if (control.connected.load() < run.connections && control.errors.load() == 0) {
-      control.fail("only " + std::to_string(control.connected.load()) + " of " + std::to_string(run.connections) +
-                   " connections were made within 30 s");
+      control.fail("only " + std::to_string(control.connected.load()) + " of " +
+                   std::to_string(run.connections) + " connections were made within 30 s");
     }
-    wait_until(Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(run.warmup_s)), control);
+    wait_until(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(run.warmup_s)),
+               control);
     const Snapshot first = snapshot(counters, server_cpu);
     control.measuring = true;
-    wait_until(first.time + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(run.duration_s)), control);
+    wait_until(first.time + std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double>(run.duration_s)),
+               control);
     const Snapshot last = snapshot(counters, server_cpu);
     control.measuring = false;
     control.stop = true;
@@ -100,7 +110,8 @@ Measurement measure_load(const LoadRun& run, std::vector<LoadCounters>& counters
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     if (control.finished.load() < run.connections) {
-      control.fail(std::to_string(run.connections - control.finished.load()) + " connections did not finish within 30 s");
+      control.fail(std::to_string(run.connections - control.finished.load()) +
+                   " connections did not finish within 30 s");
       for (auto& io : contexts) io->stop();
     }
     m.requests = last.requests - first.requests;

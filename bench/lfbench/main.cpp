@@ -20,5 +20,7 @@ Run 'lfbench <command> --help' for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
-  return lf::cli::run_subcommands("lfbench", kUsage, argc, argv, {{"render", lf::lfbench::render}, {"server", lf::lfbench::server}});
+  return lf::cli::run_subcommands(
+      "lfbench", kUsage, argc, argv,
+      {{"render", lf::lfbench::render}, {"server", lf::lfbench::server}});
 }

@@ -29,9 +29,13 @@ std::string plot_runtime(const RenderBenchSettings& settings, const Table& runti
   std::string text =
       "# ms per frame against PSNR per scheme and output size, from runtime.csv (lfbench render).\n"
       "set terminal pngcairo size 960,640 font ',11'\n"
-      "set output '" + image.filename().string() + "'\n"
+      "set output '" +
+      image.filename().string() +
+      "'\n"
       "set datafile separator ','\n"
-      "set title '" + title + "' noenhanced font ',10'\n"
+      "set title '" +
+      title +
+      "' noenhanced font ',10'\n"
       "set xlabel 'ms per frame, median (log scale)'\n"
       "set ylabel 'PSNR against the ray-traced ground truth, dB'\n"
       "set logscale x\n"
@@ -46,7 +50,8 @@ std::string plot_runtime(const RenderBenchSettings& settings, const Table& runti
     const std::string name = levels.size() > 1 ? scheme + " " + level : scheme;
     text += std::string(i > 0 ? ", \\\n     " : "") + "'runtime.csv' skip 1 using " + select +
             ":8 with linespoints linewidth 2 pointtype 7 title '" + name + "'";
-    text += ", \\\n     'runtime.csv' skip 1 using " + select + ":8:(sprintf('%d', $2)) with labels offset 1.5,0.6 "
+    text += ", \\\n     'runtime.csv' skip 1 using " + select +
+            ":8:(sprintf('%d', $2)) with labels offset 1.5,0.6 "
             "font ',8' notitle";
   }
   text += "\n";

@@ -26,21 +26,26 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
   Progress loading("real data: reading views", scan.views.size(), settings.progress);
   const std::vector<Image> photos = read_views(scan, settings.threads, &loading);
 
-  RealDataTables out{Table("Grid fit of the recorded camera positions: " + settings.real_data.filename().string(),
-                           {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual",
-                            "max_residual", "rms_residual_spacings", "max_residual_spacings", "worst_file"}),
-                     Table("", {})};
+  RealDataTables out{
+      Table("Grid fit of the recorded camera positions: " + settings.real_data.filename().string(),
+            {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual",
+             "max_residual", "rms_residual_spacings", "max_residual_spacings", "worst_file"}),
+      Table("", {})};
   if (scan.fit) {
     const GridFit& f = *scan.fit;
-    out.fit.add_row({std::to_string(scan.views.size()), std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v),
-                     fixed(f.spacing_j, 4), fixed(f.spacing_k, 4), fixed(f.angle_degrees, 3), fixed(f.rms_residual, 4),
-                     fixed(f.max_residual, 4), fixed(f.rms_residual / f.mean_spacing(), 4),
-                     fixed(f.max_residual / f.mean_spacing(), 4), scan.views[f.worst].file.filename().string()});
+    out.fit.add_row({std::to_string(scan.views.size()),
+                     std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v),
+                     fixed(f.spacing_j, 4), fixed(f.spacing_k, 4), fixed(f.angle_degrees, 3),
+                     fixed(f.rms_residual, 4), fixed(f.max_residual, 4),
+                     fixed(f.rms_residual / f.mean_spacing(), 4),
+                     fixed(f.max_residual / f.mean_spacing(), 4),
+                     scan.views[f.worst].file.filename().string()});
   }
   if (g.cameras_u % 2 == 0 || g.cameras_v % 2 == 0) {
     // The kept grid must keep the full grid's centre, where the focal rectangle is centred.
-    out.leave_out = Table("Leave-out error on real images: skipped, every second view of a " + std::to_string(g.cameras_u) +
-                              "x" + std::to_string(g.cameras_v) + " grid is not centred (needs odd counts)",
+    out.leave_out = Table("Leave-out error on real images: skipped, every second view of a " +
+                              std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+                              " grid is not centred (needs odd counts)",
                           {"scheme", "positions", "views"});
     return out;
   }
@@ -53,7 +58,9 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
   kept.camera_spacing_v = 2 * g.camera_spacing_v;
   LightFieldView light_field{kept, {}};
   for (int k = 0; k < g.cameras_v; k += 2) {
-    for (int j = 0; j < g.cameras_u; j += 2) light_field.images.push_back(photos[static_cast<std::size_t>(g.camera_index(j, k))].pixels.data());
+    for (int j = 0; j < g.cameras_u; j += 2)
+      light_field.images.push_back(
+          photos[static_cast<std::size_t>(g.camera_index(j, k))].pixels.data());
   }
   std::vector<int> left_out;
   for (int c = 0; c < g.camera_count(); ++c) {
@@ -69,27 +76,32 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
   };
   std::vector<Placement> placements(1);
   placements[0].name = "grid";
-  for (const int c : left_out) placements[0].eyes.push_back(g.camera_position(c % g.cameras_u, c / g.cameras_u));
+  for (const int c : left_out)
+    placements[0].eyes.push_back(g.camera_position(c % g.cameras_u, c / g.cameras_u));
   if (full.provenance.contains("recorded_positions")) {
     Placement recorded{"recorded", {}, 0};
     const auto& positions = full.provenance["recorded_positions"];
     for (const int c : left_out) {
       const auto& p = positions[static_cast<std::size_t>(c)];
       const double u = p[2].get<double>(), v = p[3].get<double>();
-      const double cu = std::clamp(u, kept.u0(), -kept.u0()), cv = std::clamp(v, kept.v0(), -kept.v0());
+      const double cu = std::clamp(u, kept.u0(), -kept.u0()),
+                   cv = std::clamp(v, kept.v0(), -kept.v0());
       if (cu != u || cv != v) ++recorded.clamped;
       recorded.eyes.push_back({cu, cv, 0});
     }
     placements.push_back(recorded);
   }
 
-  out.leave_out = Table("Leave-out error on real images: " + settings.real_data.filename().string() + ", " +
-                            std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) + " views, every second kept (" +
-                            std::to_string(kept.cameras_u) + "x" + std::to_string(kept.cameras_v) + "), " +
-                            std::to_string(left_out.size()) + " rendered at the left-out cameras",
-                        {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db", "psnr_max_db",
-                         "mean_abs_error", "max_error", "ms_median"});
-  Progress progress("real data: leave-out renders", settings.schemes.size() * placements.size() * left_out.size(),
+  out.leave_out =
+      Table("Leave-out error on real images: " + settings.real_data.filename().string() + ", " +
+                std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+                " views, every second kept (" + std::to_string(kept.cameras_u) + "x" +
+                std::to_string(kept.cameras_v) + "), " + std::to_string(left_out.size()) +
+                " rendered at the left-out cameras",
+            {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db",
+             "psnr_max_db", "mean_abs_error", "max_error", "ms_median"});
+  Progress progress("real data: leave-out renders",
+                    settings.schemes.size() * placements.size() * left_out.size(),
                     settings.progress);
   Image frame;
   for (const Scheme scheme : settings.schemes) {
@@ -111,8 +123,9 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
       }
       const Summary p = summarize(psnr);
       out.leave_out.add_row({to_string(scheme), placement.name, std::to_string(left_out.size()),
-                             std::to_string(placement.clamped), fixed(p.mean, 2), fixed(p.min, 2), fixed(p.max, 2),
-                             fixed(summarize(mean_abs).mean, 2), std::to_string(max_error), fixed(summarize(ms).median, 3)});
+                             std::to_string(placement.clamped), fixed(p.mean, 2), fixed(p.min, 2),
+                             fixed(p.max, 2), fixed(summarize(mean_abs).mean, 2),
+                             std::to_string(max_error), fixed(summarize(ms).median, 3)});
     }
   }
   progress.finish();

@@ -21,22 +21,22 @@ namespace lf::bench {
 struct RenderBenchSettings {
   std::filesystem::path out_dir;    // CSVs and the plot
   std::filesystem::path cache_dir;  // generated datasets and ground truths, reused when present
-  bool quick = false;               // tiny inputs and single frames: a smoke test, not a measurement
+  bool quick = false;  // tiny inputs and single frames: a smoke test, not a measurement
   bool progress = true;
-  int threads = 1;                  // for dataset generation and ray tracing; renders use one core
+  int threads = 1;  // for dataset generation and ray tracing; renders use one core
   std::vector<Scheme> schemes;
-  std::vector<int> sizes;           // square output sizes of the run-time table
+  std::vector<int> sizes;  // square output sizes of the run-time table
   // The run-time table's instruction set levels, each forced in turn (ascending, all available on
   // this processor); the other tables run the processor's best.
   std::vector<SimdLevel> simd_levels = {best_simd_level()};
-  int views = 11;                   // viewpoints of the thesis's recorded path
-  int warmup = 2;                   // untimed frames per view before timing
-  int repeats = 10;                 // timed frames per view
-  int reference_repeats = 1;        // timed reference frames per view
-  std::filesystem::path dataset;    // table 1's synthetic dataset; empty: generated
-  std::filesystem::path real_data;  // a folder of real camera images
+  int views = 11;                     // viewpoints of the thesis's recorded path
+  int warmup = 2;                     // untimed frames per view before timing
+  int repeats = 10;                   // timed frames per view
+  int reference_repeats = 1;          // timed reference frames per view
+  std::filesystem::path dataset;      // table 1's synthetic dataset; empty: generated
+  std::filesystem::path real_data;    // a folder of real camera images
   std::filesystem::path real_config;  // its import settings (lfgen import --config)
-  std::string command;              // the command line, for the reports
+  std::string command;                // the command line, for the reports
 };
 
 // The default synthetic dataset of `lfgen synth` (and scripts/demo), or a tiny one for --quick.
@@ -56,7 +56,8 @@ Dataset cached_synthetic_dataset(const RenderBenchSettings& settings, const std:
 
 // The ray-traced ground truth of `viewer` for a synthetic dataset, cached as PNG under a name
 // derived from everything it depends on.
-Image cached_ground_truth(const RenderBenchSettings& settings, const Dataset& dataset, const Viewer& viewer);
+Image cached_ground_truth(const RenderBenchSettings& settings, const Dataset& dataset,
+                          const Viewer& viewer);
 
 // Milliseconds of each of `repeats` calls of `frame` after `warmup` untimed ones.
 template <class Frame>
@@ -64,7 +65,8 @@ std::vector<double> time_frames(int warmup, int repeats, Frame&& frame);
 
 // Table 1: run time against error per scheme, instruction set level and output size, with bandwidth
 // and speed-up.
-Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset, double memcpy_gbps);
+Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
+                    double memcpy_gbps);
 // Table 2: leave-out error on real images, and the grid fit of their recorded positions; empty
 // when the folder is absent.
 struct RealDataTables {
@@ -93,7 +95,8 @@ std::vector<double> time_frames(int warmup, int repeats, Frame&& frame) {
   for (int i = 0; i < repeats; ++i) {
     const auto start = std::chrono::steady_clock::now();
     frame();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                     .count());
   }
   return ms;
 }

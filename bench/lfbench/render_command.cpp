@@ -35,41 +35,41 @@ po::options_description render_options() {
       "set level (table 1), error on real images by leaving views out (2), JPEG settings (3),\n"
       "scene complexity (4), and a plot of table 1. Prints the tables and writes them as CSV\n"
       "into --out.\n\noptions");
-  options.add_options()
-      ("help,h", "show this help")
-      ("out,o", po::value<std::string>()->default_value("out/bench"),
-       "directory for the CSVs, the plot and the report")
-      ("cache", po::value<std::string>(),
-       "directory for generated datasets and ground truths (default: --out)")
-      ("tables", po::value<std::string>()->default_value("runtime,real,jpeg,complexity"),
-       "tables to make")
-      ("headline", "table 1 for the default scheme only (what scripts/demo prints)")
-      ("dataset", po::value<std::string>(),
-       "synthetic dataset for table 1 (default: generated like lfgen synth's default)")
-      ("schemes",
-       po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"),
-       "schemes of table 1")
-      ("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)")
-      ("simd", po::value<std::string>(),
-       ("instruction set levels of table 1, each forced in turn: portable, avx2, avx512; "
-        "levels this processor lacks are skipped (default: its best, " +
-        to_string(best_simd_level()) + ")")
-           .c_str())
-      ("views", po::value<int>(), "viewpoints of the thesis's path, 1..11 (default 11)")
-      ("warmup", po::value<int>(), "untimed frames per view (default 2)")
-      ("repeats", po::value<int>(), "timed frames per view (default 10)")
-      ("reference-repeats", po::value<int>(), "timed reference frames per view (default 1)")
-      ("memcpy-mib", po::value<int>(), "memcpy buffer size, MiB (default 256)")
-      ("real-data",
-       po::value<std::string>()->default_value("../shared/data/stanford-lego-knights-17x17"),
-       "folder of real camera images for table 2 (skipped if absent)")
-      ("real-config",
-       po::value<std::string>()->default_value("configs/import/stanford-lego-knights.json"),
-       "its import settings (lfgen import --config)");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("out,o", po::value<std::string>()->default_value("out/bench"),
+      "directory for the CSVs, the plot and the report");
+  add("cache", po::value<std::string>(),
+      "directory for generated datasets and ground truths (default: --out)");
+  add("tables", po::value<std::string>()->default_value("runtime,real,jpeg,complexity"),
+      "tables to make");
+  add("headline", "table 1 for the default scheme only (what scripts/demo prints)");
+  add("dataset", po::value<std::string>(),
+      "synthetic dataset for table 1 (default: generated like lfgen synth's default)");
+  add("schemes",
+      po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"),
+      "schemes of table 1");
+  add("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)");
+  add("simd", po::value<std::string>(),
+      ("instruction set levels of table 1, each forced in turn: portable, avx2, avx512; "
+       "levels this processor lacks are skipped (default: its best, " +
+       to_string(best_simd_level()) + ")")
+          .c_str());
+  add("views", po::value<int>(), "viewpoints of the thesis's path, 1..11 (default 11)");
+  add("warmup", po::value<int>(), "untimed frames per view (default 2)");
+  add("repeats", po::value<int>(), "timed frames per view (default 10)");
+  add("reference-repeats", po::value<int>(), "timed reference frames per view (default 1)");
+  add("memcpy-mib", po::value<int>(), "memcpy buffer size, MiB (default 256)");
+  add("real-data",
+      po::value<std::string>()->default_value("../shared/data/stanford-lego-knights-17x17"),
+      "folder of real camera images for table 2 (skipped if absent)");
+  add("real-config",
+      po::value<std::string>()->default_value("configs/import/stanford-lego-knights.json"),
+      "its import settings (lfgen import --config)");
   cli::add_threads_option(options, hardware_threads(), "threads for generation and ray tracing");
-  options.add_options()
-      ("quick",
-       "tiny inputs, single frames: a smoke test of every table in seconds, not a measurement");
+  options.add_options()(
+      "quick",
+      "tiny inputs, single frames: a smoke test of every table in seconds, not a measurement");
   cli::add_quiet_option(options);
   cli::add_log_level_option(options);
   return options;

@@ -28,27 +28,32 @@ struct RenderShared {
   LoadControl* control;
 };
 
-asio::awaitable<void> render_connection(asio::io_context& io, const RenderShared& shared, std::size_t first,
-                                        LoadCounters& counters, LogHistogram& latency_us, FrameTimes& times) {
+asio::awaitable<void> render_connection(asio::io_context& io, const RenderShared& shared,
+                                        std::size_t first, LoadCounters& counters,
+                                        LogHistogram& latency_us, FrameTimes& times) {
   LoadControl& control = *shared.control;
   auto connection = std::make_shared<client::Connection>(io);
-  co_await connection->open("127.0.0.1", shared.port, "lfbench-render", "", std::chrono::seconds(10));
+  co_await connection->open("127.0.0.1", shared.port, "lfbench-render", "",
+                            std::chrono::seconds(10));
   ++control.connected;
   const std::vector<Viewer>& viewers = *shared.viewers;
   for (std::size_t k = first; !control.stop.load(std::memory_order_relaxed); ++k) {
     const auto start = Clock::now();
-    const std::uint32_t id = connection->send(convert::render_request(shared.dataset, viewers[k % viewers.size()], shared.options.scheme, shared.options.frame));
+    const std::uint32_t id = connection->send(convert::render_request(
+        shared.dataset, viewers[k % viewers.size()], shared.options.scheme, shared.options.frame));
     const client::Reply reply = co_await connection->receive(id, std::chrono::seconds(60));
     connection->forget(id);
     const auto* frame = std::get_if<proto::Frame>(&reply.message);
     if (frame == nullptr) {
       const auto* e = std::get_if<proto::ErrorReply>(&reply.message);
       throw Error("lfserver answered RENDER with " +
-                  (e ? proto::to_string(e->code) + ": " + e->message : std::string(proto::name_of(proto::type_of(reply.message)))));
+                  (e ? proto::to_string(e->code) + ": " + e->message
+                     : std::string(proto::name_of(proto::type_of(reply.message)))));
     }
     counters.add(frame->data.size(), reply.wire_bytes());
     if (control.measuring.load(std::memory_order_relaxed)) {
-      latency_us.record(static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - start).count()));
+      latency_us.record(static_cast<std::uint64_t>(
+          std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - start).count()));
       times.queued.push_back(frame->queued_us);
       times.cache.push_back(frame->cache_us);
       times.render.push_back(frame->render_us);
@@ -66,14 +71,17 @@ double median_of(const std::vector<FrameTimes>& all, std::vector<double> FrameTi
 
 }  // namespace
 
-RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings, const ServerUnderTest& server,
-                                     const Dataset& dataset, const std::string& served_name, int size,
+RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings,
+                                     const ServerUnderTest& server, const Dataset& dataset,
+                                     const std::string& served_name, int size,
                                      proto::ImageEncoding encoding, int connections) {
   std::vector<Viewer> viewers;
-  for (const client::PathPoint& p : client::thesis_path().points) viewers.push_back(client::viewer_at(dataset.geometry(), p, size, size));
+  for (const client::PathPoint& p : client::thesis_path().points)
+    viewers.push_back(client::viewer_at(dataset.geometry(), p, size, size));
   LoadControl control;
   RenderShared shared{server.port(), served_name, &viewers, {}, &control};
-  shared.options.frame = {.encoding = encoding, .jpeg_quality = 90, .subsampling = proto::Subsampling::k420};
+  shared.options.frame = {
+      .encoding = encoding, .jpeg_quality = 90, .subsampling = proto::Subsampling::k420};
   std::vector<LoadCounters> counters(static_cast<std::size_t>(connections));
   std::vector<LogHistogram> latencies(static_cast<std::size_t>(connections));
   std::vector<FrameTimes> times(static_cast<std::size_t>(connections));
@@ -84,7 +92,10 @@ RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings, const 
       run, counters, control,
       [&](asio::io_context& io, int c) {
         const auto i = static_cast<std::size_t>(c);
-        spawn_connection(io, control, render_connection(io, shared, i * viewers.size() / static_cast<std::size_t>(connections), counters[i], latencies[i], times[i]));
+        spawn_connection(io, control,
+                         render_connection(
+                             io, shared, i * viewers.size() / static_cast<std::size_t>(connections),
+                             counters[i], latencies[i], times[i]));
       },
       [&server] { return server.cpu(); });
   add_latencies(r.load, latencies);

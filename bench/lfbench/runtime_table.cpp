@@ -17,7 +17,8 @@
 
 namespace lf::bench {
 
-Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset, double memcpy_gbps) {
+Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
+                    double memcpy_gbps) {
   const DecodedLightField decoded = decode_all(dataset, settings.threads);
   const LightFieldView light_field = decoded.view();
   const SlabGeometry& g = dataset.geometry();
@@ -29,7 +30,8 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
                "memcpy_gb_per_s", "fraction_of_memcpy", "reference_ms_median",
                "speedup_vs_reference", "reference_psnr_db", "simd"});
 
-  Progress progress("run time against error", settings.sizes.size() * (1 + settings.schemes.size()) * path.size(),
+  Progress progress("run time against error",
+                    settings.sizes.size() * (1 + settings.schemes.size()) * path.size(),
                     settings.progress);
   // Rows scheme by scheme, level by level, each through the sizes: the order the plot draws its
   // lines in. (The level is the last column, so that columns read by position keep theirs.)
@@ -76,8 +78,9 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
           figures.psnr.push_back(error.psnr_db);
           figures.max_error = std::max(figures.max_error, error.max_abs);
         }
-        const auto ref = time_frames(0, settings.reference_repeats,
-                                     [&] { render_reference(light_field, viewer, options, reference); });
+        const auto ref = time_frames(0, settings.reference_repeats, [&] {
+          render_reference(light_field, viewer, options, reference);
+        });
         reference_ms.insert(reference_ms.end(), ref.begin(), ref.end());
         reference_psnr.push_back(compare_images(reference, truths[i]).psnr_db);
         const FrameCost cost = frame_cost(g, viewer, scheme);

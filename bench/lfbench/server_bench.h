@@ -38,13 +38,14 @@ struct ServerBenchSettings {
   int client_threads = 1;               // threads of each load generator (ours and wrk's -t)
   int duration_s = 4;                   // per measurement
   int repeats = 3;                      // measurements of each case, ours and nginx's alternating
-  double warmup_s = 0.5;                // before each of our measurements; wrk gets a run of its own
+  double warmup_s = 0.5;  // before each of our measurements; wrk gets a run of its own
   bool nginx_sendfile = false;
   bool quick = false;
   std::string command;
 };
 
-// ---- Servers -------------------------------------------------------------------------------------
+// ---- Servers
+// -------------------------------------------------------------------------------------
 
 // A server process on a loopback port: its CPU time (with its workers') is what a measurement
 // charges to it.
@@ -56,11 +57,12 @@ class ServerUnderTest {
 };
 
 // lfserver serving one dataset with `threads` event loops, started on a free port.
-std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& settings, const std::filesystem::path& dir,
-                                                int threads);
+std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& settings,
+                                                const std::filesystem::path& dir, int threads);
 // nginx serving `root` with `workers` worker processes; its configuration, logs and pid file in
 // `dir`. Throws lf::Error with nginx's log if it does not come up.
-std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& settings, const std::filesystem::path& dir,
+std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& settings,
+                                             const std::filesystem::path& dir,
                                              const std::filesystem::path& root, int workers);
 
 // Every stored tile of a dataset, in camera then tile order: its GET_IMAGE request and its bytes.
@@ -78,7 +80,8 @@ void write_tile_files(const std::vector<StoredTile>& tiles, const std::filesyste
 void verify_lfserver_tiles(std::uint16_t port, const std::vector<StoredTile>& tiles);
 void verify_nginx_files(std::uint16_t port, const std::vector<StoredTile>& tiles);
 
-// ---- Measuring -----------------------------------------------------------------------------------
+// ---- Measuring
+// -----------------------------------------------------------------------------------
 
 // What one connection of a load has done so far: written by its thread, read by the one that
 // measures (single writer, so no read-modify-write is needed).
@@ -88,7 +91,8 @@ struct LoadCounters {
   std::atomic<std::uint64_t> wire_bytes{0};     // everything received
   void add(std::uint64_t payload, std::uint64_t wire) {
     requests.store(requests.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-    payload_bytes.store(payload_bytes.load(std::memory_order_relaxed) + payload, std::memory_order_relaxed);
+    payload_bytes.store(payload_bytes.load(std::memory_order_relaxed) + payload,
+                        std::memory_order_relaxed);
     wire_bytes.store(wire_bytes.load(std::memory_order_relaxed) + wire, std::memory_order_relaxed);
   }
 };
@@ -126,12 +130,14 @@ struct LoadRun {
   double warmup_s = 1;
   double duration_s = 5;
 };
-Measurement measure_load(const LoadRun& run, std::vector<LoadCounters>& counters, LoadControl& control,
+Measurement measure_load(const LoadRun& run, std::vector<LoadCounters>& counters,
+                         LoadControl& control,
                          const std::function<void(boost::asio::io_context&, int connection)>& start,
                          const std::function<CpuTime()>& server_cpu);
 
 // Starts one connection of a load on `io`: its failure fails the load, its end is counted.
-void spawn_connection(boost::asio::io_context& io, LoadControl& control, boost::asio::awaitable<void> connection);
+void spawn_connection(boost::asio::io_context& io, LoadControl& control,
+                      boost::asio::awaitable<void> connection);
 // The connections' latencies merged into the measurement, with its mean and percentiles.
 void add_latencies(Measurement& m, const std::vector<LogHistogram>& latencies);
 
@@ -143,17 +149,19 @@ Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const Serve
 // nginx through wrk, with the same connections and threads, over the same files; `pipeline`
 // requests per write (wrk waits for all of them before writing again).
 Measurement fetch_from_nginx(const ServerBenchSettings& settings, const ServerUnderTest& server,
-                             const std::vector<StoredTile>& tiles, const std::filesystem::path& dir, int connections,
-                             int pipeline);
+                             const std::vector<StoredTile>& tiles, const std::filesystem::path& dir,
+                             int connections, int pipeline);
 
 // Remote renders: `connections` connections in closed loop, each sending the next viewpoint of
 // the thesis's path as soon as the last frame has arrived.
 struct RenderMeasurement {
   Measurement load;
-  double queued_us_p50 = 0, cache_us_p50 = 0, render_us_p50 = 0, encode_us_p50 = 0;  // FRAME's times
+  double queued_us_p50 = 0, cache_us_p50 = 0, render_us_p50 = 0,
+         encode_us_p50 = 0;  // FRAME's times
 };
-RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings, const ServerUnderTest& server,
-                                     const Dataset& dataset, const std::string& served_name, int size,
+RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings,
+                                     const ServerUnderTest& server, const Dataset& dataset,
+                                     const std::string& served_name, int size,
                                      protocol::ImageEncoding encoding, int connections);
 
 }  // namespace lf::bench

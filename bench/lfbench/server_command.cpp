@@ -118,37 +118,37 @@ po::options_description server_options() {
       "remote renders per second and per core, raw and JPEG q90; CPU time per request of each\n"
       "server. Prints the tables and writes them as CSV into --out (server-*.csv).\n\noptions");
   // --threads is not the cli helper's: it lists the server's thread counts to measure.
-  options.add_options()
-      ("help,h", "show this help")
-      ("out,o", po::value<std::string>()->default_value("out/bench"),
-       "directory for the CSVs, the report and scratch files")
-      ("cache", po::value<std::string>(),
-       "directory of generated datasets (default: --out, shared with lfbench render)")
-      ("dataset", po::value<std::string>(),
-       "the dataset to serve (default: generated like lfgen synth's default)")
-      ("tables", po::value<std::string>()->default_value("fetch,render"),
-       "tables to make: fetch, render")
-      ("threads", po::value<std::string>(),
-       "lfserver event loops = nginx workers, a list (default 1,2)")
-      ("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)")
-      ("windows", po::value<std::string>(),
-       "fetch requests in flight per connection, a list (default 1,16)")
-      ("render-connections", po::value<std::string>(), "render connections, a list (default 1,8)")
-      ("sizes", po::value<std::string>(), "square frame sizes of the renders (default 256,512)")
-      ("client-threads", po::value<int>()->default_value(0),
-       "threads of each load generator (ours and wrk's -t); 0: as many as the server's")
-      ("duration", po::value<int>(),
-       "seconds per measurement (default 4; wrk counts whole seconds)")
-      ("repeats", po::value<int>(), "measurements per case, the median reported (default 3)")
-      ("warmup", po::value<double>(),
-       "seconds of load before each of our measurements (default 0.5)")
-      ("lfserver", po::value<std::string>(), "the lfserver program (default: beside lfbench)")
-      ("nginx", po::value<std::string>()->default_value("nginx"),
-       "nginx (looked up on PATH and in /usr/sbin)")
-      ("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)")
-      ("nginx-sendfile", "nginx with sendfile on (default off: faster for files this small)")
-      ("quick",
-       "a tiny dataset and one-second runs: a smoke test of every table, not a measurement");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("out,o", po::value<std::string>()->default_value("out/bench"),
+      "directory for the CSVs, the report and scratch files");
+  add("cache", po::value<std::string>(),
+      "directory of generated datasets (default: --out, shared with lfbench render)");
+  add("dataset", po::value<std::string>(),
+      "the dataset to serve (default: generated like lfgen synth's default)");
+  add("tables", po::value<std::string>()->default_value("fetch,render"),
+      "tables to make: fetch, render");
+  add("threads", po::value<std::string>(),
+      "lfserver event loops = nginx workers, a list (default 1,2)");
+  add("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)");
+  add("windows", po::value<std::string>(),
+      "fetch requests in flight per connection, a list (default 1,16)");
+  add("render-connections", po::value<std::string>(), "render connections, a list (default 1,8)");
+  add("sizes", po::value<std::string>(), "square frame sizes of the renders (default 256,512)");
+  add("client-threads", po::value<int>()->default_value(0),
+      "threads of each load generator (ours and wrk's -t); 0: as many as the server's");
+  add("duration", po::value<int>(),
+      "seconds per measurement (default 4; wrk counts whole seconds)");
+  add("repeats", po::value<int>(), "measurements per case, the median reported (default 3)");
+  add("warmup", po::value<double>(),
+      "seconds of load before each of our measurements (default 0.5)");
+  add("lfserver", po::value<std::string>(), "the lfserver program (default: beside lfbench)");
+  add("nginx", po::value<std::string>()->default_value("nginx"),
+      "nginx (looked up on PATH and in /usr/sbin)");
+  add("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)");
+  add("nginx-sendfile", "nginx with sendfile on (default off: faster for files this small)");
+  add("quick",
+      "a tiny dataset and one-second runs: a smoke test of every table, not a measurement");
   cli::add_quiet_option(options);
   cli::add_log_level_option(options);
   return options;

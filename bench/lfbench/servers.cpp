@@ -39,7 +39,9 @@ class ServerProcess final : public ServerUnderTest {
       : process_(argv, log), tree_(tree) {}
   ~ServerProcess() override { process_.stop(SIGTERM, 15); }
   std::uint16_t port() const override { return port_; }
-  CpuTime cpu() const override { return tree_ ? process_tree_cpu(process_.pid()) : process_cpu(process_.pid()); }
+  CpuTime cpu() const override {
+    return tree_ ? process_tree_cpu(process_.pid()) : process_cpu(process_.pid());
+  }
   ChildProcess& process() { return process_; }
   void set_port(std::uint16_t port) { port_ = port; }
 
@@ -74,27 +76,31 @@ std::string worker_user() {
 
 }  // namespace
 
-std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, const fs::path& dir, int threads) {
+std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, const fs::path& dir,
+                                                int threads) {
   fs::create_directories(dir);
   const fs::path port_file = dir / "port";
   fs::remove(port_file);
   auto server = std::make_unique<ServerProcess>(
-      std::vector<std::string>{s.lfserver.string(), "--dataset", s.dataset.string(), "--port", "0", "--port-file",
-                               port_file.string(), "--threads", std::to_string(threads), "--stats-interval", "0",
-                               "--verify", "structure", "--max-connections", "4096", "--log-level", "warn"},
+      std::vector<std::string>{s.lfserver.string(), "--dataset", s.dataset.string(), "--port", "0",
+                               "--port-file", port_file.string(), "--threads",
+                               std::to_string(threads), "--stats-interval", "0", "--verify",
+                               "structure", "--max-connections", "4096", "--log-level", "warn"},
       dir / "lfserver.log", false);
   const auto deadline = Clock::now() + std::chrono::seconds(60);
   while (!fs::exists(port_file)) {
-    if (!server->process().running()) throw Error("lfserver exited at start-up:\n" + server->process().log());
-    if (Clock::now() > deadline) throw Error("lfserver did not start within 60 s:\n" + server->process().log());
+    if (!server->process().running())
+      throw Error("lfserver exited at start-up:\n" + server->process().log());
+    if (Clock::now() > deadline)
+      throw Error("lfserver did not start within 60 s:\n" + server->process().log());
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   server->set_port(static_cast<std::uint16_t>(std::stoi(read_text_file(port_file))));
   return server;
 }
 
-std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const fs::path& dir, const fs::path& root,
-                                             int workers) {
+std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const fs::path& dir,
+                                             const fs::path& root, int workers) {
   fs::create_directories(dir / "tmp");
   // nginx cannot report a port it chose, so it is given one that was free a moment ago; if
   // another program takes it meanwhile, nginx fails to bind and another is tried.
@@ -111,8 +117,9 @@ std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const
     write_file_atomic(conf, nginx_config(n));
     fs::remove(n.prefix / "error.log");
     auto server = std::make_unique<ServerProcess>(
-        std::vector<std::string>{s.nginx.string(), "-p", n.prefix.string() + "/", "-c", conf.string(), "-e",
-                                 (n.prefix / "error.log").string(), "-g", "daemon off;"},
+        std::vector<std::string>{s.nginx.string(), "-p", n.prefix.string() + "/", "-c",
+                                 conf.string(), "-e", (n.prefix / "error.log").string(), "-g",
+                                 "daemon off;"},
         n.prefix / "nginx.out", true);
     server->set_port(n.port);
     const auto deadline = Clock::now() + std::chrono::seconds(10);
@@ -125,7 +132,9 @@ std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const
       return server;
     }
     std::error_code ec;
-    failure = server->process().log() + (fs::exists(n.prefix / "error.log", ec) ? read_text_file(n.prefix / "error.log") : "");
+    failure =
+        server->process().log() +
+        (fs::exists(n.prefix / "error.log", ec) ? read_text_file(n.prefix / "error.log") : "");
     if (failure.find("Address already in use") == std::string::npos) break;
   }
   throw Error("nginx did not start:\n" + failure);
@@ -157,7 +166,8 @@ void write_tile_files(const std::vector<StoredTile>& tiles, const fs::path& root
     const fs::path file = root / t.file.substr(1);
     fs::create_directories(file.parent_path());
     std::ofstream out(file, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(t.bytes.data()), static_cast<std::streamsize>(t.bytes.size()));
+    out.write(reinterpret_cast<const char*>(t.bytes.data()),
+              static_cast<std::streamsize>(t.bytes.size()));
     if (!out) throw Error("cannot write " + file.string());
   }
 }
@@ -184,9 +194,12 @@ void verify_lfserver_tiles(std::uint16_t port, const std::vector<StoredTile>& ti
           const client::Reply r = co_await c->receive(id, std::chrono::seconds(30));
           c->forget(id);
           const auto* image = std::get_if<proto::ImageData>(&r.message);
-          const std::string which = "camera " + std::to_string(tile->camera) + " tile " + std::to_string(tile->tile);
-          if (image == nullptr) throw Error("lfserver did not answer GET_IMAGE for " + which + " with an IMAGE");
-          if (!std::equal(image->data.begin(), image->data.end(), tile->bytes.begin(), tile->bytes.end())) {
+          const std::string which =
+              "camera " + std::to_string(tile->camera) + " tile " + std::to_string(tile->tile);
+          if (image == nullptr)
+            throw Error("lfserver did not answer GET_IMAGE for " + which + " with an IMAGE");
+          if (!std::equal(image->data.begin(), image->data.end(), tile->bytes.begin(),
+                          tile->bytes.end())) {
             throw Error("lfserver sent other bytes than the dataset's for " + which);
           }
         }
@@ -206,7 +219,8 @@ void verify_nginx_files(std::uint16_t port, const std::vector<StoredTile>& tiles
     const StoredTile& t = tiles[i];
     tcp::socket socket(io);
     socket.connect({asio::ip::address_v4::loopback(), port});
-    const std::string request = "GET " + t.file + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    const std::string request =
+        "GET " + t.file + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
     asio::write(socket, asio::buffer(request));
     std::string response;
     boost::system::error_code ec;

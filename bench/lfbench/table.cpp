@@ -15,8 +15,8 @@ Table::Table(std::string title, std::vector<std::string> columns)
 
 void Table::add_row(std::vector<std::string> cells) {
   if (cells.size() != columns_.size()) {
-    throw Error("table '" + title_ + "': a row has " + std::to_string(cells.size()) + " cells for " +
-                std::to_string(columns_.size()) + " columns");
+    throw Error("table '" + title_ + "': a row has " + std::to_string(cells.size()) +
+                " cells for " + std::to_string(columns_.size()) + " columns");
   }
   rows_.push_back(std::move(cells));
 }
@@ -63,7 +63,9 @@ std::string Table::csv() const {
   return out;
 }
 
-void Table::write_csv(const std::filesystem::path& path) const { write_file_atomic(path, csv()); }
+void Table::write_csv(const std::filesystem::path& path) const {
+  write_file_atomic(path, csv());
+}
 
 std::string fixed(double value, int digits) {
   if (std::isnan(value)) return "nan";

@@ -23,7 +23,8 @@ std::string quoted(const std::string& text) {
 
 std::string nginx_config(const NginxSettings& s) {
   const auto path = [&](const char* name) { return quoted((s.prefix / name).string()); };
-  std::string c = "# Written by lfbench server: nginx serving a dataset's stored tiles as files on loopback.\n";
+  std::string c =
+      "# Written by lfbench server: nginx serving a dataset's stored tiles as files on loopback.\n";
   c += "worker_processes " + std::to_string(s.workers) + ";\n";
   if (!s.user.empty()) c += "user " + s.user + ";\n";
   c += "pid " + path("nginx.pid") + ";\n";
@@ -31,7 +32,9 @@ std::string nginx_config(const NginxSettings& s) {
   c += "events {\n  worker_connections 4096;\n}\n";
   c += "http {\n"
        "  access_log off;\n"
-       "  sendfile " + std::string(s.sendfile ? "on" : "off") + ";\n"
+       "  sendfile " +
+       std::string(s.sendfile ? "on" : "off") +
+       ";\n"
        "  tcp_nopush off;\n"
        "  tcp_nodelay on;\n"
        "  keepalive_timeout 300s;\n"
@@ -41,11 +44,16 @@ std::string nginx_config(const NginxSettings& s) {
        "  types {\n    image/jpeg jpg;\n  }\n"
        "  default_type application/octet-stream;\n";
   for (const char* temp : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
-    c += "  " + std::string(temp) + "_temp_path " + quoted((s.prefix / "tmp" / temp).string()) + ";\n";
+    c += "  " + std::string(temp) + "_temp_path " + quoted((s.prefix / "tmp" / temp).string()) +
+         ";\n";
   }
   c += "  server {\n"
-       "    listen 127.0.0.1:" + std::to_string(s.port) + " reuseport;\n"
-       "    root " + quoted(s.root.string()) + ";\n"
+       "    listen 127.0.0.1:" +
+       std::to_string(s.port) +
+       " reuseport;\n"
+       "    root " +
+       quoted(s.root.string()) +
+       ";\n"
        "    location / {\n    }\n"
        "  }\n"
        "}\n";
@@ -56,12 +64,17 @@ std::string wrk_script(const std::vector<std::string>& paths, int pipeline) {
   if (paths.empty()) throw Error("wrk script: no paths to request");
   if (pipeline < 1) throw Error("wrk script: pipeline must be at least 1");
   std::string s =
-      "-- Written by lfbench server: requests the files in turn, each thread from its own place in the\n"
-      "-- list, " + std::to_string(pipeline) + " request(s) per write, and prints one line of results.\n"
+      "-- Written by lfbench server: requests the files in turn, each thread from its own place in "
+      "the\n"
+      "-- list, " +
+      std::to_string(pipeline) +
+      " request(s) per write, and prints one line of results.\n"
       "local paths = {\n";
   for (const std::string& p : paths) s += "  " + quoted(p) + ",\n";
   s += "}\n"
-       "local pipeline = " + std::to_string(pipeline) + "\n"
+       "local pipeline = " +
+       std::to_string(pipeline) +
+       "\n"
        "local threads = 0\n"
        "function setup(thread)\n"
        "  thread:set(\"first\", threads)\n"
@@ -88,10 +101,14 @@ std::string wrk_script(const std::vector<std::string>& paths, int pipeline) {
        "end\n"
        "function done(summary, latency, requests)\n"
        "  local e = summary.errors\n"
-       "  io.write(string.format(\"lfbench-wrk requests=%d bytes=%d duration_us=%d connect_errors=%d read_errors=%d \" ..\n"
-       "    \"write_errors=%d status_errors=%d timeouts=%d latency_mean_us=%.1f latency_p50_us=%d latency_p99_us=%d \" ..\n"
-       "    \"latency_max_us=%d\\n\", summary.requests, summary.bytes, summary.duration, e.connect, e.read, e.write,\n"
-       "    e.status, e.timeout, latency.mean, latency:percentile(50), latency:percentile(99), latency.max))\n"
+       "  io.write(string.format(\"lfbench-wrk requests=%d bytes=%d duration_us=%d "
+       "connect_errors=%d read_errors=%d \" ..\n"
+       "    \"write_errors=%d status_errors=%d timeouts=%d latency_mean_us=%.1f latency_p50_us=%d "
+       "latency_p99_us=%d \" ..\n"
+       "    \"latency_max_us=%d\\n\", summary.requests, summary.bytes, summary.duration, "
+       "e.connect, e.read, e.write,\n"
+       "    e.status, e.timeout, latency.mean, latency:percentile(50), latency:percentile(99), "
+       "latency.max))\n"
        "end\n";
   return s;
 }
@@ -99,7 +116,8 @@ std::string wrk_script(const std::vector<std::string>& paths, int pipeline) {
 WrkResult parse_wrk_result(std::string_view output) {
   const std::string_view tag = "lfbench-wrk ";
   const std::size_t start = output.rfind(tag);
-  if (start == std::string_view::npos) throw Error("wrk printed no result line (did the script run?)");
+  if (start == std::string_view::npos)
+    throw Error("wrk printed no result line (did the script run?)");
   std::string_view line = output.substr(start + tag.size());
   line = line.substr(0, line.find('\n'));
   std::map<std::string, double, std::less<>> values;
@@ -109,7 +127,9 @@ WrkResult parse_wrk_result(std::string_view output) {
     line.remove_prefix(std::min(end + 1, line.size()));
     if (item.empty()) continue;
     const std::size_t eq = item.find('=');
-    const auto bad = [&] { return Error("wrk's result line has a bad item '" + std::string(item) + "'"); };
+    const auto bad = [&] {
+      return Error("wrk's result line has a bad item '" + std::string(item) + "'");
+    };
     if (eq == std::string_view::npos) throw bad();
     double value = 0;
     const auto [ptr, ec] = std::from_chars(item.data() + eq + 1, item.data() + item.size(), value);

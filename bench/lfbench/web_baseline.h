@@ -16,8 +16,8 @@ struct NginxSettings {
   std::filesystem::path root;    // the files served
   std::uint16_t port = 0;        // on 127.0.0.1
   int workers = 1;
-  std::string user;              // the `user` directive (only meaningful as root); empty: none
-  bool sendfile = false;         // off: read and write, faster for files of a few kilobytes
+  std::string user;       // the `user` directive (only meaningful as root); empty: none
+  bool sendfile = false;  // off: read and write, faster for files of a few kilobytes
 };
 
 // A configuration for serving static files as fast as nginx can: the given workers, one listening
@@ -36,10 +36,13 @@ struct WrkResult {
   std::uint64_t requests = 0;  // responses completed
   std::uint64_t bytes = 0;     // bytes read, headers included
   double duration_s = 0;
-  std::uint64_t connect_errors = 0, read_errors = 0, write_errors = 0, status_errors = 0, timeouts = 0;
+  std::uint64_t connect_errors = 0, read_errors = 0, write_errors = 0, status_errors = 0,
+                timeouts = 0;
   double latency_mean_us = 0;  // per request with pipeline 1; per batch otherwise
   double latency_p50_us = 0, latency_p99_us = 0, latency_max_us = 0;
-  std::uint64_t errors() const { return connect_errors + read_errors + write_errors + status_errors + timeouts; }
+  std::uint64_t errors() const {
+    return connect_errors + read_errors + write_errors + status_errors + timeouts;
+  }
 };
 // Finds the script's result line in wrk's output; throws lf::Error if it is missing or malformed.
 WrkResult parse_wrk_result(std::string_view output);

@@ -44,7 +44,9 @@ bool is_number(std::string_view s) {
 }  // namespace
 
 FileNamePattern::FileNamePattern(std::string pattern) : text_(std::move(pattern)) {
-  const auto fail = [&](const std::string& what) { return Error("file name pattern '" + text_ + "': " + what); };
+  const auto fail = [&](const std::string& what) {
+    return Error("file name pattern '" + text_ + "': " + what);
+  };
   bool seen[5] = {};
   std::string literal;
   const auto flush = [&] {
@@ -73,10 +75,13 @@ FileNamePattern::FileNamePattern(std::string pattern) : text_(std::move(pattern)
     const std::size_t close = text_.find('}', i);
     if (close == std::string::npos) throw fail("unmatched '{'");
     const std::string name = text_.substr(i + 1, close - i - 1);
-    const Field field = name == "row" ? Field::kRow : name == "col" ? Field::kCol : name == "x" ? Field::kX
-                      : name == "y"   ? Field::kY
-                                      : Field::kLiteral;
-    if (field == Field::kLiteral) throw fail("unknown placeholder {" + name + "} (use {row}, {col}, {x}, {y})");
+    const Field field = name == "row"   ? Field::kRow
+                        : name == "col" ? Field::kCol
+                        : name == "x"   ? Field::kX
+                        : name == "y"   ? Field::kY
+                                        : Field::kLiteral;
+    if (field == Field::kLiteral)
+      throw fail("unknown placeholder {" + name + "} (use {row}, {col}, {x}, {y})");
     if (seen[static_cast<int>(field)]) throw fail("{" + name + "} appears twice");
     seen[static_cast<int>(field)] = true;
     flush();
@@ -84,16 +89,20 @@ FileNamePattern::FileNamePattern(std::string pattern) : text_(std::move(pattern)
     i = close;
   }
   flush();
-  if (!seen[static_cast<int>(Field::kRow)] || !seen[static_cast<int>(Field::kCol)]) throw fail("needs both {row} and {col}");
-  if (seen[static_cast<int>(Field::kX)] != seen[static_cast<int>(Field::kY)]) throw fail("has only one of {x} and {y}");
+  if (!seen[static_cast<int>(Field::kRow)] || !seen[static_cast<int>(Field::kCol)])
+    throw fail("needs both {row} and {col}");
+  if (seen[static_cast<int>(Field::kX)] != seen[static_cast<int>(Field::kY)])
+    throw fail("has only one of {x} and {y}");
   positions_ = seen[static_cast<int>(Field::kX)];
 }
 
-bool FileNamePattern::match_from(std::string_view name, std::size_t segment, std::vector<std::string_view>& values) const {
+bool FileNamePattern::match_from(std::string_view name, std::size_t segment,
+                                 std::vector<std::string_view>& values) const {
   if (segment == segments_.size()) return name.empty();
   const Segment& s = segments_[segment];
   if (s.field == Field::kLiteral) {
-    return name.substr(0, s.literal.size()) == s.literal && match_from(name.substr(s.literal.size()), segment + 1, values);
+    return name.substr(0, s.literal.size()) == s.literal &&
+           match_from(name.substr(s.literal.size()), segment + 1, values);
   }
   const bool integer = s.field == Field::kRow || s.field == Field::kCol;
   for (std::size_t length = name.size(); length > 0; --length) {
@@ -114,8 +123,10 @@ std::optional<FileNameFields> FileNamePattern::match(std::string_view file_name)
   }
   try {
     FileNameFields f;
-    f.row = static_cast<int>(parse_int(values[static_cast<std::size_t>(Field::kRow)], -1000000, 1000000));
-    f.col = static_cast<int>(parse_int(values[static_cast<std::size_t>(Field::kCol)], -1000000, 1000000));
+    f.row = static_cast<int>(
+        parse_int(values[static_cast<std::size_t>(Field::kRow)], -1000000, 1000000));
+    f.col = static_cast<int>(
+        parse_int(values[static_cast<std::size_t>(Field::kCol)], -1000000, 1000000));
     if (positions_) {
       f.x = parse_double(values[static_cast<std::size_t>(Field::kX)]);
       f.y = parse_double(values[static_cast<std::size_t>(Field::kY)]);

@@ -39,7 +39,8 @@ class FileNamePattern {
     Field field;
     std::string literal;
   };
-  bool match_from(std::string_view name, std::size_t segment, std::vector<std::string_view>& values) const;
+  bool match_from(std::string_view name, std::size_t segment,
+                  std::vector<std::string_view>& values) const;
 
   std::string text_;
   std::vector<Segment> segments_;

@@ -33,7 +33,8 @@ GridFit fit_regular_grid(std::span<const GridSample> samples) {
     }
   }
   const auto det3 = [](const double a[3][3]) {
-    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
            a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
   };
   const double det = det3(m);
@@ -62,10 +63,13 @@ GridFit fit_regular_grid(std::span<const GridSample> samples) {
   fit.spacing_k = std::hypot(x[2], y[2]);
   const double cross = x[1] * y[2] - x[2] * y[1];
   if (!(std::abs(cross) > 1e-9 * fit.spacing_j * fit.spacing_k)) {
-    throw Error("the camera positions collapse the grid to a line: the rows and columns run parallel");
+    throw Error(
+        "the camera positions collapse the grid to a line: the rows and columns run parallel");
   }
-  fit.angle_degrees = std::acos(std::clamp((x[1] * x[2] + y[1] * y[2]) / (fit.spacing_j * fit.spacing_k), -1.0, 1.0)) *
-                      180.0 / std::numbers::pi;
+  fit.angle_degrees =
+      std::acos(
+          std::clamp((x[1] * x[2] + y[1] * y[2]) / (fit.spacing_j * fit.spacing_k), -1.0, 1.0)) *
+      180.0 / std::numbers::pi;
   double sum_sq = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const PlanePoint f = fit.fitted(samples[i].j, samples[i].k);

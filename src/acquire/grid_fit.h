@@ -13,18 +13,18 @@ struct PlanePoint {
 };
 
 struct GridSample {
-  int j = 0, k = 0;       // grid indices
-  PlanePoint position;    // as recorded
+  int j = 0, k = 0;     // grid indices
+  PlanePoint position;  // as recorded
 };
 
 struct GridFit {
-  PlanePoint origin;              // the fitted position of camera (0, 0)
-  PlanePoint step_j, step_k;      // fitted displacement per step of j and of k
+  PlanePoint origin;                    // the fitted position of camera (0, 0)
+  PlanePoint step_j, step_k;            // fitted displacement per step of j and of k
   double spacing_j = 0, spacing_k = 0;  // their lengths
-  double angle_degrees = 0;       // between the two steps: 90 for a rectangular grid
-  double rms_residual = 0;        // recorded minus fitted positions, in the positions' units
+  double angle_degrees = 0;             // between the two steps: 90 for a rectangular grid
+  double rms_residual = 0;              // recorded minus fitted positions, in the positions' units
   double max_residual = 0;
-  std::size_t worst = 0;          // the sample with the largest residual
+  std::size_t worst = 0;  // the sample with the largest residual
 
   PlanePoint fitted(double j, double k) const;
   // The continuous grid indices (j, k) of a position: the fit inverted.

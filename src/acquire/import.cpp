@@ -27,8 +27,12 @@ ColsGo parse_cols_go(const std::string& text) {
   throw Error("'" + text + "' is not a column direction (right or left)");
 }
 
-std::string to_string(RowsGo r) { return r == RowsGo::kUp ? "up" : "down"; }
-std::string to_string(ColsGo c) { return c == ColsGo::kLeft ? "left" : "right"; }
+std::string to_string(RowsGo r) {
+  return r == RowsGo::kUp ? "up" : "down";
+}
+std::string to_string(ColsGo c) {
+  return c == ColsGo::kLeft ? "left" : "right";
+}
 
 ImportEncoding parse_import_encoding(const std::string& text) {
   if (text == "keep") return ImportEncoding::kKeep;
@@ -94,7 +98,8 @@ ImportScan scan_folder(const ImportOptions& options) {
   std::vector<fs::path> files;
   for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
     const std::string name = entry.path().filename().string();
-    if (name.empty() || name[0] == '.' || !entry.is_regular_file()) continue;  // hidden files, folders
+    if (name.empty() || name[0] == '.' || !entry.is_regular_file())
+      continue;  // hidden files, folders
     files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
@@ -117,12 +122,16 @@ ImportScan scan_folder(const ImportOptions& options) {
     found.push_back(view);
   }
   if (found.empty()) {
-    throw Error("folder " + folder.string() + " has no files matching the pattern '" + pattern.text() + "'" +
-                (files.empty() ? " (it is empty)" : " (the first file is " + files.front().filename().string() + ")"));
+    throw Error("folder " + folder.string() + " has no files matching the pattern '" +
+                pattern.text() + "'" +
+                (files.empty() ? " (it is empty)"
+                               : " (the first file is " + files.front().filename().string() + ")"));
   }
 
-  const auto [row_lo, row_hi] = std::minmax_element(found.begin(), found.end(), [](auto& a, auto& b) { return a.row < b.row; });
-  const auto [col_lo, col_hi] = std::minmax_element(found.begin(), found.end(), [](auto& a, auto& b) { return a.col < b.col; });
+  const auto [row_lo, row_hi] = std::minmax_element(found.begin(), found.end(),
+                                                    [](auto& a, auto& b) { return a.row < b.row; });
+  const auto [col_lo, col_hi] = std::minmax_element(found.begin(), found.end(),
+                                                    [](auto& a, auto& b) { return a.col < b.col; });
   const int r0 = row_lo->row, r1 = row_hi->row, c0 = col_lo->col, c1 = col_hi->col;
   const auto range = [](int lo, int hi) { return std::to_string(lo) + ".." + std::to_string(hi); };
   scan.first_row = r0;
@@ -130,12 +139,15 @@ ImportScan scan_folder(const ImportOptions& options) {
   scan.cameras_v = r1 - r0 + 1;
   scan.cameras_u = c1 - c0 + 1;
   if (scan.cameras_u < 2 || scan.cameras_v < 2) {
-    throw Error("the images in " + folder.string() + " form a " + std::to_string(scan.cameras_v) + " x " +
-                std::to_string(scan.cameras_u) + " grid (rows " + range(r0, r1) + ", columns " + range(c0, c1) +
-                "); a light field needs at least 2 x 2 views");
+    throw Error("the images in " + folder.string() + " form a " + std::to_string(scan.cameras_v) +
+                " x " + std::to_string(scan.cameras_u) + " grid (rows " + range(r0, r1) +
+                ", columns " + range(c0, c1) + "); a light field needs at least 2 x 2 views");
   }
-  const std::size_t count = static_cast<std::size_t>(scan.cameras_u) * static_cast<std::size_t>(scan.cameras_v);
-  if (count > 4096u * 4096u) throw Error("a " + std::to_string(scan.cameras_v) + " x " + std::to_string(scan.cameras_u) + " grid is too large");
+  const std::size_t count =
+      static_cast<std::size_t>(scan.cameras_u) * static_cast<std::size_t>(scan.cameras_v);
+  if (count > 4096u * 4096u)
+    throw Error("a " + std::to_string(scan.cameras_v) + " x " + std::to_string(scan.cameras_u) +
+                " grid is too large");
   scan.views.assign(count, ImportedView{});
   std::vector<char> present(count, 0);
   for (ImportedView& view : found) {
@@ -143,21 +155,25 @@ ImportScan scan_folder(const ImportOptions& options) {
     view.k = options.rows_go == RowsGo::kUp ? view.row - r0 : r1 - view.row;
     const std::size_t index = static_cast<std::size_t>(view.k) * scan.cameras_u + view.j;
     if (present[index]) {
-      throw Error(scan.views[index].file.string() + " and " + view.file.filename().string() + " are both row " +
-                  std::to_string(view.row) + ", column " + std::to_string(view.col));
+      throw Error(scan.views[index].file.string() + " and " + view.file.filename().string() +
+                  " are both row " + std::to_string(view.row) + ", column " +
+                  std::to_string(view.col));
     }
     present[index] = 1;
     scan.views[index] = view;
   }
   const auto missing = static_cast<std::size_t>(std::count(present.begin(), present.end(), 0));
   if (missing > 0) {
-    const std::size_t index = static_cast<std::size_t>(std::find(present.begin(), present.end(), 0) - present.begin());
-    const int j = static_cast<int>(index % scan.cameras_u), k = static_cast<int>(index / scan.cameras_u);
+    const std::size_t index =
+        static_cast<std::size_t>(std::find(present.begin(), present.end(), 0) - present.begin());
+    const int j = static_cast<int>(index % scan.cameras_u),
+              k = static_cast<int>(index / scan.cameras_u);
     const int row = options.rows_go == RowsGo::kUp ? r0 + k : r1 - k;
     const int col = options.cols_go == ColsGo::kRight ? c0 + j : c1 - j;
-    throw Error("folder " + folder.string() + " has no image for row " + std::to_string(row) + ", column " +
-                std::to_string(col) + " (" + std::to_string(missing) + " of the grid's " + std::to_string(count) +
-                " views, rows " + range(r0, r1) + " and columns " + range(c0, c1) + ", are missing)");
+    throw Error("folder " + folder.string() + " has no image for row " + std::to_string(row) +
+                ", column " + std::to_string(col) + " (" + std::to_string(missing) +
+                " of the grid's " + std::to_string(count) + " views, rows " + range(r0, r1) +
+                " and columns " + range(c0, c1) + ", are missing)");
   }
   if (pattern.has_positions()) {
     std::vector<GridSample> samples;
@@ -181,11 +197,15 @@ ViewFile read_view(const ImportedView& view) {
 
 namespace {
 
-std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+std::string size_text(int w, int h) {
+  return std::to_string(w) + "x" + std::to_string(h);
+}
 
-Error size_mismatch(const ImportedView& view, const Image& image, const ImportedView& first, int w, int h) {
-  return Error(view.file.string() + " is " + size_text(image.width, image.height) + ", the first view (" +
-               first.file.filename().string() + ") is " + size_text(w, h) + ": all views must have one size");
+Error size_mismatch(const ImportedView& view, const Image& image, const ImportedView& first, int w,
+                    int h) {
+  return Error(view.file.string() + " is " + size_text(image.width, image.height) +
+               ", the first view (" + first.file.filename().string() + ") is " + size_text(w, h) +
+               ": all views must have one size");
 }
 
 }  // namespace
@@ -193,13 +213,15 @@ Error size_mismatch(const ImportedView& view, const Image& image, const Imported
 std::vector<Image> read_views(const ImportScan& scan, int threads, Progress* progress) {
   std::vector<Image> images(scan.views.size());
   parallel_for(static_cast<int>(scan.views.size()), threads, [&](int camera) {
-    images[static_cast<std::size_t>(camera)] = read_view(scan.views[static_cast<std::size_t>(camera)]).image;
+    images[static_cast<std::size_t>(camera)] =
+        read_view(scan.views[static_cast<std::size_t>(camera)]).image;
     if (progress != nullptr) progress->advance();
   });
   if (progress != nullptr) progress->finish();
   for (std::size_t c = 1; c < images.size(); ++c) {
     if (images[c].width != images[0].width || images[c].height != images[0].height) {
-      throw size_mismatch(scan.views[c], images[c], scan.views[0], images[0].width, images[0].height);
+      throw size_mismatch(scan.views[c], images[c], scan.views[0], images[0].width,
+                          images[0].height);
     }
   }
   return images;
@@ -219,18 +241,22 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
     g.camera_spacing_u = scan.fit->spacing_j;
     g.camera_spacing_v = scan.fit->spacing_k;
   } else {
-    throw Error("the file names carry no camera positions (the pattern has no {x} and {y}): give the camera spacing");
+    throw Error(
+        "the file names carry no camera positions (the pattern has no {x} and {y}): give the "
+        "camera spacing");
   }
-  if (!(g.camera_spacing_u > 0) || !(g.camera_spacing_v > 0) || !std::isfinite(g.camera_spacing_u) ||
-      !std::isfinite(g.camera_spacing_v)) {
+  if (!(g.camera_spacing_u > 0) || !(g.camera_spacing_v > 0) ||
+      !std::isfinite(g.camera_spacing_u) || !std::isfinite(g.camera_spacing_v)) {
     throw Error("camera spacing must be positive");
   }
-  const double half_extent =
-      0.5 * std::max((g.cameras_u - 1) * g.camera_spacing_u, (g.cameras_v - 1) * g.camera_spacing_v);
+  const double half_extent = 0.5 * std::max((g.cameras_u - 1) * g.camera_spacing_u,
+                                            (g.cameras_v - 1) * g.camera_spacing_v);
   g.focal_distance = o.focal_distance.value_or(4.0 * half_extent);
-  if (o.fov_degrees && !(*o.fov_degrees > 0 && *o.fov_degrees < 179)) throw Error("field of view must be in (0, 179) degrees");
-  const double half_width = o.fov_degrees ? g.focal_distance * std::tan(0.5 * *o.fov_degrees * std::numbers::pi / 180.0)
-                                          : half_extent;
+  if (o.fov_degrees && !(*o.fov_degrees > 0 && *o.fov_degrees < 179))
+    throw Error("field of view must be in (0, 179) degrees");
+  const double half_width =
+      o.fov_degrees ? g.focal_distance * std::tan(0.5 * *o.fov_degrees * std::numbers::pi / 180.0)
+                    : half_extent;
   g.pixel_pitch_s = g.pixel_pitch_t = 2.0 * half_width / g.image_width;
   spec.background = o.background;
 
@@ -239,13 +265,16 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
     case ImportEncoding::kKeep: {
       if (!is_jpeg(first.bytes)) {
         throw Error(scan.views[0].file.string() +
-                    " is not a JPEG: --encoding keep stores the source JPEG files as they are; use jpeg or raw");
+                    " is not a JPEG: --encoding keep stores the source JPEG files as they are; use "
+                    "jpeg or raw");
       }
-      if (o.tile_size.value_or(0) != 0) throw Error("kept JPEG files are stored whole: tiling needs --encoding jpeg or raw");
+      if (o.tile_size.value_or(0) != 0)
+        throw Error("kept JPEG files are stored whole: tiling needs --encoding jpeg or raw");
       JpegCodec codec;
       const JpegHeader header = codec.header(first.bytes);
       if (!header.subsampling) {
-        throw Error(scan.views[0].file.string() + " has chroma subsampling other than 4:4:4 and 4:2:0, which datasets "
+        throw Error(scan.views[0].file.string() +
+                    " has chroma subsampling other than 4:4:4 and 4:2:0, which datasets "
                     "do not record: use --encoding jpeg or raw");
       }
       const JpegQuality quality = estimate_jpeg_quality(first.bytes);
@@ -285,7 +314,8 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
       {"geometry_choices",
        {{"camera_spacing", o.camera_spacing ? "given" : "fitted to the recorded positions"},
         {"focal_distance", o.focal_distance ? "given" : "4 x the camera grid's half extent"},
-        {"fov_degrees", 2.0 * std::atan(0.5 * g.image_width * g.pixel_pitch_s / g.focal_distance) * 180.0 / std::numbers::pi},
+        {"fov_degrees", 2.0 * std::atan(0.5 * g.image_width * g.pixel_pitch_s / g.focal_distance) *
+                            180.0 / std::numbers::pi},
         {"fov", o.fov_degrees ? "given" : "the focal rectangle as wide as the camera grid"}}}};
   if (scan.fit) {
     const GridFit& f = *scan.fit;
@@ -305,7 +335,8 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
     nlohmann::json positions = nlohmann::json::array();
     for (const ImportedView& view : scan.views) {
       const PlanePoint grid = f.grid_coordinates(*view.recorded);
-      positions.push_back({view.j, view.k, g.u0() + grid.x * g.camera_spacing_u, g.v0() + grid.y * g.camera_spacing_v});
+      positions.push_back({view.j, view.k, g.u0() + grid.x * g.camera_spacing_u,
+                           g.v0() + grid.y * g.camera_spacing_v});
     }
     provenance["recorded_positions"] = positions;
   }
@@ -313,8 +344,9 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
   return spec;
 }
 
-void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec, const fs::path& directory, bool replace,
-                            int threads, Progress* progress, const std::function<bool()>& stop) {
+void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec,
+                            const fs::path& directory, bool replace, int threads,
+                            Progress* progress, const std::function<bool()>& stop) {
   const SlabGeometry& g = spec.geometry;
   const bool keep = scan.options.encoding == ImportEncoding::kKeep;
   DatasetWriter writer(directory, spec, replace);
@@ -326,7 +358,9 @@ void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec, con
       throw size_mismatch(view, file.image, scan.views[0], g.image_width, g.image_height);
     }
     if (keep) {
-      if (!is_jpeg(file.bytes)) throw Error(view.file.string() + " is not a JPEG, and --encoding keep stores JPEG files only");
+      if (!is_jpeg(file.bytes))
+        throw Error(view.file.string() +
+                    " is not a JPEG, and --encoding keep stores JPEG files only");
       JpegCodec codec;
       if (codec.header(file.bytes).subsampling != spec.subsampling) {
         throw Error(view.file.string() + " has other chroma subsampling than the first view (" +

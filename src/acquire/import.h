@@ -66,8 +66,8 @@ ImportOptions import_options_from_json(const nlohmann::json& config, ImportOptio
 
 struct ImportedView {
   std::filesystem::path file;
-  int row = 0, col = 0;  // as named
-  int j = 0, k = 0;      // in the dataset
+  int row = 0, col = 0;                // as named
+  int j = 0, k = 0;                    // in the dataset
   std::optional<PlanePoint> recorded;  // the position in the name, if the pattern has one
 };
 
@@ -75,10 +75,10 @@ struct ImportedView {
 struct ImportScan {
   ImportOptions options;
   int cameras_u = 0, cameras_v = 0;
-  int first_row = 0, first_col = 0;  // the smallest row and column numbers
-  std::vector<ImportedView> views;   // by camera index k U + j
+  int first_row = 0, first_col = 0;            // the smallest row and column numbers
+  std::vector<ImportedView> views;             // by camera index k U + j
   std::vector<std::filesystem::path> skipped;  // files that did not match (with skip_unmatched)
-  std::optional<GridFit> fit;        // in the recorded positions' units and grid indices (j, k)
+  std::optional<GridFit> fit;  // in the recorded positions' units and grid indices (j, k)
 };
 
 // Throws lf::Error naming the folder or file: a missing or empty folder, a name that does not
@@ -107,8 +107,8 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first);
 // view's chroma subsampling) and stored, `threads` at a time, atomically at `directory`. `stop`
 // (if set) is polled between views; when it returns true the work is abandoned with an lf::Error
 // and nothing appears at `directory`.
-void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec, const std::filesystem::path& directory,
-                            bool replace, int threads, Progress* progress = nullptr,
-                            const std::function<bool()>& stop = {});
+void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec,
+                            const std::filesystem::path& directory, bool replace, int threads,
+                            Progress* progress = nullptr, const std::function<bool()>& stop = {});
 
 }  // namespace lf

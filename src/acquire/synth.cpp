@@ -10,8 +10,10 @@
 namespace lf {
 
 SynthPlan plan_synthetic_dataset(const SynthParams& p) {
-  if (p.samples_per_axis < 1 || p.samples_per_axis > 8) throw Error("samples per axis must be in 1..8");
-  if (!(p.grid_extent > 0) || !(p.focal_extent > 0)) throw Error("grid and focal extents must be positive");
+  if (p.samples_per_axis < 1 || p.samples_per_axis > 8)
+    throw Error("samples per axis must be in 1..8");
+  if (!(p.grid_extent > 0) || !(p.focal_extent > 0))
+    throw Error("grid and focal extents must be positive");
   SynthPlan plan;
   DatasetSpec& spec = plan.spec;
   SlabGeometry& g = spec.geometry;
@@ -49,22 +51,25 @@ bool matches(const Dataset& dataset, const SynthPlan& plan) {
   const DatasetSpec& have = dataset.spec();
   const DatasetSpec& want = plan.spec;
   const SlabGeometry &a = have.geometry, &b = want.geometry;
-  const bool same_geometry = a.cameras_u == b.cameras_u && a.cameras_v == b.cameras_v &&
-                             a.camera_spacing_u == b.camera_spacing_u && a.camera_spacing_v == b.camera_spacing_v &&
-                             a.focal_distance == b.focal_distance && a.image_width == b.image_width &&
-                             a.image_height == b.image_height && a.pixel_pitch_s == b.pixel_pitch_s &&
-                             a.pixel_pitch_t == b.pixel_pitch_t;
-  const bool same_storage = have.encoding == want.encoding && have.tile_size == want.tile_size &&
-                            have.background == want.background &&
-                            (have.encoding == Encoding::kRaw ||
-                             (have.jpeg_quality == want.jpeg_quality && have.subsampling == want.subsampling));
+  const bool same_geometry =
+      a.cameras_u == b.cameras_u && a.cameras_v == b.cameras_v &&
+      a.camera_spacing_u == b.camera_spacing_u && a.camera_spacing_v == b.camera_spacing_v &&
+      a.focal_distance == b.focal_distance && a.image_width == b.image_width &&
+      a.image_height == b.image_height && a.pixel_pitch_s == b.pixel_pitch_s &&
+      a.pixel_pitch_t == b.pixel_pitch_t;
+  const bool same_storage =
+      have.encoding == want.encoding && have.tile_size == want.tile_size &&
+      have.background == want.background &&
+      (have.encoding == Encoding::kRaw ||
+       (have.jpeg_quality == want.jpeg_quality && have.subsampling == want.subsampling));
   const auto source = synthetic_source(have.provenance);
   return same_geometry && same_storage && source && to_json(source->scene) == to_json(plan.scene) &&
          source->samples_per_axis == plan.samples_per_axis;
 }
 
-void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path& directory, bool replace,
-                             int threads, Progress* progress, const std::function<bool()>& stop) {
+void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path& directory,
+                             bool replace, int threads, Progress* progress,
+                             const std::function<bool()>& stop) {
   const Scene scene(plan.scene);
   const SlabGeometry& g = plan.spec.geometry;
   DatasetWriter writer(directory, plan.spec, replace);

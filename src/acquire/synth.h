@@ -50,8 +50,8 @@ bool matches(const Dataset& dataset, const SynthPlan& plan);
 // if `replace`), `threads` at a time, advancing `progress` (if any) per camera. `stop` (if set) is
 // polled between images; when it returns true, the work is abandoned with an lf::Error and nothing
 // appears at `directory`.
-void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path& directory, bool replace,
-                             int threads, Progress* progress = nullptr,
+void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path& directory,
+                             bool replace, int threads, Progress* progress = nullptr,
                              const std::function<bool()>& stop = {});
 
 }  // namespace lf

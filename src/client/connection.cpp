@@ -20,14 +20,19 @@ namespace proto = protocol;
 
 Connection::Connection(asio::io_context& io) : io_(io), socket_(io), writer_wake_(io) {}
 
-Connection::~Connection() { close(); }
+Connection::~Connection() {
+  close();
+}
 
-asio::awaitable<proto::Welcome> Connection::open(const std::string& host, std::uint16_t port, std::string client_name,
-                                                 std::string token, std::chrono::milliseconds timeout) {
+asio::awaitable<proto::Welcome> Connection::open(const std::string& host, std::uint16_t port,
+                                                 std::string client_name, std::string token,
+                                                 std::chrono::milliseconds timeout) {
   error_code ec;
   tcp::resolver resolver(io_);
-  const auto endpoints = co_await resolver.async_resolve(host, std::to_string(port), asio::redirect_error(use_awaitable, ec));
-  if (ec) throw ClientError(ClientError::Kind::kConnect, "cannot resolve " + host + ": " + ec.message());
+  const auto endpoints = co_await resolver.async_resolve(host, std::to_string(port),
+                                                         asio::redirect_error(use_awaitable, ec));
+  if (ec)
+    throw ClientError(ClientError::Kind::kConnect, "cannot resolve " + host + ": " + ec.message());
   // Bound the connect by the timeout too.
   asio::steady_timer guard(io_);
   guard.expires_after(timeout);
@@ -40,21 +45,26 @@ asio::awaitable<proto::Welcome> Connection::open(const std::string& host, std::u
   co_await asio::async_connect(socket_, endpoints, asio::redirect_error(use_awaitable, ec));
   guard.cancel();
   if (ec) {
-    throw ClientError(ClientError::Kind::kConnect, "cannot connect to " + host + ":" + std::to_string(port) + ": " +
-                                                       (ec == asio::error::operation_aborted ? "timed out" : ec.message()));
+    throw ClientError(ClientError::Kind::kConnect,
+                      "cannot connect to " + host + ":" + std::to_string(port) + ": " +
+                          (ec == asio::error::operation_aborted ? "timed out" : ec.message()));
   }
   socket_.set_option(tcp::no_delay(true), ec);
   open_ = true;
   asio::co_spawn(io_, read_loop(shared_from_this()), asio::detached);
   asio::co_spawn(io_, write_loop(shared_from_this()), asio::detached);
-  const std::uint32_t id = send(proto::Hello{proto::kVersion, proto::kVersion, 0, std::move(client_name), std::move(token)});
+  const std::uint32_t id = send(
+      proto::Hello{proto::kVersion, proto::kVersion, 0, std::move(client_name), std::move(token)});
   Reply r = co_await receive(id, timeout);
   forget(id);
   if (const auto* e = std::get_if<proto::ErrorReply>(&r.message)) {
-    throw ClientError(ClientError::Kind::kConnect, "server refused the connection: " + proto::to_string(e->code) + ": " + e->message);
+    throw ClientError(
+        ClientError::Kind::kConnect,
+        "server refused the connection: " + proto::to_string(e->code) + ": " + e->message);
   }
   const auto* welcome = std::get_if<proto::Welcome>(&r.message);
-  if (welcome == nullptr) throw ClientError(ClientError::Kind::kProtocol, "server did not answer HELLO with WELCOME");
+  if (welcome == nullptr)
+    throw ClientError(ClientError::Kind::kProtocol, "server did not answer HELLO with WELCOME");
   co_return *welcome;
 }
 
@@ -72,7 +82,9 @@ asio::awaitable<Reply> Connection::receive(std::uint32_t id, std::chrono::millis
   const auto deadline = Clock::now() + timeout;
   while (true) {
     auto it = pending_.find(id);
-    if (it == pending_.end()) throw ClientError(ClientError::Kind::kProtocol, "no request " + std::to_string(id) + " is pending");
+    if (it == pending_.end())
+      throw ClientError(ClientError::Kind::kProtocol,
+                        "no request " + std::to_string(id) + " is pending");
     if (!it->second.replies.empty()) {
       Reply r = std::move(it->second.replies.front());
       it->second.replies.pop_front();
@@ -80,7 +92,8 @@ asio::awaitable<Reply> Connection::receive(std::uint32_t id, std::chrono::millis
     }
     if (failed_) throw ClientError(ClientError::Kind::kClosed, failure_);
     if (Clock::now() >= deadline) {
-      throw ClientError(ClientError::Kind::kTimeout, "no reply to request " + std::to_string(id) + " within " +
+      throw ClientError(ClientError::Kind::kTimeout, "no reply to request " + std::to_string(id) +
+                                                         " within " +
                                                          std::to_string(timeout.count()) + " ms");
     }
     asio::steady_timer waiter(io_);
@@ -93,7 +106,9 @@ asio::awaitable<Reply> Connection::receive(std::uint32_t id, std::chrono::millis
   }
 }
 
-void Connection::forget(std::uint32_t id) { pending_.erase(id); }
+void Connection::forget(std::uint32_t id) {
+  pending_.erase(id);
+}
 
 bool Connection::has_reply(std::uint32_t id) const {
   const auto it = pending_.find(id);
@@ -103,7 +118,8 @@ bool Connection::has_reply(std::uint32_t id) const {
 Reply Connection::take(std::uint32_t id) {
   const auto it = pending_.find(id);
   if (it == pending_.end() || it->second.replies.empty()) {
-    throw ClientError(ClientError::Kind::kProtocol, "no reply to request " + std::to_string(id) + " has arrived");
+    throw ClientError(ClientError::Kind::kProtocol,
+                      "no reply to request " + std::to_string(id) + " has arrived");
   }
   Reply r = std::move(it->second.replies.front());
   it->second.replies.pop_front();
@@ -149,14 +165,16 @@ asio::awaitable<void> Connection::read_loop(std::shared_ptr<Connection>) {
     const std::size_t n = co_await socket_.async_read_some(asio::buffer(space.data(), space.size()),
                                                            asio::redirect_error(use_awaitable, ec));
     if (ec) {
-      fail(ec == asio::error::eof ? "the server closed the connection" : "connection lost: " + ec.message());
+      fail(ec == asio::error::eof ? "the server closed the connection"
+                                  : "connection lost: " + ec.message());
       co_return;
     }
     reader.filled(n);
   }
 }
 
-bool Connection::take_reply(const proto::FrameHeader& header, std::span<const std::uint8_t> payload) {
+bool Connection::take_reply(const proto::FrameHeader& header,
+                            std::span<const std::uint8_t> payload) {
   Reply r;
   r.header = header;
   r.payload.assign(payload.begin(), payload.end());
@@ -170,8 +188,9 @@ bool Connection::take_reply(const proto::FrameHeader& header, std::span<const st
   // A connection-level error (id 0, e.g. a timeout or BUSY) concerns every request.
   if (header.request_id == 0) {
     const auto* e = std::get_if<proto::ErrorReply>(&r.message);
-    fail(e != nullptr ? "server closed the connection: " + proto::to_string(e->code) + ": " + e->message
-                      : "server sent a reply without a request id");
+    fail(e != nullptr
+             ? "server closed the connection: " + proto::to_string(e->code) + ": " + e->message
+             : "server sent a reply without a request id");
     return true;
   }
   const auto it = pending_.find(header.request_id);

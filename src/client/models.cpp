@@ -14,8 +14,8 @@
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/error.h"
-#include "render/light_field.h"
 #include "render/footprint.h"
+#include "render/light_field.h"
 #include "render/render.h"
 
 namespace lf::client {
@@ -26,12 +26,16 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
 
 template <class T>
 const T& expect(const Reply& r, const char* what) {
   if (const auto* e = std::get_if<proto::ErrorReply>(&r.message)) {
-    throw ClientError(ClientError::Kind::kProtocol, std::string(what) + ": server error: " + proto::to_string(e->code) + ": " + e->message);
+    throw ClientError(
+        ClientError::Kind::kProtocol,
+        std::string(what) + ": server error: " + proto::to_string(e->code) + ": " + e->message);
   }
   const T* m = std::get_if<T>(&r.message);
   if (m == nullptr) {
@@ -45,19 +49,22 @@ const T& expect(const Reply& r, const char* what) {
 void decode_part(const proto::ImageData& part, JpegCodec& codec, std::vector<std::uint8_t>& out) {
   const std::size_t size = static_cast<std::size_t>(part.rect.width) * part.rect.height * 3;
   if (part.encoding == proto::ImageEncoding::kRaw) {
-    if (part.data.size() != size) throw ClientError(ClientError::Kind::kProtocol, "raw image part has the wrong size");
+    if (part.data.size() != size)
+      throw ClientError(ClientError::Kind::kProtocol, "raw image part has the wrong size");
     out.assign(part.data.begin(), part.data.end());
     return;
   }
   out.resize(size);
   try {
-    codec.decode_into(part.data, out.data(), part.rect.width, part.rect.height, static_cast<std::size_t>(part.rect.width) * 3);
+    codec.decode_into(part.data, out.data(), part.rect.width, part.rect.height,
+                      static_cast<std::size_t>(part.rect.width) * 3);
   } catch (const Error& e) {
     throw ClientError(ClientError::Kind::kProtocol, std::string("corrupt image part: ") + e.what());
   }
 }
 
-// ---- Local ---------------------------------------------------------------------------------------
+// ---- Local
+// ---------------------------------------------------------------------------------------
 
 // Local clients of one process that downloaded the same dataset (the same parts, by checksum)
 // render from one decoded copy: every client still receives and decodes every byte (that cost
@@ -73,7 +80,8 @@ class SharedLightFields {
     const auto it = fields_.find(key);
     return it == fields_.end() ? nullptr : it->second;
   }
-  std::shared_ptr<const DecodedLightField> offer(std::uint64_t key, std::shared_ptr<DecodedLightField> field) {
+  std::shared_ptr<const DecodedLightField> offer(std::uint64_t key,
+                                                 std::shared_ptr<DecodedLightField> field) {
     std::lock_guard lock(mutex_);
     return fields_.try_emplace(key, std::move(field)).first->second;
   }
@@ -85,43 +93,50 @@ class SharedLightFields {
 
 class LocalModel final : public Model {
  public:
-  LocalModel(Connection& c, ModelOptions o, RemoteDataset d) : Model(c, std::move(o), std::move(d)) {}
+  LocalModel(Connection& c, ModelOptions o, RemoteDataset d)
+      : Model(c, std::move(o), std::move(d)) {}
 
   asio::awaitable<FrameCost> setup() override {
     FrameCost cost;
     const auto start = Clock::now();
     double decode_ms = 0;  // thread CPU time, counted per part (other clients run in between)
     const SlabGeometry& g = dataset_.geometry;
-    const std::uint32_t id = connection_.send(proto::GetDataset{options_.dataset, proto::WantedEncoding::kStored});
+    const std::uint32_t id =
+        connection_.send(proto::GetDataset{options_.dataset, proto::WantedEncoding::kStored});
     // Decode as parts arrive, into this client's own rasters until it knows whether another
     // client already holds the same light field.
     auto mine = std::make_shared<DecodedLightField>();
     mine->geometry = g;
-    mine->images.assign(static_cast<std::size_t>(g.camera_count()), Image(g.image_width, g.image_height));
+    mine->images.assign(static_cast<std::size_t>(g.camera_count()),
+                        Image(g.image_width, g.image_height));
     std::vector<std::uint8_t> part_pixels;
     std::uint64_t key = 0x9E3779B97F4A7C15ull;
     int parts = 0;
     while (true) {
       if (Clock::now() > options_.deadline) {
         connection_.forget(id);
-        throw ClientError(ClientError::Kind::kTimeout, "the dataset download did not finish before the run's end");
+        throw ClientError(ClientError::Kind::kTimeout,
+                          "the dataset download did not finish before the run's end");
       }
       Reply r = co_await connection_.receive(id, options_.timeout);
       cost.bytes += r.wire_bytes();
       if (std::holds_alternative<proto::DatasetEnd>(r.message)) break;
       const auto& part = expect<proto::ImageData>(r, "dataset stream");
       if (part.camera_j >= g.cameras_u || part.camera_k >= g.cameras_v ||
-          part.rect.x + part.rect.width > g.image_width || part.rect.y + part.rect.height > g.image_height) {
+          part.rect.x + part.rect.width > g.image_width ||
+          part.rect.y + part.rect.height > g.image_height) {
         throw ClientError(ClientError::Kind::kProtocol, "dataset stream part outside the dataset");
       }
-      if (crc32(part.data) != part.crc32) throw ClientError(ClientError::Kind::kProtocol, "dataset stream part fails its checksum");
+      if (crc32(part.data) != part.crc32)
+        throw ClientError(ClientError::Kind::kProtocol, "dataset stream part fails its checksum");
       key = (key ^ part.crc32) * 0x100000001B3ull;
       const double d0 = thread_cpu_ms();
       decode_part(part, codec_, part_pixels);
       Image& image = mine->images[static_cast<std::size_t>(convert::camera_of(g, part))];
       const std::size_t row = static_cast<std::size_t>(part.rect.width) * 3;
       for (int y = 0; y < part.rect.height; ++y) {
-        std::memcpy(image.row(part.rect.y + y) + 3 * part.rect.x, part_pixels.data() + y * row, row);
+        std::memcpy(image.row(part.rect.y + y) + 3 * part.rect.x, part_pixels.data() + y * row,
+                    row);
       }
       decode_ms += thread_cpu_ms() - d0;
       ++parts;
@@ -157,19 +172,21 @@ class LocalModel final : public Model {
   LightFieldView view_;
 };
 
-// ---- Remote --------------------------------------------------------------------------------------
+// ---- Remote
+// --------------------------------------------------------------------------------------
 
 class RemoteModel final : public Model {
  public:
-  RemoteModel(Connection& c, ModelOptions o, RemoteDataset d) : Model(c, std::move(o), std::move(d)) {}
+  RemoteModel(Connection& c, ModelOptions o, RemoteDataset d)
+      : Model(c, std::move(o), std::move(d)) {}
 
   asio::awaitable<FrameCost> setup() override { co_return FrameCost{}; }
 
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
     FrameCost cost;
     const auto start = Clock::now();
-    const std::uint32_t id =
-        connection_.send(convert::render_request(options_.dataset, viewer, options_.scheme, options_.frame));
+    const std::uint32_t id = connection_.send(
+        convert::render_request(options_.dataset, viewer, options_.scheme, options_.frame));
     Reply r = co_await connection_.receive(id, options_.timeout);
     connection_.forget(id);
     const auto arrived = Clock::now();
@@ -190,7 +207,8 @@ class RemoteModel final : public Model {
       }
     } else {
       if (frame.width != f.width || frame.height != f.height) frame = Image(f.width, f.height);
-      if (f.data.size() != frame.pixels.size()) throw ClientError(ClientError::Kind::kProtocol, "raw frame has the wrong size");
+      if (f.data.size() != frame.pixels.size())
+        throw ClientError(ClientError::Kind::kProtocol, "raw frame has the wrong size");
       std::memcpy(frame.pixels.data(), f.data.data(), f.data.size());
     }
     cost.render_ms = thread_cpu_ms() - cpu;
@@ -202,14 +220,16 @@ class RemoteModel final : public Model {
   JpegCodec codec_;
 };
 
-// ---- On demand -----------------------------------------------------------------------------------
+// ---- On demand
+// -----------------------------------------------------------------------------------
 
 class OnDemandModel final : public Model {
  public:
   OnDemandModel(Connection& connection, ModelOptions options, RemoteDataset dataset)
       : Model(connection, std::move(options), std::move(dataset)),
         cache_(dataset_.geometry, dataset_.grid,
-               options_.cache_bytes > 0 ? options_.cache_bytes : default_cache_bytes(dataset_, options_.scheme)),
+               options_.cache_bytes > 0 ? options_.cache_bytes
+                                        : default_cache_bytes(dataset_, options_.scheme)),
         predictor_(make_predictor(options_.prefetch)) {}
 
   asio::awaitable<FrameCost> setup() override { co_return FrameCost{}; }
@@ -289,10 +309,13 @@ class OnDemandModel final : public Model {
   const CacheCounters* cache_counters() const override { return &cache_.counters(); }
 
  private:
-  std::size_t key(TileId t) const { return static_cast<std::size_t>(t.camera) * dataset_.grid.count() + t.tile; }
+  std::size_t key(TileId t) const {
+    return static_cast<std::size_t>(t.camera) * dataset_.grid.count() + t.tile;
+  }
 
   std::uint32_t request(TileId tile) {
-    return connection_.send(convert::tile_request(options_.dataset, dataset_.geometry, dataset_.grid, tile));
+    return connection_.send(
+        convert::tile_request(options_.dataset, dataset_.geometry, dataset_.grid, tile));
   }
 
   // Requests the footprints of the predicted next viewpoints, up to the in-flight limit.
@@ -335,12 +358,14 @@ class OnDemandModel final : public Model {
       Reply r = take_now(id);
       bytes += r.wire_bytes();
       const auto* part = std::get_if<proto::ImageData>(&r.message);
-      if (part == nullptr) continue;  // an error for a speculative request is not the frame's problem
+      if (part == nullptr)
+        continue;  // an error for a speculative request is not the frame's problem
       std::vector<std::uint8_t> pixels;
       decode_part(*part, codec_, pixels);
       const int per_image = dataset_.grid.count();
-      cache_.insert(static_cast<int>(k / static_cast<std::size_t>(per_image)), static_cast<int>(k % static_cast<std::size_t>(per_image)),
-                    std::move(pixels), true);
+      cache_.insert(static_cast<int>(k / static_cast<std::size_t>(per_image)),
+                    static_cast<int>(k % static_cast<std::size_t>(per_image)), std::move(pixels),
+                    true);
     }
     return bytes;
   }
@@ -375,9 +400,12 @@ Mode parse_mode(const std::string& text) {
 
 std::string to_string(Mode mode) {
   switch (mode) {
-    case Mode::kLocal: return "local";
-    case Mode::kRemote: return "remote";
-    case Mode::kOnDemand: return "ondemand";
+    case Mode::kLocal:
+      return "local";
+    case Mode::kRemote:
+      return "remote";
+    case Mode::kOnDemand:
+      return "ondemand";
   }
   return "?";
 }
@@ -389,7 +417,8 @@ RemoteDataset describe(const proto::Metadata& m) {
   try {
     validate(d.geometry);
   } catch (const Error& e) {
-    throw ClientError(ClientError::Kind::kProtocol, std::string("server sent an unusable geometry: ") + e.what());
+    throw ClientError(ClientError::Kind::kProtocol,
+                      std::string("server sent an unusable geometry: ") + e.what());
   }
   d.grid = convert::tile_grid_of(m);
   return d;
@@ -403,7 +432,8 @@ double thread_cpu_ms() {
 
 std::size_t default_cache_bytes(const RemoteDataset& dataset, Scheme scheme) {
   const SlabGeometry& g = dataset.geometry;
-  const Viewer viewer = default_viewer(g, eye_from_thesis_viewpoint(g, 0, 0, 4), g.image_width, g.image_height);
+  const Viewer viewer =
+      default_viewer(g, eye_from_thesis_viewpoint(g, 0, 0, 4), g.image_width, g.image_height);
   const Footprint footprint = compute_footprint(g, viewer, scheme, dataset.grid.tile_size());
   std::size_t bytes = 0;
   for (const TileId t : footprint.tiles()) {
@@ -413,15 +443,19 @@ std::size_t default_cache_bytes(const RemoteDataset& dataset, Scheme scheme) {
   return std::max<std::size_t>(3 * bytes, 4u << 20);
 }
 
-asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connection, ModelOptions options) {
+asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connection,
+                                                   ModelOptions options) {
   const std::uint32_t id = connection.send(proto::GetMetadata{options.dataset});
   Reply r = co_await connection.receive(id, options.timeout);
   connection.forget(id);
   RemoteDataset dataset = describe(expect<proto::Metadata>(r, "metadata"));
   switch (mode) {
-    case Mode::kLocal: co_return std::make_unique<LocalModel>(connection, std::move(options), std::move(dataset));
-    case Mode::kRemote: co_return std::make_unique<RemoteModel>(connection, std::move(options), std::move(dataset));
-    case Mode::kOnDemand: co_return std::make_unique<OnDemandModel>(connection, std::move(options), std::move(dataset));
+    case Mode::kLocal:
+      co_return std::make_unique<LocalModel>(connection, std::move(options), std::move(dataset));
+    case Mode::kRemote:
+      co_return std::make_unique<RemoteModel>(connection, std::move(options), std::move(dataset));
+    case Mode::kOnDemand:
+      co_return std::make_unique<OnDemandModel>(connection, std::move(options), std::move(dataset));
   }
   throw Error("unknown mode");
 }

@@ -41,7 +41,8 @@ struct ModelOptions {
   std::size_t cache_bytes = 0;
   PrefetchMode prefetch = PrefetchMode::kNone;
   int prefetch_horizon = 2;  // predicted frames whose footprints are prefetched
-  int prefetch_limit = 64;   // prefetch requests in flight at most: bounds how long one can delay a demand fetch
+  int prefetch_limit =
+      64;  // prefetch requests in flight at most: bounds how long one can delay a demand fetch
   std::chrono::milliseconds timeout{30000};
   // A local download still running at this time is abandoned (a bounded run's end).
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
@@ -49,11 +50,11 @@ struct ModelOptions {
 
 // What one frame cost, split the way the thesis splits it.
 struct FrameCost {
-  double render_ms = 0;    // client CPU time (thread time): footprint, decoding, interpolation
-  double transfer_ms = 0;  // waiting on the network, the server's own time taken out
-  double queue_ms = 0;     // remote: the request's wait in the server's queue
-  double server_ms = 0;    // remote: the server's cache, render and encode time
-  double total_ms = 0;     // wall time from the frame's start to its pixels
+  double render_ms = 0;     // client CPU time (thread time): footprint, decoding, interpolation
+  double transfer_ms = 0;   // waiting on the network, the server's own time taken out
+  double queue_ms = 0;      // remote: the request's wait in the server's queue
+  double server_ms = 0;     // remote: the server's cache, render and encode time
+  double total_ms = 0;      // wall time from the frame's start to its pixels
   std::uint64_t bytes = 0;  // received for this frame
   int fetched = 0;          // on-demand: tiles (or images) fetched for this frame
   int cache_hits = 0;       // on-demand: footprint tiles found in the cache
@@ -93,7 +94,8 @@ class Model {
 };
 
 // Fetches the dataset's metadata over `connection` (open) and makes the model.
-boost::asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connection, ModelOptions options);
+boost::asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connection,
+                                                          ModelOptions options);
 
 // The on-demand cache's default size: three frames' footprints at the dataset's image size,
 // seen from the thesis's default viewpoint, and at least 4 MiB. Coherent navigation reuses most

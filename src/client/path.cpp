@@ -42,19 +42,22 @@ Path read_path(const std::filesystem::path& file) {
     const auto fields = split_commas(line);
     const auto where = [&] { return file.string() + ":" + std::to_string(number) + ": "; };
     if (fields.size() != 4 && fields.size() != 7) {
-      throw Error(where() + "expected 4 fields (time_s, vx, vy, vz) or 7 (and look-at x, y, z), found " +
+      throw Error(where() +
+                  "expected 4 fields (time_s, vx, vy, vz) or 7 (and look-at x, y, z), found " +
                   std::to_string(fields.size()));
     }
     PathPoint p;
     try {
       p.time_s = parse_double(fields[0]);
       p.view = {parse_double(fields[1]), parse_double(fields[2]), parse_double(fields[3])};
-      if (fields.size() == 7) p.look_at = Vec3{parse_double(fields[4]), parse_double(fields[5]), parse_double(fields[6])};
+      if (fields.size() == 7)
+        p.look_at = Vec3{parse_double(fields[4]), parse_double(fields[5]), parse_double(fields[6])};
     } catch (const Error& e) {
       throw Error(where() + e.what());
     }
     if (p.time_s < last_time) throw Error(where() + "time goes backwards");
-    if (p.view.z <= -1) throw Error(where() + "Vz must be greater than -1 (in front of the focal plane)");
+    if (p.view.z <= -1)
+      throw Error(where() + "Vz must be greater than -1 (in front of the focal plane)");
     last_time = p.time_s;
     path.points.push_back(p);
   }
@@ -75,7 +78,9 @@ std::string format_path(const Path& path) {
   return out.str();
 }
 
-void write_path(const std::filesystem::path& file, const Path& path) { write_file_atomic(file, format_path(path)); }
+void write_path(const std::filesystem::path& file, const Path& path) {
+  write_file_atomic(file, format_path(path));
+}
 
 Viewer viewer_at(const SlabGeometry& g, const PathPoint& point, int width, int height) {
   const Vec3 eye = eye_from_thesis_viewpoint(g, point.view.x, point.view.y, point.view.z);
@@ -141,7 +146,8 @@ Path generate_path(const PathSpec& spec) {
         break;
       }
       case PathKind::kPan:
-        p.view = {-spec.radius + 2 * spec.radius * f, 0.2 * spec.radius * std::sin(2 * std::numbers::pi * f), spec.depth};
+        p.view = {-spec.radius + 2 * spec.radius * f,
+                  0.2 * spec.radius * std::sin(2 * std::numbers::pi * f), spec.depth};
         path.name = "pan";
         break;
       case PathKind::kZoom:
@@ -149,10 +155,12 @@ Path generate_path(const PathSpec& spec) {
         path.name = "zoom";
         break;
       case PathKind::kRandom:
-        p.view = {uniform() * 1.6 - 0.8, uniform() * 1.6 - 0.8, spec.depth * (0.75 + 0.5 * uniform())};
+        p.view = {uniform() * 1.6 - 0.8, uniform() * 1.6 - 0.8,
+                  spec.depth * (0.75 + 0.5 * uniform())};
         path.name = "random";
         break;
-      case PathKind::kThesis: break;
+      case PathKind::kThesis:
+        break;
     }
     path.points.push_back(p);
   }

@@ -16,8 +16,8 @@
 namespace lf::client {
 
 struct PathPoint {
-  double time_s = 0;           // when it was visited, from the path's start
-  Vec3 view;                   // (Vx, Vy, Vz)
+  double time_s = 0;            // when it was visited, from the path's start
+  Vec3 view;                    // (Vx, Vy, Vz)
   std::optional<Vec3> look_at;  // normalised; default the focal-plane centre
 };
 
@@ -45,10 +45,10 @@ struct PathSpec {
   PathKind kind = PathKind::kOrbit;
   int points = 100;
   double frame_interval_s = 1.0 / 30;
-  double radius = 0.5;       // orbit: radius in (Vx, Vy)
-  double depth = 4;          // Vz for orbit, pan, random
+  double radius = 0.5;                // orbit: radius in (Vx, Vy)
+  double depth = 4;                   // Vz for orbit, pan, random
   double zoom_from = 6, zoom_to = 2;  // zoom: Vz range
-  std::uint64_t seed = 1;    // random
+  std::uint64_t seed = 1;             // random
 };
 // Coherent paths (orbit, pan, zoom) move a small step per frame; random ones jump anywhere in
 // the grid's extent.

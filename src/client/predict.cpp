@@ -18,7 +18,8 @@ std::vector<Vec3> ConstantVelocity::predict(int steps) const {
   return out;
 }
 
-Kalman::Kalman(double process_noise, double measurement_noise) : q_(process_noise), r_(measurement_noise) {}
+Kalman::Kalman(double process_noise, double measurement_noise)
+    : q_(process_noise), r_(measurement_noise) {}
 
 void Kalman::update(Axis& a, double z) const {
   // Predict one frame: x = F x, P = F P F^T + Q with F = [1 1; 0 1] and Q the discrete white
@@ -55,7 +56,8 @@ std::vector<Vec3> Kalman::predict(int steps) const {
   std::vector<Vec3> out;
   if (seen_ < 2) return out;
   for (int k = 1; k <= steps; ++k) {
-    out.push_back({axes_[0].p + k * axes_[0].v, axes_[1].p + k * axes_[1].v, axes_[2].p + k * axes_[2].v});
+    out.push_back(
+        {axes_[0].p + k * axes_[0].v, axes_[1].p + k * axes_[1].v, axes_[2].p + k * axes_[2].v});
   }
   return out;
 }
@@ -69,18 +71,24 @@ PrefetchMode parse_prefetch_mode(const std::string& text) {
 
 std::string to_string(PrefetchMode mode) {
   switch (mode) {
-    case PrefetchMode::kNone: return "none";
-    case PrefetchMode::kVelocity: return "velocity";
-    case PrefetchMode::kKalman: return "kalman";
+    case PrefetchMode::kNone:
+      return "none";
+    case PrefetchMode::kVelocity:
+      return "velocity";
+    case PrefetchMode::kKalman:
+      return "kalman";
   }
   return "none";
 }
 
 std::unique_ptr<Predictor> make_predictor(PrefetchMode mode) {
   switch (mode) {
-    case PrefetchMode::kNone: return nullptr;
-    case PrefetchMode::kVelocity: return std::make_unique<ConstantVelocity>();
-    case PrefetchMode::kKalman: return std::make_unique<Kalman>();
+    case PrefetchMode::kNone:
+      return nullptr;
+    case PrefetchMode::kVelocity:
+      return std::make_unique<ConstantVelocity>();
+    case PrefetchMode::kKalman:
+      return std::make_unique<Kalman>();
   }
   return nullptr;
 }

@@ -42,8 +42,8 @@ class Kalman final : public Predictor {
 
  private:
   struct Axis {
-    double p = 0, v = 0;                   // state
-    double ppp = 1, ppv = 0, pvv = 1;      // covariance (symmetric)
+    double p = 0, v = 0;               // state
+    double ppp = 1, ppv = 0, pvv = 1;  // covariance (symmetric)
   };
   void update(Axis& a, double z) const;
   double q_, r_;

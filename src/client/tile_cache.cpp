@@ -6,7 +6,8 @@ TileCache::TileCache(const SlabGeometry& geometry, const TileGrid& grid, std::si
     : grid_(grid),
       capacity_(capacity_bytes),
       view_{geometry, grid,
-            std::vector<const std::uint8_t*>(static_cast<std::size_t>(geometry.camera_count()) * grid.count(), nullptr)} {}
+            std::vector<const std::uint8_t*>(
+                static_cast<std::size_t>(geometry.camera_count()) * grid.count(), nullptr)} {}
 
 bool TileCache::demand(int camera, int tile, bool& was_prefetched) {
   was_prefetched = false;

@@ -15,10 +15,11 @@
 namespace lf::client {
 
 struct CacheCounters {
-  std::uint64_t hits = 0;             // demanded tiles found in the cache
-  std::uint64_t misses = 0;           // demanded tiles that had to be fetched
-  std::uint64_t prefetched = 0;       // tiles inserted by prefetch
-  std::uint64_t prefetch_used = 0;    // prefetched tiles later demanded (in the cache or still arriving)
+  std::uint64_t hits = 0;        // demanded tiles found in the cache
+  std::uint64_t misses = 0;      // demanded tiles that had to be fetched
+  std::uint64_t prefetched = 0;  // tiles inserted by prefetch
+  std::uint64_t prefetch_used =
+      0;  // prefetched tiles later demanded (in the cache or still arriving)
   std::uint64_t prefetch_wasted = 0;  // prefetched tiles evicted before any demand
 };
 
@@ -54,7 +55,9 @@ class TileCache {
     std::uint64_t frame = 0;
     bool prefetched_unused = false;
   };
-  std::size_t index(int camera, int tile) const { return static_cast<std::size_t>(camera) * grid_.count() + tile; }
+  std::size_t index(int camera, int tile) const {
+    return static_cast<std::size_t>(camera) * grid_.count() + tile;
+  }
   void evict_for(std::size_t incoming);
 
   TileGrid grid_;
@@ -63,7 +66,7 @@ class TileCache {
   std::uint64_t frame_ = 0;
   std::unordered_map<std::size_t, Entry> entries_;
   std::list<std::size_t> lru_;  // most recent first
-  TiledLightFieldView view_;  // its tile table points into entries_
+  TiledLightFieldView view_;    // its tile table points into entries_
   CacheCounters counters_;
 };
 

@@ -13,7 +13,8 @@ namespace {
 
 std::string lower_extension(const std::filesystem::path& path) {
   std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
 
@@ -24,7 +25,8 @@ bool is_jpeg(std::span<const std::uint8_t> bytes) {
 }
 
 bool is_png(std::span<const std::uint8_t> bytes) {
-  return bytes.size() >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' && bytes[3] == 'G';
+  return bytes.size() >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' &&
+         bytes[3] == 'G';
 }
 
 Image decode_image_file(std::span<const std::uint8_t> bytes, const std::filesystem::path& path) {
@@ -37,7 +39,9 @@ Image decode_image_file(std::span<const std::uint8_t> bytes, const std::filesyst
   throw Error(path.string() + ": not a PNG or JPEG file");
 }
 
-Image read_image_file(const std::filesystem::path& path) { return decode_image_file(read_file(path), path); }
+Image read_image_file(const std::filesystem::path& path) {
+  return decode_image_file(read_file(path), path);
+}
 
 void write_image_file(const std::filesystem::path& path, const Image& image, int jpeg_quality) {
   const std::string ext = lower_extension(path);

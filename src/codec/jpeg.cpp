@@ -9,7 +9,9 @@
 
 namespace lf {
 
-std::string to_string(ChromaSubsampling s) { return s == ChromaSubsampling::k444 ? "444" : "420"; }
+std::string to_string(ChromaSubsampling s) {
+  return s == ChromaSubsampling::k444 ? "444" : "420";
+}
 
 ChromaSubsampling parse_chroma_subsampling(const std::string& text) {
   if (text == "444" || text == "4:4:4") return ChromaSubsampling::k444;
@@ -30,7 +32,8 @@ std::span<const std::uint8_t> JpegCodec::encode(const std::uint8_t* rgb, int wid
   if (quality < 1 || quality > 100) throw Error("JPEG quality must be in [1, 100]");
   if (compressor_ == nullptr) {
     compressor_ = tjInitCompress();
-    if (compressor_ == nullptr) throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
+    if (compressor_ == nullptr)
+      throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
   }
   const int samp = subsampling == ChromaSubsampling::k444 ? TJSAMP_444 : TJSAMP_420;
   // Grow the reused buffer to the worst case once, so TurboJPEG never reallocates it.
@@ -54,7 +57,8 @@ void JpegCodec::encode_into(const std::uint8_t* rgb, int width, int height, int 
   if (quality < 1 || quality > 100) throw Error("JPEG quality must be in [1, 100]");
   if (compressor_ == nullptr) {
     compressor_ = tjInitCompress();
-    if (compressor_ == nullptr) throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
+    if (compressor_ == nullptr)
+      throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
   }
   const int samp = subsampling == ChromaSubsampling::k444 ? TJSAMP_444 : TJSAMP_420;
   out.resize(tjBufSize(width, height, samp));
@@ -70,7 +74,8 @@ void JpegCodec::encode_into(const std::uint8_t* rgb, int width, int height, int 
 JpegHeader JpegCodec::header(std::span<const std::uint8_t> jpeg) {
   if (decompressor_ == nullptr) {
     decompressor_ = tjInitDecompress();
-    if (decompressor_ == nullptr) throw Error(std::string("cannot start JPEG decoder: ") + tjGetErrorStr2(nullptr));
+    if (decompressor_ == nullptr)
+      throw Error(std::string("cannot start JPEG decoder: ") + tjGetErrorStr2(nullptr));
   }
   int width = 0, height = 0, samp = 0, colorspace = 0;
   if (tjDecompressHeader3(decompressor_, jpeg.data(), static_cast<unsigned long>(jpeg.size()),
@@ -91,7 +96,8 @@ void JpegCodec::decode_into(std::span<const std::uint8_t> jpeg, std::uint8_t* rg
                 ", expected " + std::to_string(width) + "x" + std::to_string(height));
   }
   if (tjDecompress2(decompressor_, jpeg.data(), static_cast<unsigned long>(jpeg.size()), rgb, width,
-                    static_cast<int>(pitch), height, TJPF_RGB, TJFLAG_ACCURATEDCT | TJFLAG_STOPONWARNING) != 0) {
+                    static_cast<int>(pitch), height, TJPF_RGB,
+                    TJFLAG_ACCURATEDCT | TJFLAG_STOPONWARNING) != 0) {
     // Warnings (a truncated scan the decoder padded) are errors too: never show a damaged image.
     throw Error(std::string("corrupt JPEG: ") + tjGetErrorStr2(decompressor_));
   }
@@ -105,15 +111,16 @@ void JpegCodec::decode(std::span<const std::uint8_t> jpeg, Image& out) {
 
 JpegQuality estimate_jpeg_quality(std::span<const std::uint8_t> jpeg) {
   // The JPEG standard's example luminance table (Annex K), in natural order, as libjpeg scales it.
-  static constexpr int kLuminance[64] = {16, 11, 10, 16, 24,  40,  51,  61,  12, 12, 14, 19, 26,  58,  60,  55,
-                                         14, 13, 16, 24, 40,  57,  69,  56,  14, 17, 22, 29, 51,  87,  80,  62,
-                                         18, 22, 37, 56, 68,  109, 103, 77,  24, 35, 55, 64, 81,  104, 113, 92,
-                                         49, 64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100, 103, 99};
+  static constexpr int kLuminance[64] = {
+      16, 11, 10, 16, 24,  40,  51,  61,  12, 12, 14, 19, 26,  58,  60,  55,
+      14, 13, 16, 24, 40,  57,  69,  56,  14, 17, 22, 29, 51,  87,  80,  62,
+      18, 22, 37, 56, 68,  109, 103, 77,  24, 35, 55, 64, 81,  104, 113, 92,
+      49, 64, 78, 87, 103, 121, 120, 101, 72, 92, 95, 98, 112, 100, 103, 99};
   // Zig-zag position -> natural position: DQT segments list their 64 entries in zig-zag order.
-  static constexpr int kNatural[64] = {0,  1,  8,  16, 9,  2,  3,  10, 17, 24, 32, 25, 18, 11, 4,  5,
-                                       12, 19, 26, 33, 40, 48, 41, 34, 27, 20, 13, 6,  7,  14, 21, 28,
-                                       35, 42, 49, 56, 57, 50, 43, 36, 29, 22, 15, 23, 30, 37, 44, 51,
-                                       58, 59, 52, 45, 38, 31, 39, 46, 53, 60, 61, 54, 47, 55, 62, 63};
+  static constexpr int kNatural[64] = {
+      0,  1,  8,  16, 9,  2,  3,  10, 17, 24, 32, 25, 18, 11, 4,  5,  12, 19, 26, 33, 40, 48,
+      41, 34, 27, 20, 13, 6,  7,  14, 21, 28, 35, 42, 49, 56, 57, 50, 43, 36, 29, 22, 15, 23,
+      30, 37, 44, 51, 58, 59, 52, 45, 38, 31, 39, 46, 53, 60, 61, 54, 47, 55, 62, 63};
   // Find the first DQT segment (marker FF DB) among the header segments.
   int table[64];
   bool found = false;
@@ -121,20 +128,23 @@ JpegQuality estimate_jpeg_quality(std::span<const std::uint8_t> jpeg) {
   while (!found && pos + 4 <= jpeg.size() && jpeg[pos] == 0xFF) {
     const int marker = jpeg[pos + 1];
     const std::size_t length = (static_cast<std::size_t>(jpeg[pos + 2]) << 8) | jpeg[pos + 3];
-    if (marker == 0xDA || length < 2 || pos + 2 + length > jpeg.size()) break;  // start of scan, or damaged
+    if (marker == 0xDA || length < 2 || pos + 2 + length > jpeg.size())
+      break;  // start of scan, or damaged
     if (marker == 0xDB && length >= 3) {
       const std::size_t body = pos + 4;
       const bool sixteen_bit = (jpeg[body] >> 4) != 0;
       if (length >= 3 + 64 * (sixteen_bit ? 2u : 1u)) {
         for (int i = 0; i < 64; ++i) {
-          table[kNatural[i]] = sixteen_bit ? (jpeg[body + 1 + 2 * i] << 8) | jpeg[body + 2 + 2 * i] : jpeg[body + 1 + i];
+          table[kNatural[i]] = sixteen_bit ? (jpeg[body + 1 + 2 * i] << 8) | jpeg[body + 2 + 2 * i]
+                                           : jpeg[body + 1 + i];
         }
         found = true;
       }
     }
     pos += 2 + length;
   }
-  if (jpeg.size() < 2 || jpeg[0] != 0xFF || jpeg[1] != 0xD8 || !found) throw Error("no JPEG quantisation table found");
+  if (jpeg.size() < 2 || jpeg[0] != 0xFF || jpeg[1] != 0xD8 || !found)
+    throw Error("no JPEG quantisation table found");
   JpegQuality best{0, false};
   long best_distance = -1;
   for (int q = 1; q <= 100; ++q) {
@@ -152,7 +162,8 @@ JpegQuality estimate_jpeg_quality(std::span<const std::uint8_t> jpeg) {
   return best;
 }
 
-std::vector<std::uint8_t> encode_jpeg(const Image& image, int quality, ChromaSubsampling subsampling) {
+std::vector<std::uint8_t> encode_jpeg(const Image& image, int quality,
+                                      ChromaSubsampling subsampling) {
   JpegCodec codec;
   const auto bytes = codec.encode(image, quality, subsampling);
   return {bytes.begin(), bytes.end()};

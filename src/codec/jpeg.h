@@ -34,15 +34,15 @@ class JpegCodec {
   JpegCodec& operator=(const JpegCodec&) = delete;
 
   // Encodes and returns a view of the codec's own buffer, valid until the next encode.
-  std::span<const std::uint8_t> encode(const std::uint8_t* rgb, int width, int height,
-                                       int quality, ChromaSubsampling subsampling);
+  std::span<const std::uint8_t> encode(const std::uint8_t* rgb, int width, int height, int quality,
+                                       ChromaSubsampling subsampling);
   std::span<const std::uint8_t> encode(const Image& image, int quality,
                                        ChromaSubsampling subsampling) {
     return encode(image.pixels.data(), image.width, image.height, quality, subsampling);
   }
   // Encodes into `out` (resized to the JPEG's size; its capacity is reused across calls).
-  void encode_into(const std::uint8_t* rgb, int width, int height, int quality, ChromaSubsampling subsampling,
-                   std::vector<std::uint8_t>& out);
+  void encode_into(const std::uint8_t* rgb, int width, int height, int quality,
+                   ChromaSubsampling subsampling, std::vector<std::uint8_t>& out);
   // Reads the header only; throws lf::Error on data that is not a JPEG.
   JpegHeader header(std::span<const std::uint8_t> jpeg);
   // Decodes into `out`, resizing it; throws lf::Error on corrupt data.

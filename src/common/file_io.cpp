@@ -15,7 +15,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 
 std::string unique_suffix() {
   static thread_local std::mt19937_64 rng{std::random_device{}()};
@@ -84,7 +86,8 @@ void write_file_atomic(const fs::path& path, std::span<const std::uint8_t> bytes
 }
 
 void write_file_atomic(const fs::path& path, std::string_view text) {
-  write_file_atomic(path, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  write_file_atomic(path,
+                    std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
 }
 
 AtomicDirectory::AtomicDirectory(fs::path destination, bool replace)
@@ -117,12 +120,15 @@ void AtomicDirectory::commit() {
   fs::path old;
   if (fs::exists(destination_)) {
     // Move the old tree aside first: rename() cannot replace a non-empty directory.
-    old = destination_.parent_path() / ("." + destination_.filename().string() + ".old-" + unique_suffix());
+    old = destination_.parent_path() /
+          ("." + destination_.filename().string() + ".old-" + unique_suffix());
     fs::rename(destination_, old, ec);
     if (ec) throw Error("cannot move old " + destination_.string() + " aside: " + ec.message());
   }
   fs::rename(staging_, destination_, ec);
-  if (ec) throw Error("cannot rename " + staging_.string() + " to " + destination_.string() + ": " + ec.message());
+  if (ec)
+    throw Error("cannot rename " + staging_.string() + " to " + destination_.string() + ": " +
+                ec.message());
   committed_ = true;
   const fs::path parent = destination_.has_parent_path() ? destination_.parent_path() : ".";
   sync_path(parent);

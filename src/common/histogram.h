@@ -13,14 +13,18 @@ namespace lf {
 
 namespace detail {
 inline constexpr int kHistogramSubBits = 5;
-inline constexpr std::uint64_t kHistogramLinear = 1u << (kHistogramSubBits + 1);  // exact below this
-inline constexpr int kHistogramBuckets = static_cast<int>(kHistogramLinear) + (64 - kHistogramSubBits - 1) * (1 << kHistogramSubBits);
+inline constexpr std::uint64_t kHistogramLinear = 1u
+                                                  << (kHistogramSubBits + 1);  // exact below this
+inline constexpr int kHistogramBuckets =
+    static_cast<int>(kHistogramLinear) + (64 - kHistogramSubBits - 1) * (1 << kHistogramSubBits);
 
 inline int histogram_bucket(std::uint64_t v) {
   if (v < kHistogramLinear) return static_cast<int>(v);
   const int e = 63 - std::countl_zero(v);  // v in [2^e, 2^(e+1))
-  const auto sub = static_cast<int>((v >> (e - kHistogramSubBits)) & ((1u << kHistogramSubBits) - 1));
-  return static_cast<int>(kHistogramLinear) + (e - kHistogramSubBits - 1) * (1 << kHistogramSubBits) + sub;
+  const auto sub =
+      static_cast<int>((v >> (e - kHistogramSubBits)) & ((1u << kHistogramSubBits) - 1));
+  return static_cast<int>(kHistogramLinear) +
+         (e - kHistogramSubBits - 1) * (1 << kHistogramSubBits) + sub;
 }
 
 // The smallest value in a bucket and the bucket's width.
@@ -33,7 +37,8 @@ inline std::uint64_t histogram_bucket_low(int b) {
 }
 inline std::uint64_t histogram_bucket_width(int b) {
   if (b < static_cast<int>(kHistogramLinear)) return 1;
-  const int e = (b - static_cast<int>(kHistogramLinear)) / (1 << kHistogramSubBits) + kHistogramSubBits + 1;
+  const int e =
+      (b - static_cast<int>(kHistogramLinear)) / (1 << kHistogramSubBits) + kHistogramSubBits + 1;
   return std::uint64_t{1} << (e - kHistogramSubBits);
 }
 }  // namespace detail
@@ -59,17 +64,21 @@ class LogHistogram {
   std::uint64_t count() const { return count_; }
   std::uint64_t max() const { return max_; }
   std::uint64_t min() const { return min_; }
-  double mean() const { return count_ == 0 ? 0.0 : static_cast<double>(sum_) / static_cast<double>(count_); }
+  double mean() const {
+    return count_ == 0 ? 0.0 : static_cast<double>(sum_) / static_cast<double>(count_);
+  }
   // The value below which a fraction q (0..1) of the samples lie: the middle of the bucket
   // holding the sample of that rank, clamped to the observed range. 0 when empty.
   std::uint64_t percentile(double q) const {
     if (count_ == 0) return 0;
-    const auto rank = static_cast<std::uint64_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(count_ - 1)) + 1;
+    const auto rank =
+        static_cast<std::uint64_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(count_ - 1)) + 1;
     std::uint64_t seen = 0;
     for (int b = 0; b < detail::kHistogramBuckets; ++b) {
       seen += counts_[static_cast<std::size_t>(b)];
       if (seen >= rank) {
-        const std::uint64_t mid = detail::histogram_bucket_low(b) + (detail::histogram_bucket_width(b) - 1) / 2;
+        const std::uint64_t mid =
+            detail::histogram_bucket_low(b) + (detail::histogram_bucket_width(b) - 1) / 2;
         return std::clamp(mid, min_, max_);
       }
     }
@@ -85,7 +94,8 @@ class LogHistogram {
 class AtomicLogHistogram {
  public:
   void record(std::uint64_t value) {
-    counts_[static_cast<std::size_t>(detail::histogram_bucket(value))].fetch_add(1, std::memory_order_relaxed);
+    counts_[static_cast<std::size_t>(detail::histogram_bucket(value))].fetch_add(
+        1, std::memory_order_relaxed);
     count_.fetch_add(1, std::memory_order_relaxed);
     sum_.fetch_add(value, std::memory_order_relaxed);
     std::uint64_t seen = max_.load(std::memory_order_relaxed);

@@ -2,8 +2,8 @@
 // Camera images, tiles and rendered framebuffers all use it.
 #pragma once
 
-#include <cstdint>
 #include <algorithm>
+#include <cstdint>
 #include <span>
 #include <vector>
 

@@ -10,8 +10,9 @@ namespace lf {
 
 ImageError compare_images(const Image& a, const Image& b) {
   if (a.width != b.width || a.height != b.height) {
-    throw Error("cannot compare a " + std::to_string(a.width) + "x" + std::to_string(a.height) + " image with a " +
-                std::to_string(b.width) + "x" + std::to_string(b.height) + " one");
+    throw Error("cannot compare a " + std::to_string(a.width) + "x" + std::to_string(a.height) +
+                " image with a " + std::to_string(b.width) + "x" + std::to_string(b.height) +
+                " one");
   }
   ImageError e;
   if (a.pixels.empty()) return e;
@@ -25,7 +26,8 @@ ImageError compare_images(const Image& a, const Image& b) {
   const double n = static_cast<double>(a.pixels.size());
   e.mse = sum_sq / n;
   e.mean_abs = sum_abs / n;
-  e.psnr_db = e.mse == 0 ? std::numeric_limits<double>::infinity() : 10.0 * std::log10(255.0 * 255.0 / e.mse);
+  e.psnr_db = e.mse == 0 ? std::numeric_limits<double>::infinity()
+                         : 10.0 * std::log10(255.0 * 255.0 / e.mse);
   return e;
 }
 
@@ -33,7 +35,8 @@ Image error_heat_map(const Image& a, const Image& b, int full_scale) {
   compare_images(a, b);  // size check
   Image out(a.width, a.height);
   // Piecewise-linear ramp: black, blue, red, yellow, white.
-  constexpr double kStops[5][3] = {{0, 0, 0}, {0, 0, 200}, {220, 0, 0}, {255, 220, 0}, {255, 255, 255}};
+  constexpr double kStops[5][3] = {
+      {0, 0, 0}, {0, 0, 200}, {220, 0, 0}, {255, 220, 0}, {255, 255, 255}};
   for (int y = 0; y < a.height; ++y) {
     for (int x = 0; x < a.width; ++x) {
       const Rgb8 p = a.at(x, y), q = b.at(x, y);
@@ -42,7 +45,8 @@ Image error_heat_map(const Image& a, const Image& b, int full_scale) {
       const int i = std::min(3, static_cast<int>(f));
       const double w = f - i;
       const auto mix = [&](int c) {
-        return static_cast<std::uint8_t>(std::lround(kStops[i][c] * (1 - w) + kStops[i + 1][c] * w));
+        return static_cast<std::uint8_t>(
+            std::lround(kStops[i][c] * (1 - w) + kStops[i + 1][c] * w));
       };
       out.set(x, y, {mix(0), mix(1), mix(2)});
     }

@@ -8,9 +8,9 @@
 namespace lf {
 
 struct ImageError {
-  double mse = 0;        // mean squared error per channel sample
-  double psnr_db = 0;    // 10 log10(255^2 / mse); infinity for identical images
-  int max_abs = 0;       // largest per-channel difference
+  double mse = 0;      // mean squared error per channel sample
+  double psnr_db = 0;  // 10 log10(255^2 / mse); infinity for identical images
+  int max_abs = 0;     // largest per-channel difference
   double mean_abs = 0;
 };
 

@@ -69,7 +69,8 @@ std::vector<std::string> parse_list(std::string_view text) {
   std::vector<std::string> items;
   for (const std::string_view part : split(text, ',')) {
     const std::string_view item = trim(part);
-    if (item.empty()) throw Error("'" + std::string(text) + "' is not a list (a,b,c) of non-empty items");
+    if (item.empty())
+      throw Error("'" + std::string(text) + "' is not a list (a,b,c) of non-empty items");
     items.emplace_back(item);
   }
   return items;
@@ -89,13 +90,15 @@ std::array<std::uint8_t, 3> parse_rgb(std::string_view text) {
       unsigned value = 0;
       const char* first = t.data() + 1 + 2 * i;
       const auto [end, ec] = std::from_chars(first, first + 2, value, 16);
-      if (ec != std::errc() || end != first + 2) throw Error("'" + std::string(text) + "' is not a colour");
+      if (ec != std::errc() || end != first + 2)
+        throw Error("'" + std::string(text) + "' is not a colour");
       rgb[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(value);
     }
     return rgb;
   }
   const auto parts = split(t, ',');
-  if (parts.size() != 3) throw Error("'" + std::string(text) + "' is not a colour (r,g,b or #rrggbb)");
+  if (parts.size() != 3)
+    throw Error("'" + std::string(text) + "' is not a colour (r,g,b or #rrggbb)");
   return {static_cast<std::uint8_t>(parse_int(parts[0], 0, 255)),
           static_cast<std::uint8_t>(parse_int(parts[1], 0, 255)),
           static_cast<std::uint8_t>(parse_int(parts[2], 0, 255))};

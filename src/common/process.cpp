@@ -24,7 +24,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-double seconds(const timeval& t) { return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6; }
+double seconds(const timeval& t) {
+  return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) * 1e-6;
+}
 
 CpuTime from_ticks(const ProcStat& s) {
   static const double tick = 1.0 / static_cast<double>(::sysconf(_SC_CLK_TCK));
@@ -36,14 +38,16 @@ ProcStat read_stat(pid_t pid) {
   // Read to its end: /proc files have no size to go by.
   std::ifstream in(path);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (text.empty()) throw Error("process " + std::to_string(pid) + " is gone (no " + path.string() + ")");
+  if (text.empty())
+    throw Error("process " + std::to_string(pid) + " is gone (no " + path.string() + ")");
   return parse_proc_stat(text);
 }
 
 }  // namespace
 
 ProcStat parse_proc_stat(std::string_view text) {
-  // pid (comm) state ppid pgrp session tty_nr tpgid flags minflt cminflt majflt cmajflt utime stime ...
+  // pid (comm) state ppid pgrp session tty_nr tpgid flags minflt cminflt majflt cmajflt utime stime
+  // ...
   const auto open = text.find('('), close = text.rfind(')');
   if (open == std::string_view::npos || close == std::string_view::npos || close < open) {
     throw Error("not a /proc stat line: no parenthesised command");
@@ -51,7 +55,8 @@ ProcStat parse_proc_stat(std::string_view text) {
   ProcStat s;
   const auto number = [&](std::string_view field, auto& out) {
     const auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), out);
-    if (ec != std::errc() || end != field.data() + field.size()) throw Error("not a /proc stat line: bad field '" + std::string(field) + "'");
+    if (ec != std::errc() || end != field.data() + field.size())
+      throw Error("not a /proc stat line: bad field '" + std::string(field) + "'");
   };
   number(text.substr(0, text.find(' ')), s.pid);
   // Fields after the command, numbered from 3 (state).
@@ -64,13 +69,15 @@ ProcStat parse_proc_stat(std::string_view text) {
     at = end;
   }
   if (fields.size() < 13) throw Error("not a /proc stat line: too few fields");
-  number(fields[1], s.ppid);         // field 4
+  number(fields[1], s.ppid);          // field 4
   number(fields[11], s.utime_ticks);  // field 14
   number(fields[12], s.stime_ticks);  // field 15
   return s;
 }
 
-CpuTime process_cpu(pid_t pid) { return from_ticks(read_stat(pid)); }
+CpuTime process_cpu(pid_t pid) {
+  return from_ticks(read_stat(pid));
+}
 
 CpuTime process_tree_cpu(pid_t pid) {
   CpuTime total = process_cpu(pid);
@@ -95,7 +102,8 @@ CpuTime self_cpu() {
 }
 
 fs::path find_program(const std::string& name, const std::vector<fs::path>& extra_dirs) {
-  if (name.find('/') != std::string::npos) return ::access(name.c_str(), X_OK) == 0 ? fs::path(name) : fs::path();
+  if (name.find('/') != std::string::npos)
+    return ::access(name.c_str(), X_OK) == 0 ? fs::path(name) : fs::path();
   std::vector<fs::path> dirs;
   if (const char* path = std::getenv("PATH")) {
     std::string_view rest(path);
@@ -109,7 +117,8 @@ fs::path find_program(const std::string& name, const std::vector<fs::path>& extr
   for (const fs::path& dir : dirs) {
     const fs::path candidate = dir / name;
     std::error_code ec;
-    if (fs::is_regular_file(candidate, ec) && ::access(candidate.c_str(), X_OK) == 0) return candidate;
+    if (fs::is_regular_file(candidate, ec) && ::access(candidate.c_str(), X_OK) == 0)
+      return candidate;
   }
   return {};
 }

@@ -18,8 +18,12 @@ struct CpuTime {
   double user_s = 0;
   double system_s = 0;
   double total_s() const { return user_s + system_s; }
-  friend CpuTime operator-(CpuTime a, CpuTime b) { return {a.user_s - b.user_s, a.system_s - b.system_s}; }
-  friend CpuTime operator+(CpuTime a, CpuTime b) { return {a.user_s + b.user_s, a.system_s + b.system_s}; }
+  friend CpuTime operator-(CpuTime a, CpuTime b) {
+    return {a.user_s - b.user_s, a.system_s - b.system_s};
+  }
+  friend CpuTime operator+(CpuTime a, CpuTime b) {
+    return {a.user_s + b.user_s, a.system_s + b.system_s};
+  }
 };
 
 // The fields of /proc/PID/stat a benchmark reads. The command (field 2) is in parentheses and may
@@ -42,7 +46,8 @@ CpuTime self_cpu();
 
 // The path of a program: `name` itself if it holds a slash, else the first executable of that
 // name on PATH or in `extra_dirs`; empty if there is none.
-std::filesystem::path find_program(const std::string& name, const std::vector<std::filesystem::path>& extra_dirs = {});
+std::filesystem::path find_program(const std::string& name,
+                                   const std::vector<std::filesystem::path>& extra_dirs = {});
 
 // A program run in the background with its standard output and error into a log file; killed
 // (SIGKILL) and reaped by the destructor if still running.

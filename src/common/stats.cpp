@@ -21,7 +21,8 @@ double sorted_percentile(const std::vector<double>& sorted, double p) {
 
 double percentile(std::vector<double> values, double p) {
   if (values.empty()) throw Error("percentile of an empty sample");
-  if (!(p >= 0 && p <= 100)) throw Error("percentile " + std::to_string(p) + " is outside [0, 100]");
+  if (!(p >= 0 && p <= 100))
+    throw Error("percentile " + std::to_string(p) + " is outside [0, 100]");
   std::sort(values.begin(), values.end());
   return sorted_percentile(values, p);
 }

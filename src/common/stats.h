@@ -9,8 +9,8 @@ namespace lf {
 
 // The p-th percentile (p in [0, 100]) with linear interpolation between the closest ranks: for
 // sorted values x_0..x_{n-1}, position h = (n - 1) p / 100 gives x_floor(h) + (h - floor(h)) *
-// (x_floor(h)+1 - x_floor(h)). The 50th is the usual median. Throws lf::Error for an empty sample or
-// p outside [0, 100].
+// (x_floor(h)+1 - x_floor(h)). The 50th is the usual median. Throws lf::Error for an empty sample
+// or p outside [0, 100].
 double percentile(std::vector<double> values, double p);
 
 struct Summary {

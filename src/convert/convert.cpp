@@ -34,7 +34,9 @@ Viewer viewer_of(const proto::Render& request) {
   return viewer;
 }
 
-Scheme scheme_of(const proto::Render& request) { return static_cast<Scheme>(request.scheme); }
+Scheme scheme_of(const proto::Render& request) {
+  return static_cast<Scheme>(request.scheme);
+}
 
 SlabGeometry geometry_of(const proto::Metadata& m) {
   SlabGeometry g;
@@ -60,7 +62,9 @@ proto::PixelRect wire_rect(const TileRect& r) {
           static_cast<std::uint16_t>(r.width), static_cast<std::uint16_t>(r.height)};
 }
 
-TileRect tile_rect(const proto::PixelRect& r) { return {r.x, r.y, r.width, r.height}; }
+TileRect tile_rect(const proto::PixelRect& r) {
+  return {r.x, r.y, r.width, r.height};
+}
 
 proto::GetImage tile_request(const std::string& dataset, const SlabGeometry& geometry,
                              const TileGrid& grid, TileId tile) {

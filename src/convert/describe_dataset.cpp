@@ -28,8 +28,7 @@ proto::Metadata metadata_of(const std::string& name, const Dataset& d) {
       .pixel_pitch_s = g.pixel_pitch_s,
       .pixel_pitch_t = g.pixel_pitch_t,
       .encoding = wire_encoding(s.encoding),
-      .jpeg_quality =
-          static_cast<std::uint8_t>(s.encoding == Encoding::kJpeg ? s.jpeg_quality : 0),
+      .jpeg_quality = static_cast<std::uint8_t>(s.encoding == Encoding::kJpeg ? s.jpeg_quality : 0),
       .subsampling = wire_subsampling(s.subsampling),
       .tile_size = static_cast<std::uint16_t>(s.tile_size),
       .background = {s.background.r, s.background.g, s.background.b},

@@ -10,7 +10,9 @@
 namespace lf {
 namespace fs = std::filesystem;
 
-std::string to_string(Encoding e) { return e == Encoding::kRaw ? "raw" : "jpeg"; }
+std::string to_string(Encoding e) {
+  return e == Encoding::kRaw ? "raw" : "jpeg";
+}
 
 Encoding parse_encoding(const std::string& text) {
   if (text == "raw") return Encoding::kRaw;
@@ -25,7 +27,8 @@ TileGrid DatasetSpec::tile_grid() const {
 
 void validate(const DatasetSpec& spec) {
   validate(spec.geometry);
-  if (spec.tile_size < 0 || spec.tile_size > 16384) throw Error("tile size must be 0 (untiled) or 1..16384");
+  if (spec.tile_size < 0 || spec.tile_size > 16384)
+    throw Error("tile size must be 0 (untiled) or 1..16384");
   if (spec.tile_size > 0 && spec.tile_size < 8) throw Error("tile size must be at least 8 pixels");
   if (spec.encoding == Encoding::kJpeg && (spec.jpeg_quality < 1 || spec.jpeg_quality > 100)) {
     throw Error("JPEG quality must be in [1, 100]");
@@ -35,7 +38,8 @@ void validate(const DatasetSpec& spec) {
 namespace {
 
 std::string camera_name(const SlabGeometry& g, int camera) {
-  return "camera (" + std::to_string(camera % g.cameras_u) + "," + std::to_string(camera / g.cameras_u) + ")";
+  return "camera (" + std::to_string(camera % g.cameras_u) + "," +
+         std::to_string(camera / g.cameras_u) + ")";
 }
 
 }  // namespace
@@ -43,11 +47,13 @@ std::string camera_name(const SlabGeometry& g, int camera) {
 Dataset Dataset::open(const fs::path& directory, Verify verify) {
   std::error_code ec;
   if (!fs::exists(directory, ec)) throw Error("dataset " + directory.string() + " does not exist");
-  if (!fs::is_directory(directory, ec)) throw Error("dataset " + directory.string() + " is not a directory");
+  if (!fs::is_directory(directory, ec))
+    throw Error("dataset " + directory.string() + " is not a directory");
   const fs::path manifest_path = directory / kManifestFile;
   const fs::path pack_path = directory / kPackFile;
   if (!fs::exists(manifest_path, ec)) {
-    throw Error(manifest_path.string() + " is missing (not a dataset, or its generation did not finish)");
+    throw Error(manifest_path.string() +
+                " is missing (not a dataset, or its generation did not finish)");
   }
 
   Dataset d;
@@ -66,28 +72,35 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
 
   if (!fs::exists(pack_path, ec)) throw Error(pack_path.string() + " is missing");
   d.pack_ = MappedFile(pack_path);
-  const auto fail = [&](const std::string& what) -> Error { return Error(pack_path.string() + ": " + what); };
+  const auto fail = [&](const std::string& what) -> Error {
+    return Error(pack_path.string() + ": " + what);
+  };
   const std::span<const std::uint8_t> pack = d.pack_.bytes();
   if (pack.size() != manifest.pack_bytes) {
     throw fail("is " + std::to_string(pack.size()) + " bytes, " + kManifestFile + " says " +
-               std::to_string(manifest.pack_bytes) + (pack.size() < manifest.pack_bytes ? " (truncated)" : ""));
+               std::to_string(manifest.pack_bytes) +
+               (pack.size() < manifest.pack_bytes ? " (truncated)" : ""));
   }
 
   // Header.
   if (pack.size() < detail::kPackHeaderBytes) throw fail("is too short for its header (truncated)");
-  if (!std::equal(pack.begin(), pack.begin() + 8, detail::kPackMagic)) throw fail("has no LFPACK01 signature");
+  if (!std::equal(pack.begin(), pack.begin() + 8, detail::kPackMagic))
+    throw fail("has no LFPACK01 signature");
   const std::uint32_t version = detail::get_u32(&pack[8]);
-  if (version != detail::kPackVersion) throw fail("version " + std::to_string(version) + " is not supported");
+  if (version != detail::kPackVersion)
+    throw fail("version " + std::to_string(version) + " is not supported");
   const std::uint32_t images = detail::get_u32(&pack[12]);
   const std::uint32_t tiles = detail::get_u32(&pack[16]);
   if (images != static_cast<std::uint32_t>(g.camera_count())) {
-    throw fail("holds " + std::to_string(images) + " images, the manifest's grid has " + std::to_string(g.camera_count()));
+    throw fail("holds " + std::to_string(images) + " images, the manifest's grid has " +
+               std::to_string(g.camera_count()));
   }
   if (tiles != static_cast<std::uint32_t>(d.grid_.count())) {
     throw fail("has " + std::to_string(tiles) + " tiles per image, the manifest's tiling needs " +
                std::to_string(d.grid_.count()));
   }
-  if (detail::get_u64(&pack[24]) != pack.size()) throw fail("header's file size disagrees with the file (truncated?)");
+  if (detail::get_u64(&pack[24]) != pack.size())
+    throw fail("header's file size disagrees with the file (truncated?)");
   const std::uint64_t entry_count = static_cast<std::uint64_t>(images) * tiles;
   const std::uint64_t data_start = detail::pack_data_start(entry_count);
   if (detail::get_u32(&pack[20]) != data_start) throw fail("header's data offset is wrong");
@@ -105,22 +118,24 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
     for (int tile = 0; tile < d.grid_.count(); ++tile) {
       const Entry& e = d.entry(camera, tile);
       const std::string where = camera_name(g, camera) + " tile " + std::to_string(tile);
-      if (e.size == 0 || e.offset < data_start || e.offset > pack.size() || e.size > pack.size() - e.offset) {
+      if (e.size == 0 || e.offset < data_start || e.offset > pack.size() ||
+          e.size > pack.size() - e.offset) {
         throw fail(where + " lies outside the file (offset " + std::to_string(e.offset) + ", " +
                    std::to_string(e.size) + " bytes)");
       }
       const TileRect r = d.grid_.rect(tile);
       if (d.spec_.encoding == Encoding::kRaw) {
         if (e.size != static_cast<std::uint64_t>(r.width) * r.height * 3) {
-          throw fail(where + " is " + std::to_string(e.size) + " bytes, a raw " + std::to_string(r.width) + "x" +
-                     std::to_string(r.height) + " tile is " + std::to_string(r.width * r.height * 3));
+          throw fail(where + " is " + std::to_string(e.size) + " bytes, a raw " +
+                     std::to_string(r.width) + "x" + std::to_string(r.height) + " tile is " +
+                     std::to_string(r.width * r.height * 3));
         }
       } else {
         try {
           const JpegHeader h = codec.header(pack.subspan(e.offset, e.size));
           if (h.width != r.width || h.height != r.height) {
-            throw Error("is " + std::to_string(h.width) + "x" + std::to_string(h.height) + ", expected " +
-                        std::to_string(r.width) + "x" + std::to_string(r.height));
+            throw Error("is " + std::to_string(h.width) + "x" + std::to_string(h.height) +
+                        ", expected " + std::to_string(r.width) + "x" + std::to_string(r.height));
           }
         } catch (const Error& err) {
           throw fail(where + ": " + err.what());
@@ -129,16 +144,20 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
       stored += e.size;
     }
     if (stored != manifest.image_bytes[static_cast<std::size_t>(camera)]) {
-      throw fail(camera_name(g, camera) + " has " + std::to_string(stored) + " stored bytes, " + kManifestFile +
-                 " says " + std::to_string(manifest.image_bytes[static_cast<std::size_t>(camera)]));
+      throw fail(camera_name(g, camera) + " has " + std::to_string(stored) + " stored bytes, " +
+                 kManifestFile + " says " +
+                 std::to_string(manifest.image_bytes[static_cast<std::size_t>(camera)]));
     }
   }
   std::vector<std::size_t> order(entry_count);
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d.entries_[a].offset < d.entries_[b].offset; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return d.entries_[a].offset < d.entries_[b].offset;
+  });
   for (std::size_t i = 1; i < order.size(); ++i) {
     const Entry& prev = d.entries_[order[i - 1]];
-    if (prev.offset + prev.size > d.entries_[order[i]].offset) throw fail("has overlapping entries in its offset table");
+    if (prev.offset + prev.size > d.entries_[order[i]].offset)
+      throw fail("has overlapping entries in its offset table");
   }
 
   if (verify == Verify::kFull) {
@@ -148,7 +167,8 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
         const Entry& e = d.entry(camera, tile);
         const std::uint32_t crc = crc32(pack.subspan(e.offset, e.size));
         if (crc != e.crc) {
-          throw fail(camera_name(g, camera) + " tile " + std::to_string(tile) + " is corrupt (checksum mismatch)");
+          throw fail(camera_name(g, camera) + " tile " + std::to_string(tile) +
+                     " is corrupt (checksum mismatch)");
         }
         image_crc = tile == 0 ? crc : crc32_combine(image_crc, crc, e.size);
       }
@@ -165,7 +185,9 @@ std::span<const std::uint8_t> Dataset::tile_bytes(int camera, int tile) const {
   return pack_.bytes().subspan(e.offset, e.size);
 }
 
-std::uint32_t Dataset::tile_crc(int camera, int tile) const { return entry(camera, tile).crc; }
+std::uint32_t Dataset::tile_crc(int camera, int tile) const {
+  return entry(camera, tile).crc;
+}
 
 std::uint64_t Dataset::image_stored_bytes(int camera) const {
   std::uint64_t sum = 0;
@@ -186,15 +208,17 @@ void Dataset::decode_tile_into(int camera, int tile, std::uint8_t* raster, JpegC
   try {
     codec.decode_into(bytes, dst, r.width, r.height, pitch);
   } catch (const Error& e) {
-    throw Error((path_ / kPackFile).string() + ": " + camera_name(spec_.geometry, camera) + " tile " +
-                std::to_string(tile) + ": " + e.what());
+    throw Error((path_ / kPackFile).string() + ": " + camera_name(spec_.geometry, camera) +
+                " tile " + std::to_string(tile) + ": " + e.what());
   }
 }
 
 void Dataset::decode_image(int camera, Image& out, JpegCodec& codec) const {
   const SlabGeometry& g = spec_.geometry;
-  if (out.width != g.image_width || out.height != g.image_height) out = Image(g.image_width, g.image_height);
-  for (int tile = 0; tile < grid_.count(); ++tile) decode_tile_into(camera, tile, out.pixels.data(), codec);
+  if (out.width != g.image_width || out.height != g.image_height)
+    out = Image(g.image_width, g.image_height);
+  for (int tile = 0; tile < grid_.count(); ++tile)
+    decode_tile_into(camera, tile, out.pixels.data(), codec);
 }
 
 }  // namespace lf

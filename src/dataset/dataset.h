@@ -68,7 +68,9 @@ class Dataset {
   // The stored bytes of one tile (raw RGB8 rows or a JPEG), straight from the mapping.
   std::span<const std::uint8_t> tile_bytes(int camera, int tile) const;
   std::uint32_t tile_crc(int camera, int tile) const;
-  std::uint32_t image_crc(int camera) const { return image_crcs_[static_cast<std::size_t>(camera)]; }
+  std::uint32_t image_crc(int camera) const {
+    return image_crcs_[static_cast<std::size_t>(camera)];
+  }
   std::uint64_t image_stored_bytes(int camera) const;
 
   // Decodes a whole image into `out` (resized to S x T).

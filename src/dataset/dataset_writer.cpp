@@ -14,7 +14,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void pwrite_all(int fd, const std::uint8_t* data, std::size_t size, std::uint64_t offset, const fs::path& path) {
+void pwrite_all(int fd, const std::uint8_t* data, std::size_t size, std::uint64_t offset,
+                const fs::path& path) {
   while (size > 0) {
     const ssize_t n = ::pwrite(fd, data, size, static_cast<off_t>(offset));
     if (n < 0) {
@@ -30,7 +31,9 @@ void pwrite_all(int fd, const std::uint8_t* data, std::size_t size, std::uint64_
 }  // namespace
 
 DatasetWriter::DatasetWriter(fs::path directory, DatasetSpec spec, bool replace)
-    : spec_(std::move(spec)), grid_((validate(spec_), spec_.tile_grid())), directory_(std::move(directory), replace) {
+    : spec_(std::move(spec)),
+      grid_((validate(spec_), spec_.tile_grid())),
+      directory_(std::move(directory), replace) {
   const auto count = static_cast<std::size_t>(spec_.geometry.camera_count());
   entries_.resize(count * grid_.count());
   present_.assign(count, 0);
@@ -47,10 +50,12 @@ DatasetWriter::~DatasetWriter() {
 
 void DatasetWriter::add_image(int camera, const Image& image) {
   const SlabGeometry& g = spec_.geometry;
-  if (camera < 0 || camera >= g.camera_count()) throw Error("camera index " + std::to_string(camera) + " out of range");
+  if (camera < 0 || camera >= g.camera_count())
+    throw Error("camera index " + std::to_string(camera) + " out of range");
   if (image.width != g.image_width || image.height != g.image_height) {
-    throw Error("image for camera " + std::to_string(camera) + " is " + std::to_string(image.width) + "x" +
-                std::to_string(image.height) + ", the dataset's images are " + std::to_string(g.image_width) + "x" +
+    throw Error("image for camera " + std::to_string(camera) + " is " +
+                std::to_string(image.width) + "x" + std::to_string(image.height) +
+                ", the dataset's images are " + std::to_string(g.image_width) + "x" +
                 std::to_string(g.image_height));
   }
   // Encode outside the lock: this is the expensive part and runs on the caller's thread.
@@ -58,7 +63,9 @@ void DatasetWriter::add_image(int camera, const Image& image) {
   JpegCodec codec;
   for (int t = 0; t < grid_.count(); ++t) {
     const TileRect r = grid_.rect(t);
-    const Image tile = (r.width == image.width && r.height == image.height) ? image : crop(image, r.x, r.y, r.width, r.height);
+    const Image tile = (r.width == image.width && r.height == image.height)
+                           ? image
+                           : crop(image, r.x, r.y, r.width, r.height);
     if (spec_.encoding == Encoding::kRaw) {
       tiles[static_cast<std::size_t>(t)] = tile.pixels;
     } else {
@@ -74,13 +81,14 @@ void DatasetWriter::add_encoded_image(int camera, std::span<const std::uint8_t> 
   if (spec_.encoding != Encoding::kJpeg || spec_.tile_size != 0) {
     throw Error("stored JPEG files need an untiled JPEG dataset");
   }
-  if (camera < 0 || camera >= g.camera_count()) throw Error("camera index " + std::to_string(camera) + " out of range");
+  if (camera < 0 || camera >= g.camera_count())
+    throw Error("camera index " + std::to_string(camera) + " out of range");
   JpegCodec codec;
   const JpegHeader h = codec.header(jpeg);
   if (h.width != g.image_width || h.height != g.image_height) {
-    throw Error("JPEG for camera " + std::to_string(camera) + " is " + std::to_string(h.width) + "x" +
-                std::to_string(h.height) + ", the dataset's images are " + std::to_string(g.image_width) + "x" +
-                std::to_string(g.image_height));
+    throw Error("JPEG for camera " + std::to_string(camera) + " is " + std::to_string(h.width) +
+                "x" + std::to_string(h.height) + ", the dataset's images are " +
+                std::to_string(g.image_width) + "x" + std::to_string(g.image_height));
   }
   std::vector<std::vector<std::uint8_t>> tiles(1);
   tiles[0].assign(jpeg.begin(), jpeg.end());
@@ -89,7 +97,8 @@ void DatasetWriter::add_encoded_image(int camera, std::span<const std::uint8_t> 
 
 void DatasetWriter::append(int camera, std::vector<std::vector<std::uint8_t>> tiles) {
   std::lock_guard lock(mutex_);
-  if (present_[static_cast<std::size_t>(camera)]) throw Error("camera " + std::to_string(camera) + " added twice");
+  if (present_[static_cast<std::size_t>(camera)])
+    throw Error("camera " + std::to_string(camera) + " added twice");
   const fs::path pack = directory_.staging() / kPackFile;
   std::uint32_t image_crc = 0;
   for (std::size_t t = 0; t < tiles.size(); ++t) {

@@ -29,14 +29,16 @@ const json& member(const json& object, const std::string& parent, const char* ke
 
 void only_keys(const json& object, const std::string& parent, std::set<std::string> allowed) {
   for (const auto& [key, value] : object.items()) {
-    if (!allowed.contains(key)) fail(parent.empty() ? key : parent + "." + key, "is not a known field");
+    if (!allowed.contains(key))
+      fail(parent.empty() ? key : parent + "." + key, "is not a known field");
   }
 }
 
 long long integer(const json& v, const std::string& field, long long lo, long long hi) {
   if (!v.is_number_integer()) fail(field, "must be an integer");
   const long long n = v.get<long long>();
-  if (n < lo || n > hi) fail(field, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  if (n < lo || n > hi)
+    fail(field, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return n;
 }
 
@@ -79,7 +81,8 @@ json to_json(const Manifest& m) {
   for (int k = 0; k < g.cameras_v; ++k) {
     for (int j = 0; j < g.cameras_u; ++j) {
       const auto i = static_cast<std::size_t>(g.camera_index(j, k));
-      images.push_back({{"camera", {j, k}}, {"bytes", m.image_bytes[i]}, {"crc32", hex32(m.image_crcs[i])}});
+      images.push_back(
+          {{"camera", {j, k}}, {"bytes", m.image_bytes[i]}, {"crc32", hex32(m.image_crcs[i])}});
     }
   }
   return {
@@ -109,8 +112,9 @@ Manifest parse_manifest(const std::string& manifest_text) {
     fail("manifest", std::string("is not valid JSON (") + e.what() + ")");
   }
   if (!root.is_object()) fail("manifest", "must be a JSON object");
-  only_keys(root, "", {"format", "version", "geometry", "channels", "encoding", "tile_size",
-                       "background", "pack", "images", "provenance"});
+  only_keys(root, "",
+            {"format", "version", "geometry", "channels", "encoding", "tile_size", "background",
+             "pack", "images", "provenance"});
   if (text(member(root, "", "format"), "format") != kManifestFormat) {
     fail("format", std::string("must be \"") + kManifestFormat + "\"");
   }
@@ -124,7 +128,8 @@ Manifest parse_manifest(const std::string& manifest_text) {
   DatasetSpec& s = m.spec;
   SlabGeometry& g = s.geometry;
   const json& geo = member(root, "", "geometry");
-  only_keys(geo, "geometry", {"cameras", "camera_spacing", "focal_distance", "image_size", "pixel_pitch"});
+  only_keys(geo, "geometry",
+            {"cameras", "camera_spacing", "focal_distance", "image_size", "pixel_pitch"});
   const json& cameras = pair(member(geo, "geometry", "cameras"), "geometry.cameras");
   g.cameras_u = static_cast<int>(integer(cameras[0], "geometry.cameras[0]", 2, 4096));
   g.cameras_v = static_cast<int>(integer(cameras[1], "geometry.cameras[1]", 2, 4096));
@@ -144,7 +149,8 @@ Manifest parse_manifest(const std::string& manifest_text) {
     fail("geometry", e.what());
   }
 
-  if (integer(member(root, "", "channels"), "channels", 0, 64) != 3) fail("channels", "must be 3 (RGB)");
+  if (integer(member(root, "", "channels"), "channels", 0, 64) != 3)
+    fail("channels", "must be 3 (RGB)");
 
   const json& enc = member(root, "", "encoding");
   s.encoding = [&] {
@@ -156,9 +162,11 @@ Manifest parse_manifest(const std::string& manifest_text) {
   }();
   if (s.encoding == Encoding::kJpeg) {
     only_keys(enc, "encoding", {"type", "quality", "subsampling"});
-    s.jpeg_quality = static_cast<int>(integer(member(enc, "encoding", "quality"), "encoding.quality", 1, 100));
+    s.jpeg_quality =
+        static_cast<int>(integer(member(enc, "encoding", "quality"), "encoding.quality", 1, 100));
     try {
-      s.subsampling = parse_chroma_subsampling(text(member(enc, "encoding", "subsampling"), "encoding.subsampling"));
+      s.subsampling = parse_chroma_subsampling(
+          text(member(enc, "encoding", "subsampling"), "encoding.subsampling"));
     } catch (const Error& e) {
       fail("encoding.subsampling", e.what());
     }
@@ -178,14 +186,16 @@ Manifest parse_manifest(const std::string& manifest_text) {
   if (text(member(pack, "pack", "file"), "pack.file") != kPackFile) {
     fail("pack.file", std::string("must be \"") + kPackFile + "\"");
   }
-  m.pack_bytes = static_cast<std::uint64_t>(integer(member(pack, "pack", "bytes"), "pack.bytes", 0, 1ll << 50));
+  m.pack_bytes = static_cast<std::uint64_t>(
+      integer(member(pack, "pack", "bytes"), "pack.bytes", 0, 1ll << 50));
 
   const json& images = member(root, "", "images");
   if (!images.is_array()) fail("images", "must be an array");
   const auto count = static_cast<std::size_t>(g.camera_count());
   if (images.size() != count) {
-    fail("images", "has " + std::to_string(images.size()) + " entries, the " + std::to_string(g.cameras_u) +
-                       "x" + std::to_string(g.cameras_v) + " grid needs " + std::to_string(count));
+    fail("images", "has " + std::to_string(images.size()) + " entries, the " +
+                       std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+                       " grid needs " + std::to_string(count));
   }
   m.image_crcs.assign(count, 0);
   m.image_bytes.assign(count, 0);
@@ -198,9 +208,12 @@ Manifest parse_manifest(const std::string& manifest_text) {
     const int j = static_cast<int>(integer(cam[0], field + ".camera[0]", 0, g.cameras_u - 1));
     const int k = static_cast<int>(integer(cam[1], field + ".camera[1]", 0, g.cameras_v - 1));
     const auto index = static_cast<std::size_t>(g.camera_index(j, k));
-    if (seen[index]) fail(field + ".camera", "camera (" + std::to_string(j) + "," + std::to_string(k) + ") is listed twice");
+    if (seen[index])
+      fail(field + ".camera",
+           "camera (" + std::to_string(j) + "," + std::to_string(k) + ") is listed twice");
     seen[index] = true;
-    m.image_bytes[index] = static_cast<std::uint64_t>(integer(member(image, field, "bytes"), field + ".bytes", 1, 1ll << 40));
+    m.image_bytes[index] = static_cast<std::uint64_t>(
+        integer(member(image, field, "bytes"), field + ".bytes", 1, 1ll << 40));
     m.image_crcs[index] = crc_from_hex(member(image, field, "crc32"), field + ".crc32");
   }
 

@@ -16,8 +16,8 @@ inline constexpr int kManifestVersion = 1;
 struct Manifest {
   DatasetSpec spec;
   std::uint64_t pack_bytes = 0;
-  std::vector<std::uint32_t> image_crcs;       // by camera index
-  std::vector<std::uint64_t> image_bytes;      // stored bytes of each image
+  std::vector<std::uint32_t> image_crcs;   // by camera index
+  std::vector<std::uint64_t> image_bytes;  // stored bytes of each image
 };
 
 nlohmann::json to_json(const Manifest& manifest);

@@ -10,9 +10,13 @@ namespace {
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 }
 
-double transfer_s(const Link& link, double bits) { return 2 * link.latency_s + bits / link.bandwidth_bps; }
+double transfer_s(const Link& link, double bits) {
+  return 2 * link.latency_s + bits / link.bandwidth_bps;
+}
 
-double utilisation(double arrivals_per_s, double service_s) { return arrivals_per_s * service_s; }
+double utilisation(double arrivals_per_s, double service_s) {
+  return arrivals_per_s * service_s;
+}
 
 double md1_wait_s(double arrivals_per_s, double service_s) {
   const double rho = utilisation(arrivals_per_s, service_s);
@@ -20,9 +24,12 @@ double md1_wait_s(double arrivals_per_s, double service_s) {
   return rho * service_s / (2 * (1 - rho));
 }
 
-double thesis_eq_5_15_wait_s(double rho, double service_s) { return rho * service_s / (2 - rho); }
+double thesis_eq_5_15_wait_s(double rho, double service_s) {
+  return rho * service_s / (2 - rho);
+}
 
-QueueResult server_queue(int clients, double requests_per_client_per_s, double service_s, int cores) {
+QueueResult server_queue(int clients, double requests_per_client_per_s, double service_s,
+                         int cores) {
   QueueResult q;
   const double per_core = clients * requests_per_client_per_s / std::max(1, cores);
   q.rho = utilisation(per_core, service_s);
@@ -42,10 +49,13 @@ ClosedLoopResult closed_loop(int clients, double delay_s, const std::vector<Stat
   }
   // A request finds the queues as the other clients' requests make them (the arrival theorem of
   // closed networks): one client never waits behind itself.
-  const auto seen_rate = [&](const Station& k, double t) { return (clients - 1) / (std::max(1, k.units) * t); };
+  const auto seen_rate = [&](const Station& k, double t) {
+    return (clients - 1) / (std::max(1, k.units) * t);
+  };
   const auto waits = [&](double t) {
     double w = 0;
-    for (const Station& k : stations) w += k.service_s > 0 ? md1_wait_s(seen_rate(k, t), k.service_s) : 0;
+    for (const Station& k : stations)
+      w += k.service_s > 0 ? md1_wait_s(seen_rate(k, t), k.service_s) : 0;
     return w;
   };
   double cycle = delay_s + service;
@@ -78,7 +88,8 @@ ClosedLoopResult closed_loop(int clients, double delay_s, const std::vector<Stat
     for (std::size_t i = 0; i < stations.size(); ++i) {
       if (clients * stations[i].service_s / std::max(1, stations[i].units) >= bound) busiest = i;
     }
-    for (std::size_t i = 0; i < stations.size(); ++i) others += i == busiest ? 0 : r.stations[i].wait_s;
+    for (std::size_t i = 0; i < stations.size(); ++i)
+      others += i == busiest ? 0 : r.stations[i].wait_s;
     r.stations[busiest].wait_s = std::max(0.0, r.cycle_s - delay_s - service - others);
   }
   return r;
@@ -86,9 +97,12 @@ ClosedLoopResult closed_loop(int clients, double delay_s, const std::vector<Stat
 
 std::string to_string(Model m) {
   switch (m) {
-    case Model::kLocal: return "local";
-    case Model::kRemote: return "remote";
-    case Model::kOnDemand: return "ondemand";
+    case Model::kLocal:
+      return "local";
+    case Model::kRemote:
+      return "remote";
+    case Model::kOnDemand:
+      return "ondemand";
   }
   return "?";
 }
@@ -102,7 +116,8 @@ Prediction predict(const Parameters& p, const Scenario& s) {
     case Model::kLocal: {
       // eq. 5.6-5.7: the dataset once, then frames rendered by the client.
       const double dataset_pixels = static_cast<double>(p.cameras) * p.image_width * p.image_height;
-      out.setup_s = transfer_s(p.link, p.stored_bits_per_pixel * dataset_pixels) + p.client_decode_pixel_s * dataset_pixels;
+      out.setup_s = transfer_s(p.link, p.stored_bits_per_pixel * dataset_pixels) +
+                    p.client_decode_pixel_s * dataset_pixels;
       out.render_s = render_s(p.client_pixel_s[scheme], pixels);
       break;
     }
@@ -118,7 +133,9 @@ Prediction predict(const Parameters& p, const Scenario& s) {
     case Model::kOnDemand: {
       // eq. 5.10-5.11: the missing camera pixels over the link (one round trip: the requests
       // are pipelined), decoded and interpolated by the client.
-      link_bits = p.ondemand_fetches_per_frame > 0 ? p.stored_bits_per_pixel * p.ondemand_pixels_per_frame : 0.0;
+      link_bits = p.ondemand_fetches_per_frame > 0
+                      ? p.stored_bits_per_pixel * p.ondemand_pixels_per_frame
+                      : 0.0;
       out.transfer_s = link_bits > 0 ? transfer_s(p.link, link_bits) : 0.0;
       out.render_s = render_s(p.client_pixel_s[scheme] + p.client_ondemand_pixel_s, pixels) +
                      p.client_decode_pixel_s * p.ondemand_pixels_per_frame;

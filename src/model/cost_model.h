@@ -23,7 +23,9 @@ struct Link {
 // T_transfer for `bits` over the link: 2L + bits / B.
 double transfer_s(const Link& link, double bits);
 // T_render for `pixels` at `pixel_s` seconds per pixel.
-inline double render_s(double pixel_s, double pixels) { return pixel_s * pixels; }
+inline double render_s(double pixel_s, double pixels) {
+  return pixel_s * pixels;
+}
 
 // The M/D/1 queue of one server core: utilisation and mean wait in the queue (not counting
 // service). `arrivals_per_s` is the rate at that core.
@@ -39,7 +41,8 @@ struct QueueResult {
   double wait_s = 0;  // infinite when saturated
   bool saturated = false;
 };
-QueueResult server_queue(int clients, double requests_per_client_per_s, double service_s, int cores);
+QueueResult server_queue(int clients, double requests_per_client_per_s, double service_s,
+                         int cores);
 
 // A resource each client's cycle passes through once, as an M/D/1 queue per unit: the server's
 // cores (service: a frame's render), the link (service: a frame's bits / B, one unit), or the
@@ -69,17 +72,19 @@ ClosedLoopResult closed_loop(int clients, double delay_s, const std::vector<Stat
 // (measured by `lfmodel calibrate`).
 struct Parameters {
   Link link;
-  std::array<double, 4> client_pixel_s{};  // C_r on the client, per scheme (nearest, uv, st, quadrilinear)
+  std::array<double, 4>
+      client_pixel_s{};  // C_r on the client, per scheme (nearest, uv, st, quadrilinear)
   std::array<double, 4> server_pixel_s{};  // C_r on the server, per scheme
   double server_encode_pixel_s = 0;        // JPEG encoding of a frame, per pixel
   double frame_bits_per_pixel = 24;        // C_i of a remote frame: 24 raw, or JPEG as measured
   double stored_bits_per_pixel = 24;       // C_i of the dataset as stored (JPEG tiles)
   double client_decode_pixel_s = 0;        // decoding stored images, per pixel
   int server_cores = 1;
-  int cameras = 256;                       // U V
+  int cameras = 256;                          // U V
   int image_width = 256, image_height = 256;  // S, T of the dataset
-  double ondemand_pixels_per_frame = 0;    // camera pixels an on-demand frame fetches on average (I_r S T)
-  double ondemand_fetches_per_frame = 0;   // requests per on-demand frame
+  double ondemand_pixels_per_frame =
+      0;  // camera pixels an on-demand frame fetches on average (I_r S T)
+  double ondemand_fetches_per_frame = 0;  // requests per on-demand frame
   // An on-demand frame's own work per output pixel beyond rendering and decoding: the footprints
   // of the frame and of its prefetched predictions, and the cache's bookkeeping.
   double client_ondemand_pixel_s = 0;
@@ -93,9 +98,9 @@ struct Prediction {
   double render_s = 0;    // remote: the server's; otherwise the client's
   double queue_s = 0;     // at the server
   double total_s = 0;
-  double setup_s = 0;  // local: the whole-dataset download, once
-  double rho = 0;       // the server's, per core
-  double link_rho = 0;  // the link's
+  double setup_s = 0;      // local: the whole-dataset download, once
+  double rho = 0;          // the server's, per core
+  double link_rho = 0;     // the link's
   bool saturated = false;  // the server, the link or the clients' cores
   double fps() const { return total_s > 0 ? 1.0 / total_s : 0; }
 };

@@ -216,7 +216,9 @@ std::string GetImage::out_of_range() const {
   return {};
 }
 
-std::string ImageData::out_of_range() const { return image_encoding_problem(encoding); }
+std::string ImageData::out_of_range() const {
+  return image_encoding_problem(encoding);
+}
 
 std::string GetDataset::out_of_range() const {
   const auto e = static_cast<unsigned>(encoding);
@@ -225,7 +227,8 @@ std::string GetDataset::out_of_range() const {
 
 std::string Render::out_of_range() const {
   if (scheme > 3) return "scheme " + std::to_string(scheme) + " is not 0..3";
-  if (std::string p = first_of({image_encoding_problem(encoding), subsampling_problem(subsampling)});
+  if (std::string p =
+          first_of({image_encoding_problem(encoding), subsampling_problem(subsampling)});
       !p.empty()) {
     return p;
   }
@@ -239,27 +242,44 @@ std::string Render::out_of_range() const {
   return {};
 }
 
-std::string Frame::out_of_range() const { return image_encoding_problem(encoding); }
+std::string Frame::out_of_range() const {
+  return image_encoding_problem(encoding);
+}
 
 // ---- Names ---------------------------------------------------------------------------------
 
 std::string to_string(ErrorCode code) {
   switch (code) {
-    case ErrorCode::kBadMagic: return "bad magic";
-    case ErrorCode::kUnsupportedVersion: return "unsupported version";
-    case ErrorCode::kUnknownType: return "unknown message type";
-    case ErrorCode::kFrameTooLarge: return "frame too large";
-    case ErrorCode::kMalformed: return "malformed message";
-    case ErrorCode::kOutOfRange: return "field out of range";
-    case ErrorCode::kUnknownDataset: return "unknown dataset";
-    case ErrorCode::kUnknownCamera: return "unknown camera";
-    case ErrorCode::kInvalidViewpoint: return "invalid viewpoint";
-    case ErrorCode::kUnauthorized: return "unauthorized";
-    case ErrorCode::kHelloRequired: return "hello required";
-    case ErrorCode::kBusy: return "server busy";
-    case ErrorCode::kInternal: return "internal error";
-    case ErrorCode::kShuttingDown: return "shutting down";
-    case ErrorCode::kTimeout: return "timeout";
+    case ErrorCode::kBadMagic:
+      return "bad magic";
+    case ErrorCode::kUnsupportedVersion:
+      return "unsupported version";
+    case ErrorCode::kUnknownType:
+      return "unknown message type";
+    case ErrorCode::kFrameTooLarge:
+      return "frame too large";
+    case ErrorCode::kMalformed:
+      return "malformed message";
+    case ErrorCode::kOutOfRange:
+      return "field out of range";
+    case ErrorCode::kUnknownDataset:
+      return "unknown dataset";
+    case ErrorCode::kUnknownCamera:
+      return "unknown camera";
+    case ErrorCode::kInvalidViewpoint:
+      return "invalid viewpoint";
+    case ErrorCode::kUnauthorized:
+      return "unauthorized";
+    case ErrorCode::kHelloRequired:
+      return "hello required";
+    case ErrorCode::kBusy:
+      return "server busy";
+    case ErrorCode::kInternal:
+      return "internal error";
+    case ErrorCode::kShuttingDown:
+      return "shutting down";
+    case ErrorCode::kTimeout:
+      return "timeout";
   }
   return "error " + std::to_string(static_cast<int>(code));
 }
@@ -341,8 +361,7 @@ Decoded decode_payload(const FrameHeader& header, std::span<const std::uint8_t> 
   if (decode != nullptr) return decode(payload);
   Decoded out;
   out.error = ErrorCode::kUnknownType;
-  out.what =
-      "message type " + std::to_string(static_cast<unsigned>(header.type)) + " is unknown";
+  out.what = "message type " + std::to_string(static_cast<unsigned>(header.type)) + " is unknown";
   return out;
 }
 

@@ -34,14 +34,16 @@ inline const std::uint8_t* camera_pixel(const Sources& src, int j, int k, int x,
 }
 
 inline Sources sources(const LightFieldView& lf) {
-  return {lf.images.data(), lf.geometry.cameras_u, static_cast<std::size_t>(lf.geometry.image_width) * 3,
-          lf.geometry.image_bytes()};
+  return {lf.images.data(), lf.geometry.cameras_u,
+          static_cast<std::size_t>(lf.geometry.image_width) * 3, lf.geometry.image_bytes()};
 }
 
 // Sums of w_a w_b p over two axes' taps are exact in 32 bits: weights at most 2^10 each, samples
 // at most 255, so at most 255 * 2^20. Rounding to nearest, as the reference does.
 constexpr std::uint32_t kHalf2 = 1u << (2 * kWeightBits - 1);
-inline std::uint8_t round2(std::uint32_t sum) { return static_cast<std::uint8_t>((sum + kHalf2) >> (2 * kWeightBits)); }
+inline std::uint8_t round2(std::uint32_t sum) {
+  return static_cast<std::uint8_t>((sum + kHalf2) >> (2 * kWeightBits));
+}
 
 // The four products of two axes' weights, for the taps (a0,b0), (a1,b0), (a0,b1), (a1,b1).
 struct Weights4 {
@@ -98,10 +100,12 @@ inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t*
       const std::uint8_t* p10 = camera_pixel(src, j, k, t.s1[i], t.t0[i]);
       const std::uint8_t* p01 = camera_pixel(src, j, k, t.s0[i], t.t1[i]);
       const std::uint8_t* p11 = camera_pixel(src, j, k, t.s1[i], t.t1[i]);
-      for (int c = 0; c < 3; ++c) sum[c] += std::uint64_t{w_uv[corner]} * blend4(wst, p00, p10, p01, p11, c);
+      for (int c = 0; c < 3; ++c)
+        sum[c] += std::uint64_t{w_uv[corner]} * blend4(wst, p00, p10, p01, p11, c);
     }
     constexpr std::uint64_t kHalf4 = std::uint64_t{1} << (4 * kWeightBits - 1);
-    for (int c = 0; c < 3; ++c) out[c] = static_cast<std::uint8_t>((sum[c] + kHalf4) >> (4 * kWeightBits));
+    for (int c = 0; c < 3; ++c)
+      out[c] = static_cast<std::uint8_t>((sum[c] + kHalf4) >> (4 * kWeightBits));
   }
 }
 

@@ -39,13 +39,17 @@ std::vector<TileId> Footprint::tiles() const {
   return out;
 }
 
-int Footprint::image_count() const { return static_cast<int>(images().size()); }
-
-int Footprint::tile_count() const {
-  return static_cast<int>(std::count_if(flags_.begin(), flags_.end(), [](std::uint8_t f) { return f != 0; }));
+int Footprint::image_count() const {
+  return static_cast<int>(images().size());
 }
 
-Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
+int Footprint::tile_count() const {
+  return static_cast<int>(
+      std::count_if(flags_.begin(), flags_.end(), [](std::uint8_t f) { return f != 0; }));
+}
+
+Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme,
+                            int tile_size) {
   validate(g);
   validate(g, viewer);
   const TileGrid grid(g.image_width, g.image_height, tile_size);
@@ -54,7 +58,8 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
   std::vector<int> tile_column(static_cast<std::size_t>(g.image_width));
   std::vector<int> tile_row(static_cast<std::size_t>(g.image_height));
   for (int x = 0; x < g.image_width; ++x) tile_column[static_cast<std::size_t>(x)] = x / tile_size;
-  for (int y = 0; y < g.image_height; ++y) tile_row[static_cast<std::size_t>(y)] = (y / tile_size) * grid.tiles_x();
+  for (int y = 0; y < g.image_height; ++y)
+    tile_row[static_cast<std::size_t>(y)] = (y / tile_size) * grid.tiles_x();
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
   detail::dispatch_scheme(scheme, [&]<Scheme S>() {
     constexpr bool kUvLinear = bilinear_in_uv(S);
@@ -74,10 +79,14 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
         taps(plan, forms, x0, n, t);
         for (int i = 0; i < n; ++i) {
           if (!t.inside[i]) continue;
-          // A linear axis with one tap has both indices equal (and weight 0); a nearest one has one.
+          // A linear axis with one tap has both indices equal (and weight 0); a nearest one has
+          // one.
           const int u1 = kUvLinear ? t.u1[i] : t.u0[i], v1 = kUvLinear ? t.v1[i] : t.v0[i];
           const int s1 = kStLinear ? t.s1[i] : t.s0[i], t1 = kStLinear ? t.t1[i] : t.t0[i];
-          const std::array<int, 8> cells = {t.u0[i], u1, t.v0[i], v1,
+          const std::array<int, 8> cells = {t.u0[i],
+                                            u1,
+                                            t.v0[i],
+                                            v1,
                                             tile_column[static_cast<std::size_t>(t.s0[i])],
                                             tile_column[static_cast<std::size_t>(s1)],
                                             tile_row[static_cast<std::size_t>(t.t0[i])],

@@ -33,7 +33,7 @@ class Footprint {
   bool contains(int camera, int tile) const { return flags_[index(camera, tile)] != 0; }
   bool contains_image(int camera) const;
 
-  std::vector<int> images() const;  // cameras with at least one tile, ascending
+  std::vector<int> images() const;    // cameras with at least one tile, ascending
   std::vector<TileId> tiles() const;  // ascending by camera, then tile
   int image_count() const;
   int tile_count() const;

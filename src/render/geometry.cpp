@@ -12,7 +12,9 @@ void require(bool ok, const std::string& what) {
   if (!ok) throw Error(what);
 }
 
-bool positive_finite(double v) { return std::isfinite(v) && v > 0; }
+bool positive_finite(double v) {
+  return std::isfinite(v) && v > 0;
+}
 
 }  // namespace
 
@@ -20,7 +22,8 @@ void validate(const SlabGeometry& g) {
   require(g.cameras_u >= 2 && g.cameras_u <= 4096 && g.cameras_v >= 2 && g.cameras_v <= 4096,
           "camera grid " + std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
               " is out of range (each side 2..4096)");
-  require(g.image_width >= 2 && g.image_width <= 16384 && g.image_height >= 2 && g.image_height <= 16384,
+  require(g.image_width >= 2 && g.image_width <= 16384 && g.image_height >= 2 &&
+              g.image_height <= 16384,
           "image size " + std::to_string(g.image_width) + "x" + std::to_string(g.image_height) +
               " is out of range (each side 2..16384)");
   require(positive_finite(g.camera_spacing_u) && positive_finite(g.camera_spacing_v),
@@ -50,8 +53,8 @@ void validate(const SlabGeometry& g, const Viewer& v) {
   require(v.fov_y_degrees > 0 && v.fov_y_degrees <= 179,
           "field of view " + std::to_string(v.fov_y_degrees) + " degrees is outside (0, 179]");
   require(v.eye.z > -g.focal_distance,
-          "eye z = " + std::to_string(v.eye.z) + " is not in front of the focal plane z = " +
-              std::to_string(-g.focal_distance));
+          "eye z = " + std::to_string(v.eye.z) +
+              " is not in front of the focal plane z = " + std::to_string(-g.focal_distance));
   const Vec3 forward = v.look_at - v.eye;
   const double distance = length(forward);
   require(distance > 1e-12 * std::max(1.0, length(v.eye)), "look-at point coincides with the eye");
@@ -90,13 +93,13 @@ Viewer default_viewer(const SlabGeometry& g, Vec3 eye, int width, int height) {
 Viewer camera_viewer(const SlabGeometry& g, Vec3 eye) {
   validate(g);
   if (std::abs(g.pixel_pitch_s - g.pixel_pitch_t) > 1e-9 * g.pixel_pitch_s) {
-    throw Error("a camera's view needs square pixels; the pixel pitch is " + std::to_string(g.pixel_pitch_s) +
-                " x " + std::to_string(g.pixel_pitch_t));
+    throw Error("a camera's view needs square pixels; the pixel pitch is " +
+                std::to_string(g.pixel_pitch_s) + " x " + std::to_string(g.pixel_pitch_t));
   }
   const double to_focal = g.focal_distance + eye.z;
   require(std::isfinite(to_focal) && to_focal > 0,
-          "eye z = " + std::to_string(eye.z) + " is not in front of the focal plane z = " +
-              std::to_string(-g.focal_distance));
+          "eye z = " + std::to_string(eye.z) +
+              " is not in front of the focal plane z = " + std::to_string(-g.focal_distance));
   // The window is the focal rectangle itself: half-height T dt / 2 at distance D + E_z, centred
   // on (0, 0, -D), i.e. shifted by -E_x, -E_y from the view axis.
   const double half_width = 0.5 * g.image_width * g.pixel_pitch_s;
@@ -127,7 +130,9 @@ ViewerRays::ViewerRays(const Viewer& v)
   tan_x_ = tan_y_ * v.width / v.height;
 }
 
-Ray viewer_ray(const Viewer& v, double x, double y) { return ViewerRays(v)(x, y); }
+Ray viewer_ray(const Viewer& v, double x, double y) {
+  return ViewerRays(v)(x, y);
+}
 
 bool intersect_slab(const SlabGeometry& g, const Ray& ray, SlabHit& hit) {
   const Vec3& e = ray.origin;
@@ -144,8 +149,9 @@ bool intersect_slab(const SlabGeometry& g, const Ray& ray, SlabHit& hit) {
   hit.pixel_x = (s - g.s0()) / g.pixel_pitch_s - 0.5;
   hit.pixel_y = (g.t0() + g.image_height * g.pixel_pitch_t - t) / g.pixel_pitch_t - 0.5;
   return hit.grid_u >= 0 && hit.grid_u <= g.cameras_u - 1 && hit.grid_v >= 0 &&
-         hit.grid_v <= g.cameras_v - 1 && hit.pixel_x >= -0.5 && hit.pixel_x <= g.image_width - 0.5 &&
-         hit.pixel_y >= -0.5 && hit.pixel_y <= g.image_height - 0.5;
+         hit.grid_v <= g.cameras_v - 1 && hit.pixel_x >= -0.5 &&
+         hit.pixel_x <= g.image_width - 0.5 && hit.pixel_y >= -0.5 &&
+         hit.pixel_y <= g.image_height - 0.5;
 }
 
 }  // namespace lf

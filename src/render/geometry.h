@@ -18,8 +18,8 @@
 namespace lf {
 
 struct SlabGeometry {
-  int cameras_u = 16;  // U
-  int cameras_v = 16;  // V
+  int cameras_u = 16;                  // U
+  int cameras_v = 16;                  // V
   double camera_spacing_u = 2.0 / 15;  // du
   double camera_spacing_v = 2.0 / 15;  // dv
   double focal_distance = 4.0;         // D: the focal plane is z = -D
@@ -43,7 +43,9 @@ struct SlabGeometry {
     return {s0() + (x + 0.5) * pixel_pitch_s, t0() + (image_height - y - 0.5) * pixel_pitch_t,
             -focal_distance};
   }
-  std::size_t image_bytes() const { return static_cast<std::size_t>(image_width) * image_height * 3; }
+  std::size_t image_bytes() const {
+    return static_cast<std::size_t>(image_width) * image_height * 3;
+  }
 };
 
 // Throws lf::Error saying which field is unusable.

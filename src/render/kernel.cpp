@@ -11,7 +11,9 @@ Affine combine(double a, const Affine& p, double b, const Affine& q) {
   return {a * p.c0 + b * q.c0, a * p.cx + b * q.cx, a * p.cy + b * q.cy};
 }
 
-Affine scaled(const Affine& a, double k) { return {a.c0 * k, a.cx * k, a.cy * k}; }
+Affine scaled(const Affine& a, double k) {
+  return {a.c0 * k, a.cx * k, a.cy * k};
+}
 
 }  // namespace
 
@@ -23,8 +25,10 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   const Vec3 up = cross(right, forward);
   const double tan_y = std::tan(0.5 * viewer.fov_y_degrees * std::numbers::pi / 180.0);
   const double tan_x = tan_y * viewer.width / viewer.height;
-  const double sx0 = (1.0 / viewer.width - 1.0 + viewer.shift_x) * tan_x, sx1 = 2.0 * tan_x / viewer.width;
-  const double sy0 = (1.0 - 1.0 / viewer.height + viewer.shift_y) * tan_y, sy1 = -2.0 * tan_y / viewer.height;
+  const double sx0 = (1.0 / viewer.width - 1.0 + viewer.shift_x) * tan_x,
+               sx1 = 2.0 * tan_x / viewer.width;
+  const double sy0 = (1.0 - 1.0 / viewer.height + viewer.shift_y) * tan_y,
+               sy1 = -2.0 * tan_y / viewer.height;
   const Vec3 d0 = forward + sx0 * right + sy0 * up;
   const Vec3 ddx = sx1 * right;
   const Vec3 ddy = sy1 * up;
@@ -47,15 +51,18 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   plan.image_height = g.image_height;
   plan.grid_u = scaled(combine(e.x - g.u0(), dz, -e.z, dx), 1.0 / g.camera_spacing_u);
   plan.grid_v = scaled(combine(e.y - g.v0(), dz, -e.z, dy), 1.0 / g.camera_spacing_v);
-  plan.pixel_x = scaled(combine(e.x - g.s0() - 0.5 * g.pixel_pitch_s, dz, -to_focal, dx), 1.0 / g.pixel_pitch_s);
-  plan.pixel_y = scaled(combine(t_top - e.y - 0.5 * g.pixel_pitch_t, dz, to_focal, dy), 1.0 / g.pixel_pitch_t);
+  plan.pixel_x = scaled(combine(e.x - g.s0() - 0.5 * g.pixel_pitch_s, dz, -to_focal, dx),
+                        1.0 / g.pixel_pitch_s);
+  plan.pixel_y =
+      scaled(combine(t_top - e.y - 0.5 * g.pixel_pitch_t, dz, to_focal, dy), 1.0 / g.pixel_pitch_t);
   plan.dz = dz;
 
   // Numerators and denominator share any scale; bring d_z to order one so that float holds
   // every form comfortably whatever the eye's distance. The numerators also carry the coordinates'
   // unit (kCoordinateUnit), a power of two, so the float coordinates are exactly that many times
   // the unscaled ones.
-  const double scale = std::abs(dz.c0) + std::abs(dz.cx) * viewer.width + std::abs(dz.cy) * viewer.height;
+  const double scale =
+      std::abs(dz.c0) + std::abs(dz.cx) * viewer.width + std::abs(dz.cy) * viewer.height;
   const double k = scale > 0 && std::isfinite(scale) ? 1.0 / scale : 1.0;
   plan.dz = scaled(plan.dz, k);
   plan.grid_u = scaled(plan.grid_u, k * kCoordinateUnit);

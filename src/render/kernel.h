@@ -33,9 +33,9 @@ struct Affine {
 };
 
 struct FramePlan {
-  int width = 0, height = 0;        // output raster
-  int cameras_u = 0, cameras_v = 0;  // U, V
-  int image_width = 0, image_height = 0;  // S, T
+  int width = 0, height = 0;                    // output raster
+  int cameras_u = 0, cameras_v = 0;             // U, V
+  int image_width = 0, image_height = 0;        // S, T
   Affine dz, grid_u, grid_v, pixel_x, pixel_y;  // numerators over dz, times kCoordinateUnit
 };
 
@@ -134,11 +134,17 @@ inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, 
   constexpr float kUnit = static_cast<float>(kCoordinateUnit);
   const float slack_u = edge_slack(plan.cameras_u), slack_v = edge_slack(plan.cameras_v);
   const float slack_x = edge_slack(plan.image_width), slack_y = edge_slack(plan.image_height);
-  const float min_u = -slack_u * kUnit, max_u = (static_cast<float>(plan.cameras_u - 1) + slack_u) * kUnit;
-  const float min_v = -slack_v * kUnit, max_v = (static_cast<float>(plan.cameras_v - 1) + slack_v) * kUnit;
-  const float min_x = (-0.5f - slack_x) * kUnit, max_x = (static_cast<float>(plan.image_width) - 0.5f + slack_x) * kUnit;
-  const float min_y = (-0.5f - slack_y) * kUnit, max_y = (static_cast<float>(plan.image_height) - 0.5f + slack_y) * kUnit;
-  const auto last = [](bool linear, int count) { return linear ? (count - 1) * kWeightOne : count - 1; };
+  const float min_u = -slack_u * kUnit,
+              max_u = (static_cast<float>(plan.cameras_u - 1) + slack_u) * kUnit;
+  const float min_v = -slack_v * kUnit,
+              max_v = (static_cast<float>(plan.cameras_v - 1) + slack_v) * kUnit;
+  const float min_x = (-0.5f - slack_x) * kUnit,
+              max_x = (static_cast<float>(plan.image_width) - 0.5f + slack_x) * kUnit;
+  const float min_y = (-0.5f - slack_y) * kUnit,
+              max_y = (static_cast<float>(plan.image_height) - 0.5f + slack_y) * kUnit;
+  const auto last = [](bool linear, int count) {
+    return linear ? (count - 1) * kWeightOne : count - 1;
+  };
   const int last_u = last(kUvLinear, plan.cameras_u), last_v = last(kUvLinear, plan.cameras_v);
   const int last_s = last(kStLinear, plan.image_width), last_t = last(kStLinear, plan.image_height);
   for (int i = 0; i < n; ++i) {
@@ -166,7 +172,9 @@ inline AxisTaps axis_at(const int* first, const int* second, const int* weight, 
   constexpr float kUnit = 1.0f / static_cast<float>(kWeightOne);
   const int w = Linear ? weight[i] : 0;
   if (w == 0) return {1, {first[i], 0}, {1.0f, 0.0f}};
-  return {2, {first[i], second[i]}, {static_cast<float>(kWeightOne - w) * kUnit, static_cast<float>(w) * kUnit}};
+  return {2,
+          {first[i], second[i]},
+          {static_cast<float>(kWeightOne - w) * kUnit, static_cast<float>(w) * kUnit}};
 }
 
 // Iterates over one row's pixels: calls background(x) for rays that miss the slab and
@@ -187,8 +195,9 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
         background(x0 + i);
         continue;
       }
-      pixel(x0 + i, axis_at<kUvLinear>(t.u0, t.u1, t.wu, i), axis_at<kUvLinear>(t.v0, t.v1, t.wv, i),
-            axis_at<kStLinear>(t.s0, t.s1, t.ws, i), axis_at<kStLinear>(t.t0, t.t1, t.wt, i));
+      pixel(x0 + i, axis_at<kUvLinear>(t.u0, t.u1, t.wu, i),
+            axis_at<kUvLinear>(t.v0, t.v1, t.wv, i), axis_at<kStLinear>(t.s0, t.s1, t.ws, i),
+            axis_at<kStLinear>(t.t0, t.t1, t.wt, i));
     }
   }
 }
@@ -197,10 +206,18 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
 template <class F>
 inline void dispatch_scheme(Scheme scheme, F&& f) {
   switch (scheme) {
-    case Scheme::kNearest: f.template operator()<Scheme::kNearest>(); break;
-    case Scheme::kUVBilinear: f.template operator()<Scheme::kUVBilinear>(); break;
-    case Scheme::kSTBilinear: f.template operator()<Scheme::kSTBilinear>(); break;
-    case Scheme::kQuadrilinear: f.template operator()<Scheme::kQuadrilinear>(); break;
+    case Scheme::kNearest:
+      f.template operator()<Scheme::kNearest>();
+      break;
+    case Scheme::kUVBilinear:
+      f.template operator()<Scheme::kUVBilinear>();
+      break;
+    case Scheme::kSTBilinear:
+      f.template operator()<Scheme::kSTBilinear>();
+      break;
+    case Scheme::kQuadrilinear:
+      f.template operator()<Scheme::kQuadrilinear>();
+      break;
   }
 }
 
@@ -212,7 +229,9 @@ inline void for_each_covered_pixel(const FramePlan& plan, Scheme scheme, Pixel&&
     for (int y = 0; y < plan.height; ++y) {
       for_each_pixel_in_row<S>(
           plan, y, [](int) {},
-          [&](int, const AxisTaps& u, const AxisTaps& v, const AxisTaps& s, const AxisTaps& t) { pixel(u, v, s, t); });
+          [&](int, const AxisTaps& u, const AxisTaps& v, const AxisTaps& s, const AxisTaps& t) {
+            pixel(u, v, s, t);
+          });
     }
   });
 }

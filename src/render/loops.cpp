@@ -13,6 +13,8 @@ const ChunkLoops& chunk_loops(Scheme scheme, SimdLevel level) {
   return portable_loops().by_scheme[index];
 }
 
-const ChunkLoops& chunk_loops(Scheme scheme) { return chunk_loops(scheme, simd_level()); }
+const ChunkLoops& chunk_loops(Scheme scheme) {
+  return chunk_loops(scheme, simd_level());
+}
 
 }  // namespace lf::detail

@@ -25,6 +25,8 @@ constexpr LoopTable kAvx2Loops = loop_table<Avx2Loops>();
 
 }  // namespace
 
-const LoopTable& avx2_loops() { return kAvx2Loops; }
+const LoopTable& avx2_loops() {
+  return kAvx2Loops;
+}
 
 }  // namespace lf::detail

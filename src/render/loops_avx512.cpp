@@ -26,6 +26,8 @@ constexpr LoopTable kAvx512Loops = loop_table<Avx512Loops>();
 
 }  // namespace
 
-const LoopTable& avx512_loops() { return kAvx512Loops; }
+const LoopTable& avx512_loops() {
+  return kAvx512Loops;
+}
 
 }  // namespace lf::detail

@@ -23,6 +23,8 @@ constexpr LoopTable kPortableLoops = loop_table<PortableLoops>();
 
 }  // namespace
 
-const LoopTable& portable_loops() { return kPortableLoops; }
+const LoopTable& portable_loops() {
+  return kPortableLoops;
+}
 
 }  // namespace lf::detail

@@ -48,8 +48,10 @@ ReferenceSamples reference_samples(const SlabGeometry& g, Scheme scheme, const S
   const bool st_linear = bilinear_in_st(scheme);
   const AxisTaps u = uv_linear ? linear(hit.grid_u, g.cameras_u) : nearest(hit.grid_u, g.cameras_u);
   const AxisTaps v = uv_linear ? linear(hit.grid_v, g.cameras_v) : nearest(hit.grid_v, g.cameras_v);
-  const AxisTaps s = st_linear ? linear(hit.pixel_x, g.image_width) : nearest(hit.pixel_x, g.image_width);
-  const AxisTaps t = st_linear ? linear(hit.pixel_y, g.image_height) : nearest(hit.pixel_y, g.image_height);
+  const AxisTaps s =
+      st_linear ? linear(hit.pixel_x, g.image_width) : nearest(hit.pixel_x, g.image_width);
+  const AxisTaps t =
+      st_linear ? linear(hit.pixel_y, g.image_height) : nearest(hit.pixel_y, g.image_height);
   // Eq. 4.5: the sum over the corners of the (u,v) cell and the (s,t) cell of the products of
   // the per-axis weights.
   ReferenceSamples out;
@@ -77,9 +79,11 @@ Rgb8 reference_value(const LightFieldView& lf, Scheme scheme, const SlabHit& hit
   for (int i = 0; i < samples.count; ++i) {
     const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
     if (s.weight == 0) continue;
-    const std::uint8_t* image = lf.images[static_cast<std::size_t>(g.camera_index(s.camera_j, s.camera_k))];
+    const std::uint8_t* image =
+        lf.images[static_cast<std::size_t>(g.camera_index(s.camera_j, s.camera_k))];
     if (image == nullptr) throw Error("reference renderer needs every image loaded");
-    const std::uint8_t* p = image + 3 * (static_cast<std::size_t>(s.pixel_y) * g.image_width + s.pixel_x);
+    const std::uint8_t* p =
+        image + 3 * (static_cast<std::size_t>(s.pixel_y) * g.image_width + s.pixel_x);
     for (int c = 0; c < 3; ++c) sum[c] += s.weight * p[c];
   }
   const auto to8 = [](double v) {
@@ -96,7 +100,8 @@ void render_reference(const LightFieldView& lf, const Viewer& viewer, const Rend
     throw Error("light field has " + std::to_string(lf.images.size()) + " images, geometry needs " +
                 std::to_string(lf.geometry.camera_count()));
   }
-  if (out.width != viewer.width || out.height != viewer.height) out = Image(viewer.width, viewer.height);
+  if (out.width != viewer.width || out.height != viewer.height)
+    out = Image(viewer.width, viewer.height);
   const ViewerRays rays(viewer);
   for (int y = 0; y < viewer.height; ++y) {
     for (int x = 0; x < viewer.width; ++x) {

@@ -31,14 +31,16 @@ void render_rows(const detail::ChunkLoops& loops, const detail::Sources& src,
 
 }  // namespace
 
-void render(const LightFieldView& lf, const Viewer& viewer, const RenderOptions& options, Image& out) {
+void render(const LightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
+            Image& out) {
   validate(lf.geometry);
   validate(lf.geometry, viewer);
   if (lf.images.size() != static_cast<std::size_t>(lf.geometry.camera_count())) {
     throw Error("light field has " + std::to_string(lf.images.size()) + " images, geometry needs " +
                 std::to_string(lf.geometry.camera_count()));
   }
-  if (out.width != viewer.width || out.height != viewer.height) out = Image(viewer.width, viewer.height);
+  if (out.width != viewer.width || out.height != viewer.height)
+    out = Image(viewer.width, viewer.height);
   const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
   const detail::ChunkLoops& loops = detail::chunk_loops(options.scheme);
   const detail::Sources src = detail::sources(lf);

@@ -22,7 +22,8 @@ void render(const LightFieldView& light_field, const Viewer& viewer, const Rende
             Image& out);
 
 // The same for a light field held as tiles; identical pixels to render() of the same data.
-void render(const TiledLightFieldView& light_field, const Viewer& viewer, const RenderOptions& options, Image& out);
+void render(const TiledLightFieldView& light_field, const Viewer& viewer,
+            const RenderOptions& options, Image& out);
 
 // Equations 4.1-4.5 evaluated per pixel in double precision, one ray at a time.
 void render_reference(const LightFieldView& light_field, const Viewer& viewer,

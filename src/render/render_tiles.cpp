@@ -37,18 +37,23 @@ const std::uint8_t* camera_pixel(const TiledSources& src, int j, int k, int x, i
 
 }  // namespace
 
-void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options, Image& out) {
+void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
+            Image& out) {
   const SlabGeometry& g = lf.geometry;
   validate(g);
   validate(g, viewer);
   if (lf.tiles.size() != static_cast<std::size_t>(g.camera_count()) * lf.grid.count()) {
-    throw Error("tiled light field has " + std::to_string(lf.tiles.size()) + " tiles, geometry and grid need " +
+    throw Error("tiled light field has " + std::to_string(lf.tiles.size()) +
+                " tiles, geometry and grid need " +
                 std::to_string(g.camera_count() * lf.grid.count()));
   }
-  if (out.width != viewer.width || out.height != viewer.height) out = Image(viewer.width, viewer.height);
+  if (out.width != viewer.width || out.height != viewer.height)
+    out = Image(viewer.width, viewer.height);
   const TileGrid& grid = lf.grid;
-  std::vector<int> tile_of_column(static_cast<std::size_t>(g.image_width)), offset_in_row(tile_of_column.size());
-  std::vector<int> tile_of_row(static_cast<std::size_t>(g.image_height)), row_in_tile(tile_of_row.size());
+  std::vector<int> tile_of_column(static_cast<std::size_t>(g.image_width)),
+      offset_in_row(tile_of_column.size());
+  std::vector<int> tile_of_row(static_cast<std::size_t>(g.image_height)),
+      row_in_tile(tile_of_row.size());
   std::vector<int> pitch(static_cast<std::size_t>(grid.tiles_x()));
   for (int x = 0; x < g.image_width; ++x) {
     tile_of_column[static_cast<std::size_t>(x)] = x / grid.tile_size();
@@ -58,9 +63,11 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
     tile_of_row[static_cast<std::size_t>(y)] = (y / grid.tile_size()) * grid.tiles_x();
     row_in_tile[static_cast<std::size_t>(y)] = y % grid.tile_size();
   }
-  for (int tx = 0; tx < grid.tiles_x(); ++tx) pitch[static_cast<std::size_t>(tx)] = 3 * grid.rect(tx).width;
-  const TiledSources src{lf.tiles.data(), g.cameras_u, grid.count(), tile_of_column.data(), offset_in_row.data(),
-                         tile_of_row.data(), row_in_tile.data(), pitch.data()};
+  for (int tx = 0; tx < grid.tiles_x(); ++tx)
+    pitch[static_cast<std::size_t>(tx)] = 3 * grid.rect(tx).width;
+  const TiledSources src{lf.tiles.data(),       g.cameras_u,          grid.count(),
+                         tile_of_column.data(), offset_in_row.data(), tile_of_row.data(),
+                         row_in_tile.data(),    pitch.data()};
 
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
   detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {

@@ -6,10 +6,14 @@ namespace lf {
 
 std::string to_string(Scheme scheme) {
   switch (scheme) {
-    case Scheme::kNearest: return "nearest";
-    case Scheme::kUVBilinear: return "uv-bilinear";
-    case Scheme::kSTBilinear: return "st-bilinear";
-    case Scheme::kQuadrilinear: return "quadrilinear";
+    case Scheme::kNearest:
+      return "nearest";
+    case Scheme::kUVBilinear:
+      return "uv-bilinear";
+    case Scheme::kSTBilinear:
+      return "st-bilinear";
+    case Scheme::kQuadrilinear:
+      return "quadrilinear";
   }
   return "unknown";
 }

@@ -22,7 +22,11 @@ std::string to_string(Scheme scheme);
 // Accepts the names above and the thesis's letters a-d; throws lf::Error otherwise.
 Scheme parse_scheme(std::string_view text);
 
-constexpr bool bilinear_in_uv(Scheme s) { return s == Scheme::kUVBilinear || s == Scheme::kQuadrilinear; }
-constexpr bool bilinear_in_st(Scheme s) { return s == Scheme::kSTBilinear || s == Scheme::kQuadrilinear; }
+constexpr bool bilinear_in_uv(Scheme s) {
+  return s == Scheme::kUVBilinear || s == Scheme::kQuadrilinear;
+}
+constexpr bool bilinear_in_st(Scheme s) {
+  return s == Scheme::kSTBilinear || s == Scheme::kQuadrilinear;
+}
 
 }  // namespace lf

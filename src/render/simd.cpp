@@ -26,17 +26,26 @@ std::atomic<SimdLevel> g_level{g_best_level};
 
 }  // namespace
 
-SimdLevel best_simd_level() { return g_best_level; }
+SimdLevel best_simd_level() {
+  return g_best_level;
+}
 
-SimdLevel simd_level() { return g_level.load(std::memory_order_relaxed); }
+SimdLevel simd_level() {
+  return g_level.load(std::memory_order_relaxed);
+}
 
-void set_simd_level(SimdLevel level) { g_level = std::min(level, g_best_level); }
+void set_simd_level(SimdLevel level) {
+  g_level = std::min(level, g_best_level);
+}
 
 std::string to_string(SimdLevel level) {
   switch (level) {
-    case SimdLevel::kPortable: return "portable";
-    case SimdLevel::kAvx2: return "avx2";
-    case SimdLevel::kAvx512: return "avx512";
+    case SimdLevel::kPortable:
+      return "portable";
+    case SimdLevel::kAvx2:
+      return "avx2";
+    case SimdLevel::kAvx512:
+      return "avx512";
   }
   return "unknown";
 }

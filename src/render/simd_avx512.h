@@ -27,12 +27,18 @@ namespace lf::detail::inline LF_RENDER_ISA::avx512 {
 constexpr __mmask16 kAll = 0xFFFF;
 constexpr int kSpan = 41;  // the largest distance (pixels) within a group that the window holds
 
-LF_AVX512 __m512i load16(const int* p) { return _mm512_loadu_si512(p); }
+LF_AVX512 __m512i load16(const int* p) {
+  return _mm512_loadu_si512(p);
+}
 
 // Shifts (and, below, permutes) through their zero-masked forms: the plain ones pass an
 // "undefined" vector that GCC 12 then warns may be used uninitialised.
-LF_AVX512 __m512i shift_left(__m512i a, unsigned n) { return _mm512_maskz_slli_epi32(kAll, a, n); }
-LF_AVX512 __m512i shift_right(__m512i a, unsigned n) { return _mm512_maskz_srli_epi32(kAll, a, n); }
+LF_AVX512 __m512i shift_left(__m512i a, unsigned n) {
+  return _mm512_maskz_slli_epi32(kAll, a, n);
+}
+LF_AVX512 __m512i shift_right(__m512i a, unsigned n) {
+  return _mm512_maskz_srli_epi32(kAll, a, n);
+}
 
 LF_AVX512 __mmask16 same_as(const int* a, int i, int lane) {
   return _mm512_cmpeq_epi32_mask(load16(a + i), _mm512_set1_epi32(a[i + lane]));
@@ -43,12 +49,15 @@ LF_AVX512 __mmask16 same_as(const int* a, int i, int lane) {
 LF_AVX512 __m512i cell_key(const ChunkTaps& t, int cameras_u, int i) {
   const __m512i j0 = load16(t.u0 + i), k0 = load16(t.v0 + i);
   const __m512i first = _mm512_add_epi32(_mm512_mullo_epi32(k0, _mm512_set1_epi32(cameras_u)), j0);
-  const __m512i two_u = _mm512_sub_epi32(load16(t.u1 + i), j0), two_v = _mm512_sub_epi32(load16(t.v1 + i), k0);
-  return _mm512_add_epi32(shift_left(first, 2), _mm512_add_epi32(_mm512_add_epi32(two_u, two_u), two_v));
+  const __m512i two_u = _mm512_sub_epi32(load16(t.u1 + i), j0),
+                two_v = _mm512_sub_epi32(load16(t.v1 + i), k0);
+  return _mm512_add_epi32(shift_left(first, 2),
+                          _mm512_add_epi32(_mm512_add_epi32(two_u, two_u), two_v));
 }
 
 LF_AVX512 __mmask16 same_as_lane(__m512i key, int lane) {
-  return _mm512_cmpeq_epi32_mask(key, _mm512_maskz_permutexvar_epi32(kAll, _mm512_set1_epi32(lane), key));
+  return _mm512_cmpeq_epi32_mask(
+      key, _mm512_maskz_permutexvar_epi32(kAll, _mm512_set1_epi32(lane), key));
 }
 
 // A window of one raster row: where it starts in the image, each lane's sample offset in it (3 x
@@ -84,11 +93,15 @@ LF_AVX512 void channel_indices(const Window& w, __mmask16 second, __m512i index[
 
 // One tap's three channels, zero-extended to dwords, from a two-table byte permute: `lo` and `hi`
 // are 64-byte loads (the window's two halves, or two images' windows).
-LF_AVX512 void tap_channels(__m512i lo, __m512i hi, const __m512i index[3], __m512i x[3][4], int k) {
-  for (int c = 0; c < 3; ++c) x[c][k] = _mm512_maskz_permutex2var_epi8(0x1111111111111111ull, lo, index[c], hi);
+LF_AVX512 void tap_channels(__m512i lo, __m512i hi, const __m512i index[3], __m512i x[3][4],
+                            int k) {
+  for (int c = 0; c < 3; ++c)
+    x[c][k] = _mm512_maskz_permutex2var_epi8(0x1111111111111111ull, lo, index[c], hi);
 }
 
-LF_AVX512 __m512i load_bytes(const std::uint8_t* p) { return _mm512_loadu_si512(p); }
+LF_AVX512 __m512i load_bytes(const std::uint8_t* p) {
+  return _mm512_loadu_si512(p);
+}
 
 // sum over four taps of w * sample (at most 255 x 2^20), and that rounded: (sum + 2^19) >> 20.
 LF_AVX512 __m512i weighted_sum(const __m512i w[4], const __m512i x[4]) {
@@ -98,7 +111,9 @@ LF_AVX512 __m512i weighted_sum(const __m512i w[4], const __m512i x[4]) {
 }
 
 LF_AVX512 __m512i blend_channel(const __m512i w[4], const __m512i x[4]) {
-  return shift_right(_mm512_add_epi32(weighted_sum(w, x), _mm512_set1_epi32(static_cast<int>(kHalf2))), 2 * kWeightBits);
+  return shift_right(
+      _mm512_add_epi32(weighted_sum(w, x), _mm512_set1_epi32(static_cast<int>(kHalf2))),
+      2 * kWeightBits);
 }
 
 // The four products of two axes' weights per lane, in blend.h's weights4 order.
@@ -114,15 +129,17 @@ LF_AVX512 void weights4x16(const int* wa, const int* wb, int i, __m512i w[4]) {
 
 // Writes sixteen RGB pixels (48 bytes) from the low three bytes of each lane.
 LF_AVX512 void store_rgb16(__m512i rgbx, std::uint8_t* out) {
-  const __m512i pack = _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 62, 61, 60, 58, 57, 56, 54, 53,
-                                       52, 50, 49, 48, 46, 45, 44, 42, 41, 40, 38, 37, 36, 34, 33, 32, 30, 29, 28, 26,
-                                       25, 24, 22, 21, 20, 18, 17, 16, 14, 13, 12, 10, 9, 8, 6, 5, 4, 2, 1, 0);
+  const __m512i pack = _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 62, 61, 60,
+                                       58, 57, 56, 54, 53, 52, 50, 49, 48, 46, 45, 44, 42, 41, 40,
+                                       38, 37, 36, 34, 33, 32, 30, 29, 28, 26, 25, 24, 22, 21, 20,
+                                       18, 17, 16, 14, 13, 12, 10, 9, 8, 6, 5, 4, 2, 1, 0);
   _mm512_mask_storeu_epi8(out, (1ull << 48) - 1, _mm512_maskz_permutexvar_epi8(~0ull, pack, rgbx));
 }
 
 LF_AVX512 __m512i blend_rgb(const __m512i w[4], const __m512i x[3][4]) {
-  return _mm512_or_si512(blend_channel(w, x[0]), _mm512_or_si512(shift_left(blend_channel(w, x[1]), 8),
-                                                                 shift_left(blend_channel(w, x[2]), 16)));
+  return _mm512_or_si512(blend_channel(w, x[0]),
+                         _mm512_or_si512(shift_left(blend_channel(w, x[1]), 8),
+                                         shift_left(blend_channel(w, x[2]), 16)));
 }
 
 // The (s,t) taps' windows: rows t0 and t1 shared by the group, columns s0 and s1 within one window
@@ -148,8 +165,10 @@ LF_AVX512 CellWindows cell_windows(const Sources& src, const ChunkTaps& t, int i
   w.start1 = src.row_bytes * static_cast<std::size_t>(t.t1[i]) + 3 * static_cast<std::size_t>(low);
   if (w.start0 + bytes > src.image_bytes || w.start1 + bytes > src.image_bytes) return w;
   for (int c = 0; c < 3; ++c) {
-    w.index0[c] = _mm512_add_epi32(_mm512_add_epi32(rel0, _mm512_add_epi32(rel0, rel0)), _mm512_set1_epi32(c));
-    w.index1[c] = _mm512_add_epi32(_mm512_add_epi32(rel1, _mm512_add_epi32(rel1, rel1)), _mm512_set1_epi32(c));
+    w.index0[c] = _mm512_add_epi32(_mm512_add_epi32(rel0, _mm512_add_epi32(rel0, rel0)),
+                                   _mm512_set1_epi32(c));
+    w.index1[c] = _mm512_add_epi32(_mm512_add_epi32(rel1, _mm512_add_epi32(rel1, rel1)),
+                                   _mm512_set1_epi32(c));
   }
   w.usable = true;
   return w;
@@ -158,12 +177,14 @@ LF_AVX512 CellWindows cell_windows(const Sources& src, const ChunkTaps& t, int i
 // One image's four (s,t) samples, x[channel][tap] in blend.h's order (s0,t0), (s1,t0), (s0,t1),
 // (s1,t1). Lanes in `second` read image `b` instead of `a` (past a cell boundary): then each
 // permute's two tables are the two images' 64-byte windows.
-LF_AVX512 void st_samples(const std::uint8_t* a, const std::uint8_t* b, __mmask16 second, const CellWindows& w,
-                          __m512i x[3][4]) {
+LF_AVX512 void st_samples(const std::uint8_t* a, const std::uint8_t* b, __mmask16 second,
+                          const CellWindows& w, __m512i x[3][4]) {
   const bool two = second != 0;
   const __m512i lo0 = load_bytes(a + w.start0), lo1 = load_bytes(a + w.start1);
-  const __m512i hi0 = two ? load_bytes(b + w.start0) : (w.wide ? load_bytes(a + w.start0 + 64) : lo0);
-  const __m512i hi1 = two ? load_bytes(b + w.start1) : (w.wide ? load_bytes(a + w.start1 + 64) : lo1);
+  const __m512i hi0 =
+      two ? load_bytes(b + w.start0) : (w.wide ? load_bytes(a + w.start0 + 64) : lo0);
+  const __m512i hi1 =
+      two ? load_bytes(b + w.start1) : (w.wide ? load_bytes(a + w.start1 + 64) : lo1);
   const __m512i to_b = _mm512_set1_epi32(64);
   constexpr __mmask64 kByte0 = 0x1111111111111111ull;
   for (int c = 0; c < 3; ++c) {
@@ -184,25 +205,32 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
   if constexpr (S == Scheme::kNearest) {
     // One sample per pixel, from the first lane's camera or (past a boundary) the last lane's:
     // one byte permute of the window(s) gives the 48 output bytes directly.
-    const __m512i camera = _mm512_add_epi32(_mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
+    const __m512i camera = _mm512_add_epi32(
+        _mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
     const __mmask16 first = same_as_lane(camera, 0);
     if ((first | same_as_lane(camera, 15)) != kAll || same_as(t.t0, i, 0) != kAll) return false;
     const Window w = row_window(src, t.s0, t.t0[i], i);
     if (!w.usable || (first != kAll && w.wide)) return false;
     const std::uint8_t* a = src.images[t.v0[i] * U + t.u0[i]] + w.start;
     const __m512i lo = load_bytes(a);
-    const __m512i hi = first != kAll ? load_bytes(src.images[t.v0[i + 15] * U + t.u0[i + 15]] + w.start)
-                                     : (w.wide ? load_bytes(a + 64) : lo);
-    const __m512i offset = _mm512_mask_add_epi32(w.offset, static_cast<__mmask16>(~first), w.offset, _mm512_set1_epi32(64));
+    const __m512i hi = first != kAll
+                           ? load_bytes(src.images[t.v0[i + 15] * U + t.u0[i + 15]] + w.start)
+                           : (w.wide ? load_bytes(a + 64) : lo);
+    const __m512i offset = _mm512_mask_add_epi32(w.offset, static_cast<__mmask16>(~first), w.offset,
+                                                 _mm512_set1_epi32(64));
     // Output byte 3p + c takes byte offset_p + c: spread each lane's offset over its three bytes.
-    const __m512i spread = _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 60, 60, 60, 56, 56, 56, 52,
-                                           52, 52, 48, 48, 48, 44, 44, 44, 40, 40, 40, 36, 36, 36, 32, 32, 32, 28, 28,
-                                           28, 24, 24, 24, 20, 20, 20, 16, 16, 16, 12, 12, 12, 8, 8, 8, 4, 4, 4, 0, 0, 0);
-    const __m512i channel_of = _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 1, 0, 2, 1, 0, 2, 1,
-                                               0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1,
-                                               0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0);
-    const __m512i index = _mm512_add_epi8(_mm512_maskz_permutexvar_epi8(~0ull, spread, offset), channel_of);
-    _mm512_mask_storeu_epi8(out, (1ull << 48) - 1, _mm512_maskz_permutex2var_epi8(~0ull, lo, index, hi));
+    const __m512i spread = _mm512_set_epi8(
+        0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 60, 60, 60, 56, 56, 56, 52, 52, 52, 48, 48,
+        48, 44, 44, 44, 40, 40, 40, 36, 36, 36, 32, 32, 32, 28, 28, 28, 24, 24, 24, 20, 20, 20, 16,
+        16, 16, 12, 12, 12, 8, 8, 8, 4, 4, 4, 0, 0, 0);
+    const __m512i channel_of =
+        _mm512_set_epi8(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0,
+                        2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2,
+                        1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0, 2, 1, 0);
+    const __m512i index =
+        _mm512_add_epi8(_mm512_maskz_permutexvar_epi8(~0ull, spread, offset), channel_of);
+    _mm512_mask_storeu_epi8(out, (1ull << 48) - 1,
+                            _mm512_maskz_permutex2var_epi8(~0ull, lo, index, hi));
     return true;
   } else if constexpr (S == Scheme::kUVBilinear) {
     // The same raster pixel in the four cameras of each lane's cell: the first lane's cell, or
@@ -221,7 +249,8 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
       const __m512i a1 = load16(t.wu + i), b1 = load16(t.wv + i);
       const __m512i a_pair = _mm512_or_si512(_mm512_sub_epi32(one, a1), shift_left(a1, 16));
       const __m512i b[2] = {_mm512_sub_epi32(one, b1), b1};
-      const __m512i pair_offset = _mm512_or_si512(w.offset, shift_left(_mm512_add_epi32(w.offset, _mm512_set1_epi32(64)), 16));
+      const __m512i pair_offset = _mm512_or_si512(
+          w.offset, shift_left(_mm512_add_epi32(w.offset, _mm512_set1_epi32(64)), 16));
       __m512i rgb = _mm512_setzero_si512();
       __m512i tables[2][2];
       for (int row = 0; row < 2; ++row) {
@@ -233,11 +262,12 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
         const __m512i index = _mm512_add_epi32(pair_offset, _mm512_set1_epi32(c | (c << 16)));
         __m512i sum = _mm512_setzero_si512();
         for (int row = 0; row < 2; ++row) {
-          const __m512i pair = _mm512_maskz_permutex2var_epi8(0x5555555555555555ull, tables[row][0], index, tables[row][1]);
+          const __m512i pair = _mm512_maskz_permutex2var_epi8(0x5555555555555555ull, tables[row][0],
+                                                              index, tables[row][1]);
           sum = _mm512_add_epi32(sum, _mm512_mullo_epi32(b[row], _mm512_madd_epi16(pair, a_pair)));
         }
-        const __m512i value =
-            shift_right(_mm512_add_epi32(sum, _mm512_set1_epi32(static_cast<int>(kHalf2))), 2 * kWeightBits);
+        const __m512i value = shift_right(
+            _mm512_add_epi32(sum, _mm512_set1_epi32(static_cast<int>(kHalf2))), 2 * kWeightBits);
         rgb = _mm512_or_si512(rgb, shift_left(value, static_cast<unsigned>(8 * c)));
       }
       store_rgb16(rgb, out);
@@ -264,7 +294,8 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
   } else if constexpr (S == Scheme::kSTBilinear) {
     // Four samples of one camera: columns s0, s1 of rows t0, t1; the first lane's camera, or the
     // last lane's for lanes past a cell boundary.
-    const __m512i camera = _mm512_add_epi32(_mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
+    const __m512i camera = _mm512_add_epi32(
+        _mm512_mullo_epi32(load16(t.v0 + i), _mm512_set1_epi32(U)), load16(t.u0 + i));
     const __mmask16 first = same_as_lane(camera, 0);
     if ((first | same_as_lane(camera, 15)) != kAll) return false;
     const CellWindows w = cell_windows(src, t, i);
@@ -290,22 +321,26 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
     const int jb[2] = {t.u0[i + 15], t.u1[i + 15]}, kb[2] = {t.v0[i + 15], t.v1[i + 15]};
     for (int corner = 0; corner < 4; ++corner) {
       __m512i x[3][4];
-      st_samples(src.images[ka[corner >> 1] * U + ja[corner & 1]], src.images[kb[corner >> 1] * U + jb[corner & 1]],
-                 static_cast<__mmask16>(~first), w, x);
+      st_samples(src.images[ka[corner >> 1] * U + ja[corner & 1]],
+                 src.images[kb[corner >> 1] * U + jb[corner & 1]], static_cast<__mmask16>(~first),
+                 w, x);
       for (int c = 0; c < 3; ++c) st[corner][c] = weighted_sum(w_st, x[c]);
     }
-    const __m512i half = _mm512_set1_epi64(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
+    const __m512i half =
+        _mm512_set1_epi64(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
     __m512i rgb = _mm512_setzero_si512();
     for (int c = 0; c < 3; ++c) {
       // Even and odd dword lanes as 64-bit products, summed, rounded, and put back together.
       __m512i even = half, odd = half;
       for (int corner = 0; corner < 4; ++corner) {
         even = _mm512_add_epi64(even, _mm512_maskz_mul_epu32(0xFF, w_uv[corner], st[corner][c]));
-        odd = _mm512_add_epi64(odd, _mm512_maskz_mul_epu32(0xFF, _mm512_maskz_srli_epi64(0xFF, w_uv[corner], 32),
-                                                     _mm512_maskz_srli_epi64(0xFF, st[corner][c], 32)));
+        odd = _mm512_add_epi64(
+            odd, _mm512_maskz_mul_epu32(0xFF, _mm512_maskz_srli_epi64(0xFF, w_uv[corner], 32),
+                                        _mm512_maskz_srli_epi64(0xFF, st[corner][c], 32)));
       }
-      const __m512i value = _mm512_or_si512(_mm512_maskz_srli_epi64(0xFF, even, 4 * kWeightBits),
-                                            _mm512_maskz_slli_epi64(0xFF, _mm512_maskz_srli_epi64(0xFF, odd, 4 * kWeightBits), 32));
+      const __m512i value = _mm512_or_si512(
+          _mm512_maskz_srli_epi64(0xFF, even, 4 * kWeightBits),
+          _mm512_maskz_slli_epi64(0xFF, _mm512_maskz_srli_epi64(0xFF, odd, 4 * kWeightBits), 32));
       rgb = _mm512_or_si512(rgb, shift_left(value, static_cast<unsigned>(8 * c)));
     }
     store_rgb16(rgb, out);

@@ -39,8 +39,10 @@ class TileGrid {
   std::vector<int> tiles_overlapping(const TileRect& r) const {
     std::vector<int> tiles;
     if (r.width <= 0 || r.height <= 0) return tiles;
-    for (int ty = r.y / tile_size_; ty <= (r.y + r.height - 1) / tile_size_ && ty < tiles_y_; ++ty) {
-      for (int tx = r.x / tile_size_; tx <= (r.x + r.width - 1) / tile_size_ && tx < tiles_x_; ++tx) {
+    for (int ty = r.y / tile_size_; ty <= (r.y + r.height - 1) / tile_size_ && ty < tiles_y_;
+         ++ty) {
+      for (int tx = r.x / tile_size_; tx <= (r.x + r.width - 1) / tile_size_ && tx < tiles_x_;
+           ++tx) {
         tiles.push_back(ty * tiles_x_ + tx);
       }
     }

@@ -8,12 +8,18 @@
 namespace lf {
 namespace {
 
-std::uint8_t to8(double v) { return static_cast<std::uint8_t>(std::clamp(std::floor(v * 255.0 + 0.5), 0.0, 255.0)); }
+std::uint8_t to8(double v) {
+  return static_cast<std::uint8_t>(std::clamp(std::floor(v * 255.0 + 0.5), 0.0, 255.0));
+}
 
-Rgb8 to_rgb8(Vec3 c) { return {to8(c.x), to8(c.y), to8(c.z)}; }
+Rgb8 to_rgb8(Vec3 c) {
+  return {to8(c.x), to8(c.y), to8(c.z)};
+}
 
 // Offsets of the n x n stratified sub-pixel sample centres, relative to the pixel centre.
-double sub_offset(int i, int n) { return (i + 0.5) / n - 0.5; }
+double sub_offset(int i, int n) {
+  return (i + 0.5) / n - 0.5;
+}
 
 }  // namespace
 

@@ -33,7 +33,8 @@ class Random {
 };
 
 std::uint32_t hash3(std::int64_t x, std::int64_t y, std::int64_t z) {
-  std::uint64_t h = static_cast<std::uint64_t>(x) * 0x8DA6B343ull ^ static_cast<std::uint64_t>(y) * 0xD8163841ull ^
+  std::uint64_t h = static_cast<std::uint64_t>(x) * 0x8DA6B343ull ^
+                    static_cast<std::uint64_t>(y) * 0xD8163841ull ^
                     static_cast<std::uint64_t>(z) * 0xCB1AB31Full;
   h ^= h >> 29;
   h *= 0xBF58476D1CE4E5B9ull;
@@ -53,9 +54,11 @@ struct Material {
 Vec3 albedo(const Material& m, Vec3 p) {
   const double f = m.frequency;
   switch (m.pattern) {
-    case Pattern::kSolid: return m.a;
+    case Pattern::kSolid:
+      return m.a;
     case Pattern::kChecker: {
-      const auto cell = static_cast<std::int64_t>(std::floor(p.x * f)) + static_cast<std::int64_t>(std::floor(p.y * f)) +
+      const auto cell = static_cast<std::int64_t>(std::floor(p.x * f)) +
+                        static_cast<std::int64_t>(std::floor(p.y * f)) +
                         static_cast<std::int64_t>(std::floor(p.z * f));
       return (cell & 1) ? m.a : m.b;
     }
@@ -79,7 +82,7 @@ struct Primitive {
   Kind kind = Kind::kSphere;
   int material = 0;
   Vec3 center;
-  Vec3 half;  // box half extents; a sphere's radius is half.x
+  Vec3 half;                    // box half extents; a sphere's radius is half.x
   double cos_y = 1, sin_y = 0;  // box orientation: rotated about x, then about y
   double cos_x = 1, sin_x = 0;
 
@@ -111,7 +114,9 @@ struct Bounds {
   Vec3 centre() const { return (lo + hi) * 0.5; }
 };
 
-double axis(Vec3 v, int a) { return a == 0 ? v.x : a == 1 ? v.y : v.z; }
+double axis(Vec3 v, int a) {
+  return a == 0 ? v.x : a == 1 ? v.y : v.z;
+}
 
 Bounds bounds_of(const Primitive& p) {
   Bounds b;
@@ -186,7 +191,8 @@ bool intersect(const Primitive& p, int index, Vec3 o, Vec3 d, double t_min, Hit&
   if (!(t_near > t_min && t_near < hit.t)) return false;  // rays start outside every box
   hit.t = t_near;
   hit.local = lo + ld * t_near;
-  const Vec3 n_local{near_axis == 0 ? near_sign : 0, near_axis == 1 ? near_sign : 0, near_axis == 2 ? near_sign : 0};
+  const Vec3 n_local{near_axis == 0 ? near_sign : 0, near_axis == 1 ? near_sign : 0,
+                     near_axis == 2 ? near_sign : 0};
   hit.normal = p.to_world(n_local);
   hit.primitive = index;
   return true;
@@ -225,11 +231,13 @@ void Scene::Impl::build_bvh() {
   nodes.reserve(2 * primitives.size());
   build_node(order, boxes, 0, static_cast<int>(order.size()));
   std::vector<Primitive> sorted(primitives.size());
-  for (std::size_t i = 0; i < order.size(); ++i) sorted[i] = primitives[static_cast<std::size_t>(order[i])];
+  for (std::size_t i = 0; i < order.size(); ++i)
+    sorted[i] = primitives[static_cast<std::size_t>(order[i])];
   primitives = std::move(sorted);
 }
 
-int Scene::Impl::build_node(std::vector<int>& order, std::vector<Bounds>& boxes, int begin, int end) {
+int Scene::Impl::build_node(std::vector<int>& order, std::vector<Bounds>& boxes, int begin,
+                            int end) {
   const int index = static_cast<int>(nodes.size());
   nodes.emplace_back();
   Bounds all, centres;
@@ -292,7 +300,10 @@ int Scene::Impl::build_node(std::vector<int>& order, std::vector<Bounds>& boxes,
   const double lo = axis(centres.lo, best_axis), hi = axis(centres.hi, best_axis);
   const double scale = kBins / (hi - lo);
   const auto middle = std::partition(order.begin() + begin, order.begin() + end, [&](int p) {
-    const int bin = std::min(kBins - 1, static_cast<int>((axis(boxes[static_cast<std::size_t>(p)].centre(), best_axis) - lo) * scale));
+    const int bin =
+        std::min(kBins - 1,
+                 static_cast<int>(
+                     (axis(boxes[static_cast<std::size_t>(p)].centre(), best_axis) - lo) * scale));
     return bin <= best_split;
   });
   const int mid = static_cast<int>(middle - order.begin());
@@ -370,11 +381,13 @@ Scene::Scene(const SceneSpec& spec) : spec_(spec), impl_(std::make_unique<Impl>(
   Impl& s = *impl_;
 
   // Materials: the backdrop's fine black-and-white checker, then a palette for the objects.
-  s.materials.push_back({{0.85, 0.85, 0.8}, {0.12, 0.12, 0.14}, Pattern::kChecker, 10.0 / spec.extent, 0.0});
+  s.materials.push_back(
+      {{0.85, 0.85, 0.8}, {0.12, 0.12, 0.14}, Pattern::kChecker, 10.0 / spec.extent, 0.0});
   constexpr int kPalette = 16;
   for (int i = 0; i < kPalette; ++i) {
     const double hue = random.uniform() * 2 * std::numbers::pi;
-    const Vec3 colour{0.55 + 0.4 * std::cos(hue), 0.55 + 0.4 * std::cos(hue - 2.1), 0.55 + 0.4 * std::cos(hue + 2.1)};
+    const Vec3 colour{0.55 + 0.4 * std::cos(hue), 0.55 + 0.4 * std::cos(hue - 2.1),
+                      0.55 + 0.4 * std::cos(hue + 2.1)};
     Material m;
     m.a = colour;
     m.b = colour * 0.35;
@@ -405,7 +418,8 @@ Scene::Scene(const SceneSpec& spec) : spec_(spec), impl_(std::make_unique<Impl>(
     if (p.kind == Primitive::Kind::kSphere) {
       p.half = {r, r, r};
     } else {
-      p.half = {r * random.uniform(0.5, 1.1), r * random.uniform(0.5, 1.1), r * random.uniform(0.5, 1.1)};
+      p.half = {r * random.uniform(0.5, 1.1), r * random.uniform(0.5, 1.1),
+                r * random.uniform(0.5, 1.1)};
       const double yaw = random.uniform() * 2 * std::numbers::pi, tilt = random.uniform(-0.6, 0.6);
       p.cos_y = std::cos(yaw);
       p.sin_y = std::sin(yaw);
@@ -421,17 +435,24 @@ Scene::~Scene() = default;
 Scene::Scene(Scene&&) noexcept = default;
 Scene& Scene::operator=(Scene&&) noexcept = default;
 
-int Scene::primitive_count() const { return static_cast<int>(impl_->primitives.size()); }
+int Scene::primitive_count() const {
+  return static_cast<int>(impl_->primitives.size());
+}
 
-Vec3 Scene::trace(Vec3 origin, Vec3 direction) const { return shade(origin, direction, true); }
+Vec3 Scene::trace(Vec3 origin, Vec3 direction) const {
+  return shade(origin, direction, true);
+}
 
-Vec3 Scene::trace_without_hierarchy(Vec3 origin, Vec3 direction) const { return shade(origin, direction, false); }
+Vec3 Scene::trace_without_hierarchy(Vec3 origin, Vec3 direction) const {
+  return shade(origin, direction, false);
+}
 
 Vec3 Scene::shade(Vec3 origin, Vec3 direction, bool hierarchy) const {
   const Impl& s = *impl_;
   const Vec3 d = normalize(direction);
   Hit hit;
-  const bool found = hierarchy ? s.closest(origin, d, 0.0, hit) : s.closest_exhaustive(origin, d, 0.0, hit);
+  const bool found =
+      hierarchy ? s.closest(origin, d, 0.0, hit) : s.closest_exhaustive(origin, d, 0.0, hit);
   if (!found) return s.sky;
   const Primitive& p = s.primitives[static_cast<std::size_t>(hit.primitive)];
   const Material& m = s.materials[static_cast<std::size_t>(p.material)];
@@ -439,7 +460,8 @@ Vec3 Scene::shade(Vec3 origin, Vec3 direction, bool hierarchy) const {
   if (dot(n, d) > 0) n = -n;
   const Vec3 point = origin + d * hit.t;
   const double lambert = std::max(0.0, dot(n, s.light));
-  const bool lit = lambert > 0 && !s.occluded(point + n * (1e-7 * spec_.extent), s.light, hierarchy);
+  const bool lit =
+      lambert > 0 && !s.occluded(point + n * (1e-7 * spec_.extent), s.light, hierarchy);
   const Vec3 base = albedo(m, hit.local);
   Vec3 colour = base * (0.28 + (lit ? 0.72 * lambert : 0.0));
   if (lit && m.specular > 0) {
@@ -447,19 +469,23 @@ Vec3 Scene::shade(Vec3 origin, Vec3 direction, bool hierarchy) const {
     const double highlight = m.specular * std::pow(std::max(0.0, dot(n, half)), 40.0);
     colour = colour + Vec3{highlight, highlight, highlight};
   }
-  return {std::clamp(colour.x, 0.0, 1.0), std::clamp(colour.y, 0.0, 1.0), std::clamp(colour.z, 0.0, 1.0)};
+  return {std::clamp(colour.x, 0.0, 1.0), std::clamp(colour.y, 0.0, 1.0),
+          std::clamp(colour.z, 0.0, 1.0)};
 }
 
 void validate(const SceneSpec& spec) {
   if (spec.primitives < 1 || spec.primitives > 2'000'000) {
-    throw Error("scene primitives " + std::to_string(spec.primitives) + " out of range [1, 2000000]");
+    throw Error("scene primitives " + std::to_string(spec.primitives) +
+                " out of range [1, 2000000]");
   }
   if (!(spec.focal_distance > 0) || !(spec.extent > 0) || !(spec.depth > 0) ||
       !std::isfinite(spec.focal_distance + spec.extent + spec.depth)) {
     throw Error("scene focal distance, extent and depth must be positive and finite");
   }
   if (spec.depth >= spec.focal_distance) {
-    throw Error("scene depth must be less than the focal distance (the scene must stay behind the camera plane)");
+    throw Error(
+        "scene depth must be less than the focal distance (the scene must stay behind the camera "
+        "plane)");
   }
 }
 

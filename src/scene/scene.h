@@ -16,7 +16,7 @@ namespace lf {
 
 struct SceneSpec {
   std::uint64_t seed = 1;
-  int primitives = 200;        // spheres and boxes, besides the backdrop
+  int primitives = 200;         // spheres and boxes, besides the backdrop
   double focal_distance = 4.0;  // the scene is centred on the focal plane z = -D
   double extent = 1.0;          // objects fill x, y in about [-extent, extent]
   double depth = 0.4;           // and z in [-D - depth, -D + depth]

@@ -31,7 +31,8 @@ std::optional<SyntheticSource> synthetic_source(const nlohmann::json& provenance
   if (!provenance.is_object() || !provenance.contains("scene")) return std::nullopt;
   SyntheticSource source;
   source.scene = scene_spec_from_json(provenance.at("scene"));
-  if (provenance.contains("samples_per_axis") && provenance.at("samples_per_axis").is_number_integer()) {
+  if (provenance.contains("samples_per_axis") &&
+      provenance.at("samples_per_axis").is_number_integer()) {
     source.samples_per_axis = provenance.at("samples_per_axis").get<int>();
   }
   return source;

@@ -17,7 +17,9 @@ struct CatalogEntry {
 
 class Catalog {
  public:
-  void add(std::string name, std::unique_ptr<Dataset> dataset) { entries_.push_back({std::move(name), std::move(dataset)}); }
+  void add(std::string name, std::unique_ptr<Dataset> dataset) {
+    entries_.push_back({std::move(name), std::move(dataset)});
+  }
   // The index of a dataset by name, or -1.
   int find(const std::string& name) const {
     for (std::size_t i = 0; i < entries_.size(); ++i) {

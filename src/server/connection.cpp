@@ -57,7 +57,8 @@ void Connection::on_bad_header(proto::HeaderStatus status, const proto::FrameHea
                   true);
       return;
     case proto::HeaderStatus::kOk:
-    case proto::HeaderStatus::kNeedMore: return;
+    case proto::HeaderStatus::kNeedMore:
+      return;
   }
 }
 

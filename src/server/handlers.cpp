@@ -39,7 +39,9 @@ const Dataset& dataset_at(const Connection& c, int index) {
 struct CacheCounts {
   std::uint64_t hits, misses;
 };
-CacheCounts counts_of(const ImageCache& cache) { return {cache.hits(), cache.misses()}; }
+CacheCounts counts_of(const ImageCache& cache) {
+  return {cache.hits(), cache.misses()};
+}
 void count_cache(Loop& loop, const CacheCounts& before) {
   loop.stats().add(loop.stats().cache_hits, loop.cache().hits() - before.hits);
   loop.stats().add(loop.stats().cache_misses, loop.cache().misses() - before.misses);
@@ -139,8 +141,8 @@ void cut_image(Connection& c, const CutImage& job) {
   const SlabGeometry& g = d.geometry();
   const TileRect rect = convert::tile_rect(job.rect);
   const CacheCounts before = counts_of(loop.cache());
-  const std::uint8_t* raster = loop.cache().raster(job.dataset, d, job.camera,
-                                                   d.tile_grid().tiles_overlapping(rect), loop.codec());
+  const std::uint8_t* raster = loop.cache().raster(
+      job.dataset, d, job.camera, d.tile_grid().tiles_overlapping(rect), loop.codec());
   count_cache(loop, before);
   Image cut(rect.width, rect.height);
   const std::size_t pitch = static_cast<std::size_t>(g.image_width) * 3;
@@ -153,8 +155,8 @@ void cut_image(Connection& c, const CutImage& job) {
     body.assign(cut.pixels.begin(), cut.pixels.end());
   } else {
     const int quality = d.spec().encoding == Encoding::kJpeg ? d.spec().jpeg_quality : 90;
-    loop.codec().encode_into(cut.pixels.data(), cut.width, cut.height, quality, d.spec().subsampling,
-                             body);
+    loop.codec().encode_into(cut.pixels.data(), cut.width, cut.height, quality,
+                             d.spec().subsampling, body);
   }
   const proto::ImageData image{
       .camera_j = static_cast<std::uint16_t>(job.camera % g.cameras_u),
@@ -173,9 +175,12 @@ void cut_image(Connection& c, const CutImage& job) {
 // The encoding a GET_IMAGE is answered in.
 proto::ImageEncoding answer_encoding(proto::WantedEncoding wanted, proto::ImageEncoding stored) {
   switch (wanted) {
-    case proto::WantedEncoding::kStored: return stored;
-    case proto::WantedEncoding::kRaw: return proto::ImageEncoding::kRaw;
-    case proto::WantedEncoding::kJpeg: return proto::ImageEncoding::kJpeg;
+    case proto::WantedEncoding::kStored:
+      return stored;
+    case proto::WantedEncoding::kRaw:
+      return proto::ImageEncoding::kRaw;
+    case proto::WantedEncoding::kJpeg:
+      return proto::ImageEncoding::kJpeg;
   }
   return stored;
 }
@@ -192,7 +197,8 @@ std::string camera_problem(const proto::GetImage& m, const SlabGeometry& g) {
 
 // Why a GET_IMAGE's rectangle leaves the image, or "" when it does not.
 std::string rect_problem(const proto::PixelRect& rect, const SlabGeometry& g) {
-  if (rect.whole() || (rect.x + rect.width <= g.image_width && rect.y + rect.height <= g.image_height)) {
+  if (rect.whole() ||
+      (rect.x + rect.width <= g.image_width && rect.y + rect.height <= g.image_height)) {
     return {};
   }
   return "rectangle " + std::to_string(rect.width) + "x" + std::to_string(rect.height) + " at (" +
@@ -236,8 +242,9 @@ void handle(Connection& c, const Request& r, const proto::GetImage& m) {
   const proto::PixelRect rect =
       m.rect.whole() ? convert::wire_rect({0, 0, g.image_width, g.image_height}) : m.rect;
   c.begin_request();
-  c.run_job(r.id, "cutting an image",
-            [job = CutImage{r.id, index, camera, rect, wanted}](Connection& on) { cut_image(on, job); });
+  c.run_job(
+      r.id, "cutting an image",
+      [job = CutImage{r.id, index, camera, rect, wanted}](Connection& on) { cut_image(on, job); });
 }
 
 // ---- GET_DATASET ----------------------------------------------------------------------------
@@ -280,7 +287,8 @@ void handle(Connection& c, const Request& r, const proto::GetDataset& m) {
   c.dataset_stream = DatasetStream{
       .request_id = r.id,
       .dataset = index,
-      .transcode = m.encoding == proto::WantedEncoding::kRaw && d.spec().encoding == Encoding::kJpeg,
+      .transcode =
+          m.encoding == proto::WantedEncoding::kRaw && d.spec().encoding == Encoding::kJpeg,
   };
   c.begin_request();
   c.log_access("dataset {}", m.dataset);
@@ -318,8 +326,8 @@ FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds
   FrameSources sources;
   sources.footprint_done = Clock::now();
   const CacheCounts before = counts_of(cache);
-  sources.view = whole ? cache.whole(job.dataset, ds)
-                       : cache.view(job.dataset, ds, footprint, loop.codec());
+  sources.view =
+      whole ? cache.whole(job.dataset, ds) : cache.view(job.dataset, ds, footprint, loop.codec());
   if (holds_whole && !whole) loop.complete_in_background(job.dataset, ds);
   count_cache(loop, before);
   sources.cache_done = Clock::now();
@@ -373,8 +381,8 @@ void render_frame(Connection& c, const RenderFrame& job) {
   if (c.shared().access_log) {  // its arguments alone would cost allocations
     c.log_access("render {} eye ({:.6g},{:.6g},{:.6g}) {}x{} {} queued {} us served {} us {} bytes",
                  ds.name(), job.viewer.eye.x, job.viewer.eye.y, job.viewer.eye.z, reply.width,
-                 reply.height, to_string(scheme), reply.queued_us, micros_between(start, encode_done),
-                 body.size());
+                 reply.height, to_string(scheme), reply.queued_us,
+                 micros_between(start, encode_done), body.size());
   }
   c.enqueue({std::move(head), std::move(body), {}});
   c.end_request();
@@ -391,7 +399,7 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
     return;
   }
   c.begin_request();
-  const RenderFrame job{r.id, index, m, viewer, (r.flags & proto::kFlagFrameChecksum) != 0,
+  const RenderFrame job{r.id,     index, m, viewer, (r.flags & proto::kFlagFrameChecksum) != 0,
                         r.arrival};
   c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
 }
@@ -401,8 +409,8 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
 void pump_stream(Connection& c) {
   // Tops the reply queue up to half its limit, so a stream never holds more than that in
   // memory (stored tiles are only referenced) and other replies interleave with it.
-  while (c.dataset_stream && !c.dataset_stream->job_pending && c.queued_bytes() < c.config().max_queued_bytes / 2 &&
-         !c.closed()) {
+  while (c.dataset_stream && !c.dataset_stream->job_pending &&
+         c.queued_bytes() < c.config().max_queued_bytes / 2 && !c.closed()) {
     DatasetStream& s = *c.dataset_stream;
     const Dataset& d = dataset_at(c, s.dataset);
     const SlabGeometry& g = d.geometry();

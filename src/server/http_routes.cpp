@@ -58,8 +58,8 @@ HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
     return error_response(http::status::not_found, "no such file: " + path, request, server_name);
   }
   const bool unchanged = request[http::field::if_none_match] == file->etag;
-  HttpResponse r = response(unchanged ? http::status::not_modified : http::status::ok, request,
-                            server_name);
+  HttpResponse r =
+      response(unchanged ? http::status::not_modified : http::status::ok, request, server_name);
   r.set(http::field::etag, file->etag);
   // The viewer's files change with the server's version under the same names: revalidate each
   // time (a 304 for unchanged ones).
@@ -82,8 +82,7 @@ std::string origin_refusal(const HttpRequest& request, const std::vector<std::st
   if (allowed.empty()) {
     const std::string own = "http://" + std::string(request[http::field::host]);
     if (value == own) return {};
-    return "origin " + value + " is not this server's (" + own +
-           "); list it in --allowed-origin";
+    return "origin " + value + " is not this server's (" + own + "); list it in --allowed-origin";
   }
   for (const std::string& a : allowed) {
     if (a == "*" || a == value) return {};

@@ -5,7 +5,8 @@
 namespace lf::server {
 
 ImageCache::Entry& ImageCache::entry(int dataset_id, const Dataset& dataset, int camera) {
-  const std::uint64_t key = (static_cast<std::uint64_t>(dataset_id) << 32) | static_cast<std::uint32_t>(camera);
+  const std::uint64_t key =
+      (static_cast<std::uint64_t>(dataset_id) << 32) | static_cast<std::uint32_t>(camera);
   auto it = entries_.find(key);
   if (it == entries_.end()) {
     const SlabGeometry& g = dataset.geometry();
@@ -25,7 +26,8 @@ ImageCache::Entry& ImageCache::entry(int dataset_id, const Dataset& dataset, int
   return it->second;
 }
 
-void ImageCache::ensure_tile(Entry& e, const Dataset& dataset, int camera, int tile, JpegCodec& codec) {
+void ImageCache::ensure_tile(Entry& e, const Dataset& dataset, int camera, int tile,
+                             JpegCodec& codec) {
   if (e.decoded[static_cast<std::size_t>(tile)]) {
     ++hits_;
     return;
@@ -44,19 +46,22 @@ void ImageCache::evict_for(std::size_t incoming) {
     auto found = entries_.find(*it);
     if (found->second.frame == frame_) continue;
     bytes_ -= found->second.raster.pixels.size();
-    decoded_tiles_[found->second.dataset_id] -=
-        static_cast<std::size_t>(std::count(found->second.decoded.begin(), found->second.decoded.end(), 1));
+    decoded_tiles_[found->second.dataset_id] -= static_cast<std::size_t>(
+        std::count(found->second.decoded.begin(), found->second.decoded.end(), 1));
     entries_.erase(found);
     it = lru_.erase(it);
   }
 }
 
-LightFieldView ImageCache::view(int dataset_id, const Dataset& dataset, const Footprint& footprint, JpegCodec& codec) {
+LightFieldView ImageCache::view(int dataset_id, const Dataset& dataset, const Footprint& footprint,
+                                JpegCodec& codec) {
   const SlabGeometry& g = dataset.geometry();
-  LightFieldView view{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  LightFieldView view{
+      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
   ++frame_;
   if (renders_from_mapping(dataset)) {
-    for (const int camera : footprint.images()) view.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
+    for (const int camera : footprint.images())
+      view.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
     return view;
   }
   int current = -1;
@@ -74,21 +79,25 @@ LightFieldView ImageCache::view(int dataset_id, const Dataset& dataset, const Fo
 
 bool ImageCache::holds_whole(const Dataset& dataset) const {
   const SlabGeometry& g = dataset.geometry();
-  return renders_from_mapping(dataset) || static_cast<std::size_t>(g.camera_count()) * g.image_bytes() <= capacity_ / 4;
+  return renders_from_mapping(dataset) ||
+         static_cast<std::size_t>(g.camera_count()) * g.image_bytes() <= capacity_ / 4;
 }
 
 bool ImageCache::complete(int dataset_id, const Dataset& dataset) const {
   if (renders_from_mapping(dataset)) return true;
   const auto found = decoded_tiles_.find(dataset_id);
   return found != decoded_tiles_.end() &&
-         found->second == static_cast<std::size_t>(dataset.geometry().camera_count()) * dataset.tile_grid().count();
+         found->second == static_cast<std::size_t>(dataset.geometry().camera_count()) *
+                              dataset.tile_grid().count();
 }
 
-bool ImageCache::decode_more(int dataset_id, const Dataset& dataset, JpegCodec& codec, int max_tiles) {
+bool ImageCache::decode_more(int dataset_id, const Dataset& dataset, JpegCodec& codec,
+                             int max_tiles) {
   if (complete(dataset_id, dataset)) return true;
   const int tiles = dataset.tile_grid().count();
   int decoded = 0;
-  for (int camera = 0; camera < dataset.geometry().camera_count() && decoded < max_tiles; ++camera) {
+  for (int camera = 0; camera < dataset.geometry().camera_count() && decoded < max_tiles;
+       ++camera) {
     Entry& e = entry(dataset_id, dataset, camera);
     for (int tile = 0; tile < tiles && decoded < max_tiles; ++tile) {
       if (e.decoded[static_cast<std::size_t>(tile)]) continue;
@@ -101,19 +110,21 @@ bool ImageCache::decode_more(int dataset_id, const Dataset& dataset, JpegCodec& 
 
 LightFieldView ImageCache::whole(int dataset_id, const Dataset& dataset) {
   const SlabGeometry& g = dataset.geometry();
-  LightFieldView view{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  LightFieldView view{
+      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
   ++frame_;
   // A frame only marks its images used (no tile is looked at, and none counts as a hit: the
   // frame reads what it reads, not every tile).
   for (int camera = 0; camera < g.camera_count(); ++camera) {
     view.images[static_cast<std::size_t>(camera)] =
-        renders_from_mapping(dataset) ? dataset.tile_bytes(camera, 0).data() : entry(dataset_id, dataset, camera).raster.pixels.data();
+        renders_from_mapping(dataset) ? dataset.tile_bytes(camera, 0).data()
+                                      : entry(dataset_id, dataset, camera).raster.pixels.data();
   }
   return view;
 }
 
-const std::uint8_t* ImageCache::raster(int dataset_id, const Dataset& dataset, int camera, const std::vector<int>& tiles,
-                                       JpegCodec& codec) {
+const std::uint8_t* ImageCache::raster(int dataset_id, const Dataset& dataset, int camera,
+                                       const std::vector<int>& tiles, JpegCodec& codec) {
   ++frame_;
   Entry& e = entry(dataset_id, dataset, camera);
   for (const int tile : tiles) ensure_tile(e, dataset, camera, tile, codec);

@@ -24,7 +24,8 @@ class ImageCache {
   // The pointers stay valid until the next view() or raster() call on this cache. Images of the
   // current frame are never evicted while it is built (the cache may exceed its capacity for a
   // frame whose footprint alone is larger).
-  LightFieldView view(int dataset_id, const Dataset& dataset, const Footprint& footprint, JpegCodec& codec);
+  LightFieldView view(int dataset_id, const Dataset& dataset, const Footprint& footprint,
+                      JpegCodec& codec);
 
   // Whether the cache keeps the dataset's whole light field: it is served from its mapping (raw,
   // untiled), or its decoded images take at most a quarter of this cache. Once all of it is
@@ -39,8 +40,8 @@ class ImageCache {
   LightFieldView whole(int dataset_id, const Dataset& dataset);
 
   // One camera's raster with (at least) the given tiles decoded; same validity as view().
-  const std::uint8_t* raster(int dataset_id, const Dataset& dataset, int camera, const std::vector<int>& tiles,
-                             JpegCodec& codec);
+  const std::uint8_t* raster(int dataset_id, const Dataset& dataset, int camera,
+                             const std::vector<int>& tiles, JpegCodec& codec);
 
   std::uint64_t hits() const { return hits_; }      // tiles found decoded
   std::uint64_t misses() const { return misses_; }  // tiles decoded
@@ -64,11 +65,14 @@ class ImageCache {
   std::uint64_t frame_ = 0;
   std::uint64_t hits_ = 0, misses_ = 0;
   std::unordered_map<std::uint64_t, Entry> entries_;
-  std::unordered_map<int, std::size_t> decoded_tiles_;  // per dataset: whole() has nothing to decode at all of them
+  std::unordered_map<int, std::size_t>
+      decoded_tiles_;             // per dataset: whole() has nothing to decode at all of them
   std::list<std::uint64_t> lru_;  // most recent first
 };
 
 // Raw datasets stored whole are rendered straight from the mapping: no decoding, no cache.
-inline bool renders_from_mapping(const Dataset& d) { return d.spec().encoding == Encoding::kRaw && !d.tiled(); }
+inline bool renders_from_mapping(const Dataset& d) {
+  return d.spec().encoding == Encoding::kRaw && !d.tiled();
+}
 
 }  // namespace lf::server

@@ -16,7 +16,8 @@ void Loop::complete_in_background(int dataset_id, const Dataset& dataset) {
   // About a millisecond of decoding per slice; and a bound, in case other datasets keep
   // evicting what it decodes: twice the dataset's tiles.
   constexpr int kTilesPerSlice = 16;
-  const std::size_t budget = 2 * static_cast<std::size_t>(dataset.geometry().camera_count()) * dataset.tile_grid().count();
+  const std::size_t budget =
+      2 * static_cast<std::size_t>(dataset.geometry().camera_count()) * dataset.tile_grid().count();
   idle_.push_back([this, dataset_id, &dataset, budget, spent = std::size_t{0}]() mutable {
     const std::uint64_t misses = cache_.misses();
     bool done = true;
@@ -24,7 +25,8 @@ void Loop::complete_in_background(int dataset_id, const Dataset& dataset) {
       done = cache_.decode_more(dataset_id, dataset, codec_, kTilesPerSlice);
     } catch (const std::exception& e) {
       // Frames that need the tile get the error themselves; the background gives up.
-      spdlog::error("loop {}: decoding {} in the background failed: {}", index_, dataset.name(), e.what());
+      spdlog::error("loop {}: decoding {} in the background failed: {}", index_, dataset.name(),
+                    e.what());
     }
     stats_.add(stats_.cache_misses, cache_.misses() - misses);
     spent += kTilesPerSlice;
@@ -67,7 +69,8 @@ std::vector<std::uint8_t> Loop::take_buffer() {
 
 void Loop::give_buffer(std::vector<std::uint8_t> buffer) {
   // Keep a few, and not huge ones forever.
-  if (buffers_.size() < 16 && buffer.capacity() <= (64u << 20)) buffers_.push_back(std::move(buffer));
+  if (buffers_.size() < 16 && buffer.capacity() <= (64u << 20))
+    buffers_.push_back(std::move(buffer));
 }
 
 }  // namespace lf::server

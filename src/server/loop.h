@@ -36,7 +36,9 @@ struct LoopStats {
   AtomicLogHistogram queue_us;
   AtomicLogHistogram render_us;
 
-  void add(std::atomic<std::uint64_t>& counter, std::uint64_t n = 1) { counter.fetch_add(n, std::memory_order_relaxed); }
+  void add(std::atomic<std::uint64_t>& counter, std::uint64_t n = 1) {
+    counter.fetch_add(n, std::memory_order_relaxed);
+  }
 };
 
 class Loop {
@@ -84,8 +86,10 @@ class Loop {
   std::vector<std::vector<std::uint8_t>> buffers_;
 };
 
-inline std::uint64_t micros_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(b - a).count());
+inline std::uint64_t micros_between(std::chrono::steady_clock::time_point a,
+                                    std::chrono::steady_clock::time_point b) {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::microseconds>(b - a).count());
 }
 
 }  // namespace lf::server

@@ -17,10 +17,10 @@
 #include "common/error.h"
 #include "common/parallel.h"
 #include "server/catalog.h"
-#include "server/loop.h"
 #include "server/http_session.h"
-#include "server/tcp_session.h"
+#include "server/loop.h"
 #include "server/shared.h"
+#include "server/tcp_session.h"
 
 namespace lf {
 
@@ -42,9 +42,11 @@ void ServerConfig::validate() const {
   for (const double t : {idle_timeout_s, read_timeout_s, write_timeout_s, shutdown_grace_s}) {
     require(std::isfinite(t) && t > 0, "timeouts must be positive numbers of seconds");
   }
-  require(std::isfinite(stats_interval_s) && stats_interval_s >= 0, "stats-interval must be 0 (off) or positive");
+  require(std::isfinite(stats_interval_s) && stats_interval_s >= 0,
+          "stats-interval must be 0 (off) or positive");
   require(http_port <= 65535, "http-port must be a port number (or negative: off)");
-  require(http_port < 0 || !web_root.empty(), "the HTTP listener needs the viewer's files (--web-root)");
+  require(http_port < 0 || !web_root.empty(),
+          "the HTTP listener needs the viewer's files (--web-root)");
   require(max_http_request_bytes >= 1024, "max-http-request-bytes must be at least 1024");
 }
 
@@ -57,8 +59,8 @@ std::string ServerConfig::describe() const {
       << "  max-request-bytes " << max_request_bytes << "\n"
       << "  max-in-flight     " << max_in_flight << " per connection\n"
       << "  max-queued-bytes  " << max_queued_bytes << " per connection\n"
-      << "  timeouts          idle " << idle_timeout_s << " s, read " << read_timeout_s << " s, write " << write_timeout_s
-      << " s, shutdown grace " << shutdown_grace_s << " s\n"
+      << "  timeouts          idle " << idle_timeout_s << " s, read " << read_timeout_s
+      << " s, write " << write_timeout_s << " s, shutdown grace " << shutdown_grace_s << " s\n"
       << "  cache-bytes       " << cache_bytes << "\n"
       << "  access-token      " << (access_token.empty() ? "(none)" : "(set)") << "\n"
       << "  access-log        " << (access_log.empty() ? "(off)" : access_log) << "\n"
@@ -151,7 +153,8 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
   }
   const int loops = s.config.threads == 0 ? hardware_threads() : s.config.threads;
   for (int i = 0; i < loops; ++i) {
-    s.loops.push_back(std::make_unique<server::Loop>(i, s.config.cache_bytes / static_cast<std::size_t>(loops)));
+    s.loops.push_back(
+        std::make_unique<server::Loop>(i, s.config.cache_bytes / static_cast<std::size_t>(loops)));
   }
   s.shared = std::make_unique<server::Shared>(s.config, s.catalog);
   for (auto& loop : s.loops) s.shared->loops.push_back(loop.get());
@@ -170,8 +173,8 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
   s.acceptor = s.listen(s.config.port, "");
   if (s.config.http_port >= 0) {
     s.shared->web = server::StaticFiles::load(s.config.web_root);
-    spdlog::info("viewer: {} files, {} bytes, from {}", s.shared->web.count(), s.shared->web.bytes(),
-                 s.config.web_root.string());
+    spdlog::info("viewer: {} files, {} bytes, from {}", s.shared->web.count(),
+                 s.shared->web.bytes(), s.config.web_root.string());
     s.http_acceptor = s.listen(static_cast<std::uint16_t>(s.config.http_port), "HTTP ");
   }
 }
@@ -187,15 +190,17 @@ std::unique_ptr<tcp::acceptor> Server::Impl::listen(std::uint16_t port, const ch
   if (!ec) bound->bind(endpoint, ec);
   if (!ec) bound->listen(asio::socket_base::max_listen_connections, ec);
   if (ec) {
-    throw Error(std::string("cannot listen for ") + what + "connections on " + config.listen_address + ":" +
-                std::to_string(port) + ": " + ec.message());
+    throw Error(std::string("cannot listen for ") + what + "connections on " +
+                config.listen_address + ":" + std::to_string(port) + ": " + ec.message());
   }
   return bound;
 }
 
 Server::~Server() = default;
 
-std::uint16_t Server::port() const { return impl_->acceptor->local_endpoint().port(); }
+std::uint16_t Server::port() const {
+  return impl_->acceptor->local_endpoint().port();
+}
 
 int Server::http_port() const {
   return impl_->http_acceptor ? impl_->http_acceptor->local_endpoint().port() : -1;
@@ -237,12 +242,14 @@ void Server::Impl::accept() {
 void Server::Impl::reject(server::Loop& loop, tcp::socket socket, bool http) {
   // Over the limit: tell the client why, in its protocol, then close.
   auto sock = std::make_shared<tcp::socket>(std::move(socket));
-  const std::string why = "too many connections (limit " + std::to_string(config.max_connections) + ")";
+  const std::string why =
+      "too many connections (limit " + std::to_string(config.max_connections) + ")";
   auto bytes = std::make_shared<std::vector<std::uint8_t>>();
   if (http) {
-    const std::string response = "HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain; charset=utf-8\r\n"
-                                 "Connection: close\r\nContent-Length: " +
-                                 std::to_string(why.size() + 1) + "\r\n\r\n" + why + "\n";
+    const std::string response =
+        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: text/plain; charset=utf-8\r\n"
+        "Connection: close\r\nContent-Length: " +
+        std::to_string(why.size() + 1) + "\r\n\r\n" + why + "\n";
     bytes->assign(response.begin(), response.end());
   } else {
     *bytes = protocol::encode_frame(0, protocol::ErrorReply{protocol::ErrorCode::kBusy, why});
@@ -265,13 +272,18 @@ void Server::Impl::schedule_stats() {
     const protocol::Stats now = shared->stats();
     const auto t = std::chrono::steady_clock::now();
     const double dt = std::chrono::duration<double>(t - last_stats_time).count();
-    const auto hits = now.cache_hits - last_stats.cache_hits, misses = now.cache_misses - last_stats.cache_misses;
-    spdlog::info("stats: {} connections, {:.1f} requests/s, {:.2f} MB/s out, {:.2f} MB/s in, cache hit {}, queue p50 {:.2f} ms p99 {:.2f} ms",
-                 now.connections_open, static_cast<double>(now.requests - last_stats.requests) / dt,
-                 static_cast<double>(now.bytes_out - last_stats.bytes_out) / dt / 1e6,
-                 static_cast<double>(now.bytes_in - last_stats.bytes_in) / dt / 1e6,
-                 hits + misses == 0 ? std::string("-") : fmt::format("{:.1f}%", 100.0 * static_cast<double>(hits) / static_cast<double>(hits + misses)),
-                 now.queue_p50_us / 1000.0, now.queue_p99_us / 1000.0);
+    const auto hits = now.cache_hits - last_stats.cache_hits,
+               misses = now.cache_misses - last_stats.cache_misses;
+    spdlog::info(
+        "stats: {} connections, {:.1f} requests/s, {:.2f} MB/s out, {:.2f} MB/s in, cache hit {}, "
+        "queue p50 {:.2f} ms p99 {:.2f} ms",
+        now.connections_open, static_cast<double>(now.requests - last_stats.requests) / dt,
+        static_cast<double>(now.bytes_out - last_stats.bytes_out) / dt / 1e6,
+        static_cast<double>(now.bytes_in - last_stats.bytes_in) / dt / 1e6,
+        hits + misses == 0 ? std::string("-")
+                           : fmt::format("{:.1f}%", 100.0 * static_cast<double>(hits) /
+                                                        static_cast<double>(hits + misses)),
+        now.queue_p50_us / 1000.0, now.queue_p99_us / 1000.0);
     last_stats = now;
     last_stats_time = t;
     schedule_stats();
@@ -290,9 +302,11 @@ void Server::Impl::shutdown() {
       for (auto& loop : loops) {
         asio::post(loop->io(), [l = loop.get()] {
           // Copy: connections leave the set as they close.
-          const std::vector<server::Connection*> open(l->connections().begin(), l->connections().end());
+          const std::vector<server::Connection*> open(l->connections().begin(),
+                                                      l->connections().end());
           for (server::Connection* c : open) c->begin_shutdown();
-          const std::vector<server::HttpSession*> http(l->http_sessions().begin(), l->http_sessions().end());
+          const std::vector<server::HttpSession*> http(l->http_sessions().begin(),
+                                                       l->http_sessions().end());
           for (server::HttpSession* h : http) h->close();
         });
       }
@@ -304,7 +318,8 @@ void Server::Impl::shutdown() {
         spdlog::warn("shutdown grace period over: closing the remaining connections");
         for (auto& loop : loops) {
           asio::post(loop->io(), [l = loop.get()] {
-            const std::vector<server::Connection*> open(l->connections().begin(), l->connections().end());
+            const std::vector<server::Connection*> open(l->connections().begin(),
+                                                        l->connections().end());
             for (server::Connection* c : open) c->close();
           });
         }
@@ -331,8 +346,9 @@ void Server::Impl::watch_drained() {
 
 void Server::run(bool handle_signals) {
   Impl& s = *impl_;
-  spdlog::info("lfserver listening on {}:{} with {} event loops, serving {} dataset{}", s.config.listen_address, port(),
-               s.loops.size(), s.catalog.entries().size(), s.catalog.entries().size() == 1 ? "" : "s");
+  spdlog::info("lfserver listening on {}:{} with {} event loops, serving {} dataset{}",
+               s.config.listen_address, port(), s.loops.size(), s.catalog.entries().size(),
+               s.catalog.entries().size() == 1 ? "" : "s");
   if (handle_signals) {
     s.signals = std::make_unique<asio::signal_set>(s.loop0().io(), SIGINT, SIGTERM);
     s.signals->async_wait([this](error_code ec, int signal) {
@@ -348,12 +364,15 @@ void Server::run(bool handle_signals) {
   // Work guards keep every loop running until shutdown has drained the connections.
   for (auto& loop : s.loops) s.guards.push_back(asio::make_work_guard(loop->io()));
   std::vector<std::jthread> threads;
-  for (std::size_t i = 1; i < s.loops.size(); ++i) threads.emplace_back([&s, i] { s.loops[i]->io().run(); });
+  for (std::size_t i = 1; i < s.loops.size(); ++i)
+    threads.emplace_back([&s, i] { s.loops[i]->io().run(); });
   s.loop0().io().run();
   threads.clear();
   spdlog::info("lfserver stopped");
 }
 
-void Server::stop() { impl_->shutdown(); }
+void Server::stop() {
+  impl_->shutdown();
+}
 
 }  // namespace lf

@@ -19,26 +19,26 @@ namespace lf {
 struct ServerConfig {
   std::vector<std::filesystem::path> datasets;  // each served under its directory name
   std::string listen_address = "127.0.0.1";
-  std::uint16_t port = 7420;                    // 0: any free port (see Server::port())
+  std::uint16_t port = 7420;  // 0: any free port (see Server::port())
   // The HTTP listener (the browser viewer's page and its WebSocket, docs/protocol.md): off when
   // negative, 0 for any free port (see Server::http_port()).
   int http_port = -1;
-  std::filesystem::path web_root;               // the viewer's files; needed with http_port
-  std::vector<std::string> allowed_origins;     // WebSocket origins; empty: the page's own only
+  std::filesystem::path web_root;                  // the viewer's files; needed with http_port
+  std::vector<std::string> allowed_origins;        // WebSocket origins; empty: the page's own only
   std::size_t max_http_request_bytes = 16 * 1024;  // an HTTP request's head, and its body
-  int threads = 0;                              // event loops; 0: one per core
+  int threads = 0;                                 // event loops; 0: one per core
   int max_connections = 1024;
   std::uint32_t max_request_bytes = 64 * 1024;  // largest request payload accepted
   int max_in_flight = 64;                       // requests per connection before reading pauses
-  std::size_t max_queued_bytes = 16u << 20;     // reply backlog per connection before reading pauses
-  double idle_timeout_s = 300;                  // no request at all for this long: closed
-  double read_timeout_s = 10;                   // a started frame must arrive within this
-  double write_timeout_s = 30;                  // a reply must drain within this
-  std::size_t cache_bytes = 512u << 20;         // decoded images for rendering, all loops together
-  std::string access_token;                     // required in hello when not empty
-  std::string access_log;                       // "" off, "-" to the log, else a file
-  double stats_interval_s = 10;                 // periodic stats line; 0: off
-  double shutdown_grace_s = 10;                 // in-flight work gets this long on SIGINT/SIGTERM
+  std::size_t max_queued_bytes = 16u << 20;  // reply backlog per connection before reading pauses
+  double idle_timeout_s = 300;               // no request at all for this long: closed
+  double read_timeout_s = 10;                // a started frame must arrive within this
+  double write_timeout_s = 30;               // a reply must drain within this
+  std::size_t cache_bytes = 512u << 20;      // decoded images for rendering, all loops together
+  std::string access_token;                  // required in hello when not empty
+  std::string access_log;                    // "" off, "-" to the log, else a file
+  double stats_interval_s = 10;              // periodic stats line; 0: off
+  double shutdown_grace_s = 10;              // in-flight work gets this long on SIGINT/SIGTERM
   Verify verify = Verify::kFull;
   std::string server_name = "lfserver";
 

@@ -91,8 +91,8 @@ asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
       frame_started = true;
     }
     const std::span<std::uint8_t> space = reader_.space();
-    const std::size_t n = co_await socket_.async_read_some(
-        asio::buffer(space.data(), space.size()), asio::redirect_error(use_awaitable, ec));
+    const std::size_t n = co_await socket_.async_read_some(asio::buffer(space.data(), space.size()),
+                                                           asio::redirect_error(use_awaitable, ec));
     if (ec) break;
     reader_.filled(n);
   }

@@ -44,8 +44,7 @@ void WebSocketSession::start(HttpRequest request) {
 
 void WebSocketSession::stop_reading() {
   error_code ignored;
-  beast::get_lowest_layer(ws_).socket().shutdown(asio::ip::tcp::socket::shutdown_receive,
-                                                 ignored);
+  beast::get_lowest_layer(ws_).socket().shutdown(asio::ip::tcp::socket::shutdown_receive, ignored);
 }
 
 void WebSocketSession::close_transport() {
@@ -150,7 +149,8 @@ asio::awaitable<void> WebSocketSession::write_loop(std::shared_ptr<WebSocketSess
   if (!ec && !closed()) {
     // A clean close, so the browser sees the connection end after the last reply.
     set_write_deadline(Clock::now() + seconds(config().write_timeout_s));
-    co_await ws_.async_close(websocket::close_code::normal, asio::redirect_error(use_awaitable, ec));
+    co_await ws_.async_close(websocket::close_code::normal,
+                             asio::redirect_error(use_awaitable, ec));
   }
   close();
 }

@@ -36,10 +36,14 @@ TEST_CASE("a pattern maps names to rows, columns and recorded positions") {
 }
 
 TEST_CASE("bad patterns and out-of-range numbers are errors that say what is wrong") {
-  CHECK_THROWS_WITH_AS(FileNamePattern("img_{row}.png"), doctest::Contains("needs both {row} and {col}"), Error);
-  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{x}.png"), doctest::Contains("only one of {x} and {y}"), Error);
-  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{z}.png"), doctest::Contains("unknown placeholder {z}"), Error);
-  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{row}_{col}"), doctest::Contains("{row} appears twice"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("img_{row}.png"),
+                       doctest::Contains("needs both {row} and {col}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{x}.png"),
+                       doctest::Contains("only one of {x} and {y}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{z}.png"),
+                       doctest::Contains("unknown placeholder {z}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{row}_{col}"),
+                       doctest::Contains("{row} appears twice"), Error);
   CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col"), doctest::Contains("unmatched '{'"), Error);
   CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}}"), doctest::Contains("unmatched '}'"), Error);
   const FileNamePattern p("{row}_{col}.png");

@@ -29,7 +29,8 @@ struct FakeFolder {
   fs::path folder;
   int rows, cols;
 
-  FakeFolder(int rows_, int cols_, const std::string& ext = "png", int w = 16, int h = 12) : rows(rows_), cols(cols_) {
+  FakeFolder(int rows_, int cols_, const std::string& ext = "png", int w = 16, int h = 12)
+      : rows(rows_), cols(cols_) {
     folder = dir / "views";
     fs::create_directories(folder);
     for (int r = 0; r < rows; ++r) {
@@ -39,12 +40,13 @@ struct FakeFolder {
   static double jitter(int r, int c) { return 0.3 * std::sin(1.7 * r + 2.3 * c); }
   fs::path name(int r, int c, const std::string& ext) const {
     char text[128];
-    std::snprintf(text, sizeof text, "view_%02d_%02d_%.4f_%.4f.%s", r, c, -10.0 * r + jitter(c, r), 10.0 * c + jitter(r, c),
-                  ext.c_str());
+    std::snprintf(text, sizeof text, "view_%02d_%02d_%.4f_%.4f.%s", r, c, -10.0 * r + jitter(c, r),
+                  10.0 * c + jitter(r, c), ext.c_str());
     return folder / text;
   }
   void write_view(int r, int c, const std::string& ext, int w, int h) const {
-    write_image_file(name(r, c, ext), testing::smooth_image(w, h, static_cast<std::uint64_t>(r * cols + c)), 95);
+    write_image_file(name(r, c, ext),
+                     testing::smooth_image(w, h, static_cast<std::uint64_t>(r * cols + c)), 95);
   }
   ImportOptions options() const {
     ImportOptions o;
@@ -102,12 +104,14 @@ TEST_CASE("the recorded positions are fitted and the residual reported in the pr
   CHECK(p["source"]["views"] == 12);
   CHECK(p["source"]["rows_go"] == "down");
   CHECK(p["grid_fit"]["rms_residual"].get<double>() == doctest::Approx(scan.fit->rms_residual));
-  CHECK(p["grid_fit"]["rms_residual_spacings"].get<double>() == doctest::Approx(scan.fit->rms_residual / scan.fit->mean_spacing()));
+  CHECK(p["grid_fit"]["rms_residual_spacings"].get<double>() ==
+        doctest::Approx(scan.fit->rms_residual / scan.fit->mean_spacing()));
   REQUIRE(p["recorded_positions"].size() == 12);
   // Recorded positions in world units lie near the grid positions: within the residual.
   for (const auto& entry : p["recorded_positions"]) {
     const Vec3 grid = g.camera_position(entry[0].get<int>(), entry[1].get<int>());
-    CHECK(std::hypot(entry[2].get<double>() - grid.x, entry[3].get<double>() - grid.y) <= scan.fit->max_residual * 1.0001);
+    CHECK(std::hypot(entry[2].get<double>() - grid.x, entry[3].get<double>() - grid.y) <=
+          scan.fit->max_residual * 1.0001);
   }
 }
 
@@ -122,7 +126,8 @@ TEST_CASE("an imported folder is a valid dataset holding the source pixels") {
     write_imported_dataset(scan, spec, fake.dir / "ds", false, 2);
     const Dataset d = Dataset::open(fake.dir / "ds");
     const DecodedLightField lf = decode_all(d, 2);
-    for (std::size_t c = 0; c < scan.views.size(); ++c) CHECK(lf.images[c].pixels == read_image_file(scan.views[c].file).pixels);
+    for (std::size_t c = 0; c < scan.views.size(); ++c)
+      CHECK(lf.images[c].pixels == read_image_file(scan.views[c].file).pixels);
   }
   SUBCASE("JPEG sources kept byte for byte") {
     const FakeFolder fake(2, 3, "jpg");
@@ -140,7 +145,8 @@ TEST_CASE("an imported folder is a valid dataset holding the source pixels") {
     const Dataset d = Dataset::open(fake.dir / "ds");
     for (int c = 0; c < d.geometry().camera_count(); ++c) {
       const auto stored = d.tile_bytes(c, 0);
-      CHECK(std::vector<std::uint8_t>(stored.begin(), stored.end()) == read_file(scan.views[static_cast<std::size_t>(c)].file));
+      CHECK(std::vector<std::uint8_t>(stored.begin(), stored.end()) ==
+            read_file(scan.views[static_cast<std::size_t>(c)].file));
     }
   }
 }
@@ -177,7 +183,8 @@ TEST_CASE("bad folders give errors naming the folder or the file") {
     CHECK(e.find("1 of the grid's 9 views") != std::string::npos);
   }
   SUBCASE("two files for one view") {
-    write_file_atomic(fake.folder / "view_01_01_0_0.png", encode_png(testing::smooth_image(16, 12, 1)));
+    write_file_atomic(fake.folder / "view_01_01_0_0.png",
+                      encode_png(testing::smooth_image(16, 12, 1)));
     const std::string e = import_error(fake.options(), out);
     CHECK(e.find("are both row 1, column 1") != std::string::npos);
     CHECK(e.find("view_01_01_0_0.png") != std::string::npos);
@@ -197,7 +204,8 @@ TEST_CASE("bad folders give errors naming the folder or the file") {
   }
   SUBCASE("a name that does not match, unless skipped") {
     write_file_atomic(fake.folder / "notes.txt", std::string("gantry log"));
-    CHECK(import_error(fake.options(), out).find("notes.txt does not match the pattern") != std::string::npos);
+    CHECK(import_error(fake.options(), out).find("notes.txt does not match the pattern") !=
+          std::string::npos);
     ImportOptions skip = fake.options();
     skip.skip_unmatched = true;
     CHECK(import_error(skip, out).empty());
@@ -223,27 +231,33 @@ TEST_CASE("bad folders give errors naming the folder or the file") {
 TEST_CASE("a spacing given on the command line stands in for recorded positions") {
   const FakeFolder fake(2, 2);
   for (int r = 0; r < 2; ++r) {
-    for (int c = 0; c < 2; ++c) fs::rename(fake.name(r, c, "png"), fake.folder / ("cam" + std::to_string(r) + std::to_string(c) + ".png"));
+    for (int c = 0; c < 2; ++c)
+      fs::rename(fake.name(r, c, "png"),
+                 fake.folder / ("cam" + std::to_string(r) + std::to_string(c) + ".png"));
   }
   ImportOptions o = fake.options();
   o.pattern = "cam{row}{col}.png";
   o.encoding = ImportEncoding::kRaw;
   const ImportScan scan = scan_folder(o);
   CHECK_FALSE(scan.fit);
-  CHECK_THROWS_WITH_AS(import_spec(scan, read_view(scan.views[0])), doctest::Contains("give the camera spacing"), Error);
+  CHECK_THROWS_WITH_AS(import_spec(scan, read_view(scan.views[0])),
+                       doctest::Contains("give the camera spacing"), Error);
   o.camera_spacing = 0.5;
   o.focal_distance = 3;
   o.fov_degrees = 40;
   const DatasetSpec spec = import_spec(scan_folder(o), read_view(scan.views[0]));
   CHECK(spec.geometry.camera_spacing_u == 0.5);
   CHECK(spec.geometry.focal_distance == 3);
-  CHECK(spec.geometry.pixel_pitch_s * 16 == doctest::Approx(2 * 3 * std::tan(20 * std::numbers::pi / 180)));
+  CHECK(spec.geometry.pixel_pitch_s * 16 ==
+        doctest::Approx(2 * 3 * std::tan(20 * std::numbers::pi / 180)));
   CHECK(spec.provenance["geometry_choices"]["fov_degrees"].get<double>() == doctest::Approx(40));
 }
 
 TEST_CASE("import settings from a config, unknown keys refused") {
-  const auto json = nlohmann::json::parse(R"({"pattern": "a_{row}_{col}.png", "rows_go": "up", "cols_go": "left",
-      "camera_spacing": 2.5, "encoding": "jpeg", "quality": 80, "tile_size": 32, "background": "1,2,3"})");
+  const auto json =
+      nlohmann::json::parse(R"({"pattern": "a_{row}_{col}.png", "rows_go": "up", "cols_go": "left",
+      "camera_spacing": 2.5, "encoding": "jpeg", "quality": 80, "tile_size": 32,
+      "background": "1,2,3"})");
   const ImportOptions o = import_options_from_json(json, {});
   CHECK(o.pattern == "a_{row}_{col}.png");
   CHECK(o.rows_go == RowsGo::kUp);
@@ -255,10 +269,12 @@ TEST_CASE("import settings from a config, unknown keys refused") {
   CHECK(o.background == Rgb8{1, 2, 3});
   CHECK_THROWS_WITH_AS(import_options_from_json(nlohmann::json::parse(R"({"patern": "x"})"), {}),
                        "'patern': unknown setting", Error);
-  CHECK_THROWS_WITH_AS(import_options_from_json(nlohmann::json::parse(R"({"rows_go": "sideways"})"), {}),
-                       doctest::Contains("not a row direction"), Error);
-  CHECK_THROWS_WITH_AS(import_options_from_json(nlohmann::json::parse(R"({"quality": "high"})"), {}),
-                       doctest::Contains("wrong type"), Error);
+  CHECK_THROWS_WITH_AS(
+      import_options_from_json(nlohmann::json::parse(R"({"rows_go": "sideways"})"), {}),
+      doctest::Contains("not a row direction"), Error);
+  CHECK_THROWS_WITH_AS(
+      import_options_from_json(nlohmann::json::parse(R"({"quality": "high"})"), {}),
+      doctest::Contains("wrong type"), Error);
 }
 
 TEST_CASE("the Stanford Lego Knights: 17 x 17 views, rows up, columns left, a fitted grid") {

@@ -60,20 +60,23 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 3; ++c) {
       char name[64];
-      std::snprintf(name, sizeof name, "cam_%d_%d_%.2f_%.2f.jpg", r, c, 5.0 * r + 0.1 * c, 5.0 * c - 0.1 * r);
-      write_image_file(dir / "real" / name, testing::smooth_image(16, 16, static_cast<std::uint64_t>(3 * r + c)), 90);
+      std::snprintf(name, sizeof name, "cam_%d_%d_%.2f_%.2f.jpg", r, c, 5.0 * r + 0.1 * c,
+                    5.0 * c - 0.1 * r);
+      write_image_file(dir / "real" / name,
+                       testing::smooth_image(16, 16, static_cast<std::uint64_t>(3 * r + c)), 90);
     }
   }
-  write_file_atomic(dir / "real.json", std::string(R"({"pattern": "cam_{row}_{col}_{y}_{x}.jpg", "rows_go": "up"})"));
-  const auto run = testing::run_command(testing::program("lfbench") + " render --quick --quiet --log-level warn --out '" +
-                                        (dir / "out").string() + "' --real-data '" + (dir / "real").string() +
-                                        "' --real-config '" + (dir / "real.json").string() + "'");
+  write_file_atomic(dir / "real.json",
+                    std::string(R"({"pattern": "cam_{row}_{col}_{y}_{x}.jpg", "rows_go": "up"})"));
+  const auto run = testing::run_command(
+      testing::program("lfbench") + " render --quick --quiet --log-level warn --out '" +
+      (dir / "out").string() + "' --real-data '" + (dir / "real").string() + "' --real-config '" +
+      (dir / "real.json").string() + "'");
   REQUIRE_MESSAGE(run.exit_code == 0, run.output);
   CHECK(run.output.find("memcpy, one core") != std::string::npos);
 
-  const auto check = [&](const std::string& file, const std::vector<std::string>& columns, std::size_t rows) {
-    return check_csv(dir / "out" / file, columns, rows);
-  };
+  const auto check = [&](const std::string& file, const std::vector<std::string>& columns,
+                         std::size_t rows) { return check_csv(dir / "out" / file, columns, rows); };
   // Four schemes at the two quick sizes, scheme by scheme.
   const Csv runtime =
       check("runtime.csv",
@@ -90,29 +93,34 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   // By default at this processor's best level only.
   for (const auto& row : runtime.rows) CHECK(row.back() == to_string(best_simd_level()));
   check("real_fit.csv",
-        {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual", "max_residual",
-         "rms_residual_spacings", "max_residual_spacings", "worst_file"},
+        {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual",
+         "max_residual", "rms_residual_spacings", "max_residual_spacings", "worst_file"},
         1);
   // Four schemes, at the fitted grid positions and at the recorded ones.
   const Csv real = check("real.csv",
-                         {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db", "psnr_max_db",
-                          "mean_abs_error", "max_error", "ms_median"},
+                         {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db",
+                          "psnr_max_db", "mean_abs_error", "max_error", "ms_median"},
                          8);
   CHECK(real.rows[0][2] == "5");  // of 3 x 3 views, the four corners are kept
   // Two sources, two subsamplings, two qualities.
   check("jpeg.csv",
-        {"source", "quality", "subsampling", "images", "bytes_per_image", "bits_per_pixel", "encode_ms", "decode_ms",
-         "image_psnr_db", "view_psnr_db", "view_psnr_lost_db"},
+        {"source", "quality", "subsampling", "images", "bytes_per_image", "bits_per_pixel",
+         "encode_ms", "decode_ms", "image_psnr_db", "view_psnr_db", "view_psnr_lost_db"},
         8);
   check("complexity.csv",
-        {"primitives", "scene_build_ms", "ray_traced_ms", "light_field_ms", "ray_traced_over_light_field", "psnr_db"}, 3);
+        {"primitives", "scene_build_ms", "ray_traced_ms", "light_field_ms",
+         "ray_traced_over_light_field", "psnr_db"},
+        3);
   CHECK(fs::exists(dir / "out" / "report.txt"));
   CHECK(fs::exists(dir / "out" / "runtime.gp"));
-  if (testing::run_command("command -v gnuplot").exit_code == 0) CHECK(fs::exists(dir / "out" / "runtime.png"));
+  if (testing::run_command("command -v gnuplot").exit_code == 0)
+    CHECK(fs::exists(dir / "out" / "runtime.png"));
 
   // The headline: table 1 for the default scheme only, reusing the cached datasets.
-  const auto headline = testing::run_command(testing::program("lfbench") + " render --quick --headline --quiet "
-                                             "--log-level warn --out '" + (dir / "out").string() + "'");
+  const auto headline = testing::run_command(testing::program("lfbench") +
+                                             " render --quick --headline --quiet "
+                                             "--log-level warn --out '" +
+                                             (dir / "out").string() + "'");
   REQUIRE_MESSAGE(headline.exit_code == 0, headline.output);
   CHECK(check("runtime.csv", runtime.header, 2).rows[1][0] == "uv-bilinear");
 
@@ -145,46 +153,62 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
 TEST_CASE("lfbench server --quick writes its tables with their documented columns and rows") {
   testing::TempDir dir;
   // Without nginx or wrk the baseline is skipped, not failed: then only lfserver's rows exist.
-  const bool baseline = testing::run_command("command -v nginx || test -x /usr/sbin/nginx").exit_code == 0 &&
-                        testing::run_command("command -v wrk").exit_code == 0;
+  const bool baseline =
+      testing::run_command("command -v nginx || test -x /usr/sbin/nginx").exit_code == 0 &&
+      testing::run_command("command -v wrk").exit_code == 0;
   if (!baseline) MESSAGE("nginx or wrk is not installed: the nginx rows are not checked");
-  const auto run = testing::run_command(testing::program("lfbench") + " server --quick --quiet --log-level warn --out '" +
+  const auto run = testing::run_command(testing::program("lfbench") +
+                                        " server --quick --quiet --log-level warn --out '" +
                                         (dir / "out").string() + "'");
   REQUIRE_MESSAGE(run.exit_code == 0, run.output);
   CHECK(run.output.find(baseline ? "baseline: /" : "baseline: skipped") != std::string::npos);
-  const std::vector<std::string> load = {
-      "runs", "requests", "seconds", "requests_per_s", "requests_per_s_min", "requests_per_s_max", "payload_mb_per_s",
-      "wire_mb_per_s", "latency_us_mean", "latency_us_p50", "latency_us_p99", "server_cpu_us_per_request",
-      "server_user_us_per_request", "server_system_us_per_request", "server_cores_busy", "client_cpu_us_per_request",
-      "client_cores_busy"};
+  const std::vector<std::string> load = {"runs",
+                                         "requests",
+                                         "seconds",
+                                         "requests_per_s",
+                                         "requests_per_s_min",
+                                         "requests_per_s_max",
+                                         "payload_mb_per_s",
+                                         "wire_mb_per_s",
+                                         "latency_us_mean",
+                                         "latency_us_p50",
+                                         "latency_us_p99",
+                                         "server_cpu_us_per_request",
+                                         "server_user_us_per_request",
+                                         "server_system_us_per_request",
+                                         "server_cores_busy",
+                                         "client_cpu_us_per_request",
+                                         "client_cores_busy"};
   const auto with = [&](std::vector<std::string> first, const std::vector<std::string>& then) {
     first.insert(first.end(), then.begin(), then.end());
     return first;
   };
-  const auto check = [&](const std::string& file, const std::vector<std::string>& columns, std::size_t rows) {
-    return check_csv(dir / "out" / file, columns, rows);
-  };
+  const auto check = [&](const std::string& file, const std::vector<std::string>& columns,
+                         std::size_t rows) { return check_csv(dir / "out" / file, columns, rows); };
   // Quick: one thread, two connections, windows 1 and 4; nginx after lfserver in each.
-  const Csv fetch = check("server-fetch.csv", with({"server", "threads", "connections", "window", "client", "client_threads"}, load),
-                          baseline ? 4 : 2);
+  const Csv fetch =
+      check("server-fetch.csv",
+            with({"server", "threads", "connections", "window", "client", "client_threads"}, load),
+            baseline ? 4 : 2);
   CHECK(fetch.rows[0][0] == "lfserver");
   CHECK(fetch.rows[0][3] == "1");
   for (const auto& row : fetch.rows) CHECK(std::stod(row[9]) > 0);  // requests per second
   if (baseline) {
     CHECK(fetch.rows[1][0] == "nginx");
     check("server-fetch-ratio.csv",
-          {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s", "ratio",
-           "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"},
+          {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s",
+           "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"},
           2);
   } else {
     CHECK_FALSE(fs::exists(dir / "out" / "server-fetch-ratio.csv"));
   }
   // One size, raw and JPEG, one connection count.
-  const Csv render = check("server-render.csv",
-                           with({"threads", "size", "encoding", "connections", "client_threads"},
-                                with(load, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
-                                            "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})),
-                           2);
+  const Csv render = check(
+      "server-render.csv",
+      with({"threads", "size", "encoding", "connections", "client_threads"},
+           with(load, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
+                       "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})),
+      2);
   CHECK(render.rows[0][2] == "raw");
   CHECK(render.rows[1][2] == "jpeg-q90");
   CHECK(fs::exists(dir / "out" / "server-report.txt"));

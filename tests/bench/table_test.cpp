@@ -17,7 +17,8 @@ TEST_CASE("tables print aligned and write RFC 4180 CSV") {
   CHECK(t.csv() == "name,ms\nuv-bilinear,0.457\n\"a, \"\"quoted\"\" one\",12.0\n");
   std::ostringstream out;
   t.print(out);
-  CHECK(out.str() == "\nExample\nname                ms\nuv-bilinear      0.457\na, \"quoted\" one   12.0\n");
+  CHECK(out.str() ==
+        "\nExample\nname                ms\nuv-bilinear      0.457\na, \"quoted\" one   12.0\n");
   testing::TempDir dir;
   t.write_csv(dir / "t.csv");
   CHECK(read_text_file(dir / "t.csv") == t.csv());

@@ -23,7 +23,8 @@ TEST_CASE("nginx's configuration keeps everything it writes inside its prefix") 
   CHECK(c.find("sendfile off;") != std::string::npos);
   CHECK(c.find("tcp_nopush off;") != std::string::npos);
   for (const char* temp : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
-    CHECK(c.find(std::string(temp) + "_temp_path \"/tmp/run dir/tmp/" + temp + "\";") != std::string::npos);
+    CHECK(c.find(std::string(temp) + "_temp_path \"/tmp/run dir/tmp/" + temp + "\";") !=
+          std::string::npos);
   }
   s.user.clear();
   s.sendfile = true;
@@ -44,8 +45,10 @@ TEST_CASE("wrk's script cycles through the paths and prints one result line") {
 TEST_CASE("wrk's result line is parsed, and a missing or bad one refused") {
   const std::string output =
       "Running 5s test @ http://127.0.0.1:1/\n  1 threads and 8 connections\n"
-      "lfbench-wrk requests=100000 bytes=250000000 duration_us=5000123 connect_errors=0 read_errors=1 "
-      "write_errors=0 status_errors=2 timeouts=0 latency_mean_us=79.5 latency_p50_us=70 latency_p99_us=210 "
+      "lfbench-wrk requests=100000 bytes=250000000 duration_us=5000123 connect_errors=0 "
+      "read_errors=1 "
+      "write_errors=0 status_errors=2 timeouts=0 latency_mean_us=79.5 latency_p50_us=70 "
+      "latency_p99_us=210 "
       "latency_max_us=4100\n";
   const bench::WrkResult r = bench::parse_wrk_result(output);
   CHECK(r.requests == 100000);
@@ -56,9 +59,12 @@ TEST_CASE("wrk's result line is parsed, and a missing or bad one refused") {
   CHECK(r.errors() == 3);
   CHECK(r.latency_mean_us == doctest::Approx(79.5));
   CHECK(r.latency_p99_us == doctest::Approx(210));
-  CHECK_THROWS_WITH_AS(bench::parse_wrk_result("Running 5s test\n"), doctest::Contains("no result line"), Error);
-  CHECK_THROWS_WITH_AS(bench::parse_wrk_result("lfbench-wrk requests=x\n"), doctest::Contains("bad item 'requests=x'"), Error);
-  CHECK_THROWS_WITH_AS(bench::parse_wrk_result("lfbench-wrk requests=1\n"), doctest::Contains("no bytes"), Error);
+  CHECK_THROWS_WITH_AS(bench::parse_wrk_result("Running 5s test\n"),
+                       doctest::Contains("no result line"), Error);
+  CHECK_THROWS_WITH_AS(bench::parse_wrk_result("lfbench-wrk requests=x\n"),
+                       doctest::Contains("bad item 'requests=x'"), Error);
+  CHECK_THROWS_WITH_AS(bench::parse_wrk_result("lfbench-wrk requests=1\n"),
+                       doctest::Contains("no bytes"), Error);
 }
 
 }  // namespace

@@ -28,37 +28,51 @@ std::vector<Row> read_csv(const fs::path& file, std::vector<std::string>* header
     Row row;
     std::stringstream fields(line);
     std::size_t i = 0;
-    for (std::string field; i < header.size() && std::getline(fields, field, ','); ++i) row[header[i]] = field;
+    for (std::string field; i < header.size() && std::getline(fields, field, ','); ++i)
+      row[header[i]] = field;
     rows.push_back(row);
   }
   return rows;
 }
 
-double num(const Row& r, const std::string& key) { return std::stod(r.at(key)); }
+double num(const Row& r, const std::string& key) {
+  return std::stod(r.at(key));
+}
 
 struct Fixture {
   testing::TempDir dir;
   std::unique_ptr<testing::ServerProcess> server;
   Fixture() {
     testing::write_test_datasets(dir.path());
-    server = std::make_unique<testing::ServerProcess>(dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string()});
+    server = std::make_unique<testing::ServerProcess>(
+        dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string()});
   }
   std::string loadgen(const std::string& args) const {
-    return testing::program("lfloadgen") + " --quiet --server 127.0.0.1:" + std::to_string(server->port()) + " --out " +
+    return testing::program("lfloadgen") +
+           " --quiet --server 127.0.0.1:" + std::to_string(server->port()) + " --out " +
            (dir / "out").string() + " " + args;
   }
 };
 
 TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the rows") {
   Fixture f;
-  const auto run = testing::run_command(f.loadgen("--mode all --clients 3 --frames 8 --path orbit --size 40x30"));
+  const auto run = testing::run_command(
+      f.loadgen("--mode all --clients 3 --frames 8 --path orbit --size 40x30"));
   REQUIRE_MESSAGE(run.exit_code == 0, run.output);
   CHECK(run.output.find("ondemand") != std::string::npos);
   std::vector<std::string> header;
   const auto rows = read_csv(f.dir / "out" / "frames.csv", &header);
-  const std::vector<std::string> expected = {"clients", "width", "height", "scheme", "client", "frame", "mode", "vx", "vy", "vz", "start_ms", "render_ms",
-                                             "transfer_ms", "queue_ms", "server_ms", "total_ms", "bytes",
-                                             "images_fetched", "cache_hits", "prefetch_hits", "status", "error"};
+  const std::vector<std::string> expected = {"clients",     "width",
+                                             "height",      "scheme",
+                                             "client",      "frame",
+                                             "mode",        "vx",
+                                             "vy",          "vz",
+                                             "start_ms",    "render_ms",
+                                             "transfer_ms", "queue_ms",
+                                             "server_ms",   "total_ms",
+                                             "bytes",       "images_fetched",
+                                             "cache_hits",  "prefetch_hits",
+                                             "status",      "error"};
   CHECK(header == expected);
   // 3 modes x 3 clients x 8 frames, plus one download row per local client.
   CHECK(rows.size() == 3 * 3 * 8 + 3);
@@ -89,8 +103,10 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
     CHECK(num(s, "clients") == 3);
     CHECK(num(s, "errors") == 0);
     CHECK(num(s, "total_ms") == doctest::Approx(total / frames).epsilon(0.01));
-    CHECK(num(s, "latency_p50_ms") == doctest::Approx(static_cast<double>(latency.percentile(0.5)) / 1000).epsilon(0.01));
-    CHECK(num(s, "latency_max_ms") == doctest::Approx(static_cast<double>(latency.max()) / 1000).epsilon(0.01));
+    CHECK(num(s, "latency_p50_ms") ==
+          doctest::Approx(static_cast<double>(latency.percentile(0.5)) / 1000).epsilon(0.01));
+    CHECK(num(s, "latency_max_ms") ==
+          doctest::Approx(static_cast<double>(latency.max()) / 1000).epsilon(0.01));
     CHECK(num(s, "fps_worst") <= num(s, "fps_mean") + 1e-6);
     if (mode == "ondemand") CHECK(num(s, "cache_hit_rate") > 0);
     if (mode == "remote") CHECK(num(s, "server_renders") == 24);
@@ -101,8 +117,9 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
 
 TEST_CASE("open loop: frames are due at the requested Poisson rate") {
   Fixture f;
-  const auto run = testing::run_command(
-      f.loadgen("--mode remote --clients 2 --loop open --rate 40 --duration 3 --frames 100000 --path orbit --size 16 --save-frames 0"));
+  const auto run =
+      testing::run_command(f.loadgen("--mode remote --clients 2 --loop open --rate 40 --duration 3 "
+                                     "--frames 100000 --path orbit --size 16 --save-frames 0"));
   REQUIRE_MESSAGE(run.exit_code == 0, run.output);
   const auto rows = read_csv(f.dir / "out" / "frames.csv");
   std::map<int, std::vector<double>> starts;
@@ -121,8 +138,9 @@ TEST_CASE("open loop: frames are due at the requested Poisson rate") {
 
 TEST_CASE("an absent server is a clear error, not a hang") {
   testing::TempDir dir;
-  const auto run = testing::run_command(testing::program("lfloadgen") + " --quiet --server 127.0.0.1:1 --out " +
-                                        (dir / "out").string() + " --mode remote --timeout 2000");
+  const auto run =
+      testing::run_command(testing::program("lfloadgen") + " --quiet --server 127.0.0.1:1 --out " +
+                           (dir / "out").string() + " --mode remote --timeout 2000");
   CHECK(run.exit_code == 1);
   CHECK(run.output.find("cannot reach the server") != std::string::npos);
   const auto bad = testing::run_command(testing::program("lfloadgen") + " --mode sideways");
@@ -133,7 +151,8 @@ TEST_CASE("an absent server is a clear error, not a hang") {
 TEST_CASE("lfloadgen path writes paths the loader reads back") {
   testing::TempDir dir;
   for (const char* kind : {"thesis", "orbit", "pan", "zoom", "random"}) {
-    const auto run = testing::run_command(testing::program("lfloadgen") + " path --kind " + kind + " --points 30 --output " +
+    const auto run = testing::run_command(testing::program("lfloadgen") + " path --kind " + kind +
+                                          " --points 30 --output " +
                                           (dir / (std::string(kind) + ".csv")).string());
     REQUIRE_MESSAGE(run.exit_code == 0, run.output);
   }

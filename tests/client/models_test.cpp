@@ -23,7 +23,8 @@ struct Fixture {
   Fixture() {
     testing::write_test_datasets(dir.path());
     server = std::make_unique<testing::ServerProcess>(
-        dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string(), "--dataset", (dir / "raw").string()});
+        dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string(), "--dataset",
+                                             (dir / "raw").string()});
   }
 };
 
@@ -107,7 +108,8 @@ TEST_CASE("the local model contacts the server only for the download") {
     const Path path = generate_path({PathKind::kOrbit, 10});
     Image frame;
     for (const PathPoint& p : path.points) {
-      const FrameCost cost = co_await model->render_frame(viewer_at(model->dataset().geometry, p, 32, 32), frame);
+      const FrameCost cost =
+          co_await model->render_frame(viewer_at(model->dataset().geometry, p, 32, 32), frame);
       CHECK(cost.bytes == 0);
       CHECK(cost.transfer_ms == 0);
     }
@@ -165,10 +167,12 @@ TEST_CASE("prefetch raises the hit rate on a coherent path") {
       // Steps big enough that each frame needs tiles the last did not.
       const Path path = generate_path({PathKind::kPan, 20, 1.0 / 30, 1.2, 1.5});
       Image frame;
-      for (const PathPoint& p : path.points) co_await model->render_frame(viewer_at(model->dataset().geometry, p, 48, 48), frame);
+      for (const PathPoint& p : path.points)
+        co_await model->render_frame(viewer_at(model->dataset().geometry, p, 48, 48), frame);
       model->finish();
       counters = *model->cache_counters();
-      rate = static_cast<double>(counters.hits) / static_cast<double>(counters.hits + counters.misses);
+      rate =
+          static_cast<double>(counters.hits) / static_cast<double>(counters.hits + counters.misses);
     });
     return rate;
   };
@@ -176,10 +180,11 @@ TEST_CASE("prefetch raises the hit rate on a coherent path") {
   const double none = hit_rate(PrefetchMode::kNone, none_counters);
   const double kalman = hit_rate(PrefetchMode::kKalman, kalman_counters);
   const double velocity = hit_rate(PrefetchMode::kVelocity, velocity_counters);
- MESSAGE("without prefetch: hits " << none_counters.hits << " misses " << none_counters.misses);
-  MESSAGE("hit rate without prefetch " << none << ", constant velocity " << velocity << ", Kalman " << kalman
-                                       << " (prefetched " << kalman_counters.prefetched << ", used "
-                                       << kalman_counters.prefetch_used << ", wasted " << kalman_counters.prefetch_wasted << ")");
+  MESSAGE("without prefetch: hits " << none_counters.hits << " misses " << none_counters.misses);
+  MESSAGE("hit rate without prefetch " << none << ", constant velocity " << velocity << ", Kalman "
+                                       << kalman << " (prefetched " << kalman_counters.prefetched
+                                       << ", used " << kalman_counters.prefetch_used << ", wasted "
+                                       << kalman_counters.prefetch_wasted << ")");
   CHECK(none_counters.prefetched == 0);
   CHECK(kalman_counters.prefetch_used > 0);
   CHECK(kalman > none);

@@ -40,13 +40,16 @@ TEST_CASE("paths round trip through their file format") {
 TEST_CASE("bad path files name the file and line") {
   testing::TempDir dir;
   write_file_atomic(dir / "a.csv", std::string_view("# ok\n0, 0, 0, 4\n0.1, 1, 2\n"));
-  CHECK_THROWS_WITH_AS(read_path(dir / "a.csv"), doctest::Contains("a.csv:3: expected 4 fields"), Error);
+  CHECK_THROWS_WITH_AS(read_path(dir / "a.csv"), doctest::Contains("a.csv:3: expected 4 fields"),
+                       Error);
   write_file_atomic(dir / "b.csv", std::string_view("0, 0, 0, 4\n0.1, x, 0, 4\n"));
-  CHECK_THROWS_WITH_AS(read_path(dir / "b.csv"), doctest::Contains("b.csv:2: ' x' is not a number"), Error);
+  CHECK_THROWS_WITH_AS(read_path(dir / "b.csv"), doctest::Contains("b.csv:2: ' x' is not a number"),
+                       Error);
   write_file_atomic(dir / "c.csv", std::string_view("1, 0, 0, 4\n0.5, 0, 0, 4\n"));
   CHECK_THROWS_WITH_AS(read_path(dir / "c.csv"), doctest::Contains("time goes backwards"), Error);
   write_file_atomic(dir / "d.csv", std::string_view("0, 0, 0, -2\n"));
-  CHECK_THROWS_WITH_AS(read_path(dir / "d.csv"), doctest::Contains("Vz must be greater than -1"), Error);
+  CHECK_THROWS_WITH_AS(read_path(dir / "d.csv"), doctest::Contains("Vz must be greater than -1"),
+                       Error);
   write_file_atomic(dir / "e.csv", std::string_view("# nothing\n"));
   CHECK_THROWS_WITH_AS(read_path(dir / "e.csv"), doctest::Contains("no points"), Error);
 }
@@ -54,7 +57,8 @@ TEST_CASE("bad path files name the file and line") {
 TEST_CASE("coherent paths move in small steps, random ones jump") {
   const auto max_step = [](const Path& p) {
     double m = 0;
-    for (std::size_t i = 1; i < p.points.size(); ++i) m = std::max(m, length(p.points[i].view - p.points[i - 1].view));
+    for (std::size_t i = 1; i < p.points.size(); ++i)
+      m = std::max(m, length(p.points[i].view - p.points[i - 1].view));
     return m;
   };
   CHECK(max_step(generate_path({PathKind::kOrbit, 100})) < 0.05);

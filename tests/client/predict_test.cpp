@@ -42,7 +42,8 @@ TEST_CASE("the Kalman filter learns a steady motion and resists jitter better th
   }
   kalman_error /= n;
   velocity_error /= n;
-  MESSAGE("mean one-step error: kalman " << kalman_error << ", constant velocity " << velocity_error);
+  MESSAGE("mean one-step error: kalman " << kalman_error << ", constant velocity "
+                                         << velocity_error);
   CHECK(kalman_error < 0.6 * velocity_error);
   CHECK(kalman_error < 0.004);
 }

@@ -14,7 +14,9 @@ SlabGeometry geometry() {
   return g;
 }
 
-std::vector<std::uint8_t> tile_pixels(std::uint8_t value) { return std::vector<std::uint8_t>(16 * 16 * 3, value); }
+std::vector<std::uint8_t> tile_pixels(std::uint8_t value) {
+  return std::vector<std::uint8_t>(16 * 16 * 3, value);
+}
 
 TEST_CASE("least recently used tiles go first, never the current frame's") {
   const SlabGeometry g = geometry();
@@ -58,7 +60,7 @@ TEST_CASE("prefetched tiles count as used on first demand, wasted if never deman
   CHECK(cache.demand(5, 1, prefetched));
   CHECK(prefetched);
   CHECK(cache.demand(5, 1, prefetched));
-  CHECK_FALSE(prefetched);  // only the first demand counts
+  CHECK_FALSE(prefetched);                   // only the first demand counts
   cache.insert(3, 0, tile_pixels(3), true);  // evicts (0,0): not used this frame
   cache.begin_frame();
   cache.insert(4, 0, tile_pixels(4), true);  // evicts (5,1), used last frame

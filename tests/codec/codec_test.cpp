@@ -50,12 +50,14 @@ TEST_CASE("JPEG headers tell the chroma subsampling, tables tell the quality") {
       CHECK(q.exact);
     }
   }
-  CHECK_THROWS_WITH_AS(estimate_jpeg_quality(encode_png(image)), doctest::Contains("no JPEG quantisation table"), Error);
+  CHECK_THROWS_WITH_AS(estimate_jpeg_quality(encode_png(image)),
+                       doctest::Contains("no JPEG quantisation table"), Error);
 }
 
 TEST_CASE("corrupt and truncated JPEG data is an error, not a crash") {
   const auto jpeg = encode_jpeg(testing::smooth_image(64, 64, 2), 90);
-  const std::vector<std::uint8_t> truncated(jpeg.begin(), jpeg.begin() + static_cast<long>(jpeg.size() / 2));
+  const std::vector<std::uint8_t> truncated(jpeg.begin(),
+                                            jpeg.begin() + static_cast<long>(jpeg.size() / 2));
   CHECK_THROWS_AS(decode_jpeg(truncated), Error);
   const std::vector<std::uint8_t> garbage = {0xFF, 0xD8, 0xFF, 0x00, 0x01, 0x02};
   CHECK_THROWS_AS(decode_jpeg(garbage), Error);
@@ -63,7 +65,8 @@ TEST_CASE("corrupt and truncated JPEG data is an error, not a crash") {
   JpegCodec codec;
   Image out;
   std::vector<std::uint8_t> wrong_size = jpeg;
-  CHECK_THROWS_WITH_AS(codec.decode_into(wrong_size, nullptr, 32, 32, 96), doctest::Contains("expected 32x32"), Error);
+  CHECK_THROWS_WITH_AS(codec.decode_into(wrong_size, nullptr, 32, 32, 96),
+                       doctest::Contains("expected 32x32"), Error);
 }
 
 TEST_CASE("image files by extension and by content") {
@@ -73,7 +76,8 @@ TEST_CASE("image files by extension and by content") {
   write_image_file(dir / "a.jpg", image, 95);
   CHECK(read_image_file(dir / "a.png").pixels == image.pixels);
   CHECK(compare_images(read_image_file(dir / "a.jpg"), image).psnr_db > 35);
-  CHECK_THROWS_WITH_AS(write_image_file(dir / "a.bmp", image), doctest::Contains("unknown image extension"), Error);
+  CHECK_THROWS_WITH_AS(write_image_file(dir / "a.bmp", image),
+                       doctest::Contains("unknown image extension"), Error);
   write_file_atomic(dir / "junk.png", std::string_view("not an image"));
   CHECK_THROWS_WITH_AS(read_image_file(dir / "junk.png"), doctest::Contains("junk.png"), Error);
 }

@@ -18,7 +18,8 @@ TEST_CASE("crc32 matches the standard check value") {
 
 TEST_CASE("crc32_combine equals the CRC of the concatenation") {
   const std::string_view a = "light field ", b = "serve";
-  CHECK(crc32_combine(crc32(bytes(a)), crc32(bytes(b)), b.size()) == crc32(bytes("light field serve")));
+  CHECK(crc32_combine(crc32(bytes(a)), crc32(bytes(b)), b.size()) ==
+        crc32(bytes("light field serve")));
 }
 
 }  // namespace

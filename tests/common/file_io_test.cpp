@@ -29,7 +29,8 @@ TEST_CASE("write_file_atomic into a missing directory fails with the path in the
 }
 
 TEST_CASE("read_file of a missing file names it") {
-  CHECK_THROWS_WITH_AS(read_file("/nonexistent/file.bin"), doctest::Contains("/nonexistent/file.bin"), Error);
+  CHECK_THROWS_WITH_AS(read_file("/nonexistent/file.bin"),
+                       doctest::Contains("/nonexistent/file.bin"), Error);
 }
 
 TEST_CASE("AtomicDirectory appears only on commit") {

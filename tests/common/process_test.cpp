@@ -12,7 +12,8 @@ namespace {
 
 TEST_CASE("/proc stat lines are read past a command holding spaces and parentheses") {
   const ProcStat s = parse_proc_stat(
-      "4242 (a (b) c) S 17 4242 4242 0 -1 4194560 120 0 0 0 1234 567 0 0 20 0 3 0 100 1000 10 18446744073709551615\n");
+      "4242 (a (b) c) S 17 4242 4242 0 -1 4194560 120 0 0 0 1234 567 0 0 20 0 3 0 100 1000 10 "
+      "18446744073709551615\n");
   CHECK(s.pid == 4242);
   CHECK(s.ppid == 17);
   CHECK(s.utime_ticks == 1234);
@@ -22,7 +23,8 @@ TEST_CASE("/proc stat lines are read past a command holding spaces and parenthes
   CHECK_THROWS_AS(parse_proc_stat("4242 (bad) S 1 2 3 4 5 6 7 8 9 10 x 12"), Error);
 }
 
-TEST_CASE("a process's CPU time grows with the work it does, and a child's is known when it exits") {
+TEST_CASE(
+    "a process's CPU time grows with the work it does, and a child's is known when it exits") {
   // Work until getrusage counts 150 ms of CPU time (more than 150 ms of wall time on a busy
   // machine): /proc must have seen most of it.
   const CpuTime before = process_cpu(::getpid());
@@ -36,8 +38,9 @@ TEST_CASE("a process's CPU time grows with the work it does, and a child's is kn
   testing::TempDir dir;
   const std::filesystem::path sh = find_program("sh");
   REQUIRE(!sh.empty());
-  ChildProcess child({sh.string(), "-c", "i=0; while [ $i -lt 20000 ]; do i=$((i+1)); done; echo done"},
-                            dir / "log");
+  ChildProcess child(
+      {sh.string(), "-c", "i=0; while [ $i -lt 20000 ]; do i=$((i+1)); done; echo done"},
+      dir / "log");
   CHECK(child.wait() == 0);
   CHECK(child.log() == "done\n");
   CHECK(child.final_cpu().total_s() > 0);

@@ -36,8 +36,9 @@ std::vector<Image> images_for(const DatasetSpec& spec, bool smooth) {
   std::vector<Image> images;
   for (int c = 0; c < spec.geometry.camera_count(); ++c) {
     const auto seed = static_cast<std::uint64_t>(c + 1);
-    images.push_back(smooth ? testing::smooth_image(spec.geometry.image_width, spec.geometry.image_height, seed)
-                            : testing::noise_image(spec.geometry.image_width, spec.geometry.image_height, seed));
+    images.push_back(
+        smooth ? testing::smooth_image(spec.geometry.image_width, spec.geometry.image_height, seed)
+               : testing::noise_image(spec.geometry.image_width, spec.geometry.image_height, seed));
   }
   return images;
 }
@@ -45,7 +46,8 @@ std::vector<Image> images_for(const DatasetSpec& spec, bool smooth) {
 void write_dataset(const fs::path& dir, const DatasetSpec& spec, const std::vector<Image>& images) {
   DatasetWriter writer(dir, spec, false);
   // Out of order, as parallel acquisition adds them.
-  for (int c = spec.geometry.camera_count() - 1; c >= 0; --c) writer.add_image(c, images[static_cast<std::size_t>(c)]);
+  for (int c = spec.geometry.camera_count() - 1; c >= 0; --c)
+    writer.add_image(c, images[static_cast<std::size_t>(c)]);
   writer.commit();
 }
 
@@ -65,7 +67,8 @@ TEST_CASE("raw datasets round trip exactly, whole or tiled") {
     CHECK(d.tile_grid().count() == (tile_size == 8 ? 12 : 1));
     const DecodedLightField decoded = decode_all(d, 2);
     for (int c = 0; c < spec.geometry.camera_count(); ++c) {
-      CHECK(decoded.images[static_cast<std::size_t>(c)].pixels == images[static_cast<std::size_t>(c)].pixels);
+      CHECK(decoded.images[static_cast<std::size_t>(c)].pixels ==
+            images[static_cast<std::size_t>(c)].pixels);
     }
   }
 }
@@ -89,7 +92,8 @@ TEST_CASE("JPEG datasets: stored tiles are JPEG files that decode into their pla
     Image raster(30, 20);
     d.decode_tile_into(5, t, raster.pixels.data(), codec);
     const TileRect r = d.tile_grid().rect(t);
-    CHECK(crop(raster, r.x, r.y, r.width, r.height).pixels == crop(whole, r.x, r.y, r.width, r.height).pixels);
+    CHECK(crop(raster, r.x, r.y, r.width, r.height).pixels ==
+          crop(whole, r.x, r.y, r.width, r.height).pixels);
   }
 }
 
@@ -119,46 +123,72 @@ TEST_CASE("damaged datasets are refused with an error naming the file and the pr
   const auto images = images_for(spec, false);
   const std::uint64_t data_start = detail::pack_data_start(12 * 12);
   const std::vector<Corruption> cases = {
-      {"no manifest", [](const fs::path& d) { fs::remove(d / kManifestFile); }, "manifest.json is missing"},
+      {"no manifest", [](const fs::path& d) { fs::remove(d / kManifestFile); },
+       "manifest.json is missing"},
       {"no pack", [](const fs::path& d) { fs::remove(d / kPackFile); }, "images.pack is missing"},
-      {"truncated pack", [](const fs::path& d) { fs::resize_file(d / kPackFile, fs::file_size(d / kPackFile) - 100); },
+      {"truncated pack",
+       [](const fs::path& d) {
+         fs::resize_file(d / kPackFile, fs::file_size(d / kPackFile) - 100);
+       },
        "(truncated)"},
       {"flipped data byte", [&](const fs::path& d) { flip_byte(d / kPackFile, data_start + 1000); },
        "is corrupt (checksum mismatch)"},
-      {"flipped signature", [](const fs::path& d) { flip_byte(d / kPackFile, 2); }, "no LFPACK01 signature"},
+      {"flipped signature", [](const fs::path& d) { flip_byte(d / kPackFile, 2); },
+       "no LFPACK01 signature"},
       {"overlapping table entries",
        [](const fs::path& d) {
          // Point entry 1 at entry 0's bytes.
          auto bytes = read_file(d / kPackFile);
-         std::copy_n(&bytes[detail::kPackHeaderBytes], 8, &bytes[detail::kPackHeaderBytes + detail::kPackEntryBytes]);
+         std::copy_n(&bytes[detail::kPackHeaderBytes], 8,
+                     &bytes[detail::kPackHeaderBytes + detail::kPackEntryBytes]);
          write_file_atomic(d / kPackFile, bytes);
        },
        "overlapping entries"},
-      {"manifest not JSON", [](const fs::path& d) { write_file_atomic(d / kManifestFile, std::string_view("{oops")); },
+      {"manifest not JSON",
+       [](const fs::path& d) { write_file_atomic(d / kManifestFile, std::string_view("{oops")); },
        "is not valid JSON"},
-      {"wrong type", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["geometry"]["cameras"][0] = "four"; }); },
+      {"wrong type",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) { m["geometry"]["cameras"][0] = "four"; });
+       },
        "geometry.cameras[0]: must be an integer"},
-      {"unknown field", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["colour"] = 1; }); },
+      {"unknown field",
+       [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["colour"] = 1; }); },
        "colour: is not a known field"},
-      {"missing field", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["geometry"].erase("focal_distance"); }); },
+      {"missing field",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) { m["geometry"].erase("focal_distance"); });
+       },
        "geometry.focal_distance: is missing"},
-      {"NaN spacing", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["geometry"]["camera_spacing"][0] = -1.0; }); },
+      {"NaN spacing",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) { m["geometry"]["camera_spacing"][0] = -1.0; });
+       },
        "camera spacing must be positive"},
-      {"image list short", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"].erase(0); }); },
+      {"image list short",
+       [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"].erase(0); }); },
        "images: has 11 entries, the 4x3 grid needs 12"},
       {"grid disagrees with pack",
        [](const fs::path& d) {
          edit_manifest(d, [](auto& m) {
            m["geometry"]["cameras"][0] = 5;
-           for (int j = 0; j < 3; ++j) m["images"].push_back({{"camera", {4, j}}, {"bytes", 1800}, {"crc32", "00000000"}});
+           for (int j = 0; j < 3; ++j)
+             m["images"].push_back({{"camera", {4, j}}, {"bytes", 1800}, {"crc32", "00000000"}});
          });
        },
        "holds 12 images, the manifest's grid has 15"},
-      {"checksum changed", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"][3]["crc32"] = "00000000"; }); },
+      {"checksum changed",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) { m["images"][3]["crc32"] = "00000000"; });
+       },
        "does not match its checksum in manifest.json"},
-      {"duplicate camera", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["images"][1]["camera"] = {0, 0}; }); },
+      {"duplicate camera",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) { m["images"][1]["camera"] = {0, 0}; });
+       },
        "is listed twice"},
-      {"future version", [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["version"] = 7; }); },
+      {"future version",
+       [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["version"] = 7; }); },
        "version: 7 is not supported"},
   };
   for (const Corruption& c : cases) {
@@ -168,7 +198,8 @@ TEST_CASE("damaged datasets are refused with an error naming the file and the pr
     REQUIRE_NOTHROW(Dataset::open(dir / "ds"));
     c.apply(dir / "ds");
     CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains(c.message), Error);
-    CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains((dir / "ds").string().c_str()), Error);
+    CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"),
+                         doctest::Contains((dir / "ds").string().c_str()), Error);
   }
   testing::TempDir dir;
   CHECK_THROWS_WITH_AS(Dataset::open(dir / "nothing"), doctest::Contains("does not exist"), Error);
@@ -188,7 +219,8 @@ TEST_CASE("a corrupt JPEG tile with a valid table is refused at open") {
   const DatasetSpec spec = small_spec(Encoding::kJpeg, 0);
   write_dataset(dir / "ds", spec, images_for(spec, true));
   flip_byte(dir / "ds" / kPackFile, detail::pack_data_start(12) + 1);  // breaks the SOI marker
-  CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds", Verify::kStructure), doctest::Contains("tile 0: not a valid JPEG"), Error);
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds", Verify::kStructure),
+                       doctest::Contains("tile 0: not a valid JPEG"), Error);
 }
 
 TEST_CASE("the writer is atomic and checks what it is given") {
@@ -205,10 +237,12 @@ TEST_CASE("the writer is atomic and checks what it is given") {
   CHECK_FALSE(fs::exists(dir / "ds"));
   CHECK(fs::is_empty(dir.path()));
   write_dataset(dir / "ds", spec, images);
-  CHECK_THROWS_WITH_AS(DatasetWriter(dir / "ds", spec, false), doctest::Contains("already exists"), Error);
+  CHECK_THROWS_WITH_AS(DatasetWriter(dir / "ds", spec, false), doctest::Contains("already exists"),
+                       Error);
   DatasetSpec bad = spec;
   bad.tile_size = 3;
-  CHECK_THROWS_WITH_AS(DatasetWriter(dir / "other", bad, false), doctest::Contains("tile size"), Error);
+  CHECK_THROWS_WITH_AS(DatasetWriter(dir / "other", bad, false), doctest::Contains("tile size"),
+                       Error);
 }
 
 TEST_CASE("encoded JPEG files are stored byte for byte in untiled JPEG datasets only") {
@@ -219,21 +253,26 @@ TEST_CASE("encoded JPEG files are stored byte for byte in untiled JPEG datasets 
   {
     DatasetWriter writer(dir / "ds", spec, false);
     for (int c = 0; c < spec.geometry.camera_count(); ++c) {
-      files.push_back(encode_jpeg(images[static_cast<std::size_t>(c)], 70, ChromaSubsampling::k420));
+      files.push_back(
+          encode_jpeg(images[static_cast<std::size_t>(c)], 70, ChromaSubsampling::k420));
       writer.add_encoded_image(c, files.back());
     }
-    CHECK_THROWS_WITH_AS(writer.add_encoded_image(0, encode_jpeg(Image(8, 8), 70)), doctest::Contains("is 8x8"), Error);
+    CHECK_THROWS_WITH_AS(writer.add_encoded_image(0, encode_jpeg(Image(8, 8), 70)),
+                         doctest::Contains("is 8x8"), Error);
     const std::vector<std::uint8_t> garbage = {1, 2, 3};
-    CHECK_THROWS_WITH_AS(writer.add_encoded_image(0, garbage), doctest::Contains("not a valid JPEG"), Error);
+    CHECK_THROWS_WITH_AS(writer.add_encoded_image(0, garbage),
+                         doctest::Contains("not a valid JPEG"), Error);
     writer.commit();
   }
   const Dataset d = Dataset::open(dir / "ds");
   for (int c = 0; c < d.geometry().camera_count(); ++c) {
     const auto stored = d.tile_bytes(c, 0);
-    CHECK(std::vector<std::uint8_t>(stored.begin(), stored.end()) == files[static_cast<std::size_t>(c)]);
+    CHECK(std::vector<std::uint8_t>(stored.begin(), stored.end()) ==
+          files[static_cast<std::size_t>(c)]);
   }
   DatasetWriter tiled(dir / "tiled", small_spec(Encoding::kJpeg, 16), false);
-  CHECK_THROWS_WITH_AS(tiled.add_encoded_image(0, files[0]), doctest::Contains("untiled JPEG dataset"), Error);
+  CHECK_THROWS_WITH_AS(tiled.add_encoded_image(0, files[0]),
+                       doctest::Contains("untiled JPEG dataset"), Error);
 }
 
 }  // namespace

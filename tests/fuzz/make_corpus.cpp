@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   for (const Message& m : every_message()) {
     const auto frame = encode_frame(id++, m);
     std::ofstream(std::string(argv[1]) + "/" + name_of(type_of(m)), std::ios::binary)
-        .write(reinterpret_cast<const char*>(frame.data()), static_cast<std::streamsize>(frame.size()));
+        .write(reinterpret_cast<const char*>(frame.data()),
+               static_cast<std::streamsize>(frame.size()));
     all.insert(all.end(), frame.begin(), frame.end());
   }
   std::ofstream(std::string(argv[1]) + "/PIPELINED", std::ios::binary)

@@ -47,7 +47,9 @@ TEST_CASE("requests spread over the server's cores") {
   CHECK(server_queue(40, 10, 0.005, 1).saturated);
 }
 
-TEST_CASE("a closed loop settles where the cycle and the queue agree, and saturates at the throughput bound") {
+TEST_CASE(
+    "a closed loop settles where the cycle and the queue agree, and saturates at the throughput "
+    "bound") {
   const std::vector<Station> server = {{0.005, 2}};
   // One client never queues behind itself.
   const ClosedLoopResult solo = closed_loop(1, 0.015, server);
@@ -60,7 +62,9 @@ TEST_CASE("a closed loop settles where the cycle and the queue agree, and satura
     // The fixed point: T = delay + S + W, W what the other N - 1 clients' requests make; or, at
     // saturation, the throughput bound.
     if (!r.saturated) {
-      CHECK(r.cycle_s == doctest::Approx(0.02 + md1_wait_s((clients - 1) / (2 * r.cycle_s), 0.005)).epsilon(1e-6));
+      CHECK(
+          r.cycle_s ==
+          doctest::Approx(0.02 + md1_wait_s((clients - 1) / (2 * r.cycle_s), 0.005)).epsilon(1e-6));
     }
     CHECK(r.cycle_s == doctest::Approx(0.02 + r.stations[0].wait_s).epsilon(1e-6));
     CHECK(r.stations[0].rho <= 1 + 1e-9);

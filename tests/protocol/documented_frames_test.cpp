@@ -45,8 +45,11 @@ TEST_CASE("the protocol document's example frames are real") {
   const std::map<std::string, std::vector<std::uint8_t>> expected = {
       {"HELLO", encode_frame(1, Hello{1, 1, 0, "lfloadgen", ""})},
       {"WELCOME", encode_frame(1, Welcome{1, 15, 65536, 64, "lfserver"})},
-      {"GET_IMAGE", encode_frame(3, GetImage{"default", 7, 8, {64, 128, 64, 64}, WantedEncoding::kStored})},
-      {"IMAGE_PREFIX", encode_prefix(3, ImageData{7, 8, {64, 128, 64, 64}, ImageEncoding::kJpeg, 0x1a2b3c4d, jpeg})},
+      {"GET_IMAGE",
+       encode_frame(3, GetImage{"default", 7, 8, {64, 128, 64, 64}, WantedEncoding::kStored})},
+      {"IMAGE_PREFIX",
+       encode_prefix(3,
+                     ImageData{7, 8, {64, 128, 64, 64}, ImageEncoding::kJpeg, 0x1a2b3c4d, jpeg})},
       {"RENDER", encode_frame(4, render)},
       {"FRAME_PREFIX", encode_prefix(4, Frame{.width = 256,
                                               .height = 256,

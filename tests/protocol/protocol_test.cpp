@@ -55,7 +55,8 @@ TEST_CASE("a prefix followed by its data is the whole frame") {
 
 TEST_CASE("the header layout is as documented") {
   const auto frame = encode_frame(0x01020304, Ping{0x1122334455667788ull});
-  const std::vector<std::uint8_t> expected = {'L', 'F', 'S', 'V', 1, 13, 0, 0, 0x04, 0x03, 0x02, 0x01, 8, 0, 0, 0,
+  const std::vector<std::uint8_t> expected = {'L',  'F',  'S',  'V',  1,    13,   0,    0,
+                                              0x04, 0x03, 0x02, 0x01, 8,    0,    0,    0,
                                               0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11};
   CHECK(frame == expected);
 }
@@ -68,7 +69,8 @@ TEST_CASE("headers: bad magic, bad version, too large, incomplete") {
   auto bad = frame;
   bad[0] = 'G';
   CHECK(parse_header(bad, h) == HeaderStatus::kBadMagic);
-  CHECK(parse_header(std::span(bad).first(1), h) == HeaderStatus::kBadMagic);  // known from the first byte
+  CHECK(parse_header(std::span(bad).first(1), h) ==
+        HeaderStatus::kBadMagic);  // known from the first byte
   bad = frame;
   bad[4] = 2;
   CHECK(parse_header(bad, h) == HeaderStatus::kBadVersion);
@@ -103,7 +105,8 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
 }
 
 TEST_CASE("fields out of range are refused with what is wrong") {
-  const auto check = [](const Message& m, std::size_t offset, std::uint8_t value, const char* text) {
+  const auto check = [](const Message& m, std::size_t offset, std::uint8_t value,
+                        const char* text) {
     auto frame = encode_frame(1, m);
     frame[kHeaderBytes + offset] = value;
     const Decoded d = decode_frame(frame);
@@ -114,7 +117,8 @@ TEST_CASE("fields out of range are refused with what is wrong") {
   Render r;
   r.dataset = "d";
   r.width = r.height = 8;
-  // Render payload: string (2+1), 10 doubles (80), width, height (4), scheme, encoding, quality, subsampling.
+  // Render payload: string (2+1), 10 doubles (80), width, height (4), scheme, encoding, quality,
+  // subsampling.
   check(r, 87, 4, "scheme 4");
   check(r, 88, 2, "encoding 2");
   check(r, 90, 2, "subsampling 2");
@@ -148,9 +152,11 @@ TEST_CASE("the fuzzing corpus holds valid frames of every type") {
   std::set<MessageType> valid_types;  // of the files holding exactly one valid frame
   for (const auto& entry : fs::directory_iterator(LF_FUZZ_CORPUS)) {
     std::ifstream in(entry.path(), std::ios::binary);
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                          std::istreambuf_iterator<char>());
     FrameHeader h;
-    if (parse_header(bytes, h) == HeaderStatus::kOk && bytes.size() == kHeaderBytes + h.payload_length &&
+    if (parse_header(bytes, h) == HeaderStatus::kOk &&
+        bytes.size() == kHeaderBytes + h.payload_length &&
         decode_payload(h, std::span(bytes).subspan(kHeaderBytes)).ok) {
       valid_types.insert(h.type);
     }

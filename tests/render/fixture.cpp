@@ -32,7 +32,8 @@ SlabGeometry small_geometry() {
 TestLightField noise_light_field(const SlabGeometry& g, std::uint64_t seed) {
   TestLightField lf{g, {}};
   for (int c = 0; c < g.camera_count(); ++c) {
-    lf.images.push_back(noise_image(g.image_width, g.image_height, seed * 1000 + static_cast<std::uint64_t>(c)));
+    lf.images.push_back(
+        noise_image(g.image_width, g.image_height, seed * 1000 + static_cast<std::uint64_t>(c)));
   }
   return lf;
 }
@@ -51,8 +52,9 @@ double& coordinate(SlabHit& hit, int axis) {
 }
 
 bool covered(const SlabGeometry& g, const SlabHit& h) {
-  return h.grid_u >= 0 && h.grid_u <= g.cameras_u - 1 && h.grid_v >= 0 && h.grid_v <= g.cameras_v - 1 &&
-         h.pixel_x >= -0.5 && h.pixel_x <= g.image_width - 0.5 && h.pixel_y >= -0.5 && h.pixel_y <= g.image_height - 0.5;
+  return h.grid_u >= 0 && h.grid_u <= g.cameras_u - 1 && h.grid_v >= 0 &&
+         h.grid_v <= g.cameras_v - 1 && h.pixel_x >= -0.5 && h.pixel_x <= g.image_width - 0.5 &&
+         h.pixel_y >= -0.5 && h.pixel_y <= g.image_height - 0.5;
 }
 
 // The axes whose coordinate is within the margin of one of the scheme's discontinuities.
@@ -78,7 +80,8 @@ std::vector<int> ambiguous_axes(const SlabGeometry& g, Scheme scheme, const Slab
 // Calls f(hit, inside) for the hit itself and, on ambiguous axes, every combination of nudges
 // to either side of the decision.
 template <class F>
-void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit, bool direction_ok, F&& f) {
+void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit, bool direction_ok,
+                        F&& f) {
   const std::vector<int> axes = ambiguous_axes(g, scheme, hit);
   f(hit, direction_ok && covered(g, hit));
   const int combos = 1 << axes.size();
@@ -92,12 +95,14 @@ void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit
   }
 }
 
-bool close(Rgb8 a, Rgb8 b) { return std::abs(a.r - b.r) <= 1 && std::abs(a.g - b.g) <= 1 && std::abs(a.b - b.b) <= 1; }
+bool close(Rgb8 a, Rgb8 b) {
+  return std::abs(a.r - b.r) <= 1 && std::abs(a.g - b.g) <= 1 && std::abs(a.b - b.b) <= 1;
+}
 
 }  // namespace
 
-Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
-                                 const Image& fast) {
+Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer,
+                                 const RenderOptions& options, const Image& fast) {
   const SlabGeometry& g = lf.geometry;
   const ViewerRays rays(viewer);
   Agreement a;
@@ -116,17 +121,18 @@ Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer,
       if (direction_ok && !ambiguous_axes(g, options.scheme, hit).empty()) {
         ambiguous = true;
         for_each_candidate(g, options.scheme, hit, direction_ok, [&](const SlabHit& h, bool in) {
-          matched = matched || close(got, in ? reference_value(lf, options.scheme, h) : options.background);
+          matched = matched ||
+                    close(got, in ? reference_value(lf, options.scheme, h) : options.background);
         });
       }
       a.ambiguous += ambiguous ? 1 : 0;
       if (!matched) {
         if (a.mismatched++ == 0) {
           std::ostringstream out;
-          out << "pixel (" << x << "," << y << ") fast " << int{got.r} << "," << int{got.g} << "," << int{got.b}
-              << " reference " << int{expected.r} << "," << int{expected.g} << "," << int{expected.b}
-              << (inside ? " inside" : " outside") << " hit u=" << hit.grid_u << " v=" << hit.grid_v
-              << " s=" << hit.pixel_x << " t=" << hit.pixel_y;
+          out << "pixel (" << x << "," << y << ") fast " << int{got.r} << "," << int{got.g} << ","
+              << int{got.b} << " reference " << int{expected.r} << "," << int{expected.g} << ","
+              << int{expected.b} << (inside ? " inside" : " outside") << " hit u=" << hit.grid_u
+              << " v=" << hit.grid_v << " s=" << hit.pixel_x << " t=" << hit.pixel_y;
           a.first_mismatch = out.str();
         }
       }
@@ -135,7 +141,8 @@ Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer,
   return a;
 }
 
-Footprint reference_footprint_bound(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
+Footprint reference_footprint_bound(const SlabGeometry& g, const Viewer& viewer, Scheme scheme,
+                                    int tile_size) {
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   Footprint bound(g.camera_count(), grid);
   const ViewerRays rays(viewer);
@@ -149,7 +156,8 @@ Footprint reference_footprint_bound(const SlabGeometry& g, const Viewer& viewer,
         const ReferenceSamples samples = reference_samples(g, scheme, h);
         for (int i = 0; i < samples.count; ++i) {
           const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
-          if (s.weight > 0) bound.add(g.camera_index(s.camera_j, s.camera_k), grid.tile_at(s.pixel_x, s.pixel_y));
+          if (s.weight > 0)
+            bound.add(g.camera_index(s.camera_j, s.camera_k), grid.tile_at(s.pixel_x, s.pixel_y));
         }
       });
     }
@@ -157,8 +165,8 @@ Footprint reference_footprint_bound(const SlabGeometry& g, const Viewer& viewer,
   return bound;
 }
 
-Image render_with_only_footprint(const TestLightField& lf, const Viewer& viewer, const RenderOptions& options,
-                                 const Footprint& footprint) {
+Image render_with_only_footprint(const TestLightField& lf, const Viewer& viewer,
+                                 const RenderOptions& options, const Footprint& footprint) {
   const SlabGeometry& g = lf.geometry;
   std::vector<Image> partial(lf.images.size());
   LightFieldView view{g, std::vector<const std::uint8_t*>(lf.images.size(), nullptr)};

@@ -40,7 +40,8 @@ Agreement compare_with_reference(const LightFieldView& light_field, const Viewer
 
 // Every (camera, tile) that some pixel's reference samples read with non-zero weight, on either
 // side of a decision for ambiguous pixels: a footprint must lie within it.
-Footprint reference_footprint_bound(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme, int tile_size);
+Footprint reference_footprint_bound(const SlabGeometry& geometry, const Viewer& viewer,
+                                    Scheme scheme, int tile_size);
 
 // Renders with only the footprint loaded: images outside it are null, tiles outside it are
 // overwritten with garbage. Must equal a render with everything loaded.

@@ -11,7 +11,8 @@ namespace {
 
 std::vector<Viewer> viewers(const SlabGeometry& g) {
   std::vector<Viewer> out;
-  for (const Vec3 eye : {Vec3{0, 0, 12}, Vec3{0.9, -0.4, 3}, Vec3{-0.3, 0.2, 0.7}, Vec3{0.05, 0.1, -0.8}}) {
+  for (const Vec3 eye :
+       {Vec3{0, 0, 12}, Vec3{0.9, -0.4, 3}, Vec3{-0.3, 0.2, 0.7}, Vec3{0.05, 0.1, -0.8}}) {
     out.push_back(default_viewer(g, eye, 40, 33));
   }
   return out;
@@ -29,8 +30,10 @@ TEST_CASE("rendering with only the footprint loaded gives identical pixels") {
         const Footprint footprint = compute_footprint(lf.geometry, viewer, scheme, tile_size);
         Image full;
         render(lf.view(), viewer, options, full);
-        CHECK(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels == full.pixels);
-        if (tile_size < 8) CHECK(footprint.tile_count() < footprint.cameras() * footprint.grid().count());
+        CHECK(testing::render_with_only_footprint(lf, viewer, options, footprint).pixels ==
+              full.pixels);
+        if (tile_size < 8)
+          CHECK(footprint.tile_count() < footprint.cameras() * footprint.grid().count());
       }
     }
   }
@@ -38,12 +41,14 @@ TEST_CASE("rendering with only the footprint loaded gives identical pixels") {
 
 // Every (camera, tile) cell the renderer's per-pixel walk reads with non-zero weight, one pixel
 // at a time: what compute_footprint must equal, whatever shortcuts it takes.
-Footprint walked_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size) {
+Footprint walked_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme,
+                           int tile_size) {
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   Footprint f(g.camera_count(), grid);
   detail::for_each_covered_pixel(
       detail::make_frame_plan(g, viewer), scheme,
-      [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s, const detail::AxisTaps& t) {
+      [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s,
+          const detail::AxisTaps& t) {
         for (int iv = 0; iv < v.count; ++iv) {
           for (int iu = 0; iu < u.count; ++iu) {
             for (int it = 0; it < t.count; ++it) {

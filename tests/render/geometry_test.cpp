@@ -12,7 +12,8 @@ namespace {
 
 TEST_CASE("camera grid and focal rectangle are centred on the axis") {
   const SlabGeometry g = testing::small_geometry();
-  const Vec3 first = g.camera_position(0, 0), last = g.camera_position(g.cameras_u - 1, g.cameras_v - 1);
+  const Vec3 first = g.camera_position(0, 0),
+             last = g.camera_position(g.cameras_u - 1, g.cameras_v - 1);
   CHECK(first.x == doctest::Approx(-last.x));
   CHECK(first.y == doctest::Approx(-last.y));
   CHECK(last.x - first.x == doctest::Approx((g.cameras_u - 1) * g.camera_spacing_u));
@@ -34,7 +35,8 @@ TEST_CASE("thesis viewpoints map the grid's half extent to 1 and D to 1") {
   CHECK(corner.x == doctest::Approx(g.camera_position(g.cameras_u - 1, 0).x));
   CHECK(corner.y == doctest::Approx(g.camera_position(g.cameras_u - 1, 0).y));
   CHECK(corner.z == doctest::Approx(4 * g.focal_distance));
-  const Vec3 back = thesis_viewpoint_from_eye(g, eye_from_thesis_viewpoint(g, -0.649806, -0.375056, 4));
+  const Vec3 back =
+      thesis_viewpoint_from_eye(g, eye_from_thesis_viewpoint(g, -0.649806, -0.375056, 4));
   CHECK(back.x == doctest::Approx(-0.649806));
   CHECK(back.y == doctest::Approx(-0.375056));
   CHECK(back.z == doctest::Approx(4));
@@ -82,30 +84,50 @@ TEST_CASE("invalid viewers are rejected with a message saying what is wrong") {
     change(v);
     return v;
   };
-  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN(),
+               inf = std::numeric_limits<double>::infinity();
   CHECK_NOTHROW(validate(g, good));
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.eye.x = nan; })), "eye position is not finite", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.look_at.z = inf; })), "look-at point is not finite", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.up.y = nan; })), "up vector is not finite", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.fov_y_degrees = nan; })), "field of view is not finite", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.fov_y_degrees = 0; })), doctest::Contains("outside (0, 179]"), Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.fov_y_degrees = 180; })), doctest::Contains("outside (0, 179]"), Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.width = 0; })), doctest::Contains("out of range"), Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.height = kMaxViewSize + 1; })), doctest::Contains("out of range"), Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.eye.x = nan; })),
+                       "eye position is not finite", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.look_at.z = inf; })),
+                       "look-at point is not finite", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.up.y = nan; })),
+                       "up vector is not finite", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.fov_y_degrees = nan; })),
+                       "field of view is not finite", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.fov_y_degrees = 0; })),
+                       doctest::Contains("outside (0, 179]"), Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.fov_y_degrees = 180; })),
+                       doctest::Contains("outside (0, 179]"), Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.width = 0; })),
+                       doctest::Contains("out of range"), Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.height = kMaxViewSize + 1; })),
+                       doctest::Contains("out of range"), Error);
   CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.eye.z = -g.focal_distance; })),
                        doctest::Contains("not in front of the focal plane"), Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.look_at = v.eye; })), "look-at point coincides with the eye", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.up = {0, 0, 0}; })), "up vector is zero", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.up = {0, 0, 1}; })), "up vector is parallel to the viewing direction", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.eye.x = 2e7; })), doctest::Contains("within +-1e7"), Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.shift_y = nan; })), "lens shift is not finite", Error);
-  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.shift_x = 2e3; })), "lens shift must be within +-1000", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.look_at = v.eye; })),
+                       "look-at point coincides with the eye", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) {
+                                  v.up = {0, 0, 0};
+                                })),
+                       "up vector is zero", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) {
+                                  v.up = {0, 0, 1};
+                                })),
+                       "up vector is parallel to the viewing direction", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.eye.x = 2e7; })),
+                       doctest::Contains("within +-1e7"), Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.shift_y = nan; })),
+                       "lens shift is not finite", Error);
+  CHECK_THROWS_WITH_AS(validate(g, with([&](Viewer& v) { v.shift_x = 2e3; })),
+                       "lens shift must be within +-1000", Error);
 }
 
 TEST_CASE("a camera's view sends each pixel's ray through that pixel's focal-plane centre") {
   SlabGeometry g = testing::small_geometry();
   g.pixel_pitch_t = g.pixel_pitch_s;
-  for (const Vec3 eye : {g.camera_position(0, 0), g.camera_position(4, 2), Vec3{0.37, -0.81, 0}, Vec3{-0.5, 0.2, 1.5}}) {
+  for (const Vec3 eye : {g.camera_position(0, 0), g.camera_position(4, 2), Vec3{0.37, -0.81, 0},
+                         Vec3{-0.5, 0.2, 1.5}}) {
     CAPTURE(eye.x);
     CAPTURE(eye.z);
     const Viewer v = camera_viewer(g, eye);
@@ -119,8 +141,10 @@ TEST_CASE("a camera's view sends each pixel's ray through that pixel's focal-pla
       CHECK(ray.origin.y + lambda * ray.direction.y == doctest::Approx(target.y).epsilon(1e-12));
     }
   }
-  CHECK_THROWS_WITH_AS(camera_viewer(testing::small_geometry(), {0, 0, 0}), doctest::Contains("square pixels"), Error);
-  CHECK_THROWS_WITH_AS(camera_viewer(g, {0, 0, -g.focal_distance}), doctest::Contains("not in front of the focal plane"), Error);
+  CHECK_THROWS_WITH_AS(camera_viewer(testing::small_geometry(), {0, 0, 0}),
+                       doctest::Contains("square pixels"), Error);
+  CHECK_THROWS_WITH_AS(camera_viewer(g, {0, 0, -g.focal_distance}),
+                       doctest::Contains("not in front of the focal plane"), Error);
 }
 
 TEST_CASE("invalid geometries are rejected") {

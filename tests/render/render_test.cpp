@@ -21,7 +21,8 @@ namespace {
 // Views from around the slab: on axis, off axis, close, far, between the planes, tilted.
 std::vector<Viewer> sample_viewers(const SlabGeometry& g, int width, int height) {
   std::vector<Viewer> out;
-  const Vec3 eyes[] = {{0, 0, 12}, {0.7, -0.4, 6}, {-1.1, 0.9, 2.5}, {0.2, 0.3, 0.5}, {0.1, -0.1, -1.0}, {1.4, 1.0, 20}};
+  const Vec3 eyes[] = {{0, 0, 12},      {0.7, -0.4, 6},    {-1.1, 0.9, 2.5},
+                       {0.2, 0.3, 0.5}, {0.1, -0.1, -1.0}, {1.4, 1.0, 20}};
   for (const Vec3 eye : eyes) {
     Viewer v = default_viewer(g, eye, width, height);
     v.fov_y_degrees *= 1.3;  // see the slab's edges too
@@ -47,7 +48,8 @@ TEST_CASE("fast path matches the reference within 1 per channel, every scheme") 
       options.background = {10, 20, 30};
       Image fast;
       render(lf.view(), viewer, options, fast);
-      const testing::Agreement a = testing::compare_with_reference(lf.view(), viewer, options, fast);
+      const testing::Agreement a =
+          testing::compare_with_reference(lf.view(), viewer, options, fast);
       CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
       CHECK(a.covered > 0);
       CHECK(a.ambiguous * 100 <= a.pixels);
@@ -95,7 +97,8 @@ TEST_CASE("every camera's own view reproduces its image exactly, every scheme") 
         const auto& image = lf.images[static_cast<std::size_t>(g.camera_index(j, k))].pixels;
         CHECK(fast.pixels == image);
         CHECK(reference.pixels == image);
-        CHECK(compute_footprint(g, viewer, scheme, 8).images() == std::vector<int>{g.camera_index(j, k)});
+        CHECK(compute_footprint(g, viewer, scheme, 8).images() ==
+              std::vector<int>{g.camera_index(j, k)});
       }
     }
   }
@@ -106,7 +109,8 @@ TEST_CASE("bilinear (u,v) weights blend constant images as equation 4.2 says") {
   testing::TestLightField lf{g, {}};
   for (int c = 0; c < g.camera_count(); ++c) {
     Image image(g.image_width, g.image_height);
-    const Rgb8 colour{static_cast<std::uint8_t>(40 * (c % g.cameras_u)), static_cast<std::uint8_t>(60 * (c / g.cameras_u)), 7};
+    const Rgb8 colour{static_cast<std::uint8_t>(40 * (c % g.cameras_u)),
+                      static_cast<std::uint8_t>(60 * (c / g.cameras_u)), 7};
     for (int y = 0; y < image.height; ++y) {
       for (int x = 0; x < image.width; ++x) image.set(x, y, colour);
     }
@@ -250,8 +254,9 @@ TEST_CASE("every vector level gives the portable loop's pixels, with all or only
     std::vector<NamedViewer> viewers = vector_path_viewers(g);
     for (int n = 0; n < 200; ++n) {
       // Magnified and minified, straight and tilted, near and far.
-      Viewer viewer = default_viewer(g, {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.2, 15)},
-                                     static_cast<int>(uniform(8, 140)), static_cast<int>(uniform(8, 100)));
+      Viewer viewer =
+          default_viewer(g, {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(0.2, 15)},
+                         static_cast<int>(uniform(8, 140)), static_cast<int>(uniform(8, 100)));
       viewer.fov_y_degrees *= uniform(0.5, 1.6);
       if (n % 3 == 0) viewer.up = {uniform(-0.5, 0.5), 1, uniform(-0.2, 0.2)};
       viewers.push_back({"random " + std::to_string(n), viewer});
@@ -297,12 +302,14 @@ TEST_CASE("the identical-pixel views reach the vector code and the narrower code
 
 TEST_CASE("render rejects invalid input before reading any image") {
   const SlabGeometry g = testing::small_geometry();
-  LightFieldView nothing{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  LightFieldView nothing{
+      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
   Viewer viewer = default_viewer(g, {0, 0, 5}, 8, 8);
   viewer.eye.y = std::numeric_limits<double>::quiet_NaN();
   Image out;
   CHECK_THROWS_WITH_AS(render(nothing, viewer, {}, out), "eye position is not finite", Error);
-  CHECK_THROWS_WITH_AS(render_reference(nothing, viewer, {}, out), "eye position is not finite", Error);
+  CHECK_THROWS_WITH_AS(render_reference(nothing, viewer, {}, out), "eye position is not finite",
+                       Error);
   LightFieldView short_view{g, {}};
   CHECK_THROWS_WITH_AS(render(short_view, default_viewer(g, {0, 0, 5}, 8, 8), {}, out),
                        doctest::Contains("light field has 0 images"), Error);
@@ -311,7 +318,8 @@ TEST_CASE("render rejects invalid input before reading any image") {
 TEST_CASE("scheme names") {
   for (const Scheme s : kAllSchemes) CHECK(parse_scheme(to_string(s)) == s);
   CHECK(parse_scheme("b") == Scheme::kUVBilinear);
-  CHECK_THROWS_WITH_AS(parse_scheme("bicubic"), doctest::Contains("unknown scheme 'bicubic'"), Error);
+  CHECK_THROWS_WITH_AS(parse_scheme("bicubic"), doctest::Contains("unknown scheme 'bicubic'"),
+                       Error);
 }
 
 }  // namespace

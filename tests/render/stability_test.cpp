@@ -36,20 +36,24 @@ class ViewpointGenerator {
   }
 
   std::string kind_name(int kind) const {
-    static const char* names[] = {"random", "random", "random", "random", "near a plane",
-                                  "far away", "grazing", "on a camera", "on a grid edge", "along the axis"};
+    static const char* names[] = {"random",         "random",        "random",  "random",
+                                  "near a plane",   "far away",      "grazing", "on a camera",
+                                  "on a grid edge", "along the axis"};
     return names[kind];
   }
 
  private:
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
   int integer(int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng_); }
   Vec3 unit() {
     const double z = uniform(-1, 1), a = uniform(0, 2 * std::numbers::pi), r = std::sqrt(1 - z * z);
     return {r * std::cos(a), r * std::sin(a), z};
   }
   Vec3 focal_target(double margin) {
-    return {uniform(g_.s0() - margin, -g_.s0() + margin), uniform(g_.t0() - margin, -g_.t0() + margin), -g_.focal_distance};
+    return {uniform(g_.s0() - margin, -g_.s0() + margin),
+            uniform(g_.t0() - margin, -g_.t0() + margin), -g_.focal_distance};
   }
 
   Viewer make(int kind) {
@@ -92,7 +96,8 @@ class ViewpointGenerator {
       case 8: {  // on the grid's edges and corners: u* exactly on the first or last camera
         const double xs[] = {g_.u0(), -g_.u0(), uniform(g_.u0(), -g_.u0())};
         const double ys[] = {g_.v0(), -g_.v0(), uniform(g_.v0(), -g_.v0())};
-        v.eye = {xs[integer(0, 2)], ys[integer(0, 2)], uniform(0, 1) < 0.5 ? 0.0 : uniform(0.01, 8)};
+        v.eye = {xs[integer(0, 2)], ys[integer(0, 2)],
+                 uniform(0, 1) < 0.5 ? 0.0 : uniform(0.01, 8)};
         break;
       }
       case 9: {  // looking straight along the axis, or straight away from it
@@ -102,8 +107,10 @@ class ViewpointGenerator {
         break;
       }
       default: {  // anywhere in front of the focal plane, at distances over five decades
-        v.eye = {uniform(-2, 2), uniform(-2, 2), -d + std::exp(uniform(std::log(1e-3), std::log(50.0)))};
-        if (uniform(0, 1) < 0.5) v.fov_y_degrees = std::min(170.0, fitting_fov_degrees(g_, v.eye) * uniform(0.3, 3));
+        v.eye = {uniform(-2, 2), uniform(-2, 2),
+                 -d + std::exp(uniform(std::log(1e-3), std::log(50.0)))};
+        if (uniform(0, 1) < 0.5)
+          v.fov_y_degrees = std::min(170.0, fitting_fov_degrees(g_, v.eye) * uniform(0.3, 3));
         break;
       }
     }
@@ -118,7 +125,8 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
   const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 99);
   const SlabGeometry& g = lf.geometry;
   ViewpointGenerator generator(g, 2024);
-  long long pixels = 0, covered = 0, ambiguous = 0, mismatched = 0, bad_weights = 0, footprint_errors = 0;
+  long long pixels = 0, covered = 0, ambiguous = 0, mismatched = 0, bad_weights = 0,
+            footprint_errors = 0;
   long long covered_by_kind[10] = {}, ambiguous_by_kind[10] = {};
   std::string first_problem;
   const auto problem = [&](const std::string& what) {
@@ -130,8 +138,8 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
     RenderOptions options;
     options.scheme = kAllSchemes[static_cast<std::size_t>(i / 10 % 4)];
     options.background = {1, 2, 3};
-    const std::string where = "viewpoint " + std::to_string(i) + " (" + generator.kind_name(i % 10) + ", " +
-                              to_string(options.scheme) + ")";
+    const std::string where = "viewpoint " + std::to_string(i) + " (" +
+                              generator.kind_name(i % 10) + ", " + to_string(options.scheme) + ")";
 
     // The reference's weights: finite, in [0, 1], summing to 1.
     const ViewerRays rays(viewer);
@@ -162,8 +170,8 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
       for (int y = 0; y < viewer.height; ++y) {
         detail::for_each_pixel_in_row<S>(
             plan, y, [](int) {},
-            [&](int, const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s,
-                const detail::AxisTaps& t) {
+            [&](int, const detail::AxisTaps& u, const detail::AxisTaps& v,
+                const detail::AxisTaps& s, const detail::AxisTaps& t) {
               const int sizes[4] = {g.cameras_u, g.cameras_v, g.image_width, g.image_height};
               const detail::AxisTaps* axes[4] = {&u, &v, &s, &t};
               double product = 1;
@@ -174,7 +182,8 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
                   const int index = axes[a]->index[n];
                   if (!std::isfinite(w) || w <= 0 || w > 1 || index < 0 || index >= sizes[a]) {
                     ++bad_weights;
-                    problem(where + ": fast tap weight " + std::to_string(w) + " index " + std::to_string(index));
+                    problem(where + ": fast tap weight " + std::to_string(w) + " index " +
+                            std::to_string(index));
                   }
                   sum += w;
                 }
@@ -208,7 +217,8 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
 
   MESSAGE("pixels " << pixels << ", covered " << covered << ", ambiguous " << ambiguous);
   for (int kind = 0; kind < 10; ++kind) {
-    MESSAGE(generator.kind_name(kind) << ": covered " << covered_by_kind[kind] << ", ambiguous " << ambiguous_by_kind[kind]);
+    MESSAGE(generator.kind_name(kind)
+            << ": covered " << covered_by_kind[kind] << ", ambiguous " << ambiguous_by_kind[kind]);
   }
   CHECK_MESSAGE(bad_weights == 0, first_problem);
   CHECK_MESSAGE(mismatched == 0, first_problem);
@@ -219,14 +229,16 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
 
 TEST_CASE("non-finite and out-of-range parameters are rejected before rendering") {
   const SlabGeometry g = testing::small_geometry();
-  const LightFieldView nothing{g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
-  const double bad[] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+  const LightFieldView nothing{
+      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  const double bad[] = {std::numeric_limits<double>::quiet_NaN(),
+                        std::numeric_limits<double>::infinity(),
                         -std::numeric_limits<double>::infinity(), 1e300};
   for (const double value : bad) {
     for (int field = 0; field < 10; ++field) {
       Viewer v = default_viewer(g, {0, 0, 5}, 4, 4);
-      double* targets[] = {&v.eye.x, &v.eye.y, &v.eye.z, &v.look_at.x, &v.look_at.y, &v.look_at.z,
-                           &v.up.x, &v.up.y, &v.up.z, &v.fov_y_degrees};
+      double* targets[] = {&v.eye.x,     &v.eye.y, &v.eye.z, &v.look_at.x, &v.look_at.y,
+                           &v.look_at.z, &v.up.x,  &v.up.y,  &v.up.z,      &v.fov_y_degrees};
       *targets[field] = value;
       CAPTURE(field);
       CAPTURE(value);

@@ -99,8 +99,10 @@ TEST_CASE("interpolating in (u,v) beats nearest against the ray-traced ground tr
     psnr[static_cast<int>(s)] = compare_images(frame, truth).psnr_db;
     MESSAGE(to_string(s) << ": " << psnr[static_cast<int>(s)] << " dB");
   }
-  CHECK(psnr[static_cast<int>(Scheme::kUVBilinear)] > psnr[static_cast<int>(Scheme::kNearest)] + 0.5);
-  CHECK(psnr[static_cast<int>(Scheme::kQuadrilinear)] > psnr[static_cast<int>(Scheme::kSTBilinear)]);
+  CHECK(psnr[static_cast<int>(Scheme::kUVBilinear)] >
+        psnr[static_cast<int>(Scheme::kNearest)] + 0.5);
+  CHECK(psnr[static_cast<int>(Scheme::kQuadrilinear)] >
+        psnr[static_cast<int>(Scheme::kSTBilinear)]);
   CHECK(psnr[static_cast<int>(Scheme::kUVBilinear)] > 15);
 }
 

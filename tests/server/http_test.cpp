@@ -121,9 +121,11 @@ struct Fixture {
   explicit Fixture(std::vector<std::string> extra = {}) {
     testing::write_test_datasets(dir.path());
     write_web_root(dir / "web");
-    std::vector<std::string> args = {"--dataset", (dir / "tiled").string(), "--dataset",
-                                     (dir / "raw").string(), "--http-port", "0", "--web-root",
-                                     (dir / "web").string(), "--max-request-bytes", "4096"};
+    std::vector<std::string> args = {"--dataset",           (dir / "tiled").string(),
+                                     "--dataset",           (dir / "raw").string(),
+                                     "--http-port",         "0",
+                                     "--web-root",          (dir / "web").string(),
+                                     "--max-request-bytes", "4096"};
     args.insert(args.end(), extra.begin(), extra.end());
     server = std::make_unique<testing::ServerProcess>(dir.path(), args);
   }
@@ -284,8 +286,8 @@ TEST_CASE("the protocol over the WebSocket answers as it does over TCP") {
       // Timings differ; the pixels may not.
       const auto& other = as<proto::Frame>(*b);
       CHECK(frame->crc32 == other.crc32);
-      CHECK(std::equal(frame->data.begin(), frame->data.end(), other.data.begin(),
-                       other.data.end()));
+      CHECK(
+          std::equal(frame->data.begin(), frame->data.end(), other.data.begin(), other.data.end()));
     } else {
       CHECK(a->payload == b->payload);
     }

@@ -12,8 +12,8 @@
 #include "common/crc32.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
-#include "testing/server_harness.h"
 #include "render/render.h"
+#include "testing/server_harness.h"
 
 namespace lf {
 namespace {
@@ -21,17 +21,22 @@ namespace {
 namespace proto = protocol;
 using testing::as;
 
-proto::ErrorCode error_of(const testing::Reply& r) { return as<proto::ErrorReply>(r).code; }
+proto::ErrorCode error_of(const testing::Reply& r) {
+  return as<proto::ErrorReply>(r).code;
+}
 
 // Sends raw bytes on a fresh connection and returns the first reply.
-std::optional<testing::Reply> first_reply(std::uint16_t port, const std::vector<std::uint8_t>& bytes, bool hello = true) {
+std::optional<testing::Reply> first_reply(std::uint16_t port,
+                                          const std::vector<std::uint8_t>& bytes,
+                                          bool hello = true) {
   testing::Connection c(port);
   if (hello) c.hello();
   c.send_bytes(bytes);
   return c.receive(10);
 }
 
-std::vector<std::uint8_t> frame(proto::MessageType type, std::uint32_t id, std::vector<std::uint8_t> payload) {
+std::vector<std::uint8_t> frame(proto::MessageType type, std::uint32_t id,
+                                std::vector<std::uint8_t> payload) {
   std::vector<std::uint8_t> out;
   proto::append_header(out, type, id, static_cast<std::uint32_t>(payload.size()));
   out.insert(out.end(), payload.begin(), payload.end());
@@ -65,8 +70,9 @@ proto::Render good_render(const Dataset& d, double x) {
 TEST_CASE("each malformed request gets its error, and fatal ones close only that connection") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
-  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
-                                             "--max-request-bytes", "4096", "--read-timeout", "1"});
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
+                   "--max-request-bytes", "4096", "--read-timeout", "1"});
   const Dataset d = Dataset::open(dir / "raw");
   const std::uint16_t port = server.port();
 
@@ -181,12 +187,17 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
   SUBCASE("NaN, infinite and unusable viewpoints") {
     testing::Connection c(port);
     c.hello();
-    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    const double nan = std::numeric_limits<double>::quiet_NaN(),
+                 inf = std::numeric_limits<double>::infinity();
     std::uint32_t id = 10;
     for (const auto& change : std::vector<std::function<void(proto::Render&)>>{
              [&](proto::Render& r) { r.eye.x = nan; }, [&](proto::Render& r) { r.look_at.z = inf; },
-             [&](proto::Render& r) { r.up = {0, 0, 0}; }, [&](proto::Render& r) { r.fov_y_degrees = -inf; },
-             [&](proto::Render& r) { r.eye.z = -100; }, [&](proto::Render& r) { r.look_at = r.eye; }}) {
+             [&](proto::Render& r) {
+               r.up = {0, 0, 0};
+             },
+             [&](proto::Render& r) { r.fov_y_degrees = -inf; },
+             [&](proto::Render& r) { r.eye.z = -100; },
+             [&](proto::Render& r) { r.look_at = r.eye; }}) {
       proto::Render req = good_render(d, 0);
       change(req);
       c.send(id, req);
@@ -225,8 +236,9 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
 TEST_CASE("a campaign of bad clients while good clients keep getting correct answers") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
-  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
-                                             "--read-timeout", "1", "--write-timeout", "2", "--max-queued-bytes", "65536"});
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "raw").string(), "--dataset", (dir / "tiled").string(),
+                   "--read-timeout", "1", "--write-timeout", "2", "--max-queued-bytes", "65536"});
   const std::uint16_t port = server.port();
   const Dataset d = Dataset::open(dir / "raw");
   const DecodedLightField light_field = decode_all(d, 1);
@@ -253,7 +265,8 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
         Image local;
         render(light_field.view(), v, {}, local);
         const auto& frame = std::get<proto::Frame>(r->message);
-        if (std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end())) {
+        if (std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(),
+                       local.pixels.end())) {
           ++good_frames;
           ++frames_of[static_cast<std::size_t>(g)];
         } else {
@@ -269,7 +282,8 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
     switch (kind % 7) {
       case 0: {  // garbage
         std::vector<std::uint8_t> junk(1000);
-        for (std::size_t i = 0; i < junk.size(); ++i) junk[i] = static_cast<std::uint8_t>(i * 37 + static_cast<std::size_t>(kind));
+        for (std::size_t i = 0; i < junk.size(); ++i)
+          junk[i] = static_cast<std::uint8_t>(i * 37 + static_cast<std::size_t>(kind));
         c.send_bytes(junk);
         break;
       }
@@ -359,7 +373,8 @@ TEST_CASE("a campaign of bad clients while good clients keep getting correct ans
   probe.send(1, proto::GetStats{});
   auto s = probe.receive();
   REQUIRE(s);
-  MESSAGE("good frames " << good_frames.load() << ", server errors " << as<proto::Stats>(*s).errors);
+  MESSAGE("good frames " << good_frames.load() << ", server errors "
+                         << as<proto::Stats>(*s).errors);
   CHECK(server.stop() == 0);
 }
 

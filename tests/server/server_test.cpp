@@ -6,16 +6,16 @@
 #include <set>
 #include <thread>
 
-#include "convert/convert.h"
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/file_io.h"
 #include "common/image_metrics.h"
+#include "convert/convert.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
-#include "testing/server_harness.h"
 #include "render/footprint.h"
 #include "render/render.h"
+#include "testing/server_harness.h"
 
 namespace lf {
 namespace {
@@ -29,16 +29,18 @@ struct Fixture {
   std::unique_ptr<testing::ServerProcess> server;
   explicit Fixture(std::vector<std::string> extra = {}) {
     testing::write_test_datasets(dir.path());
-    std::vector<std::string> args = {"--dataset", (dir / "tiled").string(), "--dataset", (dir / "raw").string()};
+    std::vector<std::string> args = {"--dataset", (dir / "tiled").string(), "--dataset",
+                                     (dir / "raw").string()};
     args.insert(args.end(), extra.begin(), extra.end());
     server = std::make_unique<testing::ServerProcess>(dir.path(), args);
   }
 };
 
-proto::Render render_request(const std::string& dataset, const Dataset& d, Vec3 eye, int size, Scheme scheme,
-                             proto::ImageEncoding encoding) {
-  return convert::render_request(dataset, default_viewer(d.geometry(), eye, size, size), scheme,
-                                 {.encoding = encoding, .jpeg_quality = 95, .subsampling = proto::Subsampling::k444});
+proto::Render render_request(const std::string& dataset, const Dataset& d, Vec3 eye, int size,
+                             Scheme scheme, proto::ImageEncoding encoding) {
+  return convert::render_request(
+      dataset, default_viewer(d.geometry(), eye, size, size), scheme,
+      {.encoding = encoding, .jpeg_quality = 95, .subsampling = proto::Subsampling::k444});
 }
 
 Image local_render(const Dataset& d, const proto::Render& r) {
@@ -154,7 +156,8 @@ TEST_CASE("images and tiles as stored, cut and transcoded") {
   Image whole;
   tiled.decode_image(tiled.geometry().camera_index(4, 1), whole, codec);
   const Image expected = crop(whole, 5, 7, 30, 20);
-  CHECK(std::equal(cut.data.begin(), cut.data.end(), expected.pixels.begin(), expected.pixels.end()));
+  CHECK(
+      std::equal(cut.data.begin(), cut.data.end(), expected.pixels.begin(), expected.pixels.end()));
   CHECK(cut.crc32 == crc32(cut.data));
 
   // A raw image as JPEG.
@@ -175,7 +178,8 @@ TEST_CASE("images and tiles as stored, cut and transcoded") {
   const auto& plain = as<proto::ImageData>(*r);
   Image original;
   raw.decode_image(raw.geometry().camera_index(1, 1), original, codec);
-  CHECK(std::equal(plain.data.begin(), plain.data.end(), original.pixels.begin(), original.pixels.end()));
+  CHECK(std::equal(plain.data.begin(), plain.data.end(), original.pixels.begin(),
+                   original.pixels.end()));
 }
 
 TEST_CASE("a whole dataset stream matches the manifest's checksums") {
@@ -202,7 +206,8 @@ TEST_CASE("a whole dataset stream matches the manifest's checksums") {
     const auto& image = as<proto::ImageData>(*r);
     REQUIRE(crc32(image.data) == image.crc32);
     const int camera = tiled.geometry().camera_index(image.camera_j, image.camera_k);
-    parts[camera][tiled.tile_grid().tile_at(image.rect.x, image.rect.y)] = {image.crc32, image.data.size()};
+    parts[camera][tiled.tile_grid().tile_at(image.rect.x, image.rect.y)] = {image.crc32,
+                                                                            image.data.size()};
     bytes += image.data.size();
   }
   REQUIRE(parts.size() == 20);
@@ -211,7 +216,8 @@ TEST_CASE("a whole dataset stream matches the manifest's checksums") {
     const auto& tiles = parts[camera];
     REQUIRE(tiles.size() == 12);
     std::uint32_t crc = 0;
-    for (const auto& [tile, part] : tiles) crc = tile == 0 ? part.first : crc32_combine(crc, part.first, part.second);
+    for (const auto& [tile, part] : tiles)
+      crc = tile == 0 ? part.first : crc32_combine(crc, part.first, part.second);
     char hex[9];
     std::snprintf(hex, sizeof hex, "%08x", crc);
     CHECK(entry["crc32"] == std::string(hex));
@@ -229,8 +235,10 @@ TEST_CASE("a whole dataset stream matches the manifest's checksums") {
     CHECK(image.encoding == proto::ImageEncoding::kRaw);
     CHECK(image.rect == proto::PixelRect{0, 0, 64, 48});
     Image expected;
-    tiled.decode_image(tiled.geometry().camera_index(image.camera_j, image.camera_k), expected, codec);
-    CHECK(std::equal(image.data.begin(), image.data.end(), expected.pixels.begin(), expected.pixels.end()));
+    tiled.decode_image(tiled.geometry().camera_index(image.camera_j, image.camera_k), expected,
+                       codec);
+    CHECK(std::equal(image.data.begin(), image.data.end(), expected.pixels.begin(),
+                     expected.pixels.end()));
     ++images;
   }
   CHECK(images == 20);
@@ -241,7 +249,8 @@ TEST_CASE("a light field the cache holds whole is decoded between requests after
   testing::Connection c(f.server->port());
   c.hello();
   const Dataset d = Dataset::open(f.dir / "tiled");
-  const std::uint64_t all = static_cast<std::uint64_t>(d.geometry().camera_count()) * d.tile_grid().count();
+  const std::uint64_t all =
+      static_cast<std::uint64_t>(d.geometry().camera_count()) * d.tile_grid().count();
   const auto decoded = [&](std::uint32_t id) {
     c.send(id, proto::GetStats{});
     auto r = c.receive();
@@ -254,7 +263,8 @@ TEST_CASE("a light field the cache holds whole is decoded between requests after
     CHECK(std::equal(data.begin(), data.end(), local.pixels.begin(), local.pixels.end()));
   };
   const auto render_and_check = [&](std::uint32_t id, Vec3 eye) {
-    const proto::Render req = render_request("tiled", d, eye, 24, Scheme::kUVBilinear, proto::ImageEncoding::kRaw);
+    const proto::Render req =
+        render_request("tiled", d, eye, 24, Scheme::kUVBilinear, proto::ImageEncoding::kRaw);
     c.send(id, req);
     auto r = c.receive();
     REQUIRE(r);
@@ -267,8 +277,8 @@ TEST_CASE("a light field the cache holds whole is decoded between requests after
   const Scheme scheme = Scheme::kUVBilinear;
   const proto::Render first_req =
       render_request("tiled", d, {0.2, -0.1, 3}, 24, scheme, proto::ImageEncoding::kRaw);
-  const Footprint footprint =
-      compute_footprint(d.geometry(), convert::viewer_of(first_req), scheme, d.tile_grid().tile_size());
+  const Footprint footprint = compute_footprint(d.geometry(), convert::viewer_of(first_req), scheme,
+                                                d.tile_grid().tile_size());
   const Dataset raw = Dataset::open(f.dir / "raw");
   const proto::Render busy = render_request("raw", raw, {0.1, 0.1, 6}, 512, Scheme::kQuadrilinear,
                                             proto::ImageEncoding::kJpeg);
@@ -319,14 +329,15 @@ TEST_CASE("remote frames are the local renderer's pixels, with the server's timi
     for (int repeat = 0; repeat < 2; ++repeat) {
       const Dataset d = Dataset::open(small.dir / "tiled");
       CAPTURE(cache);
-      const proto::Render req = render_request("tiled", d, {0.3 - 0.4 * repeat, -0.2, 9}, 40, Scheme::kQuadrilinear,
-                                               proto::ImageEncoding::kRaw);
+      const proto::Render req = render_request("tiled", d, {0.3 - 0.4 * repeat, -0.2, 9}, 40,
+                                               Scheme::kQuadrilinear, proto::ImageEncoding::kRaw);
       sc.send(40, req);
       auto r = sc.receive();
       REQUIRE(r);
       const auto& frame = as<proto::Frame>(*r);
       const Image local = local_render(d, req);
-      CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+      CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(),
+                       local.pixels.end()));
     }
   }
   Fixture f;
@@ -337,7 +348,8 @@ TEST_CASE("remote frames are the local renderer's pixels, with the server's timi
     for (const Scheme scheme : kAllSchemes) {
       CAPTURE(name);
       CAPTURE(to_string(scheme));
-      const proto::Render req = render_request(name, d, {0.3, -0.2, 9}, 48, scheme, proto::ImageEncoding::kRaw);
+      const proto::Render req =
+          render_request(name, d, {0.3, -0.2, 9}, 48, scheme, proto::ImageEncoding::kRaw);
       const auto sent = std::chrono::steady_clock::now();
       c.send(30, req, 1 /* checksum */);
       auto r = c.receive();
@@ -354,12 +366,14 @@ TEST_CASE("remote frames are the local renderer's pixels, with the server's timi
       const auto round_trip_us = std::chrono::duration_cast<std::chrono::microseconds>(round_trip);
       CHECK(server_us <= static_cast<std::uint64_t>(round_trip_us.count()));
       const Image local = local_render(d, req);
-      CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+      CHECK(std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(),
+                       local.pixels.end()));
     }
   }
   // JPEG frames decode to nearly the same picture.
   const Dataset d = Dataset::open(f.dir / "tiled");
-  const proto::Render req = render_request("tiled", d, {0.1, 0.1, 12}, 64, Scheme::kUVBilinear, proto::ImageEncoding::kJpeg);
+  const proto::Render req = render_request("tiled", d, {0.1, 0.1, 12}, 64, Scheme::kUVBilinear,
+                                           proto::ImageEncoding::kJpeg);
   c.send(31, req);
   auto r = c.receive();
   REQUIRE(r);
@@ -379,7 +393,8 @@ TEST_CASE("pipelined requests come back by request id, out of order") {
   c.hello();
   // Renders are queued work; pings are answered at once: the pong overtakes the frames.
   for (std::uint32_t i = 0; i < 10; ++i) {
-    c.send(100 + i, render_request("tiled", d, {0.05 * i, 0, 10}, 128, Scheme::kQuadrilinear, proto::ImageEncoding::kRaw));
+    c.send(100 + i, render_request("tiled", d, {0.05 * i, 0, 10}, 128, Scheme::kQuadrilinear,
+                                   proto::ImageEncoding::kRaw));
   }
   c.send(200, proto::Ping{1});
   std::vector<std::uint32_t> order;
@@ -398,11 +413,12 @@ TEST_CASE("200 concurrent connections are all served") {
   Fixture f;
   const Dataset d = Dataset::open(f.dir / "raw");
   std::vector<std::unique_ptr<testing::Connection>> connections;
-  for (int i = 0; i < 200; ++i) connections.push_back(std::make_unique<testing::Connection>(f.server->port()));
+  for (int i = 0; i < 200; ++i)
+    connections.push_back(std::make_unique<testing::Connection>(f.server->port()));
   for (auto& c : connections) c->send(1, proto::Hello{1, 1, 0, "many", ""});
   for (std::size_t i = 0; i < connections.size(); ++i) {
-    connections[i]->send(2, render_request("raw", d, {0.01 * static_cast<double>(i), 0, 6}, 16, Scheme::kUVBilinear,
-                                           proto::ImageEncoding::kRaw));
+    connections[i]->send(2, render_request("raw", d, {0.01 * static_cast<double>(i), 0, 6}, 16,
+                                           Scheme::kUVBilinear, proto::ImageEncoding::kRaw));
   }
   int frames = 0;
   for (auto& c : connections) {
@@ -429,7 +445,8 @@ TEST_CASE("SIGTERM: no new connections, in-flight work finishes, exit 0") {
   testing::Connection c(f.server->port());
   c.hello();
   for (std::uint32_t i = 0; i < 20; ++i) {
-    c.send(i, render_request("tiled", d, {0.02 * i, 0.01, 8}, 256, Scheme::kQuadrilinear, proto::ImageEncoding::kJpeg));
+    c.send(i, render_request("tiled", d, {0.02 * i, 0.01, 8}, 256, Scheme::kQuadrilinear,
+                             proto::ImageEncoding::kJpeg));
   }
   // The pong tells that the server has read them all (they came in one burst).
   c.send(99, proto::Ping{0});
@@ -451,8 +468,10 @@ TEST_CASE("SIGTERM: no new connections, in-flight work finishes, exit 0") {
 TEST_CASE("access token, connection limit and config file") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
-  write_file_atomic(dir / "server.ini", std::string_view("# test\ndataset = " + (dir / "raw").string() +
-                                                         "\naccess-token = secret\nmax-connections = 2\nthreads = 1\n"));
+  write_file_atomic(
+      dir / "server.ini",
+      std::string_view("# test\ndataset = " + (dir / "raw").string() +
+                       "\naccess-token = secret\nmax-connections = 2\nthreads = 1\n"));
   testing::ServerProcess server(dir.path(), {"--config", (dir / "server.ini").string()});
   {
     testing::Connection anonymous(server.port());
@@ -486,7 +505,8 @@ TEST_CASE("access token, connection limit and config file") {
 
   // Unknown keys in a config file are errors.
   write_file_atomic(dir / "bad.ini", std::string_view("dataset = x\ncolour = blue\n"));
-  const auto result = testing::run_command(testing::program("lfserver") + " --config " + (dir / "bad.ini").string());
+  const auto result = testing::run_command(testing::program("lfserver") + " --config " +
+                                           (dir / "bad.ini").string());
   CHECK(result.exit_code == 2);
   CHECK(result.output.find("colour") != std::string::npos);
   const auto help = testing::run_command(testing::program("lfserver") + " --help");

@@ -23,8 +23,9 @@ ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const fs::path port_file = dir / ("port-" + tag);
   const fs::path http_port_file = dir / ("http-port-" + tag);
-  std::vector<std::string> argv = {program("lfserver"), "--port", "0", "--port-file", port_file.string(),
-                                   "--stats-interval", "0", "--log-level", "debug"};
+  std::vector<std::string> argv = {
+      program("lfserver"), "--port", "0",           "--port-file", port_file.string(),
+      "--stats-interval",  "0",      "--log-level", "debug"};
   argv.insert(argv.end(), args.begin(), args.end());
   const bool http = std::find(args.begin(), args.end(), "--http-port") != args.end();
   if (http) argv.insert(argv.end(), {"--http-port-file", http_port_file.string()});
@@ -47,9 +48,13 @@ int ServerProcess::stop(int signal) {
   return process_->stop(signal, 60);
 }
 
-bool ServerProcess::running() { return process_->running(); }
+bool ServerProcess::running() {
+  return process_->running();
+}
 
-std::string ServerProcess::log() const { return process_->log(); }
+std::string ServerProcess::log() const {
+  return process_->log();
+}
 
 Connection::Connection(std::uint16_t port) {
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
@@ -58,12 +63,15 @@ Connection::Connection(std::uint16_t port) {
   addr.sin_family = AF_INET;
   addr.sin_port = htons(port);
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE_MESSAGE(::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0, "connect: " << std::strerror(errno));
+  REQUIRE_MESSAGE(::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0,
+                  "connect: " << std::strerror(errno));
   const int one = 1;
   ::setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
 }
 
-Connection::~Connection() { close(); }
+Connection::~Connection() {
+  close();
+}
 
 void Connection::close() {
   if (fd_ >= 0) ::close(fd_);
@@ -87,10 +95,13 @@ void Connection::send(std::uint32_t id, const protocol::Message& message, std::u
   send_bytes(frame);
 }
 
-bool Connection::read_exact(std::uint8_t* out, std::size_t n, std::chrono::steady_clock::time_point deadline) {
+bool Connection::read_exact(std::uint8_t* out, std::size_t n,
+                            std::chrono::steady_clock::time_point deadline) {
   std::size_t got = 0;
   while (got < n) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
     if (left <= 0) return false;
     pollfd p{fd_, POLLIN, 0};
     const int ready = ::poll(&p, 1, static_cast<int>(left));
@@ -105,7 +116,8 @@ bool Connection::read_exact(std::uint8_t* out, std::size_t n, std::chrono::stead
 }
 
 std::optional<Reply> Connection::receive(double timeout_s) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
   std::uint8_t header[protocol::kHeaderBytes];
   if (!read_exact(header, sizeof header, deadline)) return std::nullopt;
   Reply r;
@@ -119,10 +131,13 @@ std::optional<Reply> Connection::receive(double timeout_s) {
 }
 
 bool Connection::closed_by_server(double timeout_s) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
   std::uint8_t sink[65536];
   while (true) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
     if (left <= 0) return false;
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(left)) <= 0) return false;
@@ -168,7 +183,8 @@ void write_test_datasets(const fs::path& dir) {
     spec.tile_size = 16;
     spec.background = {9, 8, 7};
     DatasetWriter writer(dir / "tiled", spec, false);
-    for (int c = 0; c < g.camera_count(); ++c) writer.add_image(c, smooth_image(64, 48, static_cast<std::uint64_t>(c)));
+    for (int c = 0; c < g.camera_count(); ++c)
+      writer.add_image(c, smooth_image(64, 48, static_cast<std::uint64_t>(c)));
     writer.commit();
   }
   {
@@ -184,7 +200,8 @@ void write_test_datasets(const fs::path& dir) {
     spec.encoding = Encoding::kRaw;
     spec.tile_size = 0;
     DatasetWriter writer(dir / "raw", spec, false);
-    for (int c = 0; c < g.camera_count(); ++c) writer.add_image(c, noise_image(40, 30, static_cast<std::uint64_t>(c)));
+    for (int c = 0; c < g.camera_count(); ++c)
+      writer.add_image(c, noise_image(40, 30, static_cast<std::uint64_t>(c)));
     writer.commit();
   }
 }

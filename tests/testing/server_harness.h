@@ -76,8 +76,9 @@ const T& as(const Reply& r) {
   const T* m = std::get_if<T>(&r.message);
   if (m == nullptr) {
     const auto* e = std::get_if<protocol::ErrorReply>(&r.message);
-    const std::string what = std::string("unexpected ") + protocol::name_of(protocol::type_of(r.message)) +
-                             (e ? ": " + protocol::to_string(e->code) + ": " + e->message : std::string());
+    const std::string what =
+        std::string("unexpected ") + protocol::name_of(protocol::type_of(r.message)) +
+        (e ? ": " + protocol::to_string(e->code) + ": " + e->message : std::string());
     FAIL(what);
   }
   return *m;

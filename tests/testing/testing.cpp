@@ -33,14 +33,19 @@ namespace {
 
 std::filesystem::path configured(const char* variable, const char* built_in) {
   const char* value = std::getenv(variable);
-  return value != nullptr && *value != '\0' ? std::filesystem::path(value) : std::filesystem::path(built_in);
+  return value != nullptr && *value != '\0' ? std::filesystem::path(value)
+                                            : std::filesystem::path(built_in);
 }
 
 }  // namespace
 
-std::string program(const std::string& name) { return (configured("LF_BIN_DIR", LF_TEST_BIN_DIR) / name).string(); }
+std::string program(const std::string& name) {
+  return (configured("LF_BIN_DIR", LF_TEST_BIN_DIR) / name).string();
+}
 
-std::filesystem::path source_dir() { return configured("LF_SOURCE_DIR", LF_TEST_SOURCE_DIR); }
+std::filesystem::path source_dir() {
+  return configured("LF_SOURCE_DIR", LF_TEST_SOURCE_DIR);
+}
 
 CommandResult run_command(const std::string& command_line) {
   CommandResult result;
@@ -49,7 +54,8 @@ CommandResult run_command(const std::string& command_line) {
   REQUIRE(pipe != nullptr);
   std::array<char, 4096> buffer;
   std::size_t n = 0;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.output.append(buffer.data(), n);
   const int status = ::pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
@@ -68,7 +74,9 @@ Image smooth_image(int width, int height, std::uint64_t seed) {
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
       const double fx = static_cast<double>(x) / width, fy = static_cast<double>(y) / height;
-      const auto c = [](double v) { return static_cast<std::uint8_t>(std::lround(127.5 + 127.5 * std::sin(v))); };
+      const auto c = [](double v) {
+        return static_cast<std::uint8_t>(std::lround(127.5 + 127.5 * std::sin(v)));
+      };
       image.set(x, y, {c(6 * fx + phase), c(5 * fy - phase), c(4 * (fx + fy) + 2 * phase)});
     }
   }

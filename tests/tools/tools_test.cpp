@@ -14,12 +14,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string quote(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quote(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
 
 TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground truth") {
   testing::TempDir dir;
-  const auto gen = testing::run_command(testing::program("lfgen") + " synth --quiet --cameras 5x4 --size 48 --primitives 30 "
-                                        "--samples 1 --tile-size 16 --output " + quote(dir / "ds"));
+  const auto gen = testing::run_command(testing::program("lfgen") +
+                                        " synth --quiet --cameras 5x4 --size 48 --primitives 30 "
+                                        "--samples 1 --tile-size 16 --output " +
+                                        quote(dir / "ds"));
   REQUIRE_MESSAGE(gen.exit_code == 0, gen.output);
   const Dataset d = Dataset::open(dir / "ds");
   CHECK(d.geometry().cameras_u == 5);
@@ -28,10 +32,10 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
   CHECK(d.tile_grid().count() == 9);
   CHECK(d.spec().provenance["scene"]["primitives"] == 30);
 
-  const auto out = testing::run_command(testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
-                                        " --view 0.3,-0.2,4 --size 40x30 --scheme quadrilinear --output " +
-                                        quote(dir / "view.png") + " --ground-truth " + quote(dir / "truth.png") +
-                                        " --diff " + quote(dir / "diff.png"));
+  const auto out = testing::run_command(
+      testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
+      " --view 0.3,-0.2,4 --size 40x30 --scheme quadrilinear --output " + quote(dir / "view.png") +
+      " --ground-truth " + quote(dir / "truth.png") + " --diff " + quote(dir / "diff.png"));
   REQUIRE_MESSAGE(out.exit_code == 0, out.output);
   CHECK(out.output.find("PSNR") != std::string::npos);
   CHECK(out.output.find("footprint:") != std::string::npos);
@@ -59,7 +63,9 @@ TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
   r = testing::run_command(lfrender + " --dataset " + quote(dir / "missing"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("does not exist") != std::string::npos);
-  r = testing::run_command(lfgen + " synth --quiet --cameras 2x2 --size 8 --tile-size 0 --samples 1 --output " + quote(dir / "ds"));
+  r = testing::run_command(
+      lfgen + " synth --quiet --cameras 2x2 --size 8 --tile-size 0 --samples 1 --output " +
+      quote(dir / "ds"));
   REQUIRE(r.exit_code == 0);
   r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --view nan,0,4");
   CHECK(r.exit_code == 1);
@@ -70,26 +76,31 @@ TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
   r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --scheme bicubic");
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("unknown scheme") != std::string::npos);
-  r = testing::run_command(lfgen + " synth --quiet --cameras 2x2 --size 8 --output " + quote(dir / "ds"));
+  r = testing::run_command(lfgen + " synth --quiet --cameras 2x2 --size 8 --output " +
+                           quote(dir / "ds"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("already exists") != std::string::npos);
   CHECK(testing::run_command(lfgen + " synth --help").exit_code == 0);
   CHECK(testing::run_command(lfrender + " --help").exit_code == 0);
 }
 
-TEST_CASE("lfgen import builds a dataset from a folder of camera images, with clear errors for bad input") {
+TEST_CASE(
+    "lfgen import builds a dataset from a folder of camera images, with clear errors for bad "
+    "input") {
   testing::TempDir dir;
   fs::create_directories(dir / "views");
   for (int r = 0; r < 2; ++r) {
     for (int c = 0; c < 3; ++c) {
-      const std::string name = "v" + std::to_string(r) + "_" + std::to_string(c) + "_" + std::to_string(-4 * r) + ".1_" +
-                               std::to_string(4 * c) + ".0.jpg";
-      write_image_file(dir / "views" / name, testing::smooth_image(24, 16, static_cast<std::uint64_t>(3 * r + c)), 90);
+      const std::string name = "v" + std::to_string(r) + "_" + std::to_string(c) + "_" +
+                               std::to_string(-4 * r) + ".1_" + std::to_string(4 * c) + ".0.jpg";
+      write_image_file(dir / "views" / name,
+                       testing::smooth_image(24, 16, static_cast<std::uint64_t>(3 * r + c)), 90);
     }
   }
   const std::string lfgen = testing::program("lfgen");
   const std::string input = " --input " + quote(dir / "views");
-  auto r = testing::run_command(lfgen + " import --quiet" + input + " --pattern 'v{row}_{col}_{y}_{x}.jpg' --rows-go up " +
+  auto r = testing::run_command(lfgen + " import --quiet" + input +
+                                " --pattern 'v{row}_{col}_{y}_{x}.jpg' --rows-go up " +
                                 "--cols-go left --output " + quote(dir / "ds"));
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   CHECK(r.output.find("grid fit: spacing 4") != std::string::npos);
@@ -98,26 +109,33 @@ TEST_CASE("lfgen import builds a dataset from a folder of camera images, with cl
   CHECK(d.geometry().cameras_v == 2);
   CHECK(d.spec().provenance["source"]["cols_go"] == "left");
   CHECK(d.spec().provenance.contains("grid_fit"));
-  CHECK(d.spec().provenance["command"].get<std::string>().find("lfgen import") != std::string::npos);
+  CHECK(d.spec().provenance["command"].get<std::string>().find("lfgen import") !=
+        std::string::npos);
 
   // The same from a config file, with a flag overriding it.
-  write_file_atomic(dir / "import.json", std::string(R"({"pattern": "v{row}_{col}_{y}_{x}.jpg", "encoding": "raw"})"));
-  r = testing::run_command(lfgen + " import --quiet" + input + " --config " + quote(dir / "import.json") +
-                           " --tile-size 8 --output " + quote(dir / "raw"));
+  write_file_atomic(dir / "import.json",
+                    std::string(R"({"pattern": "v{row}_{col}_{y}_{x}.jpg", "encoding": "raw"})"));
+  r = testing::run_command(lfgen + " import --quiet" + input + " --config " +
+                           quote(dir / "import.json") + " --tile-size 8 --output " +
+                           quote(dir / "raw"));
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   CHECK(Dataset::open(dir / "raw").spec().tile_size == 8);
 
   r = testing::run_command(lfgen + " import" + input + " --output " + quote(dir / "x"));
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("pattern is needed") != std::string::npos);
-  r = testing::run_command(lfgen + " import --input " + quote(dir / "none") + " --pattern 'a{row}{col}' --output " + quote(dir / "x"));
+  r = testing::run_command(lfgen + " import --input " + quote(dir / "none") +
+                           " --pattern 'a{row}{col}' --output " + quote(dir / "x"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("does not exist") != std::string::npos);
   write_file_atomic(dir / "bad.json", std::string(R"({"rows": "up"})"));
-  r = testing::run_command(lfgen + " import" + input + " --config " + quote(dir / "bad.json") + " --output " + quote(dir / "x"));
+  r = testing::run_command(lfgen + " import" + input + " --config " + quote(dir / "bad.json") +
+                           " --output " + quote(dir / "x"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("bad.json: 'rows': unknown setting") != std::string::npos);
-  r = testing::run_command(lfgen + " import" + input + " --pattern 'v{row}_{col}_{y}_{x}.jpg' --rows-go sideways --output " + quote(dir / "x"));
+  r = testing::run_command(lfgen + " import" + input +
+                           " --pattern 'v{row}_{col}_{y}_{x}.jpg' --rows-go sideways --output " +
+                           quote(dir / "x"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("not a row direction") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x"));
@@ -127,13 +145,14 @@ TEST_CASE("lfgen import builds a dataset from a folder of camera images, with cl
 TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {
   testing::TempDir dir, logs;
   const std::string out = (dir / "ds").string();
-  ChildProcess lfgen({testing::program("lfgen"), "synth", "--quiet", "--cameras", "16x16", "--size", "256",
-                      "--samples", "2", "--output", out},
+  ChildProcess lfgen({testing::program("lfgen"), "synth", "--quiet", "--cameras", "16x16", "--size",
+                      "256", "--samples", "2", "--output", out},
                      logs / "lfgen.log");
   // Interrupted once the generation is under way: its staging directory has appeared.
   REQUIRE_MESSAGE(testing::wait_until([&] { return !fs::is_empty(dir.path()) || !lfgen.running(); },
                                       std::chrono::seconds(60)),
-                  "lfgen staged nothing within 60 s:\n" << lfgen.log());
+                  "lfgen staged nothing within 60 s:\n"
+                      << lfgen.log());
   const bool succeeded = lfgen.stop(SIGINT, 60) == 0;
   CHECK_FALSE(succeeded);
   CHECK_FALSE(fs::exists(dir / "ds"));

@@ -37,14 +37,18 @@ using json = nlohmann::json;
 
 // The synthetic datasets, generated once into the build tree (lfgen writes a dataset as a whole
 // directory, and a concurrent test that finds one there uses it).
-fs::path data_dir() { return fs::path(program("lfgen")).parent_path().parent_path() / "tests" / "viewer-data"; }
+fs::path data_dir() {
+  return fs::path(program("lfgen")).parent_path().parent_path() / "tests" / "viewer-data";
+}
 
 fs::path synth_dataset(const std::string& name, const std::string& options) {
   const fs::path dir = data_dir() / name;
   if (fs::exists(dir / "manifest.json")) return dir;
   fs::create_directories(data_dir());
   const fs::path scratch = data_dir() / (name + ".tmp-" + std::to_string(::getpid()));
-  const CommandResult r = run_command(program("lfgen") + " synth -q --samples 1 --threads 2 --force --output " + scratch.string() + " " + options);
+  const CommandResult r =
+      run_command(program("lfgen") + " synth -q --samples 1 --threads 2 --force --output " +
+                  scratch.string() + " " + options);
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   std::error_code ec;
   fs::rename(scratch, dir, ec);
@@ -60,7 +64,8 @@ struct Datasets {
   fs::path synth_jpeg, synth_raw, tiled, raw;
   std::vector<std::string> server_args() const {
     std::vector<std::string> args;
-    for (const fs::path& d : {synth_jpeg, synth_raw, tiled, raw}) args.insert(args.end(), {"--dataset", d.string()});
+    for (const fs::path& d : {synth_jpeg, synth_raw, tiled, raw})
+      args.insert(args.end(), {"--dataset", d.string()});
     return args;
   }
   fs::path path(const std::string& name) const {
@@ -73,8 +78,12 @@ struct Datasets {
 
 Datasets make_datasets(const TempDir& tmp) {
   Datasets d;
-  d.synth_jpeg = synth_dataset("synth-jpeg", "--cameras 8x8 --size 128 --tile-size 64 --encoding jpeg --quality 90 --subsampling 420");
-  d.synth_raw = synth_dataset("synth-raw", "--cameras 8x6 --size 96x80 --tile-size 32 --encoding raw --background 30,60,90");
+  d.synth_jpeg = synth_dataset(
+      "synth-jpeg",
+      "--cameras 8x8 --size 128 --tile-size 64 --encoding jpeg --quality 90 --subsampling 420");
+  d.synth_raw = synth_dataset(
+      "synth-raw",
+      "--cameras 8x6 --size 96x80 --tile-size 32 --encoding raw --background 30,60,90");
   write_test_datasets(tmp.path());
   d.tiled = tmp / "tiled";
   d.raw = tmp / "raw";
@@ -89,14 +98,16 @@ std::vector<std::string> with(std::vector<std::string> a, const std::vector<std:
 // ---- Pixels -----------------------------------------------------------------------------------
 
 // lfrender's image of a thesis viewpoint.
-Image lfrender(const TempDir& tmp, const fs::path& dataset, const json& view, const std::string& scheme, int width, int height) {
+Image lfrender(const TempDir& tmp, const fs::path& dataset, const json& view,
+               const std::string& scheme, int width, int height) {
   static int counter = 0;
   const fs::path out = tmp / ("lfrender-" + std::to_string(counter++) + ".png");
   std::ostringstream cmd;
   cmd.precision(17);
-  cmd << program("lfrender") << " --log-level off --dataset " << dataset.string() << " --view " << view["x"].get<double>() << ","
-      << view["y"].get<double>() << "," << view["z"].get<double>() << " --scheme " << scheme << " --size " << width << "x" << height
-      << " --output " << out.string();
+  cmd << program("lfrender") << " --log-level off --dataset " << dataset.string() << " --view "
+      << view["x"].get<double>() << "," << view["y"].get<double>() << "," << view["z"].get<double>()
+      << " --scheme " << scheme << " --size " << width << "x" << height << " --output "
+      << out.string();
   const CommandResult r = run_command(cmd.str());
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   return read_image_file(out);
@@ -124,7 +135,8 @@ Agreement agreement(const Image& a, const Image& b, int tolerance) {
   r.pixels = a.width * a.height;
   for (std::size_t i = 0; i < a.pixels.size(); i += 3) {
     int worst = 0;
-    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(int{a.pixels[i + c]} - int{b.pixels[i + c]}));
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(int{a.pixels[i + c]} - int{b.pixels[i + c]}));
     r.max_abs = std::max(r.max_abs, worst);
     if (worst <= tolerance) ++r.within;
   }
@@ -160,17 +172,22 @@ std::string open_viewer(Browser& browser, std::uint16_t http_port, const std::st
   return browser.run_error("return lf.ready.then(() => true)", &value);
 }
 
-json errors(Browser& browser) { return browser.run("return lf.errors"); }
+json errors(Browser& browser) {
+  return browser.run("return lf.errors");
+}
 
 void require_no_errors(Browser& browser) {
   const json e = errors(browser);
   CHECK_MESSAGE(e.empty(), "the page logged errors: " << e.dump());
 }
 
-std::vector<std::uint8_t> screenshot(Browser& browser, const TempDir& tmp, const std::string& name) {
+std::vector<std::uint8_t> screenshot(Browser& browser, const TempDir& tmp,
+                                     const std::string& name) {
   const std::vector<std::uint8_t> png = browser.screenshot_png();
   const char* figures = std::getenv("LF_VIEWER_FIGURES");
-  const fs::path dir = figures != nullptr && std::string(figures) == "1" ? source_dir() / "docs" / "figures" / "viewer" : tmp.path();
+  const fs::path dir = figures != nullptr && std::string(figures) == "1"
+                           ? source_dir() / "docs" / "figures" / "viewer"
+                           : tmp.path();
   fs::create_directories(dir);
   write_file_atomic(dir / (name + ".png"), std::string(png.begin(), png.end()));
   return png;
@@ -187,16 +204,18 @@ struct Measured {
 Measured g_measured;
 
 void report_measured(const std::string& what) {
-  MESSAGE(what << ": " << g_measured.captures << " canvases against lfrender, " << g_measured.differing << " of " << g_measured.pixels
+  MESSAGE(what << ": " << g_measured.captures << " canvases against lfrender, "
+               << g_measured.differing << " of " << g_measured.pixels
                << " pixels differ, by at most " << g_measured.max_abs);
   g_measured = {};
 }
 
 // Compares one canvas capture with lfrender's image of its viewpoint.
-void check_capture(const TempDir& tmp, const fs::path& dataset, const json& capture, const std::string& scheme, bool jpeg_frames,
-                   const std::string& what) {
+void check_capture(const TempDir& tmp, const fs::path& dataset, const json& capture,
+                   const std::string& scheme, bool jpeg_frames, const std::string& what) {
   const Image canvas = canvas_image(capture);
-  const Image rendered = lfrender(tmp, dataset, capture["view"], scheme, canvas.width, canvas.height);
+  const Image rendered =
+      lfrender(tmp, dataset, capture["view"], scheme, canvas.width, canvas.height);
   const Image reference = jpeg_frames ? as_server_jpeg(rendered, 90) : rendered;
   const Agreement a = agreement(canvas, reference, kTolerance);
   const Agreement exact = agreement(canvas, reference, 0);
@@ -204,8 +223,8 @@ void check_capture(const TempDir& tmp, const fs::path& dataset, const json& capt
   g_measured.max_abs = std::max(g_measured.max_abs, a.max_abs);
   g_measured.differing += exact.pixels - exact.within;
   g_measured.pixels += exact.pixels;
-  INFO(what << " at view " << capture["view"].dump() << ": " << a.within << " of " << a.pixels << " pixels within " << kTolerance
-            << ", max difference " << a.max_abs);
+  INFO(what << " at view " << capture["view"].dump() << ": " << a.within << " of " << a.pixels
+            << " pixels within " << kTolerance << ", max difference " << a.max_abs);
   CHECK(a.fraction() >= kFraction);
 }
 
@@ -217,7 +236,8 @@ void check_counters(const json& c, int frames, const std::string& model) {
   CHECK(c["frame_errors"].get<int>() == 0);
   const auto n = [&](const json& v) { return v.is_null() ? 0.0 : v.get<double>(); };
   const double setup = c["setup"].is_null() ? 0 : n(c["setup"]["bytes"]);
-  CHECK(n(c["run_bytes"]) == n(c["control_bytes"]) + setup + n(c["totals"]["bytes"]) + n(c["waiting_bytes"]) + n(c["discarded_bytes"]));
+  CHECK(n(c["run_bytes"]) == n(c["control_bytes"]) + setup + n(c["totals"]["bytes"]) +
+                                 n(c["waiting_bytes"]) + n(c["discarded_bytes"]));
   CHECK(n(c["run_bytes"]) > 0);
   if (model == "local") CHECK(n(c["totals"]["bytes"]) == 0);  // never contacts the server again
   if (model == "remote") CHECK(n(c["totals"]["bytes"]) > 0);
@@ -237,17 +257,22 @@ struct ModelRun {
   std::string frames = "jpeg";  // remote frames
 };
 
-void replay_and_compare(Browser& browser, const TempDir& tmp, const Datasets& d, std::uint16_t http_port, const ModelRun& run) {
+void replay_and_compare(Browser& browser, const TempDir& tmp, const Datasets& d,
+                        std::uint16_t http_port, const ModelRun& run) {
   const int width = 128, height = 112;
   const bool jpeg_frames = run.model == "remote" && run.frames == "jpeg";
-  const std::string what = run.model + " " + run.dataset + (run.model == "remote" ? " " + run.frames + " frames" : "");
+  const std::string what =
+      run.model + " " + run.dataset + (run.model == "remote" ? " " + run.frames + " frames" : "");
   INFO(what);
-  REQUIRE(open_viewer(browser, http_port, "model=" + run.model + "&dataset=" + run.dataset + "&size=" + std::to_string(width) + "x" +
-                                              std::to_string(height) + "&scheme=uv-bilinear&encoding=" + run.frames) == "");
+  REQUIRE(open_viewer(browser, http_port,
+                      "model=" + run.model + "&dataset=" + run.dataset +
+                          "&size=" + std::to_string(width) + "x" + std::to_string(height) +
+                          "&scheme=uv-bilinear&encoding=" + run.frames) == "");
   const json before = browser.run("return lf.server_stats()");
   const json replay = browser.run("return lf.replay('thesis', {capture: [1, 6, 10]})");
   REQUIRE(replay["points"].get<int>() == 11);
-  for (const json& capture : replay["captures"]) check_capture(tmp, d.path(run.dataset), capture, "uv-bilinear", jpeg_frames, what);
+  for (const json& capture : replay["captures"])
+    check_capture(tmp, d.path(run.dataset), capture, "uv-bilinear", jpeg_frames, what);
   const json c = browser.run("return lf.counters()");
   check_counters(c, 12, run.model);  // the first view, then the path's 11
   const std::string hud = browser.run("return lf.hud_text()").get<std::string>();
@@ -262,9 +287,11 @@ void replay_and_compare(Browser& browser, const TempDir& tmp, const Datasets& d,
   // The other schemes at the path's last viewpoint.
   for (const char* scheme : kSchemes) {
     const json capture = browser.run(
-        "const s = arguments[0]; return lf.configure({scheme: s}).then(() => lf.view({x: -0.920195, y: -0.357611, z: 4}))"
+        "const s = arguments[0]; return lf.configure({scheme: s}).then(() => lf.view({x: "
+        "-0.920195, y: -0.357611, z: 4}))"
         ".then(() => ({...lf.read_pixels(), view: {x: -0.920195, y: -0.357611, z: 4}}))",
-        json::array({std::find(std::begin(kSchemes), std::end(kSchemes), std::string(scheme)) - std::begin(kSchemes)}));
+        json::array({std::find(std::begin(kSchemes), std::end(kSchemes), std::string(scheme)) -
+                     std::begin(kSchemes)}));
     check_capture(tmp, d.path(run.dataset), capture, scheme, jpeg_frames, what + " " + scheme);
   }
   report_measured(what);
@@ -275,11 +302,18 @@ void replay_and_compare(Browser& browser, const TempDir& tmp, const Datasets& d,
 void check_footprints(Browser& browser, const fs::path& dataset_dir) {
   const Dataset dataset = Dataset::open(dataset_dir);
   const SlabGeometry& g = dataset.geometry();
-  for (const auto& [vx, vy, vz] : {std::tuple{0.0, 0.0, 4.0}, {-0.920195, -0.357611, 4.0}, {0.3, 0.7, 1.5}, {0.95, -0.95, 0.2}}) {
-    const json js = browser.run("return lf.footprint({x: arguments[0], y: arguments[1], z: arguments[2]})", json::array({vx, vy, vz}));
+  for (const auto& [vx, vy, vz] : {std::tuple{0.0, 0.0, 4.0},
+                                   {-0.920195, -0.357611, 4.0},
+                                   {0.3, 0.7, 1.5},
+                                   {0.95, -0.95, 0.2}}) {
+    const json js =
+        browser.run("return lf.footprint({x: arguments[0], y: arguments[1], z: arguments[2]})",
+                    json::array({vx, vy, vz}));
     const json c = browser.run("return lf.counters()");
-    const Viewer viewer = default_viewer(g, eye_from_thesis_viewpoint(g, vx, vy, vz), c["width"].get<int>(), c["height"].get<int>());
-    const Footprint footprint = compute_footprint(g, viewer, static_cast<Scheme>(c["scheme"].get<int>()), dataset.tile_grid().tile_size());
+    const Viewer viewer = default_viewer(g, eye_from_thesis_viewpoint(g, vx, vy, vz),
+                                         c["width"].get<int>(), c["height"].get<int>());
+    const Footprint footprint = compute_footprint(
+        g, viewer, static_cast<Scheme>(c["scheme"].get<int>()), dataset.tile_grid().tile_size());
     json expected = json::array();
     for (const TileId t : footprint.tiles()) expected.push_back({t.camera, t.tile});
     CAPTURE(vx);
@@ -292,32 +326,39 @@ void check_footprints(Browser& browser, const fs::path& dataset_dir) {
 struct Stage {
   TempDir tmp;
   Datasets datasets = make_datasets(tmp);
-  ServerProcess server{tmp.path(), with(datasets.server_args(), {"--http-port", "0", "--threads", "1"})};
+  ServerProcess server{tmp.path(),
+                       with(datasets.server_args(), {"--http-port", "0", "--threads", "1"})};
   Browser browser{tmp.path()};
 };
 
-TEST_CASE("local: the thesis path in the browser gives lfrender's pixels, every dataset and scheme") {
+TEST_CASE(
+    "local: the thesis path in the browser gives lfrender's pixels, every dataset and scheme") {
   Stage s;
   for (const char* dataset : {"synth-raw", "synth-jpeg", "tiled", "raw"}) {
     replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"local", dataset});
   }
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-jpeg&size=256") == "");
+  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-jpeg&size=256") ==
+          "");
   s.browser.run("return lf.replay('thesis')");
   screenshot(s.browser, s.tmp, "local");
 }
 
-TEST_CASE("on-demand: the thesis path gives lfrender's pixels from exactly the C++ footprints, and corrupt tiles are errors") {
+TEST_CASE(
+    "on-demand: the thesis path gives lfrender's pixels from exactly the C++ footprints, and "
+    "corrupt tiles are errors") {
   Stage s;
   for (const char* dataset : {"synth-raw", "synth-jpeg", "tiled", "raw"}) {
     replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"ondemand", dataset});
     check_footprints(s.browser, s.datasets.path(dataset));
   }
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=ondemand&dataset=synth-jpeg&size=256") == "");
+  REQUIRE(open_viewer(s.browser, s.server.http_port(),
+                      "model=ondemand&dataset=synth-jpeg&size=256") == "");
   s.browser.run("return lf.replay('thesis')");
   screenshot(s.browser, s.tmp, "ondemand");
 
   // A tile whose bytes do not match its CRC-32 is an error the page shows, not a picture.
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=ondemand&dataset=synth-raw&size=64&prefetch=none") == "");
+  REQUIRE(open_viewer(s.browser, s.server.http_port(),
+                      "model=ondemand&dataset=synth-raw&size=64&prefetch=none") == "");
   const json failed = s.browser.run(R"(
     const c = lf.session.connection, take = c.take_message.bind(c);
     c.take_message = (data) => {
@@ -327,17 +368,22 @@ TEST_CASE("on-demand: the thesis path gives lfrender's pixels from exactly the C
     };
     return lf.view({x: 0.9, y: 0.9, z: 2}).then(() => 'rendered', (e) => e.message);)");
   CHECK(failed.get<std::string>().find("fails its CRC-32") != std::string::npos);
-  CHECK(s.browser.run("return lf.error_text()").get<std::string>().find("corrupt data") != std::string::npos);
+  CHECK(s.browser.run("return lf.error_text()").get<std::string>().find("corrupt data") !=
+        std::string::npos);
 }
 
-TEST_CASE("remote: the thesis path gives lfrender's frames, raw exactly and JPEG as TurboJPEG decodes them, and stale views are never requested") {
+TEST_CASE(
+    "remote: the thesis path gives lfrender's frames, raw exactly and JPEG as TurboJPEG decodes "
+    "them, and stale views are never requested") {
   Stage s;
   for (const char* frames : {"raw", "jpeg"}) {
     for (const char* dataset : {"synth-raw", "synth-jpeg"}) {
-      replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(), {"remote", dataset, frames});
+      replay_and_compare(s.browser, s.tmp, s.datasets, s.server.http_port(),
+                         {"remote", dataset, frames});
     }
   }
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=remote&dataset=synth-jpeg&size=256") == "");
+  REQUIRE(open_viewer(s.browser, s.server.http_port(),
+                      "model=remote&dataset=synth-jpeg&size=256") == "");
   s.browser.run("return lf.replay('thesis')");
   screenshot(s.browser, s.tmp, "remote");
 
@@ -363,27 +409,36 @@ TEST_CASE("remote: the thesis path gives lfrender's frames, raw exactly and JPEG
 
 TEST_CASE("models and datasets switch mid-session, each frame still lfrender's") {
   Stage s;
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-raw&size=96x64") == "");
+  REQUIRE(open_viewer(s.browser, s.server.http_port(),
+                      "model=local&dataset=synth-raw&size=96x64") == "");
   const json view = {{"x", -0.675972}, {"y", -0.357611}, {"z", 4}};
-  for (const auto& [model, dataset, frames] : {std::tuple{"remote", "synth-jpeg", "jpeg"}, {"ondemand", "tiled", "jpeg"},
-                                               {"local", "synth-jpeg", "jpeg"}, {"remote", "raw", "raw"},
-                                               {"ondemand", "synth-raw", "jpeg"}, {"local", "tiled", "jpeg"}}) {
+  for (const auto& [model, dataset, frames] : {std::tuple{"remote", "synth-jpeg", "jpeg"},
+                                               {"ondemand", "tiled", "jpeg"},
+                                               {"local", "synth-jpeg", "jpeg"},
+                                               {"remote", "raw", "raw"},
+                                               {"ondemand", "synth-raw", "jpeg"},
+                                               {"local", "tiled", "jpeg"}}) {
     const json capture = s.browser.run(
-        "return lf.configure({model: arguments[0], dataset: arguments[1], frame_encoding: arguments[2], scheme: 3})"
-        ".then(() => lf.view(arguments[3])).then(() => ({...lf.read_pixels(), view: arguments[3], counters: lf.counters()}))",
+        "return lf.configure({model: arguments[0], dataset: arguments[1], frame_encoding: "
+        "arguments[2], scheme: 3})"
+        ".then(() => lf.view(arguments[3])).then(() => ({...lf.read_pixels(), view: arguments[3], "
+        "counters: lf.counters()}))",
         json::array({model, dataset, frames, view}));
     CHECK(capture["counters"]["model"] == model);
     CHECK(capture["counters"]["dataset"] == dataset);
-    check_capture(s.tmp, s.datasets.path(dataset), capture, "quadrilinear", std::string(model) == "remote" && std::string(frames) == "jpeg",
+    check_capture(s.tmp, s.datasets.path(dataset), capture, "quadrilinear",
+                  std::string(model) == "remote" && std::string(frames) == "jpeg",
                   std::string("after switching to ") + model + " " + dataset);
   }
   report_measured("switching models and datasets");
   require_no_errors(s.browser);
 }
 
-TEST_CASE("keys, the mouse, the wheel and touches move the eye in thesis units, and each move is drawn") {
+TEST_CASE(
+    "keys, the mouse, the wheel and touches move the eye in thesis units, and each move is drawn") {
   Stage s;
-  REQUIRE(open_viewer(s.browser, s.server.http_port(), "model=local&dataset=synth-raw&size=96x64") == "");
+  REQUIRE(open_viewer(s.browser, s.server.http_port(),
+                      "model=local&dataset=synth-raw&size=96x64") == "");
   const json moves = s.browser.run(R"(
     const canvas = document.getElementById('view');
     const settle = () => lf.session.idle().then(() => lf.navigation.state());
@@ -415,7 +470,8 @@ TEST_CASE("keys, the mouse, the wheel and touches move the eye in thesis units, 
   CHECK(moves["pan_key"]["look"]["y"].get<double>() == doctest::Approx(0.05));
   CHECK(moves["zoom_key"]["view"]["z"].get<double>() > 4);
   CHECK(moves["reset"]["view"] == json({{"x", 0}, {"y", 0}, {"z", 4}}));
-  CHECK(moves["drag"]["view"]["x"].get<double>() < 0);  // dragging the scene right moves the eye left
+  CHECK(moves["drag"]["view"]["x"].get<double>() <
+        0);  // dragging the scene right moves the eye left
   CHECK(moves["drag"]["look"]["x"].get<double>() == 0);
   CHECK(moves["wheel"]["view"]["z"].get<double>() > moves["drag"]["view"]["z"].get<double>());
   CHECK(moves["pinch"]["view"]["z"].get<double>() < 4);  // fingers apart: closer
@@ -442,18 +498,22 @@ std::map<std::string, std::string> documented_frames_hex() {
   return frames;
 }
 
-TEST_CASE("the server's WebSocket limits show as errors in the page: oversized frames, bad tokens, other origins") {
+TEST_CASE(
+    "the server's WebSocket limits show as errors in the page: oversized frames, bad tokens, other "
+    "origins") {
   TempDir tmp;
   write_test_datasets(tmp.path());
-  ServerProcess server(tmp.path(), {"--dataset", (tmp / "tiled").string(), "--http-port", "0", "--threads", "1",
-                                    "--max-request-bytes", "1024", "--access-token", "s3cret"});
+  ServerProcess server(tmp.path(),
+                       {"--dataset", (tmp / "tiled").string(), "--http-port", "0", "--threads", "1",
+                        "--max-request-bytes", "1024", "--access-token", "s3cret"});
   const std::uint16_t port = server.http_port();
   Browser browser(tmp.path());
 
   SUBCASE("a wrong token is refused, the right one accepted") {
     const std::string refused = open_viewer(browser, port, "token=wrong&size=64");
     CHECK(refused.find("unauthorized") != std::string::npos);
-    CHECK(browser.run("return lf.error_text()").get<std::string>().find("unauthorized") != std::string::npos);
+    CHECK(browser.run("return lf.error_text()").get<std::string>().find("unauthorized") !=
+          std::string::npos);
     CHECK(browser.run("return document.getElementById('errors').hidden") == false);
     CHECK(open_viewer(browser, port, "token=s3cret&size=64") == "");
     require_no_errors(browser);
@@ -473,7 +533,8 @@ TEST_CASE("the server's WebSocket limits show as errors in the page: oversized f
     // The server serves another page at once, and this one after reconnecting.
     CHECK(open_viewer(browser, port, "token=s3cret&size=64&model=ondemand") == "");
     require_no_errors(browser);
-    CHECK(browser.run("return lf.session.connection.close(), lf.reconnect().then(() => lf.configure({})).then(() => lf.counters().frames)") == 1);
+    CHECK(browser.run("return lf.session.connection.close(), lf.reconnect().then(() => "
+                      "lf.configure({})).then(() => lf.counters().frames)") == 1);
   }
 
   SUBCASE("other origins get 403, from a forged header and from another server's page") {
@@ -481,12 +542,16 @@ TEST_CASE("the server's WebSocket limits show as errors in the page: oversized f
     CHECK(forged.status == 403);
     CHECK(forged.body.find("origin http://evil.example is not this server's") != std::string::npos);
     CHECK(websocket_upgrade(port, "http://127.0.0.1:" + std::to_string(port)).status == 101);
-    ServerProcess other(tmp.path(), {"--dataset", (tmp / "tiled").string(), "--http-port", "0", "--threads", "1"});
-    const std::string refused = open_viewer(browser, other.http_port(),
-                                            "token=s3cret&server=ws://127.0.0.1:" + std::to_string(port) + "/ws");
+    ServerProcess other(
+        tmp.path(), {"--dataset", (tmp / "tiled").string(), "--http-port", "0", "--threads", "1"});
+    const std::string refused =
+        open_viewer(browser, other.http_port(),
+                    "token=s3cret&server=ws://127.0.0.1:" + std::to_string(port) + "/ws");
     CHECK(refused.find("refused") != std::string::npos);
-    CHECK(browser.run("return lf.error_text()").get<std::string>().find("other origins (403)") != std::string::npos);
-    CHECK(server.log().find("WebSocket refused: origin http://127.0.0.1:" + std::to_string(other.http_port())) != std::string::npos);
+    CHECK(browser.run("return lf.error_text()").get<std::string>().find("other origins (403)") !=
+          std::string::npos);
+    CHECK(server.log().find("WebSocket refused: origin http://127.0.0.1:" +
+                            std::to_string(other.http_port())) != std::string::npos);
   }
 
   SUBCASE("the page's protocol module writes the protocol document's example frames") {
@@ -527,27 +592,38 @@ TEST_CASE("the server's WebSocket limits show as errors in the page: oversized f
 
 // ---- Measurement ------------------------------------------------------------------------------
 
-TEST_CASE("measure (with LF_VIEWER_MEASURE set: scripts/viewer-bench): frames per second, first frame, bytes per frame") {
+TEST_CASE(
+    "measure (with LF_VIEWER_MEASURE set: scripts/viewer-bench): frames per second, first frame, "
+    "bytes per frame") {
   const char* out = std::getenv("LF_VIEWER_MEASURE");
   if (out == nullptr || *out == '\0') return;  // scripts/viewer-bench runs it
   const char* dataset_env = std::getenv("LF_VIEWER_DATASET");
   TempDir tmp;
-  const fs::path dataset = dataset_env != nullptr && *dataset_env != '\0'
-                               ? fs::path(dataset_env)
-                               : synth_dataset("bench-default", "--cameras 16x16 --size 256 --tile-size 64 --encoding jpeg --quality 90");
+  const fs::path dataset =
+      dataset_env != nullptr && *dataset_env != '\0'
+          ? fs::path(dataset_env)
+          : synth_dataset("bench-default",
+                          "--cameras 16x16 --size 256 --tile-size 64 --encoding jpeg --quality 90");
   const std::string name = dataset.filename().string();
   ServerProcess server(tmp.path(), {"--dataset", dataset.string(), "--http-port", "0"});
   Browser browser(tmp.path(), {.window_width = 900, .window_height = 900});
   std::ostringstream table;
-  table << "| model | size | frames | fps | first frame ms | setup MB | setup ms | KB/frame | render ms | transfer ms | queue ms | server ms |\n"
+  table << "| model | size | frames | fps | first frame ms | setup MB | setup ms | KB/frame | "
+           "render ms | transfer ms | queue ms | server ms |\n"
         << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const char* model : {"local", "remote", "ondemand"}) {
     for (const int size : {256, 512}) {
       // A fresh page per run: time to first frame counts from the page's first request.
       const auto start = std::chrono::steady_clock::now();
-      REQUIRE(open_viewer(browser, server.http_port(), std::string("model=") + model + "&dataset=" + name + "&size=" + std::to_string(size)) == "");
-      const double first_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-      const json r = browser.run("return lf.replay('orbit').then((r) => ({wall_ms: r.wall_ms, points: r.points, c: lf.counters()}))");
+      REQUIRE(open_viewer(browser, server.http_port(),
+                          std::string("model=") + model + "&dataset=" + name +
+                              "&size=" + std::to_string(size)) == "");
+      const double first_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
+      const json r = browser.run(
+          "return lf.replay('orbit').then((r) => ({wall_ms: r.wall_ms, points: r.points, c: "
+          "lf.counters()}))");
       const json& c = r["c"];
       const int frames = r["points"].get<int>();
       const json& t = c["totals"];
@@ -557,9 +633,12 @@ TEST_CASE("measure (with LF_VIEWER_MEASURE set: scripts/viewer-bench): frames pe
       const double fps = frames / (r["wall_ms"].get<double>() / 1000);
       const double setup_mb = c["setup"]["bytes"].get<double>() / 1e6;
       char line[512];
-      std::snprintf(line, sizeof line, "| %s | %d | %d | %.1f | %.0f | %.2f | %.0f | %.1f | %.2f | %.2f | %.2f | %.2f |\n", model, size, frames, fps,
-                    first_ms, setup_mb, c["setup"]["total_ms"].get<double>(), per("bytes") / 1e3, per("render_ms"), per("transfer_ms"),
-                    per("queue_ms"), per("server_ms"));
+      std::snprintf(
+          line, sizeof line,
+          "| %s | %d | %d | %.1f | %.0f | %.2f | %.0f | %.1f | %.2f | %.2f | %.2f | %.2f |\n",
+          model, size, frames, fps, first_ms, setup_mb, c["setup"]["total_ms"].get<double>(),
+          per("bytes") / 1e3, per("render_ms"), per("transfer_ms"), per("queue_ms"),
+          per("server_ms"));
       table << line;
       require_no_errors(browser);
     }

@@ -44,7 +44,8 @@ struct HttpResult {
 };
 
 // One HTTP request on a fresh loopback connection; status 0 when nothing answers.
-HttpResult http_request(std::uint16_t port, http::verb verb, const std::string& target, const std::string& body) {
+HttpResult http_request(std::uint16_t port, http::verb verb, const std::string& target,
+                        const std::string& body) {
   asio::io_context io;
   beast::tcp_stream stream(io);
   beast::error_code ec;
@@ -75,39 +76,62 @@ fs::path Browser::chromium() {
   return {};
 }
 
-fs::path Browser::chromedriver() { return find_program("chromedriver"); }
+fs::path Browser::chromedriver() {
+  return find_program("chromedriver");
+}
 
 Browser::Browser(const fs::path& dir, BrowserOptions options) {
   const fs::path driver = chromedriver(), browser = chromium();
-  REQUIRE_MESSAGE(!driver.empty(), "chromedriver is not installed (scripts/install-deps installs chromium-driver)");
+  REQUIRE_MESSAGE(!driver.empty(),
+                  "chromedriver is not installed (scripts/install-deps installs chromium-driver)");
   REQUIRE_MESSAGE(!browser.empty(), "chromium is not installed (scripts/install-deps installs it)");
   port_ = free_port();
   const fs::path log = dir / ("chromedriver-" + std::to_string(port_) + ".log");
-  driver_.emplace(std::vector<std::string>{driver.string(), "--port=" + std::to_string(port_), "--log-level=WARNING"}, log);
+  driver_.emplace(std::vector<std::string>{driver.string(), "--port=" + std::to_string(port_),
+                                           "--log-level=WARNING"},
+                  log);
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (true) {
     const HttpResult status = http_request(port_, http::verb::get, "/status", "");
-    if (status.status == 200 && json::parse(status.body, nullptr, false).value("value", json::object()).value("ready", false)) break;
+    if (status.status == 200 && json::parse(status.body, nullptr, false)
+                                    .value("value", json::object())
+                                    .value("ready", false))
+      break;
     if (!driver_->running()) FAIL("chromedriver exited at start-up:\n" << driver_->log());
-    if (std::chrono::steady_clock::now() > deadline) FAIL("chromedriver did not start:\n" << driver_->log());
+    if (std::chrono::steady_clock::now() > deadline)
+      FAIL("chromedriver did not start:\n" << driver_->log());
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   const fs::path profile = dir / ("chromium-profile-" + std::to_string(port_));
   fs::create_directories(profile);
   // Software WebGL2 (SwiftShader through ANGLE), and nothing that calls out: this machine's
   // network is closed, and a test should not depend on it anyway.
-  const json args = {"--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox",
-                     "--disable-gpu-sandbox", "--no-first-run", "--disable-background-networking",
-                     "--disable-component-update", "--disable-sync", "--disable-default-apps",
-                     "--disable-extensions", "--user-data-dir=" + profile.string(),
-                     "--window-size=" + std::to_string(options.window_width) + "," + std::to_string(options.window_height)};
-  const json capabilities = {{"capabilities", {{"alwaysMatch", {{"browserName", "chrome"},
-      {"goog:chromeOptions", {{"binary", browser.string()}, {"args", args}}}}}}}};
+  const json args = {"--headless=new",
+                     "--use-angle=swiftshader",
+                     "--enable-unsafe-swiftshader",
+                     "--no-sandbox",
+                     "--disable-gpu-sandbox",
+                     "--no-first-run",
+                     "--disable-background-networking",
+                     "--disable-component-update",
+                     "--disable-sync",
+                     "--disable-default-apps",
+                     "--disable-extensions",
+                     "--user-data-dir=" + profile.string(),
+                     "--window-size=" + std::to_string(options.window_width) + "," +
+                         std::to_string(options.window_height)};
+  const json capabilities = {
+      {"capabilities",
+       {{"alwaysMatch",
+         {{"browserName", "chrome"},
+          {"goog:chromeOptions", {{"binary", browser.string()}, {"args", args}}}}}}}};
   int status = 0;
   const json created = request("POST", "/session", capabilities, &status);
-  REQUIRE_MESSAGE(status == 200, "no browser session: " << created.dump() << "\n" << driver_->log());
+  REQUIRE_MESSAGE(status == 200, "no browser session: " << created.dump() << "\n"
+                                                        << driver_->log());
   session_ = created["value"]["sessionId"].get<std::string>();
-  request("POST", "/session/" + session_ + "/timeouts", {{"script", options.script_timeout_ms}, {"pageLoad", 60000}});
+  request("POST", "/session/" + session_ + "/timeouts",
+          {{"script", options.script_timeout_ms}, {"pageLoad", 60000}});
 }
 
 Browser::~Browser() {
@@ -115,22 +139,31 @@ Browser::~Browser() {
   if (driver_) driver_->stop(15, 10);
 }
 
-json Browser::request(const std::string& method, const std::string& path, const json& body, int* status) {
-  const http::verb verb = method == "GET" ? http::verb::get : method == "DELETE" ? http::verb::delete_ : http::verb::post;
+json Browser::request(const std::string& method, const std::string& path, const json& body,
+                      int* status) {
+  const http::verb verb = method == "GET"      ? http::verb::get
+                          : method == "DELETE" ? http::verb::delete_
+                                               : http::verb::post;
   const HttpResult r = http_request(port_, verb, path, verb == http::verb::post ? body.dump() : "");
   if (status) *status = r.status;
-  REQUIRE_MESSAGE(r.status != 0, "chromedriver did not answer " << method << " " << path << "\n" << driver_->log());
+  REQUIRE_MESSAGE(r.status != 0, "chromedriver did not answer " << method << " " << path << "\n"
+                                                                << driver_->log());
   json parsed = json::parse(r.body, nullptr, false);
-  REQUIRE_MESSAGE(!parsed.is_discarded(), "chromedriver's answer is not JSON: " << r.body.substr(0, 400));
-  if (status == nullptr && r.status != 200) FAIL("WebDriver " << method << " " << path << ": " << parsed.dump().substr(0, 2000));
+  REQUIRE_MESSAGE(!parsed.is_discarded(),
+                  "chromedriver's answer is not JSON: " << r.body.substr(0, 400));
+  if (status == nullptr && r.status != 200)
+    FAIL("WebDriver " << method << " " << path << ": " << parsed.dump().substr(0, 2000));
   return parsed;
 }
 
-void Browser::open(const std::string& url) { request("POST", "/session/" + session_ + "/url", {{"url", url}}); }
+void Browser::open(const std::string& url) {
+  request("POST", "/session/" + session_ + "/url", {{"url", url}});
+}
 
 std::string Browser::run_error(const std::string& script, json* value) {
   int status = 0;
-  const json r = request("POST", "/session/" + session_ + "/execute/sync", {{"script", script}, {"args", json::array()}}, &status);
+  const json r = request("POST", "/session/" + session_ + "/execute/sync",
+                         {{"script", script}, {"args", json::array()}}, &status);
   if (status == 200) {
     if (value) *value = r["value"];
     return {};
@@ -141,10 +174,12 @@ std::string Browser::run_error(const std::string& script, json* value) {
 
 json Browser::run(const std::string& script, const json& args) {
   int status = 0;
-  const json r = request("POST", "/session/" + session_ + "/execute/sync", {{"script", script}, {"args", args}}, &status);
+  const json r = request("POST", "/session/" + session_ + "/execute/sync",
+                         {{"script", script}, {"args", args}}, &status);
   if (status != 200) {
     const json& v = r["value"];
-    FAIL("script failed: " << v.value("message", v.dump()).substr(0, 3000) << "\nscript: " << script.substr(0, 400));
+    FAIL("script failed: " << v.value("message", v.dump()).substr(0, 3000)
+                           << "\nscript: " << script.substr(0, 400));
   }
   return r["value"];
 }
@@ -154,7 +189,9 @@ std::vector<std::uint8_t> Browser::screenshot_png() {
   return decode_base64(r["value"].get<std::string>());
 }
 
-std::string Browser::driver_log() const { return driver_ ? driver_->log() : std::string(); }
+std::string Browser::driver_log() const {
+  return driver_ ? driver_->log() : std::string();
+}
 
 UpgradeResult websocket_upgrade(std::uint16_t port, const std::string& origin) {
   // The handshake written out (a browser's, but for the Origin), so that a refusal's status and
@@ -184,7 +221,8 @@ UpgradeResult websocket_upgrade(std::uint16_t port, const std::string& origin) {
 }
 
 std::vector<std::uint8_t> decode_base64(const std::string& text) {
-  static const std::string kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static const std::string kAlphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::vector<std::uint8_t> out;
   out.reserve(text.size() / 4 * 3);
   std::uint32_t bits = 0;

@@ -35,7 +35,8 @@ class Browser {
   void open(const std::string& url);
   // Runs `script` as a function body with `args` (arguments[0], ...) and returns its value; a
   // promise it returns is awaited. A script error fails the test with the browser's message.
-  nlohmann::json run(const std::string& script, const nlohmann::json& args = nlohmann::json::array());
+  nlohmann::json run(const std::string& script,
+                     const nlohmann::json& args = nlohmann::json::array());
   // As run(), but returns the error text instead of failing (empty when it succeeded).
   std::string run_error(const std::string& script, nlohmann::json* value = nullptr);
   std::vector<std::uint8_t> screenshot_png();
@@ -46,7 +47,8 @@ class Browser {
   static std::filesystem::path chromedriver();
 
  private:
-  nlohmann::json request(const std::string& method, const std::string& path, const nlohmann::json& body, int* status = nullptr);
+  nlohmann::json request(const std::string& method, const std::string& path,
+                         const nlohmann::json& body, int* status = nullptr);
   std::optional<ChildProcess> driver_;
   std::uint16_t port_ = 0;
   std::string session_;

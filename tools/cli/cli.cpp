@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <ctime>
 #include <iostream>
 
@@ -35,8 +35,8 @@ int run(const std::string& program, const std::function<int()>& body) {
   }
 }
 
-bool parse(int argc, const char* const* argv, const po::options_description& options, po::variables_map& vm,
-           const po::positional_options_description* positional) {
+bool parse(int argc, const char* const* argv, const po::options_description& options,
+           po::variables_map& vm, const po::positional_options_description* positional) {
   po::command_line_parser parser(argc, argv);
   parser.options(options);
   if (positional != nullptr) parser.positional(*positional);
@@ -54,7 +54,8 @@ void setup_logging(const std::string& level) {
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("[%Y-%m-%d %H:%M:%S.%e] [%^%l%$] %v");
   const auto parsed = spdlog::level::from_str(level);
-  if (parsed == spdlog::level::off && level != "off") throw UsageError("unknown log level '" + level + "'");
+  if (parsed == spdlog::level::off && level != "off")
+    throw UsageError("unknown log level '" + level + "'");
   spdlog::set_level(parsed);
 }
 
@@ -75,9 +76,13 @@ void add_log_level_option(po::options_description& options) {
                         "trace, debug, info, warn, error, off");
 }
 
-int threads(const po::variables_map& vm) { return std::max(1, vm["threads"].as<int>()); }
+int threads(const po::variables_map& vm) {
+  return std::max(1, vm["threads"].as<int>());
+}
 
-bool quiet(const po::variables_map& vm) { return vm.count("quiet") > 0; }
+bool quiet(const po::variables_map& vm) {
+  return vm.count("quiet") > 0;
+}
 
 void setup_logging(const po::variables_map& vm) {
   setup_logging(vm["log-level"].as<std::string>());
@@ -106,7 +111,9 @@ std::string command_line(int argc, const char* const* argv) {
 namespace {
 
 volatile std::sig_atomic_t g_interrupted = 0;
-extern "C" void on_stop_signal(int) { g_interrupted = 1; }
+extern "C" void on_stop_signal(int) {
+  g_interrupted = 1;
+}
 
 }  // namespace
 
@@ -115,9 +122,12 @@ void stop_on_signals() {
   std::signal(SIGTERM, on_stop_signal);
 }
 
-bool interrupted() { return g_interrupted != 0; }
+bool interrupted() {
+  return g_interrupted != 0;
+}
 
-int run_subcommands(const std::string& program, const std::string& usage, int argc, const char* const* argv,
+int run_subcommands(const std::string& program, const std::string& usage, int argc,
+                    const char* const* argv,
                     const std::vector<std::pair<std::string, Subcommand>>& commands) {
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
     std::cout << usage;

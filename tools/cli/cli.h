@@ -28,8 +28,8 @@ int run(const std::string& program, const std::function<int()>& body);
 // Parses argv against `options` (which must include "help") into `vm`; unknown flags and
 // missing required options are usage errors. Returns false after printing the help if --help
 // was given.
-bool parse(int argc, const char* const* argv, const po::options_description& options, po::variables_map& vm,
-           const po::positional_options_description* positional = nullptr);
+bool parse(int argc, const char* const* argv, const po::options_description& options,
+           po::variables_map& vm, const po::positional_options_description* positional = nullptr);
 
 // spdlog's default logger to stderr, "[time] [level] message"; level by name (trace .. off).
 void setup_logging(const std::string& level);
@@ -68,7 +68,8 @@ bool interrupted();
 // --help (exit 0), runs the named command with the arguments after the program's name, and calls
 // an unknown command bad usage.
 using Subcommand = std::function<int(int argc, const char* const* argv)>;
-int run_subcommands(const std::string& program, const std::string& usage, int argc, const char* const* argv,
+int run_subcommands(const std::string& program, const std::string& usage, int argc,
+                    const char* const* argv,
                     const std::vector<std::pair<std::string, Subcommand>>& commands);
 std::string utc_timestamp();  // ISO 8601, seconds
 

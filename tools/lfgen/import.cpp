@@ -27,24 +27,32 @@ int import(int argc, const char* const* argv) {
         "positions are fitted with a regular grid and the residual reported. Settings may come\n"
         "from --config (a JSON object, e.g. configs/import/stanford-lego-knights.json); flags\n"
         "override it.\n\noptions");
-    options.add_options()
-        ("help,h", "show this help")
-        ("input,i", po::value<std::string>()->required(), "folder of camera images")
-        ("output,o", po::value<std::string>()->required(), "dataset directory to create")
-        ("force", "replace the output if it exists")
-        ("config", po::value<std::string>(), "JSON file of settings (keys as the flags, with underscores)")
-        ("pattern", po::value<std::string>(), "file name pattern: {row}, {col}, optional {x} {y}")
-        ("rows-go", po::value<std::string>(), "which way increasing row numbers go: down (default) or up")
-        ("cols-go", po::value<std::string>(), "which way increasing column numbers go: right (default) or left")
-        ("camera-spacing", po::value<double>(), "distance between neighbouring cameras (default: fitted)")
-        ("focal-distance", po::value<double>(), "distance D to the focal plane (default: 4 x the grid's half extent)")
-        ("fov", po::value<double>(), "horizontal field of view of an image, degrees (default: the focal rectangle as wide as the grid)")
-        ("encoding", po::value<std::string>(), "keep (the source JPEG files, default), jpeg or raw")
-        ("quality", po::value<int>(), "JPEG quality when encoding (default 95)")
-        ("subsampling", po::value<std::string>(), "JPEG chroma subsampling when encoding: 444 (default) or 420")
-        ("tile-size", po::value<int>(), "tile size when encoding (default 64; 0: whole images)")
-        ("background", po::value<std::string>(), "colour of rays outside the slab (default 0,0,0)")
-        ("skip-unmatched", "ignore files whose names do not match the pattern");
+    auto add = options.add_options();
+    add("help,h", "show this help");
+    add("input,i", po::value<std::string>()->required(), "folder of camera images");
+    add("output,o", po::value<std::string>()->required(), "dataset directory to create");
+    add("force", "replace the output if it exists");
+    add("config", po::value<std::string>(),
+        "JSON file of settings (keys as the flags, with underscores)");
+    add("pattern", po::value<std::string>(), "file name pattern: {row}, {col}, optional {x} {y}");
+    add("rows-go", po::value<std::string>(),
+        "which way increasing row numbers go: down (default) or up");
+    add("cols-go", po::value<std::string>(),
+        "which way increasing column numbers go: right (default) or left");
+    add("camera-spacing", po::value<double>(),
+        "distance between neighbouring cameras (default: fitted)");
+    add("focal-distance", po::value<double>(),
+        "distance D to the focal plane (default: 4 x the grid's half extent)");
+    add("fov", po::value<double>(),
+        "horizontal field of view of an image, degrees (default: the focal rectangle as wide as "
+        "the grid)");
+    add("encoding", po::value<std::string>(), "keep (the source JPEG files, default), jpeg or raw");
+    add("quality", po::value<int>(), "JPEG quality when encoding (default 95)");
+    add("subsampling", po::value<std::string>(),
+        "JPEG chroma subsampling when encoding: 444 (default) or 420");
+    add("tile-size", po::value<int>(), "tile size when encoding (default 64; 0: whole images)");
+    add("background", po::value<std::string>(), "colour of rays outside the slab (default 0,0,0)");
+    add("skip-unmatched", "ignore files whose names do not match the pattern");
     cli::add_threads_option(options, hardware_threads(), "worker threads");
     cli::add_quiet_option(options);
     cli::add_log_level_option(options);
@@ -65,7 +73,9 @@ int import(int argc, const char* const* argv) {
     }
     o.folder = vm["input"].as<std::string>();
     if (vm.count("pattern")) o.pattern = vm["pattern"].as<std::string>();
-    if (o.pattern.empty()) throw cli::UsageError("a file name pattern is needed (--pattern or the config's \"pattern\")");
+    if (o.pattern.empty())
+      throw cli::UsageError(
+          "a file name pattern is needed (--pattern or the config's \"pattern\")");
     if (vm.count("rows-go")) o.rows_go = parse_rows_go(vm["rows-go"].as<std::string>());
     if (vm.count("cols-go")) o.cols_go = parse_cols_go(vm["cols-go"].as<std::string>());
     if (vm.count("camera-spacing")) o.camera_spacing = vm["camera-spacing"].as<double>();
@@ -73,7 +83,8 @@ int import(int argc, const char* const* argv) {
     if (vm.count("fov")) o.fov_degrees = vm["fov"].as<double>();
     if (vm.count("encoding")) o.encoding = parse_import_encoding(vm["encoding"].as<std::string>());
     if (vm.count("quality")) o.jpeg_quality = vm["quality"].as<int>();
-    if (vm.count("subsampling")) o.subsampling = parse_chroma_subsampling(vm["subsampling"].as<std::string>());
+    if (vm.count("subsampling"))
+      o.subsampling = parse_chroma_subsampling(vm["subsampling"].as<std::string>());
     if (vm.count("tile-size")) o.tile_size = vm["tile-size"].as<int>();
     if (vm.count("background")) {
       const auto rgb = parse_rgb(vm["background"].as<std::string>());
@@ -82,26 +93,33 @@ int import(int argc, const char* const* argv) {
     if (vm.count("skip-unmatched")) o.skip_unmatched = true;
 
     const ImportScan scan = scan_folder(o);
-    spdlog::info("{}: {} views, {} x {} cameras (rows {}..{}, columns {}..{}), rows go {}, columns go {}",
-                 o.folder.string(), scan.views.size(), scan.cameras_u, scan.cameras_v, scan.first_row,
-                 scan.first_row + scan.cameras_v - 1, scan.first_col, scan.first_col + scan.cameras_u - 1,
-                 to_string(o.rows_go), to_string(o.cols_go));
-    for (const auto& skipped : scan.skipped) spdlog::warn("skipped {}: does not match the pattern", skipped.string());
+    spdlog::info(
+        "{}: {} views, {} x {} cameras (rows {}..{}, columns {}..{}), rows go {}, columns go {}",
+        o.folder.string(), scan.views.size(), scan.cameras_u, scan.cameras_v, scan.first_row,
+        scan.first_row + scan.cameras_v - 1, scan.first_col, scan.first_col + scan.cameras_u - 1,
+        to_string(o.rows_go), to_string(o.cols_go));
+    for (const auto& skipped : scan.skipped)
+      spdlog::warn("skipped {}: does not match the pattern", skipped.string());
     const ViewFile first = read_view(scan.views[0]);
     DatasetSpec spec = import_spec(scan, first);
     if (scan.fit) {
       const GridFit& f = *scan.fit;
-      spdlog::info("grid fit: spacing {:.6g} x {:.6g}, angle {:.3f} deg; residual RMS {:.4g} max {:.4g} ({:.4f} and "
-                   "{:.4f} spacings; worst {})",
-                   f.spacing_j, f.spacing_k, f.angle_degrees, f.rms_residual, f.max_residual,
-                   f.rms_residual / f.mean_spacing(), f.max_residual / f.mean_spacing(),
-                   scan.views[f.worst].file.filename().string());
+      spdlog::info(
+          "grid fit: spacing {:.6g} x {:.6g}, angle {:.3f} deg; residual RMS {:.4g} max {:.4g} "
+          "({:.4f} and "
+          "{:.4f} spacings; worst {})",
+          f.spacing_j, f.spacing_k, f.angle_degrees, f.rms_residual, f.max_residual,
+          f.rms_residual / f.mean_spacing(), f.max_residual / f.mean_spacing(),
+          scan.views[f.worst].file.filename().string());
     }
     const SlabGeometry& g = spec.geometry;
-    spdlog::info("geometry: spacing {:.6g} x {:.6g}, focal distance {:.6g}, pixel pitch {:.6g}, {}x{} px, {}",
-                 g.camera_spacing_u, g.camera_spacing_v, g.focal_distance, g.pixel_pitch_s, g.image_width,
-                 g.image_height,
-                 o.encoding == ImportEncoding::kKeep ? "source JPEG files kept" : "encoded as " + to_string(spec.encoding));
+    spdlog::info(
+        "geometry: spacing {:.6g} x {:.6g}, focal distance {:.6g}, pixel pitch {:.6g}, {}x{} px, "
+        "{}",
+        g.camera_spacing_u, g.camera_spacing_v, g.focal_distance, g.pixel_pitch_s, g.image_width,
+        g.image_height,
+        o.encoding == ImportEncoding::kKeep ? "source JPEG files kept"
+                                            : "encoded as " + to_string(spec.encoding));
     spec.provenance["created"] = cli::utc_timestamp();
     spec.provenance["command"] = "lfgen " + cli::command_line(argc, argv);
 

@@ -297,17 +297,17 @@ int calibrate(int argc, const char* const* argv) {
       "whole-dataset stream), per-pixel render cost per scheme on this client and on the server,\n"
       "JPEG frame size and encode cost, decode cost, and an on-demand frame's fetches along the\n"
       "thesis's path.\n\noptions");
-  options.add_options()
-      ("help,h", "show this help")
-      ("server", po::value<std::string>(&r.server)->default_value(r.server),
-       "host:port of lfserver")
-      ("token", po::value<std::string>(&r.token)->default_value(""), "access token")
-      ("dataset", po::value<std::string>(&r.dataset)->default_value(""),
-       "dataset (default: the server's first)")
-      ("output,o", po::value<std::string>(&r.output)->default_value(r.output),
-       "where to write the parameters (JSON)")
-      ("repeats", po::value<int>(&r.repeats)->default_value(r.repeats),
-       "measurements per figure (medians are kept)");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("server", po::value<std::string>(&r.server)->default_value(r.server),
+      "host:port of lfserver");
+  add("token", po::value<std::string>(&r.token)->default_value(""), "access token");
+  add("dataset", po::value<std::string>(&r.dataset)->default_value(""),
+      "dataset (default: the server's first)");
+  add("output,o", po::value<std::string>(&r.output)->default_value(r.output),
+      "where to write the parameters (JSON)");
+  add("repeats", po::value<int>(&r.repeats)->default_value(r.repeats),
+      "measurements per figure (medians are kept)");
   cli::add_log_level_option(options);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;

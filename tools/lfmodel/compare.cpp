@@ -40,13 +40,16 @@ std::vector<Group> read_groups(const std::string& file, int warmup_frames) {
   }
   const auto column = [&](const char* name) {
     const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) throw Error(file + ": no column '" + name + "' (not a frames.csv of lfloadgen?)");
+    if (it == header.end())
+      throw Error(file + ": no column '" + name + "' (not a frames.csv of lfloadgen?)");
     return static_cast<std::size_t>(it - header.begin());
   };
-  const std::size_t c_clients = column("clients"), c_width = column("width"), c_height = column("height"),
-                    c_scheme = column("scheme"), c_client = column("client"), c_frame = column("frame"), c_mode = column("mode"),
-                    c_start = column("start_ms"), c_render = column("render_ms"), c_transfer = column("transfer_ms"),
-                    c_queue = column("queue_ms"), c_server = column("server_ms"), c_total = column("total_ms"),
+  const std::size_t c_clients = column("clients"), c_width = column("width"),
+                    c_height = column("height"), c_scheme = column("scheme"),
+                    c_client = column("client"), c_frame = column("frame"), c_mode = column("mode"),
+                    c_start = column("start_ms"), c_render = column("render_ms"),
+                    c_transfer = column("transfer_ms"), c_queue = column("queue_ms"),
+                    c_server = column("server_ms"), c_total = column("total_ms"),
                     c_bytes = column("bytes"), c_status = column("status");
   std::map<std::tuple<std::string, int, int, int>, Group> groups;
   int number = 1;
@@ -55,7 +58,8 @@ std::vector<Group> read_groups(const std::string& file, int warmup_frames) {
     std::vector<std::string> f;
     std::stringstream fields(line);
     for (std::string v; std::getline(fields, v, ',');) f.push_back(v);
-    if (f.size() + 1 < header.size()) throw Error(file + ":" + std::to_string(number) + ": too few fields");
+    if (f.size() + 1 < header.size())
+      throw Error(file + ":" + std::to_string(number) + ": too few fields");
     const auto d = [&](std::size_t i) {
       try {
         return parse_double(f[i]);
@@ -63,7 +67,8 @@ std::vector<Group> read_groups(const std::string& file, int warmup_frames) {
         throw Error(file + ":" + std::to_string(number) + ": " + header[i] + ": " + e.what());
       }
     };
-    const int clients = static_cast<int>(d(c_clients)), width = static_cast<int>(d(c_width)), height = static_cast<int>(d(c_height));
+    const int clients = static_cast<int>(d(c_clients)), width = static_cast<int>(d(c_width)),
+              height = static_cast<int>(d(c_height));
     Group& g = groups[{f[c_mode], clients, width, height}];
     g.mode = f[c_mode];
     g.clients = clients;
@@ -140,19 +145,26 @@ int compare(int argc, const char* const* argv) {
       "lfmodel compare RUN.csv --calibration FILE\n\n"
       "Model against measurement for a load-generator run: per model, client count and frame\n"
       "size, measured and modelled transfer, render, queue and total time with the relative\n"
-      "error |(Y - X) / Y| (Y the model, X the measurement), and the server's utilisation.\n\noptions");
-  options.add_options()("help,h", "show this help")("run", po::value<std::string>(&run), "frames.csv of lfloadgen")(
-      "calibration", po::value<std::string>(&calibration)->default_value("out/model/calibration.json"), "parameters")(
-      "client-cores", po::value<int>(&client_cores)->default_value(0),
-      "cores of the one machine that ran all the clients (0: each client had its own)")(
-      "warmup-frames", po::value<int>(&warmup_frames)->default_value(0), "leave out each client's first frames");
+      "error |(Y - X) / Y| (Y the model, X the measurement), and the server's "
+      "utilisation.\n\noptions");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("run", po::value<std::string>(&run), "frames.csv of lfloadgen");
+  add("calibration",
+      po::value<std::string>(&calibration)->default_value("out/model/calibration.json"),
+      "parameters");
+  add("client-cores", po::value<int>(&client_cores)->default_value(0),
+      "cores of the one machine that ran all the clients (0: each client had its own)");
+  add("warmup-frames", po::value<int>(&warmup_frames)->default_value(0),
+      "leave out each client's first frames");
   po::positional_options_description positional;
   positional.add("run", 1);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm, &positional)) return 0;
   if (run.empty()) throw cli::UsageError("give the run's frames.csv");
   const Parameters base = read_parameters(calibration);
-  if (client_cores < 0 || warmup_frames < 0) throw cli::UsageError("--client-cores and --warmup-frames cannot be negative");
+  if (client_cores < 0 || warmup_frames < 0)
+    throw cli::UsageError("--client-cores and --warmup-frames cannot be negative");
   const std::vector<Group> groups = read_groups(run, warmup_frames);
   if (groups.empty()) throw Error(run + ": no frames");
 
@@ -160,29 +172,41 @@ int compare(int argc, const char* const* argv) {
     const double e = model::relative_error(model_ms, measured);
     return std::isinf(e) ? std::string("-") : fmt::format("{:.0f}%", 100 * e);
   };
-  std::cout << fmt::format("{:<9} {:>7} {:>9} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>6}\n", "model", "clients",
-                           "size", "transfer ms Y / X", "err", "render ms Y / X", "err", "queue ms Y / X", "err", "total ms Y / X",
-                           "err", "rho");
+  std::cout << fmt::format(
+      "{:<9} {:>7} {:>9} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>6}\n",
+      "model", "clients", "size", "transfer ms Y / X", "err", "render ms Y / X", "err",
+      "queue ms Y / X", "err", "total ms Y / X", "err", "rho");
   for (const Group& g : groups) {
     if (g.frames == 0 && g.setups == 0) continue;
     const Comparison c = compare_group(g, base, client_cores);
     const model::Prediction& y = c.model;
     if (g.frames > 0) {
-      std::cout << fmt::format("{:<9} {:>7} {:>9} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>5.2f}{}\n", g.mode,
-                               g.clients, fmt::format("{}x{}", g.width, g.height),
-                               fmt::format("{} / {:.2f}", fmt_ms(y.transfer_s), c.transfer_ms), err(y.transfer_s * 1e3, c.transfer_ms),
-                               fmt::format("{} / {:.2f}", fmt_ms(y.render_s), c.render_ms), err(y.render_s * 1e3, c.render_ms),
-                               fmt::format("{} / {:.2f}", fmt_ms(y.queue_s), c.queue_ms), err(y.queue_s * 1e3, c.queue_ms),
-                               fmt::format("{} / {:.2f}", fmt_ms(y.total_s), c.total_ms), err(y.total_s * 1e3, c.total_ms), y.rho,
-                               y.saturated ? " saturated" : (y.rho > 0.8 ? " near saturation" : ""));
+      std::cout << fmt::format(
+          "{:<9} {:>7} {:>9} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | {:>17} {:>5} | "
+          "{:>5.2f}{}\n",
+          g.mode, g.clients, fmt::format("{}x{}", g.width, g.height),
+          fmt::format("{} / {:.2f}", fmt_ms(y.transfer_s), c.transfer_ms),
+          err(y.transfer_s * 1e3, c.transfer_ms),
+          fmt::format("{} / {:.2f}", fmt_ms(y.render_s), c.render_ms),
+          err(y.render_s * 1e3, c.render_ms),
+          fmt::format("{} / {:.2f}", fmt_ms(y.queue_s), c.queue_ms),
+          err(y.queue_s * 1e3, c.queue_ms),
+          fmt::format("{} / {:.2f}", fmt_ms(y.total_s), c.total_ms),
+          err(y.total_s * 1e3, c.total_ms), y.rho,
+          y.saturated ? " saturated" : (y.rho > 0.8 ? " near saturation" : ""));
     }
     if (g.setups > 0) {
-      std::cout << fmt::format("{:<9} {:>7} {:>9}   download: model {} ms, measured {:.1f} ms ({})\n", g.mode, g.clients,
-                               fmt::format("{}x{}", g.width, g.height), fmt_ms(y.setup_s), c.setup_ms, err(y.setup_s * 1e3, c.setup_ms));
+      std::cout << fmt::format(
+          "{:<9} {:>7} {:>9}   download: model {} ms, measured {:.1f} ms ({})\n", g.mode, g.clients,
+          fmt::format("{}x{}", g.width, g.height), fmt_ms(y.setup_s), c.setup_ms,
+          err(y.setup_s * 1e3, c.setup_ms));
     }
-    if (g.errors > 0) std::cout << fmt::format("{:<9} {:>7} {:>9}   {} failed frames\n", g.mode, g.clients, "", g.errors);
+    if (g.errors > 0)
+      std::cout << fmt::format("{:<9} {:>7} {:>9}   {} failed frames\n", g.mode, g.clients, "",
+                               g.errors);
   }
-  std::cout << "(Y: model, X: measured means; err: |(Y - X) / Y|; remote render is the server's; rho: the model's server "
+  std::cout << "(Y: model, X: measured means; err: |(Y - X) / Y|; remote render is the server's; "
+               "rho: the model's server "
                "utilisation per core in the closed loop)\n";
   return 0;
 }

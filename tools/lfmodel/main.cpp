@@ -24,10 +24,17 @@ int main(int argc, char** argv) {
     return argc < 2 ? lf::cli::kExitUsage : 0;
   }
   const std::string command = argv[1];
-  if (command == "calibrate") return lf::cli::run("lfmodel calibrate", [&] { return lf::lfmodel::calibrate(argc - 1, argv + 1); });
-  if (command == "predict") return lf::cli::run("lfmodel predict", [&] { return lf::lfmodel::predict(argc - 1, argv + 1); });
-  if (command == "compare") return lf::cli::run("lfmodel compare", [&] { return lf::lfmodel::compare(argc - 1, argv + 1); });
-  if (command == "report") return lf::cli::run("lfmodel report", [&] { return lf::lfmodel::report(argc - 1, argv + 1); });
+  if (command == "calibrate")
+    return lf::cli::run("lfmodel calibrate",
+                        [&] { return lf::lfmodel::calibrate(argc - 1, argv + 1); });
+  if (command == "predict")
+    return lf::cli::run("lfmodel predict",
+                        [&] { return lf::lfmodel::predict(argc - 1, argv + 1); });
+  if (command == "compare")
+    return lf::cli::run("lfmodel compare",
+                        [&] { return lf::lfmodel::compare(argc - 1, argv + 1); });
+  if (command == "report")
+    return lf::cli::run("lfmodel report", [&] { return lf::lfmodel::report(argc - 1, argv + 1); });
   std::cerr << "lfmodel: unknown command '" << command << "' (see lfmodel --help)\n";
   return lf::cli::kExitUsage;
 }

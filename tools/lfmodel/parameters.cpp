@@ -55,7 +55,8 @@ Parameters parameters_from_json(const nlohmann::json& j, const std::string& wher
     p.ondemand_pixels_per_frame = j.at("ondemand_pixels_per_frame").get<double>();
     p.ondemand_fetches_per_frame = j.at("ondemand_fetches_per_frame").get<double>();
     p.client_ondemand_pixel_s = j.at("client_ondemand_pixel_s").get<double>();
-    if (!(p.link.bandwidth_bps > 0) || p.link.latency_s < 0 || p.server_cores < 1) throw Error("values out of range");
+    if (!(p.link.bandwidth_bps > 0) || p.link.latency_s < 0 || p.server_cores < 1)
+      throw Error("values out of range");
     return p;
   } catch (const nlohmann::json::exception& e) {
     throw Error(where + ": " + e.what());
@@ -94,7 +95,6 @@ Parameters thesis_parameters() {
   return p;
 }
 
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -119,6 +119,8 @@ std::vector<double> parse_list(const std::string& text, bool rate) {
   return out;
 }
 
-std::string fmt_ms(double s) { return std::isinf(s) ? "inf" : fmt::format("{:.2f}", 1e3 * s); }
+std::string fmt_ms(double s) {
+  return std::isinf(s) ? "inf" : fmt::format("{:.2f}", 1e3 * s);
+}
 
 }  // namespace lf::lfmodel

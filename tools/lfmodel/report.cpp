@@ -581,10 +581,11 @@ int report(int argc, const char* const* argv) {
       "model against measurement like its Tables 5.3-5.7, and server utilisation. Writes them\n"
       "into FILE between the study markers (appending the section if FILE has none), plots into\n"
       "DIR/plots or --plots.\n\noptions");
-  options.add_options()("help,h", "show this help")(
-      "study", po::value<std::string>(&study)->required(), "the study's output directory")(
-      "output", po::value<std::string>(&output)->required(), "the Markdown file to update")(
-      "plots", po::value<std::string>(&plots_dir)->default_value(""),
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("study", po::value<std::string>(&study)->required(), "the study's output directory");
+  add("output", po::value<std::string>(&output)->required(), "the Markdown file to update");
+  add("plots", po::value<std::string>(&plots_dir)->default_value(""),
       "where the plots go (default DIR/plots)");
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;

@@ -42,8 +42,13 @@ struct Stats {
 // One direction of one connection: read chunks, stamp them, send each when due.
 class Pipe : public std::enable_shared_from_this<Pipe> {
  public:
-  Pipe(std::shared_ptr<tcp::socket> from, std::shared_ptr<tcp::socket> to, Clock::duration delay, Stats& stats)
-      : from_(std::move(from)), to_(std::move(to)), delay_(delay), stats_(stats), wake_(from_->get_executor()) {}
+  Pipe(std::shared_ptr<tcp::socket> from, std::shared_ptr<tcp::socket> to, Clock::duration delay,
+       Stats& stats)
+      : from_(std::move(from)),
+        to_(std::move(to)),
+        delay_(delay),
+        stats_(stats),
+        wake_(from_->get_executor()) {}
 
   void start() {
     asio::co_spawn(from_->get_executor(), reader(shared_from_this()), asio::detached);
@@ -60,7 +65,8 @@ class Pipe : public std::enable_shared_from_this<Pipe> {
     error_code ec;
     while (true) {
       std::vector<std::uint8_t> buffer(64 * 1024);
-      const std::size_t n = co_await from_->async_read_some(asio::buffer(buffer), asio::redirect_error(asio::use_awaitable, ec));
+      const std::size_t n = co_await from_->async_read_some(
+          asio::buffer(buffer), asio::redirect_error(asio::use_awaitable, ec));
       if (ec) break;
       buffer.resize(n);
       queue_.push_back({Clock::now(), std::move(buffer)});
@@ -89,7 +95,8 @@ class Pipe : public std::enable_shared_from_this<Pipe> {
       queue_.pop_front();
       stats_.late_us.record(static_cast<std::uint64_t>(
           std::chrono::duration_cast<std::chrono::microseconds>(Clock::now() - due).count()));
-      co_await asio::async_write(*to_, asio::buffer(chunk.bytes), asio::redirect_error(asio::use_awaitable, ec));
+      co_await asio::async_write(*to_, asio::buffer(chunk.bytes),
+                                 asio::redirect_error(asio::use_awaitable, ec));
       if (ec) break;
       stats_.bytes += chunk.bytes.size();
     }
@@ -105,7 +112,8 @@ class Pipe : public std::enable_shared_from_this<Pipe> {
   bool eof_ = false;
 };
 
-asio::awaitable<void> accept_loop(tcp::acceptor& acceptor, tcp::endpoint target, Clock::duration delay, Stats& stats) {
+asio::awaitable<void> accept_loop(tcp::acceptor& acceptor, tcp::endpoint target,
+                                  Clock::duration delay, Stats& stats) {
   error_code ec;
   while (acceptor.is_open()) {
     auto client = std::make_shared<tcp::socket>(acceptor.get_executor());
@@ -117,7 +125,8 @@ asio::awaitable<void> accept_loop(tcp::acceptor& acceptor, tcp::endpoint target,
     auto server = std::make_shared<tcp::socket>(acceptor.get_executor());
     co_await server->async_connect(target, asio::redirect_error(asio::use_awaitable, ec));
     if (ec) {
-      spdlog::warn("cannot reach {}:{}: {}", target.address().to_string(), target.port(), ec.message());
+      spdlog::warn("cannot reach {}:{}: {}", target.address().to_string(), target.port(),
+                   ec.message());
       continue;
     }
     client->set_option(tcp::no_delay(true), ec);
@@ -130,10 +139,13 @@ asio::awaitable<void> accept_loop(tcp::acceptor& acceptor, tcp::endpoint target,
 
 tcp::endpoint parse_endpoint(const std::string& text, const char* what) {
   const std::size_t colon = text.rfind(':');
-  if (colon == std::string::npos) throw cli::UsageError(std::string(what) + " must be address:port");
+  if (colon == std::string::npos)
+    throw cli::UsageError(std::string(what) + " must be address:port");
   error_code ec;
   const auto address = asio::ip::make_address(text.substr(0, colon), ec);
-  if (ec) throw cli::UsageError(std::string(what) + ": '" + text.substr(0, colon) + "' is not an IP address");
+  if (ec)
+    throw cli::UsageError(std::string(what) + ": '" + text.substr(0, colon) +
+                          "' is not an IP address");
   return {address, static_cast<std::uint16_t>(parse_int(text.substr(colon + 1), 1, 65535))};
 }
 
@@ -142,17 +154,21 @@ int relay_main(int argc, const char* const* argv) {
   double delay_ms = 0;
   po::options_description options(
       "lfrelay --listen ADDR:PORT --target ADDR:PORT --delay-ms MS\n\n"
-      "Forwards TCP connections, delaying the bytes in each direction by MS milliseconds.\n\noptions");
-  options.add_options()("help,h", "show this help")("listen", po::value<std::string>(&listen)->required(), "address:port to accept on")(
-      "target", po::value<std::string>(&target)->required(), "address:port to forward to")(
-      "delay-ms", po::value<double>(&delay_ms)->default_value(0),
+      "Forwards TCP connections, delaying the bytes in each direction by MS "
+      "milliseconds.\n\noptions");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("listen", po::value<std::string>(&listen)->required(), "address:port to accept on");
+  add("target", po::value<std::string>(&target)->required(), "address:port to forward to");
+  add("delay-ms", po::value<double>(&delay_ms)->default_value(0),
       "one-way delay added in each direction");
   cli::add_log_level_option(options);
   po::variables_map vm;
   if (!cli::parse(argc, argv, options, vm)) return 0;
   cli::setup_logging(vm);
   if (!(delay_ms >= 0) || delay_ms > 60000) throw cli::UsageError("--delay-ms must be 0..60000");
-  const tcp::endpoint from = parse_endpoint(listen, "--listen"), to = parse_endpoint(target, "--target");
+  const tcp::endpoint from = parse_endpoint(listen, "--listen"),
+                      to = parse_endpoint(target, "--target");
   asio::io_context io(1);
   tcp::acceptor acceptor(io);
   error_code ec;
@@ -162,7 +178,8 @@ int relay_main(int argc, const char* const* argv) {
   if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
   if (ec) throw Error("cannot listen on " + listen + ": " + ec.message());
   Stats stats;
-  const auto delay = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(delay_ms));
+  const auto delay = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double, std::milli>(delay_ms));
   asio::co_spawn(io, accept_loop(acceptor, to, delay, stats), asio::detached);
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](error_code, int) {
@@ -173,11 +190,13 @@ int relay_main(int argc, const char* const* argv) {
   io.run();
   // Every chunk was held exactly the delay; past that it can only wait for the link (a full
   // socket buffer behind the rate limit) or for this process's turn on a CPU.
-  std::cout << fmt::format("lfrelay: {} connections, {:.1f} MB, each chunk held {:.3f} ms; then waited for the link or CPU: median "
-                           "{:.3f} ms, p99 {:.3f} ms\n",
-                           stats.connections, static_cast<double>(stats.bytes) / 1e6, delay_ms,
-                           static_cast<double>(stats.late_us.percentile(0.5)) / 1e3,
-                           static_cast<double>(stats.late_us.percentile(0.99)) / 1e3);
+  std::cout << fmt::format(
+      "lfrelay: {} connections, {:.1f} MB, each chunk held {:.3f} ms; then waited for the link or "
+      "CPU: median "
+      "{:.3f} ms, p99 {:.3f} ms\n",
+      stats.connections, static_cast<double>(stats.bytes) / 1e6, delay_ms,
+      static_cast<double>(stats.late_us.percentile(0.5)) / 1e3,
+      static_cast<double>(stats.late_us.percentile(0.99)) / 1e3);
   return 0;
 }
 

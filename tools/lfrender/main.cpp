@@ -24,7 +24,8 @@ namespace lf {
 namespace {
 
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
 }
 
 int lfrender_main(int argc, const char* const* argv) {
@@ -32,23 +33,28 @@ int lfrender_main(int argc, const char* const* argv) {
       "lfrender --dataset DIR [options]\n\n"
       "Renders a novel view of a light field to PNG or JPEG. The viewpoint is the thesis's\n"
       "(Vx,Vy,Vz) by default (docs/geometry.md), or a world-space eye with --eye.\n\noptions");
-  options.add_options()
-      ("help,h", "show this help")
-      ("dataset,d", po::value<std::string>()->required(), "dataset directory")
-      ("output,o", po::value<std::string>()->default_value("view.png"), "output image (.png or .jpg)")
-      ("scheme,s", po::value<std::string>()->default_value("uv-bilinear"),
-       "nearest, uv-bilinear, st-bilinear, quadrilinear (or a, b, c, d)")
-      ("size", po::value<std::string>(), "output size W or WxH (default: the dataset's image size)")
-      ("view", po::value<std::string>()->default_value("0,0,4"), "thesis-style viewpoint Vx,Vy,Vz")
-      ("eye", po::value<std::string>(), "eye position x,y,z in scene units (overrides --view)")
-      ("look-at", po::value<std::string>(), "look-at point x,y,z (default: the focal-plane centre)")
-      ("up", po::value<std::string>()->default_value("0,1,0"), "up vector")
-      ("fov", po::value<double>(), "vertical field of view, degrees (default: the focal rectangle fills the view)")
-      ("reference", "use the double-precision reference renderer")
-      ("ground-truth", po::value<std::string>(), "also ray trace the same view into this file (synthetic datasets)")
-      ("diff", po::value<std::string>(), "write an error heat map against the ground truth, and print PSNR")
-      ("samples", po::value<int>(), "ground truth samples per pixel per axis (default: the dataset's)")
-      ("quality", po::value<int>()->default_value(95), "JPEG quality of .jpg outputs");
+  auto add = options.add_options();
+  add("help,h", "show this help");
+  add("dataset,d", po::value<std::string>()->required(), "dataset directory");
+  add("output,o", po::value<std::string>()->default_value("view.png"),
+      "output image (.png or .jpg)");
+  add("scheme,s", po::value<std::string>()->default_value("uv-bilinear"),
+      "nearest, uv-bilinear, st-bilinear, quadrilinear (or a, b, c, d)");
+  add("size", po::value<std::string>(), "output size W or WxH (default: the dataset's image size)");
+  add("view", po::value<std::string>()->default_value("0,0,4"), "thesis-style viewpoint Vx,Vy,Vz");
+  add("eye", po::value<std::string>(), "eye position x,y,z in scene units (overrides --view)");
+  add("look-at", po::value<std::string>(), "look-at point x,y,z (default: the focal-plane centre)");
+  add("up", po::value<std::string>()->default_value("0,1,0"), "up vector");
+  add("fov", po::value<double>(),
+      "vertical field of view, degrees (default: the focal rectangle fills the view)");
+  add("reference", "use the double-precision reference renderer");
+  add("ground-truth", po::value<std::string>(),
+      "also ray trace the same view into this file (synthetic datasets)");
+  add("diff", po::value<std::string>(),
+      "write an error heat map against the ground truth, and print PSNR");
+  add("samples", po::value<int>(),
+      "ground truth samples per pixel per axis (default: the dataset's)");
+  add("quality", po::value<int>()->default_value(95), "JPEG quality of .jpg outputs");
   cli::add_threads_option(options, 1, "render threads");
   cli::add_log_level_option(options);
   po::variables_map vm;
@@ -80,8 +86,9 @@ int lfrender_main(int argc, const char* const* argv) {
 
   const auto load_start = std::chrono::steady_clock::now();
   const DecodedLightField light_field = decode_all(dataset, hardware_threads());
-  spdlog::info("loaded {} ({}x{} cameras, {}x{} px, {}) in {:.1f} ms", dataset.name(), g.cameras_u, g.cameras_v,
-               g.image_width, g.image_height, to_string(dataset.spec().encoding), elapsed_ms(load_start));
+  spdlog::info("loaded {} ({}x{} cameras, {}x{} px, {}) in {:.1f} ms", dataset.name(), g.cameras_u,
+               g.cameras_v, g.image_width, g.image_height, to_string(dataset.spec().encoding),
+               elapsed_ms(load_start));
 
   const Footprint footprint = compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size());
   Image frame;
@@ -93,34 +100,42 @@ int lfrender_main(int argc, const char* const* argv) {
   }
   const double render_ms = elapsed_ms(render_start);
   const Vec3 tv = thesis_viewpoint_from_eye(g, eye);
-  spdlog::info("rendered {}x{} {} at eye ({:.4g}, {:.4g}, {:.4g}) = view ({:.4g}, {:.4g}, {:.4g}) in {:.2f} ms{}",
-               size.width, size.height, to_string(scheme), eye.x, eye.y, eye.z, tv.x, tv.y, tv.z, render_ms,
-               vm.count("reference") ? " (reference)" : "");
-  spdlog::info("footprint: {} of {} images, {} of {} tiles", footprint.image_count(), g.camera_count(),
-               footprint.tile_count(), g.camera_count() * footprint.grid().count());
+  spdlog::info(
+      "rendered {}x{} {} at eye ({:.4g}, {:.4g}, {:.4g}) = view ({:.4g}, {:.4g}, {:.4g}) in {:.2f} "
+      "ms{}",
+      size.width, size.height, to_string(scheme), eye.x, eye.y, eye.z, tv.x, tv.y, tv.z, render_ms,
+      vm.count("reference") ? " (reference)" : "");
+  spdlog::info("footprint: {} of {} images, {} of {} tiles", footprint.image_count(),
+               g.camera_count(), footprint.tile_count(),
+               g.camera_count() * footprint.grid().count());
   const int quality = vm["quality"].as<int>();
   write_image_file(vm["output"].as<std::string>(), frame, quality);
   // One machine-readable line on stdout; the log above is for people.
   std::string result = "scheme=" + to_string(scheme) + " size=" + std::to_string(size.width) + "x" +
-                       std::to_string(size.height) + " render_ms=" + fmt::format("{:.3f}", render_ms) +
+                       std::to_string(size.height) +
+                       " render_ms=" + fmt::format("{:.3f}", render_ms) +
                        " images=" + std::to_string(footprint.image_count()) +
                        " tiles=" + std::to_string(footprint.tile_count());
 
   if (vm.count("ground-truth") || vm.count("diff")) {
     const auto source = synthetic_source(dataset.spec().provenance);
-    if (!source) throw Error(dataset.name() + " is not a synthetic dataset: it has no scene to ray trace");
+    if (!source)
+      throw Error(dataset.name() + " is not a synthetic dataset: it has no scene to ray trace");
     const int samples = vm.count("samples") ? vm["samples"].as<int>() : source->samples_per_axis;
     if (samples < 1 || samples > 8) throw cli::UsageError("--samples must be in 1..8");
     const auto trace_start = std::chrono::steady_clock::now();
     const Scene scene(source->scene);
-    const Image truth = ground_truth_view(scene, g, viewer, dataset.spec().background, samples, hardware_threads());
+    const Image truth =
+        ground_truth_view(scene, g, viewer, dataset.spec().background, samples, hardware_threads());
     spdlog::info("ray traced the ground truth ({} primitives, {} samples per pixel) in {:.1f} ms",
                  scene.primitive_count(), samples * samples, elapsed_ms(trace_start));
-    if (vm.count("ground-truth")) write_image_file(vm["ground-truth"].as<std::string>(), truth, quality);
+    if (vm.count("ground-truth"))
+      write_image_file(vm["ground-truth"].as<std::string>(), truth, quality);
     const ImageError error = compare_images(frame, truth);
-    spdlog::info("against the ground truth: PSNR {:.2f} dB, max error {}, mean error {:.2f}", error.psnr_db,
-                 error.max_abs, error.mean_abs);
-    if (vm.count("diff")) write_image_file(vm["diff"].as<std::string>(), error_heat_map(frame, truth), quality);
+    spdlog::info("against the ground truth: PSNR {:.2f} dB, max error {}, mean error {:.2f}",
+                 error.psnr_db, error.max_abs, error.mean_abs);
+    if (vm.count("diff"))
+      write_image_file(vm["diff"].as<std::string>(), error_heat_map(frame, truth), quality);
     result += fmt::format(" psnr_db={:.2f} max_error={}", error.psnr_db, error.max_abs);
   }
   std::cout << result << "\n";

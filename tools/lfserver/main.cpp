@@ -16,35 +16,53 @@ namespace {
 
 po::options_description server_options(ServerConfig& c, std::vector<std::string>& datasets) {
   po::options_description o("server options (also valid as key = value lines in --config)");
-  o.add_options()
-      ("dataset,d", po::value<std::vector<std::string>>(&datasets), "dataset directory to serve (repeatable); served under its directory name")
-      ("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address), "address to listen on")
-      ("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port),
-       "TCP port; 0 picks a free one (see --port-file)")
-      ("http-port", po::value<int>(&c.http_port)->default_value(c.http_port),
-       "HTTP port of the browser viewer and its WebSocket (docs/protocol.md); negative: off, 0: a free one (see --http-port-file)")
-      ("web-root", po::value<std::string>(),
-       "the viewer's files (default: web/ beside the programs)")
-      ("allowed-origin", po::value<std::vector<std::string>>(&c.allowed_origins),
-       "a page origin (http://host:port) whose scripts may open the WebSocket (repeatable; '*': any); none: only the viewer's own page")
-      ("max-http-request-bytes", po::value<std::size_t>(&c.max_http_request_bytes)->default_value(c.max_http_request_bytes),
-       "largest HTTP request head, and body; larger requests get 431 or 413");
+  auto add = o.add_options();
+  add("dataset,d", po::value<std::vector<std::string>>(&datasets),
+      "dataset directory to serve (repeatable); served under its directory name");
+  add("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address),
+      "address to listen on");
+  add("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port),
+      "TCP port; 0 picks a free one (see --port-file)");
+  add("http-port", po::value<int>(&c.http_port)->default_value(c.http_port),
+      "HTTP port of the browser viewer and its WebSocket (docs/protocol.md); negative: off, 0: a "
+      "free one (see --http-port-file)");
+  add("web-root", po::value<std::string>(),
+      "the viewer's files (default: web/ beside the programs)");
+  add("allowed-origin", po::value<std::vector<std::string>>(&c.allowed_origins),
+      "a page origin (http://host:port) whose scripts may open the WebSocket (repeatable; '*': "
+      "any); none: only the viewer's own page");
+  add("max-http-request-bytes",
+      po::value<std::size_t>(&c.max_http_request_bytes)->default_value(c.max_http_request_bytes),
+      "largest HTTP request head, and body; larger requests get 431 or 413");
   cli::add_threads_option(o, &c.threads, "event loops, one thread each; 0: one per core");
-  o.add_options()
-      ("max-connections", po::value<int>(&c.max_connections)->default_value(c.max_connections), "connections beyond this are refused with a BUSY error")
-      ("max-request-bytes", po::value<std::uint32_t>(&c.max_request_bytes)->default_value(c.max_request_bytes), "largest request payload; larger frames close the connection")
-      ("max-in-flight", po::value<int>(&c.max_in_flight)->default_value(c.max_in_flight), "requests a connection may have outstanding before the server stops reading from it")
-      ("max-queued-bytes", po::value<std::size_t>(&c.max_queued_bytes)->default_value(c.max_queued_bytes), "reply bytes queued for a connection before the server stops reading from it")
-      ("idle-timeout", po::value<double>(&c.idle_timeout_s)->default_value(c.idle_timeout_s), "seconds without a request before a connection is closed")
-      ("read-timeout", po::value<double>(&c.read_timeout_s)->default_value(c.read_timeout_s), "seconds a started frame may take to arrive (slow clients are dropped)")
-      ("write-timeout", po::value<double>(&c.write_timeout_s)->default_value(c.write_timeout_s), "seconds a reply may take to drain to a client that does not read")
-      ("cache-bytes", po::value<std::size_t>(&c.cache_bytes)->default_value(c.cache_bytes), "decoded-image cache for rendering, all loops together")
-      ("access-token", po::value<std::string>(&c.access_token)->default_value(c.access_token), "if set, clients must present it in HELLO")
-      ("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log), "log every connection and request: '-' to stderr, or a file")
-      ("stats-interval", po::value<double>(&c.stats_interval_s)->default_value(c.stats_interval_s), "seconds between stats lines; 0: none")
-      ("shutdown-grace", po::value<double>(&c.shutdown_grace_s)->default_value(c.shutdown_grace_s), "seconds in-flight work may take after SIGINT/SIGTERM")
-      ("verify", po::value<std::string>()->default_value("full"),
-       "dataset checks at start-up: full (all checksums) or structure");
+  add("max-connections", po::value<int>(&c.max_connections)->default_value(c.max_connections),
+      "connections beyond this are refused with a BUSY error");
+  add("max-request-bytes",
+      po::value<std::uint32_t>(&c.max_request_bytes)->default_value(c.max_request_bytes),
+      "largest request payload; larger frames close the connection");
+  add("max-in-flight", po::value<int>(&c.max_in_flight)->default_value(c.max_in_flight),
+      "requests a connection may have outstanding before the server stops reading from it");
+  add("max-queued-bytes",
+      po::value<std::size_t>(&c.max_queued_bytes)->default_value(c.max_queued_bytes),
+      "reply bytes queued for a connection before the server stops reading from it");
+  add("idle-timeout", po::value<double>(&c.idle_timeout_s)->default_value(c.idle_timeout_s),
+      "seconds without a request before a connection is closed");
+  add("read-timeout", po::value<double>(&c.read_timeout_s)->default_value(c.read_timeout_s),
+      "seconds a started frame may take to arrive (slow clients are dropped)");
+  add("write-timeout", po::value<double>(&c.write_timeout_s)->default_value(c.write_timeout_s),
+      "seconds a reply may take to drain to a client that does not read");
+  add("cache-bytes", po::value<std::size_t>(&c.cache_bytes)->default_value(c.cache_bytes),
+      "decoded-image cache for rendering, all loops together");
+  add("access-token", po::value<std::string>(&c.access_token)->default_value(c.access_token),
+      "if set, clients must present it in HELLO");
+  add("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log),
+      "log every connection and request: '-' to stderr, or a file");
+  add("stats-interval", po::value<double>(&c.stats_interval_s)->default_value(c.stats_interval_s),
+      "seconds between stats lines; 0: none");
+  add("shutdown-grace", po::value<double>(&c.shutdown_grace_s)->default_value(c.shutdown_grace_s),
+      "seconds in-flight work may take after SIGINT/SIGTERM");
+  add("verify", po::value<std::string>()->default_value("full"),
+      "dataset checks at start-up: full (all checksums) or structure");
   cli::add_log_level_option(o);
   return o;
 }
@@ -65,12 +83,15 @@ std::filesystem::path installed_web_root() {
 int lfserver_main(int argc, const char* const* argv) {
   ServerConfig config;
   std::vector<std::string> datasets;
-  po::options_description general("lfserver [options]\n\nServes light field datasets to lfloadgen and other clients (docs/protocol.md).\n\ngeneral");
-  general.add_options()
-      ("help,h", "show this help")
-      ("config,c", po::value<std::string>(), "read options from this file (configs/server.ini)")
-      ("port-file", po::value<std::string>(), "write the bound port to this file once listening")
-      ("http-port-file", po::value<std::string>(), "write the bound HTTP port to this file once listening");
+  po::options_description general(
+      "lfserver [options]\n\nServes light field datasets to lfloadgen and other clients "
+      "(docs/protocol.md).\n\ngeneral");
+  auto add = general.add_options();
+  add("help,h", "show this help");
+  add("config,c", po::value<std::string>(), "read options from this file (configs/server.ini)");
+  add("port-file", po::value<std::string>(), "write the bound port to this file once listening");
+  add("http-port-file", po::value<std::string>(),
+      "write the bound HTTP port to this file once listening");
   po::options_description serving = server_options(config, datasets);
   po::options_description all;
   all.add(general).add(serving);
@@ -96,7 +117,8 @@ int lfserver_main(int argc, const char* const* argv) {
     config.web_root = installed_web_root();
   }
   const std::string verify = vm["verify"].as<std::string>();
-  if (verify != "full" && verify != "structure") throw cli::UsageError("--verify must be full or structure");
+  if (verify != "full" && verify != "structure")
+    throw cli::UsageError("--verify must be full or structure");
   config.verify = verify == "full" ? Verify::kFull : Verify::kStructure;
   try {
     config.validate();
@@ -107,15 +129,18 @@ int lfserver_main(int argc, const char* const* argv) {
 
   const long files = cli::raise_open_file_limit();
   if (files > 0 && files < config.max_connections + 64) {
-    spdlog::warn("the open-file limit ({}) is below max-connections ({}): connections beyond it will fail", files,
-                 config.max_connections);
+    spdlog::warn(
+        "the open-file limit ({}) is below max-connections ({}): connections beyond it will fail",
+        files, config.max_connections);
   }
   Server server(config);
-  if (vm.count("port-file")) write_file_atomic(vm["port-file"].as<std::string>(), std::to_string(server.port()) + "\n");
+  if (vm.count("port-file"))
+    write_file_atomic(vm["port-file"].as<std::string>(), std::to_string(server.port()) + "\n");
   if (server.http_port() >= 0) {
     spdlog::info("viewer: open http://{}:{}/", config.listen_address, server.http_port());
     if (vm.count("http-port-file")) {
-      write_file_atomic(vm["http-port-file"].as<std::string>(), std::to_string(server.http_port()) + "\n");
+      write_file_atomic(vm["http-port-file"].as<std::string>(),
+                        std::to_string(server.http_port()) + "\n");
     }
   }
   server.run();
