@@ -594,9 +594,12 @@ TEST_CASE(
 
 TEST_CASE(
     "measure (with LF_VIEWER_MEASURE set: scripts/viewer-bench): frames per second, first frame, "
-    "bytes per frame") {
+    "bytes per frame" *
+    doctest::skip()) {
   const char* out = std::getenv("LF_VIEWER_MEASURE");
-  if (out == nullptr || *out == '\0') return;  // scripts/viewer-bench runs it
+  // Skipped, so not a ctest test: scripts/viewer-bench runs it (--no-skip).
+  const bool told_where = out != nullptr && *out != '\0';
+  REQUIRE_MESSAGE(told_where, "LF_VIEWER_MEASURE names the results file");
   const char* dataset_env = std::getenv("LF_VIEWER_DATASET");
   TempDir tmp;
   const fs::path dataset =
