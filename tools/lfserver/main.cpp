@@ -137,7 +137,15 @@ int lfserver_main(int argc, const char* const* argv) {
   if (vm.count("port-file"))
     write_file_atomic(vm["port-file"].as<std::string>(), std::to_string(server.port()) + "\n");
   if (server.http_port() >= 0) {
-    spdlog::info("viewer: open http://{}:{}/", config.listen_address, server.http_port());
+    // A wildcard address is not one a browser can open: name this machine's loopback instead;
+    // an IPv6 address goes in brackets.
+    const std::string& address = config.listen_address;
+    const bool wildcard = address == "0.0.0.0" || address == "::";
+    const std::string host = wildcard                                 ? "127.0.0.1"
+                             : address.find(':') != std::string::npos ? "[" + address + "]"
+                                                                      : address;
+    spdlog::info("viewer: open http://{}:{}/{}", host, server.http_port(),
+                 wildcard ? " (listening on every address: this machine's name works too)" : "");
     if (vm.count("http-port-file")) {
       write_file_atomic(vm["http-port-file"].as<std::string>(),
                         std::to_string(server.http_port()) + "\n");
