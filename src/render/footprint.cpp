@@ -8,6 +8,12 @@
 
 namespace lf {
 
+void Footprint::reset(int cameras, TileGrid grid) {
+  grid_ = grid;
+  cameras_ = cameras;
+  flags_.assign(static_cast<std::size_t>(cameras) * grid.count(), 0);
+}
+
 void Footprint::add(const Footprint& other) {
   if (other.cameras_ != cameras_ || other.grid_.count() != grid_.count() ||
       other.grid_.tile_size() != grid_.tile_size()) {
@@ -50,13 +56,22 @@ int Footprint::tile_count() const {
 
 Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme,
                             int tile_size) {
+  Footprint footprint;
+  compute_footprint(g, viewer, scheme, tile_size, footprint);
+  return footprint;
+}
+
+void compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, int tile_size,
+                       Footprint& footprint) {
   validate(g);
   validate(g, viewer);
   const TileGrid grid(g.image_width, g.image_height, tile_size);
-  Footprint footprint(g.camera_count(), grid);
-  // Tile column of each pixel column and tile row of each pixel row, to avoid a division per tap.
-  std::vector<int> tile_column(static_cast<std::size_t>(g.image_width));
-  std::vector<int> tile_row(static_cast<std::size_t>(g.image_height));
+  footprint.reset(g.camera_count(), grid);
+  // Tile column of each pixel column and tile row of each pixel row, to avoid a division per tap;
+  // kept per thread, so that a thread computing footprints allocates them once.
+  thread_local std::vector<int> tile_column, tile_row;
+  tile_column.resize(static_cast<std::size_t>(g.image_width));
+  tile_row.resize(static_cast<std::size_t>(g.image_height));
   for (int x = 0; x < g.image_width; ++x) tile_column[static_cast<std::size_t>(x)] = x / tile_size;
   for (int y = 0; y < g.image_height; ++y)
     tile_row[static_cast<std::size_t>(y)] = (y / tile_size) * grid.tiles_x();
@@ -105,7 +120,6 @@ Footprint compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme 
       }
     }
   });
-  return footprint;
 }
 
 }  // namespace lf

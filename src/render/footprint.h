@@ -25,6 +25,9 @@ class Footprint {
   Footprint(int cameras, TileGrid grid)
       : grid_(grid), cameras_(cameras), flags_(static_cast<std::size_t>(cameras) * grid.count()) {}
 
+  // Empty, for `cameras` images of `grid`, keeping the storage it has.
+  void reset(int cameras, TileGrid grid);
+
   const TileGrid& grid() const { return grid_; }
   int cameras() const { return cameras_; }
 
@@ -53,5 +56,9 @@ inline constexpr int kDefaultTileSize = 64;
 // Throws lf::Error for an invalid geometry or viewer.
 Footprint compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
                             int tile_size = kDefaultTileSize);
+// The same into `out`, whose storage is reused: a caller computing one footprint per frame
+// allocates nothing once it has seen its largest.
+void compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
+                       int tile_size, Footprint& out);
 
 }  // namespace lf

@@ -2,14 +2,23 @@
 
 #include <cmath>
 #include <numbers>
+#include <type_traits>
 
 #include "common/error.h"
 
 namespace lf {
 namespace {
 
-void require(bool ok, const std::string& what) {
-  if (!ok) throw Error(what);
+// `what` is a message, or a function making one: validation runs for every frame a server
+// renders, so a message with numbers in it is only formatted (and allocated) on failure.
+template <class What>
+void require(bool ok, const What& what) {
+  if (ok) return;
+  if constexpr (std::is_invocable_v<What>) {
+    throw Error(what());
+  } else {
+    throw Error(what);
+  }
 }
 
 bool positive_finite(double v) {
@@ -19,13 +28,16 @@ bool positive_finite(double v) {
 }  // namespace
 
 void validate(const SlabGeometry& g) {
-  require(g.cameras_u >= 2 && g.cameras_u <= 4096 && g.cameras_v >= 2 && g.cameras_v <= 4096,
-          "camera grid " + std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
-              " is out of range (each side 2..4096)");
+  require(g.cameras_u >= 2 && g.cameras_u <= 4096 && g.cameras_v >= 2 && g.cameras_v <= 4096, [&] {
+    return "camera grid " + std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+           " is out of range (each side 2..4096)";
+  });
   require(g.image_width >= 2 && g.image_width <= 16384 && g.image_height >= 2 &&
               g.image_height <= 16384,
-          "image size " + std::to_string(g.image_width) + "x" + std::to_string(g.image_height) +
-              " is out of range (each side 2..16384)");
+          [&] {
+            return "image size " + std::to_string(g.image_width) + "x" +
+                   std::to_string(g.image_height) + " is out of range (each side 2..16384)";
+          });
   require(positive_finite(g.camera_spacing_u) && positive_finite(g.camera_spacing_v),
           "camera spacing must be positive and finite");
   require(positive_finite(g.pixel_pitch_s) && positive_finite(g.pixel_pitch_t),
@@ -39,8 +51,9 @@ void validate(const SlabGeometry& g, const Viewer& v) {
   require(is_finite(v.up), "up vector is not finite");
   require(std::isfinite(v.fov_y_degrees), "field of view is not finite");
   require(std::isfinite(v.shift_x) && std::isfinite(v.shift_y), "lens shift is not finite");
-  require(std::abs(v.shift_x) <= kMaxLensShift && std::abs(v.shift_y) <= kMaxLensShift,
-          "lens shift must be within +-" + std::to_string(static_cast<int>(kMaxLensShift)));
+  require(std::abs(v.shift_x) <= kMaxLensShift && std::abs(v.shift_y) <= kMaxLensShift, [&] {
+    return "lens shift must be within +-" + std::to_string(static_cast<int>(kMaxLensShift));
+  });
   const auto in_range = [](Vec3 p) {
     return std::abs(p.x) <= kMaxCoordinate && std::abs(p.y) <= kMaxCoordinate &&
            std::abs(p.z) <= kMaxCoordinate;
@@ -48,13 +61,17 @@ void validate(const SlabGeometry& g, const Viewer& v) {
   require(in_range(v.eye) && in_range(v.look_at),
           "eye and look-at coordinates must be within +-1e7 scene units");
   require(v.width >= 1 && v.width <= kMaxViewSize && v.height >= 1 && v.height <= kMaxViewSize,
-          "view size " + std::to_string(v.width) + "x" + std::to_string(v.height) +
-              " is out of range (each side 1.." + std::to_string(kMaxViewSize) + ")");
-  require(v.fov_y_degrees > 0 && v.fov_y_degrees <= 179,
-          "field of view " + std::to_string(v.fov_y_degrees) + " degrees is outside (0, 179]");
-  require(v.eye.z > -g.focal_distance,
-          "eye z = " + std::to_string(v.eye.z) +
-              " is not in front of the focal plane z = " + std::to_string(-g.focal_distance));
+          [&] {
+            return "view size " + std::to_string(v.width) + "x" + std::to_string(v.height) +
+                   " is out of range (each side 1.." + std::to_string(kMaxViewSize) + ")";
+          });
+  require(v.fov_y_degrees > 0 && v.fov_y_degrees <= 179, [&] {
+    return "field of view " + std::to_string(v.fov_y_degrees) + " degrees is outside (0, 179]";
+  });
+  require(v.eye.z > -g.focal_distance, [&] {
+    return "eye z = " + std::to_string(v.eye.z) +
+           " is not in front of the focal plane z = " + std::to_string(-g.focal_distance);
+  });
   const Vec3 forward = v.look_at - v.eye;
   const double distance = length(forward);
   require(distance > 1e-12 * std::max(1.0, length(v.eye)), "look-at point coincides with the eye");
@@ -97,9 +114,10 @@ Viewer camera_viewer(const SlabGeometry& g, Vec3 eye) {
                 std::to_string(g.pixel_pitch_s) + " x " + std::to_string(g.pixel_pitch_t));
   }
   const double to_focal = g.focal_distance + eye.z;
-  require(std::isfinite(to_focal) && to_focal > 0,
-          "eye z = " + std::to_string(eye.z) +
-              " is not in front of the focal plane z = " + std::to_string(-g.focal_distance));
+  require(std::isfinite(to_focal) && to_focal > 0, [&] {
+    return "eye z = " + std::to_string(eye.z) +
+           " is not in front of the focal plane z = " + std::to_string(-g.focal_distance);
+  });
   // The window is the focal rectangle itself: half-height T dt / 2 at distance D + E_z, centred
   // on (0, 0, -D), i.e. shifted by -E_x, -E_y from the view axis.
   const double half_width = 0.5 * g.image_width * g.pixel_pitch_s;
