@@ -321,15 +321,24 @@ std::vector<std::uint8_t> encode_frame(std::uint32_t request_id, const Message& 
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const ImageData& image) {
   std::vector<std::uint8_t> out;
   out.reserve(kHeaderBytes + 24);
-  append_message(out, request_id, image, 0, false);
+  append_prefix(out, request_id, image);
   return out;
 }
 
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const Frame& frame) {
   std::vector<std::uint8_t> out;
   out.reserve(kHeaderBytes + 32);
-  append_message(out, request_id, frame, 0, false);
+  append_prefix(out, request_id, frame);
   return out;
+}
+
+void append_prefix(std::vector<std::uint8_t>& out, std::uint32_t request_id,
+                   const ImageData& image) {
+  append_message(out, request_id, image, 0, false);
+}
+
+void append_prefix(std::vector<std::uint8_t>& out, std::uint32_t request_id, const Frame& frame) {
+  append_message(out, request_id, frame, 0, false);
 }
 
 // ---- Decoding ------------------------------------------------------------------------------

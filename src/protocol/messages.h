@@ -439,6 +439,10 @@ std::vector<std::uint8_t> encode_frame(std::uint32_t request_id, const Message& 
 // server writes stored bytes straight from its mapping): the bytes before the data.
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const ImageData& image);
 std::vector<std::uint8_t> encode_prefix(std::uint32_t request_id, const Frame& frame);
+// The same appended to `out`, so that a reused buffer costs no allocation.
+void append_prefix(std::vector<std::uint8_t>& out, std::uint32_t request_id,
+                   const ImageData& image);
+void append_prefix(std::vector<std::uint8_t>& out, std::uint32_t request_id, const Frame& frame);
 
 // Writes a header (used by encoders; exposed for tests of malformed frames).
 void append_header(std::vector<std::uint8_t>& out, MessageType type, std::uint32_t request_id,
