@@ -81,7 +81,7 @@ Connection::WriterStep Connection::next_writer_step() {
 
 void Connection::sent(std::size_t count, std::size_t bytes) {
   for (std::size_t i = 0; i < count; ++i) {
-    if (queue_.front().body.capacity() > 0) loop_.give_buffer(std::move(queue_.front().body));
+    recycle(queue_.front());
     queue_.pop_front();
   }
   queued_bytes_ -= bytes;
@@ -156,6 +156,7 @@ void Connection::close() {
 
 void Connection::reply(std::uint32_t id, const proto::Message& message) {
   Outgoing out;
+  out.head = loop_.take_head();
   proto::append_frame(out.head, id, message);
   enqueue(std::move(out));
 }
@@ -175,12 +176,17 @@ void Connection::reply_error(std::uint32_t id, proto::ErrorCode code, const std:
 
 void Connection::enqueue(Outgoing out) {
   if (closed_) {
-    if (out.body.capacity() > 0) loop_.give_buffer(std::move(out.body));
+    recycle(out);
     return;
   }
   queued_bytes_ += out.size();
   queue_.push_back(std::move(out));
   wake_writer();
+}
+
+void Connection::recycle(Outgoing& out) {
+  if (out.head.capacity() > 0) loop_.give_head(std::move(out.head));
+  if (out.body.capacity() > 0) loop_.give_buffer(std::move(out.body));
 }
 
 void Connection::end_stream() {

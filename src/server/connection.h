@@ -14,7 +14,6 @@
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <optional>
 #include <span>
@@ -23,6 +22,7 @@
 #include <vector>
 
 #include "protocol/messages.h"
+#include "server/fifo.h"
 #include "server/shared.h"
 
 namespace lf::server {
@@ -81,7 +81,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // (all is answered, or the connection is being aborted).
   enum class WriterStep { kWrite, kWait, kClose };
   WriterStep next_writer_step();
-  const std::deque<Outgoing>& replies() const { return queue_; }
+  const Fifo<Outgoing>& replies() const { return queue_; }
   // The first `count` replies, `bytes` in all, were written.
   void sent(std::size_t count, std::size_t bytes);
 
@@ -113,6 +113,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void reply_error(std::uint32_t id, protocol::ErrorCode code, const std::string& what,
                    bool fatal = false);
   void enqueue(Outgoing out);
+  // A reply's parts go back to the loop's pools.
+  void recycle(Outgoing& out);
 
   // A request that needs work (a render, a cut image, a dataset stream) is in flight from
   // begin_request() to end_request(); a dataset stream ends with end_stream().
@@ -160,7 +162,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   boost::asio::steady_timer reader_wake_, writer_wake_, watchdog_;
   Clock::time_point read_deadline_ = Clock::time_point::max();
   Clock::time_point write_deadline_ = Clock::time_point::max();
-  std::deque<Outgoing> queue_;
+  Fifo<Outgoing> queue_;
   std::size_t queued_bytes_ = 0;
   int in_flight_ = 0;
   bool reading_done_ = false;  // no more requests will be read

@@ -122,7 +122,9 @@ void send_stored_tile(Connection& c, std::uint32_t id, const Dataset& d, int cam
       .crc32 = d.tile_crc(camera, tile),
       .data = d.tile_bytes(camera, tile),
   };
-  c.enqueue({proto::encode_prefix(id, image), {}, image.data});
+  std::vector<std::uint8_t> head = c.loop().take_head();
+  proto::append_prefix(head, id, image);
+  c.enqueue({std::move(head), {}, image.data});
   c.loop().stats().add(c.loop().stats().image_parts);
 }
 
@@ -166,7 +168,8 @@ void cut_image(Connection& c, const CutImage& job) {
       .crc32 = crc32(body),
       .data = body,
   };
-  std::vector<std::uint8_t> head = proto::encode_prefix(job.id, image);
+  std::vector<std::uint8_t> head = loop.take_head();
+  proto::append_prefix(head, job.id, image);
   c.enqueue({std::move(head), std::move(body), {}});
   loop.stats().add(loop.stats().image_parts);
   c.end_request();
@@ -266,7 +269,8 @@ void send_transcoded_image(Connection& c) {
       .crc32 = crc32(decoded.pixels),
       .data = decoded.pixels,
   };
-  std::vector<std::uint8_t> head = proto::encode_prefix(s.request_id, image);
+  std::vector<std::uint8_t> head = c.loop().take_head();
+  proto::append_prefix(head, s.request_id, image);
   ++s.parts;
   s.bytes += decoded.pixels.size();
   c.enqueue({std::move(head), std::move(decoded.pixels), {}});
@@ -297,19 +301,22 @@ void handle(Connection& c, const Request& r, const proto::GetDataset& m) {
 
 // ---- RENDER ---------------------------------------------------------------------------------
 
-// A render, as its job needs it once the request's bytes are gone.
+// A render, as its job needs it once the request's bytes are gone (not the dataset's name: a
+// long one would cost the job an allocation).
 struct RenderFrame {
   std::uint32_t id;
   int dataset;
-  proto::Render request;
   Viewer viewer;
+  Scheme scheme;
+  convert::FrameFormat format;
   bool checksum;
   Clock::time_point arrival;
 };
 
-// The light field a frame reads, and how long finding it took.
+// The light field a frame reads (valid until the cache's next view), and how long finding it
+// took.
 struct FrameSources {
-  LightFieldView view;
+  const LightFieldView* view = nullptr;
   Clock::time_point footprint_done, cache_done;
 };
 
@@ -320,14 +327,14 @@ FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds
   ImageCache& cache = loop.cache();
   const bool holds_whole = cache.holds_whole(ds);
   const bool whole = holds_whole && cache.complete(job.dataset, ds);
-  const Footprint footprint =
-      whole ? Footprint()
-            : compute_footprint(ds.geometry(), job.viewer, scheme, ds.tile_grid().tile_size());
+  Footprint& footprint = loop.frame_footprint();
+  if (!whole)
+    compute_footprint(ds.geometry(), job.viewer, scheme, ds.tile_grid().tile_size(), footprint);
   FrameSources sources;
   sources.footprint_done = Clock::now();
   const CacheCounts before = counts_of(cache);
   sources.view =
-      whole ? cache.whole(job.dataset, ds) : cache.view(job.dataset, ds, footprint, loop.codec());
+      whole ? &cache.whole(job.dataset, ds) : &cache.view(job.dataset, ds, footprint, loop.codec());
   if (holds_whole && !whole) loop.complete_in_background(job.dataset, ds);
   count_cache(loop, before);
   sources.cache_done = Clock::now();
@@ -335,11 +342,12 @@ FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds
 }
 
 // The framebuffer as the request wants it sent: raw, or JPEG in a pooled buffer.
-std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const proto::Render& m, Image& frame) {
-  if (m.encoding != proto::ImageEncoding::kJpeg) return std::move(frame.pixels);
+std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const convert::FrameFormat& format,
+                                              Image& frame) {
+  if (format.encoding != proto::ImageEncoding::kJpeg) return std::move(frame.pixels);
   std::vector<std::uint8_t> body = loop.take_buffer();
-  loop.codec().encode_into(frame.pixels.data(), frame.width, frame.height, m.jpeg_quality,
-                           convert::chroma_subsampling(m.subsampling), body);
+  loop.codec().encode_into(frame.pixels.data(), frame.width, frame.height, format.jpeg_quality,
+                           convert::chroma_subsampling(format.subsampling), body);
   loop.give_buffer(std::move(frame.pixels));
   return body;
 }
@@ -347,7 +355,7 @@ std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const proto::Render& m
 void render_frame(Connection& c, const RenderFrame& job) {
   Loop& loop = c.loop();
   const Dataset& ds = dataset_at(c, job.dataset);
-  const Scheme scheme = convert::scheme_of(job.request);
+  const Scheme scheme = job.scheme;
   const auto start = Clock::now();
   const FrameSources sources = frame_sources(loop, job, ds, scheme);
   Image frame;
@@ -355,18 +363,18 @@ void render_frame(Connection& c, const RenderFrame& job) {
   frame.height = job.viewer.height;
   frame.pixels = loop.take_buffer();
   frame.pixels.resize(static_cast<std::size_t>(frame.width) * frame.height * 3);
-  render(sources.view, job.viewer, {scheme, ds.spec().background, 1}, frame);
+  render(*sources.view, job.viewer, {scheme, ds.spec().background, 1}, frame);
   const auto render_done = Clock::now();
-  std::vector<std::uint8_t> body = encode_frame_pixels(loop, job.request, frame);
+  std::vector<std::uint8_t> body = encode_frame_pixels(loop, job.format, frame);
   const auto encode_done = Clock::now();
 
   const auto us = [](Clock::time_point a, Clock::time_point b) {
     return static_cast<std::uint32_t>(micros_between(a, b));
   };
   const proto::Frame reply{
-      .width = job.request.width,
-      .height = job.request.height,
-      .encoding = job.request.encoding,
+      .width = static_cast<std::uint16_t>(job.viewer.width),
+      .height = static_cast<std::uint16_t>(job.viewer.height),
+      .encoding = job.format.encoding,
       .queued_us = us(job.arrival, start),
       .cache_us = us(sources.footprint_done, sources.cache_done),
       .render_us = us(start, sources.footprint_done) + us(sources.cache_done, render_done),
@@ -374,7 +382,8 @@ void render_frame(Connection& c, const RenderFrame& job) {
       .crc32 = job.checksum ? crc32(body) : 0u,
       .data = body,
   };
-  std::vector<std::uint8_t> head = proto::encode_prefix(job.id, reply);
+  std::vector<std::uint8_t> head = loop.take_head();
+  proto::append_prefix(head, job.id, reply);
   loop.stats().add(loop.stats().renders);
   loop.stats().queue_us.record(reply.queued_us);
   loop.stats().render_us.record(micros_between(start, encode_done));
@@ -399,8 +408,17 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
     return;
   }
   c.begin_request();
-  const RenderFrame job{r.id,     index, m, viewer, (r.flags & proto::kFlagFrameChecksum) != 0,
-                        r.arrival};
+  const RenderFrame job{
+      .id = r.id,
+      .dataset = index,
+      .viewer = viewer,
+      .scheme = convert::scheme_of(m),
+      .format = {.encoding = m.encoding,
+                 .jpeg_quality = m.jpeg_quality,
+                 .subsampling = m.subsampling},
+      .checksum = (r.flags & proto::kFlagFrameChecksum) != 0,
+      .arrival = r.arrival,
+  };
   c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
 }
 

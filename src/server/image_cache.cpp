@@ -53,28 +53,33 @@ void ImageCache::evict_for(std::size_t incoming) {
   }
 }
 
-LightFieldView ImageCache::view(int dataset_id, const Dataset& dataset, const Footprint& footprint,
-                                JpegCodec& codec) {
+const LightFieldView& ImageCache::view(int dataset_id, const Dataset& dataset,
+                                       const Footprint& footprint, JpegCodec& codec) {
   const SlabGeometry& g = dataset.geometry();
-  LightFieldView view{
-      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  view_.geometry = g;
+  view_.images.assign(static_cast<std::size_t>(g.camera_count()), nullptr);
   ++frame_;
+  // The footprint's flags are walked in place (not its images() or tiles() lists, which a frame
+  // would allocate).
   if (renders_from_mapping(dataset)) {
-    for (const int camera : footprint.images())
-      view.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
-    return view;
-  }
-  int current = -1;
-  Entry* e = nullptr;
-  for (const TileId id : footprint.tiles()) {
-    if (id.camera != current) {
-      current = id.camera;
-      e = &entry(dataset_id, dataset, id.camera);
-      view.images[static_cast<std::size_t>(id.camera)] = e->raster.pixels.data();
+    for (int camera = 0; camera < footprint.cameras(); ++camera) {
+      if (footprint.contains_image(camera))
+        view_.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
     }
-    ensure_tile(*e, dataset, id.camera, id.tile, codec);
+    return view_;
   }
-  return view;
+  for (int camera = 0; camera < footprint.cameras(); ++camera) {
+    Entry* e = nullptr;
+    for (int tile = 0; tile < footprint.grid().count(); ++tile) {
+      if (!footprint.contains(camera, tile)) continue;
+      if (e == nullptr) {
+        e = &entry(dataset_id, dataset, camera);
+        view_.images[static_cast<std::size_t>(camera)] = e->raster.pixels.data();
+      }
+      ensure_tile(*e, dataset, camera, tile, codec);
+    }
+  }
+  return view_;
 }
 
 bool ImageCache::holds_whole(const Dataset& dataset) const {
@@ -108,19 +113,19 @@ bool ImageCache::decode_more(int dataset_id, const Dataset& dataset, JpegCodec& 
   return complete(dataset_id, dataset);
 }
 
-LightFieldView ImageCache::whole(int dataset_id, const Dataset& dataset) {
+const LightFieldView& ImageCache::whole(int dataset_id, const Dataset& dataset) {
   const SlabGeometry& g = dataset.geometry();
-  LightFieldView view{
-      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  view_.geometry = g;
+  view_.images.assign(static_cast<std::size_t>(g.camera_count()), nullptr);
   ++frame_;
   // A frame only marks its images used (no tile is looked at, and none counts as a hit: the
   // frame reads what it reads, not every tile).
   for (int camera = 0; camera < g.camera_count(); ++camera) {
-    view.images[static_cast<std::size_t>(camera)] =
+    view_.images[static_cast<std::size_t>(camera)] =
         renders_from_mapping(dataset) ? dataset.tile_bytes(camera, 0).data()
                                       : entry(dataset_id, dataset, camera).raster.pixels.data();
   }
-  return view;
+  return view_;
 }
 
 const std::uint8_t* ImageCache::raster(int dataset_id, const Dataset& dataset, int camera,

@@ -24,8 +24,9 @@ class ImageCache {
   // The pointers stay valid until the next view() or raster() call on this cache. Images of the
   // current frame are never evicted while it is built (the cache may exceed its capacity for a
   // frame whose footprint alone is larger).
-  LightFieldView view(int dataset_id, const Dataset& dataset, const Footprint& footprint,
-                      JpegCodec& codec);
+  // The view is the cache's own, its storage reused from frame to frame.
+  const LightFieldView& view(int dataset_id, const Dataset& dataset, const Footprint& footprint,
+                             JpegCodec& codec);
 
   // Whether the cache keeps the dataset's whole light field: it is served from its mapping (raw,
   // untiled), or its decoded images take at most a quarter of this cache. Once all of it is
@@ -37,7 +38,7 @@ class ImageCache {
   // Decodes up to `max_tiles` tiles of the dataset not decoded yet; true when none is left.
   bool decode_more(int dataset_id, const Dataset& dataset, JpegCodec& codec, int max_tiles);
   // Every image of a complete dataset; same validity as view().
-  LightFieldView whole(int dataset_id, const Dataset& dataset);
+  const LightFieldView& whole(int dataset_id, const Dataset& dataset);
 
   // One camera's raster with (at least) the given tiles decoded; same validity as view().
   const std::uint8_t* raster(int dataset_id, const Dataset& dataset, int camera,
@@ -68,6 +69,7 @@ class ImageCache {
   std::unordered_map<int, std::size_t>
       decoded_tiles_;             // per dataset: whole() has nothing to decode at all of them
   std::list<std::uint64_t> lru_;  // most recent first
+  LightFieldView view_;           // what view() and whole() return
 };
 
 // Raw datasets stored whole are rendered straight from the mapping: no decoding, no cache.

@@ -6,7 +6,7 @@
 
 namespace lf::server {
 
-void Loop::post_work(std::function<void()> job) {
+void Loop::post_work(Job job) {
   work_.push_back(std::move(job));
   schedule();
 }
@@ -46,7 +46,7 @@ void Loop::schedule() {
 void Loop::run_one() {
   scheduled_ = false;
   if (!work_.empty()) {
-    std::function<void()> job = std::move(work_.front());
+    Job job = std::move(work_.front());
     work_.pop_front();
     try {
       job();
@@ -71,6 +71,20 @@ void Loop::give_buffer(std::vector<std::uint8_t> buffer) {
   // Keep a few, and not huge ones forever.
   if (buffers_.size() < 16 && buffer.capacity() <= (64u << 20))
     buffers_.push_back(std::move(buffer));
+}
+
+std::vector<std::uint8_t> Loop::take_head() {
+  if (heads_.empty()) return {};
+  std::vector<std::uint8_t> head = std::move(heads_.back());
+  heads_.pop_back();
+  head.clear();
+  return head;
+}
+
+void Loop::give_head(std::vector<std::uint8_t> head) {
+  // As many as a busy loop has replies queued (a dataset stream queues up to half of
+  // max_queued_bytes of tiles), but not the odd large one (a dataset list, an error).
+  if (heads_.size() < 8192 && head.capacity() <= 4096) heads_.push_back(std::move(head));
 }
 
 }  // namespace lf::server

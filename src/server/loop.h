@@ -15,7 +15,10 @@
 
 #include "codec/jpeg.h"
 #include "common/histogram.h"
+#include "render/footprint.h"
+#include "server/fifo.h"
 #include "server/image_cache.h"
+#include "server/job.h"
 
 namespace lf::server {
 
@@ -55,7 +58,7 @@ class Loop {
 
   // Queues a job behind those already queued on this loop; jobs run in order, one per turn of
   // the loop, so reads and writes of other connections proceed between them.
-  void post_work(std::function<void()> job);
+  void post_work(Job job);
   std::size_t queued_work() const { return work_.size(); }
 
   // Decodes the rest of a light field the cache holds whole, a few tiles per turn of the loop
@@ -63,9 +66,15 @@ class Loop {
   // at a time.
   void complete_in_background(int dataset_id, const Dataset& dataset);
 
-  // Reply buffers, reused so steady-state serving does not allocate.
+  // Reply buffers, reused so steady-state serving does not allocate: bodies (frames, decoded
+  // images), and heads (a frame's header and fixed fields, or a whole small frame).
   std::vector<std::uint8_t> take_buffer();
   void give_buffer(std::vector<std::uint8_t> buffer);
+  std::vector<std::uint8_t> take_head();
+  void give_head(std::vector<std::uint8_t> head);
+
+  // The footprint of the frame being rendered, its storage reused from frame to frame.
+  Footprint& frame_footprint() { return frame_footprint_; }
 
  private:
   void schedule();
@@ -78,12 +87,14 @@ class Loop {
   LoopStats stats_;
   std::unordered_set<Connection*> connections_;
   std::unordered_set<HttpSession*> http_sessions_;
-  std::deque<std::function<void()>> work_;
+  Fifo<Job> work_;
   // Background work, run only when work_ is empty: each call does a slice, true when finished.
   std::deque<std::function<bool()>> idle_;
   std::unordered_set<int> completing_;  // datasets with a completion in idle_
   bool scheduled_ = false;
   std::vector<std::vector<std::uint8_t>> buffers_;
+  std::vector<std::vector<std::uint8_t>> heads_;
+  Footprint frame_footprint_;
 };
 
 inline std::uint64_t micros_between(std::chrono::steady_clock::time_point a,

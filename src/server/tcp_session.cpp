@@ -5,6 +5,7 @@
 #include <boost/asio/redirect_error.hpp>
 #include <boost/asio/use_awaitable.hpp>
 #include <boost/asio/write.hpp>
+#include <span>
 
 namespace lf::server {
 
@@ -125,7 +126,10 @@ asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
       ++count;
     }
     set_write_deadline(Clock::now() + seconds(c.write_timeout_s));
-    co_await asio::async_write(socket_, buffers, asio::redirect_error(use_awaitable, ec));
+    // A span, not the vector: the write's operation keeps a copy of its buffer sequence, and a
+    // copied vector would cost two allocations per write.
+    co_await asio::async_write(socket_, std::span<const asio::const_buffer>(buffers),
+                               asio::redirect_error(use_awaitable, ec));
     clear_write_deadline();
     if (ec) break;  // the client vanished mid-transfer
     sent(count, bytes);
