@@ -1,0 +1,200 @@
+// Steady-state serving: what a request costs in allocations. The server runs in this process (one
+// event loop, on a thread whose allocations are counted: allocation_counter.h) on loopback and is
+// driven over real sockets by the blocking test client on the test's own thread, whose
+// allocations are not counted. After a warm-up (first requests fill caches and reply pools),
+// kMeasuredRequests more requests of each kind are counted.
+//
+// The server's own code allocates nothing for them. What is left is Boost 1.74 Asio's: the frames
+// of its use_awaitable operations and its socket and timer operations come from a per-thread
+// cache of one block per kind, and with a reader, a writer and a watchdog coroutine per connection
+// some of them miss it. The bounds below are those misses; a request that allocates anything in
+// the server's own code (a reply head, a job's storage, a footprint, a view) goes over them.
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "allocation_counter.h"
+#include "convert/convert.h"
+#include "dataset/dataset.h"
+#include "server/server.h"
+#include "testing/server_harness.h"
+
+namespace lf {
+namespace {
+
+namespace fs = std::filesystem;
+namespace proto = protocol;
+using testing::as;
+
+constexpr int kWarmUpRequests = 48;
+constexpr int kMeasuredRequests = 64;
+
+// A server in this process with a single event loop, run on a thread that counts its
+// allocations: with one loop, all of the server's work happens on that thread.
+class CountedServer {
+ public:
+  CountedServer(const fs::path& dir, std::size_t cache_bytes)
+      : server_(config_of(dir, cache_bytes)), thread_([this] {
+          testing::count_allocations_on_this_thread(true);
+          server_.run(false);
+        }) {}
+  ~CountedServer() {
+    server_.stop();
+    thread_.join();
+  }
+  CountedServer(const CountedServer&) = delete;
+  CountedServer& operator=(const CountedServer&) = delete;
+
+  std::uint16_t port() const { return server_.port(); }
+
+ private:
+  static ServerConfig config_of(const fs::path& dir, std::size_t cache_bytes) {
+    ServerConfig config;
+    config.datasets = {dir / "tiled", dir / "raw"};
+    config.port = 0;
+    config.threads = 1;
+    config.cache_bytes = cache_bytes;
+    config.stats_interval_s = 0;  // the stats line formats text: not a request's cost
+    config.shutdown_grace_s = 2;
+    return config;
+  }
+
+  Server server_;
+  std::thread thread_;
+};
+
+// One request and all of its reply, checked to be what the request asks for.
+using Exchange = std::function<void(testing::Connection&, std::uint32_t id)>;
+
+struct RequestKind {
+  std::string name;
+  Exchange exchange;
+  double asio_allocations;  // per request: Asio's cache misses (see the top of this file)
+};
+
+// A request answered at once: its read and its write. One that queues a job also posts to the
+// loop (Loop::schedule) and, one turn later, writes its reply from the job.
+constexpr double kAsioAllocationsPerReply = 2;
+constexpr double kAsioAllocationsPerJob = 4;
+
+// A few viewpoints, cycled, so frames differ while the warm-up has seen every one of them.
+Vec3 eye_of(std::uint32_t id) {
+  const double angle = 2 * std::numbers::pi * (id % 8) / 8.0;
+  return {0.3 * std::cos(angle), 0.2 * std::sin(angle), 9};
+}
+
+Exchange ping() {
+  return [](testing::Connection& c, std::uint32_t id) {
+    c.send(id, proto::Ping{id});
+    const auto reply = c.receive();
+    REQUIRE(reply);
+    REQUIRE(as<proto::Pong>(*reply).payload == id);
+  };
+}
+
+// A stored tile of camera (id mod cameras), as stored: one IMAGE straight from the mapping.
+Exchange stored_tile(std::string dataset, const Dataset& d, proto::PixelRect rect) {
+  const SlabGeometry g = d.geometry();
+  return [dataset, g, rect](testing::Connection& c, std::uint32_t id) {
+    const int camera = static_cast<int>(id % static_cast<std::uint32_t>(g.camera_count()));
+    c.send(id, proto::GetImage{dataset, static_cast<std::uint16_t>(camera % g.cameras_u),
+                               static_cast<std::uint16_t>(camera / g.cameras_u), rect,
+                               proto::WantedEncoding::kStored});
+    const auto reply = c.receive();
+    REQUIRE(reply);
+    REQUIRE(as<proto::ImageData>(*reply).rect == rect);
+  };
+}
+
+Exchange remote_frame(std::string dataset, const Dataset& d, proto::ImageEncoding encoding) {
+  const SlabGeometry g = d.geometry();
+  return [dataset, g, encoding](testing::Connection& c, std::uint32_t id) {
+    c.send(id, convert::render_request(dataset, default_viewer(g, eye_of(id), 40, 40),
+                                       Scheme::kQuadrilinear,
+                                       {.encoding = encoding,
+                                        .jpeg_quality = 90,
+                                        .subsampling = proto::Subsampling::k420}));
+    const auto reply = c.receive();
+    REQUIRE(reply);
+    REQUIRE(as<proto::Frame>(*reply).encoding == encoding);
+  };
+}
+
+std::vector<RequestKind> request_kinds(const fs::path& dir) {
+  const Dataset tiled = Dataset::open(dir / "tiled");
+  const Dataset raw = Dataset::open(dir / "raw");
+  return {
+      {"PING", ping(), kAsioAllocationsPerReply},
+      {"GET_IMAGE stored tile, JPEG dataset", stored_tile("tiled", tiled, {16, 32, 16, 16}),
+       kAsioAllocationsPerReply},
+      {"GET_IMAGE stored image, raw dataset",
+       stored_tile("raw", raw, convert::wire_rect({0, 0, 40, 30})), kAsioAllocationsPerReply},
+      {"RENDER raw frame, JPEG tiled dataset",
+       remote_frame("tiled", tiled, proto::ImageEncoding::kRaw), kAsioAllocationsPerJob},
+      {"RENDER JPEG frame, JPEG tiled dataset",
+       remote_frame("tiled", tiled, proto::ImageEncoding::kJpeg), kAsioAllocationsPerJob},
+      {"RENDER raw frame, raw dataset", remote_frame("raw", raw, proto::ImageEncoding::kRaw),
+       kAsioAllocationsPerJob},
+      {"RENDER JPEG frame, raw dataset", remote_frame("raw", raw, proto::ImageEncoding::kJpeg),
+       kAsioAllocationsPerJob},
+  };
+}
+
+// Warms every kind up, then counts the server's allocations over kMeasuredRequests of each;
+// `warmed_up` is waited for after the warm-up (background work the warm-up started).
+void check_steady_state(const fs::path& dir, std::size_t cache_bytes,
+                        const std::function<bool(testing::Connection&)>& warmed_up) {
+  const std::vector<RequestKind> kinds = request_kinds(dir);
+  CountedServer server(dir, cache_bytes);
+  testing::Connection c(server.port());
+  c.hello();
+  std::uint32_t id = 1;
+  for (const RequestKind& kind : kinds) {
+    for (int i = 0; i < kWarmUpRequests; ++i) kind.exchange(c, id++);
+  }
+  REQUIRE_MESSAGE(testing::wait_until([&] { return warmed_up(c); }, std::chrono::seconds(30)),
+                  "the warm-up's background work did not finish");
+  for (const RequestKind& kind : kinds) {
+    // The rest of the previous request (its write's completion) is done once this one's reply
+    // arrives: one more exchange before counting starts.
+    kind.exchange(c, id++);
+    const std::uint64_t before = testing::counted_allocations();
+    for (int i = 0; i < kMeasuredRequests; ++i) kind.exchange(c, id++);
+    const std::uint64_t made = testing::counted_allocations() - before;
+    MESSAGE(kind.name << ": " << static_cast<double>(made) / kMeasuredRequests
+                      << " allocations per request (" << made << " in " << kMeasuredRequests
+                      << ")");
+    // A few more than the bound over all of them: the first and last requests' writes may
+    // complete on either side of the count.
+    const double allowed = kind.asio_allocations * kMeasuredRequests + 8;
+    CHECK_MESSAGE(static_cast<double>(made) <= allowed,
+                  kind.name << " allocates in the server's own code in steady state");
+  }
+  c.close();
+}
+
+TEST_CASE("steady-state requests allocate only in Asio, light field held whole") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  const Dataset tiled = Dataset::open(dir / "tiled");
+  const auto all_tiles = static_cast<std::uint64_t>(tiled.geometry().camera_count()) *
+                         static_cast<std::uint64_t>(tiled.tile_grid().count());
+  // The default cache holds the small light field whole: frames read it without a footprint
+  // once the loop has decoded the rest of it between requests.
+  check_steady_state(dir.path(), ServerConfig{}.cache_bytes, [&](testing::Connection& c) {
+    c.send(0, proto::GetStats{});
+    const auto reply = c.receive();
+    return reply && as<proto::Stats>(*reply).cache_misses == all_tiles;
+  });
+}
+
+TEST_CASE("steady-state requests allocate only in Asio, frames by footprint") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  // 512 KiB: more than a quarter of it is too little to hold the light field whole (184 KiB
+  // decoded), so each frame computes its footprint; but all of it fits, so nothing is evicted.
+  check_steady_state(dir.path(), 512 * 1024, [](testing::Connection&) { return true; });
+}
+
+}  // namespace
+}  // namespace lf
