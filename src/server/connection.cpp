@@ -90,18 +90,19 @@ void Connection::sent(std::size_t count, std::size_t bytes) {
   if (dataset_stream) pump_stream(*this);
 }
 
+// The pauses are not coroutines themselves but hand over the timer's wait, so that a pause costs
+// no coroutine frame of its own (Asio's per-thread cache keeps only one spare frame, and the
+// writer pauses once per reply).
 asio::awaitable<void> Connection::writer_pause() {
-  error_code ec;
   writer_wake_.expires_at(Clock::time_point::max());
-  co_await writer_wake_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+  return writer_wake_.async_wait(asio::redirect_error(asio::use_awaitable, wake_error_));
 }
 
 asio::awaitable<void> Connection::reader_pause() {
   // Not reading: no read deadline meanwhile.
   clear_read_deadline();
-  error_code ec;
   reader_wake_.expires_at(Clock::time_point::max());
-  co_await reader_wake_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+  return reader_wake_.async_wait(asio::redirect_error(asio::use_awaitable, wake_error_));
 }
 
 void Connection::set_read_deadline(Clock::time_point t) {

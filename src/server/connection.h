@@ -160,6 +160,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Shared& shared_;
   std::string peer_;
   boost::asio::steady_timer reader_wake_, writer_wake_, watchdog_;
+  boost::system::error_code wake_error_;  // a pause ends when its timer is cancelled: ignored
   Clock::time_point read_deadline_ = Clock::time_point::max();
   Clock::time_point write_deadline_ = Clock::time_point::max();
   Fifo<Outgoing> queue_;

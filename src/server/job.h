@@ -17,8 +17,8 @@ class Job {
 
   Job() = default;
   template <class F>
-    requires(!std::is_same_v<std::decay_t<F>, Job> && std::is_invocable_v<std::decay_t<F>&>)
-  Job(F&& f) {  // implicit, as std::function's: post_work([...] { ... })
+  requires(!std::is_same_v<std::decay_t<F>, Job> && std::is_invocable_v<std::decay_t<F>&>)
+      Job(F&& f) {  // implicit, as std::function's: post_work([...] { ... })
     using Callable = std::decay_t<F>;
     static_assert(sizeof(Callable) <= kCapacity, "the job's captures do not fit: raise kCapacity");
     static_assert(alignof(Callable) <= alignof(std::max_align_t));

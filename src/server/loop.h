@@ -66,8 +66,9 @@ class Loop {
   // at a time.
   void complete_in_background(int dataset_id, const Dataset& dataset);
 
-  // Reply buffers, reused so steady-state serving does not allocate: bodies (frames, decoded
-  // images), and heads (a frame's header and fixed fields, or a whole small frame).
+  // Reply buffers, reused so that steady-state serving allocates nothing in the server's own
+  // code (test_alloc counts it): bodies (frames, decoded images), and heads (a frame's header and
+  // fixed fields, or a whole small frame).
   std::vector<std::uint8_t> take_buffer();
   void give_buffer(std::vector<std::uint8_t> buffer);
   std::vector<std::uint8_t> take_head();

@@ -4,11 +4,13 @@
 // allocations are not counted. After a warm-up (first requests fill caches and reply pools),
 // kMeasuredRequests more requests of each kind are counted.
 //
-// The server's own code allocates nothing for them. What is left is Boost 1.74 Asio's: the frames
-// of its use_awaitable operations and its socket and timer operations come from a per-thread
-// cache of one block per kind, and with a reader, a writer and a watchdog coroutine per connection
-// some of them miss it. The bounds below are those misses; a request that allocates anything in
-// the server's own code (a reply head, a job's storage, a footprint, a view) goes over them.
+// Requests answered at once (pings, stored tiles and images) allocate nothing at all. A request
+// that goes through the loop's work queue (a render) allocates nothing in the server's own code;
+// what is left is Boost 1.74 Asio's: its post to the loop (Loop::schedule) and its coroutine
+// frames and operations come from a per-thread cache of one block per kind, which a connection's
+// reader, writer and watchdog share, and around the job's turn some miss it. The bounds below
+// are those misses; a request that allocates anything in the server's own code (a reply head, a
+// job's storage, a footprint, a view) goes over them.
 #include <cmath>
 #include <numbers>
 #include <thread>
@@ -72,10 +74,10 @@ struct RequestKind {
   double asio_allocations;  // per request: Asio's cache misses (see the top of this file)
 };
 
-// A request answered at once: its read and its write. One that queues a job also posts to the
-// loop (Loop::schedule) and, one turn later, writes its reply from the job.
-constexpr double kAsioAllocationsPerReply = 2;
-constexpr double kAsioAllocationsPerJob = 4;
+// A request answered at once; one that queues a job posts to the loop (Loop::schedule) and, one
+// turn later, writes its reply from the job.
+constexpr double kAsioAllocationsPerReply = 0;
+constexpr double kAsioAllocationsPerJob = 2;
 
 // A few viewpoints, cycled, so frames differ while the warm-up has seen every one of them.
 Vec3 eye_of(std::uint32_t id) {
@@ -109,11 +111,11 @@ Exchange stored_tile(std::string dataset, const Dataset& d, proto::PixelRect rec
 Exchange remote_frame(std::string dataset, const Dataset& d, proto::ImageEncoding encoding) {
   const SlabGeometry g = d.geometry();
   return [dataset, g, encoding](testing::Connection& c, std::uint32_t id) {
-    c.send(id, convert::render_request(dataset, default_viewer(g, eye_of(id), 40, 40),
-                                       Scheme::kQuadrilinear,
-                                       {.encoding = encoding,
-                                        .jpeg_quality = 90,
-                                        .subsampling = proto::Subsampling::k420}));
+    c.send(
+        id,
+        convert::render_request(
+            dataset, default_viewer(g, eye_of(id), 40, 40), Scheme::kQuadrilinear,
+            {.encoding = encoding, .jpeg_quality = 90, .subsampling = proto::Subsampling::k420}));
     const auto reply = c.receive();
     REQUIRE(reply);
     REQUIRE(as<proto::Frame>(*reply).encoding == encoding);
@@ -166,14 +168,14 @@ void check_steady_state(const fs::path& dir, std::size_t cache_bytes,
                       << ")");
     // A few more than the bound over all of them: the first and last requests' writes may
     // complete on either side of the count.
-    const double allowed = kind.asio_allocations * kMeasuredRequests + 8;
+    const double allowed = kind.asio_allocations * kMeasuredRequests + 4;
     CHECK_MESSAGE(static_cast<double>(made) <= allowed,
                   kind.name << " allocates in the server's own code in steady state");
   }
   c.close();
 }
 
-TEST_CASE("steady-state requests allocate only in Asio, light field held whole") {
+TEST_CASE("steady-state requests allocate nothing but Asio's posts of jobs, light field whole") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
   const Dataset tiled = Dataset::open(dir / "tiled");
@@ -188,7 +190,7 @@ TEST_CASE("steady-state requests allocate only in Asio, light field held whole")
   });
 }
 
-TEST_CASE("steady-state requests allocate only in Asio, frames by footprint") {
+TEST_CASE("steady-state requests allocate nothing but Asio's posts of jobs, frames by footprint") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
   // 512 KiB: more than a quarter of it is too little to hold the light field whole (184 KiB
