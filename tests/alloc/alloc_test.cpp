@@ -6,11 +6,11 @@
 //
 // Requests answered at once (pings, stored tiles and images) allocate nothing at all. A request
 // that goes through the loop's work queue (a render) allocates nothing in the server's own code;
-// what is left is Boost 1.74 Asio's: its post to the loop (Loop::schedule) and its coroutine
-// frames and operations come from a per-thread cache of one block per kind, which a connection's
-// reader, writer and watchdog share, and around the job's turn some miss it. The bounds below
-// are those misses; a request that allocates anything in the server's own code (a reply head, a
-// job's storage, a footprint, a view) goes over them.
+// what is left is Boost 1.74 Asio's: the socket's read and write operations come from a
+// per-thread cache of one spare block, which the post of the loop's turn (Loop::schedule) also
+// takes, so around a job both miss it. The bounds below are those misses; a request that
+// allocates anything in the server's own code (a reply head, a job's storage, a footprint, a
+// view) goes over them.
 #include <cmath>
 #include <numbers>
 #include <thread>
