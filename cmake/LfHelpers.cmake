@@ -71,11 +71,11 @@ function(lf_add_program name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 endfunction()
 
-# lf_add_test(name SOURCES... DEPS... [LABELS ...]): a doctest executable whose test cases each
-# become a ctest test. Tests run from the build directory; tests/testing finds the programs,
-# the source tree and the shared data folder (see testing.h).
+# lf_add_test(name SOURCES... DEPS...): a doctest executable whose test cases each become a ctest
+# test labelled with the suite's name. Tests run from the build directory; tests/testing finds the
+# programs, the source tree and the shared data folder (see testing.h).
 function(lf_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(test_${name} ${ARG_SOURCES})
   target_link_libraries(test_${name} PRIVATE lf::warnings lf::testing ${ARG_DEPS})
   set_target_properties(test_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
@@ -84,5 +84,5 @@ function(lf_add_test name)
     TEST_PREFIX "${name}: "
     WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
     ADD_LABELS 0
-    PROPERTIES LABELS "${name};${ARG_LABELS}")
+    PROPERTIES LABELS ${name})
 endfunction()
