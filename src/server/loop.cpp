@@ -3,8 +3,58 @@
 #include <spdlog/spdlog.h>
 
 #include <boost/asio/post.hpp>
+#include <cstddef>
+#include <memory>
 
 namespace lf::server {
+
+namespace {
+
+// The allocator of a loop's posted turn. Boost 1.74 Asio keeps one spare block of operation
+// memory per thread; were the turn's post to take it, the socket's next read and write would
+// miss it and allocate, twice per job. Handing the turn's operation the loop's own block (one
+// turn is posted at a time, and Asio frees the operation before running its handler) leaves
+// that cache to the socket. Should the block be busy or too small, std::allocator serves.
+template <typename T>
+struct TurnAllocator {
+  using value_type = T;
+
+  explicit TurnAllocator(TurnBlock* turn_block) noexcept : block(turn_block) {}
+  template <typename U>
+  TurnAllocator(const TurnAllocator<U>& other) noexcept : block(other.block) {}
+
+  T* allocate(std::size_t n) {
+    if (!block->busy && n * sizeof(T) <= sizeof(block->bytes) && alignof(T) <= alignof(TurnBlock)) {
+      block->busy = true;
+      return reinterpret_cast<T*>(block->bytes);
+    }
+    return std::allocator<T>().allocate(n);
+  }
+  void deallocate(T* p, std::size_t n) noexcept {
+    if (reinterpret_cast<unsigned char*>(p) == block->bytes) {
+      block->busy = false;
+    } else {
+      std::allocator<T>().deallocate(p, n);
+    }
+  }
+
+  template <typename U>
+  bool operator==(const TurnAllocator<U>& other) const noexcept {
+    return block == other.block;
+  }
+
+  TurnBlock* block;
+};
+
+}  // namespace
+
+struct Loop::Turn {
+  using allocator_type = TurnAllocator<void>;
+  allocator_type get_allocator() const noexcept { return allocator_type(&loop->turn_block_); }
+  void operator()() const { loop->run_one(); }
+
+  Loop* loop;
+};
 
 void Loop::post_work(Job job) {
   work_.push_back(std::move(job));
@@ -40,7 +90,7 @@ void Loop::complete_in_background(int dataset_id, const Dataset& dataset) {
 void Loop::schedule() {
   if (scheduled_) return;
   scheduled_ = true;
-  boost::asio::post(io_, [this] { run_one(); });
+  boost::asio::post(io_, Turn{this});
 }
 
 void Loop::run_one() {

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <boost/asio/io_context.hpp>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -24,6 +25,13 @@ namespace lf::server {
 
 class Connection;
 class HttpSession;
+
+// Memory for the operation that posts a loop's turn (Loop::schedule); one turn is posted at a
+// time, so one block serves them all (see TurnAllocator in loop.cpp).
+struct TurnBlock {
+  alignas(std::max_align_t) unsigned char bytes[64];
+  bool busy = false;
+};
 
 struct LoopStats {
   std::atomic<std::uint32_t> connections_open{0};
@@ -78,10 +86,12 @@ class Loop {
   Footprint& frame_footprint() { return frame_footprint_; }
 
  private:
+  struct Turn;  // the handler schedule() posts
   void schedule();
   void run_one();
 
   int index_;
+  TurnBlock turn_block_;  // before io_, which may free a pending turn's operation when destroyed
   boost::asio::io_context io_{1};
   ImageCache cache_;
   JpegCodec codec_;

@@ -4,13 +4,12 @@
 // allocations are not counted. After a warm-up (first requests fill caches and reply pools),
 // kMeasuredRequests more requests of each kind are counted.
 //
-// Requests answered at once (pings, stored tiles and images) allocate nothing at all. A request
-// that goes through the loop's work queue (a render) allocates nothing in the server's own code;
-// what is left is Boost 1.74 Asio's: the socket's read and write operations come from a
-// per-thread cache of one spare block, which the post of the loop's turn (Loop::schedule) also
-// takes, so around a job both miss it. The bounds below are those misses; a request that
-// allocates anything in the server's own code (a reply head, a job's storage, a footprint, a
-// view) goes over them.
+// No request allocates anything in steady state: not pings, stored tiles and images, nor renders,
+// which go through the loop's work queue. Not Boost 1.74 Asio either: the socket's read and
+// write operations come from its per-thread cache of one spare block, which the post of the
+// loop's turn (Loop::schedule) leaves to them by using the loop's own block (TurnAllocator in
+// loop.cpp). A request that allocates anything (a reply head, a job's storage, a footprint, a
+// view, a missed Asio cache) fails the test.
 #include <cmath>
 #include <numbers>
 #include <thread>
@@ -71,13 +70,7 @@ using Exchange = std::function<void(testing::Connection&, std::uint32_t id)>;
 struct RequestKind {
   std::string name;
   Exchange exchange;
-  double asio_allocations;  // per request: Asio's cache misses (see the top of this file)
 };
-
-// A request answered at once; one that queues a job posts to the loop (Loop::schedule) and, one
-// turn later, writes its reply from the job.
-constexpr double kAsioAllocationsPerReply = 0;
-constexpr double kAsioAllocationsPerJob = 2;
 
 // A few viewpoints, cycled, so frames differ while the warm-up has seen every one of them.
 Vec3 eye_of(std::uint32_t id) {
@@ -126,19 +119,16 @@ std::vector<RequestKind> request_kinds(const fs::path& dir) {
   const Dataset tiled = Dataset::open(dir / "tiled");
   const Dataset raw = Dataset::open(dir / "raw");
   return {
-      {"PING", ping(), kAsioAllocationsPerReply},
-      {"GET_IMAGE stored tile, JPEG dataset", stored_tile("tiled", tiled, {16, 32, 16, 16}),
-       kAsioAllocationsPerReply},
+      {"PING", ping()},
+      {"GET_IMAGE stored tile, JPEG dataset", stored_tile("tiled", tiled, {16, 32, 16, 16})},
       {"GET_IMAGE stored image, raw dataset",
-       stored_tile("raw", raw, convert::wire_rect({0, 0, 40, 30})), kAsioAllocationsPerReply},
+       stored_tile("raw", raw, convert::wire_rect({0, 0, 40, 30}))},
       {"RENDER raw frame, JPEG tiled dataset",
-       remote_frame("tiled", tiled, proto::ImageEncoding::kRaw), kAsioAllocationsPerJob},
+       remote_frame("tiled", tiled, proto::ImageEncoding::kRaw)},
       {"RENDER JPEG frame, JPEG tiled dataset",
-       remote_frame("tiled", tiled, proto::ImageEncoding::kJpeg), kAsioAllocationsPerJob},
-      {"RENDER raw frame, raw dataset", remote_frame("raw", raw, proto::ImageEncoding::kRaw),
-       kAsioAllocationsPerJob},
-      {"RENDER JPEG frame, raw dataset", remote_frame("raw", raw, proto::ImageEncoding::kJpeg),
-       kAsioAllocationsPerJob},
+       remote_frame("tiled", tiled, proto::ImageEncoding::kJpeg)},
+      {"RENDER raw frame, raw dataset", remote_frame("raw", raw, proto::ImageEncoding::kRaw)},
+      {"RENDER JPEG frame, raw dataset", remote_frame("raw", raw, proto::ImageEncoding::kJpeg)},
   };
 }
 
@@ -166,16 +156,14 @@ void check_steady_state(const fs::path& dir, std::size_t cache_bytes,
     MESSAGE(kind.name << ": " << static_cast<double>(made) / kMeasuredRequests
                       << " allocations per request (" << made << " in " << kMeasuredRequests
                       << ")");
-    // A few more than the bound over all of them: the first and last requests' writes may
-    // complete on either side of the count.
-    const double allowed = kind.asio_allocations * kMeasuredRequests + 4;
-    CHECK_MESSAGE(static_cast<double>(made) <= allowed,
-                  kind.name << " allocates in the server's own code in steady state");
+    // None, but for a few: the first and last requests' writes may complete on either side of
+    // the count.
+    CHECK_MESSAGE(made <= 4, kind.name << " allocates in the server's own code in steady state");
   }
   c.close();
 }
 
-TEST_CASE("steady-state requests allocate nothing but Asio's posts of jobs, light field whole") {
+TEST_CASE("steady-state requests allocate nothing, light field whole") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
   const Dataset tiled = Dataset::open(dir / "tiled");
@@ -190,7 +178,7 @@ TEST_CASE("steady-state requests allocate nothing but Asio's posts of jobs, ligh
   });
 }
 
-TEST_CASE("steady-state requests allocate nothing but Asio's posts of jobs, frames by footprint") {
+TEST_CASE("steady-state requests allocate nothing, frames by footprint") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
   // 512 KiB: more than a quarter of it is too little to hold the light field whole (184 KiB
