@@ -86,6 +86,13 @@ asio::awaitable<bool> WebSocketSession::read_message(proto::FrameHeader& header)
     const proto::HeaderStatus status =
         proto::parse_header(bytes, header, config().max_request_bytes);
     if (status != proto::HeaderStatus::kOk && status != proto::HeaderStatus::kNeedMore) {
+      // The rest of the message is read and dropped before the refusal: a socket closed with
+      // bytes unread sends a reset, which makes the client's write fail and can destroy the
+      // ERROR before the client reads it. read_message_max bounds what is read.
+      while (!ec && !ws_.is_message_done()) {
+        in_.clear();
+        co_await ws_.async_read_some(in_, kReadPart, asio::redirect_error(use_awaitable, ec));
+      }
       on_bad_header(status, header);
       co_return false;
     }
