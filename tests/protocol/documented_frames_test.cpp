@@ -1,9 +1,7 @@
 // docs/protocol.md's hex examples are what the encoder writes: the test reads them out of the
 // document and compares them byte for byte.
 #include <map>
-#include <sstream>
 
-#include "common/file_io.h"
 #include "protocol/messages.h"
 #include "testing/testing.h"
 
@@ -11,19 +9,12 @@ namespace lf::protocol {
 namespace {
 
 std::map<std::string, std::vector<std::uint8_t>> documented_frames() {
-  const std::string doc = read_text_file(testing::source_dir() / "docs" / "protocol.md");
   std::map<std::string, std::vector<std::uint8_t>> frames;
-  const std::string marker = "<!-- frame: ";
-  for (std::size_t at = doc.find(marker); at != std::string::npos; at = doc.find(marker, at + 1)) {
-    const std::size_t name_end = doc.find(" -->", at);
-    const std::string name = doc.substr(at + marker.size(), name_end - at - marker.size());
-    const std::size_t open = doc.find("```text\n", name_end);
-    const std::size_t close = doc.find("```", open + 8);
-    std::istringstream hex(doc.substr(open + 8, close - open - 8));
-    std::vector<std::uint8_t> bytes;
-    std::string byte;
-    while (hex >> byte) bytes.push_back(static_cast<std::uint8_t>(std::stoul(byte, nullptr, 16)));
-    frames[name] = bytes;
+  for (const auto& [name, hex] : testing::documented_frames_hex()) {
+    std::vector<std::uint8_t>& bytes = frames[name];
+    for (std::size_t at = 0; at + 1 < hex.size(); at += 2) {
+      bytes.push_back(static_cast<std::uint8_t>(std::stoul(hex.substr(at, 2), nullptr, 16)));
+    }
   }
   return frames;
 }

@@ -8,7 +8,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <sstream>
 #include <thread>
+
+#include "common/file_io.h"
 
 namespace lf::testing {
 
@@ -92,6 +95,23 @@ bool wait_until(const std::function<bool()>& condition, std::chrono::millisecond
     pause = std::min(2 * pause, std::chrono::milliseconds(50));
   }
   return true;
+}
+
+std::map<std::string, std::string> documented_frames_hex() {
+  const std::string doc = read_text_file(source_dir() / "docs" / "protocol.md");
+  std::map<std::string, std::string> frames;
+  const std::string marker = "<!-- frame: ";
+  for (std::size_t at = doc.find(marker); at != std::string::npos; at = doc.find(marker, at + 1)) {
+    const std::size_t name_end = doc.find(" -->", at);
+    const std::string name = doc.substr(at + marker.size(), name_end - at - marker.size());
+    const std::size_t open = doc.find("```text\n", name_end);
+    const std::size_t close = doc.find("```", open + 8);
+    std::istringstream hex(doc.substr(open + 8, close - open - 8));
+    std::string byte, all;
+    while (hex >> byte) all += byte;
+    frames[name] = all;
+  }
+  return frames;
 }
 
 std::filesystem::path shared_data_dir() {

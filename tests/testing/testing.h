@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "common/image.h"
@@ -51,6 +52,10 @@ Image smooth_image(int width, int height, std::uint64_t seed);
 // guessed time: REQUIRE_MESSAGE(wait_until(...), "what did not happen").
 [[nodiscard]] bool wait_until(const std::function<bool()>& condition,
                               std::chrono::milliseconds timeout);
+
+// docs/protocol.md's example frames by the name of their `<!-- frame: NAME -->` marker: the hex
+// digits of each, as the document writes them, without the whitespace between bytes.
+std::map<std::string, std::string> documented_frames_hex();
 
 // The data folder of ../shared beside the project (LF_SHARED_DIR overrides the shared folder),
 // or empty if absent: tests that need it skip.

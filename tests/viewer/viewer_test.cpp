@@ -481,23 +481,6 @@ TEST_CASE(
 
 // ---- The server's limits, from the browser ----------------------------------------------------
 
-std::map<std::string, std::string> documented_frames_hex() {
-  const std::string doc = read_text_file(source_dir() / "docs" / "protocol.md");
-  std::map<std::string, std::string> frames;
-  const std::string marker = "<!-- frame: ";
-  for (std::size_t at = doc.find(marker); at != std::string::npos; at = doc.find(marker, at + 1)) {
-    const std::size_t name_end = doc.find(" -->", at);
-    const std::string name = doc.substr(at + marker.size(), name_end - at - marker.size());
-    const std::size_t open = doc.find("```text\n", name_end);
-    const std::size_t close = doc.find("```", open + 8);
-    std::istringstream hex(doc.substr(open + 8, close - open - 8));
-    std::string byte, all;
-    while (hex >> byte) all += byte;
-    frames[name] = all;
-  }
-  return frames;
-}
-
 TEST_CASE(
     "the server's WebSocket limits show as errors in the page: oversized frames, bad tokens, other "
     "origins") {
