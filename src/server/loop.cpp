@@ -109,32 +109,18 @@ void Loop::run_one() {
   if (!work_.empty() || !idle_.empty()) schedule();
 }
 
-std::vector<std::uint8_t> Loop::take_buffer() {
-  if (buffers_.empty()) return {};
-  std::vector<std::uint8_t> b = std::move(buffers_.back());
-  buffers_.pop_back();
-  b.clear();
-  return b;
+std::vector<std::uint8_t> BufferPool::take() {
+  if (kept_.empty()) return {};
+  std::vector<std::uint8_t> buffer = std::move(kept_.back());
+  kept_.pop_back();
+  buffer.clear();
+  return buffer;
 }
 
-void Loop::give_buffer(std::vector<std::uint8_t> buffer) {
-  // Keep a few, and not huge ones forever.
-  if (buffers_.size() < 16 && buffer.capacity() <= (64u << 20))
-    buffers_.push_back(std::move(buffer));
-}
-
-std::vector<std::uint8_t> Loop::take_head() {
-  if (heads_.empty()) return {};
-  std::vector<std::uint8_t> head = std::move(heads_.back());
-  heads_.pop_back();
-  head.clear();
-  return head;
-}
-
-void Loop::give_head(std::vector<std::uint8_t> head) {
-  // As many as a busy loop has replies queued (a dataset stream queues up to half of
-  // max_queued_bytes of tiles), but not the odd large one (a dataset list, an error).
-  if (heads_.size() < 8192 && head.capacity() <= 4096) heads_.push_back(std::move(head));
+void BufferPool::give(std::vector<std::uint8_t> buffer) {
+  if (kept_.size() < max_kept_ && buffer.capacity() <= max_capacity_) {
+    kept_.push_back(std::move(buffer));
+  }
 }
 
 }  // namespace lf::server

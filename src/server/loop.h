@@ -12,6 +12,7 @@
 #include <deque>
 #include <functional>
 #include <unordered_set>
+#include <utility>
 #include <vector>
 
 #include "codec/jpeg.h"
@@ -31,6 +32,22 @@ class HttpSession;
 struct TurnBlock {
   alignas(std::max_align_t) unsigned char bytes[64];
   bool busy = false;
+};
+
+// Byte buffers kept for reuse: at most max_kept of them, and none whose capacity exceeds
+// max_capacity (the odd large one is freed, not kept forever).
+class BufferPool {
+ public:
+  BufferPool(std::size_t max_kept, std::size_t max_capacity)
+      : max_kept_(max_kept), max_capacity_(max_capacity) {}
+
+  std::vector<std::uint8_t> take();  // empty, with a kept one's capacity if there is one
+  void give(std::vector<std::uint8_t> buffer);
+
+ private:
+  std::size_t max_kept_;
+  std::size_t max_capacity_;
+  std::vector<std::vector<std::uint8_t>> kept_;
 };
 
 struct LoopStats {
@@ -77,10 +94,10 @@ class Loop {
   // Reply buffers, reused so that steady-state serving allocates nothing in the server's own
   // code (test_alloc counts it): bodies (frames, decoded images), and heads (a frame's header and
   // fixed fields, or a whole small frame).
-  std::vector<std::uint8_t> take_buffer();
-  void give_buffer(std::vector<std::uint8_t> buffer);
-  std::vector<std::uint8_t> take_head();
-  void give_head(std::vector<std::uint8_t> head);
+  std::vector<std::uint8_t> take_buffer() { return buffers_.take(); }
+  void give_buffer(std::vector<std::uint8_t> buffer) { buffers_.give(std::move(buffer)); }
+  std::vector<std::uint8_t> take_head() { return heads_.take(); }
+  void give_head(std::vector<std::uint8_t> head) { heads_.give(std::move(head)); }
 
   // The footprint of the frame being rendered, its storage reused from frame to frame.
   Footprint& frame_footprint() { return frame_footprint_; }
@@ -103,8 +120,10 @@ class Loop {
   std::deque<std::function<bool()>> idle_;
   std::unordered_set<int> completing_;  // datasets with a completion in idle_
   bool scheduled_ = false;
-  std::vector<std::vector<std::uint8_t>> buffers_;
-  std::vector<std::vector<std::uint8_t>> heads_;
+  BufferPool buffers_{16, std::size_t{64} << 20};  // a few, and not huge ones forever
+  // As many heads as a busy loop has replies queued (a dataset stream queues up to half of
+  // max_queued_bytes of tiles), but not the odd large one (a dataset list, an error).
+  BufferPool heads_{8192, 4096};
   Footprint frame_footprint_;
 };
 
