@@ -16,6 +16,7 @@ option(LF_BUILD_TESTS "Build the doctest suites" ON)
 option(LF_FUZZ "Build the libFuzzer targets (clang only; instruments everything for coverage)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(LfHelpers)
 
 find_package(Threads REQUIRED)
@@ -54,6 +55,29 @@ add_custom_target(viewer_files ALL
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/web ${PROJECT_BINARY_DIR}/web
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${PROJECT_SOURCE_DIR}/configs/paths ${PROJECT_BINARY_DIR}/web/paths
   COMMENT "The viewer's files into ${PROJECT_BINARY_DIR}/web")
+
+# `cmake --install`: the programs (lf_add_program), the viewer's files where lfserver looks for
+# them (share/lightfield-serve/web), the configuration in /etc/lightfield-serve (its dataset line
+# pointing at the service's state directory), the systemd unit, the documentation and the
+# HAProxy and nginx examples. docs/operations.md says how to use them.
+set(LF_SYSTEMD_UNIT_DIR "${CMAKE_INSTALL_PREFIX}/lib/systemd/system" CACHE PATH
+    "Where cmake --install puts lfserver.service")
+set(LF_INSTALL_BINDIR "${CMAKE_INSTALL_FULL_BINDIR}")
+set(LF_INSTALL_SYSCONFDIR "${CMAKE_INSTALL_FULL_SYSCONFDIR}")
+set(LF_INSTALL_DOCDIR "${CMAKE_INSTALL_FULL_DATAROOTDIR}/doc/lightfield-serve")
+configure_file(configs/lfserver.service.in ${PROJECT_BINARY_DIR}/install/lfserver.service @ONLY)
+file(READ configs/server.ini server_ini)
+string(REPLACE "dataset = out/datasets/default" "dataset = /var/lib/lightfield-serve/datasets/default"
+       server_ini "${server_ini}")
+file(WRITE ${PROJECT_BINARY_DIR}/install/server.ini "${server_ini}")
+install(DIRECTORY web/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lightfield-serve/web)
+install(DIRECTORY configs/paths/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lightfield-serve/web/paths)
+install(FILES ${PROJECT_BINARY_DIR}/install/server.ini
+        DESTINATION ${LF_INSTALL_SYSCONFDIR}/lightfield-serve)
+install(FILES ${PROJECT_BINARY_DIR}/install/lfserver.service DESTINATION ${LF_SYSTEMD_UNIT_DIR})
+install(DIRECTORY docs/ DESTINATION ${LF_INSTALL_DOCDIR})
+install(FILES configs/haproxy.cfg configs/nginx-tile-cache.conf
+        DESTINATION ${LF_INSTALL_DOCDIR}/examples)
 
 if(LF_BUILD_TESTS)
   enable_testing()

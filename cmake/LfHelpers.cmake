@@ -63,12 +63,13 @@ function(lf_add_library name)
   target_link_libraries(lf_${name} PUBLIC ${ARG_DEPS} PRIVATE lf::warnings ${ARG_PRIVATE_DEPS})
 endfunction()
 
-# lf_add_program(name SOURCES... DEPS...): a command-line program, built into bin/.
+# lf_add_program(name SOURCES... DEPS...): a command-line program, built into bin/ and installed.
 function(lf_add_program name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE lf::warnings ${ARG_DEPS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()
 
 # lf_add_test(name SOURCES... DEPS...): a doctest executable whose test cases each become a ctest

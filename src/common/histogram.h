@@ -62,6 +62,16 @@ class LogHistogram {
     sum_ += other.sum_;
   }
   std::uint64_t count() const { return count_; }
+  std::uint64_t sum() const { return sum_; }
+  // The samples below `bound`: exact when `bound` is a bucket's edge (every power of two is),
+  // otherwise counting the whole bucket that holds `bound - 1`.
+  std::uint64_t count_below(std::uint64_t bound) const {
+    if (bound == 0) return 0;
+    std::uint64_t n = 0;
+    const int last = detail::histogram_bucket(bound - 1);
+    for (int b = 0; b <= last; ++b) n += counts_[static_cast<std::size_t>(b)];
+    return n;
+  }
   std::uint64_t max() const { return max_; }
   std::uint64_t min() const { return min_; }
   double mean() const {

@@ -1,6 +1,7 @@
 #include "dataset/dataset.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <numeric>
 
 #include "common/crc32.h"
@@ -59,6 +60,11 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   Dataset d;
   d.path_ = directory;
   d.manifest_text_ = read_text_file(manifest_path);
+  char manifest_crc[9];
+  std::snprintf(manifest_crc, sizeof manifest_crc, "%08x",
+                crc32({reinterpret_cast<const std::uint8_t*>(d.manifest_text_.data()),
+                       d.manifest_text_.size()}));
+  d.version_ = manifest_crc;
   detail::Manifest manifest;
   try {
     manifest = detail::parse_manifest(d.manifest_text_);

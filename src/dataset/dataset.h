@@ -63,6 +63,9 @@ class Dataset {
   const TileGrid& tile_grid() const { return grid_; }
   bool tiled() const { return spec_.tile_size > 0; }
   const std::string& manifest_text() const { return manifest_text_; }
+  // The CRC-32 of the manifest (which holds every image's CRC-32), 8 hex digits: names this
+  // content, so that a dataset replaced under the same name has another version.
+  const std::string& version() const { return version_; }
   std::uint64_t pack_bytes() const { return pack_.size(); }
 
   // The stored bytes of one tile (raw RGB8 rows or a JPEG), straight from the mapping.
@@ -93,6 +96,7 @@ class Dataset {
   DatasetSpec spec_;
   TileGrid grid_;
   std::string manifest_text_;
+  std::string version_;
   MappedFile pack_;
   std::vector<Entry> entries_;
   std::vector<std::uint32_t> image_crcs_;

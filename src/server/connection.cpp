@@ -36,6 +36,7 @@ void Connection::on_frame(const proto::FrameHeader& header, std::span<const std:
                           Clock::time_point arrival) {
   loop_.stats().add(loop_.stats().bytes_in, proto::kHeaderBytes + payload.size());
   loop_.stats().add(loop_.stats().requests);
+  loop_.stats().add(loop_.stats().requests_by_type[static_cast<std::uint8_t>(header.type) % 32]);
   handle_frame(*this, header, payload, arrival);
 }
 
@@ -165,6 +166,7 @@ void Connection::reply(std::uint32_t id, const proto::Message& message) {
 void Connection::reply_error(std::uint32_t id, proto::ErrorCode code, const std::string& what,
                              bool fatal) {
   loop_.stats().add(loop_.stats().errors);
+  loop_.stats().add(loop_.stats().errors_by_code[static_cast<std::uint16_t>(code) % 32]);
   spdlog::debug("{}: request {}: {}: {}{}", peer_, id, proto::to_string(code), what,
                 fatal ? " (closing)" : "");
   log_access("error {}: {}", proto::to_string(code), what);

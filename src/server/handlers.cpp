@@ -387,6 +387,8 @@ void render_frame(Connection& c, const RenderFrame& job) {
   loop.stats().add(loop.stats().renders);
   loop.stats().queue_us.record(reply.queued_us);
   loop.stats().render_us.record(micros_between(start, encode_done));
+  if (job.format.encoding == proto::ImageEncoding::kJpeg)
+    loop.stats().encode_us.record(reply.encode_us);
   if (c.shared().access_log) {  // its arguments alone would cost allocations
     c.log_access("render {} eye ({:.6g},{:.6g},{:.6g}) {}x{} {} queued {} us served {} us {} bytes",
                  ds.name(), job.viewer.eye.x, job.viewer.eye.y, job.viewer.eye.z, reply.width,

@@ -4,6 +4,9 @@
 #include <boost/beast/http/verb.hpp>
 #include <boost/beast/version.hpp>
 
+#include "server/dataset_routes.h"
+#include "server/metrics.h"
+
 namespace lf::server {
 
 namespace http = boost::beast::http;
@@ -71,6 +74,47 @@ HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
     return r;
   }
   r.body() = file->body;
+  r.prepare_payload();
+  return r;
+}
+
+std::string token_refusal(const HttpRequest& request, const std::string& access_token) {
+  if (access_token.empty()) return {};
+  const auto header = request.find(http::field::authorization);
+  if (header == request.end()) return "an access token is required (Authorization: Bearer)";
+  if (header->value() != "Bearer " + access_token) return "wrong access token";
+  return {};
+}
+
+HttpResponse route(const HttpRequest& request, const HttpSite& site) {
+  const std::string_view target(request.target().data(), request.target().size());
+  const std::string_view path = target.substr(0, target.find('?'));
+  const bool metrics = path == kMetricsPath;
+  const bool datasets = path == kDatasetsPath || path.substr(0, kDatasetsPath.size() + 1) ==
+                                                     std::string(kDatasetsPath) + "/";
+  if (!metrics && !datasets) return answer(request, site.files, site.server_name);
+  if (const std::string refusal = token_refusal(request, site.access_token); !refusal.empty()) {
+    HttpResponse r = error_response(http::status::unauthorized, refusal, request, site.server_name);
+    r.set(http::field::www_authenticate, "Bearer realm=\"" + site.server_name + "\"");
+    return r;
+  }
+  if (datasets) return answer_dataset(request, site.catalog, site.server_name);
+  if (request.method() != http::verb::get && request.method() != http::verb::head) {
+    HttpResponse r = error_response(http::status::method_not_allowed,
+                                    std::string(request.method_string()) + " is not allowed here",
+                                    request, site.server_name);
+    r.set(http::field::allow, "GET, HEAD");
+    return r;
+  }
+  HttpResponse r = response(http::status::ok, request, site.server_name);
+  r.set(http::field::content_type, kMetricsContentType);
+  r.set(http::field::cache_control, "no-store");
+  std::string body = site.metrics_text();
+  if (request.method() == http::verb::head) {
+    r.content_length(body.size());
+    return r;
+  }
+  r.body() = std::move(body);
   r.prepare_payload();
   return r;
 }

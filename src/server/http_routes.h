@@ -1,14 +1,16 @@
 // Internal to src/server: what the HTTP listener answers, as pure functions of the request (no
-// sockets, so they are unit-tested alone): the viewer's static files, the checks on a WebSocket
-// upgrade, and the error responses.
+// sockets, so they are unit-tested alone): the viewer's static files, the datasets' tiles
+// (dataset_routes.h), the metrics, the checks on a WebSocket upgrade, and the error responses.
 #pragma once
 
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/status.hpp>
 #include <boost/beast/http/string_body.hpp>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "server/catalog.h"
 #include "server/static_files.h"
 
 namespace lf::server {
@@ -16,8 +18,23 @@ namespace lf::server {
 using HttpRequest = boost::beast::http::request<boost::beast::http::string_body>;
 using HttpResponse = boost::beast::http::response<boost::beast::http::string_body>;
 
-// Where the protocol's WebSocket is.
+// Where the protocol's WebSocket is, and the metrics (metrics.h).
 inline constexpr const char* kWebSocketPath = "/ws";
+inline constexpr const char* kMetricsPath = "/metrics";
+
+// What the listener serves.
+struct HttpSite {
+  const StaticFiles& files;
+  const Catalog& catalog;
+  const std::string& server_name;
+  const std::string& access_token;            // "" : the datasets and metrics are open
+  std::function<std::string()> metrics_text;  // the body of /metrics
+};
+
+// Any request but a WebSocket upgrade: /metrics, /datasets and below it (which need
+// `Authorization: Bearer <token>` when the server has an access token: 401 otherwise), else
+// a static file (answer()).
+HttpResponse route(const HttpRequest& request, const HttpSite& site);
 
 // GET or HEAD of a static file ("/" is /index.html), with ETag and Cache-Control, 304 for a
 // matching If-None-Match; 404 for anything else, 405 for other methods, 426 for /ws without
@@ -33,5 +50,8 @@ HttpResponse error_response(boost::beast::http::status status, const std::string
 // browser) may; otherwise the Origin must be one of `allowed` ("*" allows any), or, when
 // `allowed` is empty, the page's own origin (http://<Host>).
 std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed);
+
+// Why a request lacks the access token, or "" when it has it (or none is needed).
+std::string token_refusal(const HttpRequest& request, const std::string& access_token);
 
 }  // namespace lf::server

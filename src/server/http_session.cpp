@@ -14,6 +14,7 @@
 #include <boost/beast/websocket/rfc6455.hpp>
 
 #include "server/http_routes.h"
+#include "server/metrics.h"
 #include "server/tcp_session.h"
 #include "server/websocket_session.h"
 
@@ -87,8 +88,12 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
         co_return;
       }
     } else {
-      response = answer(request, shared_.web, config.server_name);
+      const HttpSite site{shared_.web, shared_.catalog, config.server_name, config.access_token,
+                          [this] { return prometheus_metrics(shared_); }};
+      response = route(request, site);
     }
+    loop_.stats().add(loop_.stats().http_requests);
+    loop_.stats().add(loop_.stats().http_bytes_out, response.body().size());
     if (shared_.access_log) {
       shared_.access_log->info("{} http {} {} {}", peer_, std::string(request.method_string()),
                                std::string(request.target()), response.result_int());

@@ -4,6 +4,7 @@
 // threads read (relaxed atomics).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -61,8 +62,14 @@ struct LoopStats {
   std::atomic<std::uint64_t> bytes_out{0};
   std::atomic<std::uint64_t> cache_hits{0};
   std::atomic<std::uint64_t> cache_misses{0};
+  // By the request's message type (its wire number, below 32), and by error code.
+  std::array<std::atomic<std::uint64_t>, 32> requests_by_type{};
+  std::array<std::atomic<std::uint64_t>, 32> errors_by_code{};
+  std::atomic<std::uint64_t> http_requests{0};
+  std::atomic<std::uint64_t> http_bytes_out{0};
   AtomicLogHistogram queue_us;
-  AtomicLogHistogram render_us;
+  AtomicLogHistogram render_us;  // a render job: footprint, decoding, blend and encode
+  AtomicLogHistogram encode_us;  // the JPEG encode of a remote frame alone
 
   void add(std::atomic<std::uint64_t>& counter, std::uint64_t n = 1) {
     counter.fetch_add(n, std::memory_order_relaxed);

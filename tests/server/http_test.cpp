@@ -10,9 +10,16 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <csignal>
+#include <map>
+#include <set>
+#include <sstream>
 
+#include <fmt/format.h>
+
+#include "common/crc32.h"
 #include "common/error.h"
 #include "common/file_io.h"
+#include "server/dataset_routes.h"
 #include "server/http_routes.h"
 #include "server/static_files.h"
 #include "testing/server_harness.h"
@@ -150,9 +157,10 @@ http::response<http::string_body> fetch(std::uint16_t port, HttpRequest r) {
   r.prepare_payload();
   http::write(socket, r);
   beast::flat_buffer buffer;
-  http::response<http::string_body> response;
-  http::read(socket, buffer, response);
-  return response;
+  http::response_parser<http::string_body> parser;
+  parser.skip(r.method() == http::verb::head);  // a HEAD's answer has a length but no body
+  http::read(socket, buffer, parser);
+  return parser.release();
 }
 
 // A WebSocket client speaking the protocol: one frame per binary message.
@@ -393,6 +401,204 @@ TEST_CASE("HTTP and protocol connections share the connection limit; the server 
   // SIGTERM with a WebSocket open: it is closed after its replies, and the server exits 0.
   CHECK(f.server->stop(SIGTERM) == 0);
   CHECK(first.closed_by_server());
+}
+
+// ---- Tiles over HTTP, and the metrics --------------------------------------------------
+
+HttpRequest with_token(HttpRequest r, const std::string& token) {
+  r.set(http::field::authorization, "Bearer " + token);
+  return r;
+}
+
+TEST_CASE("tiles over HTTP: the stored bytes at stable URLs, cacheable, ranges, clear 404s") {
+  Fixture f;
+  const std::uint16_t port = f.server->http_port();
+  testing::Connection tcp(f.server->port());
+  tcp.hello();
+  const std::string path = server::tile_path("tiled", 1, 2, 1, 3);
+  CHECK(path == "/datasets/tiled/cameras/1/2/tiles/1/3");
+
+  // The same bytes the protocol sends for that tile (row 1, column 3: pixels (48, 16)).
+  tcp.send(5, proto::GetImage{"tiled", 1, 2, {48, 16, 16, 16}, proto::WantedEncoding::kStored});
+  const auto image = tcp.receive();
+  REQUIRE(image);
+  const auto& stored = as<proto::ImageData>(*image);
+  const auto tile = fetch(port, request(http::verb::get, path));
+  REQUIRE(tile.result() == http::status::ok);
+  CHECK(tile[http::field::content_type] == "image/jpeg");
+  CHECK(tile.body() == std::string(stored.data.begin(), stored.data.end()));
+  CHECK(tile["X-Lightfield-Rect"] == "48,16,16,16");
+  CHECK(tile["X-Lightfield-CRC32"] == fmt::format("{:08x}", stored.crc32));
+  CHECK(tile[http::field::cache_control] == "public, max-age=31536000, immutable");
+  CHECK(tile[http::field::accept_ranges] == "bytes");
+  const std::string etag(tile[http::field::etag]);
+
+  // The manifest names the version the tag carries; the tag is the tile's CRC and that version.
+  const auto manifest = fetch(port, request(http::verb::get, "/datasets/tiled/manifest.json"));
+  REQUIRE(manifest.result() == http::status::ok);
+  CHECK(manifest[http::field::cache_control] == "no-cache");
+  const std::string version(manifest[http::field::etag].substr(1, 8));
+  CHECK(etag == fmt::format("\"{:08x}-{}\"", stored.crc32, version));
+  CHECK(crc32({reinterpret_cast<const std::uint8_t*>(manifest.body().data()),
+               manifest.body().size()}) == std::stoul(version, nullptr, 16));
+  const auto list = fetch(port, request(http::verb::get, "/datasets"));
+  CHECK(list.body() ==
+        "{\"datasets\": [{\"name\": \"tiled\", \"version\": \"" + version +
+            "\"}, {\"name\": \"raw\", \"version\": \"" +
+            std::string(fetch(port, request(http::verb::get,
+                                            "/datasets/raw/manifest.json"))[http::field::etag]
+                            .substr(1, 8)) +
+            "\"}]}\n");
+
+  // Revalidation, the version pinned in the URL, and HEAD.
+  HttpRequest again = request(http::verb::get, path);
+  again.set(http::field::if_none_match, etag);
+  const auto unchanged = fetch(port, again);
+  CHECK(unchanged.result() == http::status::not_modified);
+  CHECK(unchanged.body().empty());
+  CHECK(fetch(port, request(http::verb::get, path + "?v=" + version)).body() == tile.body());
+  const auto other = fetch(port, request(http::verb::get, path + "?v=0badc0de"));
+  CHECK(other.result() == http::status::not_found);
+  CHECK(other.body() ==
+        "dataset version 0badc0de is not served here (this one is " + version + ")\n");
+  const auto head = fetch(port, request(http::verb::head, path));
+  CHECK(head.body().empty());
+  CHECK(head[http::field::content_length] == std::to_string(tile.body().size()));
+
+  // One byte range; the end clamped; from the end; unsatisfiable; several (the whole tile).
+  const auto range = [&](const std::string& spec) {
+    HttpRequest r = request(http::verb::get, path);
+    r.set(http::field::range, spec);
+    return fetch(port, r);
+  };
+  const std::size_t size = tile.body().size();
+  const auto part = range("bytes=2-9");
+  CHECK(part.result() == http::status::partial_content);
+  CHECK(part.body() == tile.body().substr(2, 8));
+  CHECK(part[http::field::content_range] == fmt::format("bytes 2-9/{}", size));
+  CHECK(range("bytes=10-999999").body() == tile.body().substr(10));
+  CHECK(range("bytes=-4").body() == tile.body().substr(size - 4));
+  const auto beyond = range(fmt::format("bytes={}-", size));
+  CHECK(beyond.result() == http::status::range_not_satisfiable);
+  CHECK(beyond[http::field::content_range] == fmt::format("bytes */{}", size));
+  CHECK(range("bytes=0-1,4-5").body() == tile.body());
+
+  // A raw dataset stored whole: one tile per image, its pixels as they are.
+  const auto raw = fetch(port, request(http::verb::get, server::tile_path("raw", 3, 2, 0, 0)));
+  CHECK(raw.result() == http::status::ok);
+  CHECK(raw[http::field::content_type] == "application/octet-stream");
+  CHECK(raw["X-Lightfield-Rect"] == "0,0,40,30");
+  CHECK(raw.body().size() == 40u * 30 * 3);
+
+  // What does not exist says what and why.
+  const auto status_and_text = [&](const std::string& target) {
+    const auto r = fetch(port, request(http::verb::get, target));
+    return std::to_string(r.result_int()) + " " + r.body();
+  };
+  CHECK(status_and_text("/datasets/nope/manifest.json") == "404 no dataset named nope\n");
+  CHECK(status_and_text("/datasets/tiled/cameras/5/0/tiles/0/0") ==
+        "404 no camera (5,0) in the 5x4 grid\n");
+  CHECK(status_and_text("/datasets/tiled/cameras/0/0/tiles/3/0") ==
+        "404 no tile (3,0): images have 3 rows of 4 tiles\n");
+  CHECK(status_and_text("/datasets/tiled/cameras/x/0/tiles/0/0") ==
+        "404 no camera (x,0) in the 5x4 grid\n");
+  CHECK(status_and_text("/datasets/tiled/cameras/0/0") ==
+        "404 no such resource: /datasets/tiled/cameras/0/0 (datasets have manifest.json and "
+        "cameras/J/K/tiles/R/C)\n");
+  CHECK(status_and_text("/datasets/ti%zzled") == "400 malformed path: /datasets/ti%zzled\n");
+  CHECK(status_and_text("/datasets/ti%6Ced/manifest.json").substr(0, 4) == "200 ");
+  CHECK(fetch(port, request(http::verb::post, path)).result() == http::status::method_not_allowed);
+}
+
+// The series of a Prometheus text exposition, "name{labels}" -> value; fails the test on a line
+// that is neither a comment nor a sample, or a sample of a family without # TYPE.
+std::map<std::string, double> parse_exposition(const std::string& text) {
+  std::map<std::string, double> series;
+  std::set<std::string> typed;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("# TYPE ", 0) == 0) {
+      typed.insert(line.substr(7, line.find(' ', 7) - 7));
+      continue;
+    }
+    if (line.rfind("# HELP ", 0) == 0) continue;
+    const std::size_t space = line.rfind(' ');
+    REQUIRE_MESSAGE(space != std::string::npos, line);
+    const std::string key = line.substr(0, space);
+    std::string family = key.substr(0, key.find('{'));
+    for (const char* suffix : {"_bucket", "_sum", "_count"}) {
+      const std::string s(suffix);
+      if (family.size() > s.size() && family.ends_with(s) &&
+          typed.count(family.substr(0, family.size() - s.size())) != 0) {
+        family.resize(family.size() - s.size());
+      }
+    }
+    INFO("no # TYPE for ", family);
+    CHECK(typed.count(family) == 1);
+    series[key] = std::stod(line.substr(space + 1));
+  }
+  return series;
+}
+
+TEST_CASE("GET /metrics: counters by type and code, histograms in seconds, per loop") {
+  Fixture f({"--threads", "1", "--access-token", "sesame"});
+  const std::uint16_t port = f.server->http_port();
+  // Without the token: refused, saying why.
+  const auto refused = fetch(port, request(http::verb::get, "/metrics"));
+  CHECK(refused.result() == http::status::unauthorized);
+  CHECK(refused[http::field::www_authenticate] == "Bearer realm=\"lfserver\"");
+  CHECK(refused.body() == "an access token is required (Authorization: Bearer)\n");
+  CHECK(fetch(port, with_token(request(http::verb::get, "/metrics"), "wrong")).body() ==
+        "wrong access token\n");
+  CHECK(fetch(port, request(http::verb::get, "/datasets")).result() == http::status::unauthorized);
+
+  testing::Connection c(f.server->port());
+  c.hello("sesame");
+  for (std::uint32_t id = 1; id <= 3; ++id) {
+    c.send(id, proto::Render{.dataset = "raw",
+                             .eye = {0.1, -0.05, 5},
+                             .look_at = {0, 0, -3},
+                             .fov_y_degrees = 20,
+                             .width = 32,
+                             .height = 24,
+                             .scheme = 1,
+                             .encoding = proto::ImageEncoding::kJpeg,
+                             .jpeg_quality = 80});
+    as<proto::Frame>(*c.receive());
+  }
+  c.send(9, proto::GetMetadata{"nope"});
+  CHECK(as<proto::ErrorReply>(*c.receive()).code == proto::ErrorCode::kUnknownDataset);
+
+  const auto response = fetch(port, with_token(request(http::verb::get, "/metrics"), "sesame"));
+  REQUIRE(response.result() == http::status::ok);
+  CHECK(response[http::field::content_type] == "text/plain; version=0.0.4; charset=utf-8");
+  const std::map<std::string, double> m = parse_exposition(response.body());
+  CHECK(m.at("lfserver_connections_open{loop=\"0\"}") == 1);
+  CHECK(m.at("lfserver_requests_total{loop=\"0\",type=\"HELLO\"}") == 1);
+  CHECK(m.at("lfserver_requests_total{loop=\"0\",type=\"RENDER\"}") == 3);
+  CHECK(m.at("lfserver_errors_total{loop=\"0\",code=\"unknown_dataset\"}") == 1);
+  CHECK(m.at("lfserver_renders_total{loop=\"0\"}") == 3);
+  // The refusals above; this request is counted once answered.
+  CHECK(m.at("lfserver_http_requests_total{loop=\"0\"}") == 3);
+  for (const char* h :
+       {"lfserver_queue_seconds", "lfserver_render_seconds", "lfserver_encode_seconds"}) {
+    CAPTURE(h);
+    const std::string labels = "{loop=\"0\"";
+    CHECK(m.at(h + std::string("_count") + labels + "}") == 3);
+    CHECK(m.at(h + std::string("_bucket") + labels + ",le=\"+Inf\"}") == 3);
+    // Cumulative: never decreasing, and every render took less than the last bound (4.2 s).
+    double previous = 0;
+    for (int e = 6; e <= 22; ++e) {
+      const double n = m.at(fmt::format("{}_bucket{},le=\"{}\"}}", h, labels,
+                                        static_cast<double>(std::uint64_t{1} << e) * 1e-6));
+      CHECK(n >= previous);
+      previous = n;
+    }
+    CHECK(previous == 3);
+    CHECK(m.at(h + std::string("_sum") + labels + "}") > 0);
+    CHECK(m.at(h + std::string("_sum") + labels + "}") < 3 * 4.2);
+  }
 }
 
 }  // namespace
