@@ -33,6 +33,9 @@ add_subdirectory(model)
 add_subdirectory(bench)
 # The browser's tests run once, in the release build: the sanitizers would instrument the server
 # alone, at twice the time of a suite that is mostly Chromium's.
+# So do the operations' tests (the install, HAProxy, nginx): they try the shipped files and the
+# programs a user runs, not the server's code paths, which the other suites cover.
 if(NOT LF_SANITIZE)
   add_subdirectory(viewer)
+  add_subdirectory(operations)
 endif()

@@ -59,12 +59,6 @@ bool accepts_connections(std::uint16_t port) {
   return !ec;
 }
 
-std::uint16_t free_port() {
-  asio::io_context io;
-  tcp::acceptor acceptor(io, {asio::ip::address_v4::loopback(), 0});
-  return acceptor.local_endpoint().port();
-}
-
 // The user nginx's workers run as when it is started as root: nobody, with its own group.
 std::string worker_user() {
   if (::geteuid() != 0) return "";
@@ -109,7 +103,7 @@ std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const
     NginxSettings n;
     n.prefix = fs::absolute(dir);
     n.root = fs::absolute(root);
-    n.port = free_port();
+    n.port = free_loopback_port();
     n.workers = workers;
     n.user = worker_user();
     n.sendfile = s.nginx_sendfile;

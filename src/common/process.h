@@ -49,6 +49,11 @@ CpuTime self_cpu();
 std::filesystem::path find_program(const std::string& name,
                                    const std::vector<std::filesystem::path>& extra_dirs = {});
 
+// A loopback TCP port nobody listens on now: bound and released, for a program that must be told
+// its port (nginx, HAProxy, chromedriver) and takes it a moment later. Another program may take
+// it meanwhile: callers that care retry with another.
+std::uint16_t free_loopback_port();
+
 // A program run in the background with its standard output and error into a log file; killed
 // (SIGKILL) and reaped by the destructor if still running.
 class ChildProcess {

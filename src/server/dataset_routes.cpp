@@ -15,7 +15,9 @@ namespace http = boost::beast::http;
 
 namespace {
 
-std::string_view std_view(boost::beast::string_view v) { return {v.data(), v.size()}; }
+std::string_view std_view(boost::beast::string_view v) {
+  return {v.data(), v.size()};
+}
 
 // One year: the longest max-age caches are asked to honour (RFC 9111 advice).
 constexpr const char* kImmutable = "public, max-age=31536000, immutable";
@@ -185,9 +187,9 @@ HttpResponse tile(const HttpRequest& request, const Dataset& dataset,
   const int j = parse_index(segments[2], g.cameras_u);
   const int k = parse_index(segments[3], g.cameras_v);
   if (j < 0 || k < 0) {
-    return error(http::status::not_found, fmt::format("no camera ({},{}) in the {}x{} grid",
-                                                      segments[2], segments[3], g.cameras_u,
-                                                      g.cameras_v));
+    return error(http::status::not_found,
+                 fmt::format("no camera ({},{}) in the {}x{} grid", segments[2], segments[3],
+                             g.cameras_u, g.cameras_v));
   }
   const int row = parse_index(segments[5], grid.tiles_y());
   const int column = parse_index(segments[6], grid.tiles_x());
@@ -197,7 +199,8 @@ HttpResponse tile(const HttpRequest& request, const Dataset& dataset,
                              segments[6], grid.tiles_y(), grid.tiles_x()));
   }
   const std::string version = dataset.version();
-  if (const auto wanted = query_value(std_view(request.target()), "v"); wanted && *wanted != version) {
+  if (const auto wanted = query_value(std_view(request.target()), "v");
+      wanted && *wanted != version) {
     return error(http::status::not_found,
                  fmt::format("dataset version {} is not served here (this one is {})",
                              std::string(*wanted), version));
@@ -272,11 +275,12 @@ HttpResponse answer_dataset(const HttpRequest& request, const Catalog& catalog,
   }
   const std::string_view target = std_view(request.target());
   const std::string_view path = target.substr(0, target.find('?'));
-  const auto segments = segments_after_prefix(path);
+  auto segments = segments_after_prefix(path);
   if (!segments) {
     return error_response(http::status::bad_request, "malformed path: " + std::string(path),
                           request, server_name);
   }
+  if (!segments->empty() && segments->back().empty()) segments->pop_back();  // a trailing '/'
   if (segments->empty()) return list(request, catalog, server_name);
   const int index = catalog.find((*segments)[0]);
   if (index < 0) {

@@ -59,9 +59,13 @@ class Exposition {
   std::string out_;
 };
 
-std::string loop_label(const Loop& loop) { return fmt::format("loop=\"{}\"", loop.index()); }
+std::string loop_label(const Loop& loop) {
+  return fmt::format("loop=\"{}\"", loop.index());
+}
 
-LoopStats& stats_of(const Loop* loop) { return const_cast<Loop*>(loop)->stats(); }
+LoopStats& stats_of(const Loop* loop) {
+  return const_cast<Loop*>(loop)->stats();
+}
 
 std::uint64_t read(const std::atomic<std::uint64_t>& counter) {
   return counter.load(std::memory_order_relaxed);
@@ -124,8 +128,10 @@ std::string prometheus_metrics(const Shared& shared) {
   per_loop(x, shared, "lfserver_received_bytes_total", "Protocol bytes received.",
            &LoopStats::bytes_in);
   per_loop(x, shared, "lfserver_sent_bytes_total", "Protocol bytes sent.", &LoopStats::bytes_out);
-  per_loop(x, shared, "lfserver_http_requests_total", "HTTP requests answered (WebSocket upgrades "
-           "excepted).", &LoopStats::http_requests);
+  per_loop(x, shared, "lfserver_http_requests_total",
+           "HTTP requests answered (WebSocket upgrades "
+           "excepted).",
+           &LoopStats::http_requests);
   per_loop(x, shared, "lfserver_http_sent_bytes_total", "HTTP response body bytes sent.",
            &LoopStats::http_bytes_out);
   per_loop(x, shared, "lfserver_cache_hits_total",

@@ -442,6 +442,7 @@ TEST_CASE("tiles over HTTP: the stored bytes at stable URLs, cacheable, ranges, 
   CHECK(crc32({reinterpret_cast<const std::uint8_t*>(manifest.body().data()),
                manifest.body().size()}) == std::stoul(version, nullptr, 16));
   const auto list = fetch(port, request(http::verb::get, "/datasets"));
+  CHECK(fetch(port, request(http::verb::get, "/datasets/")).body() == list.body());
   CHECK(list.body() ==
         "{\"datasets\": [{\"name\": \"tiled\", \"version\": \"" + version +
             "\"}, {\"name\": \"raw\", \"version\": \"" +

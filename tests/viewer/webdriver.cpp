@@ -12,6 +12,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "common/process.h"
 #include "testing/testing.h"
 
 namespace lf::testing {
@@ -23,20 +24,6 @@ using json = nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
-
-// A port nobody listens on now (bound and released: chromedriver takes it a moment later).
-std::uint16_t free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  REQUIRE(fd >= 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
-  socklen_t length = sizeof addr;
-  REQUIRE(::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &length) == 0);
-  ::close(fd);
-  return ntohs(addr.sin_port);
-}
 
 struct HttpResult {
   int status = 0;
@@ -85,7 +72,7 @@ Browser::Browser(const fs::path& dir, BrowserOptions options) {
   REQUIRE_MESSAGE(!driver.empty(),
                   "chromedriver is not installed (scripts/install-deps installs chromium-driver)");
   REQUIRE_MESSAGE(!browser.empty(), "chromium is not installed (scripts/install-deps installs it)");
-  port_ = free_port();
+  port_ = free_loopback_port();
   const fs::path log = dir / ("chromedriver-" + std::to_string(port_) + ".log");
   driver_.emplace(std::vector<std::string>{driver.string(), "--port=" + std::to_string(port_),
                                            "--log-level=WARNING"},
