@@ -155,11 +155,11 @@ Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const Serve
   return m;
 }
 
-Measurement fetch_from_nginx(const ServerBenchSettings& settings, const ServerUnderTest& server,
-                             const std::vector<StoredTile>& tiles, const fs::path& dir,
-                             int connections, int pipeline) {
+Measurement fetch_over_http(const ServerBenchSettings& settings, const ServerUnderTest& server,
+                            const std::vector<StoredTile>& tiles, TilePaths which,
+                            const fs::path& dir, int connections, int pipeline) {
   std::vector<std::string> paths;
-  for (const StoredTile& t : tiles) paths.push_back(t.file);
+  for (const StoredTile& t : tiles) paths.push_back(which == TilePaths::kFiles ? t.file : t.url);
   const fs::path script = fs::absolute(dir / ("wrk-pipeline-" + std::to_string(pipeline) + ".lua"));
   write_file_atomic(script, wrk_script(paths, pipeline));
   const int threads = std::min(settings.client_threads, connections);
@@ -175,7 +175,7 @@ Measurement fetch_from_nginx(const ServerBenchSettings& settings, const ServerUn
   if (status != 0) throw Error("wrk failed (exit " + std::to_string(status) + "):\n" + output);
   const WrkResult r = parse_wrk_result(output);
   if (r.errors() > 0) {
-    throw Error("wrk counted " + std::to_string(r.errors()) + " errors against nginx (" +
+    throw Error("wrk counted " + std::to_string(r.errors()) + " errors (" +
                 std::to_string(r.status_errors) + " bad statuses):\n" + output);
   }
   Measurement m;

@@ -30,6 +30,7 @@ struct ServerBenchSettings {
   std::filesystem::path dataset;   // the dataset served (tiled JPEG for the fetch tables)
   std::filesystem::path lfserver;  // programs; nginx or wrk empty: the baseline is skipped
   std::filesystem::path nginx, wrk;
+  std::filesystem::path haproxy;        // for the fronts table; empty: its HAProxy rows skipped
   std::vector<int> threads;             // lfserver event loops = nginx worker processes
   std::vector<int> connections;         // of the fetch loads
   std::vector<int> windows;             // requests in flight per connection, fetch loads
@@ -53,12 +54,25 @@ class ServerUnderTest {
  public:
   virtual ~ServerUnderTest() = default;
   virtual std::uint16_t port() const = 0;
+  virtual std::uint16_t http_port() const { return 0; }  // lfserver's HTTP listener, if on
   virtual CpuTime cpu() const = 0;
 };
 
-// lfserver serving one dataset with `threads` event loops, started on a free port.
+// lfserver serving one dataset with `threads` event loops, started on a free port (and its HTTP
+// listener on another, with `http`).
 std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& settings,
-                                                const std::filesystem::path& dir, int threads);
+                                                const std::filesystem::path& dir, int threads,
+                                                bool http = false);
+// A proxy in front of lfserver: clients connect to it; a measurement charges both processes' CPU.
+// HAProxy in TCP mode with one backend (configs/haproxy.cfg's settings, without health checks),
+// or nginx with a proxy cache in front of lfserver's HTTP listener
+// (configs/nginx-tile-cache.conf's).
+std::unique_ptr<ServerUnderTest> start_haproxy(const ServerBenchSettings& settings,
+                                               const std::filesystem::path& dir,
+                                               const ServerUnderTest& lfserver);
+std::unique_ptr<ServerUnderTest> start_nginx_cache(const ServerBenchSettings& settings,
+                                                   const std::filesystem::path& dir,
+                                                   const ServerUnderTest& lfserver);
 // nginx serving `root` with `workers` worker processes; its configuration, logs and pid file in
 // `dir`. Throws lf::Error with nginx's log if it does not come up.
 std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& settings,
@@ -71,6 +85,7 @@ struct StoredTile {
   protocol::GetImage request;
   std::span<const std::uint8_t> bytes;  // in the dataset's mapping
   std::string file;                     // its path under the web root, "/ccc/tt.jpg"
+  std::string url;                      // its path on lfserver's HTTP listener
 };
 std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& served_name);
 // Writes every tile as a file under `root` (replacing what is there).
@@ -146,11 +161,14 @@ void add_latencies(Measurement& m, const std::vector<LogHistogram>& latencies);
 // its own place in the list.
 Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const ServerUnderTest& server,
                                 const std::vector<StoredTile>& tiles, int connections, int window);
-// nginx through wrk, with the same connections and threads, over the same files; `pipeline`
-// requests per write (wrk waits for all of them before writing again).
-Measurement fetch_from_nginx(const ServerBenchSettings& settings, const ServerUnderTest& server,
-                             const std::vector<StoredTile>& tiles, const std::filesystem::path& dir,
-                             int connections, int pipeline);
+// An HTTP server through wrk, with the same connections and threads, over the same tiles: nginx's
+// files (StoredTile::file), or lfserver's URLs (StoredTile::url: lfserver's HTTP listener, or a
+// cache in front of it); `pipeline` requests per write (wrk waits for all of them before writing
+// again).
+enum class TilePaths { kFiles, kUrls };
+Measurement fetch_over_http(const ServerBenchSettings& settings, const ServerUnderTest& server,
+                            const std::vector<StoredTile>& tiles, TilePaths paths,
+                            const std::filesystem::path& dir, int connections, int pipeline);
 
 // Remote renders: `connections` connections in closed loop, each sending the next viewpoint of
 // the thesis's path as soon as the last frame has arrived.

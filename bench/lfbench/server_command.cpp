@@ -126,8 +126,9 @@ po::options_description server_options() {
       "directory of generated datasets (default: --out, shared with lfbench render)");
   add("dataset", po::value<std::string>(),
       "the dataset to serve (default: generated like lfgen synth's default)");
-  add("tables", po::value<std::string>()->default_value("fetch,render"),
-      "tables to make: fetch, render");
+  add("tables", po::value<std::string>()->default_value("fetch,render,fronts"),
+      "tables to make: fetch, render, fronts (through HAProxy and an nginx cache, at the first "
+      "thread count)");
   add("threads", po::value<std::string>(),
       "lfserver event loops = nginx workers, a list (default 1,2)");
   add("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)");
@@ -146,6 +147,8 @@ po::options_description server_options() {
   add("nginx", po::value<std::string>()->default_value("nginx"),
       "nginx (looked up on PATH and in /usr/sbin)");
   add("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)");
+  add("haproxy", po::value<std::string>()->default_value("haproxy"),
+      "HAProxy, for the fronts table (looked up on PATH and in /usr/sbin)");
   add("nginx-sendfile", "nginx with sendfile on (default off: faster for files this small)");
   add("quick",
       "a tiny dataset and one-second runs: a smoke test of every table, not a measurement");
@@ -157,7 +160,7 @@ po::options_description server_options() {
 // A run as the command line asks for it: the settings, the tables, and whether nginx is measured.
 struct Run {
   ServerBenchSettings s;
-  std::set<std::string> tables;  // fetch, render
+  std::set<std::string> tables;  // fetch, render, fronts
   bool baseline = false;         // the fetch table with nginx's rows: nginx and wrk were found
   bool wants(const char* table) const { return tables.count(table) > 0; }
 };
@@ -190,8 +193,8 @@ void read_load_settings(const po::variables_map& vm, Run& run) {
     throw cli::UsageError("--warmup must be 0..600 seconds");
   }
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
-    if (t != "fetch" && t != "render") {
-      throw cli::UsageError("unknown table '" + t + "' (fetch, render)");
+    if (t != "fetch" && t != "render" && t != "fronts") {
+      throw cli::UsageError("unknown table '" + t + "' (fetch, render, fronts)");
     }
     run.tables.insert(t);
   }
@@ -212,6 +215,7 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
   }
   s.nginx = find_program(vm["nginx"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
   s.wrk = find_program(vm["wrk"].as<std::string>());
+  s.haproxy = find_program(vm["haproxy"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
   run.baseline = run.wants("fetch") && !s.nginx.empty() && !s.wrk.empty();
   return run;
 }
@@ -281,6 +285,11 @@ struct Tables {
                        concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
                                              "queued_us_p50", "cache_us_p50", "render_us_p50",
                                              "encode_us_p50", "frame_kb_mean"}))};
+  Table fronts{
+      "Through the fronts of a deployment: HAProxy (TCP) and an nginx cache (HTTP) in "
+      "front of lfserver, against lfserver direct; one request in flight per connection",
+      concat({"path", "request", "threads", "connections", "client"},
+             concat(kLoadColumns, {"rate_vs_direct", "cpu_vs_direct"}))};
 };
 
 // The servers of one thread count, and what their loads fetch and render.
@@ -307,7 +316,8 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
     ours.push_back(fetch_from_lfserver(s, at.lfserver, at.tiles, connections, window));
     our_rates.push_back(ours.back().requests_per_s());
     if (at.nginx == nullptr) continue;
-    theirs.push_back(fetch_from_nginx(s, *at.nginx, at.tiles, at.nginx_dir, connections, window));
+    theirs.push_back(fetch_over_http(s, *at.nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
+                                     connections, window));
     their_rates.push_back(theirs.back().requests_per_s());
   }
   const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
@@ -337,7 +347,8 @@ void fetch_table(const Run& run, Servers at, const fs::path& scratch, const fs::
     ServerBenchSettings warm = at.s;
     warm.duration_s = 1;
     // Its files into nginx's cache.
-    fetch_from_nginx(warm, *nginx, at.tiles, at.nginx_dir, at.s.connections.back(), 1);
+    fetch_over_http(warm, *nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
+                    at.s.connections.back(), 1);
     at.nginx = nginx.get();
   }
   for (const int connections : at.s.connections) {
@@ -385,6 +396,112 @@ void render_table(const Servers& at, const Dataset& dataset, Table& renders) {
   }
 }
 
+// The fronts table: lfserver with its HTTP listener, HAProxy before its protocol port and an nginx
+// cache before its HTTP port (warmed: every tile fetched once), at the first thread count. Tile
+// fetches at every connection count and one remote render case (the first size, JPEG q90, the
+// most render connections), each path's runs alternating with the others'. A row's CPU is that of
+// every process on the path (proxy and lfserver); the ratios compare with lfserver direct over
+// the protocol.
+void fronts_table(const Run& run, const Dataset& dataset, const std::vector<StoredTile>& tiles,
+                  Table& out) {
+  ServerBenchSettings s = run.s;
+  const int threads = s.threads.front();
+  s.client_threads = s.client_threads == 0 ? threads : s.client_threads;
+  const fs::path scratch = s.out_dir / "server-run" / "fronts";
+  const auto lfserver = start_lfserver(s, scratch / "lfserver", threads, true);
+  verify_lfserver_tiles(lfserver->port(), tiles);
+  std::unique_ptr<ServerUnderTest> haproxy, cache;
+  if (!s.haproxy.empty()) {
+    haproxy = start_haproxy(s, scratch / "haproxy", *lfserver);
+    verify_lfserver_tiles(haproxy->port(), tiles);
+  } else {
+    spdlog::warn("fronts: no haproxy installed (scripts/install-deps): its rows are skipped");
+  }
+  const bool http = !s.wrk.empty();
+  if (http && !s.nginx.empty()) {
+    cache = start_nginx_cache(s, scratch / "nginx-cache", *lfserver);
+    ServerBenchSettings warm = s;
+    warm.duration_s = 1;
+    fetch_over_http(warm, *cache, tiles, TilePaths::kUrls, scratch, 1, 1);
+    fetch_over_http(warm, *cache, tiles, TilePaths::kUrls, scratch, s.connections.back(), 1);
+  } else if (!http) {
+    spdlog::warn("fronts: no wrk installed (scripts/install-deps --bench): HTTP rows are skipped");
+  }
+
+  struct Path {
+    std::string name, request, client;
+    std::function<Measurement()> measure;
+  };
+  const auto rows = [&](const std::vector<Path>& paths, const std::string& what) {
+    std::vector<std::vector<Measurement>> runs(paths.size());
+    std::vector<std::vector<double>> rates(paths.size());
+    for (int r = 0; r < s.repeats; ++r) {
+      for (std::size_t i = 0; i < paths.size(); ++i) {
+        runs[i].push_back(paths[i].measure());
+        rates[i].push_back(runs[i].back().requests_per_s());
+      }
+    }
+    const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
+    const Measurement& direct = median_run<Measurement>(runs.front(), itself);
+    const double direct_cpu = per_request_us(direct.server_cpu.total_s(), direct.requests);
+    for (std::size_t i = 0; i < paths.size(); ++i) {
+      const Path& p = paths[i];
+      const Measurement& m = median_run<Measurement>(runs[i], itself);
+      const double cpu = per_request_us(m.server_cpu.total_s(), m.requests);
+      out.add_row(concat({p.name, p.request, std::to_string(threads), what, p.client},
+                         concat(load_cells(m, rates[i], true),
+                                {fixed(m.requests_per_s() / direct.requests_per_s(), 2),
+                                 fixed(cpu / direct_cpu, 2)})));
+    }
+  };
+  for (const int connections : s.connections) {
+    spdlog::info("fronts: tile fetches, {} connections", connections);
+    std::vector<Path> paths;
+    paths.push_back({"lfserver", "tile (protocol)", "lfbench",
+                     [&] { return fetch_from_lfserver(s, *lfserver, tiles, connections, 1); }});
+    if (haproxy) {
+      paths.push_back({"haproxy > lfserver", "tile (protocol)", "lfbench",
+                       [&] { return fetch_from_lfserver(s, *haproxy, tiles, connections, 1); }});
+    }
+    if (http) {
+      // wrk sends to the HTTP port: a view of lfserver whose port() is its HTTP listener's.
+      struct HttpView final : ServerUnderTest {
+        const ServerUnderTest& server;
+        explicit HttpView(const ServerUnderTest& s) : server(s) {}
+        std::uint16_t port() const override { return server.http_port(); }
+        CpuTime cpu() const override { return server.cpu(); }
+      };
+      auto view = std::make_shared<HttpView>(*lfserver);
+      paths.push_back({"lfserver", "tile (HTTP)", "wrk", [&, view] {
+                         return fetch_over_http(s, *view, tiles, TilePaths::kUrls, scratch,
+                                                connections, 1);
+                       }});
+    }
+    if (cache) {
+      paths.push_back({"nginx cache > lfserver", "tile (HTTP)", "wrk", [&] {
+                         return fetch_over_http(s, *cache, tiles, TilePaths::kUrls, scratch,
+                                                connections, 1);
+                       }});
+    }
+    rows(paths, std::to_string(connections));
+  }
+  if (haproxy) {
+    const int size = s.sizes.front(), connections = s.render_connections.back();
+    spdlog::info("fronts: remote renders, {} px JPEG, {} connections", size, connections);
+    const std::string request = std::to_string(size) + " px frame (JPEG q90)";
+    std::vector<Path> paths;
+    for (const ServerUnderTest* server : {lfserver.get(), haproxy.get()}) {
+      paths.push_back({server == lfserver.get() ? "lfserver" : "haproxy > lfserver", request,
+                       "lfbench", [&, server] {
+                         return render_on_lfserver(s, *server, dataset, dataset.name(), size,
+                                                   proto::ImageEncoding::kJpeg, connections)
+                             .load;
+                       }});
+    }
+    rows(paths, std::to_string(connections));
+  }
+}
+
 // Every table at every thread count, lfserver started (and its tiles checked) once for each.
 void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTile>& tiles,
              Tables& out) {
@@ -401,6 +518,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
     if (run.wants("fetch")) fetch_table(run, at, scratch, root, out);
     if (run.wants("render")) render_table(at, dataset, out.renders);
   }
+  if (run.wants("fronts")) fronts_table(run, dataset, tiles, out.fronts);
 }
 
 // ---- Reporting -------------------------------------------------------------------------------
@@ -421,6 +539,7 @@ void write_tables(const Run& run, const Tables& tables, std::ostringstream& repo
     if (run.baseline) emit(tables.ratio, "server-fetch-ratio.csv");
   }
   if (run.wants("render")) emit(tables.renders, "server-render.csv");
+  if (run.wants("fronts")) emit(tables.fronts, "server-fronts.csv");
   const std::string tail = "\nload average " + describe_machine().load_average + " at the end\n";
   report << tail;
   std::cout << tail;

@@ -14,6 +14,7 @@
 #include <boost/asio/write.hpp>
 #include <deque>
 #include <fstream>
+#include <functional>
 #include <set>
 #include <thread>
 
@@ -39,16 +40,18 @@ class ServerProcess final : public ServerUnderTest {
       : process_(argv, log), tree_(tree) {}
   ~ServerProcess() override { process_.stop(SIGTERM, 15); }
   std::uint16_t port() const override { return port_; }
+  std::uint16_t http_port() const override { return http_port_; }
   CpuTime cpu() const override {
     return tree_ ? process_tree_cpu(process_.pid()) : process_cpu(process_.pid());
   }
   ChildProcess& process() { return process_; }
   void set_port(std::uint16_t port) { port_ = port; }
+  void set_http_port(std::uint16_t port) { http_port_ = port; }
 
  private:
   ChildProcess process_;
   bool tree_;  // workers are child processes (nginx)
-  std::uint16_t port_ = 0;
+  std::uint16_t port_ = 0, http_port_ = 0;
 };
 
 bool accepts_connections(std::uint16_t port) {
@@ -57,6 +60,49 @@ bool accepts_connections(std::uint16_t port) {
   boost::system::error_code ec;
   socket.connect({asio::ip::address_v4::loopback(), port}, ec);
   return !ec;
+}
+
+// A proxy process in front of a server: its port, and both processes' CPU time.
+class Front final : public ServerUnderTest {
+ public:
+  Front(std::unique_ptr<ServerProcess> proxy, const ServerUnderTest& behind)
+      : proxy_(std::move(proxy)), behind_(behind) {}
+  std::uint16_t port() const override { return proxy_->port(); }
+  CpuTime cpu() const override { return proxy_->cpu() + behind_.cpu(); }
+
+ private:
+  std::unique_ptr<ServerProcess> proxy_;
+  const ServerUnderTest& behind_;
+};
+
+// Starts a proxy on a port that was free a moment ago, until it accepts connections; tries
+// another port if that one was taken meanwhile. `start` writes its configuration for a port and
+// starts it.
+std::unique_ptr<ServerProcess> start_on_free_port(
+    const std::string& name,
+    const std::function<std::unique_ptr<ServerProcess>(std::uint16_t)>& start,
+    const std::function<std::string()>& logs) {
+  std::string failure;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const std::uint16_t port = free_loopback_port();
+    auto server = start(port);
+    server->set_port(port);
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    while (server->process().running() && !accepts_connections(port) && Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (server->process().running() && accepts_connections(port)) {
+      // Worker processes are up once the master has forked them; give them a moment to start.
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      return server;
+    }
+    failure = server->process().log() + logs();
+    if (failure.find("Address already in use") == std::string::npos &&
+        failure.find("cannot bind") == std::string::npos) {
+      break;
+    }
+  }
+  throw Error(name + " did not start:\n" + failure);
 }
 
 // The user nginx's workers run as when it is started as root: nobody, with its own group.
@@ -71,18 +117,34 @@ std::string worker_user() {
 }  // namespace
 
 std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, const fs::path& dir,
-                                                int threads) {
+                                                int threads, bool http) {
   fs::create_directories(dir);
-  const fs::path port_file = dir / "port";
+  const fs::path port_file = dir / "port", http_port_file = dir / "http-port";
   fs::remove(port_file);
-  auto server = std::make_unique<ServerProcess>(
-      std::vector<std::string>{s.lfserver.string(), "--dataset", s.dataset.string(), "--port", "0",
-                               "--port-file", port_file.string(), "--threads",
-                               std::to_string(threads), "--stats-interval", "0", "--verify",
-                               "structure", "--max-connections", "4096", "--log-level", "warn"},
-      dir / "lfserver.log", false);
+  fs::remove(http_port_file);
+  std::vector<std::string> argv = {s.lfserver.string(),
+                                   "--dataset",
+                                   s.dataset.string(),
+                                   "--port",
+                                   "0",
+                                   "--port-file",
+                                   port_file.string(),
+                                   "--threads",
+                                   std::to_string(threads),
+                                   "--stats-interval",
+                                   "0",
+                                   "--verify",
+                                   "structure",
+                                   "--max-connections",
+                                   "4096",
+                                   "--log-level",
+                                   "warn"};
+  if (http) {
+    argv.insert(argv.end(), {"--http-port", "0", "--http-port-file", http_port_file.string()});
+  }
+  auto server = std::make_unique<ServerProcess>(argv, dir / "lfserver.log", false);
   const auto deadline = Clock::now() + std::chrono::seconds(60);
-  while (!fs::exists(port_file)) {
+  while (!fs::exists(port_file) || (http && !fs::exists(http_port_file))) {
     if (!server->process().running())
       throw Error("lfserver exited at start-up:\n" + server->process().log());
     if (Clock::now() > deadline)
@@ -90,6 +152,9 @@ std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, co
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   server->set_port(static_cast<std::uint16_t>(std::stoi(read_text_file(port_file))));
+  if (http) {
+    server->set_http_port(static_cast<std::uint16_t>(std::stoi(read_text_file(http_port_file))));
+  }
   return server;
 }
 
@@ -134,6 +199,65 @@ std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const
   throw Error("nginx did not start:\n" + failure);
 }
 
+std::unique_ptr<ServerUnderTest> start_haproxy(const ServerBenchSettings& s, const fs::path& dir,
+                                               const ServerUnderTest& lfserver) {
+  fs::create_directories(dir);
+  auto proxy = start_on_free_port(
+      "haproxy",
+      [&](std::uint16_t port) {
+        const std::string config =
+            "# Written by lfbench server: configs/haproxy.cfg's proxy, one backend, no checks.\n"
+            "global\n  maxconn 8000\n"
+            "defaults\n  mode tcp\n  timeout connect 2s\n  timeout client 300s\n"
+            "  timeout server 300s\n"
+            "frontend lightfield\n  bind 127.0.0.1:" +
+            std::to_string(port) +
+            "\n  default_backend lfservers\n"
+            "backend lfservers\n  balance leastconn\n  server replica 127.0.0.1:" +
+            std::to_string(lfserver.port()) + "\n";
+        write_file_atomic(dir / "haproxy.cfg", config);
+        return std::make_unique<ServerProcess>(
+            std::vector<std::string>{s.haproxy.string(), "-db", "-f",
+                                     (dir / "haproxy.cfg").string()},
+            dir / "haproxy.log", false);
+      },
+      [] { return std::string(); });
+  return std::make_unique<Front>(std::move(proxy), lfserver);
+}
+
+std::unique_ptr<ServerUnderTest> start_nginx_cache(const ServerBenchSettings& s,
+                                                   const fs::path& dir,
+                                                   const ServerUnderTest& lfserver) {
+  const fs::path prefix = fs::absolute(dir);
+  fs::create_directories(prefix / "tmp");
+  fs::remove_all(prefix / "cache");
+  fs::create_directories(prefix / "cache");
+  // The cache is written by nginx's worker, which may run as another user.
+  fs::permissions(prefix / "cache", fs::perms::all);
+  auto proxy = start_on_free_port(
+      "nginx",
+      [&](std::uint16_t port) {
+        NginxSettings n;
+        n.prefix = prefix;
+        n.port = port;
+        n.user = worker_user();
+        write_file_atomic(prefix / "nginx.conf",
+                          nginx_cache_config(n, lfserver.http_port(), prefix / "cache"));
+        fs::remove(prefix / "error.log");
+        return std::make_unique<ServerProcess>(
+            std::vector<std::string>{s.nginx.string(), "-p", prefix.string() + "/", "-c",
+                                     (prefix / "nginx.conf").string(), "-e",
+                                     (prefix / "error.log").string(), "-g", "daemon off;"},
+            prefix / "nginx.out", true);
+      },
+      [&] {
+        std::error_code ec;
+        return fs::exists(prefix / "error.log", ec) ? read_text_file(prefix / "error.log")
+                                                    : std::string();
+      });
+  return std::make_unique<Front>(std::move(proxy), lfserver);
+}
+
 std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& served_name) {
   const SlabGeometry& g = dataset.geometry();
   const TileGrid& grid = dataset.tile_grid();
@@ -147,6 +271,7 @@ std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& 
       t.request = convert::tile_request(served_name, g, grid, {camera, tile});
       t.bytes = dataset.tile_bytes(camera, tile);
       t.file = "/c" + std::to_string(camera) + "/t" + std::to_string(tile) + extension;
+      t.url = convert::tile_url_path(served_name, g, grid, {camera, tile});
       tiles.push_back(std::move(t));
     }
   }

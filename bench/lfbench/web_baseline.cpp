@@ -60,6 +60,46 @@ std::string nginx_config(const NginxSettings& s) {
   return c;
 }
 
+std::string nginx_cache_config(const NginxSettings& s, std::uint16_t upstream_port,
+                               const std::filesystem::path& cache_dir) {
+  const auto path = [&](const char* name) { return quoted((s.prefix / name).string()); };
+  std::string c =
+      "# Written by lfbench server: an nginx proxy cache in front of lfserver's HTTP.\n";
+  c += "worker_processes " + std::to_string(s.workers) + ";\n";
+  if (!s.user.empty()) c += "user " + s.user + ";\n";
+  c += "pid " + path("nginx.pid") + ";\n";
+  c += "error_log " + path("error.log") + " warn;\n";
+  c += "events {\n  worker_connections 4096;\n}\n";
+  c += "http {\n"
+       "  access_log off;\n"
+       "  tcp_nodelay on;\n"
+       "  keepalive_timeout 300s;\n"
+       "  keepalive_requests 1000000000;\n";
+  for (const char* temp : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
+    c += "  " + std::string(temp) + "_temp_path " + quoted((s.prefix / "tmp" / temp).string()) +
+         ";\n";
+  }
+  c += "  proxy_cache_path " + quoted(cache_dir.string()) +
+       " levels=1:2 keys_zone=lightfield_tiles:64m max_size=10g inactive=30d use_temp_path=off;\n";
+  c += "  upstream lightfield_http {\n    server 127.0.0.1:" + std::to_string(upstream_port) +
+       ";\n    keepalive 32;\n  }\n";
+  c += "  server {\n"
+       "    listen 127.0.0.1:" +
+       std::to_string(s.port) +
+       " reuseport;\n"
+       "    location /datasets/ {\n"
+       "      proxy_pass http://lightfield_http;\n"
+       "      proxy_http_version 1.1;\n"
+       "      proxy_set_header Connection \"\";\n"
+       "      proxy_cache lightfield_tiles;\n"
+       "      proxy_cache_lock on;\n"
+       "      proxy_cache_revalidate on;\n"
+       "    }\n"
+       "  }\n"
+       "}\n";
+  return c;
+}
+
 std::string wrk_script(const std::vector<std::string>& paths, int pipeline) {
   if (paths.empty()) throw Error("wrk script: no paths to request");
   if (pipeline < 1) throw Error("wrk script: pipeline must be at least 1");

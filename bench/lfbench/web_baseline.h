@@ -26,6 +26,13 @@ struct NginxSettings {
 // tcp_nopush: with sendfile it holds pipelined responses back (about 40 ms a batch here).
 std::string nginx_config(const NginxSettings& settings);
 
+// nginx as a proxy cache in front of lfserver's HTTP listener on `upstream_port`, the settings of
+// configs/nginx-tile-cache.conf (tiles kept as their Cache-Control says, one fetch per missing
+// tile), tuned like nginx_config() for the measurement (no access log, long keep-alive). `root`
+// and `sendfile` are not used.
+std::string nginx_cache_config(const NginxSettings& settings, std::uint16_t upstream_port,
+                               const std::filesystem::path& cache_dir);
+
 // A wrk script that requests `paths` in turn, each wrk thread starting at its own place in the
 // list, `pipeline` requests per write (1: wrk's usual one request in flight per connection; more:
 // wrk sends that many at once and waits for all their responses before sending again), and prints

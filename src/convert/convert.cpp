@@ -1,5 +1,7 @@
 #include "convert/convert.h"
 
+#include <cctype>
+
 #include "codec/jpeg.h"
 
 namespace lf::convert {
@@ -75,6 +77,30 @@ proto::GetImage tile_request(const std::string& dataset, const SlabGeometry& geo
       .rect = wire_rect(grid.rect(tile.tile)),
       .encoding = proto::WantedEncoding::kStored,
   };
+}
+
+std::string tile_url_path(std::string_view dataset, int camera_j, int camera_k, int tile_row,
+                          int tile_column) {
+  std::string path = "/datasets/";
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  for (const char ch : dataset) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (std::isalnum(u) || ch == '-' || ch == '_' || ch == '.' || ch == '~') {
+      path += ch;
+    } else {
+      path += '%';
+      path += kHex[u >> 4];
+      path += kHex[u & 15];
+    }
+  }
+  return path + "/cameras/" + std::to_string(camera_j) + "/" + std::to_string(camera_k) +
+         "/tiles/" + std::to_string(tile_row) + "/" + std::to_string(tile_column);
+}
+
+std::string tile_url_path(std::string_view dataset, const SlabGeometry& geometry,
+                          const TileGrid& grid, TileId tile) {
+  return tile_url_path(dataset, tile.camera % geometry.cameras_u, tile.camera / geometry.cameras_u,
+                       tile.tile / grid.tiles_x(), tile.tile % grid.tiles_x());
 }
 
 int camera_of(const SlabGeometry& geometry, const proto::ImageData& image) {

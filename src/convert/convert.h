@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "protocol/messages.h"
 #include "render/footprint.h"
@@ -55,6 +56,12 @@ TileRect tile_rect(const protocol::PixelRect& rect);
 // GET_IMAGE of one stored tile, as stored.
 protocol::GetImage tile_request(const std::string& dataset, const SlabGeometry& geometry,
                                 const TileGrid& grid, TileId tile);
+// The path of one stored tile on lfserver's HTTP listener (docs/operations.md):
+// /datasets/NAME/cameras/J/K/tiles/R/C, the name percent-encoded where it needs to be.
+std::string tile_url_path(std::string_view dataset, int camera_j, int camera_k, int tile_row,
+                          int tile_column);
+std::string tile_url_path(std::string_view dataset, const SlabGeometry& geometry,
+                          const TileGrid& grid, TileId tile);
 // The camera index an IMAGE belongs to.
 int camera_of(const SlabGeometry& geometry, const protocol::ImageData& image);
 

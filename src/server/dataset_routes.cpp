@@ -4,7 +4,6 @@
 
 #include <boost/beast/http/field.hpp>
 #include <boost/beast/http/verb.hpp>
-#include <cctype>
 #include <charconv>
 #include <optional>
 #include <vector>
@@ -251,18 +250,6 @@ HttpResponse tile(const HttpRequest& request, const Dataset& dataset,
 }
 
 }  // namespace
-
-std::string tile_path(std::string_view dataset, int camera_j, int camera_k, int tile_row,
-                      int tile_column) {
-  std::string name;
-  for (const char ch : dataset) {
-    const auto u = static_cast<unsigned char>(ch);
-    const bool plain = std::isalnum(u) || ch == '-' || ch == '_' || ch == '.' || ch == '~';
-    name += plain ? std::string(1, ch) : fmt::format("%{:02X}", u);
-  }
-  return fmt::format("{}/{}/cameras/{}/{}/tiles/{}/{}", kDatasetsPath, name, camera_j, camera_k,
-                     tile_row, tile_column);
-}
 
 HttpResponse answer_dataset(const HttpRequest& request, const Catalog& catalog,
                             const std::string& server_name) {

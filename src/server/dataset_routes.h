@@ -6,6 +6,7 @@
 //   GET /datasets                                   the datasets served, JSON (revalidated)
 //   GET /datasets/NAME/manifest.json                a dataset's manifest (revalidated)
 //   GET /datasets/NAME/cameras/J/K/tiles/R/C[?v=V]  tile (R, C) of camera (j, k), as stored
+//                                                   (convert::tile_url_path() makes them)
 //
 // A tile's ETag is its CRC-32 and the dataset's version (Dataset::version()), so it changes when
 // the dataset behind a name is replaced; a client that puts the version in the URL (?v=) never
@@ -21,10 +22,6 @@
 namespace lf::server {
 
 inline constexpr std::string_view kDatasetsPath = "/datasets";
-
-// The URL path of a tile.
-std::string tile_path(std::string_view dataset, int camera_j, int camera_k, int tile_row,
-                      int tile_column);
 
 // A request whose path is /datasets or below it. GET and HEAD; 404 naming what does not exist,
 // 400 for a malformed path, 304 for a matching If-None-Match, 206 for one satisfiable byte range

@@ -54,9 +54,9 @@ fs::path required_program(const std::string& name) {
 }
 
 // One HTTP GET on a fresh connection, with extra header fields.
-http::response<http::string_body> get(std::uint16_t port, const std::string& target,
-                                      const std::vector<std::pair<std::string, std::string>>&
-                                          fields = {}) {
+http::response<http::string_body> get(
+    std::uint16_t port, const std::string& target,
+    const std::vector<std::pair<std::string, std::string>>& fields = {}) {
   asio::io_context io;
   asio::ip::tcp::socket socket(io);
   socket.connect({asio::ip::address_v4::loopback(), port});
@@ -108,8 +108,8 @@ TEST_CASE("cmake --install: programs, the viewer's files, the configuration and 
   const fs::path unit_path = listed("/systemd/system/lfserver.service");
   const std::string unit = read_text_file(stage / unit_path.relative_path());
   const fs::path bin = listed("/bin/lfserver");
-  CHECK(unit.find("ExecStart=" + bin.string() + " --config " + ini.string().substr(stage.string().size())) !=
-        std::string::npos);
+  CHECK(unit.find("ExecStart=" + bin.string() + " --config " +
+                  ini.string().substr(stage.string().size())) != std::string::npos);
   const fs::path analyze = find_program("systemd-analyze");
   if (analyze.empty()) {
     MESSAGE("skipped: systemd-analyze is not installed: the unit is not verified");
@@ -119,8 +119,8 @@ TEST_CASE("cmake --install: programs, the viewer's files, the configuration and 
   write_file_atomic(staged_unit,
                     replace_all(unit, "ExecStart=" + bin.string(),
                                 "ExecStart=" + (stage / bin.relative_path()).string()));
-  const auto verified = testing::run_command(analyze.string() + " verify --man=no " +
-                                             staged_unit.string() + " 2>&1");
+  const auto verified =
+      testing::run_command(analyze.string() + " verify --man=no " + staged_unit.string() + " 2>&1");
   CHECK_MESSAGE(verified.exit_code == 0, verified.output);
   CHECK_MESSAGE(verified.output.empty(), verified.output);
   const auto security = testing::run_command(analyze.string() + " security --offline=true " +
@@ -157,7 +157,8 @@ TEST_CASE("HAProxy's health check sends a real HELLO and BYE, and expects a WELC
   const std::string config = config_file("haproxy.cfg");
   const std::vector<std::string> sends = check_sends(config);
   REQUIRE(sends.size() == 2);
-  CHECK(sends[0] == hex(proto::encode_frame(1, proto::Hello{.client_name = "haproxy", .access_token = ""})));
+  CHECK(sends[0] ==
+        hex(proto::encode_frame(1, proto::Hello{.client_name = "haproxy", .access_token = ""})));
   CHECK(sends[1] == hex(proto::encode_frame(2, proto::Bye{})));
   // The expected bytes are a WELCOME's header up to its type.
   const std::string welcome = hex(proto::encode_frame(1, proto::Welcome{}));
@@ -207,13 +208,13 @@ class Haproxy {
     config = replace_all(config, "bind 127.0.0.1:7400", fmt::format("bind 127.0.0.1:{}", port_));
     config = replace_all(config, "127.0.0.1:7420", fmt::format("127.0.0.1:{}", replica_a));
     config = replace_all(config, "127.0.0.1:7430", fmt::format("127.0.0.1:{}", replica_b));
-    config = replace_all(config, "    maxconn 8000\n",
-                         "    maxconn 8000\n    stats socket " + socket_.string() +
-                             " level admin\n");
+    config =
+        replace_all(config, "    maxconn 8000\n",
+                    "    maxconn 8000\n    stats socket " + socket_.string() + " level admin\n");
     write_file_atomic(dir / "haproxy.cfg", config);
-    process_.emplace(std::vector<std::string>{program.string(), "-db", "-f",
-                                              (dir / "haproxy.cfg").string()},
-                     dir / "haproxy.log");
+    process_.emplace(
+        std::vector<std::string>{program.string(), "-db", "-f", (dir / "haproxy.cfg").string()},
+        dir / "haproxy.log");
   }
   std::uint16_t port() const { return port_; }
   std::string log() const { return process_->log(); }
@@ -256,13 +257,12 @@ TEST_CASE("replicas behind a real HAProxy: balanced, a draining replica leaves l
   fs::create_directories(dir / "b");
   testing::ServerProcess a(dir / "a", args), b(dir / "b", args);
   Haproxy proxy(haproxy, dir.path(), a.port(), b.port());
-  REQUIRE_MESSAGE(testing::wait_until(
-                      [&] {
-                        return proxy.state("replica-a") == "UP" && proxy.state("replica-b") == "UP";
-                      },
-                      std::chrono::seconds(20)),
-                  "the replicas did not come up in HAProxy:\n"
-                      << proxy.log());
+  REQUIRE_MESSAGE(
+      testing::wait_until(
+          [&] { return proxy.state("replica-a") == "UP" && proxy.state("replica-b") == "UP"; },
+          std::chrono::seconds(20)),
+      "the replicas did not come up in HAProxy:\n"
+          << proxy.log());
 
   // Least connections: six clients, three on each.
   std::vector<std::unique_ptr<testing::Connection>> clients;
@@ -324,8 +324,8 @@ class NginxCache {
     std::string conf = "worker_processes 1;\n";
     // As root, the worker stays root: the test's directories are the test user's alone.
     if (::geteuid() == 0) conf += "user root;\n";
-    conf += "pid " + (dir / "nginx.pid").string() + ";\nerror_log " +
-            (dir / "error.log").string() + " warn;\nevents { worker_connections 1024; }\nhttp {\n";
+    conf += "pid " + (dir / "nginx.pid").string() + ";\nerror_log " + (dir / "error.log").string() +
+            " warn;\nevents { worker_connections 1024; }\nhttp {\n";
     conf += "  access_log off;\n";
     for (const char* temp : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
       conf += fmt::format("  {}_temp_path {};\n", temp, (dir / "tmp" / temp).string());
@@ -371,9 +371,9 @@ TEST_CASE("tiles through a real nginx cache: the second pass never reaches lfser
   testing::write_test_datasets(dir.path());
   fs::create_directories(dir / "web");
   write_file_atomic(dir / "web" / "index.html", std::string_view("<!doctype html>"));
-  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "tiled").string(), "--threads",
-                                             "1", "--http-port", "0", "--web-root",
-                                             (dir / "web").string()});
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "tiled").string(), "--threads", "1", "--http-port", "0",
+                   "--web-root", (dir / "web").string()});
   fs::create_directories(dir / "nginx");
   NginxCache cache(nginx, dir / "nginx", server.http_port());
 

@@ -19,7 +19,7 @@
 #include "common/crc32.h"
 #include "common/error.h"
 #include "common/file_io.h"
-#include "server/dataset_routes.h"
+#include "convert/convert.h"
 #include "server/http_routes.h"
 #include "server/static_files.h"
 #include "testing/server_harness.h"
@@ -415,8 +415,10 @@ TEST_CASE("tiles over HTTP: the stored bytes at stable URLs, cacheable, ranges, 
   const std::uint16_t port = f.server->http_port();
   testing::Connection tcp(f.server->port());
   tcp.hello();
-  const std::string path = server::tile_path("tiled", 1, 2, 1, 3);
+  const std::string path = convert::tile_url_path("tiled", 1, 2, 1, 3);
   CHECK(path == "/datasets/tiled/cameras/1/2/tiles/1/3");
+  CHECK(convert::tile_url_path("a b/\xc3\xa9~", 0, 1, 2, 3) ==
+        "/datasets/a%20b%2F%C3%A9~/cameras/0/1/tiles/2/3");
 
   // The same bytes the protocol sends for that tile (row 1, column 3: pixels (48, 16)).
   tcp.send(5, proto::GetImage{"tiled", 1, 2, {48, 16, 16, 16}, proto::WantedEncoding::kStored});
@@ -485,7 +487,7 @@ TEST_CASE("tiles over HTTP: the stored bytes at stable URLs, cacheable, ranges, 
   CHECK(range("bytes=0-1,4-5").body() == tile.body());
 
   // A raw dataset stored whole: one tile per image, its pixels as they are.
-  const auto raw = fetch(port, request(http::verb::get, server::tile_path("raw", 3, 2, 0, 0)));
+  const auto raw = fetch(port, request(http::verb::get, convert::tile_url_path("raw", 3, 2, 0, 0)));
   CHECK(raw.result() == http::status::ok);
   CHECK(raw[http::field::content_type] == "application/octet-stream");
   CHECK(raw["X-Lightfield-Rect"] == "0,0,40,30");
