@@ -63,7 +63,7 @@ void Connection::on_bad_header(proto::HeaderStatus status, const proto::FrameHea
 }
 
 bool Connection::may_read() const {
-  return in_flight_ < config().max_in_flight && queued_bytes_ <= config().max_queued_bytes;
+  return in_flight_ < config().max_in_flight && queued_bytes() <= config().max_queued_bytes;
 }
 
 Connection::WriterStep Connection::next_writer_step() {
@@ -81,10 +81,10 @@ Connection::WriterStep Connection::next_writer_step() {
 
 void Connection::sent(std::size_t count, std::size_t bytes) {
   for (std::size_t i = 0; i < count; ++i) {
+    queued_bytes_ -= queue_.front().footprint();
     recycle(queue_.front());
     queue_.pop_front();
   }
-  queued_bytes_ -= bytes;
   loop_.stats().add(loop_.stats().bytes_out, bytes);
   if (may_read()) wake_reader();
   if (dataset_stream) pump_stream(*this);
@@ -180,7 +180,7 @@ void Connection::enqueue(Outgoing out) {
     recycle(out);
     return;
   }
-  queued_bytes_ += out.size();
+  queued_bytes_ += out.footprint();
   queue_.push_back(std::move(out));
   wake_writer();
 }
@@ -188,6 +188,11 @@ void Connection::enqueue(Outgoing out) {
 void Connection::recycle(Outgoing& out) {
   if (out.head.capacity() > 0) loop_.give_head(std::move(out.head));
   if (out.body.capacity() > 0) loop_.give_buffer(std::move(out.body));
+}
+
+void Connection::release(std::size_t bytes) {
+  reserved_bytes_ -= bytes;
+  if (bytes > 0 && may_read()) wake_reader();
 }
 
 void Connection::end_stream() {

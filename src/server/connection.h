@@ -33,7 +33,29 @@ struct Outgoing {
   std::vector<std::uint8_t> body;        // owned data (a pooled buffer), or empty
   std::span<const std::uint8_t> mapped;  // data in a dataset mapping, or empty
   std::size_t size() const { return head.size() + body.size() + mapped.size(); }
+  // What it counts against the connection's queue limit: what it occupies, not only the bytes
+  // it sends (a PONG's 32 bytes sit in a queue slot and an allocation several times their size).
+  std::size_t footprint() const;
 };
+
+// The memory allocator's own bytes per block it hands out (glibc's malloc: a size word, and
+// rounding to 16), counted in each reply's footprint.
+inline constexpr std::size_t kAllocationOverhead = 16;
+
+inline std::size_t Outgoing::footprint() const {
+  const auto block = [](const std::vector<std::uint8_t>& v) {
+    return v.capacity() == 0 ? 0 : v.capacity() + kAllocationOverhead;
+  };
+  // Its slot in the queue twice: the queue's ring doubles when full, so up to half of its slots
+  // are spare.
+  return 2 * sizeof(Outgoing) + block(head) + block(body) + mapped.size();
+}
+
+// The footprint of a reply of `data_bytes` of owned data (a frame, a cut image) before it is
+// made, as a render or a cut reserves it (Connection::reserve).
+inline std::size_t reply_footprint(std::size_t data_bytes) {
+  return 2 * sizeof(Outgoing) + 2 * kAllocationOverhead + 64 + data_bytes;
+}
 
 // A dataset stream in progress (GET_DATASET): where it is, and what it has sent.
 struct DatasetStream {
@@ -74,7 +96,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // A header the stream cannot go on from: the fatal ERROR that says why, then the close.
   void on_bad_header(protocol::HeaderStatus status, const protocol::FrameHeader& header);
   // Whether the transport may hand over more frames: not while too many requests are in flight
-  // or too many reply bytes are queued (the client does not read), so that TCP pushes back.
+  // or too many reply bytes are queued or reserved (the client does not read), so that TCP
+  // pushes back.
   bool may_read() const;
 
   // What the writer does next: write the queued replies (replies()), wait for more, or close
@@ -116,6 +139,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // A reply's parts go back to the loop's pools.
   void recycle(Outgoing& out);
 
+  // Bytes a reply being made (a render's frame, a cut image) will occupy, counted against the
+  // queue limit from when its request is accepted until release(), just before the reply is
+  // queued: renders in progress are bound by the limit as queued replies are.
+  void reserve(std::size_t bytes) { reserved_bytes_ += bytes; }
+  void release(std::size_t bytes);
+
   // A request that needs work (a render, a cut image, a dataset stream) is in flight from
   // begin_request() to end_request(); a dataset stream ends with end_stream().
   void begin_request() { ++in_flight_; }
@@ -144,7 +173,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool hello_done = false;
   std::optional<DatasetStream> dataset_stream;
   std::optional<std::uint32_t> bye;  // BYE received: its id, answered last
-  std::size_t queued_bytes() const { return queued_bytes_; }
+  // The footprints of the queued replies and the reservations of those being made.
+  std::size_t queued_bytes() const { return queued_bytes_ + reserved_bytes_; }
 
  protected:
   // The transport's part: stop reading (no more requests will be handed over; a pending read
@@ -164,11 +194,30 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Clock::time_point read_deadline_ = Clock::time_point::max();
   Clock::time_point write_deadline_ = Clock::time_point::max();
   Fifo<Outgoing> queue_;
-  std::size_t queued_bytes_ = 0;
+  std::size_t queued_bytes_ = 0;    // footprints of the replies in queue_
+  std::size_t reserved_bytes_ = 0;  // see reserve()
   int in_flight_ = 0;
   bool reading_done_ = false;  // no more requests will be read
   bool abort_ = false;         // close after the queued replies even if work is in flight
   bool closed_ = false;
+};
+
+// A reservation (Connection::reserve) released when it goes out of scope, so that a job that
+// throws gives its bytes back too.
+class Reserved {
+ public:
+  Reserved(Connection& c, std::size_t bytes) : c_(c), bytes_(bytes) {}
+  ~Reserved() { release(); }
+  Reserved(const Reserved&) = delete;
+  Reserved& operator=(const Reserved&) = delete;
+  void release() {
+    c_.release(bytes_);
+    bytes_ = 0;
+  }
+
+ private:
+  Connection& c_;
+  std::size_t bytes_;
 };
 
 template <class Job>

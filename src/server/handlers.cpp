@@ -135,9 +135,11 @@ struct CutImage {
   int camera;
   proto::PixelRect rect;
   proto::ImageEncoding encoding;
+  std::size_t reserved;  // Connection::reserve: the raw cut's footprint
 };
 
 void cut_image(Connection& c, const CutImage& job) {
+  Reserved reserved(c, job.reserved);
   Loop& loop = c.loop();
   const Dataset& d = dataset_at(c, job.dataset);
   const SlabGeometry& g = d.geometry();
@@ -170,6 +172,7 @@ void cut_image(Connection& c, const CutImage& job) {
   };
   std::vector<std::uint8_t> head = loop.take_head();
   proto::append_prefix(head, job.id, image);
+  reserved.release();
   c.enqueue({std::move(head), std::move(body), {}});
   loop.stats().add(loop.stats().image_parts);
   c.end_request();
@@ -244,10 +247,14 @@ void handle(Connection& c, const Request& r, const proto::GetImage& m) {
   // Anything else is cut or transcoded: CPU work, queued behind the loop's other work.
   const proto::PixelRect rect =
       m.rect.whole() ? convert::wire_rect({0, 0, g.image_width, g.image_height}) : m.rect;
+  const std::size_t reserved =
+      reply_footprint(static_cast<std::size_t>(rect.width) * rect.height * 3);
+  c.reserve(reserved);
   c.begin_request();
-  c.run_job(
-      r.id, "cutting an image",
-      [job = CutImage{r.id, index, camera, rect, wanted}](Connection& on) { cut_image(on, job); });
+  c.run_job(r.id, "cutting an image",
+            [job = CutImage{r.id, index, camera, rect, wanted, reserved}](Connection& on) {
+              cut_image(on, job);
+            });
 }
 
 // ---- GET_DATASET ----------------------------------------------------------------------------
@@ -311,6 +318,7 @@ struct RenderFrame {
   convert::FrameFormat format;
   bool checksum;
   Clock::time_point arrival;
+  std::size_t reserved;  // Connection::reserve: the raw frame's footprint
 };
 
 // The light field a frame reads (valid until the cache's next view), and how long finding it
@@ -353,6 +361,7 @@ std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const convert::FrameFo
 }
 
 void render_frame(Connection& c, const RenderFrame& job) {
+  Reserved reserved(c, job.reserved);
   Loop& loop = c.loop();
   const Dataset& ds = dataset_at(c, job.dataset);
   const Scheme scheme = job.scheme;
@@ -393,6 +402,7 @@ void render_frame(Connection& c, const RenderFrame& job) {
                  reply.height, to_string(scheme), reply.queued_us,
                  micros_between(start, encode_done), body.size());
   }
+  reserved.release();
   c.enqueue({std::move(head), std::move(body), {}});
   c.end_request();
 }
@@ -400,6 +410,14 @@ void render_frame(Connection& c, const RenderFrame& job) {
 void handle(Connection& c, const Request& r, const proto::Render& m) {
   const int index = find_dataset(c, r.id, m.dataset);
   if (index < 0) return;
+  const std::uint64_t pixels = std::uint64_t{m.width} * m.height;
+  if (pixels > c.config().max_frame_pixels) {
+    c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
+                  "frame size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+                      " is " + std::to_string(pixels) + " pixels, over this server's limit of " +
+                      std::to_string(c.config().max_frame_pixels) + " (max-frame-pixels)");
+    return;
+  }
   const Viewer viewer = convert::viewer_of(m);
   try {
     validate(dataset_at(c, index).geometry(), viewer);
@@ -407,6 +425,10 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
     c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
     return;
   }
+  // The frame counts against the queue limit from now: a client that asks for frames and does
+  // not read them stops being read before they are rendered, not after.
+  const std::size_t reserved = reply_footprint(pixels * 3);
+  c.reserve(reserved);
   c.begin_request();
   const RenderFrame job{
       .id = r.id,
@@ -418,6 +440,7 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
                  .subsampling = m.subsampling},
       .checksum = (r.flags & proto::kFlagFrameChecksum) != 0,
       .arrival = r.arrival,
+      .reserved = reserved,
   };
   c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
 }

@@ -39,6 +39,12 @@ void ServerConfig::validate() const {
           "max-request-bytes must be 1024 .. " + std::to_string(protocol::kMaxPayloadBytes));
   require(max_in_flight >= 1, "max-in-flight must be at least 1");
   require(max_queued_bytes >= 64 * 1024, "max-queued-bytes must be at least 65536");
+  // A raw frame's payload: 29 bytes of fixed fields, then 3 bytes a pixel.
+  constexpr std::uint64_t kMaxFramePixels = (protocol::kMaxPayloadBytes - 29) / 3;
+  require(max_frame_pixels >= 1 && max_frame_pixels <= kMaxFramePixels,
+          "max-frame-pixels must be 1 .. " + std::to_string(kMaxFramePixels) +
+              " (a raw frame's payload within " + std::to_string(protocol::kMaxPayloadBytes) +
+              " bytes)");
   for (const double t : {idle_timeout_s, read_timeout_s, write_timeout_s, shutdown_grace_s}) {
     require(std::isfinite(t) && t > 0, "timeouts must be positive numbers of seconds");
   }
@@ -59,6 +65,7 @@ std::string ServerConfig::describe() const {
       << "  max-request-bytes " << max_request_bytes << "\n"
       << "  max-in-flight     " << max_in_flight << " per connection\n"
       << "  max-queued-bytes  " << max_queued_bytes << " per connection\n"
+      << "  max-frame-pixels  " << max_frame_pixels << " per RENDER\n"
       << "  timeouts          idle " << idle_timeout_s << " s, read " << read_timeout_s
       << " s, write " << write_timeout_s << " s, shutdown grace " << shutdown_grace_s << " s\n"
       << "  cache-bytes       " << cache_bytes << "\n"

@@ -41,6 +41,9 @@ struct ServerConfig {
   double shutdown_grace_s = 10;              // in-flight work gets this long on SIGINT/SIGTERM
   Verify verify = Verify::kFull;
   std::string server_name = "lfserver";
+  // The largest RENDER (width x height) accepted: 8192 x 8192, a raw frame of 192 MiB, under the
+  // protocol's 256 MiB payload limit.
+  std::uint64_t max_frame_pixels = std::uint64_t{8192} * 8192;
 
   // Throws lf::Error naming the unusable option.
   void validate() const;

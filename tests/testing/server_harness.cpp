@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <fstream>
+#include <limits>
 
 #include "common/file_io.h"
 #include "dataset/dataset.h"
@@ -56,9 +57,27 @@ std::string ServerProcess::log() const {
   return process_->log();
 }
 
-Connection::Connection(std::uint16_t port) {
+std::uint64_t ServerProcess::resident_bytes() const {
+  std::ifstream in("/proc/" + std::to_string(process_->pid()) + "/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      std::uint64_t kib = 0;
+      in >> kib;
+      return kib * 1024;
+    }
+    in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  }
+  FAIL("no VmRSS for lfserver (pid " << process_->pid() << ")");
+  return 0;
+}
+
+Connection::Connection(std::uint16_t port, int receive_buffer_bytes) {
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   REQUIRE(fd_ >= 0);
+  if (receive_buffer_bytes > 0) {
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes, sizeof receive_buffer_bytes);
+  }
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(port);

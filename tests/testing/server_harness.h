@@ -29,6 +29,8 @@ class ServerProcess {
   int stop(int signal = 15);
   bool running();
   std::string log() const;
+  // Its resident memory now (VmRSS of /proc/PID/status), in bytes.
+  std::uint64_t resident_bytes() const;
 
  private:
   std::optional<ChildProcess> process_;
@@ -46,7 +48,9 @@ struct Reply {
 // A blocking TCP connection speaking the protocol.
 class Connection {
  public:
-  explicit Connection(std::uint16_t port);
+  // With receive_buffer_bytes > 0, the socket's receive buffer is that (before connecting, so
+  // the kernel does not grow it): what a test of a client that does not read holds down.
+  explicit Connection(std::uint16_t port, int receive_buffer_bytes = 0);
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;

@@ -44,7 +44,11 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
       "requests a connection may have outstanding before the server stops reading from it");
   add("max-queued-bytes",
       po::value<std::size_t>(&c.max_queued_bytes)->default_value(c.max_queued_bytes),
-      "reply bytes queued for a connection before the server stops reading from it");
+      "reply bytes queued for a connection before the server stops reading from it (counting "
+      "renders in progress at their raw size)");
+  add("max-frame-pixels",
+      po::value<std::uint64_t>(&c.max_frame_pixels)->default_value(c.max_frame_pixels),
+      "largest RENDER (width x height) accepted; larger ones get OUT_OF_RANGE");
   add("idle-timeout", po::value<double>(&c.idle_timeout_s)->default_value(c.idle_timeout_s),
       "seconds without a request before a connection is closed");
   add("read-timeout", po::value<double>(&c.read_timeout_s)->default_value(c.read_timeout_s),
