@@ -208,8 +208,10 @@ void Dataset::decode_tile_into(int camera, int tile, std::uint8_t* raster, JpegC
   try {
     codec.decode_into(bytes, dst, r.width, r.height, pitch);
   } catch (const Error& e) {
-    throw Error((path_ / kPackFile).string() + ": " + camera_name(spec_.geometry, camera) +
-                " tile " + std::to_string(tile) + ": " + e.what());
+    const std::string where =
+        camera_name(spec_.geometry, camera) + " tile " + std::to_string(tile) + ": " + e.what();
+    throw CorruptTile((path_ / kPackFile).string() + ": " + where,
+                      "dataset " + name() + ": " + where);
   }
 }
 

@@ -50,6 +50,18 @@ enum class Verify {
   kStructure,  // manifest, header, offset table, sizes and JPEG headers; no checksums
 };
 
+// A stored tile that does not decode. what() names the pack file, for logs; client_message()
+// names only the dataset, camera and tile, for a server's clients, which must not learn its paths.
+class CorruptTile : public Error {
+ public:
+  CorruptTile(const std::string& what, std::string client_message)
+      : Error(what), client_message_(std::move(client_message)) {}
+  const std::string& client_message() const { return client_message_; }
+
+ private:
+  std::string client_message_;
+};
+
 class Dataset {
  public:
   // Opens and validates a dataset directory. Throws lf::Error naming the file and what is wrong
@@ -75,7 +87,7 @@ class Dataset {
 
   // Decodes a whole image into `out` (resized to S x T).
   void decode_image(int camera, Image& out, JpegCodec& codec) const;
-  // Decodes one tile into its place in a full S x T raster.
+  // Decodes one tile into its place in a full S x T raster. Throws CorruptTile if it does not.
   void decode_tile_into(int camera, int tile, std::uint8_t* raster, JpegCodec& codec) const;
 
  private:

@@ -293,6 +293,51 @@ const char* name_of(MessageType type) {
   return name != nullptr ? name : "UNKNOWN";
 }
 
+namespace {
+
+// The length of the well-formed UTF-8 character at the start of `s` (not empty), or 0.
+std::size_t utf8_character(std::string_view s) {
+  const auto byte = [&](std::size_t i) { return static_cast<unsigned char>(s[i]); };
+  const unsigned lead = byte(0);
+  if (lead < 0x80) return 1;
+  std::size_t n = 0;
+  unsigned low = 0x80, high = 0xBF;  // the range of the second byte
+  if (lead >= 0xC2 && lead <= 0xDF) {
+    n = 2;
+  } else if (lead >= 0xE0 && lead <= 0xEF) {
+    n = 3;
+    if (lead == 0xE0) low = 0xA0;   // no overlong forms
+    if (lead == 0xED) high = 0x9F;  // no surrogates
+  } else if (lead >= 0xF0 && lead <= 0xF4) {
+    n = 4;
+    if (lead == 0xF0) low = 0x90;   // no overlong forms
+    if (lead == 0xF4) high = 0x8F;  // nothing over U+10FFFF
+  } else {
+    return 0;
+  }
+  if (s.size() < n || byte(1) < low || byte(1) > high) return 0;
+  for (std::size_t i = 2; i < n; ++i) {
+    if (byte(i) < 0x80 || byte(i) > 0xBF) return 0;
+  }
+  return n;
+}
+
+}  // namespace
+
+std::string valid_utf8(std::string_view text, std::size_t max_bytes) {
+  static constexpr std::string_view kReplacement = "\xEF\xBF\xBD";  // U+FFFD
+  std::string out;
+  out.reserve(std::min(text.size(), max_bytes));
+  while (!text.empty()) {
+    const std::size_t n = utf8_character(text);
+    const std::string_view character = n > 0 ? text.substr(0, n) : kReplacement;
+    if (out.size() + character.size() > max_bytes) break;
+    out += character;
+    text.remove_prefix(n > 0 ? n : 1);
+  }
+  return out;
+}
+
 // ---- Encoding ------------------------------------------------------------------------------
 
 void append_header(std::vector<std::uint8_t>& out, MessageType type, std::uint32_t request_id,

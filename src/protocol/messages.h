@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -426,6 +427,12 @@ using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, GetMetad
 MessageType type_of(const Message& message);
 // The message's name ("RENDER"), or "UNKNOWN" for a type no message has.
 const char* name_of(MessageType type);
+
+// `text` as valid UTF-8 of at most `max_bytes`: each byte that does not belong to a well-formed
+// character (RFC 3629: no overlong forms, surrogates or code points over U+10FFFF) replaced by
+// U+FFFD, and the result cut at a character boundary. What a sender applies to a string that may
+// hold a peer's bytes (an ERROR echoing a dataset name).
+std::string valid_utf8(std::string_view text, std::size_t max_bytes);
 
 // ---- Encoding ---------------------------------------------------------------------------------
 

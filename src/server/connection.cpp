@@ -168,7 +168,8 @@ void Connection::reply_error(std::uint32_t id, proto::ErrorCode code, const std:
   spdlog::debug("{}: request {}: {}: {}{}", peer_, id, proto::to_string(code), what,
                 fatal ? " (closing)" : "");
   log_access("error {}: {}", proto::to_string(code), what);
-  reply(id, proto::ErrorReply{code, what});
+  // Valid UTF-8 whatever the request held (an error may echo its dataset name).
+  reply(id, proto::ErrorReply{code, proto::valid_utf8(what, proto::kMaxMessageBytes)});
   if (fatal) {
     abort_ = true;
     begin_shutdown();
@@ -208,7 +209,9 @@ void Connection::end_request() {
 
 void Connection::report_failure(std::uint32_t id, const char* what, const std::exception& e) {
   spdlog::error("{}: {} failed: {}", peer_, what, e.what());
-  reply_error(id, proto::ErrorCode::kInternal, e.what());
+  // The log has the file; the client learns the dataset, camera and tile, not the server's paths.
+  const auto* corrupt = dynamic_cast<const CorruptTile*>(&e);
+  reply_error(id, proto::ErrorCode::kInternal, corrupt ? corrupt->client_message() : e.what());
 }
 
 }  // namespace lf::server

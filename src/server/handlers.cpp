@@ -445,6 +445,22 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
   c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
 }
 
+// The types the server handles, and the types the protocol knows: one it knows and does not
+// handle is a server-to-client message, answered UNKNOWN_TYPE before its payload is looked at.
+struct TypeKinds {
+  std::array<bool, 256> known{}, handled{};
+};
+template <class... Ms>
+constexpr TypeKinds type_kinds(std::variant<Ms...>*) {
+  TypeKinds kinds;
+  ((kinds.known[static_cast<std::size_t>(Ms::kType)] = true), ...);
+  ((kinds.handled[static_cast<std::size_t>(Ms::kType)] =
+        requires(Connection & c, const Request& r, const Ms& m) { handle(c, r, m); }),
+   ...);
+  return kinds;
+}
+constexpr TypeKinds kTypeKinds = type_kinds(static_cast<proto::Message*>(nullptr));
+
 }  // namespace
 
 void pump_stream(Connection& c) {
@@ -483,6 +499,12 @@ void handle_frame(Connection& c, const proto::FrameHeader& header,
   if (!c.hello_done && header.type != proto::Hello::kType) {
     c.reply_error(request.id, proto::ErrorCode::kHelloRequired, "the first message must be HELLO",
                   true);
+    return;
+  }
+  const auto type = static_cast<std::size_t>(header.type);
+  if (kTypeKinds.known[type] && !kTypeKinds.handled[type]) {
+    c.reply_error(request.id, proto::ErrorCode::kUnknownType,
+                  std::string(proto::name_of(header.type)) + " is a server-to-client message");
     return;
   }
   proto::Decoded decoded = proto::decode_payload(header, payload);

@@ -169,3 +169,31 @@ TEST_CASE("the fuzzing corpus holds valid frames of every type") {
 
 }  // namespace
 }  // namespace lf::protocol
+
+namespace lf {
+namespace {
+
+TEST_CASE(
+    "valid_utf8 replaces each byte of an ill-formed sequence with U+FFFD and cuts on a "
+    "character boundary") {
+  using protocol::valid_utf8;
+  const std::string fffd = "\xef\xbf\xbd";
+  CHECK(valid_utf8("plain ASCII", 100) == "plain ASCII");
+  CHECK(valid_utf8("\xc3\xa9\xe2\x82\xac\xf0\x9f\x99\x82", 100) ==
+        "\xc3\xa9\xe2\x82\xac\xf0\x9f\x99\x82");  // 2, 3 and 4 bytes
+  CHECK(valid_utf8("a\xff"
+                   "b",
+                   100) == "a" + fffd + "b");                               // never a lead byte
+  CHECK(valid_utf8("\x80", 100) == fffd);                                   // a lone continuation
+  CHECK(valid_utf8("\xc3", 100) == fffd);                                   // cut short
+  CHECK(valid_utf8("\xc0\xaf", 100) == fffd + fffd);                        // overlong '/'
+  CHECK(valid_utf8("\xe0\x80\xaf", 100) == fffd + fffd + fffd);             // overlong, 3 bytes
+  CHECK(valid_utf8("\xed\xa0\x80", 100) == fffd + fffd + fffd);             // a surrogate
+  CHECK(valid_utf8("\xf4\x90\x80\x80", 100) == fffd + fffd + fffd + fffd);  // over U+10FFFF
+  CHECK(valid_utf8("ab\xe2\x82\xac", 4) == "ab");                           // not half a character
+  CHECK(valid_utf8("ab\xe2\x82\xac", 5) == "ab\xe2\x82\xac");
+  CHECK(valid_utf8("a\xff", 3) == "a");  // nor half a replacement
+}
+
+}  // namespace
+}  // namespace lf

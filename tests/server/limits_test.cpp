@@ -117,8 +117,8 @@ TEST_CASE("a render over max-frame-pixels is refused with OUT_OF_RANGE naming th
     testing::TempDir dir;
     testing::write_test_datasets(dir.path());
     const auto result =
-        testing::run_command(testing::program("lfserver") + " --dataset " +
-                             (dir / "raw").string() + " --max-frame-pixels 268435456 2>&1");
+        testing::run_command(testing::program("lfserver") + " --dataset " + (dir / "raw").string() +
+                             " --max-frame-pixels 268435456 2>&1");
     CHECK(result.exit_code != 0);
     CHECK(result.output.find("max-frame-pixels must be 1 .. 89478475") != std::string::npos);
   }
@@ -143,11 +143,9 @@ TEST_CASE("a client that asks for frames and never reads them is not read from: 
   // The queue's limit and one frame over it, then the server's send buffer (at most 4 MiB, Linux's
   // default tcp_wmem maximum) and this socket's small receive buffer.
   const std::uint64_t bound = (kLimit + frame + (4u << 20) + (256u << 10)) / frame + 1;
-  MESSAGE("frames rendered for a client that does not read: " << renders << " of " << kRequests
-                                                              << " (bound " << bound
-                                                              << "); server RSS grew by "
-                                                              << (rss_after - rss_before) / 1024
-                                                              << " KiB");
+  MESSAGE("frames rendered for a client that does not read: "
+          << renders << " of " << kRequests << " (bound " << bound << "); server RSS grew by "
+          << (rss_after - rss_before) / 1024 << " KiB");
   CHECK(renders >= 1);
   CHECK(renders <= bound);
   // Reading them all drains the backlog: every request is answered.
@@ -173,8 +171,8 @@ TEST_CASE("a ping flood that never reads its pongs is bounded by what the pongs 
   flood.reserve(kPings * 24);
   for (std::size_t i = 0; i < kPings; ++i) proto::append_frame(flood, 2, proto::Ping{i});
   const std::size_t sent = send_until_stalled(c, flood, 2);
-  const std::uint64_t requests =
-      settled(f.server->port(), [](const proto::Stats& s) { return s.requests; }, 2);
+  const std::uint64_t requests = settled(
+      f.server->port(), [](const proto::Stats& s) { return s.requests; }, 2);
   const std::uint64_t rss_after = f.server->resident_bytes();
   // What the kernel holds of the pongs (the server's send buffer, at most 4 MiB by Linux's
   // default tcp_wmem, and this socket's receive buffer), in pongs.

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "common/crc32.h"
+#include "common/file_io.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
 #include "render/render.h"
@@ -84,6 +85,7 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
     auto r = c.receive();
     REQUIRE(r);
     CHECK(error_of(*r) == proto::ErrorCode::kBadMagic);
+    CHECK(r->header.request_id == 0);  // no header to take an id from
     CHECK(c.closed_by_server());
   }
   SUBCASE("HTTP on the wrong port") {
@@ -151,7 +153,7 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
     c.send_bytes(frame(proto::Welcome::kType, 4, {}));
     r = c.receive();
     REQUIRE(r);
-    CHECK(r->ok);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnknownType);
     c.send(5, proto::Ping{5});
     r = c.receive();
     REQUIRE(r);
@@ -223,6 +225,7 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
       // read timeout of 1 s the frame cannot be complete in time.
       if (auto r = c.receive(0.4)) {
         CHECK(error_of(*r) == proto::ErrorCode::kTimeout);
+        CHECK(r->header.request_id == 0);  // the connection's error, not the frame's
         dropped = true;
         break;
       }
@@ -231,6 +234,206 @@ TEST_CASE("each malformed request gets its error, and fatal ones close only that
     CHECK(c.closed_by_server());
   }
   CHECK(server.running());
+}
+
+TEST_CASE("server-to-client types sent by a client get UNKNOWN_TYPE, whatever their payload") {
+  // Before, their payloads were decoded first: an empty WELCOME was MALFORMED.
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string()});
+  testing::Connection c(server.port());
+  c.hello();
+  const std::vector<proto::Message> replies = {
+      proto::Welcome{},   proto::DatasetList{}, proto::Metadata{},
+      proto::ImageData{}, proto::DatasetEnd{},  proto::Frame{},
+      proto::Pong{},      proto::ErrorReply{},  proto::Stats{}};
+  std::uint32_t id = 10;
+  for (const proto::Message& m : replies) {
+    const std::string name = proto::name_of(proto::type_of(m));
+    for (const bool empty : {true, false}) {
+      CAPTURE(name);
+      CAPTURE(empty);
+      if (empty) {
+        c.send_bytes(frame(proto::type_of(m), id, {}));
+      } else {
+        c.send(id, m);
+      }
+      const auto r = c.receive();
+      REQUIRE(r);
+      CHECK(r->header.request_id == id);
+      CHECK(error_of(*r) == proto::ErrorCode::kUnknownType);
+      CHECK(as<proto::ErrorReply>(*r).message == name + " is a server-to-client message");
+      ++id;
+    }
+  }
+  c.send(99, proto::Ping{99});
+  const auto r = c.receive();
+  REQUIRE(r);
+  CHECK(as<proto::Pong>(*r).payload == 99);
+}
+
+TEST_CASE("ERROR texts are valid UTF-8: a request's invalid bytes come back as U+FFFD") {
+  // Before, the name was echoed byte for byte, and an ERROR was not valid UTF-8.
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "raw").string()});
+  testing::Connection c(server.port());
+  c.hello();
+  c.send(3, proto::GetMetadata{"a\xff\xfe b\xc3 \xe2\x82\xac \xed\xa0\x80"});
+  const auto r = c.receive();
+  REQUIRE(r);
+  CHECK(r->header.request_id == 3);
+  CHECK(error_of(*r) == proto::ErrorCode::kUnknownDataset);
+  // Each invalid byte one U+FFFD (a surrogate's three bytes three); the euro sign kept.
+  CHECK(as<proto::ErrorReply>(*r).message ==
+        "no dataset named \"a\xef\xbf\xbd\xef\xbf\xbd b\xef\xbf\xbd \xe2\x82\xac "
+        "\xef\xbf\xbd\xef\xbf\xbd\xef\xbf\xbd\"");
+}
+
+// Breaks the entropy-coded data of one stored JPEG tile (an end-of-image marker early in its
+// scan), leaving its headers whole: structure verification passes, decoding fails.
+void corrupt_tile(const std::filesystem::path& dataset, int camera, int tile) {
+  const std::filesystem::path pack = dataset / kPackFile;
+  std::vector<std::uint8_t> bytes;
+  {
+    const Dataset d = Dataset::open(dataset);
+    const auto stored = d.tile_bytes(camera, tile);
+    const std::vector<std::uint8_t> copy(stored.begin(), stored.end());
+    bytes = read_file(pack);
+    const auto at = std::search(bytes.begin(), bytes.end(), copy.begin(), copy.end());
+    REQUIRE(at != bytes.end());
+    const std::array<std::uint8_t, 2> sos = {0xFF, 0xDA};
+    auto scan =
+        std::search(at, at + static_cast<std::ptrdiff_t>(copy.size()), sos.begin(), sos.end());
+    REQUIRE(scan != at + static_cast<std::ptrdiff_t>(copy.size()));
+    scan += 2 + ((scan[2] << 8) | scan[3]);  // past the scan header
+    scan[4] = 0xFF;
+    scan[5] = 0xD9;
+  }
+  write_file_atomic(pack, bytes);
+}
+
+TEST_CASE(
+    "a corrupt stored tile: INTERNAL naming dataset, camera and tile, never a path; "
+    "mid-stream, the stream's last reply") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  corrupt_tile(dir / "tiled", 2, 0);
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "tiled").string(), "--dataset",
+                                             (dir / "raw").string(), "--verify", "structure"});
+  testing::Connection c(server.port());
+  c.hello();
+  const auto check_error = [&](const testing::Reply& r, std::uint32_t id) {
+    CHECK(r.header.request_id == id);
+    CHECK(error_of(r) == proto::ErrorCode::kInternal);
+    const std::string& text = as<proto::ErrorReply>(r).message;
+    // Before, the text began with the pack file's absolute path.
+    CHECK(text.starts_with("dataset tiled: camera (2,0) tile 0: corrupt JPEG"));
+    CHECK(text.find(dir.path().string()) == std::string::npos);
+    CHECK(text.find(kPackFile) == std::string::npos);
+  };
+  SUBCASE("a cut image") {
+    c.send(1, proto::GetImage{"tiled", 2, 0, {}, proto::WantedEncoding::kRaw});
+    const auto r = c.receive();
+    REQUIRE(r);
+    check_error(*r, 1);
+    // The server's log has the file.
+    CHECK(server.log().find((dir / "tiled" / kPackFile).string() + ": camera (2,0) tile 0") !=
+          std::string::npos);
+  }
+  SUBCASE("a dataset stream: the images before it, then the ERROR and no DATASET_END") {
+    c.send(5, proto::GetDataset{"tiled", proto::WantedEncoding::kRaw});
+    for (int camera = 0; camera < 2; ++camera) {
+      const auto r = c.receive();
+      REQUIRE(r);
+      CHECK(r->header.request_id == 5);
+      CHECK(as<proto::ImageData>(*r).camera_j == camera);
+    }
+    auto r = c.receive();
+    REQUIRE(r);
+    check_error(*r, 5);
+    // The stream is over: nothing more for it, and a new one may start (no BUSY).
+    c.send(6, proto::Ping{6});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::Pong>(*r).payload == 6);
+    c.send(7, proto::GetDataset{"raw", proto::WantedEncoding::kStored});
+    int parts = 0;
+    while (true) {
+      r = c.receive();
+      REQUIRE(r);
+      CHECK(r->header.request_id == 7);
+      if (std::holds_alternative<proto::DatasetEnd>(r->message)) break;
+      as<proto::ImageData>(*r);
+      ++parts;
+    }
+    CHECK(parts == 12);
+  }
+}
+
+TEST_CASE(
+    "request ids: errors carry their request's, ids may repeat, and a malformed HELLO "
+    "leaves the connection waiting for HELLO") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(),
+                                {"--dataset", (dir / "raw").string(), "--idle-timeout", "1"});
+  const std::uint16_t port = server.port();
+  SUBCASE("a repeated id is answered each time, each reply with it") {
+    testing::Connection c(port);
+    c.hello();
+    c.send(7, proto::Ping{1});
+    c.send(7, proto::Ping{2});
+    c.send(7, proto::GetMetadata{"nope"});
+    for (const std::uint64_t payload : {1, 2}) {
+      const auto r = c.receive();
+      REQUIRE(r);
+      CHECK(r->header.request_id == 7);
+      CHECK(as<proto::Pong>(*r).payload == payload);
+    }
+    const auto r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 7);
+    CHECK(error_of(*r) == proto::ErrorCode::kUnknownDataset);
+  }
+  SUBCASE("the idle timeout's ERROR has id 0") {
+    testing::Connection c(port);
+    c.hello();
+    const auto r = c.receive(5);
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kTimeout);
+    CHECK(r->header.request_id == 0);
+    CHECK(c.closed_by_server());
+  }
+  SUBCASE("a malformed HELLO is MALFORMED with its id, not fatal; a good HELLO may follow") {
+    testing::Connection c(port);
+    auto hello = proto::encode_frame(4, proto::Hello{1, 1, 0, "test", ""});
+    c.send_bytes(
+        frame(proto::Hello::kType, 4,
+              std::vector<std::uint8_t>(hello.begin() + proto::kHeaderBytes, hello.end() - 1)));
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 4);
+    CHECK(error_of(*r) == proto::ErrorCode::kMalformed);
+    c.hello();
+    c.send(5, proto::Ping{5});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::Pong>(*r).payload == 5);
+  }
+  SUBCASE("after a malformed HELLO anything but HELLO is a fatal HELLO_REQUIRED") {
+    testing::Connection c(port);
+    c.send_bytes(frame(proto::Hello::kType, 4, {1, 0}));
+    auto r = c.receive();
+    REQUIRE(r);
+    CHECK(error_of(*r) == proto::ErrorCode::kMalformed);
+    c.send(5, proto::Ping{5});
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 5);
+    CHECK(error_of(*r) == proto::ErrorCode::kHelloRequired);
+    CHECK(c.closed_by_server());
+  }
 }
 
 TEST_CASE("a campaign of bad clients while good clients keep getting correct answers") {
