@@ -436,6 +436,50 @@ TEST_CASE(
   }
 }
 
+TEST_CASE(
+    "the write timeout times each write: a slow conversation stays, a client that stops "
+    "reading is closed without an ERROR") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(),
+                                {"--dataset", (dir / "raw").string(), "--write-timeout", "1"});
+  const Dataset d = Dataset::open(dir / "raw");
+  SUBCASE("requests and replies spread over three write timeouts: not closed") {
+    testing::Connection c(server.port());
+    c.hello();
+    for (std::uint32_t id = 1; id <= 8; ++id) {
+      c.send(id, proto::Ping{id});
+      const auto r = c.receive();
+      REQUIRE(r);
+      CHECK(as<proto::Pong>(*r).payload == id);
+      // The pause is the test: the connection outlives the write timeout several times over.
+      std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    }
+  }
+  SUBCASE("replies not taken: closed about a write timeout later, after whole frames only") {
+    testing::Connection c(server.port(), 64 * 1024);
+    c.hello();
+    const auto start = std::chrono::steady_clock::now();
+    for (std::uint32_t id = 1; id <= 32; ++id) {
+      proto::Render r = good_render(d, 0);
+      r.width = r.height = 512;
+      c.send(id, r);
+    }
+    const std::string address = local_address(c);
+    REQUIRE(!address.empty());
+    const auto timed_out = [&] {
+      return server.log().find(address + ": replies not read within 1 s") != std::string::npos;
+    };
+    REQUIRE(testing::wait_until(timed_out, std::chrono::seconds(10)));
+    const double after_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    MESSAGE("closed " << after_s << " s after the requests");
+    CHECK(after_s >= 1);
+    // What reached this socket before the close: FRAMEs, never an ERROR about the timeout.
+    while (const auto r = c.receive(2)) as<proto::Frame>(*r);
+  }
+}
+
 TEST_CASE("a campaign of bad clients while good clients keep getting correct answers") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
