@@ -64,7 +64,7 @@ void Connection::on_bad_header(proto::HeaderStatus status, const proto::FrameHea
 }
 
 bool Connection::may_read() const {
-  return in_flight_ < config().max_in_flight && queued_bytes_ <= config().max_queued_bytes;
+  return in_flight_ < config().max_in_flight && queued_bytes() <= config().max_queued_bytes;
 }
 
 Connection::WriterStep Connection::next_writer_step() {
@@ -82,10 +82,10 @@ Connection::WriterStep Connection::next_writer_step() {
 
 void Connection::sent(std::size_t count, std::size_t bytes) {
   for (std::size_t i = 0; i < count; ++i) {
+    queued_bytes_ -= queue_.front().footprint();
     recycle(queue_.front());
     queue_.pop_front();
   }
-  queued_bytes_ -= bytes;
   loop_.stats().add(loop_.stats().bytes_out, bytes);
   if (may_read()) wake_reader();
   if (dataset_stream) pump_stream(*this);
@@ -170,7 +170,8 @@ void Connection::reply_error(std::uint32_t id, proto::ErrorCode code, const std:
   spdlog::debug("{}: request {}: {}: {}{}", peer_, id, proto::to_string(code), what,
                 fatal ? " (closing)" : "");
   log_access("error {}: {}", proto::to_string(code), what);
-  reply(id, proto::ErrorReply{code, what});
+  // Valid UTF-8 whatever the request held (an error may echo its dataset name).
+  reply(id, proto::ErrorReply{code, proto::valid_utf8(what, proto::kMaxMessageBytes)});
   if (fatal) {
     abort_ = true;
     begin_shutdown();
@@ -182,7 +183,7 @@ void Connection::enqueue(Outgoing out) {
     recycle(out);
     return;
   }
-  queued_bytes_ += out.size();
+  queued_bytes_ += out.footprint();
   queue_.push_back(std::move(out));
   wake_writer();
 }
@@ -190,6 +191,11 @@ void Connection::enqueue(Outgoing out) {
 void Connection::recycle(Outgoing& out) {
   if (out.head.capacity() > 0) loop_.give_head(std::move(out.head));
   if (out.body.capacity() > 0) loop_.give_buffer(std::move(out.body));
+}
+
+void Connection::release(std::size_t bytes) {
+  reserved_bytes_ -= bytes;
+  if (bytes > 0 && may_read()) wake_reader();
 }
 
 void Connection::end_stream() {
@@ -205,7 +211,9 @@ void Connection::end_request() {
 
 void Connection::report_failure(std::uint32_t id, const char* what, const std::exception& e) {
   spdlog::error("{}: {} failed: {}", peer_, what, e.what());
-  reply_error(id, proto::ErrorCode::kInternal, e.what());
+  // The log has the file; the client learns the dataset, camera and tile, not the server's paths.
+  const auto* corrupt = dynamic_cast<const CorruptTile*>(&e);
+  reply_error(id, proto::ErrorCode::kInternal, corrupt ? corrupt->client_message() : e.what());
 }
 
 }  // namespace lf::server
