@@ -12,6 +12,7 @@
 #include <boost/beast/http.hpp>
 #include <csignal>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -303,6 +304,115 @@ TEST_CASE("replicas behind a real HAProxy: balanced, a draining replica leaves l
   }
   // All on B: eight clients, the connection asking (health checks may add more).
   CHECK(stats_of(b.port()).connections_total >= before + 8 + 1);
+}
+
+// A CSV file's rows as maps from its header's names.
+std::vector<std::map<std::string, std::string>> read_csv(const fs::path& file) {
+  std::istringstream in(read_text_file(file));
+  std::string line;
+  std::vector<std::string> names;
+  std::vector<std::map<std::string, std::string>> rows;
+  const auto split = [](const std::string& text) {
+    std::vector<std::string> cells;
+    std::istringstream fields(text);
+    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
+  if (std::getline(in, line)) names = split(line);
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < names.size() && i < cells.size(); ++i) row[names[i]] = cells[i];
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+TEST_CASE("failover: 200 clients per model through HAProxy carry on when a replica dies") {
+  const fs::path haproxy = required_program("haproxy");
+  if (haproxy.empty()) return;
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  const std::vector<std::string> args = {
+      "--dataset", (dir / "tiled").string(), "--threads", "1", "--log-level", "warn"};
+  fs::create_directories(dir / "a");
+  fs::create_directories(dir / "b");
+  testing::ServerProcess a(dir / "a", args), b(dir / "b", args);
+  Haproxy proxy(haproxy, dir.path(), a.port(), b.port());
+  REQUIRE_MESSAGE(
+      testing::wait_until(
+          [&] { return proxy.state("replica-a") == "UP" && proxy.state("replica-b") == "UP"; },
+          std::chrono::seconds(20)),
+      "the replicas did not come up in HAProxy:\n"
+          << proxy.log());
+
+  // One load generator per model, all at once, each bounded by time; the on-demand clients
+  // cache few images, so they keep fetching.
+  constexpr double kRunSeconds = 8;
+  const std::vector<std::string> modes = {"local", "remote", "ondemand"};
+  std::vector<std::unique_ptr<ChildProcess>> loads;
+  for (const std::string& mode : modes) {
+    loads.push_back(std::make_unique<ChildProcess>(
+        std::vector<std::string>{testing::program("lfloadgen"),
+                                 "--server",
+                                 fmt::format("127.0.0.1:{}", proxy.port()),
+                                 "--dataset",
+                                 "tiled",
+                                 "--mode",
+                                 mode,
+                                 "--clients",
+                                 "200",
+                                 "--frames",
+                                 "100000",
+                                 "--duration",
+                                 fmt::format("{}", kRunSeconds),
+                                 "--size",
+                                 "32",
+                                 "--cache-images",
+                                 "4",
+                                 "--save-frames",
+                                 "0",
+                                 "--timeout",
+                                 "30000",
+                                 "--out",
+                                 (dir / mode).string(),
+                                 "--quiet"},
+        dir / ("lfloadgen-" + mode + ".log")));
+  }
+  // A third of the way in, replica A dies without a word.
+  std::this_thread::sleep_for(std::chrono::duration<double>(kRunSeconds / 3));
+  CHECK(a.stop(SIGKILL) == -1);
+  const auto killed_at = std::chrono::steady_clock::now();
+  for (std::size_t m = 0; m < modes.size(); ++m) {
+    CAPTURE(modes[m]);
+    const int status = loads[m]->wait();
+    CHECK_MESSAGE(status == 0, loads[m]->log());
+    const auto summary = read_csv(dir / modes[m] / "summary.csv");
+    REQUIRE(summary.size() == 1);
+    const auto& s = summary.front();
+    // Every client carried on: none failed for good, nothing arrived wrong.
+    CHECK(s.at("clients") == "200");
+    CHECK(s.at("failed_clients") == "0");
+    CHECK(s.at("checksum_errors") == "0");
+    CHECK(std::stoi(s.at("frames")) > 200);
+    // Clients on A came back through B. At most the frame each of them had under way is lost.
+    const int reconnects = std::stoi(s.at("reconnects"));
+    const int lost = std::stoi(s.at("frames_lost"));
+    if (modes[m] != "local") CHECK(reconnects > 0);  // local clients may be done with the server
+    CHECK(lost <= reconnects);
+    // The longest a frame took that a reconnect delayed.
+    double stall_ms = 0;
+    for (const auto& row : read_csv(dir / modes[m] / "frames.csv")) {
+      if (row.at("reconnects") != "0") stall_ms = std::max(stall_ms, std::stod(row.at("total_ms")));
+    }
+    MESSAGE(modes[m] << ": " << s.at("frames") << " frames, " << reconnects << " reconnects, "
+                     << s.at("frames_retried") << " frames completed late, " << lost
+                     << " lost; longest delayed frame " << stall_ms << " ms");
+  }
+  // B served everyone after A's death (and HAProxy took A out).
+  CHECK(proxy.state("replica-a") == "DOWN");
+  CHECK(std::chrono::steady_clock::now() - killed_at < std::chrono::seconds(60));
+  CHECK(b.running());
 }
 
 // ---- Tiles through an nginx cache ------------------------------------------------------------
