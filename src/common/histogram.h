@@ -67,8 +67,12 @@ class LogHistogram {
   double mean() const {
     return count_ == 0 ? 0.0 : static_cast<double>(sum_) / static_cast<double>(count_);
   }
-  // The value below which a fraction q (0..1) of the samples lie: the middle of the bucket
-  // holding the sample of that rank, clamped to the observed range. 0 when empty.
+  // The q-th quantile (q in 0..1, clamped), by this rank rule: of the n samples in ascending
+  // order, the one of rank r = floor(q (n - 1)) + 1 (1-based; q = 0 is the minimum, q = 1 the
+  // maximum, q = 0.5 of 10 samples the 5th, q = 0.95 of 10 the 9th, not the nearest rank's
+  // 10th; no interpolation between ranks). The value reported is the middle of the bucket
+  // holding that sample, low + (width - 1) / 2 (exact below 64, where buckets are one wide),
+  // clamped to the observed minimum and maximum. 0 when empty.
   std::uint64_t percentile(double q) const {
     if (count_ == 0) return 0;
     const auto rank =
