@@ -19,6 +19,9 @@ namespace po = boost::program_options;
 namespace lf::loadgen {
 namespace {
 
+// Some client failed for good; the run's files hold what was measured (--help).
+constexpr int kExitClientsFailed = 3;
+
 std::pair<std::string, std::uint16_t> parse_server(const std::string& text) {
   const std::size_t colon = text.rfind(':');
   if (colon == std::string::npos)
@@ -32,7 +35,12 @@ int run_command(int argc, const char* const* argv) {
   po::options_description options(
       "lfloadgen [run] [options]\n\n"
       "Simulated clients replay a navigation path against lfserver and record every frame's\n"
-      "render, transfer and queue time (docs/client.md).\n\noptions");
+      "render, transfer and queue time (docs/client.md).\n\n"
+      "Exit status: 0 every client of every mode ran to its end; 1 an error before any mode\n"
+      "could run (the server unreachable, bad files); 2 bad usage; 3 some client failed for\n"
+      "good (its connection lost, its download or set-up failed, or its mode could not reach\n"
+      "the server): frames.csv and summary.csv still hold everything measured, and why.\n\n"
+      "options");
   auto add = options.add_options();
   add("help,h", "show this help");
   add("server", po::value<std::string>()->default_value("127.0.0.1:7420"), "host:port of lfserver");
@@ -151,23 +159,38 @@ int run_command(int argc, const char* const* argv) {
   if (cfg.cache_images < 0) throw cli::UsageError("--cache-images must not be negative");
   std::vector<RunResult> runs;
   std::vector<Summary> summaries;
+  int unreachable = 0;
   for (const client::Mode m : modes) {
     spdlog::info(
         "{}: {} clients, {} loop, path {} ({} points), scheme {}{}", client::to_string(m),
         cfg.clients, loop, cfg.path.name, cfg.path.points.size(), to_string(cfg.model.scheme),
         m == client::Mode::kOnDemand ? ", prefetch " + client::to_string(cfg.model.prefetch)
                                      : std::string());
-    runs.push_back(run_mode(cfg, m));
+    const auto started = std::chrono::steady_clock::now();
+    try {
+      runs.push_back(run_mode(cfg, m));
+    } catch (const Error& e) {
+      // This mode could not run (the server gone, say): its clients' rows say why, and the
+      // modes before it keep what they measured.
+      std::cerr << "lfloadgen: error: " << client::to_string(m) << ": " << e.what() << "\n";
+      const double elapsed_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
+              .count();
+      runs.push_back(failed_mode(cfg, m, e.what(), elapsed_ms));
+      ++unreachable;
+    }
     summaries.push_back(summarize(runs.back()));
+    // Written after every mode, each file atomically: a run cut short leaves whole files.
+    write_frames_csv(out / "frames.csv", runs);
+    write_summary_csv(out / "summary.csv", summaries);
   }
-  write_frames_csv(out / "frames.csv", runs);
-  write_summary_csv(out / "summary.csv", summaries);
   std::cout << summary_table(summaries);
   std::cout << "frames: " << (out / "frames.csv").string()
             << "\nsummary: " << (out / "summary.csv").string() << "\n";
-  int failures = 0;
-  for (const Summary& s : summaries) failures += s.connect_failures;
-  return failures == cfg.clients * static_cast<int>(modes.size()) ? cli::kExitFailure : 0;
+  if (unreachable == static_cast<int>(modes.size())) return cli::kExitFailure;
+  int failed = 0;
+  for (const Summary& s : summaries) failed += s.failed_clients;
+  return failed > 0 ? kExitClientsFailed : 0;
 }
 
 int path_command(int argc, const char* const* argv) {

@@ -64,10 +64,10 @@ Summary summarize(const RunResult& result) {
   s.clients = result.clients_connected;
   s.timeouts = result.timeouts;
   s.connect_failures = result.connect_failures;
+  s.failed_clients = result.clients_failed;
+  s.checksum_errors = result.checksum_errors;
   s.wall_s = result.wall_s;
   LogHistogram latency;
-  std::map<int, std::pair<double, double>> span;  // client -> first start, last end
-  std::map<int, int> frames_of;
   std::uint64_t bytes = 0;
   double setup_sum = 0;
   int setups = 0;
@@ -89,13 +89,6 @@ Summary summarize(const RunResult& result) {
     s.queue_ms += r.cost.queue_ms;
     s.server_ms += r.cost.server_ms;
     s.total_ms += r.cost.total_ms;
-    const double end = r.start_ms + r.cost.total_ms;
-    auto [it, fresh] = span.try_emplace(r.client, r.start_ms, end);
-    if (!fresh) {
-      it->second.first = std::min(it->second.first, r.start_ms);
-      it->second.second = std::max(it->second.second, end);
-    }
-    ++frames_of[r.client];
   }
   if (s.frames > 0) {
     const double n = s.frames;
@@ -110,17 +103,16 @@ Summary summarize(const RunResult& result) {
     s.latency_max_ms = static_cast<double>(latency.max()) / 1000.0;
   }
   double fps_sum = 0;
-  s.fps_worst = 0;
-  bool first = true;
-  for (const auto& [client, range] : span) {
-    const double seconds = (range.second - range.first) / 1000.0;
+  int fps_clients = 0;
+  for (const ClientSpan& span : result.spans) {
+    const double seconds = (span.end_ms - span.begin_ms) / 1000.0;
     if (seconds <= 0) continue;
-    const double fps = frames_of[client] / seconds;
+    const double fps = span.frames / seconds;
     fps_sum += fps;
-    s.fps_worst = first ? fps : std::min(s.fps_worst, fps);
-    first = false;
+    s.fps_worst = fps_clients == 0 ? fps : std::min(s.fps_worst, fps);
+    ++fps_clients;
   }
-  if (!span.empty()) s.fps_mean = fps_sum / static_cast<double>(span.size());
+  if (fps_clients > 0) s.fps_mean = fps_sum / fps_clients;
   if (result.wall_s > 0) s.mb_per_s = static_cast<double>(bytes) / result.wall_s / 1e6;
   const auto& c = result.cache;
   if (c.hits + c.misses > 0)
@@ -128,6 +120,7 @@ Summary summarize(const RunResult& result) {
   s.prefetch_used = c.prefetch_used;
   s.prefetch_wasted = c.prefetch_wasted;
   if (setups > 0) s.setup_ms = setup_sum / setups;
+  s.have_server_stats = result.have_server_stats;
   if (result.have_server_stats) {
     const protocol::Stats& a = result.server_before;
     const protocol::Stats& b = result.server_after;
@@ -152,7 +145,7 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
          "cache_hit_rate,"
          "prefetch_used,prefetch_wasted,setup_ms,server_renders,server_image_parts,server_mb_out,"
          "server_queue_p50_ms,"
-         "server_queue_p99_ms,server_cache_hit_rate\n";
+         "server_queue_p99_ms,server_cache_hit_rate,failed_clients,checksum_errors\n";
   for (const Summary& s : summaries) {
     out << s.mode << ',' << s.clients << ',' << s.frames << ',' << s.errors << ',' << s.timeouts
         << ',' << s.connect_failures << ',' << number(s.wall_s) << ',' << number(s.fps_mean) << ','
@@ -161,9 +154,15 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
         << number(s.render_ms) << ',' << number(s.transfer_ms) << ',' << number(s.queue_ms) << ','
         << number(s.server_ms) << ',' << number(s.total_ms) << ',' << number(s.mb_per_s) << ','
         << number(s.cache_hit_rate, 4) << ',' << s.prefetch_used << ',' << s.prefetch_wasted << ','
-        << number(s.setup_ms) << ',' << s.server_renders << ',' << s.server_image_parts << ','
-        << number(s.server_mb_out) << ',' << number(s.server_queue_p50_ms) << ','
-        << number(s.server_queue_p99_ms) << ',' << number(s.server_cache_hit_rate, 4) << '\n';
+        << number(s.setup_ms) << ',';
+    if (s.have_server_stats) {
+      out << s.server_renders << ',' << s.server_image_parts << ',' << number(s.server_mb_out)
+          << ',' << number(s.server_queue_p50_ms) << ',' << number(s.server_queue_p99_ms) << ','
+          << number(s.server_cache_hit_rate, 4);
+    } else {
+      out << ",,,,,";  // unavailable: empty, not zeros
+    }
+    out << ',' << s.failed_clients << ',' << s.checksum_errors << '\n';
   }
   write_file_atomic(file, out.str());
 }
@@ -198,19 +197,25 @@ std::string summary_table(const std::vector<Summary>& summaries) {
       out << s.mode << ": prefetched tiles used " << s.prefetch_used << ", wasted "
           << s.prefetch_wasted << "\n";
     }
-    std::snprintf(line, sizeof line,
-                  "%s: server: %llu renders, %llu image parts, %.2f MB out, queue p50 %.2f ms p99 "
-                  "%.2f ms (since start)%s\n",
-                  s.mode.c_str(), static_cast<unsigned long long>(s.server_renders),
-                  static_cast<unsigned long long>(s.server_image_parts), s.server_mb_out,
-                  s.server_queue_p50_ms, s.server_queue_p99_ms,
-                  s.server_cache_hit_rate < 0
-                      ? ""
-                      : (", cache hit " + number(100 * s.server_cache_hit_rate, 1) + "%").c_str());
-    out << line;
-    if (s.errors > 0 || s.connect_failures > 0) {
-      out << s.mode << ": " << s.errors << " failed frames (" << s.timeouts << " timeouts), "
-          << s.connect_failures << " connection failures\n";
+    if (!s.have_server_stats) {
+      out << s.mode << ": server: unavailable (GET_STATS before or after the run got no answer)\n";
+    } else {
+      std::snprintf(
+          line, sizeof line,
+          "%s: server: %llu renders, %llu image parts, %.2f MB out, queue p50 %.2f ms p99 "
+          "%.2f ms (since start)%s\n",
+          s.mode.c_str(), static_cast<unsigned long long>(s.server_renders),
+          static_cast<unsigned long long>(s.server_image_parts), s.server_mb_out,
+          s.server_queue_p50_ms, s.server_queue_p99_ms,
+          s.server_cache_hit_rate < 0
+              ? ""
+              : (", cache hit " + number(100 * s.server_cache_hit_rate, 1) + "%").c_str());
+      out << line;
+    }
+    if (s.errors > 0 || s.connect_failures > 0 || s.failed_clients > 0) {
+      out << s.mode << ": " << s.errors << " failed frames (" << s.timeouts << " timeouts, "
+          << s.checksum_errors << " checksum errors), " << s.connect_failures
+          << " connection failures, " << s.failed_clients << " clients failed for good\n";
     }
   }
   return out.str();

@@ -15,9 +15,12 @@ struct Summary {
   int clients = 0;
   int frames = 0;  // successful frames (the local download not counted)
   int errors = 0, timeouts = 0, connect_failures = 0;
+  int failed_clients = 0;             // clients that stopped early on an error (failed for good)
+  std::uint64_t checksum_errors = 0;  // received parts that failed their CRC-32
   double wall_s = 0;
-  double fps_mean = 0,
-         fps_worst = 0;  // per client: frames over the span from its first start to its last end
+  // Per client: its successful frames over its time in the run (RunResult's ClientSpan),
+  // mean and minimum over the clients that reached their frames.
+  double fps_mean = 0, fps_worst = 0;
   double latency_p50_ms = 0, latency_p90_ms = 0, latency_p99_ms = 0,
          latency_max_ms = 0;  // total_ms, log-bucketed
   double render_ms = 0, transfer_ms = 0, queue_ms = 0, server_ms = 0, total_ms = 0;  // means
@@ -25,7 +28,9 @@ struct Summary {
   double cache_hit_rate = -1;  // on-demand; -1 when not applicable
   std::uint64_t prefetch_used = 0, prefetch_wasted = 0;
   double setup_ms = 0;  // local: mean download (and decode) time per client
-  // The server's own figures over the run (its totals after minus before).
+  // The server's own figures over the run (its totals after minus before); unavailable when
+  // GET_STATS failed before or after the run.
+  bool have_server_stats = false;
   std::uint64_t server_renders = 0, server_image_parts = 0;
   double server_mb_out = 0;
   double server_queue_p50_ms = 0, server_queue_p99_ms = 0;  // since the server started

@@ -84,6 +84,8 @@ struct Shared {
   std::atomic<int> connected{0};
   std::atomic<int> connect_failures{0};
   std::atomic<int> clients_running{0};
+  std::atomic<int> clients_failed{0};
+  std::atomic<std::uint64_t> checksum_errors{0};
   std::mutex cache_mutex;
   client::CacheCounters cache;
   int frames_per_client = 0;
@@ -100,25 +102,23 @@ void add(client::CacheCounters& into, const client::CacheCounters& c) {
 class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
  public:
   SimulatedClient(asio::io_context& io, Shared& shared, int index,
-                  std::vector<FrameRecord>& records)
-      : io_(io), shared_(shared), index_(index), records_(records), wake_(io) {}
+                  std::vector<FrameRecord>& records, std::vector<ClientSpan>& spans)
+      : io_(io), shared_(shared), index_(index), records_(records), spans_(spans), wake_(io) {}
 
   asio::awaitable<void> run() {
     ++shared_.clients_running;
+    started_ = Clock::now();
     try {
       co_await session();
     } catch (const std::exception& e) {
       // Anything unexpected ends this client only, and is reported.
-      FrameRecord r;
-      r.client = index_;
-      r.frame = -2;
-      r.mode = shared_.mode;
-      r.ok = false;
-      r.error = e.what();
-      records_.push_back(r);
+      record_error(-2, {}, started_, e.what());
       ++shared_.frame_errors;
+      failed_ = true;
     }
     if (connection_) connection_->close();  // its coroutines end, and with them the loop's work
+    if (model_) shared_.checksum_errors += model_->checksum_errors();
+    if (failed_) ++shared_.clients_failed;
     --shared_.clients_running;
   }
 
@@ -131,7 +131,8 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
                                  cfg.token, cfg.connect_timeout);
     } catch (const ClientError& e) {
       ++shared_.connect_failures;
-      record_error(-1, {}, shared_.start, e.what());
+      record_error(-2, {}, started_, e.what());
+      failed_ = true;
       co_return;
     }
     ++shared_.connected;
@@ -148,9 +149,11 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
       } catch (const ClientError& e) {
         r.ok = false;
         r.error = e.what();
+        r.cost.total_ms = ms_since(t0, Clock::now());  // until the failure
         ++shared_.frame_errors;
         if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
         records_.push_back(r);
+        failed_ = true;
         co_return;
       }
       records_.push_back(r);
@@ -158,15 +161,28 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     const int n = static_cast<int>(cfg.path.points.size());
     const int offset =
         static_cast<int>(static_cast<long long>(index_) * n / std::max(1, cfg.clients)) % n;
+    ClientSpan span;
+    span.client = index_;
     if (cfg.loop == Loop::kClosed) {
+      span.begin_ms = ms_since(shared_.start, Clock::now());
       for (int k = 0; k < shared_.frames_per_client && Clock::now() < shared_.stop_starting; ++k) {
         if (!co_await frame(k, cfg.path.points[static_cast<std::size_t>((offset + k) % n)],
-                            Clock::now()))
+                            Clock::now())) {
+          failed_ = true;
           break;
+        }
       }
+      span.end_ms = ms_since(shared_.start, Clock::now());
     } else {
+      span.begin_ms = 0;  // frames are due from the run's start
       co_await open_loop(offset, n);
+      auto end = Clock::now();
+      if (!failed_ && shared_.stop_starting != Clock::time_point::max())
+        end = std::max(end, shared_.stop_starting);  // in the run until its window closed
+      span.end_ms = ms_since(shared_.start, end);
     }
+    span.frames = frames_ok_;
+    spans_.push_back(span);
     model_->finish();
     if (const client::CacheCounters* c = model_->cache_counters()) {
       std::lock_guard lock(shared_.cache_mutex);
@@ -202,6 +218,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
             },
             asio::detached);
       } else if (!co_await frame(k, point, due)) {
+        failed_ = true;
         break;
       }
     }
@@ -223,6 +240,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     } catch (const ClientError& e) {
       r.ok = false;
       r.error = e.what();
+      r.cost.total_ms = ms_since(due, Clock::now());  // until the failure
       ++shared_.frame_errors;
       if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
       records_.push_back(r);
@@ -230,6 +248,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     }
     records_.push_back(r);
     ++shared_.frames_done;
+    ++frames_ok_;
     const RunConfig& cfg = shared_.config;
     if (index_ == 0 && k < cfg.save_frames && !cfg.frames_dir.empty()) {
       write_image_file(cfg.frames_dir / (client::to_string(shared_.mode) + "_client0_frame" +
@@ -249,10 +268,12 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     return r;
   }
 
+  // A failed row: started at `t`, failed now.
   void record_error(int k, Vec3 view, Clock::time_point t, const std::string& what) {
     FrameRecord r = base(k, view, ms_since(shared_.start, t));
     r.ok = false;
     r.error = what;
+    r.cost.total_ms = ms_since(t, Clock::now());
     records_.push_back(r);
   }
 
@@ -260,7 +281,11 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
   Shared& shared_;
   int index_;
   std::vector<FrameRecord>& records_;
+  std::vector<ClientSpan>& spans_;
   asio::steady_timer wake_;
+  Clock::time_point started_;
+  bool failed_ = false;  // stopped early on an error
+  int frames_ok_ = 0;
   int outstanding_ = 0;
   std::shared_ptr<Connection> connection_;
   std::unique_ptr<client::Model> model_;
@@ -298,6 +323,7 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   shared.frames_per_client = cfg.frames > 0 ? cfg.frames : static_cast<int>(cfg.path.points.size());
   std::vector<std::unique_ptr<asio::io_context>> loops;
   std::vector<std::vector<FrameRecord>> records(static_cast<std::size_t>(threads));
+  std::vector<std::vector<ClientSpan>> spans(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) loops.push_back(std::make_unique<asio::io_context>(1));
 
   shared.start = Clock::now();
@@ -308,7 +334,7 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   }
   for (int c = 0; c < cfg.clients; ++c) {
     const auto t = static_cast<std::size_t>(c % threads);
-    auto client = std::make_shared<SimulatedClient>(*loops[t], shared, c, records[t]);
+    auto client = std::make_shared<SimulatedClient>(*loops[t], shared, c, records[t], spans[t]);
     asio::co_spawn(
         *loops[t], [client]() { return client->run(); }, asio::detached);
   }
@@ -355,11 +381,41 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   result.connect_failures = shared.connect_failures;
   result.frame_errors = shared.frame_errors;
   result.timeouts = shared.timeouts;
+  result.clients_failed = shared.clients_failed;
+  result.checksum_errors = shared.checksum_errors;
+  for (auto& s : spans) result.spans.insert(result.spans.end(), s.begin(), s.end());
+  std::sort(result.spans.begin(), result.spans.end(),
+            [](const ClientSpan& a, const ClientSpan& b) { return a.client < b.client; });
   result.cache = shared.cache;
   try {
     result.server_after = probe(cfg).stats;
   } catch (const Error&) {
     result.have_server_stats = false;
+  }
+  return result;
+}
+
+RunResult failed_mode(const RunConfig& cfg, client::Mode mode, const std::string& why,
+                      double elapsed_ms) {
+  RunResult result;
+  result.mode = mode;
+  result.clients_requested = cfg.clients;
+  result.scheme = cfg.model.scheme;
+  result.dataset = cfg.model.dataset;
+  result.width = cfg.width;
+  result.height = cfg.height;
+  result.wall_s = elapsed_ms / 1000;
+  result.connect_failures = cfg.clients;
+  result.clients_failed = cfg.clients;
+  for (int c = 0; c < cfg.clients; ++c) {
+    FrameRecord r;
+    r.client = c;
+    r.frame = -2;
+    r.mode = mode;
+    r.ok = false;
+    r.error = why;
+    r.cost.total_ms = elapsed_ms;
+    result.records.push_back(r);
   }
   return result;
 }

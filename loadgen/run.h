@@ -50,6 +50,15 @@ struct FrameRecord {
   std::string error;  // when !ok
 };
 
+// The part of a run in which a client rendered frames, for its frame rate: closed loop, from
+// its first frame's start to its last frame's end; open loop, from the run's start (frames are
+// due from then) to the later of its last frame's end and the end of the --duration window.
+struct ClientSpan {
+  int client = 0;
+  double begin_ms = 0, end_ms = 0;  // from the run's start
+  int frames = 0;                   // successful frames
+};
+
 struct RunResult {
   client::Mode mode = client::Mode::kRemote;
   int clients_requested = 0;
@@ -60,7 +69,10 @@ struct RunResult {
   int connect_failures = 0;
   int frame_errors = 0;
   int timeouts = 0;
-  client::CacheCounters cache;  // summed over clients (on-demand)
+  int clients_failed = 0;             // clients that stopped early on an error (failed for good)
+  std::uint64_t checksum_errors = 0;  // received parts that failed their CRC-32
+  std::vector<ClientSpan> spans;      // clients that reached their frames
+  client::CacheCounters cache;        // summed over clients (on-demand)
   bool have_server_stats = false;
   protocol::Stats server_before, server_after;
   std::string dataset;
@@ -69,5 +81,8 @@ struct RunResult {
 
 // Runs one mode; throws lf::Error if the server cannot be reached at all.
 RunResult run_mode(const RunConfig& config, client::Mode mode);
+// The result of a mode that could not run at all: one failed row per client saying why.
+RunResult failed_mode(const RunConfig& config, client::Mode mode, const std::string& why,
+                      double elapsed_ms);
 
 }  // namespace lf::loadgen

@@ -22,11 +22,11 @@
 
 namespace lf::client {
 
-// Connection failures, timeouts and protocol violations. Server ERROR replies are not
-// exceptions: they arrive as replies.
+// Connection failures, timeouts, protocol violations and parts that fail their CRC-32. Server
+// ERROR replies are not exceptions: they arrive as replies.
 class ClientError : public std::runtime_error {
  public:
-  enum class Kind { kConnect, kClosed, kTimeout, kProtocol };
+  enum class Kind { kConnect, kClosed, kTimeout, kProtocol, kChecksum };
   ClientError(Kind kind, const std::string& what) : std::runtime_error(what), kind_(kind) {}
   Kind kind() const { return kind_; }
 

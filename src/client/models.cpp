@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <unordered_map>
@@ -66,6 +67,18 @@ void decode_part(const proto::ImageData& part, JpegCodec& codec, std::vector<std
 // ---- Local
 // ---------------------------------------------------------------------------------------
 
+// A part's data against the CRC-32 sent with it; a mismatch is a kChecksum error naming the part.
+void check_crc(const proto::ImageData& part) {
+  const std::uint32_t computed = crc32(part.data);
+  if (computed == part.crc32) return;
+  char text[160];
+  std::snprintf(text, sizeof text,
+                "camera (%d, %d) part at (%d, %d): the data fails its CRC-32 (sent %08x, "
+                "computed %08x)",
+                part.camera_j, part.camera_k, part.rect.x, part.rect.y, part.crc32, computed);
+  throw ClientError(ClientError::Kind::kChecksum, text);
+}
+
 // Local clients of one process that downloaded the same dataset (the same parts, by checksum)
 // render from one decoded copy: every client still receives and decodes every byte (that cost
 // is measured), but a thousand clients do not hold a thousand copies.
@@ -91,6 +104,40 @@ class SharedLightFields {
   std::unordered_map<std::uint64_t, std::shared_ptr<const DecodedLightField>> fields_;
 };
 
+// The stored (compressed) bytes of the parts that local clients are downloading, held once
+// however many clients download them: a part is shared when its CRC-32, size and bytes all
+// match. A part lives as long as a client holds it (until its download ends).
+class SharedParts {
+ public:
+  using Bytes = std::shared_ptr<const std::vector<std::uint8_t>>;
+  static SharedParts& instance() {
+    static SharedParts shared;
+    return shared;
+  }
+  Bytes intern(std::uint32_t crc, std::span<const std::uint8_t> data) {
+    const std::uint64_t key = (std::uint64_t{crc} << 32) ^ data.size();
+    std::lock_guard lock(mutex_);
+    std::weak_ptr<const std::vector<std::uint8_t>>& slot = parts_[key];
+    if (Bytes held = slot.lock()) {
+      if (std::equal(held->begin(), held->end(), data.begin(), data.end())) return held;
+      return std::make_shared<const std::vector<std::uint8_t>>(data.begin(), data.end());
+    }
+    Bytes fresh = std::make_shared<const std::vector<std::uint8_t>>(data.begin(), data.end());
+    slot = fresh;
+    if (++since_purge_ > 4096) purge();
+    return fresh;
+  }
+
+ private:
+  void purge() {
+    since_purge_ = 0;
+    std::erase_if(parts_, [](const auto& entry) { return entry.second.expired(); });
+  }
+  std::mutex mutex_;
+  std::unordered_map<std::uint64_t, std::weak_ptr<const std::vector<std::uint8_t>>> parts_;
+  std::size_t since_purge_ = 0;
+};
+
 class LocalModel final : public Model {
  public:
   LocalModel(Connection& c, ModelOptions o, RemoteDataset d)
@@ -99,19 +146,12 @@ class LocalModel final : public Model {
   asio::awaitable<FrameCost> setup() override {
     FrameCost cost;
     const auto start = Clock::now();
-    double decode_ms = 0;  // thread CPU time, counted per part (other clients run in between)
+    decode_ms_ = 0;
     const SlabGeometry& g = dataset_.geometry;
+    parts_.assign(static_cast<std::size_t>(g.camera_count()) * dataset_.grid.count(), Part{});
+    received_ = 0;
     const std::uint32_t id =
         connection_.send(proto::GetDataset{options_.dataset, proto::WantedEncoding::kStored});
-    // Decode as parts arrive, into this client's own rasters until it knows whether another
-    // client already holds the same light field.
-    auto mine = std::make_shared<DecodedLightField>();
-    mine->geometry = g;
-    mine->images.assign(static_cast<std::size_t>(g.camera_count()),
-                        Image(g.image_width, g.image_height));
-    std::vector<std::uint8_t> part_pixels;
-    std::uint64_t key = 0x9E3779B97F4A7C15ull;
-    int parts = 0;
     while (true) {
       if (Clock::now() > options_.deadline) {
         connection_.forget(id);
@@ -121,40 +161,31 @@ class LocalModel final : public Model {
       Reply r = co_await connection_.receive(id, options_.timeout);
       cost.bytes += r.wire_bytes();
       if (std::holds_alternative<proto::DatasetEnd>(r.message)) break;
-      const auto& part = expect<proto::ImageData>(r, "dataset stream");
-      if (part.camera_j >= g.cameras_u || part.camera_k >= g.cameras_v ||
-          part.rect.x + part.rect.width > g.image_width ||
-          part.rect.y + part.rect.height > g.image_height) {
-        throw ClientError(ClientError::Kind::kProtocol, "dataset stream part outside the dataset");
-      }
-      if (crc32(part.data) != part.crc32)
-        throw ClientError(ClientError::Kind::kProtocol, "dataset stream part fails its checksum");
-      key = (key ^ part.crc32) * 0x100000001B3ull;
-      const double d0 = thread_cpu_ms();
-      decode_part(part, codec_, part_pixels);
-      Image& image = mine->images[static_cast<std::size_t>(convert::camera_of(g, part))];
-      const std::size_t row = static_cast<std::size_t>(part.rect.width) * 3;
-      for (int y = 0; y < part.rect.height; ++y) {
-        std::memcpy(image.row(part.rect.y + y) + 3 * part.rect.x, part_pixels.data() + y * row,
-                    row);
-      }
-      decode_ms += thread_cpu_ms() - d0;
-      ++parts;
+      accept(expect<proto::ImageData>(r, "dataset stream"));
+      ++cost.fetched;
     }
     connection_.forget(id);
+    if (received_ != parts_.size()) {
+      throw ClientError(ClientError::Kind::kProtocol,
+                        "the dataset stream ended with " +
+                            std::to_string(parts_.size() - received_) + " of its " +
+                            std::to_string(parts_.size()) + " parts missing");
+    }
     // From here on the client never contacts the server.
-    light_field_ = SharedLightFields::instance().offer(key, std::move(mine));
-    view_ = light_field_->view();
+    publish();
     cost.total_ms = ms_between(start, Clock::now());
-    cost.render_ms = decode_ms;
-    cost.transfer_ms = cost.total_ms - decode_ms;
-    cost.fetched = parts;
+    cost.render_ms = decode_ms_;
+    cost.transfer_ms = cost.total_ms - decode_ms_;
     co_return cost;
   }
 
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
     FrameCost cost;
     const auto start = Clock::now();
+    // Yield the thread first: a render needs nothing from the network, so without this a client
+    // that has its light field would render frame after frame and starve the other clients of
+    // its thread. The wait for the thread counts in total_ms, as a viewer would see it.
+    co_await asio::post(co_await asio::this_coro::executor, asio::use_awaitable);
     const double cpu = thread_cpu_ms();
     render(view_, viewer, {options_.scheme, background(), 1}, frame);
     cost.render_ms = thread_cpu_ms() - cpu;
@@ -163,11 +194,83 @@ class LocalModel final : public Model {
   }
 
  private:
+  struct Part {
+    proto::ImageData image;    // data points into bytes
+    SharedParts::Bytes bytes;  // null until received
+  };
+
+  // Checks one received part, decodes it (its cost is this client's, though the pixels are
+  // dropped: the light field is decoded once per process, see publish) and keeps its stored
+  // bytes, shared with the other clients that receive the same.
+  void accept(const proto::ImageData& part) {
+    const SlabGeometry& g = dataset_.geometry;
+    const TileGrid& grid = dataset_.grid;
+    if (part.camera_j >= g.cameras_u || part.camera_k >= g.cameras_v ||
+        part.rect.x + part.rect.width > g.image_width ||
+        part.rect.y + part.rect.height > g.image_height) {
+      throw ClientError(ClientError::Kind::kProtocol, "dataset stream part outside the dataset");
+    }
+    const int tile = grid.tile_at(part.rect.x, part.rect.y);
+    const TileRect expected = grid.rect(tile);
+    if (part.rect.x != expected.x || part.rect.y != expected.y ||
+        part.rect.width != expected.width || part.rect.height != expected.height) {
+      throw ClientError(ClientError::Kind::kProtocol, "dataset stream part is not a stored tile");
+    }
+    try {
+      check_crc(part);
+    } catch (const ClientError&) {
+      ++checksum_errors_;
+      throw;
+    }
+    const double d0 = thread_cpu_ms();
+    thread_local std::vector<std::uint8_t> scratch;  // no suspension while it is in use
+    decode_part(part, codec_, scratch);
+    decode_ms_ += thread_cpu_ms() - d0;
+    Part& slot = parts_[static_cast<std::size_t>(convert::camera_of(g, part)) * grid.count() +
+                        static_cast<std::size_t>(tile)];
+    if (slot.bytes == nullptr) ++received_;
+    slot.bytes = SharedParts::instance().intern(part.crc32, part.data);
+    slot.image = part;
+    slot.image.data = *slot.bytes;
+  }
+
+  // Takes the process's decoded copy of this light field, decoding it from the stored parts if
+  // no client has yet; then lets the stored parts go.
+  void publish() {
+    const SlabGeometry& g = dataset_.geometry;
+    std::uint64_t key = 0x9E3779B97F4A7C15ull;
+    for (const Part& p : parts_) key = (key ^ p.image.crc32) * 0x100000001B3ull;
+    light_field_ = SharedLightFields::instance().find(key);
+    if (light_field_ == nullptr) {
+      auto decoded = std::make_shared<DecodedLightField>();
+      decoded->geometry = g;
+      decoded->images.assign(static_cast<std::size_t>(g.camera_count()),
+                             Image(g.image_width, g.image_height));
+      std::vector<std::uint8_t> pixels;
+      for (const Part& p : parts_) {
+        decode_part(p.image, codec_, pixels);
+        Image& image = decoded->images[static_cast<std::size_t>(convert::camera_of(g, p.image))];
+        const std::size_t row = static_cast<std::size_t>(p.image.rect.width) * 3;
+        for (int y = 0; y < p.image.rect.height; ++y) {
+          std::memcpy(image.row(p.image.rect.y + y) + 3 * p.image.rect.x, pixels.data() + y * row,
+                      row);
+        }
+      }
+      light_field_ = SharedLightFields::instance().offer(key, std::move(decoded));
+    }
+    parts_.clear();
+    parts_.shrink_to_fit();
+    view_ = light_field_->view();
+  }
+
   Rgb8 background() const {
     const auto& b = dataset_.metadata.background;
     return {b[0], b[1], b[2]};
   }
   JpegCodec codec_;
+  std::vector<Part> parts_;  // by camera, then tile: the download so far
+  std::size_t received_ = 0;
+  double decode_ms_ = 0;  // thread CPU time, counted per part (other clients run in between)
   std::shared_ptr<const DecodedLightField> light_field_;
   LightFieldView view_;
 };
@@ -287,8 +390,21 @@ class OnDemandModel final : public Model {
     // The network is idle now: ask for what the next frames will need, then decode and render
     // while it arrives.
     prefetch(viewer);
+    // Every fetched part against its CRC-32: a mismatch fails the frame (each one counted).
+    std::string corrupt;
+    for (const Reply& reply : replies) {
+      try {
+        check_crc(expect<proto::ImageData>(reply, "image fetch"));
+      } catch (const ClientError& e) {
+        if (e.kind() != ClientError::Kind::kChecksum) throw;
+        ++checksum_errors_;
+        if (corrupt.empty()) corrupt = e.what();
+      }
+    }
+    if (!corrupt.empty())
+      throw ClientError(ClientError::Kind::kChecksum, "image fetch: " + corrupt);
     for (std::size_t i = 0; i < replies.size(); ++i) {
-      const auto& part = expect<proto::ImageData>(replies[i], "image fetch");
+      const auto& part = std::get<proto::ImageData>(replies[i].message);
       std::vector<std::uint8_t> pixels;
       decode_part(part, codec_, pixels);
       cache_.insert(fetches[i].first.camera, fetches[i].first.tile, std::move(pixels), false);
@@ -360,6 +476,10 @@ class OnDemandModel final : public Model {
       const auto* part = std::get_if<proto::ImageData>(&r.message);
       if (part == nullptr)
         continue;  // an error for a speculative request is not the frame's problem
+      if (crc32(part->data) != part->crc32) {
+        ++checksum_errors_;  // dropped: demanded later, it is fetched again
+        continue;
+      }
       std::vector<std::uint8_t> pixels;
       decode_part(*part, codec_, pixels);
       const int per_image = dataset_.grid.count();

@@ -83,6 +83,9 @@ class Model {
   // Ends the run (on-demand: prefetched tiles never used count as wasted).
   virtual void finish() {}
   virtual const CacheCounters* cache_counters() const { return nullptr; }
+  // Received parts (tiles or images) whose data did not match the CRC-32 sent with them; each
+  // failed its fetch (a demanded one failed its frame, a prefetched one was dropped).
+  std::uint64_t checksum_errors() const { return checksum_errors_; }
   const RemoteDataset& dataset() const { return dataset_; }
 
  protected:
@@ -91,6 +94,7 @@ class Model {
   Connection& connection_;
   ModelOptions options_;
   RemoteDataset dataset_;
+  std::uint64_t checksum_errors_ = 0;
 };
 
 // Fetches the dataset's metadata over `connection` (open) and makes the model.

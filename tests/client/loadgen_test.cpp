@@ -1,11 +1,21 @@
 // lfloadgen as a user runs it: the CSV it writes, the summary against the rows, open-loop
 // arrival rates, bounded runs, failures counted rather than hung on.
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <map>
+#include <set>
 #include <sstream>
+#include <thread>
 
 #include "common/file_io.h"
 #include "common/histogram.h"
+#include "common/process.h"
+#include "dataset/dataset.h"
 #include "testing/server_harness.h"
 
 namespace lf {
@@ -146,6 +156,161 @@ TEST_CASE("an absent server is a clear error, not a hang") {
   const auto bad = testing::run_command(testing::program("lfloadgen") + " --mode sideways");
   CHECK(bad.exit_code != 0);
   CHECK(bad.output.find("unknown mode") != std::string::npos);
+}
+
+// Runs a program with its output discarded; returns its peak resident set size in KiB (wait4's
+// ru_maxrss), and its exit code in `exit_code`.
+long peak_rss_kb(const std::vector<std::string>& args, int& exit_code) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  REQUIRE(::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) == 0);
+  posix_spawn_file_actions_destroy(&actions);
+  int status = 0;
+  rusage usage{};
+  REQUIRE(::wait4(pid, &status, 0, &usage) == pid);
+  exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return usage.ru_maxrss;
+}
+
+std::vector<std::string> loadgen_argv(std::uint16_t port, const fs::path& out,
+                                      const std::string& args) {
+  std::vector<std::string> argv = {testing::program("lfloadgen"),       "--quiet", "--server",
+                                   "127.0.0.1:" + std::to_string(port), "--out",   out.string()};
+  std::istringstream words(args);
+  for (std::string w; words >> w;) argv.push_back(w);
+  return argv;
+}
+
+TEST_CASE("finished local clients yield: a download sharing their thread finishes meanwhile") {
+  Fixture f;
+  const auto run = testing::run_command(
+      f.loadgen("--mode local --clients 2 --threads 1 --frames 5000 --path orbit --size 16x12 "
+                "--save-frames 0"));
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  std::map<int, double> download_end, last_frame_start;
+  for (const Row& r : read_csv(f.dir / "out" / "frames.csv")) {
+    const int client = std::stoi(r.at("client"));
+    if (std::stoi(r.at("frame")) == -1) {
+      download_end[client] = num(r, "start_ms") + num(r, "total_ms");
+    } else {
+      last_frame_start[client] = std::max(last_frame_start[client], num(r, "start_ms"));
+    }
+  }
+  REQUIRE(download_end.size() == 2);
+  const int first = download_end[0] <= download_end[1] ? 0 : 1;
+  const int second = 1 - first;
+  // The client that finished first rendered its frames one per turn of the thread, so the
+  // other's download went on between them instead of waiting for all 5000.
+  CHECK(download_end[second] < last_frame_start[first]);
+}
+
+TEST_CASE("local clients downloading together hold one decoded copy, not one each") {
+  testing::TempDir dir;
+  {
+    DatasetSpec spec;
+    SlabGeometry& g = spec.geometry;
+    g.cameras_u = g.cameras_v = 8;
+    g.camera_spacing_u = g.camera_spacing_v = 0.5;
+    g.focal_distance = 4;
+    g.image_width = g.image_height = 256;
+    g.pixel_pitch_s = g.pixel_pitch_t = 2.0 / 256;
+    spec.encoding = Encoding::kJpeg;
+    spec.jpeg_quality = 90;
+    spec.tile_size = 64;
+    DatasetWriter writer(dir / "big", spec, false);
+    for (int c = 0; c < g.camera_count(); ++c)
+      writer.add_image(c, testing::smooth_image(256, 256, static_cast<std::uint64_t>(c)));
+    writer.commit();
+  }
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "big").string()});
+  const double decoded_kb = 64 * 256 * 256 * 3 / 1024.0;  // 12 MiB
+  const auto peak = [&](int clients) {
+    int code = -1;
+    const long kb = peak_rss_kb(
+        loadgen_argv(server.port(), dir / "out",
+                     "--mode local --frames 2 --size 16 --save-frames 0 --threads 2 --clients " +
+                         std::to_string(clients)),
+        code);
+    CHECK(code == 0);
+    return static_cast<double>(kb);
+  };
+  const double one = peak(1), many = peak(20);
+  MESSAGE("peak RSS: 1 local client " << one / 1024 << " MiB, 20 clients " << many / 1024
+                                      << " MiB, a decoded copy " << decoded_kb / 1024 << " MiB");
+  // 20 decoded copies would add 19 x 12 MiB; the compressed download is held once, the decoded
+  // light field once, and each client a part's worth of scratch.
+  CHECK(many - one < 4 * decoded_kb);
+}
+
+TEST_CASE("--mode all keeps what it measured when the server dies in a mode, and says so") {
+  Fixture f;
+  ChildProcess loadgen(loadgen_argv(f.server->port(), f.dir / "out",
+                                    "--mode all --clients 2 --frames 100000000 --duration 3 "
+                                    "--size 16 --save-frames 0 --timeout 2000"),
+                       f.dir / "loadgen.log");
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // the local clients have downloaded
+  f.server->stop(9);
+  const int code = loadgen.wait();
+  const std::string log = loadgen.log();
+  CAPTURE(log);
+  CHECK(code == 3);  // some clients failed for good
+  CHECK(log.find("unavailable") != std::string::npos);
+  std::map<std::string, int> ok, failed;
+  std::map<std::string, std::set<int>> clients;
+  for (const Row& r : read_csv(f.dir / "out" / "frames.csv")) {
+    (r.at("status") == "ok" ? ok : failed)[r.at("mode")]++;
+    clients[r.at("mode")].insert(std::stoi(r.at("client")));
+    if (r.at("status") != "ok") CHECK(num(r, "total_ms") > 0);  // the time until it failed
+  }
+  CHECK(ok["local"] > 2);  // downloads and frames rendered with the server gone
+  CHECK(ok["remote"] == 0);
+  CHECK(ok["ondemand"] == 0);
+  CHECK(failed["remote"] >= 2);  // every client of the modes the server missed has a row
+  CHECK(failed["ondemand"] >= 2);
+  CHECK(clients["remote"].size() == 2);
+  CHECK(clients["ondemand"].size() == 2);
+  const auto summary = read_csv(f.dir / "out" / "summary.csv");
+  REQUIRE(summary.size() == 3);
+  for (const Row& s : summary) CHECK(s.at("server_renders").empty());  // unavailable, not 0
+}
+
+TEST_CASE("a run whose every client failed exits non-zero, and failed rows say how long it took") {
+  Fixture f;
+  const auto run = testing::run_command(
+      f.loadgen("--mode remote --clients 3 --frames 2 --dataset nosuch --save-frames 0"));
+  CHECK_MESSAGE(run.exit_code == 3, run.output);
+  const auto rows = read_csv(f.dir / "out" / "frames.csv");
+  CHECK(rows.size() == 3);
+  for (const Row& r : rows) {
+    CHECK(r.at("status") == "error");
+    CHECK(r.at("error").find("nosuch") != std::string::npos);
+    CHECK(num(r, "total_ms") > 0);  // until the failure, not a made-up 0
+  }
+  const auto summary = read_csv(f.dir / "out" / "summary.csv");
+  REQUIRE(summary.size() == 1);
+  CHECK(num(summary[0], "failed_clients") == 3);
+}
+
+TEST_CASE("open loop: fps is a client's frames over its time in the run") {
+  Fixture f;
+  // 0.4 frames per second for 5 s: about 2 frames per client, some with 1, which a rate over
+  // the span of a client's own frames would count as 1 / latency.
+  const auto run = testing::run_command(
+      f.loadgen("--mode remote --clients 6 --loop open --rate 0.4 --duration 5 --frames 100000 "
+                "--path orbit --size 16 --save-frames 0"));
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  int frames = 0;
+  for (const Row& r : read_csv(f.dir / "out" / "frames.csv")) frames += r.at("status") == "ok";
+  const auto summary = read_csv(f.dir / "out" / "summary.csv");
+  REQUIRE(summary.size() == 1);
+  CHECK(num(summary[0], "fps_mean") == doctest::Approx(frames / 6.0 / 5.0).epsilon(0.05));
+  CHECK(num(summary[0], "fps_worst") <= num(summary[0], "fps_mean"));
 }
 
 TEST_CASE("lfloadgen path writes paths the loader reads back") {

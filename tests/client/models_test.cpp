@@ -1,10 +1,13 @@
 // The three transmission models against a real lfserver on loopback.
 #include "client/models.h"
 
+#include <algorithm>
+
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/io_context.hpp>
 
 #include "client/path.h"
+#include "common/file_io.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
 #include "render/footprint.h"
@@ -237,6 +240,59 @@ TEST_CASE("a server error for a frame is reported, the connection carries on") {
     refused = e.kind() == ClientError::Kind::kConnect;
   }
   CHECK(refused);
+}
+
+}  // namespace
+}  // namespace lf::client
+
+namespace lf::client {
+namespace {
+
+// Flips one byte of every stored image of `dataset` (raw, untiled): a server that does not
+// verify what it maps (--verify structure) then sends parts whose CRC-32 does not match them.
+void corrupt_every_image(const std::filesystem::path& dataset) {
+  std::vector<std::uint8_t> pack = read_file(dataset / kPackFile);
+  std::vector<std::size_t> offsets;
+  {
+    const Dataset d = Dataset::open(dataset);
+    for (int camera = 0; camera < d.geometry().camera_count(); ++camera) {
+      const auto bytes = d.tile_bytes(camera, 0);
+      const auto at = std::search(pack.begin(), pack.end(), bytes.begin(), bytes.end());
+      REQUIRE(at != pack.end());
+      offsets.push_back(static_cast<std::size_t>(at - pack.begin()) + bytes.size() / 2);
+    }
+  }
+  for (const std::size_t o : offsets) pack[o] ^= 0x5A;
+  write_file_atomic(dataset / kPackFile, pack);
+}
+
+TEST_CASE("on-demand checks each part's CRC-32: a corrupt one fails its fetch, counted") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  corrupt_every_image(dir / "raw");
+  testing::ServerProcess server(dir.path(),
+                                {"--dataset", (dir / "raw").string(), "--verify", "structure"});
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect(io, server.port());
+    ModelOptions options;
+    options.dataset = "raw";
+    auto model = co_await make_model(Mode::kOnDemand, *c, options);
+    const Viewer viewer =
+        viewer_at(model->dataset().geometry, {0, {0.1, 0.2, 3}, std::nullopt}, 32, 32);
+    Image frame;
+    std::string error;
+    ClientError::Kind kind = ClientError::Kind::kConnect;
+    try {
+      co_await model->render_frame(viewer, frame);
+    } catch (const ClientError& e) {
+      error = e.what();
+      kind = e.kind();
+    }
+    CHECK(error.find("CRC-32") != std::string::npos);
+    CHECK(kind == ClientError::Kind::kChecksum);
+    CHECK(model->checksum_errors() > 0);
+    CHECK(c->is_open());  // the fetch failed, not the connection
+  });
 }
 
 }  // namespace
