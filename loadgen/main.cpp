@@ -22,14 +22,6 @@ namespace {
 // Some client failed for good; the run's files hold what was measured (--help).
 constexpr int kExitClientsFailed = 3;
 
-std::pair<std::string, std::uint16_t> parse_server(const std::string& text) {
-  const std::size_t colon = text.rfind(':');
-  if (colon == std::string::npos)
-    throw cli::UsageError("--server must be host:port, not '" + text + "'");
-  return {text.substr(0, colon),
-          static_cast<std::uint16_t>(parse_int(text.substr(colon + 1), 1, 65535))};
-}
-
 int run_command(int argc, const char* const* argv) {
   RunConfig cfg;
   po::options_description options(
@@ -43,7 +35,16 @@ int run_command(int argc, const char* const* argv) {
       "options");
   auto add = options.add_options();
   add("help,h", "show this help");
-  add("server", po::value<std::string>()->default_value("127.0.0.1:7420"), "host:port of lfserver");
+  add("server", po::value<std::string>()->default_value("127.0.0.1:7420"),
+      "host:port of lfserver, or a list host:port,host:port,... to fail over along");
+  add("reconnect-attempts",
+      po::value<int>(&cfg.reconnect.max_attempts)->default_value(cfg.reconnect.max_attempts),
+      "attempts to re-establish a lost connection (each with the next server); 0: a lost "
+      "connection ends its client");
+  add("reconnect-delay", po::value<int>()->default_value(100),
+      "ms before the first reconnect attempt; doubled per attempt, with jitter");
+  add("reconnect-max-delay", po::value<int>()->default_value(2000),
+      "ms between reconnect attempts at most");
   add("token", po::value<std::string>(&cfg.token)->default_value(""),
       "access token, if the server wants one");
   add("dataset", po::value<std::string>(&cfg.model.dataset)->default_value(""),
@@ -93,7 +94,18 @@ int run_command(int argc, const char* const* argv) {
   if (!cli::parse(argc, argv, options, vm)) return 0;
   cli::setup_logging(vm);
 
-  std::tie(cfg.host, cfg.port) = parse_server(vm["server"].as<std::string>());
+  try {
+    cfg.servers = client::parse_endpoints(vm["server"].as<std::string>());
+  } catch (const Error& e) {
+    throw cli::UsageError(std::string("--server: ") + e.what());
+  }
+  if (cfg.reconnect.max_attempts < 0 || cfg.reconnect.max_attempts > 1000)
+    throw cli::UsageError("--reconnect-attempts must be 0..1000");
+  cfg.reconnect.initial_delay = std::chrono::milliseconds(vm["reconnect-delay"].as<int>());
+  cfg.reconnect.max_delay = std::chrono::milliseconds(vm["reconnect-max-delay"].as<int>());
+  if (cfg.reconnect.initial_delay.count() < 1 ||
+      cfg.reconnect.max_delay < cfg.reconnect.initial_delay)
+    throw cli::UsageError("--reconnect-delay must be positive, --reconnect-max-delay no less");
   const long files = cli::raise_open_file_limit();
   if (files > 0 && files < cfg.clients + 64) {
     throw Error("the open-file limit (" + std::to_string(files) + ") is too low for " +

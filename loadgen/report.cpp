@@ -33,7 +33,7 @@ std::string csv_field(const std::string& s) {
 std::string csv_header() {
   return "clients,width,height,scheme,client,frame,mode,vx,vy,vz,start_ms,render_ms,transfer_ms,"
          "queue_ms,server_ms,total_ms,"
-         "bytes,images_fetched,cache_hits,prefetch_hits,status,error\n";
+         "bytes,images_fetched,cache_hits,prefetch_hits,reconnects,status,error\n";
 }
 
 std::string csv_rows(const RunResult& result) {
@@ -46,8 +46,8 @@ std::string csv_rows(const RunResult& result) {
         << ',' << number(r.view.z, 6) << ',' << number(r.start_ms) << ',' << number(c.render_ms)
         << ',' << number(c.transfer_ms) << ',' << number(c.queue_ms) << ',' << number(c.server_ms)
         << ',' << number(c.total_ms) << ',' << c.bytes << ',' << c.fetched << ',' << c.cache_hits
-        << ',' << c.prefetch_hits << ',' << (r.ok ? "ok" : "error") << ',' << csv_field(r.error)
-        << '\n';
+        << ',' << c.prefetch_hits << ',' << r.reconnects << ',' << (r.ok ? "ok" : "error") << ','
+        << csv_field(r.error) << '\n';
   }
   return out.str();
 }
@@ -66,6 +66,7 @@ Summary summarize(const RunResult& result) {
   s.connect_failures = result.connect_failures;
   s.failed_clients = result.clients_failed;
   s.checksum_errors = result.checksum_errors;
+  s.reconnects = result.reconnects;
   s.wall_s = result.wall_s;
   LogHistogram latency;
   std::uint64_t bytes = 0;
@@ -73,6 +74,7 @@ Summary summarize(const RunResult& result) {
   int setups = 0;
   for (const FrameRecord& r : result.records) {
     bytes += r.cost.bytes;
+    if (r.reconnects > 0) ++(r.ok ? s.frames_retried : s.frames_lost);
     if (!r.ok) {
       ++s.errors;
       continue;
@@ -145,7 +147,9 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
          "cache_hit_rate,"
          "prefetch_used,prefetch_wasted,setup_ms,server_renders,server_image_parts,server_mb_out,"
          "server_queue_p50_ms,"
-         "server_queue_p99_ms,server_cache_hit_rate,failed_clients,checksum_errors\n";
+         "server_queue_p99_ms,server_cache_hit_rate,failed_clients,checksum_errors,reconnects,"
+         "frames_lost,"
+         "frames_retried\n";
   for (const Summary& s : summaries) {
     out << s.mode << ',' << s.clients << ',' << s.frames << ',' << s.errors << ',' << s.timeouts
         << ',' << s.connect_failures << ',' << number(s.wall_s) << ',' << number(s.fps_mean) << ','
@@ -162,7 +166,8 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
     } else {
       out << ",,,,,";  // unavailable: empty, not zeros
     }
-    out << ',' << s.failed_clients << ',' << s.checksum_errors << '\n';
+    out << ',' << s.failed_clients << ',' << s.checksum_errors << ',' << s.reconnects << ','
+        << s.frames_lost << ',' << s.frames_retried << '\n';
   }
   write_file_atomic(file, out.str());
 }
@@ -211,6 +216,11 @@ std::string summary_table(const std::vector<Summary>& summaries) {
               ? ""
               : (", cache hit " + number(100 * s.server_cache_hit_rate, 1) + "%").c_str());
       out << line;
+    }
+    if (s.reconnects > 0) {
+      out << s.mode << ": " << s.reconnects
+          << " reconnects; frames under way during one: " << s.frames_retried << " completed late, "
+          << s.frames_lost << " lost\n";
     }
     if (s.errors > 0 || s.connect_failures > 0 || s.failed_clients > 0) {
       out << s.mode << ": " << s.errors << " failed frames (" << s.timeouts << " timeouts, "

@@ -17,6 +17,9 @@ struct Summary {
   int errors = 0, timeouts = 0, connect_failures = 0;
   int failed_clients = 0;             // clients that stopped early on an error (failed for good)
   std::uint64_t checksum_errors = 0;  // received parts that failed their CRC-32
+  int reconnects = 0;                 // lost connections re-established, over all clients
+  int frames_lost = 0;     // failed frames (and downloads) during which a reconnect happened
+  int frames_retried = 0;  // successful frames during which a reconnect happened (delayed)
   double wall_s = 0;
   // Per client: its successful frames over its time in the run (RunResult's ClientSpan),
   // mean and minimum over the clients that reached their frames.

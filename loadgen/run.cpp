@@ -45,7 +45,8 @@ Probe probe(const RunConfig& cfg) {
       io,
       [&]() -> asio::awaitable<void> {
         auto c = std::make_shared<Connection>(io);
-        co_await c->open(cfg.host, cfg.port, "lfloadgen-probe", cfg.token, cfg.connect_timeout);
+        co_await c->open(cfg.servers, "lfloadgen-probe", cfg.token, cfg.connect_timeout,
+                         client::ReconnectPolicy{});
         std::uint32_t id = c->send(proto::ListDatasets{});
         client::Reply r = co_await c->receive(id, cfg.model.timeout);
         if (const auto* list = std::get_if<proto::DatasetList>(&r.message))
@@ -85,6 +86,7 @@ struct Shared {
   std::atomic<int> connect_failures{0};
   std::atomic<int> clients_running{0};
   std::atomic<int> clients_failed{0};
+  std::atomic<int> reconnects{0};
   std::atomic<std::uint64_t> checksum_errors{0};
   std::mutex cache_mutex;
   client::CacheCounters cache;
@@ -118,6 +120,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     }
     if (connection_) connection_->close();  // its coroutines end, and with them the loop's work
     if (model_) shared_.checksum_errors += model_->checksum_errors();
+    if (connection_) shared_.reconnects += connection_->reconnects();
     if (failed_) ++shared_.clients_failed;
     --shared_.clients_running;
   }
@@ -127,8 +130,8 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     const RunConfig& cfg = shared_.config;
     connection_ = std::make_shared<Connection>(io_);
     try {
-      co_await connection_->open(cfg.host, cfg.port, "lfloadgen-" + std::to_string(index_),
-                                 cfg.token, cfg.connect_timeout);
+      co_await connection_->open(cfg.servers, "lfloadgen-" + std::to_string(index_), cfg.token,
+                                 cfg.connect_timeout, cfg.reconnect);
     } catch (const ClientError& e) {
       ++shared_.connect_failures;
       record_error(-2, {}, started_, e.what());
@@ -144,12 +147,15 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     if (shared_.mode == client::Mode::kLocal) {
       const auto t0 = Clock::now();
       FrameRecord r = base(-1, {}, ms_since(shared_.start, t0));
+      const int reconnects = connection_->reconnects();
       try {
         r.cost = co_await model_->setup();
+        r.reconnects = connection_->reconnects() - reconnects;
       } catch (const ClientError& e) {
         r.ok = false;
         r.error = e.what();
         r.cost.total_ms = ms_since(t0, Clock::now());  // until the failure
+        r.reconnects = connection_->reconnects() - reconnects;
         ++shared_.frame_errors;
         if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
         records_.push_back(r);
@@ -234,13 +240,16 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     const Viewer viewer = client::viewer_at(g, point, width_, height_);
     FrameRecord r = base(k, point.view, ms_since(shared_.start, due));
     Image image;
+    const int reconnects = connection_->reconnects();
     try {
       r.cost = co_await model_->render_frame(viewer, image);
       r.cost.total_ms = ms_since(due, Clock::now());  // from the due time
+      r.reconnects = connection_->reconnects() - reconnects;
     } catch (const ClientError& e) {
       r.ok = false;
       r.error = e.what();
       r.cost.total_ms = ms_since(due, Clock::now());  // until the failure
+      r.reconnects = connection_->reconnects() - reconnects;
       ++shared_.frame_errors;
       if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
       records_.push_back(r);
@@ -382,6 +391,7 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   result.frame_errors = shared.frame_errors;
   result.timeouts = shared.timeouts;
   result.clients_failed = shared.clients_failed;
+  result.reconnects = shared.reconnects;
   result.checksum_errors = shared.checksum_errors;
   for (auto& s : spans) result.spans.insert(result.spans.end(), s.begin(), s.end());
   std::sort(result.spans.begin(), result.spans.end(),

@@ -18,8 +18,10 @@ namespace lf::loadgen {
 enum class Loop { kClosed, kOpen };
 
 struct RunConfig {
-  std::string host = "127.0.0.1";
-  std::uint16_t port = 7420;
+  // The servers, in order: a client connects to the first that answers and, when its connection
+  // is lost, reconnects by `reconnect`, each attempt with the next.
+  std::vector<client::Endpoint> servers{{"127.0.0.1", 7420}};
+  client::ReconnectPolicy reconnect{.max_attempts = 8};
   std::string token;
   int clients = 4;
   int threads = 0;            // 0: one per core
@@ -46,6 +48,7 @@ struct FrameRecord {
   Vec3 view;               // thesis-style viewpoint
   double start_ms = 0;     // from the run's start; open loop: the intended start
   client::FrameCost cost;  // total_ms counts from start_ms
+  int reconnects = 0;      // of the client's connection while this frame was under way
   bool ok = true;
   std::string error;  // when !ok
 };
@@ -70,6 +73,7 @@ struct RunResult {
   int frame_errors = 0;
   int timeouts = 0;
   int clients_failed = 0;             // clients that stopped early on an error (failed for good)
+  int reconnects = 0;                 // lost connections re-established, over all clients
   std::uint64_t checksum_errors = 0;  // received parts that failed their CRC-32
   std::vector<ClientSpan> spans;      // clients that reached their frames
   client::CacheCounters cache;        // summed over clients (on-demand)

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <mutex>
+#include <optional>
 #include <unordered_map>
 
 #include <boost/asio/post.hpp>
@@ -152,19 +154,27 @@ class LocalModel final : public Model {
     received_ = 0;
     const std::uint32_t id =
         connection_.send(proto::GetDataset{options_.dataset, proto::WantedEncoding::kStored});
+    bool interrupted = false;
     while (true) {
-      if (Clock::now() > options_.deadline) {
-        connection_.forget(id);
-        throw ClientError(ClientError::Kind::kTimeout,
-                          "the dataset download did not finish before the run's end");
+      check_deadline();
+      std::optional<Reply> r;
+      try {
+        r = co_await connection_.receive(id, options_.timeout);
+      } catch (const ClientError& e) {
+        if (e.kind() != ClientError::Kind::kInterrupted) {
+          connection_.forget(id);
+          throw;
+        }
+        interrupted = true;  // reconnected mid-stream: the rest part by part, below
       }
-      Reply r = co_await connection_.receive(id, options_.timeout);
-      cost.bytes += r.wire_bytes();
-      if (std::holds_alternative<proto::DatasetEnd>(r.message)) break;
-      accept(expect<proto::ImageData>(r, "dataset stream"));
+      if (interrupted) break;
+      cost.bytes += r->wire_bytes();
+      if (std::holds_alternative<proto::DatasetEnd>(r->message)) break;
+      accept(expect<proto::ImageData>(*r, "dataset stream"));
       ++cost.fetched;
     }
     connection_.forget(id);
+    if (interrupted) co_await resume(cost);
     if (received_ != parts_.size()) {
       throw ClientError(ClientError::Kind::kProtocol,
                         "the dataset stream ended with " +
@@ -198,6 +208,41 @@ class LocalModel final : public Model {
     proto::ImageData image;    // data points into bytes
     SharedParts::Bytes bytes;  // null until received
   };
+
+  void check_deadline() const {
+    if (Clock::now() > options_.deadline) {
+      throw ClientError(ClientError::Kind::kTimeout,
+                        "the dataset download did not finish before the run's end");
+    }
+  }
+
+  // After a reconnect cut the stream: the parts not yet received, each by GET_IMAGE (a stored
+  // tile or image, the same bytes as the stream's), pipelined, instead of the whole download
+  // again.
+  asio::awaitable<void> resume(FrameCost& cost) {
+    const int per_image = dataset_.grid.count();
+    constexpr std::size_t kInFlight = 32;
+    std::deque<std::uint32_t> in_flight;
+    std::size_t next = 0;
+    while (true) {
+      for (; next < parts_.size() && in_flight.size() < kInFlight; ++next) {
+        if (parts_[next].bytes != nullptr) continue;
+        const TileId tile{static_cast<int>(next / static_cast<std::size_t>(per_image)),
+                          static_cast<int>(next % static_cast<std::size_t>(per_image))};
+        in_flight.push_back(connection_.send(
+            convert::tile_request(options_.dataset, dataset_.geometry, dataset_.grid, tile)));
+      }
+      if (in_flight.empty()) break;
+      check_deadline();
+      const std::uint32_t id = in_flight.front();
+      in_flight.pop_front();
+      Reply r = co_await connection_.receive(id, options_.timeout);
+      connection_.forget(id);
+      cost.bytes += r.wire_bytes();
+      accept(expect<proto::ImageData>(r, "resumed download"));
+      ++cost.fetched;
+    }
+  }
 
   // Checks one received part, decodes it (its cost is this client's, though the pixels are
   // dropped: the light field is decoded once per process, see publish) and keeps its stored

@@ -82,7 +82,8 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
                                              "server_ms",   "total_ms",
                                              "bytes",       "images_fetched",
                                              "cache_hits",  "prefetch_hits",
-                                             "status",      "error"};
+                                             "reconnects",  "status",
+                                             "error"};
   CHECK(header == expected);
   // 3 modes x 3 clients x 8 frames, plus one download row per local client.
   CHECK(rows.size() == 3 * 3 * 8 + 3);
@@ -311,6 +312,43 @@ TEST_CASE("open loop: fps is a client's frames over its time in the run") {
   REQUIRE(summary.size() == 1);
   CHECK(num(summary[0], "fps_mean") == doctest::Approx(frames / 6.0 / 5.0).epsilon(0.05));
   CHECK(num(summary[0], "fps_worst") <= num(summary[0], "fps_mean"));
+}
+
+TEST_CASE("a server restart mid-run: every model reconnects and the run completes") {
+  Fixture f;
+  const std::uint16_t port = f.server->port();
+  const std::vector<std::string> modes = {"local", "remote", "ondemand"};
+  std::vector<std::unique_ptr<ChildProcess>> runs;
+  for (const std::string& mode : modes) {
+    runs.push_back(std::make_unique<ChildProcess>(
+        loadgen_argv(port, f.dir / ("out-" + mode),
+                     "--mode " + mode +
+                         " --clients 3 --frames 100000000 --duration 4 --size 24 --save-frames 0 "
+                         "--reconnect-attempts 40 --reconnect-delay 50 --reconnect-max-delay 400"),
+        f.dir / (mode + ".log")));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  f.server->stop(9);
+  f.server = std::make_unique<testing::ServerProcess>(
+      f.dir.path(), std::vector<std::string>{"--dataset", (f.dir / "tiled").string(), "--port",
+                                             std::to_string(port)});
+  for (std::size_t i = 0; i < modes.size(); ++i) {
+    CAPTURE(modes[i]);
+    const int code = runs[i]->wait();
+    CHECK_MESSAGE(code == 0, runs[i]->log());
+    const auto summary = read_csv(f.dir / ("out-" + modes[i]) / "summary.csv");
+    REQUIRE(summary.size() == 1);
+    CHECK(num(summary[0], "reconnects") >= 3);  // every client's connection came back
+    CHECK(num(summary[0], "failed_clients") == 0);
+    CHECK(num(summary[0], "frames") > 0);
+    // Frames went on after the restart (the run lasted 4 s, the restart came at 1.5 s).
+    double last_end = 0;
+    for (const Row& r : read_csv(f.dir / ("out-" + modes[i]) / "frames.csv")) {
+      if (r.at("status") == "ok")
+        last_end = std::max(last_end, num(r, "start_ms") + num(r, "total_ms"));
+    }
+    CHECK(last_end > 2500);
+  }
 }
 
 TEST_CASE("lfloadgen path writes paths the loader reads back") {

@@ -4,7 +4,10 @@
 #include <algorithm>
 
 #include <boost/asio/co_spawn.hpp>
+#include <boost/asio/detached.hpp>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/use_awaitable.hpp>
 
 #include "client/path.h"
 #include "common/file_io.h"
@@ -292,6 +295,209 @@ TEST_CASE("on-demand checks each part's CRC-32: a corrupt one fails its fetch, c
     CHECK(kind == ClientError::Kind::kChecksum);
     CHECK(model->checksum_errors() > 0);
     CHECK(c->is_open());  // the fetch failed, not the connection
+  });
+}
+
+}  // namespace
+}  // namespace lf::client
+
+namespace lf::client {
+namespace {
+
+using std::chrono::milliseconds;
+
+// A connection to `ports` in order that reconnects quickly and often.
+asio::awaitable<std::shared_ptr<Connection>> connect_resilient(asio::io_context& io,
+                                                               std::vector<std::uint16_t> ports) {
+  std::vector<Endpoint> servers;
+  for (const std::uint16_t p : ports) servers.push_back({"127.0.0.1", p});
+  ReconnectPolicy policy;
+  policy.max_attempts = 100;
+  policy.initial_delay = milliseconds(10);
+  policy.max_delay = milliseconds(100);
+  auto c = std::make_shared<Connection>(io);
+  co_await c->open(std::move(servers), "test", "", milliseconds(5000), policy);
+  co_return c;
+}
+
+// SIGKILLs the server and starts another on the same port.
+void restart(std::unique_ptr<testing::ServerProcess>& server, const std::filesystem::path& dir,
+             std::vector<std::string> args) {
+  const std::uint16_t port = server->port();
+  server->stop(9);
+  args.insert(args.end(), {"--port", std::to_string(port)});
+  server = std::make_unique<testing::ServerProcess>(dir, args);
+  REQUIRE(server->port() == port);
+}
+
+TEST_CASE("reconnect delays double from the initial one up to the maximum") {
+  ReconnectPolicy p;
+  p.initial_delay = milliseconds(100);
+  p.max_delay = milliseconds(1000);
+  CHECK(p.delay(1) == milliseconds(100));
+  CHECK(p.delay(2) == milliseconds(200));
+  CHECK(p.delay(4) == milliseconds(800));
+  CHECK(p.delay(5) == milliseconds(1000));
+  CHECK(p.delay(60) == milliseconds(1000));
+}
+
+TEST_CASE("server lists: host:port entries separated by commas") {
+  const auto list = parse_endpoints("127.0.0.1:7420,replica.example:7421");
+  REQUIRE(list.size() == 2);
+  CHECK(list[0].host == "127.0.0.1");
+  CHECK(list[0].port == 7420);
+  CHECK(list[1].to_string() == "replica.example:7421");
+  CHECK_THROWS_WITH_AS(parse_endpoints("localhost"), "a server must be host:port, not 'localhost'",
+                       Error);
+  CHECK_THROWS_AS(parse_endpoints("a:1,b:99999"), Error);
+}
+
+TEST_CASE("on-demand carries on through a server restart, its cache kept") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  const std::vector<std::string> args = {"--dataset", (dir / "tiled").string()};
+  auto server = std::make_unique<testing::ServerProcess>(dir.path(), args);
+  const SlabGeometry g = Dataset::open(dir / "tiled").geometry();
+  const Viewer viewer = viewer_at(g, {0, {0.1, 0.2, 3}, std::nullopt}, 40, 40);
+  const Viewer moved = viewer_at(g, {0, {-0.8, -0.6, 2}, std::nullopt}, 40, 40);
+  const std::vector<std::uint16_t> ports(1, server->port());
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect_resilient(io, ports);
+    ModelOptions options;
+    options.dataset = "tiled";
+    auto model = co_await make_model(Mode::kOnDemand, *c, options);
+    Image frame;
+    const FrameCost first = co_await model->render_frame(viewer, frame);
+    REQUIRE(first.fetched > 0);
+    restart(server, dir.path(), args);
+    // The same view again: all from the cache kept across the loss.
+    const FrameCost again = co_await model->render_frame(viewer, frame);
+    CHECK(again.fetched == 0);
+    CHECK(again.cache_hits == first.fetched);
+    // Elsewhere: fetched from the restarted server over the re-established connection.
+    const FrameCost there = co_await model->render_frame(moved, frame);
+    CHECK(there.fetched > 0);
+    CHECK(c->reconnects() == 1);
+    CHECK(frame.pixels == local_reference(dir / "tiled", moved, Scheme::kUVBilinear).pixels);
+  });
+}
+
+TEST_CASE("a local download cut by a server restart resumes from the parts it has") {
+  testing::TempDir dir;
+  {
+    // Raw and large (28 MiB), so the stream is still under way when the server dies: more
+    // than the socket buffers hold.
+    DatasetSpec spec;
+    SlabGeometry& g = spec.geometry;
+    g.cameras_u = g.cameras_v = 8;
+    g.camera_spacing_u = g.camera_spacing_v = 0.5;
+    g.focal_distance = 4;
+    g.image_width = g.image_height = 384;
+    g.pixel_pitch_s = g.pixel_pitch_t = 2.0 / 384;
+    spec.encoding = Encoding::kRaw;
+    spec.tile_size = 0;
+    DatasetWriter writer(dir / "big", spec, false);
+    for (int c = 0; c < g.camera_count(); ++c)
+      writer.add_image(c, testing::noise_image(384, 384, static_cast<std::uint64_t>(c)));
+    writer.commit();
+  }
+  const std::vector<std::string> args = {"--dataset", (dir / "big").string()};
+  auto server = std::make_unique<testing::ServerProcess>(dir.path(), args);
+  const Dataset d = Dataset::open(dir / "big");
+  std::uint64_t stored = 0;
+  for (int camera = 0; camera < 64; ++camera) stored += d.image_stored_bytes(camera);
+  const Viewer viewer = viewer_at(d.geometry(), {0, {0.3, -0.2, 3}, std::nullopt}, 48, 48);
+  const std::vector<std::uint16_t> ports(1, server->port());
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect_resilient(io, ports);
+    ModelOptions options;
+    options.dataset = "big";
+    auto model = co_await make_model(Mode::kLocal, *c, options);
+    // Once the first parts are in, the server dies and another takes its port.
+    bool restarted = false;
+    asio::co_spawn(
+        io,
+        [&]() -> asio::awaitable<void> {
+          asio::steady_timer tick(io);
+          while (c->bytes_received() < 1 << 20) {
+            tick.expires_after(milliseconds(1));
+            co_await tick.async_wait(asio::use_awaitable);
+          }
+          restart(server, dir.path(), args);
+          restarted = true;
+        },
+        asio::detached);
+    const FrameCost download = co_await model->setup();
+    REQUIRE(restarted);
+    CHECK(c->reconnects() == 1);
+    CHECK(download.fetched == 64);                 // each part once: nothing downloaded twice
+    CHECK(download.bytes < stored + stored / 50);  // not started over
+    // The rest came from the new server part by part.
+    const std::uint32_t id = c->send(proto::GetStats{});
+    Reply r = co_await c->receive(id, milliseconds(5000));
+    CHECK(std::get<proto::Stats>(r.message).requests > 1);
+    Image frame;
+    co_await model->render_frame(viewer, frame);
+    CHECK(frame.pixels == local_reference(dir / "big", viewer, Scheme::kUVBilinear).pixels);
+  });
+}
+
+TEST_CASE("a lost connection fails over to the next server of the list") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  const std::vector<std::string> args = {"--dataset", (dir / "tiled").string()};
+  testing::ServerProcess a(dir.path(), args), b(dir.path(), args);
+  std::vector<std::uint16_t> ports;
+  ports.push_back(a.port());
+  ports.push_back(b.port());
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect_resilient(io, ports);
+    CHECK(c->server().port == a.port());
+    std::uint32_t id = c->send(proto::GetStats{});
+    co_await c->receive(id, milliseconds(5000));
+    c->forget(id);
+    a.stop(9);
+    id = c->send(proto::GetStats{});  // sent to a, or queued while reconnecting: answered by b
+    Reply r = co_await c->receive(id, milliseconds(5000));
+    CHECK(std::holds_alternative<proto::Stats>(r.message));
+    CHECK(c->server().port == b.port());
+    CHECK(c->reconnects() == 1);
+  });
+}
+
+TEST_CASE("without a reconnect policy, or when its attempts run out, a lost connection fails") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  auto server = std::make_unique<testing::ServerProcess>(
+      dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string()});
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto plain = co_await connect(io, server->port());
+    std::vector<Endpoint> servers(1);
+    servers[0].host = "127.0.0.1";
+    servers[0].port = server->port();
+    ReconnectPolicy policy;
+    policy.max_attempts = 3;
+    policy.initial_delay = milliseconds(5);
+    policy.max_delay = milliseconds(10);
+    auto bounded = std::make_shared<Connection>(io);
+    co_await bounded->open(std::move(servers), "test", "", milliseconds(2000), policy);
+    server->stop(9);
+    std::vector<Connection*> both;
+    both.push_back(plain.get());
+    both.push_back(bounded.get());
+    for (Connection* c : both) {
+      const std::uint32_t id = c->send(proto::GetStats{});
+      std::string error;
+      try {
+        co_await c->receive(id, milliseconds(5000));
+      } catch (const ClientError& e) {
+        CHECK(e.kind() == ClientError::Kind::kClosed);
+        error = e.what();
+      }
+      CHECK(!error.empty());
+      if (c == bounded.get()) CHECK(error.find("3 reconnect attempts failed") != std::string::npos);
+    }
+    CHECK(bounded->reconnects() == 0);
   });
 }
 

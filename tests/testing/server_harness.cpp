@@ -24,8 +24,11 @@ ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>
   const fs::path port_file = dir / ("port-" + tag);
   const fs::path http_port_file = dir / ("http-port-" + tag);
   std::vector<std::string> argv = {
-      program("lfserver"), "--port", "0",           "--port-file", port_file.string(),
-      "--stats-interval",  "0",      "--log-level", "debug"};
+      program("lfserver"), "--port-file", port_file.string(), "--stats-interval", "0",
+      "--log-level",       "debug"};
+  // An ephemeral port unless the arguments name one (a server restarted on the same port).
+  if (std::find(args.begin(), args.end(), "--port") == args.end())
+    argv.insert(argv.end(), {"--port", "0"});
   argv.insert(argv.end(), args.begin(), args.end());
   const bool http = std::find(args.begin(), args.end(), "--http-port") != args.end();
   if (http) argv.insert(argv.end(), {"--http-port-file", http_port_file.string()});

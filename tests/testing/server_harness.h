@@ -16,9 +16,9 @@
 
 namespace lf::testing {
 
-// lfserver started with the given extra arguments plus --port 0, a port file and its log in
-// `dir` (and an HTTP port file when the arguments have --http-port); stopped (SIGTERM) by stop()
-// or killed by the destructor.
+// lfserver started with the given extra arguments plus --port 0 (unless they have --port), a
+// port file and its log in `dir` (and an HTTP port file when the arguments have --http-port);
+// stopped (SIGTERM) by stop() or killed by the destructor.
 class ServerProcess {
  public:
   ServerProcess(const std::filesystem::path& dir, const std::vector<std::string>& args);
