@@ -30,7 +30,8 @@ int run_command(int argc, const char* const* argv) {
       "render, transfer and queue time (docs/client.md).\n\n"
       "Exit status: 0 every client of every mode ran to its end; 1 an error before any mode\n"
       "could run (the server unreachable, bad files); 2 bad usage; 3 some client failed for\n"
-      "good (its connection lost, its download or set-up failed, or its mode could not reach\n"
+      "good (its connection lost and not re-established within --reconnect-attempts, its\n"
+      "download or set-up failed, or its mode could not reach\n"
       "the server): frames.csv and summary.csv still hold everything measured, and why.\n\n"
       "options");
   auto add = options.add_options();
