@@ -49,7 +49,8 @@ std::chrono::milliseconds ReconnectPolicy::delay(int attempt) const {
   return std::min(d, max_delay);
 }
 
-Connection::Connection(asio::io_context& io) : io_(io), socket_(io), writer_wake_(io) {}
+Connection::Connection(asio::io_context& io)
+    : io_(io), socket_(io), writer_wake_(io), reconnect_pause_(io) {}
 
 Connection::~Connection() {
   close();
@@ -248,6 +249,7 @@ void Connection::close() {
   open_ = false;
   error_code ignored;
   socket_.shutdown(tcp::socket::shutdown_both, ignored);
+  reconnect_pause_.cancel();
   drop_socket();
   fail("connection closed");
 }
@@ -289,10 +291,9 @@ asio::awaitable<void> Connection::reconnect(std::shared_ptr<Connection>, std::st
   for (int attempt = 1; attempt <= policy_.max_attempts; ++attempt) {
     const double d = static_cast<double>(policy_.delay(attempt).count()) *
                      (1.0 - std::clamp(policy_.jitter, 0.0, 1.0) * unit(random));
-    asio::steady_timer pause(io_);
-    pause.expires_after(std::chrono::microseconds(static_cast<long long>(d * 1000)));
+    reconnect_pause_.expires_after(std::chrono::microseconds(static_cast<long long>(d * 1000)));
     error_code ec;
-    co_await pause.async_wait(asio::redirect_error(use_awaitable, ec));
+    co_await reconnect_pause_.async_wait(asio::redirect_error(use_awaitable, ec));
     if (!open_ || failed_) co_return;             // closed meanwhile
     current_ = (current_ + 1) % servers_.size();  // fail over to the next server
     try {

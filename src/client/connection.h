@@ -139,6 +139,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   boost::asio::io_context& io_;
   boost::asio::ip::tcp::socket socket_;
   boost::asio::steady_timer writer_wake_;
+  boost::asio::steady_timer reconnect_pause_;  // close() ends a reconnect's wait at once
   std::deque<std::vector<std::uint8_t>> out_;
   std::unordered_map<std::uint32_t, Pending> pending_;
   std::uint32_t next_id_ = 1;
