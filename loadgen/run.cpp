@@ -219,7 +219,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
         asio::co_spawn(
             io_,
             [self = shared_from_this(), k, point, due]() -> asio::awaitable<void> {
-              co_await self->frame(k, point, due);
+              if (!co_await self->frame(k, point, due)) self->failed_ = true;
               if (--self->outstanding_ == 0) self->wake_.cancel();
             },
             asio::detached);

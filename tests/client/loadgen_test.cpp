@@ -351,6 +351,22 @@ TEST_CASE("a server restart mid-run: every model reconnects and the run complete
   }
 }
 
+TEST_CASE("open loop: remote clients whose connection is lost for good fail the run") {
+  Fixture f;
+  ChildProcess loadgen(
+      loadgen_argv(f.server->port(), f.dir / "out",
+                   "--mode remote --clients 2 --loop open --rate 50 --duration 3 --frames 100000 "
+                   "--size 16 --save-frames 0 --reconnect-attempts 0"),
+      f.dir / "loadgen.log");
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  f.server->stop(9);
+  CHECK_MESSAGE(loadgen.wait() == 3, loadgen.log());
+  const auto summary = read_csv(f.dir / "out" / "summary.csv");
+  REQUIRE(summary.size() == 1);
+  CHECK(num(summary[0], "failed_clients") == 2);
+  CHECK(summary[0].at("server_renders").empty());
+}
+
 TEST_CASE("lfloadgen path writes paths the loader reads back") {
   testing::TempDir dir;
   for (const char* kind : {"thesis", "orbit", "pan", "zoom", "random"}) {
