@@ -159,6 +159,13 @@ TEST_CASE("an absent server is a clear error, not a hang") {
   CHECK(bad.output.find("unknown mode") != std::string::npos);
 }
 
+// Sanitizers' shadow memory and quarantine make a process's peak RSS mean nothing.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+
 // Runs a program with its output discarded; returns its peak resident set size in KiB (wait4's
 // ru_maxrss), and its exit code in `exit_code`.
 long peak_rss_kb(const std::vector<std::string>& args, int& exit_code) {
@@ -211,7 +218,8 @@ TEST_CASE("finished local clients yield: a download sharing their thread finishe
   CHECK(download_end[second] < last_frame_start[first]);
 }
 
-TEST_CASE("local clients downloading together hold one decoded copy, not one each") {
+TEST_CASE("local clients downloading together hold one decoded copy, not one each" *
+          doctest::skip(kSanitized)) {
   testing::TempDir dir;
   {
     DatasetSpec spec;
