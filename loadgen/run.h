@@ -18,8 +18,10 @@ namespace lf::loadgen {
 enum class Loop { kClosed, kOpen };
 
 struct RunConfig {
-  std::string host = "127.0.0.1";
-  std::uint16_t port = 7420;
+  // The servers, in order: a client connects to the first that answers and, when its connection
+  // is lost, reconnects by `reconnect`, each attempt with the next.
+  std::vector<client::Endpoint> servers{{"127.0.0.1", 7420}};
+  client::ReconnectPolicy reconnect{.max_attempts = 8};
   std::string token;
   int clients = 4;
   int threads = 0;            // 0: one per core
@@ -46,8 +48,18 @@ struct FrameRecord {
   Vec3 view;               // thesis-style viewpoint
   double start_ms = 0;     // from the run's start; open loop: the intended start
   client::FrameCost cost;  // total_ms counts from start_ms
+  int reconnects = 0;      // of the client's connection while this frame was under way
   bool ok = true;
   std::string error;  // when !ok
+};
+
+// The part of a run in which a client rendered frames, for its frame rate: closed loop, from
+// its first frame's start to its last frame's end; open loop, from the run's start (frames are
+// due from then) to the later of its last frame's end and the end of the --duration window.
+struct ClientSpan {
+  int client = 0;
+  double begin_ms = 0, end_ms = 0;  // from the run's start
+  int frames = 0;                   // successful frames
 };
 
 struct RunResult {
@@ -60,7 +72,11 @@ struct RunResult {
   int connect_failures = 0;
   int frame_errors = 0;
   int timeouts = 0;
-  client::CacheCounters cache;  // summed over clients (on-demand)
+  int clients_failed = 0;             // clients that stopped early on an error (failed for good)
+  int reconnects = 0;                 // lost connections re-established, over all clients
+  std::uint64_t checksum_errors = 0;  // received parts that failed their CRC-32
+  std::vector<ClientSpan> spans;      // clients that reached their frames
+  client::CacheCounters cache;        // summed over clients (on-demand)
   bool have_server_stats = false;
   protocol::Stats server_before, server_after;
   std::string dataset;
@@ -69,5 +85,8 @@ struct RunResult {
 
 // Runs one mode; throws lf::Error if the server cannot be reached at all.
 RunResult run_mode(const RunConfig& config, client::Mode mode);
+// The result of a mode that could not run at all: one failed row per client saying why.
+RunResult failed_mode(const RunConfig& config, client::Mode mode, const std::string& why,
+                      double elapsed_ms);
 
 }  // namespace lf::loadgen
