@@ -198,7 +198,13 @@ std::uint64_t Dataset::image_stored_bytes(int camera) const {
 void Dataset::decode_tile_into(int camera, int tile, std::uint8_t* raster, JpegCodec& codec) const {
   const TileRect r = grid_.rect(tile);
   const std::size_t pitch = static_cast<std::size_t>(spec_.geometry.image_width) * 3;
-  std::uint8_t* dst = raster + r.y * pitch + static_cast<std::size_t>(r.x) * 3;
+  decode_tile_to(camera, tile, raster + r.y * pitch + static_cast<std::size_t>(r.x) * 3, pitch,
+                 codec);
+}
+
+void Dataset::decode_tile_to(int camera, int tile, std::uint8_t* dst, std::size_t pitch,
+                             JpegCodec& codec) const {
+  const TileRect r = grid_.rect(tile);
   const std::span<const std::uint8_t> bytes = tile_bytes(camera, tile);
   if (spec_.encoding == Encoding::kRaw) {
     const std::size_t row = static_cast<std::size_t>(r.width) * 3;

@@ -77,6 +77,9 @@ class Dataset {
   void decode_image(int camera, Image& out, JpegCodec& codec) const;
   // Decodes one tile into its place in a full S x T raster.
   void decode_tile_into(int camera, int tile, std::uint8_t* raster, JpegCodec& codec) const;
+  // Decodes one tile on its own: tile_grid().rect(tile) pixels at `out`, rows `pitch` bytes apart.
+  void decode_tile_to(int camera, int tile, std::uint8_t* out, std::size_t pitch,
+                      JpegCodec& codec) const;
 
  private:
   struct Entry {

@@ -1,7 +1,9 @@
 // Rendering from tiles: the fast path's portable chunk loop (blend.h's render_chunk), with each
 // sample found in the tile that holds it; column and row lookup tables replace the divisions.
 // The portable loop only: on-demand clients render small frames, and the pixels are identical to
-// render() of the same data whatever loop either uses.
+// render() of the same data whatever loop either uses. The lookup tables are kept per thread, so
+// a thread rendering frame after frame (a server loop) allocates nothing once it has seen its
+// largest images.
 #include <algorithm>
 #include <vector>
 
@@ -50,11 +52,12 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
   if (out.width != viewer.width || out.height != viewer.height)
     out = Image(viewer.width, viewer.height);
   const TileGrid& grid = lf.grid;
-  std::vector<int> tile_of_column(static_cast<std::size_t>(g.image_width)),
-      offset_in_row(tile_of_column.size());
-  std::vector<int> tile_of_row(static_cast<std::size_t>(g.image_height)),
-      row_in_tile(tile_of_row.size());
-  std::vector<int> pitch(static_cast<std::size_t>(grid.tiles_x()));
+  thread_local std::vector<int> tile_of_column, offset_in_row, tile_of_row, row_in_tile, pitch;
+  tile_of_column.resize(static_cast<std::size_t>(g.image_width));
+  offset_in_row.resize(tile_of_column.size());
+  tile_of_row.resize(static_cast<std::size_t>(g.image_height));
+  row_in_tile.resize(tile_of_row.size());
+  pitch.resize(static_cast<std::size_t>(grid.tiles_x()));
   for (int x = 0; x < g.image_width; ++x) {
     tile_of_column[static_cast<std::size_t>(x)] = x / grid.tile_size();
     offset_in_row[static_cast<std::size_t>(x)] = 3 * (x % grid.tile_size());

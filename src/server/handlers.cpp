@@ -143,15 +143,9 @@ void cut_image(Connection& c, const CutImage& job) {
   const SlabGeometry& g = d.geometry();
   const TileRect rect = convert::tile_rect(job.rect);
   const CacheCounts before = counts_of(loop.cache());
-  const std::uint8_t* raster = loop.cache().raster(
-      job.dataset, d, job.camera, d.tile_grid().tiles_overlapping(rect), loop.codec());
+  Image cut;
+  loop.cache().cut(job.dataset, d, job.camera, rect, cut, loop.codec());
   count_cache(loop, before);
-  Image cut(rect.width, rect.height);
-  const std::size_t pitch = static_cast<std::size_t>(g.image_width) * 3;
-  for (int y = 0; y < rect.height; ++y) {
-    const std::uint8_t* from = raster + (rect.y + y) * pitch + static_cast<std::size_t>(rect.x) * 3;
-    std::copy(from, from + cut.row_bytes(), cut.row(y));
-  }
   std::vector<std::uint8_t> body = loop.take_buffer();
   if (job.encoding == proto::ImageEncoding::kRaw) {
     body.assign(cut.pixels.begin(), cut.pixels.end());
@@ -313,10 +307,11 @@ struct RenderFrame {
   Clock::time_point arrival;
 };
 
-// The light field a frame reads (valid until the cache's next view), and how long finding it
-// took.
+// The light field a frame reads, whole or its footprint's tiles (valid until the job ends), and
+// how long finding it took.
 struct FrameSources {
-  const LightFieldView* view = nullptr;
+  const LightFieldView* whole = nullptr;
+  const TiledLightFieldView* tiles = nullptr;
   Clock::time_point footprint_done, cache_done;
 };
 
@@ -325,7 +320,7 @@ struct FrameSources {
 // requests.
 FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds, Scheme scheme) {
   ImageCache& cache = loop.cache();
-  const bool holds_whole = cache.holds_whole(ds);
+  const bool holds_whole = cache.holds_whole(job.dataset, ds);
   const bool whole = holds_whole && cache.complete(job.dataset, ds);
   Footprint& footprint = loop.frame_footprint();
   if (!whole)
@@ -333,8 +328,11 @@ FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds
   FrameSources sources;
   sources.footprint_done = Clock::now();
   const CacheCounts before = counts_of(cache);
-  sources.view =
-      whole ? &cache.whole(job.dataset, ds) : &cache.view(job.dataset, ds, footprint, loop.codec());
+  if (whole) {
+    sources.whole = &cache.whole(job.dataset, ds);
+  } else {
+    sources.tiles = &cache.view(job.dataset, ds, footprint, loop.codec());
+  }
   if (holds_whole && !whole) loop.complete_in_background(job.dataset, ds);
   count_cache(loop, before);
   sources.cache_done = Clock::now();
@@ -363,7 +361,12 @@ void render_frame(Connection& c, const RenderFrame& job) {
   frame.height = job.viewer.height;
   frame.pixels = loop.take_buffer();
   frame.pixels.resize(static_cast<std::size_t>(frame.width) * frame.height * 3);
-  render(*sources.view, job.viewer, {scheme, ds.spec().background, 1}, frame);
+  const RenderOptions options{scheme, ds.spec().background, 1};
+  if (sources.whole != nullptr) {
+    render(*sources.whole, job.viewer, options, frame);
+  } else {
+    render(*sources.tiles, job.viewer, options, frame);
+  }
   const auto render_done = Clock::now();
   std::vector<std::uint8_t> body = encode_frame_pixels(loop, job.format, frame);
   const auto encode_done = Clock::now();

@@ -4,136 +4,90 @@
 
 namespace lf::server {
 
-ImageCache::Entry& ImageCache::entry(int dataset_id, const Dataset& dataset, int camera) {
-  const std::uint64_t key =
-      (static_cast<std::uint64_t>(dataset_id) << 32) | static_cast<std::uint32_t>(camera);
-  auto it = entries_.find(key);
-  if (it == entries_.end()) {
-    const SlabGeometry& g = dataset.geometry();
-    evict_for(g.image_bytes());
-    lru_.push_front(key);
-    Entry e;
-    e.dataset_id = dataset_id;
-    e.raster = Image(g.image_width, g.image_height);
-    e.decoded.assign(static_cast<std::size_t>(dataset.tile_grid().count()), 0);
-    e.lru = lru_.begin();
-    bytes_ += g.image_bytes();
-    it = entries_.emplace(key, std::move(e)).first;
-  } else {
-    lru_.splice(lru_.begin(), lru_, it->second.lru);
-  }
-  it->second.frame = frame_;
-  return it->second;
-}
-
-void ImageCache::ensure_tile(Entry& e, const Dataset& dataset, int camera, int tile,
-                             JpegCodec& codec) {
-  if (e.decoded[static_cast<std::size_t>(tile)]) {
+const std::uint8_t* ImageCache::tile(int dataset_id, int camera, int tile, JpegCodec& codec) {
+  store_.enter(reader_);
+  if (const std::uint8_t* pixels = store_.find(reader_, dataset_id, camera, tile)) {
     ++hits_;
-    return;
+    return pixels;
   }
-  dataset.decode_tile_into(camera, tile, e.raster.pixels.data(), codec);
-  e.decoded[static_cast<std::size_t>(tile)] = 1;
-  ++decoded_tiles_[e.dataset_id];
-  ++misses_;
+  bool decoded = false;
+  const std::uint8_t* pixels = store_.decode(reader_, dataset_id, camera, tile, codec, decoded);
+  // A tile another loop published while this one decoded it counts as a hit: it was there.
+  ++(decoded ? misses_ : hits_);
+  return pixels;
 }
 
-void ImageCache::evict_for(std::size_t incoming) {
-  // Oldest first, skipping entries the current frame uses.
-  auto it = lru_.end();
-  while (bytes_ + incoming > capacity_ && it != lru_.begin()) {
-    --it;
-    auto found = entries_.find(*it);
-    if (found->second.frame == frame_) continue;
-    bytes_ -= found->second.raster.pixels.size();
-    decoded_tiles_[found->second.dataset_id] -= static_cast<std::size_t>(
-        std::count(found->second.decoded.begin(), found->second.decoded.end(), 1));
-    entries_.erase(found);
-    it = lru_.erase(it);
-  }
-}
-
-const LightFieldView& ImageCache::view(int dataset_id, const Dataset& dataset,
-                                       const Footprint& footprint, JpegCodec& codec) {
+const TiledLightFieldView& ImageCache::view(int dataset_id, const Dataset& dataset,
+                                            const Footprint& footprint, JpegCodec& codec) {
   const SlabGeometry& g = dataset.geometry();
+  const TileGrid& grid = dataset.tile_grid();
   view_.geometry = g;
-  view_.images.assign(static_cast<std::size_t>(g.camera_count()), nullptr);
-  ++frame_;
-  // The footprint's flags are walked in place (not its images() or tiles() lists, which a frame
-  // would allocate).
-  if (renders_from_mapping(dataset)) {
-    for (int camera = 0; camera < footprint.cameras(); ++camera) {
-      if (footprint.contains_image(camera))
-        view_.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
-    }
-    return view_;
-  }
+  view_.grid = grid;
+  view_.tiles.assign(static_cast<std::size_t>(g.camera_count()) * grid.count(), nullptr);
+  // The footprint's flags are walked in place (not its tiles() list, which a frame would
+  // allocate).
   for (int camera = 0; camera < footprint.cameras(); ++camera) {
-    Entry* e = nullptr;
-    for (int tile = 0; tile < footprint.grid().count(); ++tile) {
-      if (!footprint.contains(camera, tile)) continue;
-      if (e == nullptr) {
-        e = &entry(dataset_id, dataset, camera);
-        view_.images[static_cast<std::size_t>(camera)] = e->raster.pixels.data();
-      }
-      ensure_tile(*e, dataset, camera, tile, codec);
+    for (int t = 0; t < grid.count(); ++t) {
+      if (!footprint.contains(camera, t)) continue;
+      view_.tiles[static_cast<std::size_t>(camera) * grid.count() + t] =
+          tile(dataset_id, camera, t, codec);
     }
   }
   return view_;
 }
 
-bool ImageCache::holds_whole(const Dataset& dataset) const {
-  const SlabGeometry& g = dataset.geometry();
-  return renders_from_mapping(dataset) ||
-         static_cast<std::size_t>(g.camera_count()) * g.image_bytes() <= capacity_ / 4;
+bool ImageCache::holds_whole(int dataset_id, const Dataset& dataset) const {
+  return renders_from_mapping(dataset) || store_.may_hold_whole(dataset_id);
 }
 
 bool ImageCache::complete(int dataset_id, const Dataset& dataset) const {
-  if (renders_from_mapping(dataset)) return true;
-  const auto found = decoded_tiles_.find(dataset_id);
-  return found != decoded_tiles_.end() &&
-         found->second == static_cast<std::size_t>(dataset.geometry().camera_count()) *
-                              dataset.tile_grid().count();
+  return renders_from_mapping(dataset) || store_.whole(dataset_id) != nullptr;
 }
 
-bool ImageCache::decode_more(int dataset_id, const Dataset& dataset, JpegCodec& codec,
-                             int max_tiles) {
-  if (complete(dataset_id, dataset)) return true;
-  const int tiles = dataset.tile_grid().count();
-  int decoded = 0;
-  for (int camera = 0; camera < dataset.geometry().camera_count() && decoded < max_tiles;
-       ++camera) {
-    Entry& e = entry(dataset_id, dataset, camera);
-    for (int tile = 0; tile < tiles && decoded < max_tiles; ++tile) {
-      if (e.decoded[static_cast<std::size_t>(tile)]) continue;
-      ensure_tile(e, dataset, camera, tile, codec);
-      ++decoded;
-    }
-  }
-  return complete(dataset_id, dataset);
+bool ImageCache::build_more(int dataset_id, JpegCodec& codec, int max_tiles) {
+  return store_.build_whole(reader_, dataset_id, codec, max_tiles, misses_);
 }
 
 const LightFieldView& ImageCache::whole(int dataset_id, const Dataset& dataset) {
+  if (const WholeLightField* w = store_.whole(dataset_id)) return w->view;
   const SlabGeometry& g = dataset.geometry();
-  view_.geometry = g;
-  view_.images.assign(static_cast<std::size_t>(g.camera_count()), nullptr);
-  ++frame_;
-  // A frame only marks its images used (no tile is looked at, and none counts as a hit: the
-  // frame reads what it reads, not every tile).
-  for (int camera = 0; camera < g.camera_count(); ++camera) {
-    view_.images[static_cast<std::size_t>(camera)] =
-        renders_from_mapping(dataset) ? dataset.tile_bytes(camera, 0).data()
-                                      : entry(dataset_id, dataset, camera).raster.pixels.data();
-  }
-  return view_;
+  mapped_.geometry = g;
+  mapped_.images.resize(static_cast<std::size_t>(g.camera_count()));
+  for (int camera = 0; camera < g.camera_count(); ++camera)
+    mapped_.images[static_cast<std::size_t>(camera)] = dataset.tile_bytes(camera, 0).data();
+  return mapped_;
 }
 
-const std::uint8_t* ImageCache::raster(int dataset_id, const Dataset& dataset, int camera,
-                                       const std::vector<int>& tiles, JpegCodec& codec) {
-  ++frame_;
-  Entry& e = entry(dataset_id, dataset, camera);
-  for (const int tile : tiles) ensure_tile(e, dataset, camera, tile, codec);
-  return e.raster.pixels.data();
+void ImageCache::cut(int dataset_id, const Dataset& dataset, int camera, const TileRect& rect,
+                     Image& out, JpegCodec& codec) {
+  const SlabGeometry& g = dataset.geometry();
+  if (out.width != rect.width || out.height != rect.height) out = Image(rect.width, rect.height);
+  if (complete(dataset_id, dataset)) {
+    const std::uint8_t* raster =
+        whole(dataset_id, dataset).images[static_cast<std::size_t>(camera)];
+    const std::size_t pitch = static_cast<std::size_t>(g.image_width) * 3;
+    for (int y = 0; y < rect.height; ++y) {
+      const std::uint8_t* from =
+          raster + (rect.y + y) * pitch + static_cast<std::size_t>(rect.x) * 3;
+      std::copy(from, from + out.row_bytes(), out.row(y));
+    }
+    return;
+  }
+  // Each overlapping tile's part of the rectangle, row by row.
+  const TileGrid& grid = dataset.tile_grid();
+  for (const int t : grid.tiles_overlapping(rect)) {
+    const std::uint8_t* pixels = tile(dataset_id, camera, t, codec);
+    const TileRect r = grid.rect(t);
+    const int x0 = std::max(r.x, rect.x), x1 = std::min(r.x + r.width, rect.x + rect.width);
+    const int y0 = std::max(r.y, rect.y), y1 = std::min(r.y + r.height, rect.y + rect.height);
+    const std::size_t pitch = static_cast<std::size_t>(r.width) * 3;
+    for (int y = y0; y < y1; ++y) {
+      const std::uint8_t* from = pixels + static_cast<std::size_t>(y - r.y) * pitch +
+                                 static_cast<std::size_t>(x0 - r.x) * 3;
+      std::copy(from, from + static_cast<std::size_t>(x1 - x0) * 3,
+                out.row(y - rect.y) + static_cast<std::size_t>(x0 - rect.x) * 3);
+    }
+  }
 }
 
 }  // namespace lf::server

@@ -62,27 +62,22 @@ void Loop::post_work(Job job) {
 }
 
 void Loop::complete_in_background(int dataset_id, const Dataset& dataset) {
-  if (!completing_.insert(dataset_id).second) return;
-  // About a millisecond of decoding per slice; and a bound, in case other datasets keep
-  // evicting what it decodes: twice the dataset's tiles.
+  if (!cache_.claim_whole(dataset_id)) return;
+  // About a millisecond of decoding per slice.
   constexpr int kTilesPerSlice = 16;
-  const std::size_t budget =
-      2 * static_cast<std::size_t>(dataset.geometry().camera_count()) * dataset.tile_grid().count();
-  idle_.push_back([this, dataset_id, &dataset, budget, spent = std::size_t{0}]() mutable {
+  idle_.push_back([this, dataset_id, &dataset]() {
     const std::uint64_t misses = cache_.misses();
     bool done = true;
     try {
-      done = cache_.decode_more(dataset_id, dataset, codec_, kTilesPerSlice);
+      done = cache_.build_more(dataset_id, codec_, kTilesPerSlice);
     } catch (const std::exception& e) {
-      // Frames that need the tile get the error themselves; the background gives up.
+      // Frames that need the tile get the error themselves; the background gives up, and the
+      // dataset is rendered by footprint.
       spdlog::error("loop {}: decoding {} in the background failed: {}", index_, dataset.name(),
                     e.what());
     }
     stats_.add(stats_.cache_misses, cache_.misses() - misses);
-    spent += kTilesPerSlice;
-    if (!done && spent < budget) return false;
-    completing_.erase(dataset_id);
-    return true;
+    return done;
   });
   schedule();
 }
@@ -106,6 +101,8 @@ void Loop::run_one() {
   } else if (!idle_.empty() && idle_.front()()) {
     idle_.pop_front();
   }
+  // Between jobs the loop holds no decoded tile: its quiescent state (tile_store.h).
+  cache_.end_job();
   if (!work_.empty() || !idle_.empty()) schedule();
 }
 

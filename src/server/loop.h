@@ -1,7 +1,7 @@
 // Internal to src/server: one event loop (a single-threaded io_context) with what its sessions
 // share without locks: a FIFO of CPU work (renders, transcodes) run one job at a time between
-// I/O handlers, the decoded-image cache, a JPEG codec, reply buffers, and counters that other
-// threads read (relaxed atomics).
+// I/O handlers, its side of the shared decoded-tile store, a JPEG codec, reply buffers, and
+// counters that other threads read (relaxed atomics).
 #pragma once
 
 #include <atomic>
@@ -71,7 +71,8 @@ struct LoopStats {
 
 class Loop {
  public:
-  Loop(int index, std::size_t cache_bytes) : index_(index), cache_(cache_bytes) {}
+  // `store`: the server's decoded tiles, in which this loop is reader `index`.
+  Loop(int index, TileStore& store) : index_(index), cache_(store, index) {}
 
   int index() const { return index_; }
   boost::asio::io_context& io() { return io_; }
@@ -86,9 +87,9 @@ class Loop {
   void post_work(Job job);
   std::size_t queued_work() const { return work_.size(); }
 
-  // Decodes the rest of a light field the cache holds whole, a few tiles per turn of the loop
-  // when no job is queued (so requests never wait behind more than one slice); once per dataset
-  // at a time.
+  // Builds the whole of a light field the cache holds whole, if no loop has claimed it yet: a
+  // few tiles per turn of the loop when no job is queued (so requests never wait behind more
+  // than one slice).
   void complete_in_background(int dataset_id, const Dataset& dataset);
 
   // Reply buffers, reused so that steady-state serving allocates nothing in the server's own
@@ -118,7 +119,6 @@ class Loop {
   Fifo<Job> work_;
   // Background work, run only when work_ is empty: each call does a slice, true when finished.
   std::deque<std::function<bool()>> idle_;
-  std::unordered_set<int> completing_;  // datasets with a completion in idle_
   bool scheduled_ = false;
   BufferPool buffers_{16, std::size_t{64} << 20};  // a few, and not huge ones forever
   // As many heads as a busy loop has replies queued (a dataset stream queues up to half of

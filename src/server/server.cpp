@@ -112,6 +112,7 @@ protocol::Stats Shared::stats() const {
 struct Server::Impl {
   ServerConfig config;
   server::Catalog catalog;
+  std::unique_ptr<server::TileStore> tiles;  // before the loops, which read it
   std::vector<std::unique_ptr<server::Loop>> loops;
   std::unique_ptr<server::Shared> shared;
   std::unique_ptr<tcp::acceptor> acceptor;
@@ -152,10 +153,8 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
     s.catalog.add(name, std::make_unique<Dataset>(Dataset::open(path, s.config.verify)));
   }
   const int loops = s.config.threads == 0 ? hardware_threads() : s.config.threads;
-  for (int i = 0; i < loops; ++i) {
-    s.loops.push_back(
-        std::make_unique<server::Loop>(i, s.config.cache_bytes / static_cast<std::size_t>(loops)));
-  }
+  s.tiles = std::make_unique<server::TileStore>(s.catalog, s.config.cache_bytes, loops);
+  for (int i = 0; i < loops; ++i) s.loops.push_back(std::make_unique<server::Loop>(i, *s.tiles));
   s.shared = std::make_unique<server::Shared>(s.config, s.catalog);
   for (auto& loop : s.loops) s.shared->loops.push_back(loop.get());
   if (!s.config.access_log.empty()) {

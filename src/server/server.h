@@ -34,11 +34,13 @@ struct ServerConfig {
   double idle_timeout_s = 300;               // no request at all for this long: closed
   double read_timeout_s = 10;                // a started frame must arrive within this
   double write_timeout_s = 30;               // a reply must drain within this
-  std::size_t cache_bytes = 512u << 20;      // decoded images for rendering, all loops together
-  std::string access_token;                  // required in hello when not empty
-  std::string access_log;                    // "" off, "-" to the log, else a file
-  double stats_interval_s = 10;              // periodic stats line; 0: off
-  double shutdown_grace_s = 10;              // in-flight work gets this long on SIGINT/SIGTERM
+  // Decoded tiles for rendering, one copy for all loops: the bound on all decoded bytes held
+  // (lfserver --help says how it is counted and when it is exceeded).
+  std::size_t cache_bytes = 512u << 20;
+  std::string access_token;      // required in hello when not empty
+  std::string access_log;        // "" off, "-" to the log, else a file
+  double stats_interval_s = 10;  // periodic stats line; 0: off
+  double shutdown_grace_s = 10;  // in-flight work gets this long on SIGINT/SIGTERM
   Verify verify = Verify::kFull;
   std::string server_name = "lfserver";
 

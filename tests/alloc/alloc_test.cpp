@@ -170,7 +170,8 @@ TEST_CASE("steady-state requests allocate nothing, light field whole") {
   const auto all_tiles = static_cast<std::uint64_t>(tiled.geometry().camera_count()) *
                          static_cast<std::uint64_t>(tiled.tile_grid().count());
   // The default cache holds the small light field whole: frames read it without a footprint
-  // once the loop has decoded the rest of it between requests.
+  // once the loop has built it between requests (every tile decoded once, into the shared
+  // store, and copied into the whole).
   check_steady_state(dir.path(), ServerConfig{}.cache_bytes, [&](testing::Connection& c) {
     c.send(0, proto::GetStats{});
     const auto reply = c.receive();
@@ -181,9 +182,9 @@ TEST_CASE("steady-state requests allocate nothing, light field whole") {
 TEST_CASE("steady-state requests allocate nothing, frames by footprint") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
-  // 512 KiB: more than a quarter of it is too little to hold the light field whole (184 KiB
-  // decoded), so each frame computes its footprint; but all of it fits, so nothing is evicted.
-  check_steady_state(dir.path(), 512 * 1024, [](testing::Connection&) { return true; });
+  // 320 KiB: half of it is too little to hold the light field whole (184 KiB decoded), so each
+  // frame computes its footprint; but all of its tiles fit, so nothing is evicted.
+  check_steady_state(dir.path(), 320 * 1024, [](testing::Connection&) { return true; });
 }
 
 }  // namespace

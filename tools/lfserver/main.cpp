@@ -52,7 +52,11 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   add("write-timeout", po::value<double>(&c.write_timeout_s)->default_value(c.write_timeout_s),
       "seconds a reply may take to drain to a client that does not read");
   add("cache-bytes", po::value<std::size_t>(&c.cache_bytes)->default_value(c.cache_bytes),
-      "decoded-image cache for rendering, all loops together");
+      "decoded tiles for rendering, one copy shared by all loops: the bound on every decoded "
+      "byte the server holds (tiles, those being decoded, whole light fields). A light field "
+      "whose decoded images take at most half of it is held whole (frames need no footprint); "
+      "others keep their most recently used tiles. Exceeded only while the frames in progress "
+      "need more tiles than it holds, by those tiles");
   add("access-token", po::value<std::string>(&c.access_token)->default_value(c.access_token),
       "if set, clients must present it in HELLO");
   add("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log),
