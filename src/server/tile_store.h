@@ -97,7 +97,7 @@ class TileStore {
  private:
   struct Slot {
     std::atomic<std::uint8_t*> pixels{nullptr};
-    std::atomic<std::uint64_t> used{0};      // the epoch of the last reader that took it
+    std::atomic<std::uint64_t> used{0};       // the epoch of the last reader that took it
     std::atomic<std::uint8_t> referenced{0};  // used since the clock hand last passed
     std::uint32_t bytes = 0;
   };
