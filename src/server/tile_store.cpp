@@ -70,6 +70,7 @@ void TileStore::enter(int reader) {
     e = epoch_.load(kSeqCst);
   }
   r.last_epoch = e;
+  r.sweep_futile = false;
   r.epoch.store(e, kSeqCst);
 }
 
@@ -126,6 +127,10 @@ void TileStore::add_bytes(int reader, std::size_t n) {
   // Reserved while it fits; otherwise room is made, and when nothing more can be evicted (every
   // tile left is used by a frame in progress) the bytes are taken anyway: the one case in which
   // the store exceeds its capacity.
+  // A sweep that found nothing to evict finds nothing again until this reader's next job (what
+  // protects the tiles left is the frames in progress, this one among them), so it is not
+  // repeated for every tile of a frame larger than the store.
+  Reader& r = readers_[static_cast<std::size_t>(reader)];
   for (int attempt = 0;; ++attempt) {
     std::size_t b = bytes_.load(kRelaxed);
     while (b + n <= capacity_) {
@@ -134,8 +139,8 @@ void TileStore::add_bytes(int reader, std::size_t n) {
         return;
       }
     }
-    if (attempt == 2) break;
-    make_room(n, reader);
+    if (attempt == 1 || r.sweep_futile) break;
+    if (!make_room(n, reader)) r.sweep_futile = r.epoch.load(kRelaxed) != 0;
   }
   raise_to(peak_, bytes_.fetch_add(n, kRelaxed) + n);
 }
@@ -171,7 +176,7 @@ void TileStore::reclaim(int reader) {
   });
 }
 
-void TileStore::make_room(std::size_t incoming, int reader) {
+bool TileStore::make_room(std::size_t incoming, int reader) {
   reclaim(reader);
   // A clock hand over every slot: a tile used since the hand last passed gets a second chance,
   // one used by a frame in progress (its stamp not older than some reader's epoch) is skipped.
@@ -187,6 +192,7 @@ void TileStore::make_room(std::size_t incoming, int reader) {
     if (!unused_since(s.used.load(kSeqCst))) continue;
     evict(reader, s);
   }
+  return bytes_.load(kRelaxed) + incoming <= capacity_;
 }
 
 // ---- Wholes -----------------------------------------------------------------------------------

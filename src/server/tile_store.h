@@ -118,6 +118,7 @@ class TileStore {
   struct alignas(64) Reader {
     std::atomic<std::uint64_t> epoch{0};  // 0: outside a job
     std::uint64_t last_epoch = 0;         // its previous job's
+    bool sweep_futile = false;            // this job's eviction found nothing to evict
     std::vector<Retired> retired;         // this reader's, freed at its safe points
   };
 
@@ -128,8 +129,8 @@ class TileStore {
   }
   // Takes n bytes of the capacity, making room first (tile_store.cpp says when it exceeds it).
   void add_bytes(int reader, std::size_t n);
-  // Evicts until `incoming` more bytes fit, or nothing more can be evicted.
-  void make_room(std::size_t incoming, int reader);
+  // Evicts until `incoming` more bytes fit (true), or nothing more can be evicted (false).
+  bool make_room(std::size_t incoming, int reader);
   // True when no reader in a job has an epoch at or below `stamp`.
   bool unused_since(std::uint64_t stamp) const;
   // Unpublishes the slot's tile; frees it now or retires it to `reader`'s list.
