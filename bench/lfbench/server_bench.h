@@ -30,14 +30,16 @@ struct ServerBenchSettings {
   std::filesystem::path dataset;   // the dataset served (tiled JPEG for the fetch tables)
   std::filesystem::path lfserver;  // programs; nginx or wrk empty: the baseline is skipped
   std::filesystem::path nginx, wrk;
-  std::vector<int> threads;             // lfserver event loops = nginx worker processes
-  std::vector<int> connections;         // of the fetch loads
-  std::vector<int> windows;             // requests in flight per connection, fetch loads
-  std::vector<int> render_connections;  // of the render loads
-  std::vector<int> sizes;               // square frame sizes of the render loads
-  int client_threads = 1;               // threads of each load generator (ours and wrk's -t)
-  int duration_s = 4;                   // per measurement
-  int repeats = 3;                      // measurements of each case, ours and nginx's alternating
+  std::vector<int> threads;                // lfserver event loops = nginx worker processes
+  std::vector<int> connections;            // of the fetch loads
+  std::vector<int> windows;                // requests in flight per connection, fetch loads
+  std::vector<int> render_connections;     // of the render loads
+  std::vector<int> sizes;                  // square frame sizes of the render loads
+  std::vector<int> cache_mib;              // --cache-bytes of the cache sweep, in MiB
+  std::filesystem::path compare_lfserver;  // another build measured beside it (empty: none)
+  int client_threads = 1;                  // threads of each load generator (ours and wrk's -t)
+  int duration_s = 4;                      // per measurement
+  int repeats = 3;        // measurements of each case, ours and nginx's alternating
   double warmup_s = 0.5;  // before each of our measurements; wrk gets a run of its own
   bool nginx_sendfile = false;
   bool quick = false;
@@ -54,11 +56,18 @@ class ServerUnderTest {
   virtual ~ServerUnderTest() = default;
   virtual std::uint16_t port() const = 0;
   virtual CpuTime cpu() const = 0;
+  // Its main process's resident set now and at its peak, in bytes (/proc's VmRSS and VmHWM).
+  virtual std::uint64_t resident_bytes() const = 0;
+  virtual std::uint64_t peak_resident_bytes() const = 0;
 };
 
-// lfserver serving one dataset with `threads` event loops, started on a free port.
+// lfserver (settings.lfserver) serving one dataset with `threads` event loops, started on a free
+// port, with `extra_args` after the bench's own.
 std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& settings,
-                                                const std::filesystem::path& dir, int threads);
+                                                const std::filesystem::path& dir, int threads,
+                                                const std::vector<std::string>& extra_args = {});
+// lfserver's STATS (GET_STATS), on a connection of its own.
+protocol::Stats lfserver_stats(std::uint16_t port);
 // nginx serving `root` with `workers` worker processes; its configuration, logs and pid file in
 // `dir`. Throws lf::Error with nginx's log if it does not come up.
 std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& settings,

@@ -116,7 +116,9 @@ po::options_description server_options() {
       "Measures lfserver on loopback: on-demand fetches of stored tiles against nginx serving the\n"
       "same bytes as files to wrk (same connections, as many nginx workers as lfserver loops);\n"
       "remote renders per second and per core, raw and JPEG q90; CPU time per request of each\n"
-      "server. Prints the tables and writes them as CSV into --out (server-*.csv).\n\noptions");
+      "server; with --tables cache, remote renders, cache hit rate and the server's memory at\n"
+      "each --cache-sizes (and of a --compare-lfserver build in the same run). Prints the tables\n"
+      "and writes them as CSV into --out (server-*.csv).\n\noptions");
   // --threads is not the cli helper's: it lists the server's thread counts to measure.
   auto add = options.add_options();
   add("help,h", "show this help");
@@ -127,7 +129,7 @@ po::options_description server_options() {
   add("dataset", po::value<std::string>(),
       "the dataset to serve (default: generated like lfgen synth's default)");
   add("tables", po::value<std::string>()->default_value("fetch,render"),
-      "tables to make: fetch, render");
+      "tables to make: fetch, render, cache");
   add("threads", po::value<std::string>(),
       "lfserver event loops = nginx workers, a list (default 1,2)");
   add("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)");
@@ -143,6 +145,12 @@ po::options_description server_options() {
   add("warmup", po::value<double>(),
       "seconds of load before each of our measurements (default 0.5)");
   add("lfserver", po::value<std::string>(), "the lfserver program (default: beside lfbench)");
+  add("cache-sizes", po::value<std::string>(),
+      "lfserver --cache-bytes of the cache table, MiB, a list (default 1,8,16,32,64,256); its "
+      "renders at the first --sizes with the last --render-connections and --threads");
+  add("compare-lfserver", po::value<std::string>(),
+      "another lfserver program (another build) measured beside --lfserver in the cache table, "
+      "each size on both in turn");
   add("nginx", po::value<std::string>()->default_value("nginx"),
       "nginx (looked up on PATH and in /usr/sbin)");
   add("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)");
@@ -174,6 +182,7 @@ void read_load_settings(const po::variables_map& vm, Run& run) {
   s.windows = list("windows", "1,16", "1,4", 1, 64);
   s.render_connections = list("render-connections", "1,8", "2", 1, 4096);
   s.sizes = list("sizes", "256,512", "32", 1, 4096);
+  s.cache_mib = list("cache-sizes", "1,8,16,32,64,256", "1,64", 1, 1 << 20);
   s.client_threads = vm["client-threads"].as<int>();
   if (s.client_threads < 0 || s.client_threads > 64) {
     throw cli::UsageError("--client-threads must be 0..64");
@@ -190,8 +199,8 @@ void read_load_settings(const po::variables_map& vm, Run& run) {
     throw cli::UsageError("--warmup must be 0..600 seconds");
   }
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
-    if (t != "fetch" && t != "render") {
-      throw cli::UsageError("unknown table '" + t + "' (fetch, render)");
+    if (t != "fetch" && t != "render" && t != "cache") {
+      throw cli::UsageError("unknown table '" + t + "' (fetch, render, cache)");
     }
     run.tables.insert(t);
   }
@@ -209,6 +218,12 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
                                     : fs::read_symlink("/proc/self/exe").parent_path() / "lfserver";
   if (find_program(s.lfserver.string()).empty()) {
     throw Error("no lfserver program at " + s.lfserver.string() + " (give --lfserver)");
+  }
+  if (vm.count("compare-lfserver")) {
+    s.compare_lfserver = vm["compare-lfserver"].as<std::string>();
+    if (find_program(s.compare_lfserver.string()).empty())
+      throw Error("no lfserver program at " + s.compare_lfserver.string() +
+                  " (--compare-lfserver)");
   }
   s.nginx = find_program(vm["nginx"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
   s.wrk = find_program(vm["wrk"].as<std::string>());
@@ -281,6 +296,10 @@ struct Tables {
                        concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
                                              "queued_us_p50", "cache_us_p50", "render_us_p50",
                                              "encode_us_p50", "frame_kb_mean"}))};
+  Table cache{"Remote renders by lfserver --cache-bytes, uv-bilinear, JPEG q90, closed loop",
+              {"lfserver", "cache_mib", "threads", "size", "connections", "frames_per_s",
+               "frames_per_s_per_client", "hit_rate", "tile_lookups_per_frame", "cache_us_p50",
+               "rss_mb", "peak_rss_mb"}};
 };
 
 // The servers of one thread count, and what their loads fetch and render.
@@ -385,6 +404,56 @@ void render_table(const Servers& at, const Dataset& dataset, Table& renders) {
   }
 }
 
+// One row of the cache table: `program` started with the cache size, a warm-up load (not
+// counted: it fills the cache), then the measurements; the hit rate is the server's over them
+// ("whole" when frames look up no tile: the light field is held whole).
+void cache_case(const Run& run, const Dataset& dataset, const fs::path& program,
+                const std::string& label, int mib, const fs::path& dir, Table& out) {
+  ServerBenchSettings s = run.s;
+  s.lfserver = program;
+  const int threads = s.threads.back(), connections = s.render_connections.back();
+  const int size = s.sizes.front();
+  s.client_threads = s.client_threads == 0 ? threads : s.client_threads;
+  spdlog::info("cache: {} lfserver, {} MiB, {} threads, {} px, {} connections", label, mib, threads,
+               size, connections);
+  const auto lfserver =
+      start_lfserver(s, dir / (label + "-" + std::to_string(mib)), threads,
+                     {"--cache-bytes", std::to_string(static_cast<std::uint64_t>(mib) << 20)});
+  ServerBenchSettings warm = s;
+  warm.duration_s = std::max(1, s.duration_s / 2);
+  render_on_lfserver(warm, *lfserver, dataset, dataset.name(), size, proto::ImageEncoding::kJpeg,
+                     connections);
+  const proto::Stats before = lfserver_stats(lfserver->port());
+  std::vector<RenderMeasurement> runs;
+  for (int repeat = 0; repeat < s.repeats; ++repeat) {
+    runs.push_back(render_on_lfserver(s, *lfserver, dataset, dataset.name(), size,
+                                      proto::ImageEncoding::kJpeg, connections));
+  }
+  const proto::Stats after = lfserver_stats(lfserver->port());
+  const RenderMeasurement& r = median_run<RenderMeasurement>(
+      runs, [](const RenderMeasurement& x) -> const Measurement& { return x.load; });
+  const double hits = static_cast<double>(after.cache_hits - before.cache_hits);
+  const double misses = static_cast<double>(after.cache_misses - before.cache_misses);
+  const double frames = static_cast<double>(after.renders - before.renders);
+  const double fps = r.load.requests_per_s();
+  out.add_row({label, std::to_string(mib), std::to_string(threads), std::to_string(size),
+               std::to_string(connections), fixed(fps, 0), fixed(fps / connections, 1),
+               hits + misses > 0 ? fixed(hits / (hits + misses), 3) : std::string("whole"),
+               fixed(frames > 0 ? (hits + misses) / frames : 0, 0), fixed(r.cache_us_p50, 0),
+               fixed(static_cast<double>(lfserver->resident_bytes()) / 1e6, 0),
+               fixed(static_cast<double>(lfserver->peak_resident_bytes()) / 1e6, 0)});
+}
+
+// The cache table: every cache size, on --lfserver and (in turn) --compare-lfserver.
+void cache_table(const Run& run, const Dataset& dataset, Table& out) {
+  const fs::path dir = run.s.out_dir / "server-run" / "cache";
+  for (const int mib : run.s.cache_mib) {
+    if (!run.s.compare_lfserver.empty())
+      cache_case(run, dataset, run.s.compare_lfserver, "compared", mib, dir, out);
+    cache_case(run, dataset, run.s.lfserver, "this", mib, dir, out);
+  }
+}
+
 // Every table at every thread count, lfserver started (and its tiles checked) once for each.
 void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTile>& tiles,
              Tables& out) {
@@ -392,6 +461,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
   const fs::path root = scratch / "www";
   if (run.baseline) write_tile_files(tiles, root);
   for (const int threads : run.s.threads) {
+    if (!run.wants("fetch") && !run.wants("render")) break;
     ServerBenchSettings s = run.s;
     s.client_threads = run.s.client_threads == 0 ? threads : run.s.client_threads;
     const auto lfserver =
@@ -401,6 +471,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
     if (run.wants("fetch")) fetch_table(run, at, scratch, root, out);
     if (run.wants("render")) render_table(at, dataset, out.renders);
   }
+  if (run.wants("cache")) cache_table(run, dataset, out.cache);
 }
 
 // ---- Reporting -------------------------------------------------------------------------------
@@ -421,6 +492,7 @@ void write_tables(const Run& run, const Tables& tables, std::ostringstream& repo
     if (run.baseline) emit(tables.ratio, "server-fetch-ratio.csv");
   }
   if (run.wants("render")) emit(tables.renders, "server-render.csv");
+  if (run.wants("cache")) emit(tables.cache, "server-cache.csv");
   const std::string tail = "\nload average " + describe_machine().load_average + " at the end\n";
   report << tail;
   std::cout << tail;

@@ -33,6 +33,16 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+// A line of /proc/PID/status in kB ("VmRSS:   1234 kB"), as bytes; 0 when it is not there.
+std::uint64_t status_kb_as_bytes(int pid, const std::string& key) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(key, 0) == 0) return std::stoull(line.substr(key.size())) * 1024;
+  }
+  return 0;
+}
+
 class ServerProcess final : public ServerUnderTest {
  public:
   ServerProcess(const std::vector<std::string>& argv, const fs::path& log, bool tree)
@@ -42,10 +52,15 @@ class ServerProcess final : public ServerUnderTest {
   CpuTime cpu() const override {
     return tree_ ? process_tree_cpu(process_.pid()) : process_cpu(process_.pid());
   }
+  std::uint64_t resident_bytes() const override { return status_bytes("VmRSS:"); }
+  std::uint64_t peak_resident_bytes() const override { return status_bytes("VmHWM:"); }
   ChildProcess& process() { return process_; }
   void set_port(std::uint16_t port) { port_ = port; }
 
  private:
+  std::uint64_t status_bytes(const std::string& key) const {
+    return status_kb_as_bytes(process_.pid(), key);
+  }
   ChildProcess process_;
   bool tree_;  // workers are child processes (nginx)
   std::uint16_t port_ = 0;
@@ -77,16 +92,30 @@ std::string worker_user() {
 }  // namespace
 
 std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, const fs::path& dir,
-                                                int threads) {
+                                                int threads,
+                                                const std::vector<std::string>& extra_args) {
   fs::create_directories(dir);
   const fs::path port_file = dir / "port";
   fs::remove(port_file);
-  auto server = std::make_unique<ServerProcess>(
-      std::vector<std::string>{s.lfserver.string(), "--dataset", s.dataset.string(), "--port", "0",
-                               "--port-file", port_file.string(), "--threads",
-                               std::to_string(threads), "--stats-interval", "0", "--verify",
-                               "structure", "--max-connections", "4096", "--log-level", "warn"},
-      dir / "lfserver.log", false);
+  std::vector<std::string> argv{s.lfserver.string(),
+                                "--dataset",
+                                s.dataset.string(),
+                                "--port",
+                                "0",
+                                "--port-file",
+                                port_file.string(),
+                                "--threads",
+                                std::to_string(threads),
+                                "--stats-interval",
+                                "0",
+                                "--verify",
+                                "structure",
+                                "--max-connections",
+                                "4096",
+                                "--log-level",
+                                "warn"};
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  auto server = std::make_unique<ServerProcess>(argv, dir / "lfserver.log", false);
   const auto deadline = Clock::now() + std::chrono::seconds(60);
   while (!fs::exists(port_file)) {
     if (!server->process().running())
@@ -208,6 +237,29 @@ void verify_lfserver_tiles(std::uint16_t port, const std::vector<StoredTile>& ti
       [&](std::exception_ptr e) { failure = e; });
   io.run();
   if (failure) std::rethrow_exception(failure);
+}
+
+proto::Stats lfserver_stats(std::uint16_t port) {
+  asio::io_context io;
+  std::exception_ptr failure;
+  proto::Stats stats;
+  asio::co_spawn(
+      io,
+      [&]() -> asio::awaitable<void> {
+        auto c = std::make_shared<client::Connection>(io);
+        co_await c->open("127.0.0.1", port, "lfbench-stats", "", std::chrono::seconds(10));
+        const std::uint32_t id = c->send(proto::GetStats{});
+        const client::Reply r = co_await c->receive(id, std::chrono::seconds(30));
+        c->forget(id);
+        const auto* reply = std::get_if<proto::Stats>(&r.message);
+        if (reply == nullptr) throw Error("lfserver did not answer GET_STATS with STATS");
+        stats = *reply;
+        c->close();
+      },
+      [&](std::exception_ptr e) { failure = e; });
+  io.run();
+  if (failure) std::rethrow_exception(failure);
+  return stats;
 }
 
 void verify_nginx_files(std::uint16_t port, const std::vector<StoredTile>& tiles) {

@@ -123,7 +123,8 @@ TEST_CASE("decoded bytes stay within the capacity across loops, but for a frame 
       ImageCache& loop = loops[i % 2];
       const TiledLightFieldView& view = loop.view(0, d, f, codec);
       CHECK(store.bytes() <= capacity);
-      if (i % 8 == 0) CHECK(render_tiles(view, v, d).pixels == render_whole(all.view(), v, d).pixels);
+      if (i % 8 == 0)
+        CHECK(render_tiles(view, v, d).pixels == render_whole(all.view(), v, d).pixels);
       loop.end_job();
     }
     CHECK(store.evictions() > 0);
@@ -227,10 +228,9 @@ TEST_CASE("a cache larger than the light field keeps it: no cliff, hits after wa
   // 1.5 times the decoded light field, on two loops: too little to hold it whole (half), so
   // frames take their footprints' tiles, all of which fit. Before the tiles were shared, each
   // loop had half of this and evicted whole images a frame later needed again.
-  testing::ServerProcess server(
-      data.dir.path(),
-      {"--dataset", (data.dir / "tiled").string(), "--threads", "2", "--cache-bytes",
-       std::to_string(data.decoded_bytes() * 3 / 2)});
+  testing::ServerProcess server(data.dir.path(),
+                                {"--dataset", (data.dir / "tiled").string(), "--threads", "2",
+                                 "--cache-bytes", std::to_string(data.decoded_bytes() * 3 / 2)});
   // Two connections: one on each loop (connections go to the loops in turn).
   testing::Connection a(server.port()), b(server.port());
   a.hello();
@@ -259,8 +259,8 @@ TEST_CASE("a cache larger than the light field keeps it: no cliff, hits after wa
   const proto::Stats after = stats();
   const double hits = static_cast<double>(after.cache_hits - warm.cache_hits);
   const double misses = static_cast<double>(after.cache_misses - warm.cache_misses);
-  MESSAGE("hit rate after warm-up " << hits / (hits + misses) << " (" << hits << " hits, "
-                                    << misses << " misses)");
+  MESSAGE("hit rate after warm-up " << hits / (hits + misses) << " (" << hits << " hits, " << misses
+                                    << " misses)");
   REQUIRE(hits + misses > 0);
   CHECK(hits / (hits + misses) > 0.95);
 }
