@@ -90,7 +90,15 @@ void Loop::schedule() {
 
 void Loop::run_one() {
   scheduled_ = false;
-  if (!work_.empty()) {
+  // Background work when no job is queued, and otherwise after every kJobsPerSlice jobs: a loop
+  // that is never idle still builds the whole light field it claimed, and a request waits behind
+  // at most one slice.
+  constexpr int kJobsPerSlice = 8;
+  if (!idle_.empty() && (work_.empty() || jobs_since_slice_ >= kJobsPerSlice)) {
+    jobs_since_slice_ = 0;
+    if (idle_.front()()) idle_.pop_front();
+  } else if (!work_.empty()) {
+    ++jobs_since_slice_;
     Job job = std::move(work_.front());
     work_.pop_front();
     try {
@@ -98,8 +106,6 @@ void Loop::run_one() {
     } catch (const std::exception& e) {
       spdlog::error("loop {}: a job failed: {}", index_, e.what());
     }
-  } else if (!idle_.empty() && idle_.front()()) {
-    idle_.pop_front();
   }
   // Between jobs the loop holds no decoded tile: its quiescent state (tile_store.h).
   cache_.end_job();

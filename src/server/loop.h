@@ -88,8 +88,8 @@ class Loop {
   std::size_t queued_work() const { return work_.size(); }
 
   // Builds the whole of a light field the cache holds whole, if no loop has claimed it yet: a
-  // few tiles per turn of the loop when no job is queued (so requests never wait behind more
-  // than one slice).
+  // few tiles per turn of the loop when no job is queued, or after every few jobs when one is
+  // (so requests never wait behind more than one slice).
   void complete_in_background(int dataset_id, const Dataset& dataset);
 
   // Reply buffers, reused so that steady-state serving allocates nothing in the server's own
@@ -119,6 +119,7 @@ class Loop {
   Fifo<Job> work_;
   // Background work, run only when work_ is empty: each call does a slice, true when finished.
   std::deque<std::function<bool()>> idle_;
+  int jobs_since_slice_ = 0;  // jobs run since the last slice of background work
   bool scheduled_ = false;
   BufferPool buffers_{16, std::size_t{64} << 20};  // a few, and not huge ones forever
   // As many heads as a busy loop has replies queued (a dataset stream queues up to half of

@@ -61,15 +61,12 @@ TileStore::~TileStore() {
 void TileStore::enter(int reader) {
   Reader& r = readers_[static_cast<std::size_t>(reader)];
   if (r.epoch.load(kRelaxed) != 0) return;
-  std::uint64_t e = epoch_.load(kSeqCst);
-  // Under pressure each frame gets an epoch of its own, so that eviction can tell the tiles of
-  // the frames in progress from those of frames before (otherwise the epoch moves only when
-  // something is evicted, and the use stamps are not written at all in steady state).
-  if (r.last_epoch == e && bytes_.load(kRelaxed) > capacity_ / 8 * 7) {
-    epoch_.compare_exchange_strong(e, e + 1, kSeqCst);
-    e = epoch_.load(kSeqCst);
-  }
-  r.last_epoch = e;
+  // Under pressure each job gets an epoch of its own, so that eviction can tell the tiles of
+  // the frames in progress from those of frames before; otherwise the epoch moves only when
+  // something is evicted, and in steady state the use stamps are not written at all.
+  const std::uint64_t e = bytes_.load(kRelaxed) > capacity_ / 8 * 7
+                              ? epoch_.fetch_add(1, kSeqCst) + 1
+                              : epoch_.load(kSeqCst);
   r.sweep_futile = false;
   r.epoch.store(e, kSeqCst);
 }

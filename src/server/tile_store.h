@@ -15,7 +15,8 @@
 //   seq_cst) before its first slot load of a job, and leaves (stores 0, release) at the end of
 //   the job, between turns of its loop: a quiescent state. Before taking a tile's pointer it
 //   raises the slot's use stamp to its epoch (a seq_cst read, and a fetch-max only when the stamp
-//   is older, which in steady state it is not: the epoch advances only when something is evicted).
+//   is older, which in steady state it is not: the epoch advances only when something is evicted,
+//   and, while the store is nearly full, once per job).
 // - Eviction (a clock hand over all slots, a second chance for tiles used since the last sweep).
 //   An evictor advances the epoch, takes a slot whose stamp is older than every reader's epoch
 //   (no frame in progress uses it), exchanges its pointer for null, then reads the stamp and the
@@ -117,7 +118,6 @@ class TileStore {
   };
   struct alignas(64) Reader {
     std::atomic<std::uint64_t> epoch{0};  // 0: outside a job
-    std::uint64_t last_epoch = 0;         // its previous job's
     bool sweep_futile = false;            // this job's eviction found nothing to evict
     std::vector<Retired> retired;         // this reader's, freed at its safe points
   };
