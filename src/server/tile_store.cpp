@@ -215,7 +215,7 @@ bool TileStore::build_whole(int reader, int dataset, JpegCodec& codec, int max_t
   const Dataset& ds = *d.dataset;
   const SlabGeometry& g = ds.geometry();
   const TileGrid& grid = ds.tile_grid();
-  if (d.whole.load(kRelaxed) != nullptr) return true;
+  if (d.whole.load(kRelaxed) != nullptr || (!d.building && d.next > 0)) return true;
   if (!d.building) {
     add_bytes(reader, d.whole_bytes);
     d.building = std::make_unique<WholeLightField>();
@@ -231,7 +231,16 @@ bool TileStore::build_whole(int reader, int dataset, JpegCodec& codec, int max_t
     const std::uint8_t* pixels = find(reader, dataset, camera, tile);
     if (pixels == nullptr) {
       bool decoded = false;
-      pixels = decode(reader, dataset, camera, tile, codec, decoded);
+      try {
+        pixels = decode(reader, dataset, camera, tile, codec, decoded);
+      } catch (...) {
+        // A tile that cannot be decoded: no whole for this dataset (it stays claimed, so no loop
+        // tries again), and its bytes are given back.
+        d.building.reset();
+        bytes_.fetch_sub(d.whole_bytes, kRelaxed);
+        whole_bytes_.fetch_sub(d.whole_bytes, kRelaxed);
+        throw;
+      }
       if (decoded) ++misses;
     }
     const TileRect r = grid.rect(tile);
