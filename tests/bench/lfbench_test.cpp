@@ -214,6 +214,30 @@ TEST_CASE("lfbench server --quick writes its tables with their documented column
   CHECK(fs::exists(dir / "out" / "server-report.txt"));
 }
 
+TEST_CASE("lfbench server --tables cache: a row per cache size and build, with hit rate and RSS") {
+  testing::TempDir dir;
+  // Quick: 1 and 64 MiB; the same lfserver as the compared build, each size on both in turn.
+  const auto run = testing::run_command(testing::program("lfbench") +
+                                        " server --quick --quiet --log-level warn --tables cache" +
+                                        " --compare-lfserver '" + testing::program("lfserver") +
+                                        "' --out '" + (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  const Csv cache = check_csv(dir / "out" / "server-cache.csv",
+                              {"lfserver", "cache_mib", "threads", "size", "connections",
+                               "frames_per_s", "frames_per_s_per_client", "hit_rate",
+                               "tile_lookups_per_frame", "cache_us_p50", "rss_mb", "peak_rss_mb"},
+                              4);
+  CHECK(cache.rows[0][0] == "compared");
+  CHECK(cache.rows[1][0] == "this");
+  CHECK(cache.rows[0][1] == "1");
+  CHECK(cache.rows[3][1] == "64");
+  for (const auto& row : cache.rows) {
+    CHECK(std::stod(row[5]) > 0);   // frames per second
+    CHECK(std::stod(row[10]) > 0);  // RSS
+  }
+  CHECK_FALSE(fs::exists(dir / "out" / "server-fetch.csv"));
+}
+
 TEST_CASE("lfbench refuses bad usage") {
   const std::string lfbench = testing::program("lfbench");
   auto r = testing::run_command(lfbench + " render --tables runtime,bogus");
