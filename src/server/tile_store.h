@@ -9,8 +9,12 @@
 //   compare-exchange (release); when another loop published first, it frees its own and takes
 //   the winner's. Readers only load (acquire). A published tile is never written again.
 // - Bytes. One counter holds every decoded byte the store owns: published tiles, tiles being
-//   decoded, tiles evicted but not yet freed, whole light fields. A loop adds a tile's bytes
-//   before decoding it and, if that takes the counter over the capacity, evicts first.
+//   decoded, tiles evicted but not yet freed, whole light fields. A loop reserves a tile's bytes
+//   before decoding it, evicting first if they do not fit. When nothing can be evicted it takes
+//   them anyway: the store then exceeds its capacity by what the frames in progress hold, that
+//   is, the tiles used since the oldest frame still in progress on any loop began (one frame's
+//   footprint larger than the store; or loops whose frames overlap, each reading while the other
+//   is mid-frame), and evicted tiles not yet freed; the next frame after those end evicts again.
 // - Readers. Each loop is a reader with an announced epoch: it enters (stores the store's epoch,
 //   seq_cst) before its first slot load of a job, and leaves (stores 0, release) at the end of
 //   the job, between turns of its loop: a quiescent state. Before taking a tile's pointer it

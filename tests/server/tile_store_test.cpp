@@ -215,11 +215,63 @@ TEST_CASE("eviction while two loops render is safe: every frame has the light fi
     CHECK(wrong.load() == 0);
     return store.evictions();
   };
-  SUBCASE("a small store: tiles evicted all the time") {
-    CHECK(run(data.decoded_bytes() * 2 / 5, false) > 0);
+  SUBCASE("a store of a fifth of the light field, frames of a third of it") {
+    // Evictions depend on how the two loops' frames overlap in time (a frame in progress protects
+    // the tiles of the frames since it began), so they are reported, not required; the next
+    // subcase requires them.
+    MESSAGE(run(data.decoded_bytes() / 5, false) << " tiles evicted");
   }
   SUBCASE("a whole built by one loop while the other renders from tiles") {
     run(4 * data.decoded_bytes(), true);
+  }
+  SUBCASE("small frames, a small store: tiles evicted all the time") {
+    // Each frame eight tiles of its own choosing; every tile's bytes compared with the light
+    // field's (a tile freed while read would differ, and ThreadSanitizer reports it).
+    TileStore store(data.catalog, data.decoded_bytes() / 8, 2);
+    const TileGrid& grid = d.tile_grid();
+    std::atomic<int> wrong{0};
+    const auto loop = [&](int index) {
+      ImageCache cache(store, index);
+      JpegCodec codec;
+      for (int n = 0; n < 400; ++n) {
+        Footprint f(d.geometry().camera_count(), grid);
+        for (int k = 0; k < 8; ++k) {
+          const int camera = (n * 5 + k * 3 + index * 7) % d.geometry().camera_count();
+          f.add(camera, (n + k * 5 + index) % grid.count());
+        }
+        const TiledLightFieldView& view = cache.view(0, d, f, codec);
+        for (const TileId& t : f.tiles()) {
+          const std::uint8_t* pixels =
+              view.tiles[static_cast<std::size_t>(t.camera) * grid.count() + t.tile];
+          const TileRect r = grid.rect(t.tile);
+          const Image& image = all.images[static_cast<std::size_t>(t.camera)];
+          for (int y = 0; y < r.height; ++y) {
+            const std::uint8_t* row = image.row(r.y + y) + 3 * r.x;
+            if (!std::equal(row, row + 3 * r.width,
+                            pixels + static_cast<std::size_t>(3 * r.width * y)))
+              ++wrong;
+          }
+        }
+        cache.end_job();
+      }
+    };
+    std::thread other(loop, 1);
+    loop(0);
+    other.join();
+    CHECK(wrong.load() == 0);
+    CHECK(store.evictions() > 0);
+    // While the loops' frames overlapped, each kept the tiles used since the other's frame in
+    // progress began (the documented excess); once they are over, a frame brings it back within.
+    MESSAGE("peak " << store.peak_bytes() << " bytes, capacity " << store.capacity());
+    for (int index = 0; index < 2; ++index) {
+      ImageCache cache(store, index);
+      JpegCodec codec;
+      Footprint f(d.geometry().camera_count(), grid);
+      f.add(index, 0);
+      cache.view(0, d, f, codec);
+      cache.end_job();
+    }
+    CHECK(store.bytes() <= store.capacity());
   }
 }
 

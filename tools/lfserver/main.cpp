@@ -55,8 +55,10 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
       "decoded tiles for rendering, one copy shared by all loops: the bound on every decoded "
       "byte the server holds (tiles, those being decoded, whole light fields). A light field "
       "whose decoded images take at most half of it is held whole (frames need no footprint); "
-      "others keep their most recently used tiles. Exceeded only while the frames in progress "
-      "need more tiles than it holds, by those tiles");
+      "others keep their most recently used tiles. Exceeded only while frames in progress "
+      "need more: by the tiles read since the oldest frame in progress began (one frame's "
+      "footprint larger than it, or loops reading during each other's frames), until those "
+      "frames end");
   add("access-token", po::value<std::string>(&c.access_token)->default_value(c.access_token),
       "if set, clients must present it in HELLO");
   add("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log),
