@@ -61,12 +61,10 @@ TileStore::~TileStore() {
 void TileStore::enter(int reader) {
   Reader& r = readers_[static_cast<std::size_t>(reader)];
   if (r.epoch.load(kRelaxed) != 0) return;
-  // Under pressure each job gets an epoch of its own, so that eviction can tell the tiles of
-  // the frames in progress from those of frames before; otherwise the epoch moves only when
-  // something is evicted, and in steady state the use stamps are not written at all.
-  const std::uint64_t e = bytes_.load(kRelaxed) > capacity_ / 8 * 7
-                              ? epoch_.fetch_add(1, kSeqCst) + 1
-                              : epoch_.load(kSeqCst);
+  // Each job that reads tiles gets an epoch of its own, so that eviction can tell the tiles of
+  // the frames in progress from those of frames before (with one epoch shared by many frames,
+  // a frame in progress would protect all of their tiles).
+  const std::uint64_t e = epoch_.fetch_add(1, kSeqCst) + 1;
   r.sweep_futile = false;
   r.epoch.store(e, kSeqCst);
 }

@@ -18,9 +18,9 @@
 // - Readers. Each loop is a reader with an announced epoch: it enters (stores the store's epoch,
 //   seq_cst) before its first slot load of a job, and leaves (stores 0, release) at the end of
 //   the job, between turns of its loop: a quiescent state. Before taking a tile's pointer it
-//   raises the slot's use stamp to its epoch (a seq_cst read, and a fetch-max only when the stamp
-//   is older, which in steady state it is not: the epoch advances only when something is evicted,
-//   and, while the store is nearly full, once per job).
+//   raises the slot's use stamp to its epoch (a seq_cst read, and a compare-exchange when the
+//   stamp is older). Each job that reads tiles takes a new epoch (one fetch-add per frame), so a
+//   stamp tells which frames used the tile; frames of a light field held whole touch no tile.
 // - Eviction (a clock hand over all slots, a second chance for tiles used since the last sweep).
 //   An evictor advances the epoch, takes a slot whose stamp is older than every reader's epoch
 //   (no frame in progress uses it), exchanges its pointer for null, then reads the stamp and the
