@@ -30,15 +30,17 @@ struct ServerBenchSettings {
   std::filesystem::path dataset;   // the dataset served (tiled JPEG for the fetch tables)
   std::filesystem::path lfserver;  // programs; nginx or wrk empty: the baseline is skipped
   std::filesystem::path nginx, wrk;
-  std::filesystem::path haproxy;        // for the fronts table; empty: its HAProxy rows skipped
-  std::vector<int> threads;             // lfserver event loops = nginx worker processes
-  std::vector<int> connections;         // of the fetch loads
-  std::vector<int> windows;             // requests in flight per connection, fetch loads
-  std::vector<int> render_connections;  // of the render loads
-  std::vector<int> sizes;               // square frame sizes of the render loads
-  int client_threads = 1;               // threads of each load generator (ours and wrk's -t)
-  int duration_s = 4;                   // per measurement
-  int repeats = 3;                      // measurements of each case, ours and nginx's alternating
+  std::filesystem::path haproxy;           // for the fronts table; empty: its HAProxy rows skipped
+  std::vector<int> threads;                // lfserver event loops = nginx worker processes
+  std::vector<int> connections;            // of the fetch loads
+  std::vector<int> windows;                // requests in flight per connection, fetch loads
+  std::vector<int> render_connections;     // of the render loads
+  std::vector<int> sizes;                  // square frame sizes of the render loads
+  std::vector<int> cache_mib;              // --cache-bytes of the cache sweep, in MiB
+  std::filesystem::path compare_lfserver;  // another build measured beside it (empty: none)
+  int client_threads = 1;                  // threads of each load generator (ours and wrk's -t)
+  int duration_s = 4;                      // per measurement
+  int repeats = 3;        // measurements of each case, ours and nginx's alternating
   double warmup_s = 0.5;  // before each of our measurements; wrk gets a run of its own
   bool nginx_sendfile = false;
   bool quick = false;
@@ -56,13 +58,19 @@ class ServerUnderTest {
   virtual std::uint16_t port() const = 0;
   virtual std::uint16_t http_port() const { return 0; }  // lfserver's HTTP listener, if on
   virtual CpuTime cpu() const = 0;
+  // Its main process's resident set now and at its peak, in bytes (/proc's VmRSS and VmHWM).
+  virtual std::uint64_t resident_bytes() const = 0;
+  virtual std::uint64_t peak_resident_bytes() const = 0;
 };
 
-// lfserver serving one dataset with `threads` event loops, started on a free port (and its HTTP
-// listener on another, with `http`).
+// lfserver (settings.lfserver) serving one dataset with `threads` event loops, started on a free
+// port, with `extra_args` after the bench's own; with "--http-port" among them, its HTTP listener
+// on another free port (ServerUnderTest::http_port()).
 std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& settings,
                                                 const std::filesystem::path& dir, int threads,
-                                                bool http = false);
+                                                const std::vector<std::string>& extra_args = {});
+// lfserver's STATS (GET_STATS), on a connection of its own.
+protocol::Stats lfserver_stats(std::uint16_t port);
 // A proxy in front of lfserver: clients connect to it; a measurement charges both processes' CPU.
 // HAProxy in TCP mode with one backend (configs/haproxy.cfg's settings, without health checks),
 // or nginx with a proxy cache in front of lfserver's HTTP listener

@@ -116,7 +116,9 @@ po::options_description server_options() {
       "Measures lfserver on loopback: on-demand fetches of stored tiles against nginx serving the\n"
       "same bytes as files to wrk (same connections, as many nginx workers as lfserver loops);\n"
       "remote renders per second and per core, raw and JPEG q90; CPU time per request of each\n"
-      "server. Prints the tables and writes them as CSV into --out (server-*.csv).\n\noptions");
+      "server; with --tables cache, remote renders, cache hit rate and the server's memory at\n"
+      "each --cache-sizes (and of a --compare-lfserver build in the same run). Prints the tables\n"
+      "and writes them as CSV into --out (server-*.csv).\n\noptions");
   // --threads is not the cli helper's: it lists the server's thread counts to measure.
   auto add = options.add_options();
   add("help,h", "show this help");
@@ -128,7 +130,7 @@ po::options_description server_options() {
       "the dataset to serve (default: generated like lfgen synth's default)");
   add("tables", po::value<std::string>()->default_value("fetch,render,fronts"),
       "tables to make: fetch, render, fronts (through HAProxy and an nginx cache, at the first "
-      "thread count)");
+      "thread count), cache (the --cache-bytes sweep)");
   add("threads", po::value<std::string>(),
       "lfserver event loops = nginx workers, a list (default 1,2)");
   add("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)");
@@ -144,6 +146,12 @@ po::options_description server_options() {
   add("warmup", po::value<double>(),
       "seconds of load before each of our measurements (default 0.5)");
   add("lfserver", po::value<std::string>(), "the lfserver program (default: beside lfbench)");
+  add("cache-sizes", po::value<std::string>(),
+      "lfserver --cache-bytes of the cache table, MiB, a list (default 1,8,16,32,64,256); its "
+      "renders at the first --sizes with the last --render-connections and --threads");
+  add("compare-lfserver", po::value<std::string>(),
+      "another lfserver program (another build) measured beside --lfserver in the cache table, "
+      "each size on both in turn");
   add("nginx", po::value<std::string>()->default_value("nginx"),
       "nginx (looked up on PATH and in /usr/sbin)");
   add("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)");
@@ -177,6 +185,7 @@ void read_load_settings(const po::variables_map& vm, Run& run) {
   s.windows = list("windows", "1,16", "1,4", 1, 64);
   s.render_connections = list("render-connections", "1,8", "2", 1, 4096);
   s.sizes = list("sizes", "256,512", "32", 1, 4096);
+  s.cache_mib = list("cache-sizes", "1,8,16,32,64,256", "1,64", 1, 1 << 20);
   s.client_threads = vm["client-threads"].as<int>();
   if (s.client_threads < 0 || s.client_threads > 64) {
     throw cli::UsageError("--client-threads must be 0..64");
@@ -193,8 +202,8 @@ void read_load_settings(const po::variables_map& vm, Run& run) {
     throw cli::UsageError("--warmup must be 0..600 seconds");
   }
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
-    if (t != "fetch" && t != "render" && t != "fronts") {
-      throw cli::UsageError("unknown table '" + t + "' (fetch, render, fronts)");
+    if (t != "fetch" && t != "render" && t != "fronts" && t != "cache") {
+      throw cli::UsageError("unknown table '" + t + "' (fetch, render, fronts, cache)");
     }
     run.tables.insert(t);
   }
@@ -212,6 +221,12 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
                                     : fs::read_symlink("/proc/self/exe").parent_path() / "lfserver";
   if (find_program(s.lfserver.string()).empty()) {
     throw Error("no lfserver program at " + s.lfserver.string() + " (give --lfserver)");
+  }
+  if (vm.count("compare-lfserver")) {
+    s.compare_lfserver = vm["compare-lfserver"].as<std::string>();
+    if (find_program(s.compare_lfserver.string()).empty())
+      throw Error("no lfserver program at " + s.compare_lfserver.string() +
+                  " (--compare-lfserver)");
   }
   s.nginx = find_program(vm["nginx"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
   s.wrk = find_program(vm["wrk"].as<std::string>());
@@ -290,6 +305,10 @@ struct Tables {
       "front of lfserver, against lfserver direct; one request in flight per connection",
       concat({"path", "request", "threads", "connections", "client"},
              concat(kLoadColumns, {"rate_vs_direct", "cpu_vs_direct"}))};
+  Table cache{"Remote renders by lfserver --cache-bytes, uv-bilinear, JPEG q90, closed loop",
+              {"lfserver", "cache_mib", "threads", "size", "connections", "frames_per_s",
+               "frames_per_s_per_client", "hit_rate", "tile_lookups_per_frame", "cache_us_p50",
+               "rss_mb", "peak_rss_mb"}};
 };
 
 // The servers of one thread count, and what their loads fetch and render.
@@ -408,7 +427,7 @@ void fronts_table(const Run& run, const Dataset& dataset, const std::vector<Stor
   const int threads = s.threads.front();
   s.client_threads = s.client_threads == 0 ? threads : s.client_threads;
   const fs::path scratch = s.out_dir / "server-run" / "fronts";
-  const auto lfserver = start_lfserver(s, scratch / "lfserver", threads, true);
+  const auto lfserver = start_lfserver(s, scratch / "lfserver", threads, {"--http-port", "0"});
   verify_lfserver_tiles(lfserver->port(), tiles);
   std::unique_ptr<ServerUnderTest> haproxy, cache;
   if (!s.haproxy.empty()) {
@@ -502,6 +521,56 @@ void fronts_table(const Run& run, const Dataset& dataset, const std::vector<Stor
   }
 }
 
+// One row of the cache table: `program` started with the cache size, a warm-up load (not
+// counted: it fills the cache), then the measurements; the hit rate is the server's over them
+// ("whole" when frames look up no tile: the light field is held whole).
+void cache_case(const Run& run, const Dataset& dataset, const fs::path& program,
+                const std::string& label, int mib, const fs::path& dir, Table& out) {
+  ServerBenchSettings s = run.s;
+  s.lfserver = program;
+  const int threads = s.threads.back(), connections = s.render_connections.back();
+  const int size = s.sizes.front();
+  s.client_threads = s.client_threads == 0 ? threads : s.client_threads;
+  spdlog::info("cache: {} lfserver, {} MiB, {} threads, {} px, {} connections", label, mib, threads,
+               size, connections);
+  const auto lfserver =
+      start_lfserver(s, dir / (label + "-" + std::to_string(mib)), threads,
+                     {"--cache-bytes", std::to_string(static_cast<std::uint64_t>(mib) << 20)});
+  ServerBenchSettings warm = s;
+  warm.duration_s = std::max(1, s.duration_s / 2);
+  render_on_lfserver(warm, *lfserver, dataset, dataset.name(), size, proto::ImageEncoding::kJpeg,
+                     connections);
+  const proto::Stats before = lfserver_stats(lfserver->port());
+  std::vector<RenderMeasurement> runs;
+  for (int repeat = 0; repeat < s.repeats; ++repeat) {
+    runs.push_back(render_on_lfserver(s, *lfserver, dataset, dataset.name(), size,
+                                      proto::ImageEncoding::kJpeg, connections));
+  }
+  const proto::Stats after = lfserver_stats(lfserver->port());
+  const RenderMeasurement& r = median_run<RenderMeasurement>(
+      runs, [](const RenderMeasurement& x) -> const Measurement& { return x.load; });
+  const double hits = static_cast<double>(after.cache_hits - before.cache_hits);
+  const double misses = static_cast<double>(after.cache_misses - before.cache_misses);
+  const double frames = static_cast<double>(after.renders - before.renders);
+  const double fps = r.load.requests_per_s();
+  out.add_row({label, std::to_string(mib), std::to_string(threads), std::to_string(size),
+               std::to_string(connections), fixed(fps, 0), fixed(fps / connections, 1),
+               hits + misses > 0 ? fixed(hits / (hits + misses), 3) : std::string("whole"),
+               fixed(frames > 0 ? (hits + misses) / frames : 0, 0), fixed(r.cache_us_p50, 0),
+               fixed(static_cast<double>(lfserver->resident_bytes()) / 1e6, 0),
+               fixed(static_cast<double>(lfserver->peak_resident_bytes()) / 1e6, 0)});
+}
+
+// The cache table: every cache size, on --lfserver and (in turn) --compare-lfserver.
+void cache_table(const Run& run, const Dataset& dataset, Table& out) {
+  const fs::path dir = run.s.out_dir / "server-run" / "cache";
+  for (const int mib : run.s.cache_mib) {
+    if (!run.s.compare_lfserver.empty())
+      cache_case(run, dataset, run.s.compare_lfserver, "compared", mib, dir, out);
+    cache_case(run, dataset, run.s.lfserver, "this", mib, dir, out);
+  }
+}
+
 // Every table at every thread count, lfserver started (and its tiles checked) once for each.
 void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTile>& tiles,
              Tables& out) {
@@ -509,6 +578,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
   const fs::path root = scratch / "www";
   if (run.baseline) write_tile_files(tiles, root);
   for (const int threads : run.s.threads) {
+    if (!run.wants("fetch") && !run.wants("render")) break;
     ServerBenchSettings s = run.s;
     s.client_threads = run.s.client_threads == 0 ? threads : run.s.client_threads;
     const auto lfserver =
@@ -519,6 +589,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
     if (run.wants("render")) render_table(at, dataset, out.renders);
   }
   if (run.wants("fronts")) fronts_table(run, dataset, tiles, out.fronts);
+  if (run.wants("cache")) cache_table(run, dataset, out.cache);
 }
 
 // ---- Reporting -------------------------------------------------------------------------------
@@ -540,6 +611,7 @@ void write_tables(const Run& run, const Tables& tables, std::ostringstream& repo
   }
   if (run.wants("render")) emit(tables.renders, "server-render.csv");
   if (run.wants("fronts")) emit(tables.fronts, "server-fronts.csv");
+  if (run.wants("cache")) emit(tables.cache, "server-cache.csv");
   const std::string tail = "\nload average " + describe_machine().load_average + " at the end\n";
   report << tail;
   std::cout << tail;
