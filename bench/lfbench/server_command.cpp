@@ -489,6 +489,8 @@ void fronts_table(const Run& run, const Dataset& dataset, const std::vector<Stor
         explicit HttpView(const ServerUnderTest& s) : server(s) {}
         std::uint16_t port() const override { return server.http_port(); }
         CpuTime cpu() const override { return server.cpu(); }
+        std::uint64_t resident_bytes() const override { return server.resident_bytes(); }
+        std::uint64_t peak_resident_bytes() const override { return server.peak_resident_bytes(); }
       };
       auto view = std::make_shared<HttpView>(*lfserver);
       paths.push_back({"lfserver", "tile (HTTP)", "wrk", [&, view] {

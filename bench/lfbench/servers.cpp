@@ -7,12 +7,12 @@
 
 #include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
 
+#include <algorithm>
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/read.hpp>
 #include <boost/asio/write.hpp>
-#include <algorithm>
 #include <deque>
 #include <fstream>
 #include <functional>
@@ -85,6 +85,9 @@ class Front final : public ServerUnderTest {
       : proxy_(std::move(proxy)), behind_(behind) {}
   std::uint16_t port() const override { return proxy_->port(); }
   CpuTime cpu() const override { return proxy_->cpu() + behind_.cpu(); }
+  // The server's behind it: the proxy's own memory is not what a measurement is after.
+  std::uint64_t resident_bytes() const override { return behind_.resident_bytes(); }
+  std::uint64_t peak_resident_bytes() const override { return behind_.peak_resident_bytes(); }
 
  private:
   std::unique_ptr<ServerProcess> proxy_;

@@ -333,8 +333,7 @@ TEST_CASE("failover: 200 clients per model through HAProxy carry on when a repli
   if (haproxy.empty()) return;
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
-  const std::vector<std::string> args = {
-      "--dataset", (dir / "tiled").string(), "--threads", "1", "--log-level", "warn"};
+  const std::vector<std::string> args = {"--dataset", (dir / "tiled").string(), "--threads", "1"};
   fs::create_directories(dir / "a");
   fs::create_directories(dir / "b");
   testing::ServerProcess a(dir / "a", args), b(dir / "b", args);
