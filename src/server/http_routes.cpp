@@ -56,6 +56,11 @@ HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
     r.set(http::field::upgrade, "websocket");
     return r;
   }
+  if (files.count() == 0) {
+    return error_response(http::status::not_found,
+                          "this server has no viewer files (lfserver --web-root)", request,
+                          server_name);
+  }
   const StaticFile* file = files.find(path);
   if (file == nullptr) {
     return error_response(http::status::not_found, "no such file: " + path, request, server_name);

@@ -51,8 +51,6 @@ void ServerConfig::validate() const {
   require(std::isfinite(stats_interval_s) && stats_interval_s >= 0,
           "stats-interval must be 0 (off) or positive");
   require(http_port <= 65535, "http-port must be a port number (or negative: off)");
-  require(http_port < 0 || !web_root.empty(),
-          "the HTTP listener needs the viewer's files (--web-root)");
   require(max_http_request_bytes >= 1024, "max-http-request-bytes must be at least 1024");
 }
 
@@ -77,7 +75,8 @@ std::string ServerConfig::describe() const {
   if (http_port < 0) {
     out << "(off)\n";
   } else {
-    out << listen_address << ":" << http_port << ", viewer " << web_root.string() << ", origins";
+    out << listen_address << ":" << http_port << ", viewer "
+        << (web_root.empty() ? std::string("(none)") : web_root.string()) << ", origins";
     if (allowed_origins.empty()) out << " (the page's own)";
     for (const std::string& origin : allowed_origins) out << " " << origin;
     out << ", requests up to " << max_http_request_bytes << " bytes\n";
@@ -178,9 +177,15 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
 
   s.acceptor = s.listen(s.config.port, "");
   if (s.config.http_port >= 0) {
-    s.shared->web = server::StaticFiles::load(s.config.web_root);
-    spdlog::info("viewer: {} files, {} bytes, from {}", s.shared->web.count(),
-                 s.shared->web.bytes(), s.config.web_root.string());
+    if (s.config.web_root.empty()) {
+      spdlog::warn(
+          "no viewer files (--web-root): the HTTP listener serves the datasets, the "
+          "metrics and the WebSocket only");
+    } else {
+      s.shared->web = server::StaticFiles::load(s.config.web_root);
+      spdlog::info("viewer: {} files, {} bytes, from {}", s.shared->web.count(),
+                   s.shared->web.bytes(), s.config.web_root.string());
+    }
     s.http_acceptor = s.listen(static_cast<std::uint16_t>(s.config.http_port), "HTTP ");
   }
 }

@@ -23,7 +23,7 @@ struct ServerConfig {
   // The HTTP listener (the browser viewer's page and its WebSocket, docs/protocol.md): off when
   // negative, 0 for any free port (see Server::http_port()).
   int http_port = -1;
-  std::filesystem::path web_root;                  // the viewer's files; needed with http_port
+  std::filesystem::path web_root;                  // the viewer's files; empty: none served
   std::vector<std::string> allowed_origins;        // WebSocket origins; empty: the page's own only
   std::size_t max_http_request_bytes = 16 * 1024;  // an HTTP request's head, and its body
   int threads = 0;                                 // event loops; 0: one per core

@@ -513,6 +513,19 @@ TEST_CASE("tiles over HTTP: the stored bytes at stable URLs, cacheable, ranges, 
   CHECK(fetch(port, request(http::verb::post, path)).result() == http::status::method_not_allowed);
 }
 
+TEST_CASE("an HTTP listener without viewer files serves the datasets and says what is missing") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "raw").string(), "--http-port", "0", "--web-root", ""});
+  const auto page = fetch(server.http_port(), request(http::verb::get, "/"));
+  CHECK(page.result() == http::status::not_found);
+  CHECK(page.body() == "this server has no viewer files (lfserver --web-root)\n");
+  CHECK(fetch(server.http_port(), request(http::verb::get, "/datasets")).result() ==
+        http::status::ok);
+  CHECK(server.log().find("no viewer files (--web-root)") != std::string::npos);
+}
+
 // The series of a Prometheus text exposition, "name{labels}" -> value; fails the test on a line
 // that is neither a comment nor a sample, or a sample of a family without # TYPE.
 std::map<std::string, double> parse_exposition(const std::string& text) {

@@ -27,7 +27,8 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
       "HTTP port of the browser viewer and its WebSocket (docs/protocol.md); negative: off, 0: a "
       "free one (see --http-port-file)");
   add("web-root", po::value<std::string>(),
-      "the viewer's files (default: web/ beside the programs)");
+      "the viewer's files (default: web/ beside the programs; where there is none, the HTTP "
+      "listener serves the datasets, /metrics and the WebSocket only)");
   add("allowed-origin", po::value<std::vector<std::string>>(&c.allowed_origins),
       "a page origin (http://host:port) whose scripts may open the WebSocket (repeatable; '*': "
       "any); none: only the viewer's own page");
