@@ -181,9 +181,10 @@ TEST_CASE("a ping flood that never reads its pongs is bounded by what the pongs 
           << requests << " (" << sent << " bytes sent); server RSS grew by "
           << (rss_after - rss_before) / 1024 << " KiB");
   CHECK(requests < kLimit / 48 + in_sockets);
-  // Under AddressSanitizer the server's memory is the sanitizer's too (redzones, the quarantine of
-  // freed blocks): the bound on what is read above holds there; this one is the release build's.
-#if !defined(__SANITIZE_ADDRESS__)
+  // Under the sanitizers the server's memory is the sanitizer's too (shadow, redzones, the
+  // quarantine of freed blocks): the bound on what is read above holds there; this one is the
+  // release build's.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   CHECK(rss_after - rss_before < 2 * kLimit);
 #endif
 }
