@@ -82,19 +82,6 @@ HttpResponse base(http::status status, const HttpRequest& request, const std::st
   return r;
 }
 
-// A body of `content_type`, or for HEAD its length only.
-HttpResponse with_body(HttpResponse r, const HttpRequest& request, std::string body,
-                       const char* content_type) {
-  r.set(http::field::content_type, content_type);
-  if (request.method() == http::verb::head) {
-    r.content_length(body.size());
-    return r;
-  }
-  r.body() = std::move(body);
-  r.prepare_payload();
-  return r;
-}
-
 std::string json_string(std::string_view text) {
   std::string out = "\"";
   for (const char ch : text) {
@@ -253,13 +240,7 @@ HttpResponse tile(const HttpRequest& request, const Dataset& dataset,
 
 HttpResponse answer_dataset(const HttpRequest& request, const Catalog& catalog,
                             const std::string& server_name) {
-  if (request.method() != http::verb::get && request.method() != http::verb::head) {
-    HttpResponse r = error_response(http::status::method_not_allowed,
-                                    std::string(request.method_string()) + " is not allowed here",
-                                    request, server_name);
-    r.set(http::field::allow, "GET, HEAD");
-    return r;
-  }
+  if (auto refused = method_refusal(request, server_name)) return std::move(*refused);
   const std::string_view target = std_view(request.target());
   const std::string_view path = target.substr(0, target.find('?'));
   auto segments = segments_after_prefix(path);

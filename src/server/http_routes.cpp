@@ -39,16 +39,34 @@ HttpResponse error_response(http::status status, const std::string& text,
   return r;
 }
 
+std::optional<HttpResponse> method_refusal(const HttpRequest& request,
+                                           const std::string& server_name) {
+  if (request.method() == http::verb::get || request.method() == http::verb::head) {
+    return std::nullopt;
+  }
+  HttpResponse r = error_response(http::status::method_not_allowed,
+                                  std::string(request.method_string()) + " is not allowed here",
+                                  request, server_name);
+  r.set(http::field::allow, "GET, HEAD");
+  return r;
+}
+
+HttpResponse with_body(HttpResponse r, const HttpRequest& request, std::string body,
+                       const std::string& content_type) {
+  r.set(http::field::content_type, content_type);
+  if (request.method() == http::verb::head) {
+    r.content_length(body.size());
+    return r;
+  }
+  r.body() = std::move(body);
+  r.prepare_payload();
+  return r;
+}
+
 HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
                     const std::string& server_name) {
   const std::string path = target_path(request);
-  if (request.method() != http::verb::get && request.method() != http::verb::head) {
-    HttpResponse r = error_response(http::status::method_not_allowed,
-                                    std::string(request.method_string()) + " is not allowed here",
-                                    request, server_name);
-    r.set(http::field::allow, "GET, HEAD");
-    return r;
-  }
+  if (auto refused = method_refusal(request, server_name)) return std::move(*refused);
   if (path == kWebSocketPath) {
     HttpResponse r = error_response(http::status::upgrade_required,
                                     "this is the protocol's WebSocket: connect with a WebSocket",
@@ -73,14 +91,7 @@ HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
   // time (a 304 for unchanged ones).
   r.set(http::field::cache_control, "no-cache");
   if (unchanged) return r;
-  r.set(http::field::content_type, file->content_type);
-  if (request.method() == http::verb::head) {
-    r.content_length(file->body.size());
-    return r;
-  }
-  r.body() = file->body;
-  r.prepare_payload();
-  return r;
+  return with_body(std::move(r), request, file->body, file->content_type);
 }
 
 std::string token_refusal(const HttpRequest& request, const std::string& access_token) {
@@ -104,24 +115,10 @@ HttpResponse route(const HttpRequest& request, const HttpSite& site) {
     return r;
   }
   if (datasets) return answer_dataset(request, site.catalog, site.server_name);
-  if (request.method() != http::verb::get && request.method() != http::verb::head) {
-    HttpResponse r = error_response(http::status::method_not_allowed,
-                                    std::string(request.method_string()) + " is not allowed here",
-                                    request, site.server_name);
-    r.set(http::field::allow, "GET, HEAD");
-    return r;
-  }
+  if (auto refused = method_refusal(request, site.server_name)) return std::move(*refused);
   HttpResponse r = response(http::status::ok, request, site.server_name);
-  r.set(http::field::content_type, kMetricsContentType);
   r.set(http::field::cache_control, "no-store");
-  std::string body = site.metrics_text();
-  if (request.method() == http::verb::head) {
-    r.content_length(body.size());
-    return r;
-  }
-  r.body() = std::move(body);
-  r.prepare_payload();
-  return r;
+  return with_body(std::move(r), request, site.metrics_text(), kMetricsContentType);
 }
 
 std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed) {

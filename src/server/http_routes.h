@@ -7,6 +7,7 @@
 #include <boost/beast/http/status.hpp>
 #include <boost/beast/http/string_body.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,15 @@ HttpResponse route(const HttpRequest& request, const HttpSite& site);
 // an upgrade.
 HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
                     const std::string& server_name);
+
+// 405 (with Allow) for a request that is neither GET nor HEAD, which are all the listener answers;
+// nothing otherwise.
+std::optional<HttpResponse> method_refusal(const HttpRequest& request,
+                                           const std::string& server_name);
+
+// `r` with a body of `content_type`, or for a HEAD request its length only.
+HttpResponse with_body(HttpResponse r, const HttpRequest& request, std::string body,
+                       const std::string& content_type);
 
 // An error response with a one-line text body.
 HttpResponse error_response(boost::beast::http::status status, const std::string& text,
