@@ -47,7 +47,8 @@ class TileSource {
   virtual StoredPart take(Ticket ticket) = 0;
   // Drops a request: its answer is discarded when it comes.
   virtual void forget(Ticket ticket) = 0;
-  // Connections lost and re-established, and requests sent again after them.
+  // Connections of its own (not the protocol connection it was given) lost and re-established,
+  // and requests sent again after them.
   virtual int reconnects() const = 0;
   virtual std::uint64_t retried_requests() const = 0;
 };
@@ -66,8 +67,8 @@ class ConnectionTileSource final : public TileSource {
   bool arrived(Ticket ticket) const override;
   StoredPart take(Ticket ticket) override;
   void forget(Ticket ticket) override;
-  int reconnects() const override { return connection_.reconnects(); }
-  std::uint64_t retried_requests() const override { return connection_.retried_requests(); }
+  int reconnects() const override { return 0; }  // the connection's are its owner's
+  std::uint64_t retried_requests() const override { return 0; }
 
  private:
   StoredPart part_of(Ticket ticket, Reply reply);
