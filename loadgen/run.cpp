@@ -119,8 +119,12 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
       failed_ = true;
     }
     if (connection_) connection_->close();  // its coroutines end, and with them the loop's work
+    if (model_) model_->close();
     if (model_) shared_.checksum_errors += model_->checksum_errors();
-    if (connection_) shared_.reconnects += connection_->reconnects();
+    if (model_)
+      shared_.reconnects += model_->reconnects();
+    else if (connection_)
+      shared_.reconnects += connection_->reconnects();
     if (failed_) ++shared_.clients_failed;
     --shared_.clients_running;
   }
@@ -147,15 +151,15 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     if (shared_.mode == client::Mode::kLocal) {
       const auto t0 = Clock::now();
       FrameRecord r = base(-1, {}, ms_since(shared_.start, t0));
-      const int reconnects = connection_->reconnects();
+      const int reconnects = model_->reconnects();
       try {
         r.cost = co_await model_->setup();
-        r.reconnects = connection_->reconnects() - reconnects;
+        r.reconnects = model_->reconnects() - reconnects;
       } catch (const ClientError& e) {
         r.ok = false;
         r.error = e.what();
         r.cost.total_ms = ms_since(t0, Clock::now());  // until the failure
-        r.reconnects = connection_->reconnects() - reconnects;
+        r.reconnects = model_->reconnects() - reconnects;
         ++shared_.frame_errors;
         if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
         records_.push_back(r);
@@ -240,16 +244,16 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     const Viewer viewer = client::viewer_at(g, point, width_, height_);
     FrameRecord r = base(k, point.view, ms_since(shared_.start, due));
     Image image;
-    const int reconnects = connection_->reconnects();
+    const int reconnects = model_->reconnects();
     try {
       r.cost = co_await model_->render_frame(viewer, image);
       r.cost.total_ms = ms_since(due, Clock::now());  // from the due time
-      r.reconnects = connection_->reconnects() - reconnects;
+      r.reconnects = model_->reconnects() - reconnects;
     } catch (const ClientError& e) {
       r.ok = false;
       r.error = e.what();
       r.cost.total_ms = ms_since(due, Clock::now());  // until the failure
-      r.reconnects = connection_->reconnects() - reconnects;
+      r.reconnects = model_->reconnects() - reconnects;
       ++shared_.frame_errors;
       if (e.kind() == ClientError::Kind::kTimeout) ++shared_.timeouts;
       records_.push_back(r);

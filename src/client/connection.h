@@ -110,6 +110,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::uint64_t retried_requests() const { return retried_; }
   // The server connected to now.
   const Endpoint& server() const { return servers_[current_]; }
+  // How it was opened, for connections to the same service (a partitioned dataset's holders).
+  boost::asio::io_context& io() const { return io_; }
+  const std::string& client_name() const { return client_name_; }
+  const std::string& token() const { return token_; }
+  std::chrono::milliseconds timeout() const { return timeout_; }
+  const ReconnectPolicy& policy() const { return policy_; }
 
  private:
   struct Pending {

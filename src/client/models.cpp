@@ -142,8 +142,10 @@ class SharedParts {
 
 class LocalModel final : public Model {
  public:
-  LocalModel(Connection& c, ModelOptions o, RemoteDataset d)
-      : Model(c, std::move(o), std::move(d)) {}
+  // `stream`: the connection's server holds every part, so the dataset comes as one stream.
+  LocalModel(Connection& c, ModelOptions o, RemoteDataset d, std::unique_ptr<TileSource> tiles,
+             bool stream)
+      : Model(c, std::move(o), std::move(d), std::move(tiles)), stream_(stream) {}
 
   asio::awaitable<FrameCost> setup() override {
     FrameCost cost;
@@ -152,6 +154,10 @@ class LocalModel final : public Model {
     const SlabGeometry& g = dataset_.geometry;
     parts_.assign(static_cast<std::size_t>(g.camera_count()) * dataset_.grid.count(), Part{});
     received_ = 0;
+    if (!stream_) {
+      co_await fetch_missing(cost);
+      co_return finish_download(cost, start);
+    }
     const std::uint32_t id =
         connection_.send(proto::GetDataset{options_.dataset, proto::WantedEncoding::kStored});
     bool interrupted = false;
@@ -174,7 +180,11 @@ class LocalModel final : public Model {
       ++cost.fetched;
     }
     connection_.forget(id);
-    if (interrupted) co_await resume(cost);
+    if (interrupted) co_await fetch_missing(cost);
+    co_return finish_download(cost, start);
+  }
+
+  FrameCost finish_download(FrameCost cost, Clock::time_point start) {
     if (received_ != parts_.size()) {
       throw ClientError(ClientError::Kind::kProtocol,
                         "the dataset stream ended with " +
@@ -186,7 +196,7 @@ class LocalModel final : public Model {
     cost.total_ms = ms_between(start, Clock::now());
     cost.render_ms = decode_ms_;
     cost.transfer_ms = cost.total_ms - decode_ms_;
-    co_return cost;
+    return cost;
   }
 
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
@@ -216,30 +226,34 @@ class LocalModel final : public Model {
     }
   }
 
-  // After a reconnect cut the stream: the parts not yet received, each by GET_IMAGE (a stored
-  // tile or image, the same bytes as the stream's), pipelined, instead of the whole download
-  // again.
-  asio::awaitable<void> resume(FrameCost& cost) {
+  // The parts not yet received, one request each (a stored tile or image, the same bytes as the
+  // stream's), pipelined: the download from a source that does not stream, and the rest of a
+  // stream that a reconnect cut, instead of the whole download again.
+  asio::awaitable<void> fetch_missing(FrameCost& cost) {
     const int per_image = dataset_.grid.count();
     constexpr std::size_t kInFlight = 32;
-    std::deque<std::uint32_t> in_flight;
+    std::deque<TileSource::Ticket> in_flight;
     std::size_t next = 0;
     while (true) {
       for (; next < parts_.size() && in_flight.size() < kInFlight; ++next) {
         if (parts_[next].bytes != nullptr) continue;
         const TileId tile{static_cast<int>(next / static_cast<std::size_t>(per_image)),
                           static_cast<int>(next % static_cast<std::size_t>(per_image))};
-        in_flight.push_back(connection_.send(
-            convert::tile_request(options_.dataset, dataset_.geometry, dataset_.grid, tile)));
+        in_flight.push_back(tiles_->request(tile));
       }
       if (in_flight.empty()) break;
       check_deadline();
-      const std::uint32_t id = in_flight.front();
+      const TileSource::Ticket ticket = in_flight.front();
       in_flight.pop_front();
-      Reply r = co_await connection_.receive(id, options_.timeout);
-      connection_.forget(id);
-      cost.bytes += r.wire_bytes();
-      accept(expect<proto::ImageData>(r, "resumed download"));
+      StoredPart part;
+      try {
+        part = co_await tiles_->receive(ticket, options_.timeout);
+      } catch (...) {
+        for (const TileSource::Ticket t : in_flight) tiles_->forget(t);
+        throw;
+      }
+      cost.bytes += part.wire_bytes;
+      accept(part.image);
       ++cost.fetched;
     }
   }
@@ -312,6 +326,7 @@ class LocalModel final : public Model {
     const auto& b = dataset_.metadata.background;
     return {b[0], b[1], b[2]};
   }
+  bool stream_;
   JpegCodec codec_;
   std::vector<Part> parts_;  // by camera, then tile: the download so far
   std::size_t received_ = 0;
@@ -326,7 +341,7 @@ class LocalModel final : public Model {
 class RemoteModel final : public Model {
  public:
   RemoteModel(Connection& c, ModelOptions o, RemoteDataset d)
-      : Model(c, std::move(o), std::move(d)) {}
+      : Model(c, std::move(o), std::move(d), nullptr) {}
 
   asio::awaitable<FrameCost> setup() override { co_return FrameCost{}; }
 
@@ -373,8 +388,9 @@ class RemoteModel final : public Model {
 
 class OnDemandModel final : public Model {
  public:
-  OnDemandModel(Connection& connection, ModelOptions options, RemoteDataset dataset)
-      : Model(connection, std::move(options), std::move(dataset)),
+  OnDemandModel(Connection& connection, ModelOptions options, RemoteDataset dataset,
+                std::unique_ptr<TileSource> tiles)
+      : Model(connection, std::move(options), std::move(dataset), std::move(tiles)),
         cache_(dataset_.geometry, dataset_.grid,
                options_.cache_bytes > 0 ? options_.cache_bytes
                                         : default_cache_bytes(dataset_, options_.scheme)),
@@ -399,7 +415,7 @@ class OnDemandModel final : public Model {
     // The footprint, split into what the cache has, what prefetch is already bringing, and
     // what must be fetched now.
     const Footprint footprint = compute_footprint(g, viewer, options_.scheme, grid.tile_size());
-    std::vector<std::pair<TileId, std::uint32_t>> fetches;
+    std::vector<std::pair<TileId, TileSource::Ticket>> fetches;
     for (const TileId tile : footprint.tiles()) {
       bool prefetched = false;
       if (cache_.demand(tile.camera, tile.tile, prefetched)) {
@@ -422,12 +438,16 @@ class OnDemandModel final : public Model {
     // Wait for all of them (pipelined on the connection).
     cost.render_ms += thread_cpu_ms() - cpu_mark;
     const auto wait_start = Clock::now();
-    std::vector<Reply> replies;
-    replies.reserve(fetches.size());
-    for (const auto& [tile, id] : fetches) {
-      replies.push_back(co_await connection_.receive(id, options_.timeout));
-      connection_.forget(id);
-      cost.bytes += replies.back().wire_bytes();
+    std::vector<StoredPart> parts;
+    parts.reserve(fetches.size());
+    try {
+      for (const auto& [tile, ticket] : fetches) {
+        parts.push_back(co_await tiles_->receive(ticket, options_.timeout));
+        cost.bytes += parts.back().wire_bytes;
+      }
+    } catch (...) {
+      for (std::size_t i = parts.size(); i < fetches.size(); ++i) tiles_->forget(fetches[i].second);
+      throw;
     }
     cost.transfer_ms = ms_between(wait_start, Clock::now());
     cpu_mark = thread_cpu_ms();
@@ -437,21 +457,19 @@ class OnDemandModel final : public Model {
     prefetch(viewer);
     // Every fetched part against its CRC-32: a mismatch fails the frame (each one counted).
     std::string corrupt;
-    for (const Reply& reply : replies) {
+    for (const StoredPart& part : parts) {
       try {
-        check_crc(expect<proto::ImageData>(reply, "image fetch"));
+        check_crc(part.image);
       } catch (const ClientError& e) {
-        if (e.kind() != ClientError::Kind::kChecksum) throw;
         ++checksum_errors_;
         if (corrupt.empty()) corrupt = e.what();
       }
     }
     if (!corrupt.empty())
       throw ClientError(ClientError::Kind::kChecksum, "image fetch: " + corrupt);
-    for (std::size_t i = 0; i < replies.size(); ++i) {
-      const auto& part = std::get<proto::ImageData>(replies[i].message);
+    for (std::size_t i = 0; i < parts.size(); ++i) {
       std::vector<std::uint8_t> pixels;
-      decode_part(part, codec_, pixels);
+      decode_part(parts[i].image, codec_, pixels);
       cache_.insert(fetches[i].first.camera, fetches[i].first.tile, std::move(pixels), false);
     }
     render(cache_.view(), viewer, {options_.scheme, background(), 1}, frame);
@@ -462,7 +480,7 @@ class OnDemandModel final : public Model {
 
   void finish() override {
     take_arrived_prefetches();
-    for (const auto& [k, id] : prefetching_) connection_.forget(id);
+    for (const auto& [k, ticket] : prefetching_) tiles_->forget(ticket);
     prefetching_.clear();
     cache_.finish();
   }
@@ -474,10 +492,7 @@ class OnDemandModel final : public Model {
     return static_cast<std::size_t>(t.camera) * dataset_.grid.count() + t.tile;
   }
 
-  std::uint32_t request(TileId tile) {
-    return connection_.send(
-        convert::tile_request(options_.dataset, dataset_.geometry, dataset_.grid, tile));
-  }
+  TileSource::Ticket request(TileId tile) { return tiles_->request(tile); }
 
   // Requests the footprints of the predicted next viewpoints, up to the in-flight limit.
   void prefetch(const Viewer& viewer) {
@@ -508,19 +523,21 @@ class OnDemandModel final : public Model {
   std::uint64_t take_arrived_prefetches() {
     std::uint64_t bytes = 0;
     for (auto it = prefetching_.begin(); it != prefetching_.end();) {
-      if (!connection_.has_reply(it->second)) {
+      if (!tiles_->arrived(it->second)) {
         ++it;
         continue;
       }
       const std::size_t k = it->first;
-      const std::uint32_t id = it->second;
+      const TileSource::Ticket ticket = it->second;
       it = prefetching_.erase(it);
-      // has_reply guarantees the reply is there: receive() returns it without waiting.
-      Reply r = take_now(id);
-      bytes += r.wire_bytes();
-      const auto* part = std::get_if<proto::ImageData>(&r.message);
-      if (part == nullptr)
+      StoredPart stored;
+      try {
+        stored = tiles_->take(ticket);
+      } catch (const ClientError&) {
         continue;  // an error for a speculative request is not the frame's problem
+      }
+      bytes += stored.wire_bytes;
+      const proto::ImageData* part = &stored.image;
       if (crc32(part->data) != part->crc32) {
         ++checksum_errors_;  // dropped: demanded later, it is fetched again
         continue;
@@ -535,8 +552,6 @@ class OnDemandModel final : public Model {
     return bytes;
   }
 
-  Reply take_now(std::uint32_t id);
-
   Rgb8 background() const {
     const auto& b = dataset_.metadata.background;
     return {b[0], b[1], b[2]};
@@ -544,17 +559,11 @@ class OnDemandModel final : public Model {
 
   TileCache cache_;
   std::unique_ptr<Predictor> predictor_;
-  std::unordered_map<std::size_t, std::uint32_t> prefetching_;  // tile key -> request id
+  std::unordered_map<std::size_t, TileSource::Ticket> prefetching_;  // by tile key
   JpegCodec codec_;
 };
 
 }  // namespace
-
-Reply OnDemandModel::take_now(std::uint32_t id) {
-  Reply r = connection_.take(id);
-  connection_.forget(id);
-  return r;
-}
 
 Mode parse_mode(const std::string& text) {
   if (text == "local") return Mode::kLocal;
@@ -614,13 +623,26 @@ asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connec
   Reply r = co_await connection.receive(id, options.timeout);
   connection.forget(id);
   RemoteDataset dataset = describe(expect<proto::Metadata>(r, "metadata"));
+  if (mode == Mode::kRemote)
+    co_return std::make_unique<RemoteModel>(connection, std::move(options), std::move(dataset));
+  std::unique_ptr<TileSource> tiles;
+  bool stream = false;
+  if (options.tiles) {
+    tiles = co_await options.tiles(connection, dataset);
+  } else {
+    tiles = std::make_unique<ConnectionTileSource>(connection, options.dataset, dataset.geometry,
+                                                   dataset.grid);
+    stream = true;
+  }
   switch (mode) {
     case Mode::kLocal:
-      co_return std::make_unique<LocalModel>(connection, std::move(options), std::move(dataset));
-    case Mode::kRemote:
-      co_return std::make_unique<RemoteModel>(connection, std::move(options), std::move(dataset));
+      co_return std::make_unique<LocalModel>(connection, std::move(options), std::move(dataset),
+                                             std::move(tiles), stream);
     case Mode::kOnDemand:
-      co_return std::make_unique<OnDemandModel>(connection, std::move(options), std::move(dataset));
+      co_return std::make_unique<OnDemandModel>(connection, std::move(options), std::move(dataset),
+                                                std::move(tiles));
+    case Mode::kRemote:
+      break;
   }
   throw Error("unknown mode");
 }

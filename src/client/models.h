@@ -12,6 +12,7 @@
 #include <boost/asio/awaitable.hpp>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,6 +20,7 @@
 #include "client/connection.h"
 #include "client/predict.h"
 #include "client/tile_cache.h"
+#include "client/tile_source.h"
 #include "common/image.h"
 #include "convert/convert.h"
 #include "protocol/messages.h"
@@ -30,6 +32,18 @@ namespace lf::client {
 enum class Mode { kLocal, kRemote, kOnDemand };
 Mode parse_mode(const std::string& text);  // local, remote, ondemand
 std::string to_string(Mode mode);
+
+// The dataset as the server describes it.
+struct RemoteDataset {
+  protocol::Metadata metadata;
+  SlabGeometry geometry;
+  TileGrid grid;  // as stored: one tile per image when untiled
+};
+RemoteDataset describe(const protocol::Metadata& metadata);
+
+// Makes the source of stored parts for on-demand and local clients, once the dataset is known.
+using TileSourceFactory = std::function<boost::asio::awaitable<std::unique_ptr<TileSource>>(
+    Connection& connection, const RemoteDataset& dataset)>;
 
 struct ModelOptions {
   std::string dataset;
@@ -46,6 +60,11 @@ struct ModelOptions {
   std::chrono::milliseconds timeout{30000};
   // A local download still running at this time is abandoned (a bounded run's end).
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+  // On-demand and local: where stored parts come from. Empty: over the model's connection, from
+  // each part's holders when the dataset is partitioned (partitioned_tiles.h), else GET_IMAGE.
+  // Local clients stream the dataset (GET_DATASET) only from a connection's sole holder; from
+  // any other source they fetch it part by part.
+  TileSourceFactory tiles;
 };
 
 // What one frame cost, split the way the thesis splits it.
@@ -60,14 +79,6 @@ struct FrameCost {
   int cache_hits = 0;       // on-demand: footprint tiles found in the cache
   int prefetch_hits = 0;    // of those, the ones prefetch brought
 };
-
-// The dataset as the server describes it.
-struct RemoteDataset {
-  protocol::Metadata metadata;
-  SlabGeometry geometry;
-  TileGrid grid;  // as stored: one tile per image when untiled
-};
-RemoteDataset describe(const protocol::Metadata& metadata);
 
 // Thread CPU time, for render costs that mean something when many simulated clients share the
 // machine's cores.
@@ -86,14 +97,27 @@ class Model {
   // Received parts (tiles or images) whose data did not match the CRC-32 sent with them; each
   // failed its fetch (a demanded one failed its frame, a prefetched one was dropped).
   std::uint64_t checksum_errors() const { return checksum_errors_; }
+  // Lost connections re-established: the model's own and those of its tile source.
+  int reconnects() const {
+    return connection_.reconnects() + (tiles_ != nullptr ? tiles_->reconnects() : 0);
+  }
   const RemoteDataset& dataset() const { return dataset_; }
+  // Closes the connections its tile source opened (not the model's own).
+  void close() {
+    if (tiles_) tiles_->close();
+  }
 
  protected:
-  Model(Connection& connection, ModelOptions options, RemoteDataset dataset)
-      : connection_(connection), options_(std::move(options)), dataset_(std::move(dataset)) {}
+  Model(Connection& connection, ModelOptions options, RemoteDataset dataset,
+        std::unique_ptr<TileSource> tiles)
+      : connection_(connection),
+        options_(std::move(options)),
+        dataset_(std::move(dataset)),
+        tiles_(std::move(tiles)) {}
   Connection& connection_;
   ModelOptions options_;
   RemoteDataset dataset_;
+  std::unique_ptr<TileSource> tiles_;  // on-demand and local: where stored parts come from
   std::uint64_t checksum_errors_ = 0;
 };
 

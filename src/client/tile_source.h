@@ -51,6 +51,8 @@ class TileSource {
   // and requests sent again after them.
   virtual int reconnects() const = 0;
   virtual std::uint64_t retried_requests() const = 0;
+  // Closes the connections of its own; requests after it fail.
+  virtual void close() {}
 };
 
 // Stored parts by GET_IMAGE over an open protocol connection (docs/protocol.md), which it does
