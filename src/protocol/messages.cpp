@@ -280,6 +280,8 @@ std::string to_string(ErrorCode code) {
       return "shutting down";
     case ErrorCode::kTimeout:
       return "timeout";
+    case ErrorCode::kSuperseded:
+      return "superseded";
   }
   return "error " + std::to_string(static_cast<int>(code));
 }

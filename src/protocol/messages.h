@@ -40,6 +40,11 @@ inline constexpr std::size_t kMaxMessageBytes = 4096;  // error texts
 
 // Header flag: on RENDER, compute the CRC-32 of the frame (otherwise FRAME.crc32 is 0).
 inline constexpr std::uint16_t kFlagFrameChecksum = 1;
+// Header flag: on RENDER, the frame may be spoiled (superseded): when a newer RENDER with this
+// flag arrives on the connection before this one's work has started, this one is answered with
+// ERROR SUPERSEDED instead of being rendered. A client that shows only the newest view asks for
+// frames faster than the server renders them without a queue of stale ones building up.
+inline constexpr std::uint16_t kFlagSpoilable = 2;
 
 // Capability bits a server announces in WELCOME.
 inline constexpr std::uint32_t kCapabilityTiles = 1;
@@ -66,7 +71,8 @@ enum class ErrorCode : std::uint16_t {
   kBusy = 12,             // fatal: too many connections
   kInternal = 13,
   kShuttingDown = 14,
-  kTimeout = 15,  // fatal: idle, or a frame that arrived too slowly
+  kTimeout = 15,     // fatal: idle, or a frame that arrived too slowly
+  kSuperseded = 17,  // a spoilable render replaced by a newer one before it started
 };
 std::string to_string(ErrorCode code);
 

@@ -172,7 +172,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // ---- What the protocol remembers per connection (handlers.cpp) ----
   bool hello_done = false;
   std::optional<DatasetStream> dataset_stream;
-  std::optional<std::uint32_t> bye;  // BYE received: its id, answered last
+  std::optional<std::uint32_t> bye;     // BYE received: its id, answered last
+  std::uint64_t spoilable_renders = 0;  // RENDERs with kFlagSpoilable received: the newest's number
   // The footprints of the queued replies and the reservations of those being made.
   std::size_t queued_bytes() const { return queued_bytes_ + reserved_bytes_; }
 

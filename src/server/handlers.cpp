@@ -311,6 +311,7 @@ struct RenderFrame {
   Scheme scheme;
   convert::FrameFormat format;
   bool checksum;
+  std::uint64_t spoilable;  // its number among the connection's spoilable renders, or 0
   Clock::time_point arrival;
   std::size_t reserved;  // Connection::reserve: the raw frame's footprint
 };
@@ -361,6 +362,14 @@ std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const convert::FrameFo
 void render_frame(Connection& c, const RenderFrame& job) {
   Reserved reserved(c, job.reserved);
   Loop& loop = c.loop();
+  if (job.spoilable != 0 && job.spoilable != c.spoilable_renders) {
+    loop.stats().add(loop.stats().spoiled_frames);
+    reserved.release();
+    c.reply_error(job.id, proto::ErrorCode::kSuperseded,
+                  "superseded by a newer render before its work started");
+    c.end_request();
+    return;
+  }
   const Dataset& ds = dataset_at(c, job.dataset);
   const Scheme scheme = job.scheme;
   const auto start = Clock::now();
@@ -444,6 +453,7 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
                  .jpeg_quality = m.jpeg_quality,
                  .subsampling = m.subsampling},
       .checksum = (r.flags & proto::kFlagFrameChecksum) != 0,
+      .spoilable = (r.flags & proto::kFlagSpoilable) != 0 ? ++c.spoilable_renders : 0,
       .arrival = r.arrival,
       .reserved = reserved,
   };

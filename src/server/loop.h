@@ -57,6 +57,7 @@ struct LoopStats {
   std::atomic<std::uint64_t> requests{0};
   std::atomic<std::uint64_t> errors{0};
   std::atomic<std::uint64_t> renders{0};
+  std::atomic<std::uint64_t> spoiled_frames{0};  // spoilable renders superseded, not rendered
   std::atomic<std::uint64_t> image_parts{0};
   std::atomic<std::uint64_t> bytes_in{0};
   std::atomic<std::uint64_t> bytes_out{0};

@@ -134,6 +134,9 @@ std::string prometheus_metrics(const Shared& shared) {
            &LoopStats::http_requests);
   per_loop(x, shared, "lfserver_http_sent_bytes_total", "HTTP response body bytes sent.",
            &LoopStats::http_bytes_out);
+  per_loop(x, shared, "lfserver_frames_spoiled_total",
+           "Spoilable renders superseded by a newer one before their work started.",
+           &LoopStats::spoiled_frames);
   per_loop(x, shared, "lfserver_cache_hits_total",
            "Tiles a render found decoded in the server's cache.", &LoopStats::cache_hits);
   per_loop(x, shared, "lfserver_cache_misses_total", "Tiles a render had to decode.",

@@ -619,3 +619,63 @@ TEST_CASE("GET /metrics: counters by type and code, histograms in seconds, per l
 
 }  // namespace
 }  // namespace lf
+
+namespace lf {
+namespace {
+
+TEST_CASE("spoilable renders: a newer one supersedes those not yet started, counted") {
+  Fixture f({"--threads", "1"});
+  const auto render = [](double x, int size) {
+    return proto::Render{.dataset = "raw",
+                         .eye = {x, -0.05, 5},
+                         .look_at = {0, 0, -3},
+                         .fov_y_degrees = 20,
+                         .width = static_cast<std::uint16_t>(size),
+                         .height = static_cast<std::uint16_t>(size),
+                         .scheme = 3,
+                         .encoding = proto::ImageEncoding::kRaw};
+  };
+  // In one write: a slow render without the flag, five spoilable ones, one more without the
+  // flag. The loop dispatches all that it has read before the first job runs, and the
+  // spoilable ones arrive while the slow one renders at the latest: only the newest of them is
+  // rendered; renders without the flag are never spoiled and supersede nothing.
+  std::vector<std::uint8_t> bytes = proto::encode_frame(1, render(0, 1024));
+  for (std::uint32_t id = 2; id <= 6; ++id) {
+    const auto frame = proto::encode_frame(id, render(0.01 * id, 64), proto::kFlagSpoilable);
+    bytes.insert(bytes.end(), frame.begin(), frame.end());
+  }
+  const auto last = proto::encode_frame(7, render(0.2, 64));
+  bytes.insert(bytes.end(), last.begin(), last.end());
+  testing::Connection c(f.server->port());
+  c.hello();
+  c.send_bytes(bytes);
+  std::map<std::uint32_t, proto::Message> replies;
+  for (int i = 0; i < 7; ++i) {
+    auto r = c.receive();
+    REQUIRE(r);
+    replies.emplace(r->header.request_id, r->message);
+  }
+  REQUIRE(replies.size() == 7);
+  CHECK(std::holds_alternative<proto::Frame>(replies.at(1)));
+  for (std::uint32_t id = 2; id <= 5; ++id) {
+    CAPTURE(id);
+    const auto* e = std::get_if<proto::ErrorReply>(&replies.at(id));
+    REQUIRE(e != nullptr);
+    CHECK(e->code == proto::ErrorCode::kSuperseded);
+    CHECK(e->message == "superseded by a newer render before its work started");
+  }
+  CHECK(std::holds_alternative<proto::Frame>(replies.at(6)));
+  CHECK(std::holds_alternative<proto::Frame>(replies.at(7)));
+  // The connection carries on.
+  c.send(8, proto::Ping{5});
+  CHECK(as<proto::Pong>(*c.receive()).payload == 5);
+
+  const auto metrics = fetch(f.server->http_port(), request(http::verb::get, "/metrics"));
+  const std::map<std::string, double> m = parse_exposition(metrics.body());
+  CHECK(m.at("lfserver_frames_spoiled_total{loop=\"0\"}") == 4);
+  CHECK(m.at("lfserver_renders_total{loop=\"0\"}") == 3);
+  CHECK(m.at("lfserver_errors_total{loop=\"0\",code=\"superseded\"}") == 4);
+}
+
+}  // namespace
+}  // namespace lf
