@@ -13,9 +13,9 @@ target_compile_definitions(lf_testing PRIVATE
   LF_TEST_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 
 # A real lfserver process and blocking protocol connections, for integration tests.
-add_library(lf_testing_server STATIC testing/server_harness.cpp)
+add_library(lf_testing_server STATIC testing/server_harness.cpp testing/front_harness.cpp)
 add_library(lf::testing_server ALIAS lf_testing_server)
-target_link_libraries(lf_testing_server PUBLIC lf::testing lf::protocol PRIVATE lf::dataset lf::warnings)
+target_link_libraries(lf_testing_server PUBLIC lf::testing lf::protocol lf::asio PRIVATE lf::dataset lf::warnings)
 
 add_subdirectory(common)
 add_subdirectory(codec)

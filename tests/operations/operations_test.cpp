@@ -22,6 +22,7 @@
 #include "common/file_io.h"
 #include "common/process.h"
 #include "protocol/messages.h"
+#include "testing/front_harness.h"
 #include "testing/server_harness.h"
 
 namespace lf {
@@ -34,43 +35,16 @@ namespace proto = protocol;
 namespace fs = std::filesystem;
 using testing::as;
 
-std::string replace_all(std::string text, const std::string& from, const std::string& to) {
-  REQUIRE_MESSAGE(text.find(from) != std::string::npos, "no \"" << from << "\" to replace");
-  for (std::size_t at = text.find(from); at != std::string::npos;
-       at = text.find(from, at + to.size())) {
-    text.replace(at, from.size(), to);
-  }
-  return text;
-}
-
-std::string config_file(const std::string& name) {
-  return read_text_file(testing::source_dir() / "configs" / name);
-}
-
-// A program from Debian's packages, or a message saying the test is skipped without it.
-fs::path required_program(const std::string& name) {
-  const fs::path p = find_program(name, {"/usr/sbin", "/sbin"});
-  if (p.empty()) MESSAGE("skipped: " << name << " is not installed (scripts/install-deps)");
-  return p;
-}
+using testing::config_file;
+using testing::NginxCache;
+using testing::replace_all;
+using testing::required_program;
 
 // One HTTP GET on a fresh connection, with extra header fields.
 http::response<http::string_body> get(
     std::uint16_t port, const std::string& target,
     const std::vector<std::pair<std::string, std::string>>& fields = {}) {
-  asio::io_context io;
-  asio::ip::tcp::socket socket(io);
-  socket.connect({asio::ip::address_v4::loopback(), port});
-  const timeval timeout{10, 0};
-  ::setsockopt(socket.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  http::request<http::string_body> r(http::verb::get, target, 11);
-  r.set(http::field::host, "127.0.0.1");
-  for (const auto& [name, value] : fields) r.set(name, value);
-  http::write(socket, r);
-  beast::flat_buffer buffer;
-  http::response<http::string_body> response;
-  http::read(socket, buffer, response);
-  return response;
+  return testing::http_get(port, target, fields);
 }
 
 // ---- The install ---------------------------------------------------------------------------
@@ -415,54 +389,6 @@ TEST_CASE("failover: 200 clients per model through HAProxy carry on when a repli
 }
 
 // ---- Tiles through an nginx cache ------------------------------------------------------------
-
-// nginx running configs/nginx-tile-cache.conf in front of an lfserver's HTTP port, with every
-// path it writes in `dir`.
-class NginxCache {
- public:
-  NginxCache(const fs::path& program, const fs::path& dir, std::uint16_t lfserver_http) {
-    fs::create_directories(dir / "cache");
-    fs::create_directories(dir / "tmp");
-    port_ = free_loopback_port();
-    std::string site = config_file("nginx-tile-cache.conf");
-    site = replace_all(site, "/var/cache/nginx/lightfield", (dir / "cache").string());
-    site = replace_all(site, "server 127.0.0.1:7421;",
-                       fmt::format("server 127.0.0.1:{};", lfserver_http));
-    site = replace_all(site, "listen 127.0.0.1:8080;", fmt::format("listen 127.0.0.1:{};", port_));
-    write_file_atomic(dir / "tile-cache.conf", site);
-    std::string conf = "worker_processes 1;\n";
-    // As root, the worker stays root: the test's directories are the test user's alone.
-    if (::geteuid() == 0) conf += "user root;\n";
-    conf += "pid " + (dir / "nginx.pid").string() + ";\nerror_log " + (dir / "error.log").string() +
-            " warn;\nevents { worker_connections 1024; }\nhttp {\n";
-    conf += "  access_log off;\n";
-    for (const char* temp : {"client_body", "proxy", "fastcgi", "uwsgi", "scgi"}) {
-      conf += fmt::format("  {}_temp_path {};\n", temp, (dir / "tmp" / temp).string());
-    }
-    conf += "  include " + (dir / "tile-cache.conf").string() + ";\n}\n";
-    write_file_atomic(dir / "nginx.conf", conf);
-    process_.emplace(std::vector<std::string>{program.string(), "-p", dir.string() + "/", "-c",
-                                              (dir / "nginx.conf").string(), "-e",
-                                              (dir / "error.log").string(), "-g", "daemon off;"},
-                     dir / "nginx.out");
-    const bool up = testing::wait_until(
-        [&] {
-          try {
-            return get(port_, "/datasets/").result() == http::status::ok;
-          } catch (const std::exception&) {
-            return false;
-          }
-        },
-        std::chrono::seconds(10));
-    REQUIRE_MESSAGE(up, "nginx did not start:\n"
-                            << process_->log() << read_text_file(dir / "error.log"));
-  }
-  std::uint16_t port() const { return port_; }
-
- private:
-  std::uint16_t port_ = 0;
-  std::optional<ChildProcess> process_;
-};
 
 // The count of HTTP requests an lfserver has answered, from its /metrics.
 double http_requests(std::uint16_t port) {
