@@ -1,3 +1,3 @@
 lf_add_library(client
-  SOURCES connection.cpp models.cpp path.cpp predict.cpp tile_cache.cpp tile_source.cpp
+  SOURCES connection.cpp http_tiles.cpp models.cpp path.cpp predict.cpp tile_cache.cpp tile_source.cpp
   DEPS lf::convert lf::protocol lf::render lf::codec lf::common lf::asio)
