@@ -178,6 +178,23 @@ Measurement fetch_over_http(const ServerBenchSettings& settings, const ServerUnd
                             const std::vector<StoredTile>& tiles, TilePaths paths,
                             const std::filesystem::path& dir, int connections, int pipeline);
 
+// The client library's TileSources, `sources` of them (one connection each) keeping `window`
+// requests in flight, every source cycling through all tiles from its own place in the list:
+// ConnectionTileSource over a client::Connection to `server`'s protocol port, or HttpTileSource to
+// its HTTP listener (kHttpDirect: lfserver's http_port()) or to a cache in front (kHttpCache: the
+// cache's port()).
+enum class Transport { kProtocol, kHttpDirect, kHttpCache };
+std::string to_string(Transport transport);
+Measurement fetch_with_tile_sources(const ServerBenchSettings& settings,
+                                    const ServerUnderTest& server, Transport transport,
+                                    const Dataset& dataset, const std::string& served_name,
+                                    const std::vector<StoredTile>& tiles, int sources, int window);
+
+// Every tile fetched once through `cache` (HttpTileSource, 16 in flight), so that it holds them
+// all.
+void warm_tile_cache(const ServerUnderTest& cache, const Dataset& dataset,
+                     const std::string& served_name, const std::vector<StoredTile>& tiles);
+
 // Remote renders: `connections` connections in closed loop, each sending the next viewpoint of
 // the thesis's path as soon as the last frame has arrived.
 struct RenderMeasurement {

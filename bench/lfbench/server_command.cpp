@@ -130,7 +130,8 @@ po::options_description server_options() {
       "the dataset to serve (default: generated like lfgen synth's default)");
   add("tables", po::value<std::string>()->default_value("fetch,render,fronts"),
       "tables to make: fetch, render, fronts (through HAProxy and an nginx cache, at the first "
-      "thread count), cache (the --cache-bytes sweep)");
+      "thread count), cache (the --cache-bytes sweep), transports (the client library's tile "
+      "sources: protocol, HTTP, HTTP through an nginx cache)");
   add("threads", po::value<std::string>(),
       "lfserver event loops = nginx workers, a list (default 1,2)");
   add("connections", po::value<std::string>(), "fetch connections, a list (default 1,8,64)");
@@ -202,8 +203,8 @@ void read_load_settings(const po::variables_map& vm, Run& run) {
     throw cli::UsageError("--warmup must be 0..600 seconds");
   }
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
-    if (t != "fetch" && t != "render" && t != "fronts" && t != "cache") {
-      throw cli::UsageError("unknown table '" + t + "' (fetch, render, fronts, cache)");
+    if (t != "fetch" && t != "render" && t != "fronts" && t != "cache" && t != "transports") {
+      throw cli::UsageError("unknown table '" + t + "' (fetch, render, fronts, cache, transports)");
     }
     run.tables.insert(t);
   }
@@ -305,6 +306,12 @@ struct Tables {
       "front of lfserver, against lfserver direct; one request in flight per connection",
       concat({"path", "request", "threads", "connections", "client"},
              concat(kLoadColumns, {"rate_vs_direct", "cpu_vs_direct"}))};
+  Table transports{
+      "The client library's transports: stored tiles as StoredParts from ConnectionTileSource "
+      "(protocol) and HttpTileSource (lfserver's HTTP listener, an nginx cache in front), one "
+      "connection per source",
+      concat({"transport", "path", "threads", "sources", "window"},
+             concat(kLoadColumns, {"cpu_us_per_request", "rate_vs_protocol", "cpu_vs_protocol"}))};
   Table cache{"Remote renders by lfserver --cache-bytes, uv-bilinear, JPEG q90, closed loop",
               {"lfserver", "cache_mib", "threads", "size", "connections", "frames_per_s",
                "frames_per_s_per_client", "hit_rate", "tile_lookups_per_frame", "cache_us_p50",
@@ -415,6 +422,16 @@ void render_table(const Servers& at, const Dataset& dataset, Table& renders) {
   }
 }
 
+// wrk sends to the HTTP port: a view of lfserver whose port() is its HTTP listener's.
+struct HttpView final : ServerUnderTest {
+  const ServerUnderTest& server;
+  explicit HttpView(const ServerUnderTest& s) : server(s) {}
+  std::uint16_t port() const override { return server.http_port(); }
+  CpuTime cpu() const override { return server.cpu(); }
+  std::uint64_t resident_bytes() const override { return server.resident_bytes(); }
+  std::uint64_t peak_resident_bytes() const override { return server.peak_resident_bytes(); }
+};
+
 // The fronts table: lfserver with its HTTP listener, HAProxy before its protocol port and an nginx
 // cache before its HTTP port (warmed: every tile fetched once), at the first thread count. Tile
 // fetches at every connection count and one remote render case (the first size, JPEG q90, the
@@ -483,15 +500,6 @@ void fronts_table(const Run& run, const Dataset& dataset, const std::vector<Stor
                        [&] { return fetch_from_lfserver(s, *haproxy, tiles, connections, 1); }});
     }
     if (http) {
-      // wrk sends to the HTTP port: a view of lfserver whose port() is its HTTP listener's.
-      struct HttpView final : ServerUnderTest {
-        const ServerUnderTest& server;
-        explicit HttpView(const ServerUnderTest& s) : server(s) {}
-        std::uint16_t port() const override { return server.http_port(); }
-        CpuTime cpu() const override { return server.cpu(); }
-        std::uint64_t resident_bytes() const override { return server.resident_bytes(); }
-        std::uint64_t peak_resident_bytes() const override { return server.peak_resident_bytes(); }
-      };
       auto view = std::make_shared<HttpView>(*lfserver);
       paths.push_back({"lfserver", "tile (HTTP)", "wrk", [&, view] {
                          return fetch_over_http(s, *view, tiles, TilePaths::kUrls, scratch,
@@ -520,6 +528,70 @@ void fronts_table(const Run& run, const Dataset& dataset, const std::vector<Stor
                        }});
     }
     rows(paths, std::to_string(connections));
+  }
+}
+
+// The transports table: the client library fetching every stored tile (cycling) as an application
+// would, through ConnectionTileSource over the protocol, HttpTileSource to lfserver's HTTP
+// listener and HttpTileSource through an nginx cache (warmed: every tile fetched once), at the
+// first thread count; 1 and 8 sources of one connection each, 1 and 16 requests in flight per
+// source (--quick: 2 sources, 1 and 4 in flight), each transport's runs alternating with the
+// others'. CPU per request is the client's and every server process's (nginx and lfserver behind
+// the cache); the ratios compare with the protocol in the same case.
+void transports_table(const Run& run, const Dataset& dataset, const std::vector<StoredTile>& tiles,
+                      Table& out) {
+  ServerBenchSettings s = run.s;
+  const int threads = s.threads.front();
+  s.client_threads = s.client_threads == 0 ? threads : s.client_threads;
+  const fs::path scratch = s.out_dir / "server-run" / "transports";
+  const auto lfserver = start_lfserver(s, scratch / "lfserver", threads, {"--http-port", "0"});
+  verify_lfserver_tiles(lfserver->port(), tiles);
+  std::unique_ptr<ServerUnderTest> cache;
+  if (!s.nginx.empty()) {
+    cache = start_nginx_cache(s, scratch / "nginx-cache", *lfserver);
+    warm_tile_cache(*cache, dataset, dataset.name(), tiles);
+  } else {
+    spdlog::warn("transports: no nginx installed (scripts/install-deps): its rows are skipped");
+  }
+  struct Path {
+    Transport transport;
+    std::string name;
+    const ServerUnderTest* server;
+  };
+  std::vector<Path> paths = {{Transport::kProtocol, "lfserver", lfserver.get()},
+                             {Transport::kHttpDirect, "lfserver", lfserver.get()}};
+  if (cache) paths.push_back({Transport::kHttpCache, "nginx cache > lfserver", cache.get()});
+  const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
+  const auto cpu_us = [](const Measurement& m) {
+    return per_request_us(m.server_cpu.total_s() + m.client_cpu.total_s(), m.requests);
+  };
+  // Quick: a smoke test's lists, as the fetch table's.
+  const std::vector<int> source_counts = s.quick ? std::vector<int>{2} : std::vector<int>{1, 8};
+  const std::vector<int> windows = s.quick ? std::vector<int>{1, 4} : std::vector<int>{1, 16};
+  for (const int sources : source_counts) {
+    for (const int window : windows) {
+      spdlog::info("transports: {} sources, {} in flight each", sources, window);
+      std::vector<std::vector<Measurement>> runs(paths.size());
+      std::vector<std::vector<double>> rates(paths.size());
+      for (int r = 0; r < s.repeats; ++r) {
+        for (std::size_t i = 0; i < paths.size(); ++i) {
+          runs[i].push_back(fetch_with_tile_sources(s, *paths[i].server, paths[i].transport,
+                                                    dataset, dataset.name(), tiles, sources,
+                                                    window));
+          rates[i].push_back(runs[i].back().requests_per_s());
+        }
+      }
+      const Measurement& protocol = median_run<Measurement>(runs.front(), itself);
+      for (std::size_t i = 0; i < paths.size(); ++i) {
+        const Measurement& m = median_run<Measurement>(runs[i], itself);
+        out.add_row(concat(
+            {to_string(paths[i].transport), paths[i].name, std::to_string(threads),
+             std::to_string(sources), std::to_string(window)},
+            concat(load_cells(m, rates[i], true),
+                   {fixed(cpu_us(m), 2), fixed(m.requests_per_s() / protocol.requests_per_s(), 2),
+                    fixed(cpu_us(m) / cpu_us(protocol), 2)})));
+      }
+    }
   }
 }
 
@@ -592,6 +664,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
   }
   if (run.wants("fronts")) fronts_table(run, dataset, tiles, out.fronts);
   if (run.wants("cache")) cache_table(run, dataset, out.cache);
+  if (run.wants("transports")) transports_table(run, dataset, tiles, out.transports);
 }
 
 // ---- Reporting -------------------------------------------------------------------------------
@@ -614,6 +687,7 @@ void write_tables(const Run& run, const Tables& tables, std::ostringstream& repo
   if (run.wants("render")) emit(tables.renders, "server-render.csv");
   if (run.wants("fronts")) emit(tables.fronts, "server-fronts.csv");
   if (run.wants("cache")) emit(tables.cache, "server-cache.csv");
+  if (run.wants("transports")) emit(tables.transports, "server-transports.csv");
   const std::string tail = "\nload average " + describe_machine().load_average + " at the end\n";
   report << tail;
   std::cout << tail;

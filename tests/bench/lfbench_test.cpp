@@ -238,6 +238,56 @@ TEST_CASE("lfbench server --tables cache: a row per cache size and build, with h
   CHECK_FALSE(fs::exists(dir / "out" / "server-fetch.csv"));
 }
 
+TEST_CASE("lfbench server --tables transports: the client library over the protocol and HTTP") {
+  testing::TempDir dir;
+  const bool nginx =
+      testing::run_command("command -v nginx || test -x /usr/sbin/nginx").exit_code == 0;
+  if (!nginx) MESSAGE("nginx is not installed: the cache's rows are not checked");
+  const auto run = testing::run_command(
+      testing::program("lfbench") + " server --quick --quiet --log-level warn --tables transports" +
+      " --out '" + (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  std::vector<std::string> columns = {"transport",
+                                      "path",
+                                      "threads",
+                                      "sources",
+                                      "window",
+                                      "runs",
+                                      "requests",
+                                      "seconds",
+                                      "requests_per_s",
+                                      "requests_per_s_min",
+                                      "requests_per_s_max",
+                                      "payload_mb_per_s",
+                                      "wire_mb_per_s",
+                                      "latency_us_mean",
+                                      "latency_us_p50",
+                                      "latency_us_p99",
+                                      "server_cpu_us_per_request",
+                                      "server_user_us_per_request",
+                                      "server_system_us_per_request",
+                                      "server_cores_busy",
+                                      "client_cpu_us_per_request",
+                                      "client_cores_busy",
+                                      "cpu_us_per_request",
+                                      "rate_vs_protocol",
+                                      "cpu_vs_protocol"};
+  // Quick: 2 sources, windows 1 and 4; the protocol, HTTP direct and (with nginx) the cache.
+  const std::size_t paths = nginx ? 3 : 2;
+  const Csv t = check_csv(dir / "out" / "server-transports.csv", columns, 2 * paths);
+  for (std::size_t i = 0; i < t.rows.size(); ++i) {
+    CAPTURE(i);
+    CHECK(t.rows[i][0] ==
+          std::vector<std::string>{"protocol", "HTTP", "HTTP (nginx cache)"}[i % paths]);
+    CHECK(t.rows[i][3] == "2");
+    CHECK(t.rows[i][4] == (i < paths ? "1" : "4"));
+    CHECK(std::stod(t.rows[i][8]) > 0);   // requests per second
+    CHECK(std::stod(t.rows[i][22]) > 0);  // CPU per request
+    if (i % paths == 0) CHECK(t.rows[i][23] == "1.00");
+  }
+  CHECK_FALSE(fs::exists(dir / "out" / "server-fetch.csv"));
+}
+
 TEST_CASE("lfbench refuses bad usage") {
   const std::string lfbench = testing::program("lfbench");
   auto r = testing::run_command(lfbench + " render --tables runtime,bogus");
