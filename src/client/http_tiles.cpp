@@ -36,6 +36,7 @@ namespace {
 
 constexpr std::uint64_t kMaxBodyBytes = 64u << 20;  // a whole raw image of a large dataset
 constexpr std::size_t kMaxBatch = 64;               // requests per write
+constexpr std::size_t kReadBytes = 64 * 1024;       // per read, when that much has arrived
 
 using Response = http::response<http::vector_body<std::uint8_t>>;
 
@@ -161,7 +162,6 @@ struct HttpCore {
     std::optional<StoredPart> part;
     std::optional<ClientError> error;
     asio::steady_timer* waiter = nullptr;
-    bool waiting = false;  // in the backlog, for room on a connection
   };
 
   HttpCore(asio::io_context& context, HttpTileOptions o, const SlabGeometry& g, const TileGrid& t,
@@ -250,6 +250,9 @@ struct HttpLink : std::enable_shared_from_this<HttpLink> {
   asio::awaitable<void> connect() {
     co_await connect_socket(core.io, socket, server(), core.options.timeout);
     buffer.clear();
+    // Beast reads as much as the buffer has room for (at least 512 bytes, at most 64 KiB): room
+    // for many pipelined answers per read.
+    buffer.reserve(kReadBytes);
   }
   // Fails what it had and leaves it for good.
   void give_up(const std::string& why);
@@ -270,7 +273,6 @@ void HttpCore::dispatch() {
     backlog.pop_front();
     const auto it = pending.find(ticket);
     if (it == pending.end()) continue;  // forgotten while it waited
-    it->second.waiting = false;
     best->assign(ticket, std::move(target));
   }
   if (!backlog.empty() &&
@@ -616,7 +618,6 @@ TileSource::Ticket HttpTileSource::request(TileId tile) {
     p.error = ClientError(ClientError::Kind::kClosed, "the HTTP tile source was closed");
     return ticket;
   }
-  p.waiting = true;
   core.backlog.emplace_back(
       ticket, convert::tile_url_path(core.options.dataset, core.geometry, core.grid, tile) +
                   "?v=" + core.version);
