@@ -2,12 +2,20 @@
 // cache running configs/nginx-tile-cache.conf.
 #include "client/http_tiles.h"
 
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/use_awaitable.hpp>
 #include <deque>
+#include <functional>
+#include <thread>
 
 #include "common/crc32.h"
 #include "convert/convert.h"
@@ -297,6 +305,229 @@ TEST_CASE("without reconnect attempts, a lost server fails the requests in fligh
   });
   CHECK(lost.second == ClientError::Kind::kClosed);
   CHECK(lost.first.find("lost") != std::string::npos);
+}
+
+// ---- Against a scripted HTTP server --------------------------------------------------------
+
+// An HTTP server on a loopback port that does what a test says: it accepts connections one after
+// another and hands each to `serve` (with its index), on a thread of its own.
+class ScriptedServer {
+ public:
+  using Serve = std::function<void(int fd, int connection)>;
+  explicit ScriptedServer(Serve serve) : serve_(std::move(serve)) {
+    listener_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    REQUIRE(listener_ >= 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    REQUIRE(::bind(listener_, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0);
+    REQUIRE(::listen(listener_, 8) == 0);
+    socklen_t size = sizeof address;
+    REQUIRE(::getsockname(listener_, reinterpret_cast<sockaddr*>(&address), &size) == 0);
+    port_ = ntohs(address.sin_port);
+    thread_ = std::thread([this] {
+      for (int connection = 0; !stop_; ++connection) {
+        pollfd p{listener_, POLLIN, 0};
+        if (::poll(&p, 1, 50) <= 0) {
+          --connection;
+          continue;
+        }
+        const int fd = ::accept(listener_, nullptr, nullptr);
+        if (fd < 0) continue;
+        serve_(fd, connection);
+        ::close(fd);
+      }
+    });
+  }
+  ~ScriptedServer() {
+    stop_ = true;
+    thread_.join();
+    ::close(listener_);
+  }
+  std::uint16_t port() const { return port_; }
+  bool stopping() const { return stop_; }
+
+ private:
+  Serve serve_;
+  int listener_ = -1;
+  std::uint16_t port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// The targets of the next `count` requests on `fd` (fewer if it closes or 5 s pass), all read
+// before returning.
+std::vector<std::string> read_requests(int fd, std::size_t count) {
+  std::string data;
+  std::vector<std::string> targets;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (targets.size() < count && std::chrono::steady_clock::now() < deadline) {
+    for (std::size_t end; targets.size() < count && (end = data.find("\r\n\r\n")) != data.npos;) {
+      const std::size_t space = data.find(' ');
+      targets.push_back(data.substr(space + 1, data.find(' ', space + 1) - space - 1));
+      data.erase(0, end + 4);
+    }
+    if (targets.size() == count) break;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 50) <= 0) continue;
+    char buffer[4096];
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n <= 0) break;
+    data.append(buffer, static_cast<std::size_t>(n));
+  }
+  return targets;
+}
+
+void write_all(int fd, const std::string& text) {
+  for (std::size_t at = 0; at < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
+    if (n <= 0) return;
+    at += static_cast<std::size_t>(n);
+  }
+}
+
+// A 200 answer with `body` and the ETag of its CRC-32 and version "v1", plus `extra` fields.
+std::string tile_answer(const std::string& body, const std::string& extra = "") {
+  char etag[32];
+  std::snprintf(etag, sizeof etag, "\"%08x-v1\"",
+                crc32({reinterpret_cast<const std::uint8_t*>(body.data()), body.size()}));
+  return "HTTP/1.1 200 OK\r\nETag: " + std::string(etag) +
+         "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n" + extra + "\r\n" + body;
+}
+
+// A 5x4-camera, 64x48 px layout in 16 px tiles (12 per image), like the tiled test dataset.
+Layout scripted_layout(proto::ImageEncoding encoding) {
+  SlabGeometry g;
+  g.cameras_u = 5;
+  g.cameras_v = 4;
+  g.image_width = 64;
+  g.image_height = 48;
+  Layout l{g, TileGrid(64, 48, 16), encoding, {}};
+  for (int camera = 0; camera < g.camera_count(); ++camera) {
+    for (int tile = 0; tile < l.grid.count(); ++tile) l.tiles.push_back({camera, tile});
+  }
+  return l;
+}
+
+HttpTileOptions scripted_options(std::uint16_t port) {
+  HttpTileOptions o = options(port, "d");
+  o.version = "v1";
+  return o;
+}
+
+TEST_CASE("pipelining: the server has all 16 requests before it answers any, matched in order") {
+  std::size_t seen = 0;
+  ScriptedServer server([&](int fd, int) {
+    const std::vector<std::string> targets = read_requests(fd, 16);
+    seen = targets.size();
+    // Each answer's body is its request's target, all in one write.
+    std::string answers;
+    for (const std::string& t : targets) answers += tile_answer(t);
+    write_all(fd, answers);
+    read_requests(fd, 1);  // until the client goes
+  });
+  const Layout l = scripted_layout(proto::ImageEncoding::kJpeg);
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    HttpTileOptions o = scripted_options(server.port());
+    o.pipeline = 16;
+    auto http = co_await open_http(io, o, l);
+    std::vector<TileSource::Ticket> tickets;
+    for (int i = 0; i < 16; ++i) tickets.push_back(http->request(l.tiles[i * 7]));
+    for (int i = 0; i < 16; ++i) {
+      const StoredPart part = co_await http->receive(tickets[i], milliseconds(5000));
+      const std::string body(part.bytes.begin(), part.bytes.end());
+      CHECK(body == convert::tile_url_path("d", l.geometry, l.grid, l.tiles[i * 7]) + "?v=v1");
+      CHECK(part.image.crc32 == crc32(part.image.data));
+    }
+    http->close();
+  });
+  CHECK(seen == 16);
+}
+
+TEST_CASE("answers without a usable ETag, or raw tiles of the wrong size, are protocol errors") {
+  ScriptedServer server([&](int fd, int) {
+    const std::size_t n = read_requests(fd, 4).size();
+    std::string answers = "HTTP/1.1 200 OK\r\nContent-Length: 2\r\n\r\nab";
+    answers += "HTTP/1.1 200 OK\r\nETag: W/\"1234\"\r\nContent-Length: 2\r\n\r\nab";
+    answers += "HTTP/1.1 200 OK\r\nETag: \"0badc0de-v2\"\r\nContent-Length: 2\r\n\r\nab";
+    answers += tile_answer(std::string(16 * 16 * 3 - 1, 'x'));
+    if (n == 4) write_all(fd, answers);
+    read_requests(fd, 1);
+  });
+  const Layout l = scripted_layout(proto::ImageEncoding::kRaw);
+  std::vector<std::string> errors;
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto http = co_await open_http(io, scripted_options(server.port()), l);
+    std::vector<TileSource::Ticket> tickets;
+    for (int i = 0; i < 4; ++i) tickets.push_back(http->request({i, 5}));
+    for (const auto t : tickets) {
+      try {
+        co_await http->receive(t, milliseconds(5000));
+        errors.push_back("no error");
+      } catch (const ClientError& e) {
+        errors.push_back(e.what());
+        CHECK(e.kind() == ClientError::Kind::kProtocol);
+      }
+    }
+    http->close();
+  });
+  REQUIRE(errors.size() == 4);
+  CHECK(errors[0] == "tile (camera 0, tile 5): the answer has no ETag");
+  CHECK(errors[1] ==
+        "tile (camera 1, tile 5): unparseable ETag W/\"1234\" (not \"CCCCCCCC-VERSION\")");
+  CHECK(errors[2] == "tile (camera 2, tile 5): the ETag \"0badc0de-v2\" is not of version v1");
+  CHECK(errors[3] == "tile (camera 3, tile 5): a raw tile of 16x16 pixels has 768 bytes, not 767");
+}
+
+TEST_CASE("Connection: close part-way through a pipeline: the rest go again on a new connection") {
+  std::vector<std::size_t> requests_seen;
+  ScriptedServer server([&](int fd, int connection) {
+    const std::vector<std::string> targets = read_requests(fd, connection == 0 ? 5 : 3);
+    requests_seen.push_back(targets.size());
+    if (connection == 0 && targets.size() == 5) {
+      // Two answered, the second ending the connection; three left unanswered.
+      write_all(fd, tile_answer(targets[0]) + tile_answer(targets[1], "Connection: close\r\n"));
+      return;
+    }
+    std::string answers;
+    for (const std::string& t : targets) answers += tile_answer(t);
+    write_all(fd, answers);
+    read_requests(fd, 1);
+  });
+  const Layout l = scripted_layout(proto::ImageEncoding::kJpeg);
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    HttpTileOptions o = scripted_options(server.port());
+    o.reconnect.max_attempts = 0;  // the server's orderly close is not a loss
+    auto http = co_await open_http(io, o, l);
+    std::vector<TileSource::Ticket> tickets;
+    for (int i = 0; i < 5; ++i) tickets.push_back(http->request(l.tiles[i]));
+    for (int i = 0; i < 5; ++i) {
+      const StoredPart part = co_await http->receive(tickets[i], milliseconds(5000));
+      CHECK(std::string(part.bytes.begin(), part.bytes.end()) ==
+            convert::tile_url_path("d", l.geometry, l.grid, l.tiles[i]) + "?v=v1");
+    }
+    CHECK(http->reconnects() == 1);
+    CHECK(http->retried_requests() == 3);
+    http->close();
+  });
+  CHECK(requests_seen == std::vector<std::size_t>{5, 3});
+}
+
+TEST_CASE("no answer within the timeout is kTimeout, naming the tile") {
+  ScriptedServer server([&](int fd, int) {
+    read_requests(fd, 1);
+    while (!server.stopping() && !read_requests(fd, 1).empty()) {
+    }
+  });
+  const Layout l = scripted_layout(proto::ImageEncoding::kJpeg);
+  const auto late = client_error([&] {
+    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+      auto http = co_await open_http(io, scripted_options(server.port()), l);
+      co_await http->receive(http->request({6, 2}), milliseconds(300));
+    });
+  });
+  CHECK(late.first == "tile (camera 6, tile 2): no answer within 300 ms");
+  CHECK(late.second == ClientError::Kind::kTimeout);
 }
 
 // The count of HTTP requests an lfserver with one loop has answered, from its /metrics.
