@@ -64,7 +64,7 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   std::snprintf(manifest_crc, sizeof manifest_crc, "%08x",
                 crc32({reinterpret_cast<const std::uint8_t*>(d.manifest_text_.data()),
                        d.manifest_text_.size()}));
-  d.version_ = manifest_crc;
+  d.manifest_version_ = manifest_crc;
   detail::Manifest manifest;
   try {
     manifest = detail::parse_manifest(d.manifest_text_);
@@ -74,6 +74,9 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   d.spec_ = manifest.spec;
   d.grid_ = d.spec_.tile_grid();
   d.image_crcs_ = manifest.image_crcs;
+  d.is_part_ = manifest.is_part;
+  d.part_ = manifest.part_cameras;
+  d.version_ = manifest.is_part ? manifest.whole_version : d.manifest_version_;
   const SlabGeometry& g = d.spec_.geometry;
 
   if (!fs::exists(pack_path, ec)) throw Error(pack_path.string() + " is missing");
@@ -112,7 +115,8 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   if (detail::get_u32(&pack[20]) != data_start) throw fail("header's data offset is wrong");
   if (pack.size() < data_start) throw fail("is too short for its offset table (truncated)");
 
-  // Offset table: every entry inside the data area, sized as its tile needs, none overlapping.
+  // Offset table: every entry of a held camera inside the data area, sized as its tile needs,
+  // none overlapping; every entry of a camera a part does not hold all zeros.
   d.entries_.resize(entry_count);
   for (std::uint64_t i = 0; i < entry_count; ++i) {
     const std::uint8_t* p = &pack[detail::kPackHeaderBytes + detail::kPackEntryBytes * i];
@@ -120,6 +124,19 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   }
   JpegCodec codec;
   for (int camera = 0; camera < g.camera_count(); ++camera) {
+    if (!d.holds(camera)) {
+      for (int tile = 0; tile < d.grid_.count(); ++tile) {
+        const Entry& e = d.entry(camera, tile);
+        if (e.offset != 0 || e.size != 0 || e.crc != 0) {
+          throw fail(camera_name(g, camera) + " tile " + std::to_string(tile) +
+                     " has an entry (offset " + std::to_string(e.offset) + ", " +
+                     std::to_string(e.size) + " bytes) but is outside the part's cameras [" +
+                     std::to_string(d.part_.first) + ", " + std::to_string(d.part_.end) +
+                     "), whose entries must be zero");
+        }
+      }
+      continue;
+    }
     std::uint64_t stored = 0;
     for (int tile = 0; tile < d.grid_.count(); ++tile) {
       const Entry& e = d.entry(camera, tile);
@@ -155,8 +172,10 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
                  std::to_string(manifest.image_bytes[static_cast<std::size_t>(camera)]));
     }
   }
-  std::vector<std::size_t> order(entry_count);
-  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::vector<std::size_t> order(static_cast<std::size_t>(d.part_.count()) *
+                                 static_cast<std::size_t>(d.grid_.count()));
+  std::iota(order.begin(), order.end(),
+            static_cast<std::size_t>(d.part_.first) * static_cast<std::size_t>(d.grid_.count()));
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return d.entries_[a].offset < d.entries_[b].offset;
   });
@@ -167,7 +186,7 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   }
 
   if (verify == Verify::kFull) {
-    for (int camera = 0; camera < g.camera_count(); ++camera) {
+    for (int camera = d.part_.first; camera < d.part_.end; ++camera) {
       std::uint32_t image_crc = 0;
       for (int tile = 0; tile < d.grid_.count(); ++tile) {
         const Entry& e = d.entry(camera, tile);
@@ -186,16 +205,23 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   return d;
 }
 
+void Dataset::throw_not_held(int camera) const {
+  throw Error("dataset " + name() + ": " + camera_name(spec_.geometry, camera) +
+              " is not held here (this part holds cameras " + std::to_string(part_.first) + ".." +
+              std::to_string(part_.end - 1) + ")");
+}
+
 std::span<const std::uint8_t> Dataset::tile_bytes(int camera, int tile) const {
-  const Entry& e = entry(camera, tile);
+  const Entry& e = held_entry(camera, tile);
   return pack_.bytes().subspan(e.offset, e.size);
 }
 
 std::uint32_t Dataset::tile_crc(int camera, int tile) const {
-  return entry(camera, tile).crc;
+  return held_entry(camera, tile).crc;
 }
 
 std::uint64_t Dataset::image_stored_bytes(int camera) const {
+  if (!holds(camera)) return 0;
   std::uint64_t sum = 0;
   for (int t = 0; t < grid_.count(); ++t) sum += entry(camera, t).size;
   return sum;

@@ -1,6 +1,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -95,10 +96,53 @@ void DatasetWriter::add_encoded_image(int camera, std::span<const std::uint8_t> 
   append(camera, std::move(tiles));
 }
 
+void DatasetWriter::make_part_of(const Dataset& whole, CameraRange cameras) {
+  std::lock_guard lock(mutex_);
+  const SlabGeometry& g = spec_.geometry;
+  if (whole.is_part()) throw Error("dataset " + whole.name() + " is already a part of another");
+  if (cameras.first < 0 || cameras.first >= cameras.end || cameras.end > g.camera_count()) {
+    throw Error("cameras [" + std::to_string(cameras.first) + ", " + std::to_string(cameras.end) +
+                ") are not a part of the " + std::to_string(g.camera_count()) + " cameras");
+  }
+  if (std::find(present_.begin(), present_.end(), 1) != present_.end())
+    throw Error("make_part_of() after an image was added");
+  is_part_ = true;
+  part_ = cameras;
+  whole_version_ = whole.version();
+  whole_image_bytes_.resize(present_.size());
+  whole_image_crcs_.resize(present_.size());
+  for (int c = 0; c < g.camera_count(); ++c) {
+    whole_image_bytes_[static_cast<std::size_t>(c)] = whole.image_stored_bytes(c);
+    whole_image_crcs_[static_cast<std::size_t>(c)] = whole.image_crc(c);
+  }
+}
+
+void DatasetWriter::add_stored_image(const Dataset& source, int camera) {
+  const SlabGeometry& g = spec_.geometry;
+  const SlabGeometry& sg = source.geometry();
+  if (source.spec().encoding != spec_.encoding || source.spec().tile_size != spec_.tile_size ||
+      sg.cameras_u != g.cameras_u || sg.cameras_v != g.cameras_v ||
+      sg.image_width != g.image_width || sg.image_height != g.image_height) {
+    throw Error("dataset " + source.name() + " is stored differently from the one being written");
+  }
+  if (camera < 0 || camera >= g.camera_count())
+    throw Error("camera index " + std::to_string(camera) + " out of range");
+  std::vector<std::vector<std::uint8_t>> tiles(static_cast<std::size_t>(grid_.count()));
+  for (int t = 0; t < grid_.count(); ++t) {
+    const std::span<const std::uint8_t> bytes = source.tile_bytes(camera, t);
+    tiles[static_cast<std::size_t>(t)].assign(bytes.begin(), bytes.end());
+  }
+  append(camera, std::move(tiles));
+}
+
 void DatasetWriter::append(int camera, std::vector<std::vector<std::uint8_t>> tiles) {
   std::lock_guard lock(mutex_);
   if (present_[static_cast<std::size_t>(camera)])
     throw Error("camera " + std::to_string(camera) + " added twice");
+  if (is_part_ && !part_.contains(camera)) {
+    throw Error("camera " + std::to_string(camera) + " is outside the part's cameras [" +
+                std::to_string(part_.first) + ", " + std::to_string(part_.end) + ")");
+  }
   const fs::path pack = directory_.staging() / kPackFile;
   std::uint32_t image_crc = 0;
   for (std::size_t t = 0; t < tiles.size(); ++t) {
@@ -118,7 +162,8 @@ void DatasetWriter::append(int camera, std::vector<std::vector<std::uint8_t>> ti
 void DatasetWriter::commit() {
   std::lock_guard lock(mutex_);
   const SlabGeometry& g = spec_.geometry;
-  for (int c = 0; c < g.camera_count(); ++c) {
+  const CameraRange held = is_part_ ? part_ : CameraRange{0, g.camera_count()};
+  for (int c = held.first; c < held.end; ++c) {
     if (!present_[static_cast<std::size_t>(c)]) {
       throw Error("dataset is incomplete: camera (" + std::to_string(c % g.cameras_u) + "," +
                   std::to_string(c / g.cameras_u) + ") has no image");
@@ -154,8 +199,43 @@ void DatasetWriter::commit() {
     for (int t = 0; t < grid_.count(); ++t) sum += entries_[c * grid_.count() + t].size;
     manifest.image_bytes[c] = sum;
   }
+  if (is_part_) {
+    // Every camera as the whole has it; those held are the same bytes.
+    manifest.is_part = true;
+    manifest.part_cameras = part_;
+    manifest.whole_version = whole_version_;
+    manifest.image_bytes = whole_image_bytes_;
+    manifest.image_crcs = whole_image_crcs_;
+  }
   write_file_atomic(directory_.staging() / kManifestFile, detail::to_json(manifest).dump(1) + "\n");
   directory_.commit();
+}
+
+void write_dataset_part(const Dataset& whole, CameraRange cameras, const fs::path& directory,
+                        bool replace, const std::function<void()>& on_camera) {
+  DatasetWriter writer(directory, whole.spec(), replace);
+  writer.make_part_of(whole, cameras);
+  for (int c = cameras.first; c < cameras.end; ++c) {
+    writer.add_stored_image(whole, c);
+    if (on_camera) on_camera();
+  }
+  writer.commit();
+}
+
+CameraRange split_range(const SlabGeometry& g, int parts, int index) {
+  const int cameras = g.camera_count();
+  if (parts < 2 || parts > cameras) {
+    throw Error("cannot split " + std::to_string(cameras) + " cameras into " +
+                std::to_string(parts) + " parts (2.." + std::to_string(cameras) + ")");
+  }
+  if (index < 1 || index > parts) {
+    throw Error("part " + std::to_string(index) + " is not one of 1.." + std::to_string(parts));
+  }
+  const auto bound = [&](int i) {
+    if (parts <= g.cameras_v) return i * g.cameras_v / parts * g.cameras_u;  // whole rows
+    return static_cast<int>(static_cast<long long>(i) * cameras / parts);
+  };
+  return {bound(index - 1), bound(index)};
 }
 
 }  // namespace lf

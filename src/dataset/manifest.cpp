@@ -85,7 +85,7 @@ json to_json(const Manifest& m) {
           {{"camera", {j, k}}, {"bytes", m.image_bytes[i]}, {"crc32", hex32(m.image_crcs[i])}});
     }
   }
-  return {
+  json out = {
       {"format", kManifestFormat},
       {"version", kManifestVersion},
       {"geometry",
@@ -102,6 +102,11 @@ json to_json(const Manifest& m) {
       {"images", images},
       {"provenance", s.provenance},
   };
+  if (m.is_part) {
+    out["part"] = {{"cameras", {m.part_cameras.first, m.part_cameras.end}},
+                   {"whole_version", m.whole_version}};
+  }
+  return out;
 }
 
 Manifest parse_manifest(const std::string& manifest_text) {
@@ -114,7 +119,7 @@ Manifest parse_manifest(const std::string& manifest_text) {
   if (!root.is_object()) fail("manifest", "must be a JSON object");
   only_keys(root, "",
             {"format", "version", "geometry", "channels", "encoding", "tile_size", "background",
-             "pack", "images", "provenance"});
+             "pack", "images", "provenance", "part"});
   if (text(member(root, "", "format"), "format") != kManifestFormat) {
     fail("format", std::string("must be \"") + kManifestFormat + "\"");
   }
@@ -215,6 +220,28 @@ Manifest parse_manifest(const std::string& manifest_text) {
     m.image_bytes[index] = static_cast<std::uint64_t>(
         integer(member(image, field, "bytes"), field + ".bytes", 1, 1ll << 40));
     m.image_crcs[index] = crc_from_hex(member(image, field, "crc32"), field + ".crc32");
+  }
+
+  if (const auto part = root.find("part"); part != root.end()) {
+    only_keys(*part, "part", {"cameras", "whole_version"});
+    const json& range = pair(member(*part, "part", "cameras"), "part.cameras");
+    const long long cameras_total = g.camera_count();
+    m.is_part = true;
+    m.part_cameras.first =
+        static_cast<int>(integer(range[0], "part.cameras[0]", 0, cameras_total - 1));
+    m.part_cameras.end = static_cast<int>(integer(range[1], "part.cameras[1]", 1, cameras_total));
+    if (m.part_cameras.first >= m.part_cameras.end) {
+      fail("part.cameras", "first " + std::to_string(m.part_cameras.first) + " is not before end " +
+                               std::to_string(m.part_cameras.end));
+    }
+    if (m.part_cameras.first == 0 && m.part_cameras.end == cameras_total) {
+      fail("part.cameras", "[0, " + std::to_string(cameras_total) +
+                               ") is every camera: a whole dataset has no part field");
+    }
+    crc_from_hex(member(*part, "part", "whole_version"), "part.whole_version");
+    m.whole_version = member(*part, "part", "whole_version").get<std::string>();
+  } else {
+    m.part_cameras = {0, g.camera_count()};
   }
 
   const json& provenance = member(root, "", "provenance");

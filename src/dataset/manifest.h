@@ -15,6 +15,11 @@ inline constexpr int kManifestVersion = 1;
 
 struct Manifest {
   DatasetSpec spec;
+  // A part of a larger dataset (docs/dataset-format.md, "Parts"): the cameras its pack holds and
+  // the whole's version; cameras = {0, U*V} and no version for a whole dataset.
+  bool is_part = false;
+  CameraRange part_cameras;
+  std::string whole_version;
   std::uint64_t pack_bytes = 0;
   std::vector<std::uint32_t> image_crcs;   // by camera index
   std::vector<std::uint64_t> image_bytes;  // stored bytes of each image

@@ -275,5 +275,137 @@ TEST_CASE("encoded JPEG files are stored byte for byte in untiled JPEG datasets 
                        doctest::Contains("untiled JPEG dataset"), Error);
 }
 
+// ---- Parts ----------------------------------------------------------------------------------
+
+TEST_CASE("split ranges: whole rows when there are at most V parts, else near-equal counts") {
+  const SlabGeometry g = small_spec(Encoding::kRaw, 0).geometry;  // 4x3 cameras
+  CHECK(split_range(g, 2, 1) == CameraRange{0, 4});
+  CHECK(split_range(g, 2, 2) == CameraRange{4, 12});
+  for (int i = 1; i <= 3; ++i) CHECK(split_range(g, 3, i) == CameraRange{4 * (i - 1), 4 * i});
+  const std::vector<int> bounds = {0, 2, 4, 7, 9, 12};  // floor(i * 12 / 5)
+  for (int i = 1; i <= 5; ++i) {
+    CHECK(split_range(g, 5, i) == CameraRange{bounds[i - 1], bounds[i]});
+  }
+  CHECK(split_range(g, 12, 12) == CameraRange{11, 12});
+  CHECK_THROWS_WITH_AS(split_range(g, 1, 1), "cannot split 12 cameras into 1 parts (2..12)", Error);
+  CHECK_THROWS_WITH_AS(split_range(g, 13, 1), "cannot split 12 cameras into 13 parts (2..12)",
+                       Error);
+  CHECK_THROWS_WITH_AS(split_range(g, 3, 4), "part 4 is not one of 1..3", Error);
+}
+
+TEST_CASE("parts hold their cameras' stored tiles byte for byte and refuse the others") {
+  for (const Encoding encoding : {Encoding::kRaw, Encoding::kJpeg}) {
+    for (const int parts : {2, 3}) {
+      CAPTURE(to_string(encoding));
+      CAPTURE(parts);
+      testing::TempDir dir;
+      const DatasetSpec spec = small_spec(encoding, 16);
+      write_dataset(dir / "ds", spec, images_for(spec, encoding == Encoding::kJpeg));
+      const Dataset whole = Dataset::open(dir / "ds");
+      CHECK_FALSE(whole.is_part());
+      CHECK(whole.part() == CameraRange{0, 12});
+      CHECK(whole.manifest_version() == whole.version());
+      std::uint64_t stored = 0;
+      for (int i = 1; i <= parts; ++i) {
+        CAPTURE(i);
+        const CameraRange range = split_range(whole.geometry(), parts, i);
+        const fs::path path = dir / ("ds.part-" + std::to_string(i));
+        int progress = 0;
+        write_dataset_part(whole, range, path, false, [&] { ++progress; });
+        CHECK(progress == range.count());
+        const Dataset part = Dataset::open(path);
+        CHECK(part.is_part());
+        CHECK(part.part() == range);
+        CHECK(part.version() == whole.version());
+        CHECK(part.manifest_version() != whole.version());
+        CHECK(part.pack_bytes() < whole.pack_bytes());
+        for (int c = 0; c < 12; ++c) {
+          CAPTURE(c);
+          CHECK(part.holds(c) == range.contains(c));
+          CHECK(part.image_crc(c) == whole.image_crc(c));
+          if (!part.holds(c)) {
+            CHECK(part.image_stored_bytes(c) == 0);
+            CHECK_THROWS_WITH_AS(part.tile_bytes(c, 0), doctest::Contains("is not held here"),
+                                 Error);
+            CHECK_THROWS_AS(part.tile_crc(c, 1), Error);
+            JpegCodec codec;
+            Image out;
+            CHECK_THROWS_WITH_AS(part.decode_image(c, out, codec),
+                                 doctest::Contains("is not held here"), Error);
+            continue;
+          }
+          CHECK(part.image_stored_bytes(c) == whole.image_stored_bytes(c));
+          stored += part.image_stored_bytes(c);
+          for (int t = 0; t < part.tile_grid().count(); ++t) {
+            const auto a = part.tile_bytes(c, t), b = whole.tile_bytes(c, t);
+            CHECK(std::equal(a.begin(), a.end(), b.begin(), b.end()));
+            CHECK(part.tile_crc(c, t) == whole.tile_crc(c, t));
+          }
+        }
+        // A part of a part is not made.
+        CHECK_THROWS_WITH_AS(write_dataset_part(part, range, dir / "again", false),
+                             doctest::Contains("is already a part"), Error);
+      }
+      std::uint64_t whole_stored = 0;
+      for (int c = 0; c < 12; ++c) whole_stored += whole.image_stored_bytes(c);
+      CHECK(stored == whole_stored);
+    }
+  }
+}
+
+TEST_CASE("corrupt parts are refused with an error naming the field") {
+  const DatasetSpec spec = small_spec(Encoding::kRaw, 8);
+  const auto images = images_for(spec, false);
+  const auto part_field = [](nlohmann::json value) {
+    return [value](const fs::path& d) { edit_manifest(d, [&](auto& m) { m["part"] = value; }); };
+  };
+  const std::vector<Corruption> cases = {
+      {"first not before end", part_field({{"cameras", {4, 4}}, {"whole_version", "0123abcd"}}),
+       "part.cameras: first 4 is not before end 4"},
+      {"end past the grid", part_field({{"cameras", {4, 13}}, {"whole_version", "0123abcd"}}),
+       "part.cameras[1]: must be in [1, 12]"},
+      {"negative first", part_field({{"cameras", {-1, 4}}, {"whole_version", "0123abcd"}}),
+       "part.cameras[0]: must be in [0, 11]"},
+      {"every camera", part_field({{"cameras", {0, 12}}, {"whole_version", "0123abcd"}}),
+       "part.cameras: [0, 12) is every camera"},
+      {"bad whole version", part_field({{"cameras", {4, 12}}, {"whole_version", "XYZ"}}),
+       "part.whole_version: must be 8 lowercase hex digits"},
+      {"missing whole version", part_field({{"cameras", {4, 12}}}),
+       "part.whole_version: is missing"},
+      {"unknown part field",
+       part_field({{"cameras", {4, 12}}, {"whole_version", "0123abcd"}, {"servers", 2}}),
+       "part.servers: is not a known field"},
+      {"cameras outside the part with entries",
+       part_field({{"cameras", {4, 12}}, {"whole_version", "0123abcd"}}),
+       "camera (0,0) tile 0 has an entry"},
+  };
+  for (const Corruption& c : cases) {
+    CAPTURE(c.name);
+    testing::TempDir dir;
+    write_dataset(dir / "ds", spec, images);
+    c.apply(dir / "ds");
+    CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains(c.message), Error);
+  }
+  // A real part whose pack has an entry for a camera it does not hold, or misses one it does.
+  testing::TempDir dir;
+  write_dataset(dir / "ds", spec, images);
+  const Dataset whole = Dataset::open(dir / "ds");
+  write_dataset_part(whole, {4, 12}, dir / "p", false);
+  REQUIRE_NOTHROW(Dataset::open(dir / "p"));
+  {
+    auto bytes = read_file(dir / "p" / kPackFile);
+    bytes[detail::kPackHeaderBytes + 8] = 1;  // camera 0 tile 0: one byte
+    write_file_atomic(dir / "p" / kPackFile, bytes);
+    CHECK_THROWS_WITH_AS(Dataset::open(dir / "p"),
+                         doctest::Contains("camera (0,0) tile 0 has an entry (offset 0, 1 bytes) "
+                                           "but is outside the part's cameras [4, 12)"),
+                         Error);
+  }
+  write_dataset_part(whole, {4, 12}, dir / "q", false);
+  edit_manifest(dir / "q", [](auto& m) { m["part"]["cameras"][0] = 3; });
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "q"),
+                       doctest::Contains("camera (3,0) tile 0 lies outside the file"), Error);
+}
+
 }  // namespace
 }  // namespace lf
