@@ -159,5 +159,71 @@ TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") 
   CHECK(fs::is_empty(dir.path()));  // the staging directory was removed too
 }
 
+TEST_CASE("lfgen split writes parts holding the whole's stored tiles, and refuses bad splits") {
+  testing::TempDir dir;
+  const std::string lfgen = testing::program("lfgen");
+  REQUIRE(testing::run_command(lfgen +
+                               " synth --quiet --cameras 5x4 --size 32 --samples 1 --tile-size 16 "
+                               "--output " +
+                               quote(dir / "ds"))
+              .exit_code == 0);
+  const Dataset whole = Dataset::open(dir / "ds");
+  for (const int parts : {2, 3}) {
+    CAPTURE(parts);
+    const auto r =
+        testing::run_command(lfgen + " split " + quote(dir / "ds") + " --parts " +
+                             std::to_string(parts) + " --output " + quote(dir / "parts"));
+    REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+    CHECK(r.output.find("lfgen split: 100%") != std::string::npos);
+    int next = 0;
+    for (int i = 1; i <= parts; ++i) {
+      const Dataset part = Dataset::open(
+          dir / "parts" / ("ds.part-" + std::to_string(i) + "-of-" + std::to_string(parts)));
+      CHECK(part.part() == split_range(whole.geometry(), parts, i));
+      CHECK(part.part().first == next);
+      CHECK(part.part().first % 5 == 0);  // whole rows: 2 and 3 parts of 4 rows
+      next = part.part().end;
+      CHECK(part.version() == whole.version());
+      for (int c = part.part().first; c < part.part().end; ++c) {
+        for (int t = 0; t < whole.tile_grid().count(); ++t) {
+          const auto a = part.tile_bytes(c, t), b = whole.tile_bytes(c, t);
+          CHECK(std::equal(a.begin(), a.end(), b.begin(), b.end()));
+          CHECK(part.tile_crc(c, t) == whole.tile_crc(c, t));
+        }
+      }
+    }
+    CHECK(next == 20);
+  }
+  // One part only; existing parts refused before anything is written, replaced with --force.
+  auto r = testing::run_command(lfgen + " split --quiet " + quote(dir / "ds") +
+                                " --parts 7 --part 4 --output " + quote(dir / "one"));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  CHECK(fs::exists(dir / "one" / "ds.part-4-of-7"));
+  CHECK(std::distance(fs::directory_iterator(dir / "one"), fs::directory_iterator()) == 1);
+  r = testing::run_command(lfgen + " split --quiet " + quote(dir / "ds") + " --parts 2 --output " +
+                           quote(dir / "parts"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("ds.part-1-of-2 already exists") != std::string::npos);
+  r = testing::run_command(lfgen + " split --quiet --force " + quote(dir / "ds") +
+                           " --parts 2 --output " + quote(dir / "parts"));
+  CHECK(r.exit_code == 0);
+  r = testing::run_command(lfgen + " split " + quote(dir / "ds") + " --parts 1 --output " +
+                           quote(dir / "x"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--parts must be 2..20") != std::string::npos);
+  r = testing::run_command(lfgen + " split " + quote(dir / "ds") + " --parts 21 --output " +
+                           quote(dir / "x"));
+  CHECK(r.exit_code == 2);
+  r = testing::run_command(lfgen + " split " + quote(dir / "ds") + " --parts 3 --part 4 --output " +
+                           quote(dir / "x"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--part must be 1..3") != std::string::npos);
+  r = testing::run_command(lfgen + " split " + quote(dir / "parts" / "ds.part-1-of-2") +
+                           " --parts 2 --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("is already a part") != std::string::npos);
+  CHECK(testing::run_command(lfgen + " split --help").exit_code == 0);
+}
+
 }  // namespace
 }  // namespace lf

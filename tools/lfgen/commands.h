@@ -5,5 +5,6 @@ namespace lf::lfgen {
 
 int synth(int argc, const char* const* argv);
 int import(int argc, const char* const* argv);
+int split(int argc, const char* const* argv);
 
 }  // namespace lf::lfgen

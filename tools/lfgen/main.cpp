@@ -11,6 +11,7 @@ Builds light field datasets (docs/dataset-format.md).
 commands:
   synth     ray trace a procedural scene into a dataset (with a ground truth for any view)
   import    build a dataset from a folder of real camera images on a grid
+  split     split a dataset by camera range into parts for several servers
 
 Run 'lfgen <command> --help' for a command's options.
 )";
@@ -18,6 +19,7 @@ Run 'lfgen <command> --help' for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
-  return lf::cli::run_subcommands("lfgen", kUsage, argc, argv,
-                                  {{"synth", lf::lfgen::synth}, {"import", lf::lfgen::import}});
+  return lf::cli::run_subcommands(
+      "lfgen", kUsage, argc, argv,
+      {{"synth", lf::lfgen::synth}, {"import", lf::lfgen::import}, {"split", lf::lfgen::split}});
 }
