@@ -53,6 +53,10 @@ class FieldWriter {
     u16(static_cast<std::uint16_t>(items.size()));
     for (const T& item : items) T::fields(item, *this);
   }
+  void strings(const std::vector<std::string>& items, std::size_t max_bytes) {
+    u16(static_cast<std::uint16_t>(items.size()));
+    for (const std::string& item : items) string(item, max_bytes);
+  }
   std::size_t omitted() const { return omitted_; }
 
  private:
@@ -97,6 +101,10 @@ class FieldReader {
       T::fields(item, *this);
       items.push_back(std::move(item));
     }
+  }
+  void strings(std::vector<std::string>& items, std::size_t max_bytes) {
+    const std::uint16_t n = r_.u16();
+    for (std::uint16_t i = 0; i < n && r_.ok(); ++i) items.push_back(r_.string(max_bytes));
   }
   const Reader& reader() const { return r_; }
 
@@ -246,6 +254,19 @@ std::string Frame::out_of_range() const {
   return image_encoding_problem(encoding);
 }
 
+std::string Holders::out_of_range() const {
+  std::uint32_t next = 0;
+  for (const HolderPart& p : parts) {
+    if (p.first_camera != next || p.end_camera <= p.first_camera) {
+      return "part [" + std::to_string(p.first_camera) + ", " + std::to_string(p.end_camera) +
+             ") does not follow camera " + std::to_string(next) + " without a gap or overlap";
+    }
+    if (p.here > 1) return "here " + std::to_string(p.here) + " is not 0 or 1";
+    next = p.end_camera;
+  }
+  return {};
+}
+
 // ---- Names ---------------------------------------------------------------------------------
 
 std::string to_string(ErrorCode code) {
@@ -280,6 +301,8 @@ std::string to_string(ErrorCode code) {
       return "shutting down";
     case ErrorCode::kTimeout:
       return "timeout";
+    case ErrorCode::kNotHeld:
+      return "not held";
   }
   return "error " + std::to_string(static_cast<int>(code));
 }

@@ -46,6 +46,7 @@ inline constexpr std::uint32_t kCapabilityTiles = 1;
 inline constexpr std::uint32_t kCapabilityJpegFrames = 2;
 inline constexpr std::uint32_t kCapabilityDatasetStream = 4;
 inline constexpr std::uint32_t kCapabilityStats = 8;
+inline constexpr std::uint32_t kCapabilityPartitions = 16;  // GET_HOLDERS
 
 // The header's type byte. Its values are the messages' kType; a received header may carry any
 // byte, including types this build does not know.
@@ -67,6 +68,7 @@ enum class ErrorCode : std::uint16_t {
   kInternal = 13,
   kShuttingDown = 14,
   kTimeout = 15,  // fatal: idle, or a frame that arrived too slowly
+  kNotHeld = 16,  // a camera (or a whole dataset) this server holds no copy of: ask its holders
 };
 std::string to_string(ErrorCode code);
 
@@ -88,7 +90,8 @@ struct PixelRect {
 //   u8 u16 u32 u64 (integers, or enums of that width), f64, vec3 (3 x f64), rect (4 x u16),
 //   string(s, max bytes) (u16 length, UTF-8; cut to max bytes when encoded),
 //   data(span) (u32 length, bytes),
-//   list(vector) (u16 count, each element's fields).
+//   list(vector) (u16 count, each element's fields),
+//   strings(vector, max bytes) (u16 count, each a string).
 // Byte spans in decoded messages point into the buffer they were decoded from.
 
 struct Hello {
@@ -418,11 +421,49 @@ struct Stats {
   friend bool operator==(const Stats&, const Stats&) = default;
 };
 
+// Which servers hold which cameras of a dataset split over several (docs/operations.md,
+// "Partitioning a dataset over servers").
+struct GetHolders {
+  static constexpr MessageType kType{19};  // client -> server
+  static constexpr const char* kName = "GET_HOLDERS";
+  std::string dataset;
+  static void fields(auto& m, auto& io) { io.string(m.dataset, kMaxNameBytes); }
+  friend bool operator==(const GetHolders&, const GetHolders&) = default;
+};
+
+// The cameras [first_camera, end_camera) (index k * U + j) and the servers ("host:port") that
+// hold them; here = 1 when the answering server does.
+struct HolderPart {
+  std::uint32_t first_camera = 0, end_camera = 0;
+  std::uint8_t here = 0;
+  std::vector<std::string> servers;
+  static void fields(auto& m, auto& io) {
+    io.u32(m.first_camera);
+    io.u32(m.end_camera);
+    io.u8(m.here);
+    io.strings(m.servers, kMaxNameBytes);
+  }
+  friend bool operator==(const HolderPart&, const HolderPart&) = default;
+};
+
+struct Holders {
+  static constexpr MessageType kType{20};  // server -> client
+  static constexpr const char* kName = "HOLDERS";
+  std::string dataset;
+  std::vector<HolderPart> parts;  // in camera order, covering [0, U * V)
+  static void fields(auto& m, auto& io) {
+    io.string(m.dataset, kMaxNameBytes);
+    io.list(m.parts);
+  }
+  std::string out_of_range() const;
+  friend bool operator==(const Holders&, const Holders&) = default;
+};
+
 // Every message of the protocol: the one list from which type numbers, names, encoders and
 // decoders are derived.
 using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, GetMetadata, Metadata,
                              GetImage, ImageData, GetDataset, DatasetEnd, Render, Frame, Ping, Pong,
-                             ErrorReply, Bye, GetStats, Stats>;
+                             ErrorReply, Bye, GetStats, Stats, GetHolders, Holders>;
 
 MessageType type_of(const Message& message);
 // The message's name ("RENDER"), or "UNKNOWN" for a type no message has.

@@ -55,6 +55,10 @@ TEST_CASE("the protocol document's example frames are real") {
       {"PING", encode_frame(6, Ping{42})},
       {"GET_DATASET", encode_frame(7, GetDataset{"default", WantedEncoding::kStored})},
       {"DATASET_END", encode_frame(7, DatasetEnd{256, 4096, 9298612})},
+      {"GET_HOLDERS", encode_frame(8, GetHolders{"knights"})},
+      {"HOLDERS", encode_frame(8, Holders{"knights",
+                                          {{0, 145, 1, {"10.0.0.1:7700"}},
+                                           {145, 289, 0, {"10.0.0.2:7700", "10.0.0.3:7700"}}}})},
   };
   CHECK(doc.size() == expected.size());
   for (const auto& [name, bytes] : expected) {

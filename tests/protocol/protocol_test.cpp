@@ -127,6 +127,11 @@ TEST_CASE("fields out of range are refused with what is wrong") {
   check(r, 89, 0, "JPEG quality 0");
   check(GetImage{"d", 0, 0, {}, WantedEncoding::kStored}, 15, 3, "wanted encoding 3");
   check(GetDataset{"d", WantedEncoding::kStored}, 3, 2, "wanted encoding 2");
+  // Holders payload: string (2+1), part count (2), then first (4), end (4), here.
+  const Holders holders{"d", {{0, 4, 1, {"a:1"}}, {4, 12, 0, {}}}};
+  check(holders, 5, 1, "part [1, 4) does not follow camera 0");
+  check(holders, 13, 2, "here 2 is not 0 or 1");
+  check(holders, 9, 0, "part [0, 0) does not follow camera 0");
   auto frame = encode_frame(1, GetImage{"d", 0, 0, {0, 0, 0, 0}, WantedEncoding::kStored});
   frame[kHeaderBytes + 11] = 5;  // width 5, height 0
   CHECK(decode_frame(frame).error == ErrorCode::kOutOfRange);

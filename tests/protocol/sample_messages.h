@@ -86,6 +86,8 @@ inline std::vector<Message> every_message() {
       Bye{},
       GetStats{},
       stats,
+      GetHolders{"knights"},
+      Holders{"knights", {{0, 145, 1, {}}, {145, 289, 0, {"10.0.0.2:7700", "10.0.0.3:7700"}}}},
   };
 }
 

@@ -558,6 +558,10 @@ TEST_CASE(
         PING: hex(p.encode_frame(6, p.Ping, {payload: 42})),
         GET_DATASET: hex(p.encode_frame(7, p.GetDataset, {dataset: 'default', encoding: 0})),
         DATASET_END: hex(p.encode_frame(7, p.DatasetEnd, {images: 256, parts: 4096, bytes: 9298612})),
+        GET_HOLDERS: hex(p.encode_frame(8, p.GetHolders, {dataset: 'knights'})),
+        HOLDERS: hex(p.encode_frame(8, p.Holders, {dataset: 'knights', parts: [
+          {first_camera: 0, end_camera: 145, here: 1, servers: ['10.0.0.1:7700']},
+          {first_camera: 145, end_camera: 289, here: 0, servers: ['10.0.0.2:7700', '10.0.0.3:7700']}]})),
       };
       // And back: every whole frame decodes to what was encoded.
       const render = p.decode_frame(p.encode_frame(4, p.Render, {dataset: 'd', eye: {x: 1, y: 2, z: 3}, look_at: {x: 0, y: 0, z: -4},

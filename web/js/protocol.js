@@ -22,18 +22,20 @@ export const kCapabilityTiles = 1;
 export const kCapabilityJpegFrames = 2;
 export const kCapabilityDatasetStream = 4;
 export const kCapabilityStats = 8;
+export const kCapabilityPartitions = 16;  // GET_HOLDERS
 
 export const ErrorCode = Object.freeze({
   kBadMagic: 1, kUnsupportedVersion: 2, kUnknownType: 3, kFrameTooLarge: 4, kMalformed: 5,
   kOutOfRange: 6, kUnknownDataset: 7, kUnknownCamera: 8, kInvalidViewpoint: 9, kUnauthorized: 10,
   kHelloRequired: 11, kBusy: 12, kInternal: 13, kShuttingDown: 14, kTimeout: 15,
+  kNotHeld: 16,
 });
 
 const kErrorNames = {
   1: 'bad magic', 2: 'unsupported version', 3: 'unknown message type', 4: 'frame too large',
   5: 'malformed message', 6: 'field out of range', 7: 'unknown dataset', 8: 'unknown camera',
   9: 'invalid viewpoint', 10: 'unauthorized', 11: 'hello required', 12: 'server busy',
-  13: 'internal error', 14: 'shutting down', 15: 'timeout',
+  13: 'internal error', 14: 'shutting down', 15: 'timeout', 16: 'not held',
 };
 // The C++ to_string(ErrorCode).
 export function error_code_name(code) { return kErrorNames[code] ?? `error ${code}`; }
@@ -45,7 +47,8 @@ export const Subsampling = Object.freeze({ k420: 0, k444: 1 });
 // ---- Messages ---------------------------------------------------------------------------------
 // A field is [name, kind, argument]: u8 u16 u32 u64 (u64 as a Number: exact below 2^53) f64,
 // vec3 ({x, y, z}), rect ({x, y, width, height}), string (max bytes), data (Uint8Array, a view
-// into the received buffer), list (the element's fields), bytes3 (three u8 as an array).
+// into the received buffer), list (the element's fields), strings (max bytes: a u16 count of
+// strings), bytes3 (three u8 as an array).
 
 function image_encoding_problem(e) { return e > 1 ? `encoding ${e} is not 0 (raw) or 1 (jpeg)` : ''; }
 function subsampling_problem(s) { return s > 1 ? `subsampling ${s} is not 0 (4:2:0) or 1 (4:4:4)` : ''; }
@@ -145,10 +148,32 @@ export const Stats = {
            ['cache_misses', 'u64'], ['queue_p50_us', 'u32'], ['queue_p99_us', 'u32'],
            ['render_p50_us', 'u32'], ['render_p99_us', 'u32']],
 };
+export const GetHolders = {
+  kType: 19, kName: 'GET_HOLDERS', fields: [['dataset', 'string', kMaxNameBytes]],
+};
+const kHolderPart = [
+  ['first_camera', 'u32'], ['end_camera', 'u32'], ['here', 'u8'], ['servers', 'strings', kMaxNameBytes],
+];
+export const Holders = {
+  kType: 20, kName: 'HOLDERS',
+  fields: [['dataset', 'string', kMaxNameBytes], ['parts', 'list', kHolderPart]],
+  out_of_range: (m) => {
+    let next = 0;
+    for (const p of m.parts) {
+      if (p.first_camera !== next || p.end_camera <= p.first_camera) {
+        return `part [${p.first_camera}, ${p.end_camera}) does not follow camera ${next} without a gap or overlap`;
+      }
+      if (p.here > 1) return `here ${p.here} is not 0 or 1`;
+      next = p.end_camera;
+    }
+    return '';
+  },
+};
 
 // Every message of the protocol: the one list names, encoders and decoders derive from.
 export const MESSAGES = [Hello, Welcome, ListDatasets, DatasetList, GetMetadata, Metadata, GetImage,
-  ImageData, GetDataset, DatasetEnd, Render, Frame, Ping, Pong, ErrorReply, Bye, GetStats, Stats];
+  ImageData, GetDataset, DatasetEnd, Render, Frame, Ping, Pong, ErrorReply, Bye, GetStats, Stats,
+  GetHolders, Holders];
 
 const kByType = new Map(MESSAGES.map((m) => [m.kType, m]));
 if (kByType.size !== MESSAGES.length) throw new Error('two messages share a type number');
@@ -208,6 +233,10 @@ function write_fields(w, fields, m) {
       case 'list':
         w.u16(v.length);
         for (const item of v) write_fields(w, argument, item);
+        break;
+      case 'strings':
+        w.u16(v.length);
+        for (const item of v) w.string(item, argument);
         break;
       default: throw new Error(`unknown field kind ${kind}`);
     }
@@ -316,6 +345,13 @@ function read_fields(r, fields) {
         const n = r.u16();
         const items = [];
         for (let i = 0; i < n && r.ok; ++i) items.push(read_fields(r, argument));
+        m[name] = items;
+        break;
+      }
+      case 'strings': {
+        const n = r.u16();
+        const items = [];
+        for (let i = 0; i < n && r.ok; ++i) items.push(r.string(argument));
         m[name] = items;
         break;
       }
