@@ -10,15 +10,25 @@
 
 namespace lf::server {
 
+// One part of a dataset split over servers, as the partition map says (partition_map.h): its
+// cameras and the servers ("host:port") that hold them.
+struct HolderRange {
+  CameraRange cameras;
+  std::vector<std::string> servers;
+};
+
 struct CatalogEntry {
   std::string name;
   std::unique_ptr<Dataset> dataset;
+  // The dataset's parts in camera order, from the partition map; empty when the map has no entry
+  // for it (then the dataset is whole, and this server holds every camera).
+  std::vector<HolderRange> holders;
 };
 
 class Catalog {
  public:
   void add(std::string name, std::unique_ptr<Dataset> dataset) {
-    entries_.push_back({std::move(name), std::move(dataset)});
+    entries_.push_back({std::move(name), std::move(dataset), {}});
   }
   // The index of a dataset by name, or -1.
   int find(const std::string& name) const {
@@ -28,6 +38,9 @@ class Catalog {
     return -1;
   }
   const CatalogEntry& at(int index) const { return entries_[static_cast<std::size_t>(index)]; }
+  void set_holders(int index, std::vector<HolderRange> holders) {
+    entries_[static_cast<std::size_t>(index)].holders = std::move(holders);
+  }
   const std::vector<CatalogEntry>& entries() const { return entries_; }
 
  private:

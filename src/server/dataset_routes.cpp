@@ -8,6 +8,8 @@
 #include <optional>
 #include <vector>
 
+#include "server/partition_map.h"
+
 namespace lf::server {
 
 namespace http = boost::beast::http;
@@ -114,7 +116,8 @@ HttpResponse list(const HttpRequest& request, const Catalog& catalog,
 
 HttpResponse manifest(const HttpRequest& request, const Dataset& dataset,
                       const std::string& server_name) {
-  const std::string etag = "\"" + dataset.version() + "\"";
+  // Its own manifest's version: a part's manifest is not its whole's.
+  const std::string etag = "\"" + dataset.manifest_version() + "\"";
   const bool unchanged = request[http::field::if_none_match] == etag;
   HttpResponse r =
       base(unchanged ? http::status::not_modified : http::status::ok, request, server_name);
@@ -163,8 +166,9 @@ std::optional<ByteRange> byte_range(std::string_view header, std::uint64_t size)
   return ByteRange{*first, last};
 }
 
-HttpResponse tile(const HttpRequest& request, const Dataset& dataset,
+HttpResponse tile(const HttpRequest& request, const CatalogEntry& entry,
                   const std::vector<std::string>& segments, const std::string& server_name) {
+  const Dataset& dataset = *entry.dataset;
   const auto error = [&](http::status status, const std::string& text) {
     return error_response(status, text, request, server_name);
   };
@@ -192,6 +196,8 @@ HttpResponse tile(const HttpRequest& request, const Dataset& dataset,
                              std::string(*wanted), version));
   }
   const int camera = g.camera_index(j, k);
+  if (!dataset.holds(camera))
+    return error(http::status::not_found, not_held_message(entry, camera));
   const int index = row * grid.tiles_x() + column;
   const std::span<const std::uint8_t> bytes = dataset.tile_bytes(camera, index);
   const std::uint32_t crc = dataset.tile_crc(camera, index);
@@ -260,7 +266,7 @@ HttpResponse answer_dataset(const HttpRequest& request, const Catalog& catalog,
     return manifest(request, dataset, server_name);
   }
   if (segments->size() == 7 && (*segments)[1] == "cameras" && (*segments)[4] == "tiles") {
-    return tile(request, dataset, *segments, server_name);
+    return tile(request, catalog.at(index), *segments, server_name);
   }
   return error_response(http::status::not_found,
                         "no such resource: " + std::string(path) +

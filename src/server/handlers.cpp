@@ -8,6 +8,7 @@
 #include "render/footprint.h"
 #include "render/render.h"
 #include "server/connection.h"
+#include "server/partition_map.h"
 
 namespace lf::server {
 namespace {
@@ -75,7 +76,8 @@ void handle(Connection& c, const Request& r, const proto::Hello& m) {
   c.reply(r.id, proto::Welcome{
                     .version = proto::kVersion,
                     .capabilities = proto::kCapabilityTiles | proto::kCapabilityJpegFrames |
-                                    proto::kCapabilityDatasetStream | proto::kCapabilityStats,
+                                    proto::kCapabilityDatasetStream | proto::kCapabilityStats |
+                                    proto::kCapabilityPartitions,
                     .max_request_bytes = c.config().max_request_bytes,
                     .max_in_flight = static_cast<std::uint32_t>(c.config().max_in_flight),
                     .server_name = c.config().server_name,
@@ -102,6 +104,27 @@ void handle(Connection& c, const Request& r, const proto::GetMetadata& m) {
 
 void handle(Connection& c, const Request& r, const proto::GetStats&) {
   c.reply(r.id, c.shared().stats());
+}
+
+void handle(Connection& c, const Request& r, const proto::GetHolders& m) {
+  const int index = find_dataset(c, r.id, m.dataset);
+  if (index < 0) return;
+  const CatalogEntry& e = c.shared().catalog.at(index);
+  const CameraRange held = e.dataset->part();
+  proto::Holders holders{.dataset = m.dataset, .parts = {}};
+  if (e.holders.empty()) {
+    holders.parts.push_back({0, static_cast<std::uint32_t>(held.end), 1, {}});
+  }
+  for (const HolderRange& h : e.holders) {
+    holders.parts.push_back({
+        .first_camera = static_cast<std::uint32_t>(h.cameras.first),
+        .end_camera = static_cast<std::uint32_t>(h.cameras.end),
+        .here =
+            static_cast<std::uint8_t>(held.first <= h.cameras.first && h.cameras.end <= held.end),
+        .servers = h.servers,
+    });
+  }
+  c.reply(r.id, holders);
 }
 
 void handle(Connection& c, const Request& r, const proto::Bye&) {
@@ -220,6 +243,11 @@ void handle(Connection& c, const Request& r, const proto::GetImage& m) {
     return;
   }
   const int camera = g.camera_index(m.camera_j, m.camera_k);
+  if (!d.holds(camera)) {
+    c.reply_error(r.id, proto::ErrorCode::kNotHeld,
+                  not_held_message(c.shared().catalog.at(index), camera));
+    return;
+  }
   const proto::ImageEncoding stored = convert::wire_encoding(d.spec().encoding);
   const proto::ImageEncoding wanted = answer_encoding(m.encoding, stored);
   const TileGrid& grid = d.tile_grid();
@@ -289,11 +317,13 @@ void handle(Connection& c, const Request& r, const proto::GetDataset& m) {
     return;
   }
   const Dataset& d = dataset_at(c, index);
+  // A part streams the cameras it holds.
   c.dataset_stream = DatasetStream{
       .request_id = r.id,
       .dataset = index,
       .transcode =
           m.encoding == proto::WantedEncoding::kRaw && d.spec().encoding == Encoding::kJpeg,
+      .camera = d.part().first,
   };
   c.begin_request();
   c.log_access("dataset {}", m.dataset);
@@ -415,6 +445,11 @@ void render_frame(Connection& c, const RenderFrame& job) {
 void handle(Connection& c, const Request& r, const proto::Render& m) {
   const int index = find_dataset(c, r.id, m.dataset);
   if (index < 0) return;
+  if (dataset_at(c, index).is_part()) {
+    c.reply_error(r.id, proto::ErrorCode::kNotHeld,
+                  render_not_held_message(c.shared().catalog.at(index)));
+    return;
+  }
   const std::uint64_t pixels = std::uint64_t{m.width} * m.height;
   if (pixels > c.config().max_frame_pixels) {
     c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
@@ -475,10 +510,9 @@ void pump_stream(Connection& c) {
          c.queued_bytes() < c.config().max_queued_bytes / 2 && !c.closed()) {
     DatasetStream& s = *c.dataset_stream;
     const Dataset& d = dataset_at(c, s.dataset);
-    const SlabGeometry& g = d.geometry();
-    if (s.camera == g.camera_count()) {
+    if (s.camera == d.part().end) {
       c.reply(s.request_id,
-              proto::DatasetEnd{static_cast<std::uint32_t>(g.camera_count()), s.parts, s.bytes});
+              proto::DatasetEnd{static_cast<std::uint32_t>(d.part().count()), s.parts, s.bytes});
       c.end_stream();
       return;
     }

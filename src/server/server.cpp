@@ -19,6 +19,7 @@
 #include "server/catalog.h"
 #include "server/http_session.h"
 #include "server/loop.h"
+#include "server/partition_map.h"
 #include "server/shared.h"
 #include "server/tcp_session.h"
 
@@ -57,6 +58,8 @@ void ServerConfig::validate() const {
 std::string ServerConfig::describe() const {
   std::ostringstream out;
   for (const auto& d : datasets) out << "  dataset           " << d.string() << "\n";
+  out << "  partition-map     " << (partition_map.empty() ? "(none)" : partition_map.string())
+      << "\n";
   out << "  listen            " << listen_address << ":" << port << "\n"
       << "  threads           " << (threads == 0 ? hardware_threads() : threads) << " event loops\n"
       << "  max-connections   " << max_connections << "\n"
@@ -157,6 +160,14 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
     if (s.catalog.find(name) >= 0) throw Error("two datasets are named \"" + name + "\"");
     spdlog::info("opening dataset {} ({})", name, path.string());
     s.catalog.add(name, std::make_unique<Dataset>(Dataset::open(path, s.config.verify)));
+  }
+  server::PartitionMap map;
+  if (!s.config.partition_map.empty()) map = server::load_partition_map(s.config.partition_map);
+  server::apply_partition_map(map, s.config.partition_map, s.catalog);
+  for (const server::CatalogEntry& e : s.catalog.entries()) {
+    if (e.holders.empty()) continue;
+    spdlog::info("dataset {}: {} parts in the partition map, this server holds cameras {}..{}",
+                 e.name, e.holders.size(), e.dataset->part().first, e.dataset->part().end - 1);
   }
   const int loops = s.config.threads == 0 ? hardware_threads() : s.config.threads;
   s.tiles = std::make_unique<server::TileStore>(s.catalog, s.config.cache_bytes, loops);

@@ -18,6 +18,9 @@ namespace lf {
 
 struct ServerConfig {
   std::vector<std::filesystem::path> datasets;  // each served under its directory name
+  // Which servers hold which cameras of datasets split over several (docs/operations.md,
+  // "Partitioning a dataset over servers"); empty: none. A served part needs an entry.
+  std::filesystem::path partition_map;
   std::string listen_address = "127.0.0.1";
   std::uint16_t port = 7420;  // 0: any free port (see Server::port())
   // The HTTP listener (the browser viewer's page and its WebSocket, docs/protocol.md): off when

@@ -19,6 +19,9 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   auto add = o.add_options();
   add("dataset,d", po::value<std::vector<std::string>>(&datasets),
       "dataset directory to serve (repeatable); served under its directory name");
+  add("partition-map", po::value<std::string>(),
+      "JSON file saying which servers hold which camera ranges of datasets split over several "
+      "(lfgen split; configs/partition.example.json); a served part needs an entry");
   add("listen", po::value<std::string>(&c.listen_address)->default_value(c.listen_address),
       "address to listen on");
   add("port,p", po::value<std::uint16_t>(&c.port)->default_value(c.port),
@@ -122,6 +125,7 @@ int lfserver_main(int argc, const char* const* argv) {
   }
   cli::setup_logging(vm);
   for (const auto& d : datasets) config.datasets.emplace_back(d);
+  if (vm.count("partition-map")) config.partition_map = vm["partition-map"].as<std::string>();
   if (vm.count("web-root")) {
     config.web_root = vm["web-root"].as<std::string>();
   } else if (config.http_port >= 0) {
