@@ -76,7 +76,7 @@ install(FILES ${PROJECT_BINARY_DIR}/install/server.ini
         DESTINATION ${LF_INSTALL_SYSCONFDIR}/lightfield-serve)
 install(FILES ${PROJECT_BINARY_DIR}/install/lfserver.service DESTINATION ${LF_SYSTEMD_UNIT_DIR})
 install(DIRECTORY docs/ DESTINATION ${LF_INSTALL_DOCDIR})
-install(FILES configs/haproxy.cfg configs/nginx-tile-cache.conf
+install(FILES configs/haproxy.cfg configs/nginx-tile-cache.conf configs/partition.example.json
         DESTINATION ${LF_INSTALL_DOCDIR}/examples)
 
 if(LF_BUILD_TESTS)

@@ -160,6 +160,22 @@ TEST_CASE("two servers, one part each: holders, held images, NOT_HELD, part stre
     CHECK(next == part.end * 12);
     CHECK(bytes == stored);
   }
+  // As raw: one decoded image per held camera.
+  cb.send(10, proto::GetDataset{"tiled", proto::WantedEncoding::kRaw});
+  for (int camera = 10;; ++camera) {
+    const auto r = cb.receive();
+    REQUIRE(r);
+    if (std::holds_alternative<proto::DatasetEnd>(r->message)) {
+      CHECK(camera == 20);
+      CHECK(std::get<proto::DatasetEnd>(r->message).images == 10);
+      CHECK(std::get<proto::DatasetEnd>(r->message).parts == 10);
+      break;
+    }
+    const auto& image = as<proto::ImageData>(*r);
+    CHECK(s.whole->geometry().camera_index(image.camera_j, image.camera_k) == camera);
+    CHECK(image.encoding == proto::ImageEncoding::kRaw);
+    CHECK(image.data.size() == 64 * 48 * 3);
+  }
   CHECK(a.stop() == 0);
   CHECK(b.stop() == 0);
 }
