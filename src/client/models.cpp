@@ -14,6 +14,7 @@
 #include <boost/asio/this_coro.hpp>
 #include <boost/asio/use_awaitable.hpp>
 
+#include "client/partitioned_tiles.h"
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/error.h"
@@ -630,9 +631,13 @@ asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection& connec
   if (options.tiles) {
     tiles = co_await options.tiles(connection, dataset);
   } else {
-    tiles = std::make_unique<ConnectionTileSource>(connection, options.dataset, dataset.geometry,
-                                                   dataset.grid);
-    stream = true;
+    tiles = co_await PartitionedTileSource::open(connection, options.dataset, dataset.geometry,
+                                                 dataset.grid);
+    if (tiles == nullptr) {  // the connection's server holds every camera
+      tiles = std::make_unique<ConnectionTileSource>(connection, options.dataset, dataset.geometry,
+                                                     dataset.grid);
+      stream = true;
+    }
   }
   switch (mode) {
     case Mode::kLocal:
