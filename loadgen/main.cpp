@@ -48,6 +48,13 @@ int run_command(int argc, const char* const* argv) {
       "ms between reconnect attempts at most");
   add("token", po::value<std::string>(&cfg.token)->default_value(""),
       "access token, if the server wants one");
+  add("http-tiles", po::value<std::string>(),
+      "HOST:PORT[,HOST:PORT...]: on-demand and local clients fetch stored tiles over HTTP from\n"
+      "these (lfserver's --http-port, or a cache in front of it such as\n"
+      "configs/nginx-tile-cache.conf), failing over in order; metadata still comes over the\n"
+      "protocol from --server (default: tiles over the protocol too)");
+  add("http-pipeline", po::value<int>(&cfg.http_pipeline)->default_value(cfg.http_pipeline),
+      "with --http-tiles: HTTP requests in flight per client (pipelined on its connection)");
   add("dataset", po::value<std::string>(&cfg.model.dataset)->default_value(""),
       "dataset name (default: the server's first)");
   add("mode", po::value<std::string>()->default_value("all"),
@@ -100,6 +107,15 @@ int run_command(int argc, const char* const* argv) {
   } catch (const Error& e) {
     throw cli::UsageError(std::string("--server: ") + e.what());
   }
+  if (vm.count("http-tiles")) {
+    try {
+      cfg.http_tiles = client::parse_endpoints(vm["http-tiles"].as<std::string>());
+    } catch (const Error& e) {
+      throw cli::UsageError(std::string("--http-tiles: ") + e.what());
+    }
+  }
+  if (cfg.http_pipeline < 1 || cfg.http_pipeline > 1024)
+    throw cli::UsageError("--http-pipeline must be 1..1024");
   if (cfg.reconnect.max_attempts < 0 || cfg.reconnect.max_attempts > 1000)
     throw cli::UsageError("--reconnect-attempts must be 0..1000");
   cfg.reconnect.initial_delay = std::chrono::milliseconds(vm["reconnect-delay"].as<int>());

@@ -13,6 +13,7 @@
 #include <random>
 #include <thread>
 
+#include "client/http_tiles.h"
 #include "codec/image_file.h"
 #include "common/error.h"
 #include "common/parallel.h"
@@ -67,6 +68,21 @@ Probe probe(const RunConfig& cfg) {
     }
   }
   return out;
+}
+
+// A client's tile source over HTTP (RunConfig::http_tiles).
+asio::awaitable<std::unique_ptr<client::TileSource>> open_http_tiles(
+    const RunConfig& cfg, std::string dataset, client::Connection& connection,
+    const client::RemoteDataset& remote) {
+  client::HttpTileOptions o;
+  o.servers = cfg.http_tiles;
+  o.dataset = std::move(dataset);
+  o.token = cfg.token;
+  o.pipeline = cfg.http_pipeline;
+  o.reconnect = cfg.reconnect;
+  o.timeout = cfg.connect_timeout;
+  co_return co_await client::HttpTileSource::open(connection.io(), std::move(o), remote.geometry,
+                                                  remote.grid, remote.metadata.encoding);
 }
 
 struct Shared {
@@ -320,6 +336,12 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
     options.dataset = before.datasets.front().name;
   }
   result.dataset = options.dataset;
+  if (!cfg.http_tiles.empty()) {
+    options.tiles = [&cfg, dataset = options.dataset](client::Connection& c,
+                                                      const client::RemoteDataset& remote) {
+      return open_http_tiles(cfg, dataset, c, remote);
+    };
+  }
   for (const proto::DatasetSummary& d : before.datasets) {
     if (d.name != options.dataset) continue;
     result.width = cfg.width > 0 ? cfg.width : d.image_width;

@@ -23,6 +23,10 @@ struct RunConfig {
   std::vector<client::Endpoint> servers{{"127.0.0.1", 7420}};
   client::ReconnectPolicy reconnect{.max_attempts = 8};
   std::string token;
+  // On-demand and local: fetch stored tiles over HTTP from these (lfserver's HTTP listener, or a
+  // cache in front of it), failing over in order; empty: over the protocol connection.
+  std::vector<client::Endpoint> http_tiles;
+  int http_pipeline = 16;  // HTTP requests in flight per client
   int clients = 4;
   int threads = 0;            // 0: one per core
   int width = 0, height = 0;  // 0: the dataset's image size

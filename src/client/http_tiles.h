@@ -69,7 +69,7 @@ class HttpTileSource final : public TileSource {
   // Requests written and answers read, over every connection.
   std::uint64_t bytes_sent() const;
   std::uint64_t bytes_received() const;
-  void close();
+  void close() override;
 
  private:
   explicit HttpTileSource(std::shared_ptr<detail::HttpCore> core) : core_(std::move(core)) {}

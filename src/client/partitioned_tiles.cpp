@@ -68,9 +68,9 @@ boost::asio::awaitable<std::unique_ptr<PartitionedTileSource>> PartitionedTileSo
         co_await range.own->open(servers, connection.client_name(), connection.token(),
                                  connection.timeout(), connection.policy());
       } catch (const ClientError& e) {
-        throw ClientError(ClientError::Kind::kConnect,
-                          "cameras " + std::to_string(range.first) + ".." +
-                              std::to_string(range.end - 1) + " of " + dataset + ": " + e.what());
+        throw ClientError(ClientError::Kind::kConnect, "cameras " + std::to_string(range.first) +
+                                                           ".." + std::to_string(range.end - 1) +
+                                                           " of " + dataset + ": " + e.what());
       }
       through = range.own.get();
     }
@@ -80,7 +80,9 @@ boost::asio::awaitable<std::unique_ptr<PartitionedTileSource>> PartitionedTileSo
   co_return source;
 }
 
-PartitionedTileSource::~PartitionedTileSource() { close(); }
+PartitionedTileSource::~PartitionedTileSource() {
+  close();
+}
 
 void PartitionedTileSource::close() {
   for (Range& range : ranges_) {

@@ -11,6 +11,7 @@
 
 #include "client/path.h"
 #include "common/file_io.h"
+#include "common/process.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
 #include "render/footprint.h"
@@ -498,6 +499,107 @@ TEST_CASE("without a reconnect policy, or when its attempts run out, a lost conn
       if (c == bounded.get()) CHECK(error.find("3 reconnect attempts failed") != std::string::npos);
     }
     CHECK(bounded->reconnects() == 0);
+  });
+}
+
+}  // namespace
+}  // namespace lf::client
+
+namespace lf::client {
+namespace {
+
+// The "tiled" test dataset split in two parts (cameras [0, 10) and [10, 20)), each on its own
+// lfserver with one partition map; part 2's holders list a server that is not running first.
+struct PartitionedFixture {
+  testing::TempDir dir;
+  std::unique_ptr<testing::ServerProcess> a, b;
+  PartitionedFixture() {
+    testing::write_test_datasets(dir.path());
+    const Dataset whole = Dataset::open(dir / "tiled");
+    const std::uint16_t port_a = free_loopback_port(), port_b = free_loopback_port();
+    const std::string map =
+        R"({"datasets": {"tiled": [{"cameras": [0, 10], "servers": ["127.0.0.1:)" +
+        std::to_string(port_a) +
+        R"("]}, {"cameras": [10, 20], "servers": ["127.0.0.1:1", "127.0.0.1:)" +
+        std::to_string(port_b) + R"("]}]}})";
+    write_file_atomic(dir / "map.json", map);
+    std::unique_ptr<testing::ServerProcess>* servers[] = {&a, &b};
+    const std::uint16_t ports[] = {port_a, port_b};
+    for (int i = 0; i < 2; ++i) {
+      const auto part = dir / ("part" + std::to_string(i + 1)) / "tiled";
+      std::filesystem::create_directories(part.parent_path());
+      write_dataset_part(whole, split_range(whole.geometry(), 2, i + 1), part, false);
+      *servers[i] = std::make_unique<testing::ServerProcess>(
+          dir.path(), std::vector<std::string>{"--dataset", part.string(), "--partition-map",
+                                               (dir / "map.json").string(), "--port",
+                                               std::to_string(ports[i])});
+    }
+  }
+};
+
+// Image parts a server has sent, from its STATS.
+asio::awaitable<std::uint64_t> parts_sent(asio::io_context& io, std::uint16_t port) {
+  auto c = co_await connect(io, port);
+  const std::uint32_t id = c->send(proto::GetStats{});
+  Reply r = co_await c->receive(id, std::chrono::milliseconds(5000));
+  c->close();
+  co_return std::get<proto::Stats>(r.message).image_parts;
+}
+
+TEST_CASE("a partitioned dataset: on-demand and local clients fetch each tile from its holder") {
+  PartitionedFixture f;
+  const Dataset whole = Dataset::open(f.dir / "tiled");
+  // A view whose footprint spans both parts' cameras.
+  const Viewer viewer = viewer_at(whole.geometry(), {0, {0.1, 0.05, 6}, std::nullopt}, 48, 40);
+  const Footprint footprint = compute_footprint(whole.geometry(), viewer, Scheme::kUVBilinear, 16);
+  int in_a = 0, in_b = 0;
+  for (const TileId t : footprint.tiles()) ++(t.camera < 10 ? in_a : in_b);
+  REQUIRE(in_a > 0);
+  REQUIRE(in_b > 0);
+  const Image expected = local_reference(f.dir / "tiled", viewer, Scheme::kUVBilinear);
+  std::uint64_t sent_a = 0, sent_b = 0;
+  for (const Mode mode : {Mode::kOnDemand, Mode::kLocal}) {
+    CAPTURE(to_string(mode));
+    // Through either server: each serves the part it holds and names the other's holders.
+    for (const testing::ServerProcess* server : {f.a.get(), f.b.get()}) {
+      run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+        auto c = co_await connect(io, server->port());
+        ModelOptions options;
+        options.dataset = "tiled";
+        auto model = co_await make_model(mode, *c, options);
+        const FrameCost setup = co_await model->setup();
+        if (mode == Mode::kLocal) CHECK(setup.fetched == 20 * 12);  // every tile, from both
+        Image frame;
+        const FrameCost cost = co_await model->render_frame(viewer, frame);
+        CHECK(frame.pixels == expected.pixels);
+        if (mode == Mode::kOnDemand) CHECK(cost.fetched == in_a + in_b);
+        CHECK(model->checksum_errors() == 0);
+        model->close();
+        const std::uint64_t a = co_await parts_sent(io, f.a->port());
+        const std::uint64_t b = co_await parts_sent(io, f.b->port());
+        // Each server sent exactly the tiles of its own cameras.
+        const int from_a = mode == Mode::kLocal ? 10 * 12 : in_a;
+        const int from_b = mode == Mode::kLocal ? 10 * 12 : in_b;
+        CHECK(a - sent_a == static_cast<std::uint64_t>(from_a));
+        CHECK(b - sent_b == static_cast<std::uint64_t>(from_b));
+        sent_a = a;
+        sent_b = b;
+      });
+    }
+  }
+  // A remote frame needs a server that holds the whole dataset: the refusal says so.
+  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect(io, f.a->port());
+    ModelOptions options;
+    options.dataset = "tiled";
+    auto model = co_await make_model(Mode::kRemote, *c, options);
+    Image frame;
+    try {
+      co_await model->render_frame(viewer, frame);
+      FAIL("a part's server rendered a frame");
+    } catch (const ClientError& e) {
+      CHECK(std::string(e.what()).find("not held") != std::string::npos);
+    }
   });
 }
 
