@@ -449,5 +449,70 @@ TEST_CASE("tiles through a real nginx cache: the second pass never reaches lfser
   CHECK(http_requests(server.http_port()) == before + 1);
 }
 
+TEST_CASE("lfloadgen through the nginx cache: local and on-demand tiles, the second run cached") {
+  const fs::path nginx = required_program("nginx");
+  if (nginx.empty()) return;
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "tiled").string(), "--threads",
+                                             "1", "--http-port", "0", "--web-root", ""});
+  fs::create_directories(dir / "nginx");
+  NginxCache cache(nginx, dir / "nginx", server.http_port());
+
+  constexpr int kClients = 12;
+  // One run of a model: metadata over the protocol, every tile through the cache. Returns the
+  // tiles its clients fetched.
+  const auto run = [&](const std::string& mode, const std::string& name) {
+    ChildProcess load({testing::program("lfloadgen"),
+                       "--server",
+                       fmt::format("127.0.0.1:{}", server.port()),
+                       "--http-tiles",
+                       fmt::format("127.0.0.1:{}", cache.port()),
+                       "--dataset",
+                       "tiled",
+                       "--mode",
+                       mode,
+                       "--clients",
+                       std::to_string(kClients),
+                       "--frames",
+                       "20",
+                       "--size",
+                       "32",
+                       "--cache-images",
+                       "4",
+                       "--save-frames",
+                       "0",
+                       "--out",
+                       (dir / name).string(),
+                       "--quiet"},
+                      dir / (name + ".log"));
+    CHECK_MESSAGE(load.wait() == 0, load.log());
+    const auto summary = read_csv(dir / name / "summary.csv");
+    REQUIRE(summary.size() == 1);
+    CHECK(summary.front().at("failed_clients") == "0");
+    CHECK(summary.front().at("checksum_errors") == "0");
+    CHECK(summary.front().at("frames") == std::to_string(kClients * 20));
+    long fetched = 0;
+    for (const auto& row : read_csv(dir / name / "frames.csv")) {
+      CHECK(row.at("status") == "ok");
+      fetched += std::stol(row.at("images_fetched"));
+    }
+    return fetched;
+  };
+  for (const std::string mode : {"ondemand", "local"}) {
+    CAPTURE(mode);
+    run(mode, mode + "-1");
+    // The second run: every tile from the cache. lfserver's HTTP listener answers only each
+    // client's look-up of the dataset's version (GET /datasets/, revalidated) and the metrics.
+    const double before = http_requests(server.http_port());
+    const long fetched = run(mode, mode + "-2");
+    const double answered = http_requests(server.http_port()) - before;
+    MESSAGE(mode << ": " << fetched << " tiles fetched through the cache, " << answered
+                 << " requests reached lfserver");
+    CHECK(fetched > 10 * kClients);
+    CHECK(answered <= kClients + 1);
+  }
+}
+
 }  // namespace
 }  // namespace lf
