@@ -19,6 +19,28 @@ ChromaSubsampling parse_chroma_subsampling(const std::string& text) {
   throw Error("'" + text + "' is not a chroma subsampling (444 or 420)");
 }
 
+std::string to_string(JpegDct dct) {
+  return dct == JpegDct::kFast ? "fast" : "accurate";
+}
+
+JpegDct parse_jpeg_dct(const std::string& text) {
+  if (text == "accurate") return JpegDct::kAccurate;
+  if (text == "fast") return JpegDct::kFast;
+  throw Error("'" + text + "' is not a JPEG DCT (accurate or fast)");
+}
+
+namespace {
+
+int dct_flag(JpegDct dct) {
+  return dct == JpegDct::kFast ? TJFLAG_FASTDCT : TJFLAG_ACCURATEDCT;
+}
+
+int tj_subsampling(ChromaSubsampling s) {
+  return s == ChromaSubsampling::k444 ? TJSAMP_444 : TJSAMP_420;
+}
+
+}  // namespace
+
 JpegCodec::JpegCodec() = default;
 
 JpegCodec::~JpegCodec() {
@@ -53,22 +75,61 @@ std::span<const std::uint8_t> JpegCodec::encode(const std::uint8_t* rgb, int wid
 }
 
 void JpegCodec::encode_into(const std::uint8_t* rgb, int width, int height, int quality,
-                            ChromaSubsampling subsampling, std::vector<std::uint8_t>& out) {
+                            ChromaSubsampling subsampling, std::vector<std::uint8_t>& out,
+                            JpegDct dct) {
   if (quality < 1 || quality > 100) throw Error("JPEG quality must be in [1, 100]");
   if (compressor_ == nullptr) {
     compressor_ = tjInitCompress();
     if (compressor_ == nullptr)
       throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
   }
-  const int samp = subsampling == ChromaSubsampling::k444 ? TJSAMP_444 : TJSAMP_420;
+  const int samp = tj_subsampling(subsampling);
   out.resize(tjBufSize(width, height, samp));
   unsigned char* buffer = out.data();
   unsigned long size = out.size();
   if (tjCompress2(compressor_, rgb, width, 0, height, TJPF_RGB, &buffer, &size, samp, quality,
-                  TJFLAG_NOREALLOC | TJFLAG_ACCURATEDCT) != 0) {
+                  TJFLAG_NOREALLOC | dct_flag(dct)) != 0) {
     throw Error(std::string("JPEG encoding failed: ") + tjGetErrorStr2(compressor_));
   }
   out.resize(size);
+}
+
+void JpegCodec::encode_yuv_into(const YuvImage& yuv, int quality, std::vector<std::uint8_t>& out,
+                                JpegDct dct) {
+  if (quality < 1 || quality > 100) throw Error("JPEG quality must be in [1, 100]");
+  if (yuv.data.size() < yuv.luma_bytes() + 2 * yuv.chroma_bytes())
+    throw Error("YCbCr planes smaller than their frame");
+  if (compressor_ == nullptr) {
+    compressor_ = tjInitCompress();
+    if (compressor_ == nullptr)
+      throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
+  }
+  const int samp = tj_subsampling(yuv.subsampling);
+  out.resize(tjBufSize(yuv.width, yuv.height, samp));
+  unsigned char* buffer = out.data();
+  unsigned long size = out.size();
+  const unsigned char* planes[3] = {yuv.plane(0), yuv.plane(1), yuv.plane(2)};
+  const int strides[3] = {yuv.plane_width(0), yuv.plane_width(1), yuv.plane_width(2)};
+  if (tjCompressFromYUVPlanes(compressor_, planes, yuv.width, strides, yuv.height, samp, &buffer,
+                              &size, quality, TJFLAG_NOREALLOC | dct_flag(dct)) != 0) {
+    throw Error(std::string("JPEG encoding failed: ") + tjGetErrorStr2(compressor_));
+  }
+  out.resize(size);
+}
+
+void JpegCodec::rgb_to_yuv(const Image& image, ChromaSubsampling subsampling, YuvImage& out) {
+  if (compressor_ == nullptr) {
+    compressor_ = tjInitCompress();
+    if (compressor_ == nullptr)
+      throw Error(std::string("cannot start JPEG encoder: ") + tjGetErrorStr2(nullptr));
+  }
+  out.reshape(image.width, image.height, subsampling);
+  unsigned char* planes[3] = {out.plane(0), out.plane(1), out.plane(2)};
+  int strides[3] = {out.plane_width(0), out.plane_width(1), out.plane_width(2)};
+  if (tjEncodeYUVPlanes(compressor_, image.pixels.data(), image.width, 0, image.height, TJPF_RGB,
+                        planes, strides, tj_subsampling(subsampling), 0) != 0) {
+    throw Error(std::string("colour conversion failed: ") + tjGetErrorStr2(compressor_));
+  }
 }
 
 JpegHeader JpegCodec::header(std::span<const std::uint8_t> jpeg) {

@@ -11,13 +11,20 @@
 #include <vector>
 
 #include "common/image.h"
+#include "common/yuv_image.h"
 
 namespace lf {
 
-enum class ChromaSubsampling { k444, k420 };
-
-std::string to_string(ChromaSubsampling s);
+std::string to_string(ChromaSubsampling s);  // ChromaSubsampling: common/yuv_image.h
 ChromaSubsampling parse_chroma_subsampling(const std::string& text);  // "444" or "420"
+
+// The encoder's forward DCT: libjpeg's accurate integer DCT (islow) or its fast integer one
+// (ifast, TJFLAG_FASTDCT), slightly less exact and, with libjpeg-turbo's SIMD code, hardly
+// quicker (docs/results.md).
+enum class JpegDct { kAccurate, kFast };
+
+std::string to_string(JpegDct dct);
+JpegDct parse_jpeg_dct(const std::string& text);  // "accurate" or "fast"
 
 struct JpegHeader {
   int width = 0;
@@ -42,7 +49,16 @@ class JpegCodec {
   }
   // Encodes into `out` (resized to the JPEG's size; its capacity is reused across calls).
   void encode_into(const std::uint8_t* rgb, int width, int height, int quality,
-                   ChromaSubsampling subsampling, std::vector<std::uint8_t>& out);
+                   ChromaSubsampling subsampling, std::vector<std::uint8_t>& out,
+                   JpegDct dct = JpegDct::kAccurate);
+  // Encodes YCbCr planes (no colour conversion: TurboJPEG's YUV interface) into `out`, as
+  // encode_into does. A frame's planes as yuv_image.h describes them give the JPEG its RGB8
+  // pixels would (but for a 4:2:0 frame's partial edge blocks, yuv_image.h says why).
+  void encode_yuv_into(const YuvImage& yuv, int quality, std::vector<std::uint8_t>& out,
+                       JpegDct dct = JpegDct::kAccurate);
+  // TurboJPEG's own colour conversion (and downsampling) of RGB8 pixels into `out`'s planes:
+  // what encode() compresses, and what the renderer's YCbCr output is tested against.
+  void rgb_to_yuv(const Image& image, ChromaSubsampling subsampling, YuvImage& out);
   // Reads the header only; throws lf::Error on data that is not a JPEG.
   JpegHeader header(std::span<const std::uint8_t> jpeg);
   // Decodes into `out`, resizing it; throws lf::Error on corrupt data.

@@ -26,6 +26,46 @@ TEST_CASE("JPEG round trip keeps smooth content close") {
   }
 }
 
+TEST_CASE("YCbCr planes compress to the RGB frame's JPEG, odd sizes, both DCTs") {
+  // TurboJPEG's own planes of an image (rgb_to_yuv) through its YUV interface: the same JPEG as
+  // from the RGB pixels, byte for byte, at 4:4:4 and for 4:2:0 frames of whole 16 px blocks. A
+  // 4:2:0 frame with a partial block differs in that block only: the YUV interface fills it by
+  // repeating the chroma plane's last sample, the RGB path repeats the last full-resolution
+  // column and row before downsampling. The decoded frames then differ at the frame's right and
+  // bottom edge by a few levels: within 45 dB of each other (measured 52-69 dB here).
+  JpegCodec codec;
+  for (const auto& size : {std::pair{1, 1}, std::pair{33, 17}, std::pair{64, 48}, std::pair{50, 9},
+                           std::pair{40, 64}, std::pair{64, 63}}) {
+    const Image image = testing::smooth_image(size.first, size.second, 4);
+    for (const auto subsampling : {ChromaSubsampling::k444, ChromaSubsampling::k420}) {
+      YuvImage planes;
+      codec.rgb_to_yuv(image, subsampling, planes);
+      CHECK(planes.luma_width() ==
+            (subsampling == ChromaSubsampling::k420 ? size.first + size.first % 2 : size.first));
+      for (const JpegDct dct : {JpegDct::kAccurate, JpegDct::kFast}) {
+        CAPTURE(size.first);
+        CAPTURE(size.second);
+        CAPTURE(to_string(subsampling));
+        CAPTURE(to_string(dct));
+        std::vector<std::uint8_t> from_rgb, from_planes;
+        codec.encode_into(image.pixels.data(), image.width, image.height, 90, subsampling, from_rgb,
+                          dct);
+        codec.encode_yuv_into(planes, 90, from_planes, dct);
+        const bool whole_blocks = size.first % 16 == 0 && size.second % 16 == 0;
+        if (subsampling == ChromaSubsampling::k444 || whole_blocks) {
+          CHECK(from_planes == from_rgb);
+        } else {
+          CHECK(compare_images(decode_jpeg(from_planes), decode_jpeg(from_rgb)).psnr_db >= 45);
+        }
+      }
+    }
+  }
+  CHECK(parse_jpeg_dct("fast") == JpegDct::kFast);
+  CHECK(parse_jpeg_dct(to_string(JpegDct::kAccurate)) == JpegDct::kAccurate);
+  CHECK_THROWS_WITH_AS(parse_jpeg_dct("float"), "'float' is not a JPEG DCT (accurate or fast)",
+                       Error);
+}
+
 TEST_CASE("JPEG codec reuses its buffer and reads headers") {
   JpegCodec codec;
   const Image a = testing::smooth_image(32, 16, 1);
