@@ -15,6 +15,7 @@
 #include "render/kernel.h"
 #include "render/scheme.h"
 #include "render/simd.h"
+#include "render/ycc.h"
 
 namespace lf::detail {
 
@@ -36,9 +37,11 @@ struct ChunkLoops {
   RenderChunkFunction render = nullptr;
 };
 
-// One instruction set's loops, indexed by the Scheme's value.
+// One instruction set's loops, indexed by the Scheme's value, and its RGB to YCbCr conversions
+// (ycc.h).
 struct LoopTable {
   ChunkLoops by_scheme[4];
+  YccLoops ycc;
 };
 
 // Each instruction set's table (the vector ones only where the build has them: LF_RENDER_X86).
@@ -50,16 +53,21 @@ const LoopTable& avx512_loops();
 // The loops of `scheme` at `level`, or at simd_level(): what render() and compute_footprint() run.
 const ChunkLoops& chunk_loops(Scheme scheme, SimdLevel level);
 const ChunkLoops& chunk_loops(Scheme scheme);
+// The conversions at `level`, or at simd_level().
+const YccLoops& ycc_loops(SimdLevel level);
+const YccLoops& ycc_loops();
 
 }  // namespace lf::detail
 
 namespace lf::detail::inline LF_RENDER_ISA {
 
-// Builds a table from Loops<S>::taps and Loops<S>::render, in constant evaluation only (each
-// instruction set's file holds its table as a constant: no code of it runs before it is chosen).
+// Builds a table from Loops<S>::taps and Loops<S>::render and the conversions, in constant
+// evaluation only (each instruction set's file holds its table as a constant: no code of it runs
+// before it is chosen).
 template <template <Scheme> class Loops>
-constexpr LoopTable loop_table() {
+constexpr LoopTable loop_table(YccLoops ycc) {
   LoopTable table;
+  table.ycc = ycc;
   const auto set = [&table]<Scheme S>() {
     table.by_scheme[static_cast<int>(S)] = {Loops<S>::taps, Loops<S>::render};
   };

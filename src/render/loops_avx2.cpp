@@ -1,10 +1,12 @@
 // The AVX2 loops, this file compiled with -mavx2 (and nothing else: no FMA, so the taps' float
 // arithmetic is the portable loop's): the taps vectorised eight lanes wide, the blends eight pixels
-// at a time (simd_avx2.h) with the portable code for the groups those do not handle.
+// at a time (simd_avx2.h) with the portable code for the groups those do not handle; the YCbCr
+// conversions sixteen pixels at a time (ycc_avx2.h).
 #include "render/blend.h"
 #include "render/kernel.h"
 #include "render/loops.h"
 #include "render/simd_avx2.h"
+#include "render/ycc_avx2.h"
 
 namespace lf::detail {
 namespace {
@@ -21,7 +23,7 @@ struct Avx2Loops {
   }
 };
 
-constexpr LoopTable kAvx2Loops = loop_table<Avx2Loops>();
+constexpr LoopTable kAvx2Loops = loop_table<Avx2Loops>({avx2::ycc420_rows, avx2::ycc444_row});
 
 }  // namespace
 

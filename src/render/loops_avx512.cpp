@@ -1,11 +1,12 @@
 // The AVX-512 loops, this file compiled with -mavx512f -mavx512bw -mavx512vl -mavx512dq
 // -mavx512vbmi (no FMA, as for AVX2): the taps vectorised sixteen lanes wide, the blends sixteen
 // pixels at a time (simd_avx512.h), with the AVX2 blends and then the portable code for the groups
-// those do not handle.
+// those do not handle. The YCbCr conversions are the AVX2 ones (ycc_avx2.h), compiled here.
 #include "render/blend.h"
 #include "render/kernel.h"
 #include "render/loops.h"
 #include "render/simd_avx512.h"
+#include "render/ycc_avx2.h"
 
 namespace lf::detail {
 namespace {
@@ -22,7 +23,7 @@ struct Avx512Loops {
   }
 };
 
-constexpr LoopTable kAvx512Loops = loop_table<Avx512Loops>();
+constexpr LoopTable kAvx512Loops = loop_table<Avx512Loops>({avx2::ycc420_rows, avx2::ycc444_row});
 
 }  // namespace
 

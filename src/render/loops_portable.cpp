@@ -1,8 +1,10 @@
-// The portable loops: blend.h's per-pixel blend over each chunk, for processors without the vector
-// instruction sets (and as the reference the vector loops are tested against).
+// The portable loops: blend.h's per-pixel blend over each chunk and ycc.h's conversions, for
+// processors without the vector instruction sets (and as the reference the vector loops are tested
+// against).
 #include "render/blend.h"
 #include "render/kernel.h"
 #include "render/loops.h"
+#include "render/ycc.h"
 
 namespace lf::detail {
 namespace {
@@ -19,7 +21,7 @@ struct PortableLoops {
   }
 };
 
-constexpr LoopTable kPortableLoops = loop_table<PortableLoops>();
+constexpr LoopTable kPortableLoops = loop_table<PortableLoops>({ycc420_rows, ycc444_row});
 
 }  // namespace
 

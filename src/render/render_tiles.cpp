@@ -3,13 +3,15 @@
 // The portable loop only: on-demand clients render small frames, and the pixels are identical to
 // render() of the same data whatever loop either uses. The lookup tables are kept per thread, so
 // a thread rendering frame after frame (a server loop) allocates nothing once it has seen its
-// largest images.
+// largest images. Into RGB8, or into YCbCr planes through a row band (ycc.h) with the vector
+// conversion of simd_level().
 #include <algorithm>
 #include <vector>
 
 #include "common/error.h"
 #include "render/blend.h"
 #include "render/kernel.h"
+#include "render/loops.h"
 #include "render/render.h"
 
 namespace lf {
@@ -37,10 +39,9 @@ const std::uint8_t* camera_pixel(const TiledSources& src, int j, int k, int x, i
          src.offset_in_row[x];
 }
 
-}  // namespace
-
-void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
-            Image& out) {
+// Checks the light field and the viewer, and returns its sources over the calling thread's lookup
+// tables.
+TiledSources tiled_sources(const TiledLightFieldView& lf, const Viewer& viewer) {
   const SlabGeometry& g = lf.geometry;
   validate(g);
   validate(g, viewer);
@@ -49,8 +50,6 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
                 " tiles, geometry and grid need " +
                 std::to_string(g.camera_count() * lf.grid.count()));
   }
-  if (out.width != viewer.width || out.height != viewer.height)
-    out = Image(viewer.width, viewer.height);
   const TileGrid& grid = lf.grid;
   thread_local std::vector<int> tile_of_column, offset_in_row, tile_of_row, row_in_tile, pitch;
   tile_of_column.resize(static_cast<std::size_t>(g.image_width));
@@ -68,20 +67,47 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
   }
   for (int tx = 0; tx < grid.tiles_x(); ++tx)
     pitch[static_cast<std::size_t>(tx)] = 3 * grid.rect(tx).width;
-  const TiledSources src{lf.tiles.data(),       g.cameras_u,          grid.count(),
-                         tile_of_column.data(), offset_in_row.data(), tile_of_row.data(),
-                         row_in_tile.data(),    pitch.data()};
+  return {lf.tiles.data(),      g.cameras_u,        grid.count(),       tile_of_column.data(),
+          offset_in_row.data(), tile_of_row.data(), row_in_tile.data(), pitch.data()};
+}
 
-  const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
+// Row y of the frame into `row`.
+template <Scheme S>
+void render_row(const TiledSources& src, const detail::FramePlan& plan, Rgb8 background, int y,
+                detail::ChunkTaps& t, std::uint8_t* row) {
+  const detail::RowForms forms = detail::row_forms(plan, y);
+  for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
+    detail::render_chunk<S>(plan, forms, x0, std::min(detail::kChunk, plan.width - x0), t, src,
+                            background, row + 3 * x0);
+  }
+}
+
+}  // namespace
+
+void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
+            Image& out) {
+  const TiledSources src = tiled_sources(lf, viewer);
+  if (out.width != viewer.width || out.height != viewer.height)
+    out = Image(viewer.width, viewer.height);
+  const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
   detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
     detail::ChunkTaps t;
-    for (int y = 0; y < viewer.height; ++y) {
-      const detail::RowForms forms = detail::row_forms(plan, y);
-      for (int x0 = 0; x0 < viewer.width; x0 += detail::kChunk) {
-        detail::render_chunk<S>(plan, forms, x0, std::min(detail::kChunk, viewer.width - x0), t,
-                                src, options.background, out.row(y) + 3 * x0);
-      }
-    }
+    for (int y = 0; y < viewer.height; ++y)
+      render_row<S>(src, plan, options.background, y, t, out.row(y));
+  });
+}
+
+void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
+            YuvImage& out) {
+  const TiledSources src = tiled_sources(lf, viewer);
+  out.reshape(viewer.width, viewer.height, out.subsampling);
+  const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
+  detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
+    detail::ChunkTaps t;
+    detail::render_ycc_rows(
+        detail::ycc_loops(), 0, viewer.height,
+        [&](int y, std::uint8_t* row) { render_row<S>(src, plan, options.background, y, t, row); },
+        out);
   });
 }
 
