@@ -347,14 +347,33 @@ FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds
   return sources;
 }
 
-// The framebuffer as the request wants it sent: raw, or JPEG in a pooled buffer.
-std::vector<std::uint8_t> encode_frame_pixels(Loop& loop, const convert::FrameFormat& format,
-                                              Image& frame) {
-  if (format.encoding != proto::ImageEncoding::kJpeg) return std::move(frame.pixels);
+// The frame rendered as the request wants it sent, into pooled buffers: raw RGB8 pixels; or for
+// JPEG, YCbCr planes (render.h: the colour conversion done by the renderer while each row band is
+// in cache) compressed by TurboJPEG's YUV interface: the JPEG of the RGB8 pixels without the
+// encoder's colour conversion (common/yuv_image.h). Returns the body; `render_done` is when the
+// pixels or planes were finished.
+template <class Sources>
+std::vector<std::uint8_t> render_frame_pixels(Loop& loop, const RenderFrame& job,
+                                              const Sources& sources, const RenderOptions& options,
+                                              JpegDct dct, Clock::time_point& render_done) {
+  if (job.format.encoding != proto::ImageEncoding::kJpeg) {
+    Image frame;
+    frame.width = job.viewer.width;
+    frame.height = job.viewer.height;
+    frame.pixels = loop.take_buffer();
+    frame.pixels.resize(static_cast<std::size_t>(frame.width) * frame.height * 3);
+    render(sources, job.viewer, options, frame);
+    render_done = Clock::now();
+    return std::move(frame.pixels);
+  }
+  YuvImage planes;
+  planes.subsampling = convert::chroma_subsampling(job.format.subsampling);
+  planes.data = loop.take_buffer();
+  render(sources, job.viewer, options, planes);
+  render_done = Clock::now();
   std::vector<std::uint8_t> body = loop.take_buffer();
-  loop.codec().encode_into(frame.pixels.data(), frame.width, frame.height, format.jpeg_quality,
-                           convert::chroma_subsampling(format.subsampling), body);
-  loop.give_buffer(std::move(frame.pixels));
+  loop.codec().encode_yuv_into(planes, job.format.jpeg_quality, body, dct);
+  loop.give_buffer(std::move(planes.data));
   return body;
 }
 
@@ -365,19 +384,13 @@ void render_frame(Connection& c, const RenderFrame& job) {
   const Scheme scheme = job.scheme;
   const auto start = Clock::now();
   const FrameSources sources = frame_sources(loop, job, ds, scheme);
-  Image frame;
-  frame.width = job.viewer.width;
-  frame.height = job.viewer.height;
-  frame.pixels = loop.take_buffer();
-  frame.pixels.resize(static_cast<std::size_t>(frame.width) * frame.height * 3);
   const RenderOptions options{scheme, ds.spec().background, 1};
-  if (sources.whole != nullptr) {
-    render(*sources.whole, job.viewer, options, frame);
-  } else {
-    render(*sources.tiles, job.viewer, options, frame);
-  }
-  const auto render_done = Clock::now();
-  std::vector<std::uint8_t> body = encode_frame_pixels(loop, job.format, frame);
+  const JpegDct dct = c.config().jpeg_dct;
+  Clock::time_point render_done;
+  std::vector<std::uint8_t> body =
+      sources.whole != nullptr
+          ? render_frame_pixels(loop, job, *sources.whole, options, dct, render_done)
+          : render_frame_pixels(loop, job, *sources.tiles, options, dct, render_done);
   const auto encode_done = Clock::now();
 
   const auto us = [](Clock::time_point a, Clock::time_point b) {

@@ -64,6 +64,7 @@ std::string ServerConfig::describe() const {
       << "  max-in-flight     " << max_in_flight << " per connection\n"
       << "  max-queued-bytes  " << max_queued_bytes << " per connection\n"
       << "  max-frame-pixels  " << max_frame_pixels << " per RENDER\n"
+      << "  jpeg-dct          " << to_string(jpeg_dct) << " (RENDER's JPEG frames)\n"
       << "  timeouts          idle " << idle_timeout_s << " s, read " << read_timeout_s
       << " s, write " << write_timeout_s << " s, shutdown grace " << shutdown_grace_s << " s\n"
       << "  cache-bytes       " << cache_bytes << "\n"

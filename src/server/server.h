@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "codec/jpeg.h"
 #include "dataset/dataset.h"
 
 namespace lf {
@@ -46,6 +47,8 @@ struct ServerConfig {
   // The largest RENDER (width x height) accepted: 8192 x 8192, a raw frame of 192 MiB, under the
   // protocol's 256 MiB payload limit.
   std::uint64_t max_frame_pixels = std::uint64_t{8192} * 8192;
+  // The forward DCT of RENDER's JPEG frames (docs/results.md measures both).
+  JpegDct jpeg_dct = JpegDct::kAccurate;
 
   // Throws lf::Error naming the unusable option.
   void validate() const;

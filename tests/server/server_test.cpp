@@ -386,6 +386,64 @@ TEST_CASE("remote frames are the local renderer's pixels, with the server's timi
   CHECK(compare_images(decoded, local_render(d, req)).psnr_db > 30);
 }
 
+TEST_CASE("RENDER's JPEG frames are the local render's JPEG, odd sizes, both DCTs") {
+  // The server renders JPEG frames as YCbCr planes and compresses those (render.h); the planes are
+  // libjpeg's conversion of the RGB frame exactly, so the frame is the JPEG of the local render,
+  // with either DCT, byte for byte where TurboJPEG's two interfaces pad alike.
+  for (const JpegDct dct : {JpegDct::kAccurate, JpegDct::kFast}) {
+    Fixture f({"--jpeg-dct", to_string(dct)});
+    testing::Connection c(f.server->port());
+    c.hello();
+    JpegCodec codec;
+    std::uint32_t id = 1;
+    for (const char* name : {"tiled", "raw"}) {
+      const Dataset d = Dataset::open(f.dir / name);
+      for (const auto& size : {std::pair{61, 47}, std::pair{64, 64}, std::pair{17, 33}}) {
+        for (const proto::Subsampling subsampling :
+             {proto::Subsampling::k420, proto::Subsampling::k444}) {
+          CAPTURE(to_string(dct));
+          CAPTURE(name);
+          CAPTURE(size.first);
+          CAPTURE(size.second);
+          const proto::Render req = convert::render_request(
+              name, default_viewer(d.geometry(), {0.2, -0.1, 9}, size.first, size.second),
+              Scheme::kQuadrilinear,
+              {.encoding = proto::ImageEncoding::kJpeg,
+               .jpeg_quality = 90,
+               .subsampling = subsampling});
+          c.send(id, req);
+          auto r = c.receive();
+          REQUIRE(r);
+          REQUIRE(r->header.request_id == id);
+          ++id;
+          const auto& frame = as<proto::Frame>(*r);
+          CHECK(frame.encoding == proto::ImageEncoding::kJpeg);
+          const Image local = local_render(d, req);
+          std::vector<std::uint8_t> expected;
+          codec.encode_into(local.pixels.data(), local.width, local.height, 90,
+                            convert::chroma_subsampling(subsampling), expected, dct);
+          Image decoded;
+          codec.decode(frame.data, decoded);
+          CHECK(decoded.width == size.first);
+          CHECK(decoded.height == size.second);
+          // As close to the local render as the RGB path's JPEG of it (the test datasets' fine
+          // detail costs 4:2:0 at q90 down to 20 dB).
+          CHECK(compare_images(decoded, local).psnr_db >=
+                compare_images(decode_jpeg(expected), local).psnr_db - 0.5);
+          // Byte for byte where TurboJPEG's YUV interface pads as its RGB path does (tests/codec):
+          // 4:4:4 and whole 16 px blocks; elsewhere the edge blocks within 45 dB.
+          if (subsampling == proto::Subsampling::k444 ||
+              (size.first % 16 == 0 && size.second % 16 == 0)) {
+            CHECK(std::vector<std::uint8_t>(frame.data.begin(), frame.data.end()) == expected);
+          } else {
+            CHECK(compare_images(decoded, decode_jpeg(expected)).psnr_db >= 45);
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST_CASE("pipelined requests come back by request id, out of order") {
   Fixture f;
   const Dataset d = Dataset::open(f.dir / "tiled");

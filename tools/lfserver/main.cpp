@@ -50,6 +50,10 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   add("max-frame-pixels",
       po::value<std::uint64_t>(&c.max_frame_pixels)->default_value(c.max_frame_pixels),
       "largest RENDER (width x height) accepted; larger ones get OUT_OF_RANGE");
+  add("jpeg-dct", po::value<std::string>()->default_value(to_string(c.jpeg_dct)),
+      "forward DCT of RENDER's JPEG frames: accurate (libjpeg's islow) or fast (its ifast: "
+      "under 3% off the encode with libjpeg-turbo's AVX2 code, for 0.06-0.11 dB of PSNR; "
+      "docs/results.md, \"JPEG frames from YCbCr planes\")");
   add("idle-timeout", po::value<double>(&c.idle_timeout_s)->default_value(c.idle_timeout_s),
       "seconds without a request before a connection is closed");
   add("read-timeout", po::value<double>(&c.read_timeout_s)->default_value(c.read_timeout_s),
@@ -131,6 +135,11 @@ int lfserver_main(int argc, const char* const* argv) {
   if (verify != "full" && verify != "structure")
     throw cli::UsageError("--verify must be full or structure");
   config.verify = verify == "full" ? Verify::kFull : Verify::kStructure;
+  try {
+    config.jpeg_dct = parse_jpeg_dct(vm["jpeg-dct"].as<std::string>());
+  } catch (const Error& e) {
+    throw cli::UsageError(std::string("--jpeg-dct: ") + e.what());
+  }
   try {
     config.validate();
   } catch (const Error& e) {
