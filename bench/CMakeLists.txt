@@ -8,4 +8,8 @@ lf_add_program(lfbench
   SOURCES lfbench/main.cpp lfbench/render_command.cpp lfbench/bench_inputs.cpp lfbench/runtime_table.cpp
           lfbench/real_data_table.cpp lfbench/jpeg_table.cpp lfbench/complexity_table.cpp lfbench/plot.cpp
           lfbench/server_command.cpp lfbench/servers.cpp lfbench/load.cpp lfbench/fetch_load.cpp lfbench/render_load.cpp
+          lfbench/frame_table.cpp
   DEPS lf::bench lf::cli lf::acquire lf::codec lf::client)
+# The frame table times libjpeg's entropy coder alone, through libjpeg's own API (jpeglib.h).
+find_package(JPEG REQUIRED)
+target_link_libraries(lfbench PRIVATE JPEG::JPEG)

@@ -76,6 +76,10 @@ struct RealDataTables {
 std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settings);
 // Table 3: JPEG quality and subsampling against bytes, time and PSNR.
 Table jpeg_table(const RenderBenchSettings& settings);
+// Table 3b: remote JPEG frames' render and encode time per size, from RGB8 or from the
+// renderer's YCbCr planes, accurate and fast DCT, with PSNR against the raw frame and the entropy
+// coder's time alone.
+Table frame_table(const RenderBenchSettings& settings, const Dataset& dataset);
 // Table 4: one view at growing scene complexity, light field against ray tracing.
 Table complexity_table(const RenderBenchSettings& settings);
 // The plot of table 1 (ms against PSNR) as PNG through gnuplot; returns what it did, for the log.

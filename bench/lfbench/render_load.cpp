@@ -1,10 +1,17 @@
 // Remote renders measured: closed-loop connections of the project's client sending RENDER for the
-// thesis's path, with each FRAME's own account of where the server's time went.
+// thesis's path, with each FRAME's own account of where the server's time went; and the JPEG
+// frames' error against the raw ones.
+
+#include <utility>  // before Asio: its awaitable.hpp uses std::exchange without including it
+
+#include <boost/asio/co_spawn.hpp>
 
 #include "client/connection.h"
 #include "client/models.h"
 #include "client/path.h"
+#include "codec/jpeg.h"
 #include "common/error.h"
+#include "common/image_metrics.h"
 #include "common/stats.h"
 #include "lfbench/server_bench.h"
 
@@ -104,6 +111,50 @@ RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings,
   r.render_us_p50 = median_of(times, &FrameTimes::render);
   r.encode_us_p50 = median_of(times, &FrameTimes::encode);
   return r;
+}
+
+double jpeg_frame_psnr_db(const ServerUnderTest& server, const Dataset& dataset,
+                          const std::string& served_name, int size, int stride) {
+  std::vector<Viewer> viewers;
+  const auto& points = client::thesis_path().points;
+  for (std::size_t k = 0; k < points.size(); k += static_cast<std::size_t>(stride))
+    viewers.push_back(client::viewer_at(dataset.geometry(), points[k], size, size));
+  asio::io_context io;
+  std::exception_ptr failure;
+  double sum_db = 0;
+  asio::co_spawn(
+      io,
+      [&]() -> asio::awaitable<void> {
+        auto c = std::make_shared<client::Connection>(io);
+        co_await c->open("127.0.0.1", server.port(), "lfbench-psnr", "", std::chrono::seconds(10));
+        JpegCodec codec;
+        // A frame's bytes (copied: the reply's buffer goes with it).
+        const auto fetch =
+            [&](const Viewer& v,
+                proto::ImageEncoding encoding) -> asio::awaitable<std::vector<std::uint8_t>> {
+          const std::uint32_t id = c->send(convert::render_request(
+              served_name, v, client::ModelOptions{}.scheme,
+              {.encoding = encoding, .jpeg_quality = 90, .subsampling = proto::Subsampling::k420}));
+          const client::Reply r = co_await c->receive(id, std::chrono::seconds(60));
+          c->forget(id);
+          const auto* frame = std::get_if<proto::Frame>(&r.message);
+          if (frame == nullptr) throw Error("lfserver did not answer RENDER with FRAME");
+          co_return std::vector<std::uint8_t>(frame->data.begin(), frame->data.end());
+        };
+        for (const Viewer& v : viewers) {
+          Image reference(v.width, v.height), decoded;
+          reference.pixels = co_await fetch(v, proto::ImageEncoding::kRaw);
+          if (reference.pixels.size() != 3 * static_cast<std::size_t>(v.width) * v.height)
+            throw Error("lfserver's raw frame has the wrong size");
+          codec.decode(co_await fetch(v, proto::ImageEncoding::kJpeg), decoded);
+          sum_db += compare_images(reference, decoded).psnr_db;
+        }
+        c->close();
+      },
+      [&](std::exception_ptr e) { failure = e; });
+  io.run();
+  if (failure) std::rethrow_exception(failure);
+  return sum_db / static_cast<double>(viewers.size());
 }
 
 }  // namespace lf::bench

@@ -189,5 +189,10 @@ RenderMeasurement render_on_lfserver(const ServerBenchSettings& settings,
                                      const ServerUnderTest& server, const Dataset& dataset,
                                      const std::string& served_name, int size,
                                      protocol::ImageEncoding encoding, int connections);
+// The JPEG q90 (4:2:0) frames' error against the raw frames of the same viewpoints, every
+// `stride`-th of the thesis's path, both fetched from the server on one connection: the mean over
+// those frames of each one's PSNR.
+double jpeg_frame_psnr_db(const ServerUnderTest& server, const Dataset& dataset,
+                          const std::string& served_name, int size, int stride);
 
 }  // namespace lf::bench

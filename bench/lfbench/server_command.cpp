@@ -299,7 +299,7 @@ struct Tables {
                 concat({"threads", "size", "encoding", "connections", "client_threads"},
                        concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
                                              "queued_us_p50", "cache_us_p50", "render_us_p50",
-                                             "encode_us_p50", "frame_kb_mean"}))};
+                                             "encode_us_p50", "frame_kb_mean", "jpeg_psnr_db"}))};
   Table fronts{
       "Through the fronts of a deployment: HAProxy (TCP) and an nginx cache (HTTP) in "
       "front of lfserver, against lfserver direct; one request in flight per connection",
@@ -394,13 +394,18 @@ void render_case(const Servers& at, const Dataset& dataset, int size, proto::Ima
   const double cpu_us = per_request_us(m.server_cpu.total_s(), m.requests);
   const double frame_kb = static_cast<double>(m.payload_bytes) /
                           static_cast<double>(std::max<std::uint64_t>(1, m.requests)) / 1e3;
+  // The JPEG frames' error against the raw ones, the same viewpoints (every eighth of the path).
+  const std::string psnr =
+      encoding == proto::ImageEncoding::kJpeg
+          ? fixed(jpeg_frame_psnr_db(at.lfserver, dataset, dataset.name(), size, 8), 2)
+          : "";
   renders.add_row(concat(
       {std::to_string(at.threads), std::to_string(size), e, std::to_string(connections),
        std::to_string(std::min(s.client_threads, connections))},
       concat(load_cells(m, rates, true),
              {fixed(m.requests_per_s() / at.threads, 0), fixed(cpu_us > 0 ? 1e6 / cpu_us : 0, 0),
               fixed(r.queued_us_p50, 0), fixed(r.cache_us_p50, 0), fixed(r.render_us_p50, 0),
-              fixed(r.encode_us_p50, 0), fixed(frame_kb, 1)})));
+              fixed(r.encode_us_p50, 0), fixed(frame_kb, 1), psnr})));
 }
 
 // The render table at one thread count: every size, raw and JPEG, every connection count.

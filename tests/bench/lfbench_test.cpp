@@ -124,6 +124,23 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   REQUIRE_MESSAGE(headline.exit_code == 0, headline.output);
   CHECK(check("runtime.csv", runtime.header, 2).rows[1][0] == "uv-bilinear");
 
+  // Remote JPEG frames: RGB8, then YCbCr planes with each DCT, at each of the two quick sizes; the
+  // same JPEG from RGB8 and planes (quick sizes are whole 16 px blocks), so the same PSNR.
+  const auto frames = testing::run_command(testing::program("lfbench") +
+                                           " render --quick --tables frames --quiet "
+                                           "--log-level warn --out '" +
+                                           (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(frames.exit_code == 0, frames.output);
+  const Csv frame_rows = check(
+      "frames.csv",
+      {"size", "input", "dct", "frames", "render_ms_median", "encode_ms_median", "total_ms_median",
+       "frames_per_s", "entropy_ms_median", "jpeg_kb_mean", "psnr_db_vs_raw", "simd"},
+      6);
+  CHECK(frame_rows.rows[0][1] == "rgb");
+  CHECK(frame_rows.rows[1][1] == "ycc");
+  CHECK(frame_rows.rows[2][2] == "fast");
+  CHECK(frame_rows.rows[0][10] == frame_rows.rows[1][10]);
+
   // Every level forced in turn: rows level by level through the sizes, levels this processor
   // lacks skipped with a note.
   const auto levels = testing::run_command(testing::program("lfbench") +
@@ -203,14 +220,16 @@ TEST_CASE("lfbench server --quick writes its tables with their documented column
     CHECK_FALSE(fs::exists(dir / "out" / "server-fetch-ratio.csv"));
   }
   // One size, raw and JPEG, one connection count.
-  const Csv render = check(
-      "server-render.csv",
-      with({"threads", "size", "encoding", "connections", "client_threads"},
-           with(load, {"renders_per_s_per_thread", "renders_per_server_cpu_s", "queued_us_p50",
-                       "cache_us_p50", "render_us_p50", "encode_us_p50", "frame_kb_mean"})),
-      2);
+  const Csv render = check("server-render.csv",
+                           with({"threads", "size", "encoding", "connections", "client_threads"},
+                                with(load, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
+                                            "queued_us_p50", "cache_us_p50", "render_us_p50",
+                                            "encode_us_p50", "frame_kb_mean", "jpeg_psnr_db"})),
+                           2);
   CHECK(render.rows[0][2] == "raw");
+  CHECK(render.rows[0].back().empty());  // no PSNR for raw frames
   CHECK(render.rows[1][2] == "jpeg-q90");
+  CHECK(std::stod(render.rows[1].back()) > 20);  // the JPEG frames against the raw ones
   CHECK(fs::exists(dir / "out" / "server-report.txt"));
 }
 
