@@ -122,13 +122,13 @@ asio::awaitable<void> fetch_connection(const FetchShared& shared, std::size_t fi
   socket.close();
 }
 
-double mean_bytes(const std::vector<StoredTile>& tiles) {
+}  // namespace
+
+double mean_tile_bytes(const std::vector<StoredTile>& tiles) {
   double total = 0;
   for (const StoredTile& t : tiles) total += static_cast<double>(t.bytes.size());
   return total / static_cast<double>(tiles.size());
 }
-
-}  // namespace
 
 Measurement fetch_from_lfserver(const ServerBenchSettings& settings, const ServerUnderTest& server,
                                 const std::vector<StoredTile>& tiles, int connections, int window) {
@@ -183,7 +183,8 @@ Measurement fetch_over_http(const ServerBenchSettings& settings, const ServerUnd
   m.seconds = r.duration_s;
   m.wire_bytes = r.bytes;
   // wrk does not see bodies apart from headers; every file is requested equally often.
-  m.payload_bytes = static_cast<std::uint64_t>(static_cast<double>(r.requests) * mean_bytes(tiles));
+  m.payload_bytes =
+      static_cast<std::uint64_t>(static_cast<double>(r.requests) * mean_tile_bytes(tiles));
   m.server_cpu = after - before;
   m.client_cpu = wrk.final_cpu();
   m.latency_mean_us = r.latency_mean_us;

@@ -13,6 +13,8 @@ commands:
             leave-out error, JPEG settings, scene complexity
   server    the server on loopback: on-demand tile fetches against nginx serving the same files
             to wrk, remote renders per second and per core, CPU time per request
+  floor-server
+            the least server lfbench server's fetch load can run against (it starts it itself)
 
 Run 'lfbench <command> --help' for a command's options.
 )";
@@ -20,7 +22,8 @@ Run 'lfbench <command> --help' for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
-  return lf::cli::run_subcommands(
-      "lfbench", kUsage, argc, argv,
-      {{"render", lf::lfbench::render}, {"server", lf::lfbench::server}});
+  return lf::cli::run_subcommands("lfbench", kUsage, argc, argv,
+                                  {{"render", lf::lfbench::render},
+                                   {"server", lf::lfbench::server},
+                                   {"floor-server", lf::lfbench::floor_server}});
 }

@@ -87,6 +87,11 @@ std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& settings
                                              const std::filesystem::path& dir,
                                              const std::filesystem::path& root, int workers);
 
+// `lfbench floor-server --io IO` (floor_server.cpp): the least server the fetch load can run
+// against, answering every request with `reply_bytes` of image data; started from this program.
+std::unique_ptr<ServerUnderTest> start_floor_server(const std::filesystem::path& dir,
+                                                    const std::string& io, std::size_t reply_bytes);
+
 // Every stored tile of a dataset, in camera then tile order: its GET_IMAGE request and its bytes.
 struct StoredTile {
   int camera = 0, tile = 0;
@@ -96,6 +101,7 @@ struct StoredTile {
   std::string url;                      // its path on lfserver's HTTP listener
 };
 std::vector<StoredTile> stored_tiles(const Dataset& dataset, const std::string& served_name);
+double mean_tile_bytes(const std::vector<StoredTile>& tiles);
 // Writes every tile as a file under `root` (replacing what is there).
 void write_tile_files(const std::vector<StoredTile>& tiles, const std::filesystem::path& root);
 // Fetches every tile once from lfserver and a sample of them from nginx and compares the bytes

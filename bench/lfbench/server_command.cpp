@@ -254,9 +254,7 @@ Dataset open_dataset(const po::variables_map& vm, const ServerBenchSettings& s) 
 std::string circumstances(const Run& run, const Dataset& dataset,
                           const std::vector<StoredTile>& tiles) {
   const ServerBenchSettings& s = run.s;
-  double tile_bytes = 0;
-  for (const StoredTile& t : tiles) tile_bytes += static_cast<double>(t.bytes.size());
-  tile_bytes /= static_cast<double>(tiles.size());
+  const double tile_bytes = mean_tile_bytes(tiles);
   std::ostringstream report;
   const Machine machine = describe_machine();
   const SlabGeometry& g = dataset.geometry();
@@ -295,7 +293,9 @@ struct Tables {
   Table ratio{
       "lfserver against nginx, the same tiles, threads and connections",
       {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s",
-       "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"}};
+       "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio",
+       "floor_requests_per_s", "lfserver_of_floor", "nginx_of_floor", "floor_cpu_us_per_request",
+       "floor_io_uring_requests_per_s", "floor_io_uring_cpu_us_per_request"}};
   Table renders{"Remote renders, thesis path, uv-bilinear, closed loop",
                 concat({"threads", "size", "encoding", "connections", "client_threads"},
                        concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
@@ -326,6 +326,8 @@ struct Servers {
   const ServerUnderTest* nginx = nullptr;  // without the baseline, none
   fs::path nginx_dir;
   const std::vector<StoredTile>& tiles;
+  // The floor servers (floor_server.cpp: epoll, then io_uring where built), at one thread only.
+  std::vector<std::pair<std::string, const ServerUnderTest*>> floors;
 };
 
 // One fetch case, lfserver's and nginx's measurements alternating so that a change in the
@@ -338,6 +340,8 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
   spdlog::info("fetch: {} threads, {} connections, window {}", at.threads, connections, window);
   std::vector<Measurement> ours, theirs;
   std::vector<double> our_rates, their_rates;
+  std::vector<std::vector<Measurement>> floors(at.floors.size());
+  std::vector<std::vector<double>> floor_rates(at.floors.size());
   for (int run = 0; run < s.repeats; ++run) {
     ours.push_back(fetch_from_lfserver(s, at.lfserver, at.tiles, connections, window));
     our_rates.push_back(ours.back().requests_per_s());
@@ -345,6 +349,11 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
     theirs.push_back(fetch_over_http(s, *at.nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
                                      connections, window));
     their_rates.push_back(theirs.back().requests_per_s());
+    for (std::size_t f = 0; f < at.floors.size(); ++f) {
+      floors[f].push_back(
+          fetch_from_lfserver(s, *at.floors[f].second, at.tiles, connections, window));
+      floor_rates[f].push_back(floors[f].back().requests_per_s());
+    }
   }
   const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
   const Measurement& mine = median_run<Measurement>(ours, itself);
@@ -356,9 +365,33 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
       concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
   const double mine_cpu = per_request_us(mine.server_cpu.total_s(), mine.requests);
   const double other_cpu = per_request_us(other.server_cpu.total_s(), other.requests);
-  out.ratio.add_row({t, c, w, fixed(mine.requests_per_s(), 0), fixed(other.requests_per_s(), 0),
-                     fixed(mine.requests_per_s() / other.requests_per_s(), 2), fixed(mine_cpu, 2),
-                     fixed(other_cpu, 2), fixed(mine_cpu / other_cpu, 2)});
+  std::vector<std::string> ratio{t,
+                                 c,
+                                 w,
+                                 fixed(mine.requests_per_s(), 0),
+                                 fixed(other.requests_per_s(), 0),
+                                 fixed(mine.requests_per_s() / other.requests_per_s(), 2),
+                                 fixed(mine_cpu, 2),
+                                 fixed(other_cpu, 2),
+                                 fixed(mine_cpu / other_cpu, 2)};
+  std::vector<std::string> floor_cells(6);
+  for (std::size_t f = 0; f < at.floors.size(); ++f) {
+    const Measurement& least = median_run<Measurement>(floors[f], itself);
+    out.fetch.add_row(concat({at.floors[f].first, t, c, w, "lfbench", ct},
+                             load_cells(least, floor_rates[f], true)));
+    const double rate = least.requests_per_s();
+    const std::string cpu = fixed(per_request_us(least.server_cpu.total_s(), least.requests), 2);
+    if (f == 0) {
+      floor_cells[0] = fixed(rate, 0);
+      floor_cells[1] = fixed(mine.requests_per_s() / rate, 2);
+      floor_cells[2] = fixed(other.requests_per_s() / rate, 2);
+      floor_cells[3] = cpu;
+    } else {
+      floor_cells[4] = fixed(rate, 0);
+      floor_cells[5] = cpu;
+    }
+  }
+  out.ratio.add_row(concat(ratio, floor_cells));
 }
 
 // The fetch table at one thread count: nginx started beside lfserver when the baseline runs
@@ -376,6 +409,15 @@ void fetch_table(const Run& run, Servers at, const fs::path& scratch, const fs::
     fetch_over_http(warm, *nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
                     at.s.connections.back(), 1);
     at.nginx = nginx.get();
+  }
+  std::vector<std::unique_ptr<ServerUnderTest>> floors;
+  if (run.baseline && at.threads == 1) {
+    const std::size_t reply_bytes = static_cast<std::size_t>(mean_tile_bytes(at.tiles) + 0.5);
+    for (const std::string io : {"epoll", "io_uring"}) {
+      if (io == "io_uring" && !floor_server_has_io_uring()) continue;
+      floors.push_back(start_floor_server(scratch / ("floor-" + io), io, reply_bytes));
+      at.floors.emplace_back("floor-" + io, floors.back().get());
+    }
   }
   for (const int connections : at.s.connections) {
     for (const int window : at.s.windows) fetch_case(at, connections, window, out);
@@ -663,7 +705,7 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
     const auto lfserver =
         start_lfserver(s, scratch / ("lfserver-" + std::to_string(threads)), threads);
     verify_lfserver_tiles(lfserver->port(), tiles);
-    const Servers at{s, threads, *lfserver, nullptr, {}, tiles};
+    const Servers at{s, threads, *lfserver, nullptr, {}, tiles, {}};
     if (run.wants("fetch")) fetch_table(run, at, scratch, root, out);
     if (run.wants("render")) render_table(at, dataset, out.renders);
   }

@@ -179,6 +179,27 @@ std::unique_ptr<ServerUnderTest> start_lfserver(const ServerBenchSettings& s, co
   return server;
 }
 
+std::unique_ptr<ServerUnderTest> start_floor_server(const fs::path& dir, const std::string& io,
+                                                    std::size_t reply_bytes) {
+  fs::create_directories(dir);
+  const fs::path port_file = dir / "port";
+  fs::remove(port_file);
+  auto server = std::make_unique<ServerProcess>(
+      std::vector<std::string>{fs::read_symlink("/proc/self/exe").string(), "floor-server",
+                               "--port-file", port_file.string(), "--io", io, "--reply-bytes",
+                               std::to_string(reply_bytes)},
+      dir / "floor-server.log", false);
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (!fs::exists(port_file)) {
+    if (!server->process().running() || Clock::now() > deadline)
+      throw Error("lfbench floor-server --io " + io + " did not start:\n" +
+                  server->process().log());
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  server->set_port(static_cast<std::uint16_t>(std::stoi(read_text_file(port_file))));
+  return server;
+}
+
 std::unique_ptr<ServerUnderTest> start_nginx(const ServerBenchSettings& s, const fs::path& dir,
                                              const fs::path& root, int workers) {
   fs::create_directories(dir / "tmp");
