@@ -88,7 +88,7 @@ void compute_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme schem
     std::array<int, 8> last{};
     last.fill(-1);
     for (int y = 0; y < plan.height; ++y) {
-      const detail::RowForms forms = detail::row_forms(plan, y);
+      const detail::RowForms forms = detail::row_forms(plan, y, S);
       for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
         const int n = std::min(detail::kChunk, plan.width - x0);
         taps(plan, forms, x0, n, t);

@@ -41,11 +41,15 @@ struct FramePlan {
 
 FramePlan make_frame_plan(const SlabGeometry& geometry, const Viewer& viewer);
 
-// One row of the plan in float: value(x) = base + slope * x.
+// One row of the plan in float: value(x) = base + slope * x; and per axis (u, v, x, y: 0-3) the
+// pixels [interior_begin, interior_end) of the row that are interior for it with the taps of
+// `scheme` (row_forms says what that means; empty when begin >= end).
 struct RowForms {
   float dz_base, dz_slope;
   float u_base, u_slope, v_base, v_slope;
   float x_base, x_slope, y_base, y_slope;
+  Scheme scheme;
+  int interior_begin[4], interior_end[4];
 };
 
 inline constexpr int kChunk = 128;  // pixels whose taps are computed together
@@ -83,14 +87,6 @@ struct AxisTaps {
 // The code over those types, compiled separately for each instruction set (isa_namespace.h).
 namespace lf::detail::inline LF_RENDER_ISA {
 
-inline RowForms row_forms(const FramePlan& plan, int y) {
-  const auto base = [y](const Affine& a) { return static_cast<float>(a.c0 + a.cy * y); };
-  const auto slope = [](const Affine& a) { return static_cast<float>(a.cx); };
-  return {base(plan.dz),      slope(plan.dz),     base(plan.grid_u),  slope(plan.grid_u),
-          base(plan.grid_v),  slope(plan.grid_v), base(plan.pixel_x), slope(plan.pixel_x),
-          base(plan.pixel_y), slope(plan.pixel_y)};
-}
-
 // The slab's edges are widened by a few float rounding errors (edge_slack, in index units), so that
 // a ray exactly on the first or last camera, or on the focal rectangle's border, is inside whatever
 // the float arithmetic rounds to; the taps clamp such coordinates onto the edge.
@@ -107,13 +103,17 @@ inline float edge_slack(int n) {
 // (a weight that rounded to 0 or to a whole). Both are exact: floor((floor(2x) + 1) / 2) =
 // floor(x + 1/2). Truncation stands in for floor, differing only on negative values, which the
 // clamps map to index 0 either way. Integer clamps and bit arithmetic rather than float
-// comparisons and selects, so that the loop around it vectorises.
-template <bool Linear>
+// comparisons and selects, so that the loop around it vectorises. Without `Clamp`, for a chunk
+// whose coordinates chunk_is_interior() has shown to need no clamp, the same values without it.
+template <bool Linear, bool Clamp = true>
 inline void axis_tap(float c, int last, int i, int* first, int* second, int* weight) {
   const int half_units = static_cast<int>(c);
   const int r = Linear ? (half_units + 1) >> 1 : (half_units + kWeightOne) >> (kWeightBits + 1);
-  const int low = r > 0 ? r : 0;
-  const int q = low < last ? low : last;
+  int q = r;
+  if constexpr (Clamp) {
+    const int low = r > 0 ? r : 0;
+    q = low < last ? low : last;
+  }
   if constexpr (Linear) {
     const int w = q & (kWeightOne - 1);
     first[i] = q >> kWeightBits;
@@ -124,30 +124,149 @@ inline void axis_tap(float c, int last, int i, int* first, int* second, int* wei
   }
 }
 
-// The taps of pixels x0 .. x0+n-1 of a row: what renderer and footprint both decide from. One flat
-// loop, so the compiler vectorises it: per pixel the four slab coordinates (one division), whether
-// the ray meets the slab, and each axis's taps.
-template <Scheme S>
-inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkTaps& t) {
-  constexpr bool kUvLinear = bilinear_in_uv(S);
-  constexpr bool kStLinear = bilinear_in_st(S);
+// The widened slab's float thresholds (edge_slack), in coordinate units.
+struct SlabBounds {
+  float min_u, max_u, min_v, max_v, min_x, max_x, min_y, max_y;
+};
+
+inline SlabBounds slab_bounds(const FramePlan& plan) {
   constexpr float kUnit = static_cast<float>(kCoordinateUnit);
   const float slack_u = edge_slack(plan.cameras_u), slack_v = edge_slack(plan.cameras_v);
   const float slack_x = edge_slack(plan.image_width), slack_y = edge_slack(plan.image_height);
-  const float min_u = -slack_u * kUnit,
-              max_u = (static_cast<float>(plan.cameras_u - 1) + slack_u) * kUnit;
-  const float min_v = -slack_v * kUnit,
-              max_v = (static_cast<float>(plan.cameras_v - 1) + slack_v) * kUnit;
-  const float min_x = (-0.5f - slack_x) * kUnit,
-              max_x = (static_cast<float>(plan.image_width) - 0.5f + slack_x) * kUnit;
-  const float min_y = (-0.5f - slack_y) * kUnit,
-              max_y = (static_cast<float>(plan.image_height) - 0.5f + slack_y) * kUnit;
+  return {
+      -slack_u * kUnit,          (static_cast<float>(plan.cameras_u - 1) + slack_u) * kUnit,
+      -slack_v * kUnit,          (static_cast<float>(plan.cameras_v - 1) + slack_v) * kUnit,
+      (-0.5f - slack_x) * kUnit, (static_cast<float>(plan.image_width) - 0.5f + slack_x) * kUnit,
+      (-0.5f - slack_y) * kUnit, (static_cast<float>(plan.image_height) - 0.5f + slack_y) * kUnit};
+}
+
+// The pixels [begin, end) of a row of `width` where c(x) = (b + m x) / (db + ds x), monotonic
+// along the row, lies within [low, high] (empty: begin = end = 0). Found where c crosses the bounds
+// and checked at both ends of the span (a few pixels' steps), so it holds whatever the rounding of
+// the crossing.
+struct Span {
+  int begin = 0, end = 0;
+};
+
+inline Span span_within(double b, double m, double db, double ds, double low, double high,
+                        int width) {
+  // With db + ds x < 0 (row_forms checks), low <= c(x) <= high without a division.
+  const auto ok = [&](double x) {
+    const double n = b + m * x, d = db + ds * x;
+    return n <= low * d && n >= high * d;  // false for NaN
+  };
+  const auto cross = [&](double k) { return (k * db - b) / (m - k * ds); };  // where c(x) = k
+  const double last = width - 1;
+  // Rising: c(last) >= c(0), cross-multiplied by the two (negative) denominators.
+  const bool rising = (b + m * last) * db >= b * (db + ds * last);
+  // The crossings, truncated (the steps below make up for truncation and rounding).
+  const auto pixel = [last](double x) {
+    return x >= 0 ? (x <= last ? static_cast<double>(static_cast<int>(x)) : last) : 0.0;  // NaN: 0
+  };
+  double first = 0, final = last;
+  if (!ok(first)) first = pixel(cross(rising ? low : high));
+  if (!ok(final)) final = pixel(cross(rising ? high : low));
+  for (int step = 0; step < 4 && first <= final && !ok(first); ++step) first += 1;
+  for (int step = 0; step < 4 && first <= final && !ok(final); ++step) final -= 1;
+  if (!(first <= final) || !ok(first) || !ok(final)) return {};
+  return {static_cast<int>(first), static_cast<int>(final) + 1};
+}
+
+// Row y of the plan, with its interior spans: the pixels of the row that are interior for an axis
+// and kind of taps certainly meet the slab (d_z < 0, that coordinate within the widened slab) with
+// the coordinate where axis_tap's clamps change nothing (linear: [0, n-1]; nearest: [-1/2, n-1/2)).
+// Where a chunk's pixels are interior for all its scheme's axes, chunk_taps skips the per-pixel
+// tests and clamps and still gives exactly the taps the full loop gives. Decided in double
+// precision from the float forms, with a bound on the float loop's rounding: in exact arithmetic
+// each coordinate N(x) / dz(x) is monotonic along the row (dz affine and of one sign), so its
+// extremes are at the row's ends, and the float loop's value differs from it by at most
+// (3 eps |N| + |c| 3 eps |dz|) / |dz| + 3 eps |c|, where |N| and |dz| are at most |base| + |slope
+// x| at an end; the margin is four times that plus one unit. Rows with grazing rays or non-finite
+// forms have no interior pixels.
+inline RowForms row_forms(const FramePlan& plan, int y, Scheme scheme) {
+  const auto base = [y](const Affine& a) { return static_cast<float>(a.c0 + a.cy * y); };
+  const auto slope = [](const Affine& a) { return static_cast<float>(a.cx); };
+  RowForms r{base(plan.dz),
+             slope(plan.dz),
+             base(plan.grid_u),
+             slope(plan.grid_u),
+             base(plan.grid_v),
+             slope(plan.grid_v),
+             base(plan.pixel_x),
+             slope(plan.pixel_x),
+             base(plan.pixel_y),
+             slope(plan.pixel_y),
+             scheme,
+             {},
+             {}};
+
+  constexpr double kEps = 1.0 / (1 << 24);    // float's unit roundoff
+  constexpr double kHalf = kWeightOne;        // half an index, in coordinate units
+  constexpr double kWhole = kCoordinateUnit;  // an index
+  // (No std:: templates here: this is compiled once per instruction set, isa_namespace.h.)
+  const auto abs = [](double a) { return a < 0 ? -a : a; };
+  const double ends[2] = {0.0, static_cast<double>(plan.width - 1)};
+  const double db = r.dz_base, ds = r.dz_slope;
+  // The denominator: negative at both ends, well away from zero.
+  double dz_size = 0, inv_dz[2];
+  for (int e = 0; e < 2; ++e) {
+    const double dz = db + ds * ends[e];
+    const double size = abs(db) + abs(ds * ends[e]);
+    if (!(dz < -1e-3 * size)) return r;
+    dz_size = size > dz_size ? size : dz_size;
+    inv_dz[e] = 1.0 / dz;
+  }
+  const double inv_dz_size = -inv_dz[0] > -inv_dz[1] ? -inv_dz[0] : -inv_dz[1];
+  const SlabBounds s = slab_bounds(plan);
+  const float forms[4][2] = {
+      {r.u_base, r.u_slope}, {r.v_base, r.v_slope}, {r.x_base, r.x_slope}, {r.y_base, r.y_slope}};
+  const float mins[4] = {s.min_u, s.min_v, s.min_x, s.min_y};
+  const float maxs[4] = {s.max_u, s.max_v, s.max_x, s.max_y};
+  const int counts[4] = {plan.cameras_u, plan.cameras_v, plan.image_width, plan.image_height};
+  for (int a = 0; a < 4; ++a) {
+    const double b = forms[a][0], m = forms[a][1];
+    double c_size = 0, n_size = 0;
+    for (int e = 0; e < 2; ++e) {
+      const double c = abs((b + m * ends[e]) * inv_dz[e]);
+      c_size = c > c_size ? c : c_size;
+      n_size = abs(b) + abs(m * ends[e]) > n_size ? abs(b) + abs(m * ends[e]) : n_size;
+    }
+    const double error =
+        4 * ((3 * kEps * n_size + c_size * 3 * kEps * dz_size) * inv_dz_size + 3 * kEps * c_size) +
+        1;
+    const double last = (counts[a] - 1) * kWhole;
+    const bool linear = a < 2 ? bilinear_in_uv(scheme) : bilinear_in_st(scheme);
+    const double low = linear ? 0.0 : -kHalf, high = linear ? last : last + kHalf - 1;
+    const double min = mins[a], max = maxs[a];
+    const Span span = span_within(b, m, db, ds, (low > min ? low : min) + error,
+                                  (high < max ? high : max) - error, plan.width);
+    r.interior_begin[a] = span.begin;
+    r.interior_end[a] = span.end;
+  }
+  return r;
+}
+
+// The axes' last taps (axis_tap's `last`) for a scheme.
+struct LastTaps {
+  int u, v, s, t;
+};
+
+template <Scheme S>
+inline LastTaps last_taps(const FramePlan& plan) {
   const auto last = [](bool linear, int count) {
     return linear ? (count - 1) * kWeightOne : count - 1;
   };
-  const int last_u = last(kUvLinear, plan.cameras_u), last_v = last(kUvLinear, plan.cameras_v);
-  const int last_s = last(kStLinear, plan.image_width), last_t = last(kStLinear, plan.image_height);
-  for (int i = 0; i < n; ++i) {
+  return {last(bilinear_in_uv(S), plan.cameras_u), last(bilinear_in_uv(S), plan.cameras_v),
+          last(bilinear_in_st(S), plan.image_width), last(bilinear_in_st(S), plan.image_height)};
+}
+
+// Chunk pixels [from, to): per pixel whether the ray meets the slab, then the clamped taps.
+template <Scheme S>
+inline void taps_tested(const RowForms& r, SlabBounds b, LastTaps last, int x0, int from, int to,
+                        ChunkTaps& t) {
+  constexpr bool kUvLinear = bilinear_in_uv(S);
+  constexpr bool kStLinear = bilinear_in_st(S);
+  for (int i = from; i < to; ++i) {
     const float xf = static_cast<float>(x0 + i);
     const float dz = r.dz_base + r.dz_slope * xf;
     const float inv = 1.0f / dz;
@@ -156,15 +275,53 @@ inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, 
     const float px = (r.x_base + r.x_slope * xf) * inv;
     const float py = (r.y_base + r.y_slope * xf) * inv;
     // NaN compares false, so a degenerate ray is outside too.
-    const int inside = (dz < 0.0f) & (u >= min_u) & (u <= max_u) & (v >= min_v) & (v <= max_v) &
-                       (px >= min_x) & (px <= max_x) & (py >= min_y) & (py <= max_y);
+    const int inside = (dz < 0.0f) & (u >= b.min_u) & (u <= b.max_u) & (v >= b.min_v) &
+                       (v <= b.max_v) & (px >= b.min_x) & (px <= b.max_x) & (py >= b.min_y) &
+                       (py <= b.max_y);
     t.inside[i] = inside;
     // Rays outside take coordinates 0, so that no infinity or NaN is ever converted to an integer.
-    axis_tap<kUvLinear>(inside != 0 ? u : 0.0f, last_u, i, t.u0, t.u1, t.wu);
-    axis_tap<kUvLinear>(inside != 0 ? v : 0.0f, last_v, i, t.v0, t.v1, t.wv);
-    axis_tap<kStLinear>(inside != 0 ? px : 0.0f, last_s, i, t.s0, t.s1, t.ws);
-    axis_tap<kStLinear>(inside != 0 ? py : 0.0f, last_t, i, t.t0, t.t1, t.wt);
+    axis_tap<kUvLinear>(inside != 0 ? u : 0.0f, last.u, i, t.u0, t.u1, t.wu);
+    axis_tap<kUvLinear>(inside != 0 ? v : 0.0f, last.v, i, t.v0, t.v1, t.wv);
+    axis_tap<kStLinear>(inside != 0 ? px : 0.0f, last.s, i, t.s0, t.s1, t.ws);
+    axis_tap<kStLinear>(inside != 0 ? py : 0.0f, last.t, i, t.t0, t.t1, t.wt);
   }
+}
+
+// Chunk pixels [from, to), all interior (row_forms): the same values without tests and clamps.
+template <Scheme S>
+inline void taps_interior(const RowForms& r, LastTaps last, int x0, int from, int to,
+                          ChunkTaps& t) {
+  constexpr bool kUvLinear = bilinear_in_uv(S);
+  constexpr bool kStLinear = bilinear_in_st(S);
+  for (int i = from; i < to; ++i) {
+    const float xf = static_cast<float>(x0 + i);
+    const float inv = 1.0f / (r.dz_base + r.dz_slope * xf);
+    t.inside[i] = 1;
+    axis_tap<kUvLinear, false>((r.u_base + r.u_slope * xf) * inv, last.u, i, t.u0, t.u1, t.wu);
+    axis_tap<kUvLinear, false>((r.v_base + r.v_slope * xf) * inv, last.v, i, t.v0, t.v1, t.wv);
+    axis_tap<kStLinear, false>((r.x_base + r.x_slope * xf) * inv, last.s, i, t.s0, t.s1, t.ws);
+    axis_tap<kStLinear, false>((r.y_base + r.y_slope * xf) * inv, last.t, i, t.t0, t.t1, t.wt);
+  }
+}
+
+// The taps of pixels x0 .. x0+n-1 of a row: what renderer and footprint both decide from. Flat
+// loops, so the compiler vectorises them: per pixel the four slab coordinates (one division),
+// whether the ray meets the slab, and each axis's taps; for the pixels interior for every axis
+// (row_forms), the coordinates and taps only.
+template <Scheme S>
+inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, ChunkTaps& t) {
+  int begin = 0, end = n;
+  for (int a = 0; a < 4; ++a) {
+    const int first = r.interior_begin[a] - x0, final = r.interior_end[a] - x0;
+    begin = first > begin ? first : begin;
+    end = final < end ? final : end;
+  }
+  if (begin >= end || r.scheme != S) begin = end = n;  // (forms made for another scheme: none)
+  const LastTaps last = last_taps<S>(plan);
+  const SlabBounds b = slab_bounds(plan);
+  taps_tested<S>(r, b, last, x0, 0, begin, t);
+  taps_interior<S>(r, last, x0, begin, end, t);
+  taps_tested<S>(r, b, last, x0, end, n, t);
 }
 
 template <bool Linear>
@@ -185,7 +342,7 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
                                   Pixel&& pixel) {
   constexpr bool kUvLinear = bilinear_in_uv(S);
   constexpr bool kStLinear = bilinear_in_st(S);
-  const RowForms forms = row_forms(plan, y);
+  const RowForms forms = row_forms(plan, y, S);
   ChunkTaps t;
   for (int x0 = 0; x0 < plan.width; x0 += kChunk) {
     const int n = plan.width - x0 < kChunk ? plan.width - x0 : kChunk;

@@ -33,6 +33,7 @@ using RenderChunkFunction = int (*)(const FramePlan& plan, const RowForms& forms
                                     std::uint8_t* row);
 
 struct ChunkLoops {
+  Scheme scheme = Scheme::kNearest;  // the forms they take are row_forms(plan, y, scheme)
   ChunkTapsFunction taps = nullptr;
   RenderChunkFunction render = nullptr;
 };
@@ -69,7 +70,7 @@ constexpr LoopTable loop_table(YccLoops ycc) {
   LoopTable table;
   table.ycc = ycc;
   const auto set = [&table]<Scheme S>() {
-    table.by_scheme[static_cast<int>(S)] = {Loops<S>::taps, Loops<S>::render};
+    table.by_scheme[static_cast<int>(S)] = {S, Loops<S>::taps, Loops<S>::render};
   };
   set.template operator()<Scheme::kNearest>();
   set.template operator()<Scheme::kUVBilinear>();

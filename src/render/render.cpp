@@ -22,7 +22,7 @@ namespace {
 void render_row(const detail::ChunkLoops& loops, const detail::Sources& src,
                 const detail::FramePlan& plan, Rgb8 background, int y, detail::ChunkTaps& t,
                 std::uint8_t* row) {
-  const detail::RowForms forms = detail::row_forms(plan, y);
+  const detail::RowForms forms = detail::row_forms(plan, y, loops.scheme);
   for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
     loops.render(plan, forms, x0, std::min(detail::kChunk, plan.width - x0), t, src, background,
                  row + 3 * x0);

@@ -75,7 +75,7 @@ TiledSources tiled_sources(const TiledLightFieldView& lf, const Viewer& viewer) 
 template <Scheme S>
 void render_row(const TiledSources& src, const detail::FramePlan& plan, Rgb8 background, int y,
                 detail::ChunkTaps& t, std::uint8_t* row) {
-  const detail::RowForms forms = detail::row_forms(plan, y);
+  const detail::RowForms forms = detail::row_forms(plan, y, S);
   for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
     detail::render_chunk<S>(plan, forms, x0, std::min(detail::kChunk, plan.width - x0), t, src,
                             background, row + 3 * x0);

@@ -211,7 +211,7 @@ int vector_pixels(const testing::TestLightField& lf, const Viewer& viewer, Schem
   detail::ChunkTaps t;
   int count = 0;
   for (int y = 0; y < viewer.height; ++y) {
-    const detail::RowForms forms = detail::row_forms(plan, y);
+    const detail::RowForms forms = detail::row_forms(plan, y, scheme);
     for (int x0 = 0; x0 < viewer.width; x0 += detail::kChunk) {
       count += loops.render(plan, forms, x0, std::min(detail::kChunk, viewer.width - x0), t, src,
                             {}, out.row(y) + 3 * x0);

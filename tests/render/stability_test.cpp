@@ -1,6 +1,7 @@
 // Numerical stability: the fast path, the reference and the footprint over 100,000 random and
 // adversarial viewpoints: eyes 1e-7 from either plane and 1e6 away, grazing rays, eyes exactly
 // on camera positions, grid edges and corners, look-at straight along and away from the axis.
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -9,7 +10,9 @@
 #include "fixture.h"
 #include "render/footprint.h"
 #include "render/kernel.h"
+#include "render/loops.h"
 #include "render/reference.h"
+#include "render/simd.h"
 #include "testing/testing.h"
 
 namespace lf {
@@ -126,7 +129,7 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
   const SlabGeometry& g = lf.geometry;
   ViewpointGenerator generator(g, 2024);
   long long pixels = 0, covered = 0, ambiguous = 0, mismatched = 0, bad_weights = 0,
-            footprint_errors = 0;
+            footprint_errors = 0, interior = 0, interior_errors = 0;
   long long covered_by_kind[10] = {}, ambiguous_by_kind[10] = {};
   std::string first_problem;
   const auto problem = [&](const std::string& what) {
@@ -197,6 +200,49 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
       }
     });
 
+    // The interior pixels' taps (row_forms' spans, no tests or clamps) are the tested loop's, at
+    // every level this processor has.
+    for (const SimdLevel level : kAllSimdLevels) {
+      if (level > best_simd_level()) continue;
+      detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
+        const detail::ChunkTapsFunction taps = detail::chunk_loops(S, level).taps;
+        detail::ChunkTaps fast_taps, tested_taps;
+        for (int y = 0; y < viewer.height; ++y) {
+          const detail::RowForms forms = detail::row_forms(plan, y, S);
+          detail::RowForms tested = forms;
+          for (int a = 0; a < 4; ++a) tested.interior_begin[a] = tested.interior_end[a] = 0;
+          int begin = 0, end = viewer.width;
+          for (int a = 0; a < 4; ++a) {
+            begin = std::max(begin, forms.interior_begin[a]);
+            end = std::min(end, forms.interior_end[a]);
+          }
+          if (level == SimdLevel::kPortable && begin < end) interior += end - begin;
+          for (int x0 = 0; x0 < viewer.width; x0 += detail::kChunk) {
+            const int n = std::min(detail::kChunk, viewer.width - x0);
+            taps(plan, forms, x0, n, fast_taps);
+            taps(plan, tested, x0, n, tested_taps);
+            const int* arrays[2][13] = {
+                {fast_taps.inside, fast_taps.u0, fast_taps.v0, fast_taps.s0, fast_taps.t0,
+                 fast_taps.u1, fast_taps.wu, fast_taps.v1, fast_taps.wv, fast_taps.s1, fast_taps.ws,
+                 fast_taps.t1, fast_taps.wt},
+                {tested_taps.inside, tested_taps.u0, tested_taps.v0, tested_taps.s0, tested_taps.t0,
+                 tested_taps.u1, tested_taps.wu, tested_taps.v1, tested_taps.wv, tested_taps.s1,
+                 tested_taps.ws, tested_taps.t1, tested_taps.wt}};
+            // Nearest axes write only their first index.
+            const int count = 5 + (bilinear_in_uv(S) ? 4 : 0);
+            for (int k = 0; k < 13; ++k) {
+              if (k >= count && !(bilinear_in_st(S) && k >= 9)) continue;
+              if (!std::equal(arrays[0][k], arrays[0][k] + n, arrays[1][k])) {
+                ++interior_errors;
+                problem(where + ": interior taps differ in row " + std::to_string(y) + " at " +
+                        to_string(level));
+              }
+            }
+          }
+        }
+      });
+    }
+
     // Fast against reference, and the footprint's exactness.
     Image fast;
     render(lf.view(), viewer, options, fast);
@@ -223,6 +269,9 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
   CHECK_MESSAGE(bad_weights == 0, first_problem);
   CHECK_MESSAGE(mismatched == 0, first_problem);
   CHECK_MESSAGE(footprint_errors == 0, first_problem);
+  CHECK_MESSAGE(interior_errors == 0, first_problem);
+  MESSAGE("interior pixels " << interior);
+  CHECK(interior > covered / 4);     // the interior loop is exercised
   CHECK(covered > pixels / 20);      // the generator really exercises the slab
   CHECK(ambiguous * 200 < covered);  // decisions on a knife edge stay rare
 }
