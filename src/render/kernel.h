@@ -6,7 +6,8 @@
 // coordinate (grid_u, grid_v, pixel_x, pixel_y) is N(x, y) / d_z for an affine numerator N.
 // The plan holds those affine forms, computed once per frame in double precision; a row
 // evaluates them in float at each x (base + x * slope, no accumulated stepping error) and
-// divides once per pixel.
+// divides once per pixel, skipping the per-pixel tests and clamps over the span of pixels that
+// certainly need none (row_forms).
 #pragma once
 
 #include <cstddef>
@@ -103,8 +104,8 @@ inline float edge_slack(int n) {
 // (a weight that rounded to 0 or to a whole). Both are exact: floor((floor(2x) + 1) / 2) =
 // floor(x + 1/2). Truncation stands in for floor, differing only on negative values, which the
 // clamps map to index 0 either way. Integer clamps and bit arithmetic rather than float
-// comparisons and selects, so that the loop around it vectorises. Without `Clamp`, for a chunk
-// whose coordinates chunk_is_interior() has shown to need no clamp, the same values without it.
+// comparisons and selects, so that the loop around it vectorises. Without `Clamp`, for pixels
+// that row_forms found interior (where the clamps change nothing), the same values without them.
 template <bool Linear, bool Clamp = true>
 inline void axis_tap(float c, int last, int i, int* first, int* second, int* weight) {
   const int half_units = static_cast<int>(c);
@@ -177,12 +178,12 @@ inline Span span_within(double b, double m, double db, double ds, double low, do
 // the coordinate where axis_tap's clamps change nothing (linear: [0, n-1]; nearest: [-1/2, n-1/2)).
 // Where a chunk's pixels are interior for all its scheme's axes, chunk_taps skips the per-pixel
 // tests and clamps and still gives exactly the taps the full loop gives. Decided in double
-// precision from the float forms, with a bound on the float loop's rounding: in exact arithmetic
-// each coordinate N(x) / dz(x) is monotonic along the row (dz affine and of one sign), so its
-// extremes are at the row's ends, and the float loop's value differs from it by at most
-// (3 eps |N| + |c| 3 eps |dz|) / |dz| + 3 eps |c|, where |N| and |dz| are at most |base| + |slope
-// x| at an end; the margin is four times that plus one unit. Rows with grazing rays or non-finite
-// forms have no interior pixels.
+// precision from the float forms, with a bound on the float loop's rounding. In exact arithmetic
+// each coordinate c = N(x) / dz(x) is monotonic along the row (dz affine and of one sign), so its
+// extremes are at the row's ends; the float loop's value differs from it by at most
+// (3 eps |N| + 3 eps |c| |dz|) / |dz| + 3 eps |c|, with |N| and |dz| at most |base| + |slope x| at
+// an end. The margin is four times that, plus one unit. Rows with grazing rays or non-finite forms
+// have no interior pixels.
 inline RowForms row_forms(const FramePlan& plan, int y, Scheme scheme) {
   const auto base = [y](const Affine& a) { return static_cast<float>(a.c0 + a.cy * y); };
   const auto slope = [](const Affine& a) { return static_cast<float>(a.cx); };
