@@ -103,17 +103,11 @@ LF_AVX512 __m512i load_bytes(const std::uint8_t* p) {
   return _mm512_loadu_si512(p);
 }
 
-// sum over four taps of w * sample (at most 255 x 2^20), and that rounded: (sum + 2^19) >> 20.
+// sum over four taps of w * sample (at most 255 x 2^20); pack_rgb rounds it: (sum + 2^19) >> 20.
 LF_AVX512 __m512i weighted_sum(const __m512i w[4], const __m512i x[4]) {
   __m512i sum = _mm512_mullo_epi32(w[0], x[0]);
   for (int k = 1; k < 4; ++k) sum = _mm512_add_epi32(sum, _mm512_mullo_epi32(w[k], x[k]));
   return sum;
-}
-
-LF_AVX512 __m512i blend_channel(const __m512i w[4], const __m512i x[4]) {
-  return shift_right(
-      _mm512_add_epi32(weighted_sum(w, x), _mm512_set1_epi32(static_cast<int>(kHalf2))),
-      2 * kWeightBits);
 }
 
 // The four products of two axes' weights per lane, in blend.h's weights4 order.
@@ -136,10 +130,23 @@ LF_AVX512 void store_rgb16(__m512i rgbx, std::uint8_t* out) {
   _mm512_mask_storeu_epi8(out, (1ull << 48) - 1, _mm512_maskz_permutexvar_epi8(~0ull, pack, rgbx));
 }
 
+// Three channels' rounded sums (each sum + 2^19 below 2^28) as one pixel per lane, channel c in
+// byte c: ((sum_c + 2^19) >> 20) << 8c, as (sum_c + 2^19) >> (20 - 8c) masked to byte c, the
+// mask and the or in one ternary-logic operation.
+LF_AVX512 __m512i pack_rgb(__m512i sum0, __m512i sum1, __m512i sum2) {
+  const __m512i half = _mm512_set1_epi32(static_cast<int>(kHalf2));
+  constexpr int kOrMasked = 0xF8;  // a | (b & c)
+  const __m512i r = shift_right(_mm512_add_epi32(sum0, half), 2 * kWeightBits);
+  const __m512i rg =
+      _mm512_ternarylogic_epi32(r, shift_right(_mm512_add_epi32(sum1, half), 2 * kWeightBits - 8),
+                                _mm512_set1_epi32(0xFF00), kOrMasked);
+  return _mm512_ternarylogic_epi32(rg,
+                                   shift_right(_mm512_add_epi32(sum2, half), 2 * kWeightBits - 16),
+                                   _mm512_set1_epi32(0xFF0000), kOrMasked);
+}
+
 LF_AVX512 __m512i blend_rgb(const __m512i w[4], const __m512i x[3][4]) {
-  return _mm512_or_si512(blend_channel(w, x[0]),
-                         _mm512_or_si512(shift_left(blend_channel(w, x[1]), 8),
-                                         shift_left(blend_channel(w, x[2]), 16)));
+  return pack_rgb(weighted_sum(w, x[0]), weighted_sum(w, x[1]), weighted_sum(w, x[2]));
 }
 
 // The (s,t) taps' windows: rows t0 and t1 shared by the group, columns s0 and s1 within one window
@@ -251,26 +258,24 @@ LF_AVX512 bool blend16(const Sources& src, const ChunkTaps& t, int i, std::uint8
       const __m512i b[2] = {_mm512_sub_epi32(one, b1), b1};
       const __m512i pair_offset = _mm512_or_si512(
           w.offset, shift_left(_mm512_add_epi32(w.offset, _mm512_set1_epi32(64)), 16));
-      __m512i rgb = _mm512_setzero_si512();
       __m512i tables[2][2];
       for (int row = 0; row < 2; ++row) {
         const int k = row == 0 ? t.v0[i] : t.v1[i];
         tables[row][0] = load_bytes(src.images[k * U + t.u0[i]] + w.start);
         tables[row][1] = load_bytes(src.images[k * U + t.u1[i]] + w.start);
       }
+      __m512i sum[3];
       for (int c = 0; c < 3; ++c) {
         const __m512i index = _mm512_add_epi32(pair_offset, _mm512_set1_epi32(c | (c << 16)));
-        __m512i sum = _mm512_setzero_si512();
+        __m512i rows[2];
         for (int row = 0; row < 2; ++row) {
           const __m512i pair = _mm512_maskz_permutex2var_epi8(0x5555555555555555ull, tables[row][0],
                                                               index, tables[row][1]);
-          sum = _mm512_add_epi32(sum, _mm512_mullo_epi32(b[row], _mm512_madd_epi16(pair, a_pair)));
+          rows[row] = _mm512_mullo_epi32(b[row], _mm512_madd_epi16(pair, a_pair));
         }
-        const __m512i value = shift_right(
-            _mm512_add_epi32(sum, _mm512_set1_epi32(static_cast<int>(kHalf2))), 2 * kWeightBits);
-        rgb = _mm512_or_si512(rgb, shift_left(value, static_cast<unsigned>(8 * c)));
+        sum[c] = _mm512_add_epi32(rows[0], rows[1]);
       }
-      store_rgb16(rgb, out);
+      store_rgb16(pack_rgb(sum[0], sum[1], sum[2]), out);
       return true;
     }
     // Past a cell boundary, each tap's permute reads its two cells' windows as its two tables.
