@@ -70,8 +70,7 @@ struct Replies {
       const proto::HeaderStatus status = reader.next(header);
       if (status == proto::HeaderStatus::kNeedMore) return true;
       if (status != proto::HeaderStatus::kOk) return false;
-      const std::vector<std::uint8_t>& reply =
-          header.type == proto::Hello::kType ? welcome : image;
+      const std::vector<std::uint8_t>& reply = header.type == proto::Hello::kType ? welcome : image;
       const std::size_t at = out.size();
       out.insert(out.end(), reply.begin(), reply.end());
       std::memcpy(out.data() + at + 8, &header.request_id, 4);  // little-endian, as the wire
@@ -226,8 +225,7 @@ void queue_send(io_uring& ring, UringConnection& c) {
     c.sent = 0;
   }
   io_uring_sqe* sqe = next_sqe(ring);
-  io_uring_prep_send(sqe, c.fd, c.sending.data() + c.sent, c.sending.size() - c.sent,
-                     MSG_NOSIGNAL);
+  io_uring_prep_send(sqe, c.fd, c.sending.data() + c.sent, c.sending.size() - c.sent, MSG_NOSIGNAL);
   io_uring_sqe_set_data64(sqe, reinterpret_cast<std::uintptr_t>(&c) | kSend);
   c.send_queued = true;
   ++c.in_ring;
@@ -300,6 +298,14 @@ void queue_send(io_uring& ring, UringConnection& c) {
 
 }  // namespace
 
+bool floor_server_has_io_uring() {
+#ifdef LF_HAVE_LIBURING
+  return true;
+#else
+  return false;
+#endif
+}
+
 int floor_server(int argc, const char* const* argv) {
   return cli::run("lfbench floor-server", [&] {
     po::options_description options(
@@ -313,14 +319,16 @@ int floor_server(int argc, const char* const* argv) {
         "reply-bytes", po::value<std::size_t>()->default_value(2270),
         "bytes of image data in every IMAGE reply")(
         "io", po::value<std::string>()->default_value("epoll"),
-        "how to wait: epoll, or io_uring where lfbench was built with liburing");
+        floor_server_has_io_uring()
+            ? "how to wait: epoll or io_uring"
+            : "how to wait: epoll (io_uring: not in this build, made without liburing)");
     po::variables_map vm;
     if (!cli::parse(argc, argv, options, vm)) return 0;
     const std::string io = vm["io"].as<std::string>();
-    if (io != "epoll" && io != "io_uring") throw Error("--io must be epoll or io_uring, not " + io);
-#ifndef LF_HAVE_LIBURING
-    if (io == "io_uring") throw Error("--io io_uring: this lfbench was built without liburing");
-#endif
+    if (io != "epoll" && io != "io_uring")
+      throw cli::UsageError("--io must be epoll or io_uring, not '" + io + "'");
+    if (io == "io_uring" && !floor_server_has_io_uring())
+      throw cli::UsageError("--io io_uring: this lfbench was built without liburing");
     const Replies replies(vm["reply-bytes"].as<std::size_t>());
     std::uint16_t port = 0;
     const int listener = listen_on_loopback(port);
@@ -330,14 +338,6 @@ int floor_server(int argc, const char* const* argv) {
 #endif
     serve_epoll(listener, replies);
   });
-}
-
-bool floor_server_has_io_uring() {
-#ifdef LF_HAVE_LIBURING
-  return true;
-#else
-  return false;
-#endif
 }
 
 }  // namespace lf::lfbench

@@ -330,8 +330,9 @@ struct Servers {
   std::vector<std::pair<std::string, const ServerUnderTest*>> floors;
 };
 
-// One fetch case, lfserver's and nginx's measurements alternating so that a change in the
-// machine's load falls on both alike: a row of the fetch table per server, and of the ratio's.
+// One fetch case, lfserver's, nginx's and the floor servers' measurements alternating so that a
+// change in the machine's load falls on all alike: a row of the fetch table per server, and of
+// the ratio's. The floors (at one thread) say what this machine allows at most.
 void fetch_case(const Servers& at, int connections, int window, Tables& out) {
   const ServerBenchSettings& s = at.s;
   const std::string t = std::to_string(at.threads), c = std::to_string(connections),
@@ -345,10 +346,11 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
   for (int run = 0; run < s.repeats; ++run) {
     ours.push_back(fetch_from_lfserver(s, at.lfserver, at.tiles, connections, window));
     our_rates.push_back(ours.back().requests_per_s());
-    if (at.nginx == nullptr) continue;
-    theirs.push_back(fetch_over_http(s, *at.nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
-                                     connections, window));
-    their_rates.push_back(theirs.back().requests_per_s());
+    if (at.nginx != nullptr) {
+      theirs.push_back(fetch_over_http(s, *at.nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
+                                       connections, window));
+      their_rates.push_back(theirs.back().requests_per_s());
+    }
     for (std::size_t f = 0; f < at.floors.size(); ++f) {
       floors[f].push_back(
           fetch_from_lfserver(s, *at.floors[f].second, at.tiles, connections, window));
@@ -359,10 +361,19 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
   const Measurement& mine = median_run<Measurement>(ours, itself);
   out.fetch.add_row(
       concat({"lfserver", t, c, w, "lfbench", ct}, load_cells(mine, our_rates, true)));
+  std::vector<const Measurement*> least(at.floors.size());
+  if (at.nginx != nullptr) {
+    const Measurement& other = median_run<Measurement>(theirs, itself);
+    out.fetch.add_row(
+        concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
+  }
+  for (std::size_t f = 0; f < at.floors.size(); ++f) {
+    least[f] = &median_run<Measurement>(floors[f], itself);
+    out.fetch.add_row(concat({at.floors[f].first, t, c, w, "lfbench", ct},
+                             load_cells(*least[f], floor_rates[f], true)));
+  }
   if (at.nginx == nullptr) return;
   const Measurement& other = median_run<Measurement>(theirs, itself);
-  out.fetch.add_row(
-      concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
   const double mine_cpu = per_request_us(mine.server_cpu.total_s(), mine.requests);
   const double other_cpu = per_request_us(other.server_cpu.total_s(), other.requests);
   std::vector<std::string> ratio{t,
@@ -376,11 +387,9 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
                                  fixed(mine_cpu / other_cpu, 2)};
   std::vector<std::string> floor_cells(6);
   for (std::size_t f = 0; f < at.floors.size(); ++f) {
-    const Measurement& least = median_run<Measurement>(floors[f], itself);
-    out.fetch.add_row(concat({at.floors[f].first, t, c, w, "lfbench", ct},
-                             load_cells(least, floor_rates[f], true)));
-    const double rate = least.requests_per_s();
-    const std::string cpu = fixed(per_request_us(least.server_cpu.total_s(), least.requests), 2);
+    const double rate = least[f]->requests_per_s();
+    const std::string cpu =
+        fixed(per_request_us(least[f]->server_cpu.total_s(), least[f]->requests), 2);
     if (f == 0) {
       floor_cells[0] = fixed(rate, 0);
       floor_cells[1] = fixed(mine.requests_per_s() / rate, 2);
@@ -411,7 +420,7 @@ void fetch_table(const Run& run, Servers at, const fs::path& scratch, const fs::
     at.nginx = nginx.get();
   }
   std::vector<std::unique_ptr<ServerUnderTest>> floors;
-  if (run.baseline && at.threads == 1) {
+  if (at.threads == 1) {
     const std::size_t reply_bytes = static_cast<std::size_t>(mean_tile_bytes(at.tiles) + 0.5);
     for (const std::string io : {"epoll", "io_uring"}) {
       if (io == "io_uring" && !floor_server_has_io_uring()) continue;

@@ -202,20 +202,39 @@ TEST_CASE("lfbench server --quick writes its tables with their documented column
   };
   const auto check = [&](const std::string& file, const std::vector<std::string>& columns,
                          std::size_t rows) { return check_csv(dir / "out" / file, columns, rows); };
-  // Quick: one thread, two connections, windows 1 and 4; nginx after lfserver in each.
+  // Quick: one thread, two connections, windows 1 and 4; in each nginx after lfserver, then the
+  // floor servers (epoll, and io_uring where lfbench has liburing).
+  const auto floor_help =
+      testing::run_command(testing::program("lfbench") + " floor-server --help");
+  REQUIRE(floor_help.exit_code == 0);
+  const bool uring = floor_help.output.find("not in this build") == std::string::npos;
+  const std::size_t per_case = 1 + (baseline ? 1 : 0) + (uring ? 2 : 1);
   const Csv fetch =
       check("server-fetch.csv",
             with({"server", "threads", "connections", "window", "client", "client_threads"}, load),
-            baseline ? 4 : 2);
-  CHECK(fetch.rows[0][0] == "lfserver");
+            2 * per_case);
+  std::vector<std::string> servers;
+  for (std::size_t i = 0; i < per_case; ++i) servers.push_back(fetch.rows[i][0]);
+  std::vector<std::string> expected{"lfserver"};
+  if (baseline) expected.push_back("nginx");
+  expected.push_back("floor-epoll");
+  if (uring) expected.push_back("floor-io_uring");
+  CHECK(servers == expected);
   CHECK(fetch.rows[0][3] == "1");
+  CHECK(fetch.rows[per_case][3] == "4");
   for (const auto& row : fetch.rows) CHECK(std::stod(row[9]) > 0);  // requests per second
   if (baseline) {
-    CHECK(fetch.rows[1][0] == "nginx");
-    check("server-fetch-ratio.csv",
-          {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s",
-           "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio"},
-          2);
+    const Csv ratio = check(
+        "server-fetch-ratio.csv",
+        {"threads", "connections", "window", "lfserver_requests_per_s", "nginx_requests_per_s",
+         "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio",
+         "floor_requests_per_s", "lfserver_of_floor", "nginx_of_floor", "floor_cpu_us_per_request",
+         "floor_io_uring_requests_per_s", "floor_io_uring_cpu_us_per_request"},
+        2);
+    for (const auto& row : ratio.rows) {
+      CHECK(std::stod(row[9]) > 0);
+      CHECK(row[13].empty() != uring);
+    }
   } else {
     CHECK_FALSE(fs::exists(dir / "out" / "server-fetch-ratio.csv"));
   }
@@ -326,6 +345,10 @@ TEST_CASE("lfbench refuses bad usage") {
   CHECK(testing::run_command(lfbench + " server --threads 0").exit_code == 2);
   CHECK(testing::run_command(lfbench + " server --duration 0").exit_code == 2);
   CHECK(testing::run_command(lfbench + " server --help").exit_code == 0);
+  r = testing::run_command(lfbench + " floor-server --io select --port-file /dev/null");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--io must be epoll or io_uring, not 'select'") != std::string::npos);
+  CHECK(testing::run_command(lfbench + " floor-server").exit_code == 2);  // no --port-file
 }
 
 }  // namespace
