@@ -6,10 +6,13 @@
 #include <boost/asio/detached.hpp>
 #include <boost/asio/redirect_error.hpp>
 #include <boost/asio/use_awaitable.hpp>
+#include <boost/asio/write.hpp>
+#include <boost/beast/core/buffers_range.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/http/error.hpp>
 #include <boost/beast/http/parser.hpp>
 #include <boost/beast/http/read.hpp>
+#include <boost/beast/http/serializer.hpp>
 #include <boost/beast/http/write.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 
@@ -45,17 +48,77 @@ void HttpSession::close() {
   stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_receive, ignored);
 }
 
+namespace {
+
+// Pipelined responses are gathered up to these bounds before they are written.
+constexpr std::size_t kMaxGatheredResponses = 64;
+constexpr std::size_t kMaxGatheredBytes = 4u << 20;
+
+// Parses a request already in `buffer`, without reading: true when `parser` holds a whole one
+// (or `ec` the error that ended it), false when the buffer holds no whole request yet (what it
+// holds stays there for the next read).
+bool parse_buffered(http::request_parser<http::string_body>& parser, beast::flat_buffer& buffer,
+                    error_code& ec) {
+  while (buffer.size() > 0 && !parser.is_done()) {
+    const std::size_t used = parser.put(buffer.data(), ec);
+    buffer.consume(used);
+    if (ec == http::error::need_more) {
+      ec = {};
+      return false;
+    }
+    if (ec) return true;
+    if (used == 0) return false;
+  }
+  return parser.is_done();
+}
+
+// `response` serialized onto the end of `out`.
+void append_serialized(HttpResponse& response, std::string& out) {
+  http::response_serializer<http::string_body> serializer(response);
+  error_code ec;
+  while (!ec && !serializer.is_done()) {
+    serializer.next(ec, [&](error_code&, const auto& buffers) {
+      std::size_t bytes = 0;
+      for (const auto piece : beast::buffers_range_ref(buffers)) {
+        out.append(static_cast<const char*>(piece.data()), piece.size());
+        bytes += piece.size();
+      }
+      serializer.consume(bytes);
+    });
+  }
+}
+
+}  // namespace
+
 asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
   const ServerConfig& config = shared_.config;
   beast::flat_buffer buffer;
+  // Responses not yet written: the answers to requests that arrived pipelined in one read go
+  // out in one write, not one each.
+  std::string gathered;
+  std::size_t gathered_count = 0;
   error_code ec;
+  const auto write_gathered = [&]() -> asio::awaitable<bool> {
+    if (gathered.empty()) co_return true;
+    stream_.expires_after(seconds(config.write_timeout_s));
+    co_await asio::async_write(stream_, asio::buffer(gathered),
+                               asio::redirect_error(use_awaitable, ec));
+    gathered.clear();
+    gathered_count = 0;
+    co_return !ec;
+  };
   while (true) {
-    // A whole request, head and body, within the read timeout and the size limit.
+    // A whole request, head and body, within the read timeout and the size limit: from what
+    // the last read brought when it holds one, else after writing what is gathered.
     http::request_parser<http::string_body> parser;
     parser.header_limit(static_cast<std::uint32_t>(config.max_http_request_bytes));
     parser.body_limit(config.max_http_request_bytes);
-    stream_.expires_after(seconds(config.read_timeout_s));
-    co_await http::async_read(stream_, buffer, parser, asio::redirect_error(use_awaitable, ec));
+    ec = {};
+    if (!parse_buffered(parser, buffer, ec)) {
+      if (!co_await write_gathered()) break;
+      stream_.expires_after(seconds(config.read_timeout_s));
+      co_await http::async_read(stream_, buffer, parser, asio::redirect_error(use_awaitable, ec));
+    }
     if (ec == http::error::end_of_stream || ec == asio::error::eof) break;
     HttpRequest request = parser.release();
     HttpResponse response;
@@ -81,6 +144,7 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
         response = error_response(http::status::forbidden, refusal, request, config.server_name);
       } else {
         // The connection becomes a protocol connection; its count goes with it.
+        if (!co_await write_gathered()) break;
         handed_over_ = true;
         stream_.expires_never();
         std::make_shared<WebSocketSession>(loop_, shared_, std::move(stream_), peer_)
@@ -99,9 +163,12 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
                                std::string(request.target()), response.result_int());
     }
     const bool keep_alive = response.keep_alive();
-    stream_.expires_after(seconds(config.write_timeout_s));
-    co_await http::async_write(stream_, response, asio::redirect_error(use_awaitable, ec));
-    if (ec || !keep_alive) break;
+    append_serialized(response, gathered);
+    ++gathered_count;
+    if (!keep_alive || buffer.size() == 0 || gathered_count == kMaxGatheredResponses ||
+        gathered.size() >= kMaxGatheredBytes) {
+      if (!co_await write_gathered() || !keep_alive) break;
+    }
   }
   error_code ignored;
   stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ignored);

@@ -6,6 +6,7 @@
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/write.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -257,6 +258,90 @@ TEST_CASE("a real server's HTTP listener: files, statuses and limits") {
     CHECK(r.result() == http::status::ok);
     CHECK(r.body() == "export const x = 1;\n");
   }
+}
+
+// Requests as one string, written at once: the server has them all before it answers any.
+std::string pipelined(const std::vector<HttpRequest>& requests) {
+  std::string bytes;
+  for (HttpRequest r : requests) {
+    r.prepare_payload();
+    std::ostringstream text;
+    text << r;
+    bytes += text.str();
+  }
+  return bytes;
+}
+
+TEST_CASE("pipelined HTTP requests are all answered, in order, up to a close or a bad request") {
+  Fixture f;
+  const std::uint16_t port = f.server->http_port();
+  const auto connect = [&](asio::io_context& io) {
+    asio::ip::tcp::socket socket(io);
+    socket.connect(loopback(port));
+    bound_reads(socket);
+    return socket;
+  };
+  const std::vector<std::pair<std::string, std::string>> files{
+      {"/app.js", "export const x = 1;\n"},
+      {"/", "<!doctype html><title>t</title>"},
+      {"/paths/thesis.csv", "0, 0, 0, 4\n"}};
+
+  // Forty requests in one write, answered in the order asked, each with its own body.
+  asio::io_context io;
+  auto socket = connect(io);
+  std::vector<HttpRequest> many;
+  for (int i = 0; i < 40; ++i) many.push_back(request(http::verb::get, files[i % 3].first));
+  many.push_back(request(http::verb::get, "/nope"));
+  asio::write(socket, asio::buffer(pipelined(many)));
+  beast::flat_buffer buffer;
+  for (int i = 0; i < 40; ++i) {
+    CAPTURE(i);
+    http::response<http::string_body> r;
+    http::read(socket, buffer, r);
+    CHECK(r.result() == http::status::ok);
+    CHECK(r.body() == files[i % 3].second);
+  }
+  http::response<http::string_body> missing;
+  http::read(socket, buffer, missing);
+  CHECK(missing.result() == http::status::not_found);
+  // The connection is still open for more.
+  http::write(socket, request(http::verb::get, "/app.js"));
+  http::response<http::string_body> again;
+  http::read(socket, buffer, again);
+  CHECK(again.body() == files[0].second);
+
+  // "Connection: close" part-way: the requests before it and it are answered, then the server
+  // closes; what came after is not answered.
+  auto closing = connect(io);
+  HttpRequest last = request(http::verb::get, "/");
+  last.keep_alive(false);
+  asio::write(closing, asio::buffer(pipelined({request(http::verb::get, "/app.js"), last,
+                                               request(http::verb::get, "/app.js")})));
+  beast::flat_buffer closing_buffer;
+  http::response<http::string_body> first, second, third;
+  http::read(closing, closing_buffer, first);
+  CHECK(first.body() == files[0].second);
+  http::read(closing, closing_buffer, second);
+  CHECK(second.body() == files[1].second);
+  CHECK_FALSE(second.keep_alive());
+  beast::error_code ec;
+  http::read(closing, closing_buffer, third, ec);
+  CHECK(ec == http::error::end_of_stream);
+
+  // A malformed request after good ones: those are answered, then a 400 names the fault and the
+  // server closes.
+  auto bad = connect(io);
+  asio::write(bad, asio::buffer(pipelined({request(http::verb::get, "/app.js")}) +
+                                "GET / HTTP/1.1\r\nHost: x\r\nBad Header\r\n\r\n"));
+  beast::flat_buffer bad_buffer;
+  http::response<http::string_body> good, refused, after;
+  http::read(bad, bad_buffer, good);
+  CHECK(good.body() == files[0].second);
+  http::read(bad, bad_buffer, refused);
+  CHECK(refused.result() == http::status::bad_request);
+  CHECK(refused.body().find("malformed request") != std::string::npos);
+  http::read(bad, bad_buffer, after, ec);
+  CHECK(ec == http::error::end_of_stream);
 }
 
 TEST_CASE("the protocol over the WebSocket answers as it does over TCP") {
