@@ -32,6 +32,10 @@ using boost::system::error_code;
 HttpSession::HttpSession(Loop& loop, Shared& shared, asio::ip::tcp::socket socket)
     : loop_(loop), shared_(shared), stream_(std::move(socket)), peer_(peer_name(stream_.socket())) {
   loop_.http_sessions().insert(this);
+  // Without it, a response written while the previous one is unacknowledged waits for the
+  // client's delayed ACK (tens of milliseconds): every pipelined batch that takes two reads.
+  error_code ignored;
+  stream_.socket().set_option(asio::ip::tcp::no_delay(true), ignored);
 }
 
 HttpSession::~HttpSession() {
