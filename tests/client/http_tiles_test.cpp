@@ -21,6 +21,7 @@
 #include "convert/convert.h"
 #include "dataset/dataset.h"
 #include "testing/front_harness.h"
+#include "testing/run_client.h"
 #include "testing/server_harness.h"
 
 namespace lf::client {
@@ -30,19 +31,6 @@ namespace asio = boost::asio;
 namespace fs = std::filesystem;
 namespace proto = protocol;
 using std::chrono::milliseconds;
-
-// Runs a client coroutine to completion on its own io_context, rethrowing its failure.
-template <class Body>
-void run_client(Body&& body) {
-  asio::io_context io;
-  std::exception_ptr failure;
-  asio::co_spawn(io, body(io), [&](std::exception_ptr e) {
-    failure = e;
-    io.stop();
-  });
-  io.run();
-  if (failure) std::rethrow_exception(failure);
-}
 
 struct Fixture {
   testing::TempDir dir;
@@ -125,7 +113,7 @@ TEST_CASE("every stored tile over HTTP is the one GET_IMAGE sends over the proto
     CAPTURE(name);
     const Dataset d = Dataset::open(f.dir / name);
     const Layout l = layout_of(d);
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       auto connection = std::make_shared<Connection>(io);
       co_await connection->open("127.0.0.1", f.server->port(), "test", "", milliseconds(5000));
       ConnectionTileSource protocol_source(*connection, name, l.geometry, l.grid);
@@ -153,7 +141,7 @@ TEST_CASE("pipelining: every tile asked for before any answer is read, over 1 an
   REQUIRE(l.tiles.size() == 240);
   for (const int connections : {1, 3}) {
     CAPTURE(connections);
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       HttpTileOptions o = options(f.server->http_port(), "tiled");
       o.connections = connections;
       o.pipeline = 16;
@@ -188,7 +176,7 @@ TEST_CASE("an unknown dataset or version is a clear error") {
   const Layout l = layout_of(d);
   const std::string where = "127.0.0.1:" + std::to_string(f.server->http_port());
   const auto unknown = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       co_await open_http(io, options(f.server->http_port(), "nope"), l);
     });
   });
@@ -196,7 +184,7 @@ TEST_CASE("an unknown dataset or version is a clear error") {
   CHECK(unknown.second == ClientError::Kind::kConnect);
   // A version given that the server does not have: lfserver's 404 with its reason.
   const auto stale = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       HttpTileOptions o = options(f.server->http_port(), "tiled");
       o.version = "0123abcd";
       auto http = co_await open_http(io, o, l);
@@ -211,7 +199,7 @@ TEST_CASE("an unknown dataset or version is a clear error") {
   // A server that is not there.
   const std::uint16_t closed = free_loopback_port();
   const auto absent = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       co_await open_http(io, options(closed, "tiled"), l);
     });
   });
@@ -225,7 +213,7 @@ TEST_CASE("a wrong access token gets the 401's text, the right one gets the tile
   const Layout l = layout_of(d);
   const std::string where = "127.0.0.1:" + std::to_string(f.server->http_port());
   const auto at_open = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       HttpTileOptions o = options(f.server->http_port(), "tiled");
       o.token = "open-sesame";
       co_await open_http(io, o, l);
@@ -234,7 +222,7 @@ TEST_CASE("a wrong access token gets the 401's text, the right one gets the tile
   CHECK(at_open.first == "GET /datasets/ from " + where + ": HTTP 401: wrong access token");
   CHECK(at_open.second == ClientError::Kind::kConnect);
   const auto missing = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       HttpTileOptions o = options(f.server->http_port(), "tiled");
       o.version = d.version();
       auto http = co_await open_http(io, o, l);
@@ -243,7 +231,7 @@ TEST_CASE("a wrong access token gets the 401's text, the right one gets the tile
   });
   CHECK(missing.first ==
         "tile (camera 0, tile 2): HTTP 401: an access token is required (Authorization: Bearer)");
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     HttpTileOptions o = options(f.server->http_port(), "tiled");
     o.token = "sesame";
     auto http = co_await open_http(io, o, l);
@@ -256,7 +244,7 @@ TEST_CASE("the server killed and restarted on the same ports: every request is a
   const Dataset d = Dataset::open(f.dir / "tiled");
   const Layout l = layout_of(d);
   const std::uint16_t port = f.server->port(), http_port = f.server->http_port();
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     HttpTileOptions o = options(http_port, "tiled");
     o.connections = 2;
     o.pipeline = 8;
@@ -296,7 +284,7 @@ TEST_CASE("without reconnect attempts, a lost server fails the requests in fligh
   const Dataset d = Dataset::open(f.dir / "tiled");
   const Layout l = layout_of(d);
   const auto lost = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       auto http = co_await open_http(io, options(f.server->http_port(), "tiled"), l);
       check_part(co_await http->receive(http->request({1, 1}), milliseconds(5000)), d, l, {1, 1});
       f.server->stop(9);
@@ -427,7 +415,7 @@ TEST_CASE("pipelining: the server has all 16 requests before it answers any, mat
     read_requests(fd, 1);  // until the client goes
   });
   const Layout l = scripted_layout(proto::ImageEncoding::kJpeg);
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     HttpTileOptions o = scripted_options(server.port());
     o.pipeline = 16;
     auto http = co_await open_http(io, o, l);
@@ -456,7 +444,7 @@ TEST_CASE("answers without a usable ETag, or raw tiles of the wrong size, are pr
   });
   const Layout l = scripted_layout(proto::ImageEncoding::kRaw);
   std::vector<std::string> errors;
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto http = co_await open_http(io, scripted_options(server.port()), l);
     std::vector<TileSource::Ticket> tickets;
     for (int i = 0; i < 4; ++i) tickets.push_back(http->request({i, 5}));
@@ -495,7 +483,7 @@ TEST_CASE("Connection: close part-way through a pipeline: the rest go again on a
     read_requests(fd, 1);
   });
   const Layout l = scripted_layout(proto::ImageEncoding::kJpeg);
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     HttpTileOptions o = scripted_options(server.port());
     o.reconnect.max_attempts = 0;  // the server's orderly close is not a loss
     auto http = co_await open_http(io, o, l);
@@ -521,7 +509,7 @@ TEST_CASE("no answer within the timeout is kTimeout, naming the tile") {
   });
   const Layout l = scripted_layout(proto::ImageEncoding::kJpeg);
   const auto late = client_error([&] {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       auto http = co_await open_http(io, scripted_options(server.port()), l);
       co_await http->receive(http->request({6, 2}), milliseconds(300));
     });
@@ -547,7 +535,7 @@ TEST_CASE("through a real nginx cache: the same bytes, and a second pass from th
   const Layout l = layout_of(d);
   testing::NginxCache cache(nginx, f.dir / "nginx", f.server->http_port());
   double before = 0;
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     HttpTileOptions o = options(cache.port(), "tiled");
     o.connections = 2;
     auto http = co_await open_http(io, o, l);

@@ -16,6 +16,7 @@
 #include "dataset/decoded.h"
 #include "render/footprint.h"
 #include "render/render.h"
+#include "testing/run_client.h"
 #include "testing/server_harness.h"
 
 namespace lf::client {
@@ -34,20 +35,6 @@ struct Fixture {
                                              (dir / "raw").string()});
   }
 };
-
-// Runs a client coroutine to completion on its own io_context, rethrowing its failure. Its
-// connections' coroutines stop with the context.
-template <class Body>
-void run_client(Body&& body) {
-  asio::io_context io;
-  std::exception_ptr failure;
-  asio::co_spawn(io, body(io), [&](std::exception_ptr e) {
-    failure = e;
-    io.stop();
-  });
-  io.run();
-  if (failure) std::rethrow_exception(failure);
-}
 
 asio::awaitable<std::shared_ptr<Connection>> connect(asio::io_context& io, std::uint16_t port) {
   auto c = std::make_shared<Connection>(io);
@@ -74,7 +61,7 @@ TEST_CASE("local, remote and on-demand give identical pixels") {
       const Image expected = local_reference(f.dir / name, viewer, scheme);
       for (const Mode mode : {Mode::kLocal, Mode::kRemote, Mode::kOnDemand}) {
         CAPTURE(to_string(mode));
-        run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+        testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
           auto c = co_await connect(io, f.server->port());
           ModelOptions options;
           options.dataset = name;
@@ -92,7 +79,7 @@ TEST_CASE("local, remote and on-demand give identical pixels") {
 
 TEST_CASE("the local model contacts the server only for the download") {
   Fixture f;
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto probe = co_await connect(io, f.server->port());
     auto c = co_await connect(io, f.server->port());
     ModelOptions options;
@@ -130,7 +117,7 @@ TEST_CASE("the local model contacts the server only for the download") {
 TEST_CASE("on-demand fetches exactly the footprint, then reuses its cache") {
   Fixture f;
   const Dataset d = Dataset::open(f.dir / "tiled");
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect(io, f.server->port());
     ModelOptions options;
     options.dataset = "tiled";
@@ -165,7 +152,7 @@ TEST_CASE("prefetch raises the hit rate on a coherent path") {
   Fixture f;
   const auto hit_rate = [&](PrefetchMode prefetch, CacheCounters& counters) {
     double rate = 0;
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
       auto c = co_await connect(io, f.server->port());
       ModelOptions options;
       options.dataset = "tiled";
@@ -200,7 +187,7 @@ TEST_CASE("prefetch raises the hit rate on a coherent path") {
 
 TEST_CASE("a server error for a frame is reported, the connection carries on") {
   Fixture f;
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect(io, f.server->port());
     ModelOptions options;
     options.dataset = "raw";
@@ -222,7 +209,7 @@ TEST_CASE("a server error for a frame is reported, the connection carries on") {
     CHECK(frame.pixels == local_reference(f.dir / "raw", good, options.scheme).pixels);
   });
   // Unknown datasets and unreachable servers.
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect(io, f.server->port());
     ModelOptions options;
     options.dataset = "nope";
@@ -239,7 +226,8 @@ TEST_CASE("a server error for a frame is reported, the connection carries on") {
   f.server->stop();
   bool refused = false;
   try {
-    run_client([&](asio::io_context& io) -> asio::awaitable<void> { co_await connect(io, port); });
+    testing::run_client(
+        [&](asio::io_context& io) -> asio::awaitable<void> { co_await connect(io, port); });
   } catch (const ClientError& e) {
     refused = e.kind() == ClientError::Kind::kConnect;
   }
@@ -276,7 +264,7 @@ TEST_CASE("on-demand checks each part's CRC-32: a corrupt one fails its fetch, c
   corrupt_every_image(dir / "raw");
   testing::ServerProcess server(dir.path(),
                                 {"--dataset", (dir / "raw").string(), "--verify", "structure"});
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect(io, server.port());
     ModelOptions options;
     options.dataset = "raw";
@@ -362,7 +350,7 @@ TEST_CASE("on-demand carries on through a server restart, its cache kept") {
   const Viewer viewer = viewer_at(g, {0, {0.1, 0.2, 3}, std::nullopt}, 40, 40);
   const Viewer moved = viewer_at(g, {0, {-0.8, -0.6, 2}, std::nullopt}, 40, 40);
   const std::vector<std::uint16_t> ports(1, server->port());
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect_resilient(io, ports);
     ModelOptions options;
     options.dataset = "tiled";
@@ -409,7 +397,7 @@ TEST_CASE("a local download cut by a server restart resumes from the parts it ha
   for (int camera = 0; camera < 64; ++camera) stored += d.image_stored_bytes(camera);
   const Viewer viewer = viewer_at(d.geometry(), {0, {0.3, -0.2, 3}, std::nullopt}, 48, 48);
   const std::vector<std::uint16_t> ports(1, server->port());
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect_resilient(io, ports);
     ModelOptions options;
     options.dataset = "big";
@@ -451,7 +439,7 @@ TEST_CASE("a lost connection fails over to the next server of the list") {
   std::vector<std::uint16_t> ports;
   ports.push_back(a.port());
   ports.push_back(b.port());
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect_resilient(io, ports);
     CHECK(c->server().port == a.port());
     std::uint32_t id = c->send(proto::GetStats{});
@@ -471,7 +459,7 @@ TEST_CASE("without a reconnect policy, or when its attempts run out, a lost conn
   testing::write_test_datasets(dir.path());
   auto server = std::make_unique<testing::ServerProcess>(
       dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string()});
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto plain = co_await connect(io, server->port());
     std::vector<Endpoint> servers(1);
     servers[0].host = "127.0.0.1";
@@ -562,7 +550,7 @@ TEST_CASE("a partitioned dataset: on-demand and local clients fetch each tile fr
     CAPTURE(to_string(mode));
     // Through either server: each serves the part it holds and names the other's holders.
     for (const testing::ServerProcess* server : {f.a.get(), f.b.get()}) {
-      run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+      testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
         auto c = co_await connect(io, server->port());
         ModelOptions options;
         options.dataset = "tiled";
@@ -588,7 +576,7 @@ TEST_CASE("a partitioned dataset: on-demand and local clients fetch each tile fr
     }
   }
   // A remote frame needs a server that holds the whole dataset: the refusal says so.
-  run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
     auto c = co_await connect(io, f.a->port());
     ModelOptions options;
     options.dataset = "tiled";
