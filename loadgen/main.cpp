@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "auth/access_token.h"
 #include "cli/cli.h"
 #include "client/path.h"
 #include "common/error.h"
@@ -47,7 +48,10 @@ int run_command(int argc, const char* const* argv) {
   add("reconnect-max-delay", po::value<int>()->default_value(2000),
       "ms between reconnect attempts at most");
   add("token", po::value<std::string>(&cfg.token)->default_value(""),
-      "access token, if the server wants one");
+      "access token, if the server wants one (its --access-token, or a signed token)");
+  add("token-file", po::value<std::string>(),
+      "read the access token from this file (a signed token from lfserver token; surrounding "
+      "whitespace is ignored)");
   add("http-tiles", po::value<std::string>(),
       "HOST:PORT[,HOST:PORT...]: on-demand and local clients fetch stored tiles over HTTP from\n"
       "these (lfserver's --http-port, or a cache in front of it such as\n"
@@ -106,6 +110,10 @@ int run_command(int argc, const char* const* argv) {
     cfg.servers = client::parse_endpoints(vm["server"].as<std::string>());
   } catch (const Error& e) {
     throw cli::UsageError(std::string("--server: ") + e.what());
+  }
+  if (vm.count("token-file")) {
+    if (!cfg.token.empty()) throw cli::UsageError("give --token or --token-file, not both");
+    cfg.token = auth::read_token_file(vm["token-file"].as<std::string>());
   }
   if (vm.count("http-tiles")) {
     try {

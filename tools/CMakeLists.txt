@@ -8,7 +8,7 @@ lf_add_program(lfgen SOURCES lfgen/main.cpp lfgen/synth.cpp lfgen/import.cpp lfg
 lf_add_program(lfrender SOURCES lfrender/main.cpp
   DEPS lf::cli lf::dataset lf::scene lf::codec)
 lf_add_program(lfserver SOURCES lfserver/main.cpp
-  DEPS lf::cli lf::server)
+  DEPS lf::cli lf::server lf::auth)
 lf_add_program(lfmodel SOURCES lfmodel/main.cpp lfmodel/calibrate.cpp lfmodel/compare.cpp lfmodel/parameters.cpp lfmodel/predict.cpp lfmodel/report.cpp
   DEPS lf::cli lf::client lf::model nlohmann_json::nlohmann_json)
 lf_add_program(lfrelay SOURCES lfrelay/main.cpp

@@ -305,6 +305,8 @@ std::string to_string(ErrorCode code) {
       return "not held";
     case ErrorCode::kSuperseded:
       return "superseded";
+    case ErrorCode::kForbidden:
+      return "forbidden";
   }
   return "error " + std::to_string(static_cast<int>(code));
 }

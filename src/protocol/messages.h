@@ -75,6 +75,7 @@ enum class ErrorCode : std::uint16_t {
   kTimeout = 15,     // fatal: idle, or a frame that arrived too slowly
   kNotHeld = 16,     // a camera (or a whole dataset) this server holds no copy of: ask its holders
   kSuperseded = 17,  // a spoilable render replaced by a newer one before it started
+  kForbidden = 18,   // the access token does not allow this request (a right or a dataset)
 };
 std::string to_string(ErrorCode code);
 

@@ -171,6 +171,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   // ---- What the protocol remembers per connection (handlers.cpp) ----
   bool hello_done = false;
+  std::optional<auth::Claims> claims;  // a signed token's, from HELLO; none: every right
   std::optional<DatasetStream> dataset_stream;
   std::optional<std::uint32_t> bye;     // BYE received: its id, answered last
   std::uint64_t spoilable_renders = 0;  // RENDERs with kFlagSpoilable received: the newest's number

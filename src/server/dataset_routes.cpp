@@ -244,6 +244,11 @@ HttpResponse tile(const HttpRequest& request, const CatalogEntry& entry,
 
 }  // namespace
 
+std::string dataset_of_path(std::string_view path) {
+  const auto segments = segments_after_prefix(path);
+  return segments && !segments->empty() ? segments->front() : std::string();
+}
+
 HttpResponse answer_dataset(const HttpRequest& request, const Catalog& catalog,
                             const std::string& server_name) {
   if (auto refused = method_refusal(request, server_name)) return std::move(*refused);

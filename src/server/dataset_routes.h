@@ -23,6 +23,10 @@ namespace lf::server {
 
 inline constexpr std::string_view kDatasetsPath = "/datasets";
 
+// The dataset a path at or below /datasets names (its first segment, percent-decoded): "" for
+// /datasets itself or a malformed path.
+std::string dataset_of_path(std::string_view path);
+
 // A request whose path is /datasets or below it. GET and HEAD; 404 naming what does not exist,
 // 400 for a malformed path, 304 for a matching If-None-Match, 206 for one satisfiable byte range
 // (416 otherwise; several ranges get the whole tile).

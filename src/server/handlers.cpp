@@ -64,15 +64,19 @@ void handle(Connection& c, const Request& r, const proto::Hello& m) {
                   true);
     return;
   }
-  const std::string& token = c.config().access_token;
-  if (!token.empty() && m.access_token != token) {
-    c.reply_error(r.id, proto::ErrorCode::kUnauthorized,
-                  m.access_token.empty() ? "an access token is required" : "wrong access token",
-                  true);
+  Admission admission = c.shared().gate.admit(m.access_token, auth::unix_now_s());
+  if (!admission.admitted) {
+    c.reply_error(r.id, proto::ErrorCode::kUnauthorized, admission.refusal, true);
     return;
   }
   c.hello_done = true;
-  c.log_access("hello client=\"{}\"", m.client_name);
+  c.claims = std::move(admission.claims);
+  if (c.claims) {
+    c.log_access("hello client=\"{}\" subject=\"{}\" rights={}", m.client_name, c.claims->subject,
+                 auth::rights_string(c.claims->rights));
+  } else {
+    c.log_access("hello client=\"{}\"", m.client_name);
+  }
   c.reply(r.id, proto::Welcome{
                     .version = proto::kVersion,
                     .capabilities = proto::kCapabilityTiles | proto::kCapabilityJpegFrames |
@@ -91,6 +95,7 @@ void handle(Connection& c, const Request& r, const proto::Ping& m) {
 void handle(Connection& c, const Request& r, const proto::ListDatasets&) {
   proto::DatasetList list;
   for (const CatalogEntry& e : c.shared().catalog.entries()) {
+    if (c.claims && !c.claims->allows_dataset(e.name)) continue;  // only those it may read
     list.datasets.push_back(convert::summary_of(e.name, *e.dataset));
   }
   c.reply(r.id, list);
@@ -508,6 +513,66 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
   c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
 }
 
+// ---- What a signed token must allow ---------------------------------------------------------
+
+// The right a request needs, and the dataset it names (none: it names none). Every handled
+// message has one (a new message without it does not compile).
+struct Need {
+  std::optional<auth::Right> right;  // none: any admitted client may
+  std::string_view dataset;
+};
+Need need_of(const proto::Hello&) {
+  return {};
+}
+Need need_of(const proto::Ping&) {
+  return {};
+}
+Need need_of(const proto::Bye&) {
+  return {};
+}
+Need need_of(const proto::ListDatasets&) {
+  return {auth::Right::kRead, {}};
+}
+Need need_of(const proto::GetMetadata& m) {
+  return {auth::Right::kRead, m.dataset};
+}
+Need need_of(const proto::GetImage& m) {
+  return {auth::Right::kRead, m.dataset};
+}
+Need need_of(const proto::GetDataset& m) {
+  return {auth::Right::kRead, m.dataset};
+}
+Need need_of(const proto::GetHolders& m) {
+  return {auth::Right::kRead, m.dataset};
+}
+Need need_of(const proto::Render& m) {
+  return {auth::Right::kRender, m.dataset};
+}
+Need need_of(const proto::GetStats&) {
+  return {auth::Right::kStats, {}};
+}
+
+// Whether the connection's token allows request `m`; answers it when not: FORBIDDEN for a
+// missing right or dataset, UNAUTHORIZED (fatal) once the token has expired.
+template <class M>
+bool permitted(Connection& c, const Request& r, const M& m) {
+  if (!c.claims) return true;
+  const Need need = need_of(m);
+  if (!need.right) return true;
+  const auth::Claims& claims = *c.claims;
+  if (auth::unix_now_s() >= claims.expiry_s) {
+    c.reply_error(
+        r.id, proto::ErrorCode::kUnauthorized,
+        "token for " + claims.subject + " expired at " + auth::format_utc(claims.expiry_s), true);
+    return false;
+  }
+  if (const std::string why = forbidden(claims, *need.right, need.dataset); !why.empty()) {
+    c.reply_error(r.id, proto::ErrorCode::kForbidden, why);
+    return false;
+  }
+  return true;
+}
+
 // The types the server handles, and the types the protocol knows: one it knows and does not
 // handle is a server-to-client message, answered UNKNOWN_TYPE before its payload is looked at.
 struct TypeKinds {
@@ -578,7 +643,7 @@ void handle_frame(Connection& c, const proto::FrameHeader& header,
     std::visit(
         [&](const auto& m) {
           if constexpr (requires { handle(c, request, m); }) {
-            handle(c, request, m);
+            if (permitted(c, request, m)) handle(c, request, m);
           } else {
             c.reply_error(request.id, proto::ErrorCode::kUnknownType,
                           std::string(m.kName) + " is a server-to-client message");

@@ -94,12 +94,25 @@ HttpResponse answer(const HttpRequest& request, const StaticFiles& files,
   return with_body(std::move(r), request, file->body, file->content_type);
 }
 
-std::string token_refusal(const HttpRequest& request, const std::string& access_token) {
-  if (access_token.empty()) return {};
+std::optional<AccessRefusal> access_refusal(const HttpRequest& request, const AccessGate& gate,
+                                            auth::Right right, std::string_view dataset,
+                                            std::int64_t now_s) {
+  if (gate.open()) return std::nullopt;
+  constexpr std::string_view kBearer = "Bearer ";
   const auto header = request.find(http::field::authorization);
-  if (header == request.end()) return "an access token is required (Authorization: Bearer)";
-  if (header->value() != "Bearer " + access_token) return "wrong access token";
-  return {};
+  const std::string_view value =
+      header == request.end() ? std::string_view()
+                              : std::string_view(header->value().data(), header->value().size());
+  if (!value.starts_with(kBearer)) {
+    return AccessRefusal{http::status::unauthorized,
+                         "an access token is required (Authorization: Bearer)"};
+  }
+  const Admission admission = gate.admit(value.substr(kBearer.size()), now_s);
+  if (!admission.admitted) return AccessRefusal{http::status::unauthorized, admission.refusal};
+  if (!admission.claims) return std::nullopt;
+  if (std::string why = forbidden(*admission.claims, right, dataset); !why.empty())
+    return AccessRefusal{http::status::forbidden, std::move(why)};
+  return std::nullopt;
 }
 
 HttpResponse route(const HttpRequest& request, const HttpSite& site) {
@@ -109,9 +122,12 @@ HttpResponse route(const HttpRequest& request, const HttpSite& site) {
   const bool datasets = path == kDatasetsPath || path.substr(0, kDatasetsPath.size() + 1) ==
                                                      std::string(kDatasetsPath) + "/";
   if (!metrics && !datasets) return answer(request, site.files, site.server_name);
-  if (const std::string refusal = token_refusal(request, site.access_token); !refusal.empty()) {
-    HttpResponse r = error_response(http::status::unauthorized, refusal, request, site.server_name);
-    r.set(http::field::www_authenticate, "Bearer realm=\"" + site.server_name + "\"");
+  const auth::Right right = metrics ? auth::Right::kStats : auth::Right::kRead;
+  const std::string dataset = metrics ? std::string() : dataset_of_path(path);
+  if (const auto refusal = access_refusal(request, site.gate, right, dataset, auth::unix_now_s())) {
+    HttpResponse r = error_response(refusal->status, refusal->text, request, site.server_name);
+    if (refusal->status == http::status::unauthorized)
+      r.set(http::field::www_authenticate, "Bearer realm=\"" + site.server_name + "\"");
     return r;
   }
   if (datasets) return answer_dataset(request, site.catalog, site.server_name);

@@ -6,11 +6,14 @@
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/status.hpp>
 #include <boost/beast/http/string_body.hpp>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "server/access.h"
 #include "server/catalog.h"
 #include "server/static_files.h"
 
@@ -28,13 +31,14 @@ struct HttpSite {
   const StaticFiles& files;
   const Catalog& catalog;
   const std::string& server_name;
-  const std::string& access_token;            // "" : the datasets and metrics are open
+  const AccessGate& gate;                     // open: the datasets and metrics are open
   std::function<std::string()> metrics_text;  // the body of /metrics
 };
 
 // Any request but a WebSocket upgrade: /metrics, /datasets and below it (which need
-// `Authorization: Bearer <token>` when the server has an access token: 401 otherwise), else
-// a static file (answer()).
+// `Authorization: Bearer <token>` when the server has an access token or a token secret: 401
+// when the token is missing, wrong or expired, 403 when a signed token lacks the right, read for
+// the datasets and stats for the metrics, or the dataset), else a static file (answer()).
 HttpResponse route(const HttpRequest& request, const HttpSite& site);
 
 // GET or HEAD of a static file ("/" is /index.html), with ETag and Cache-Control, 304 for a
@@ -61,7 +65,14 @@ HttpResponse error_response(boost::beast::http::status status, const std::string
 // `allowed` is empty, the page's own origin (http://<Host>).
 std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed);
 
-// Why a request lacks the access token, or "" when it has it (or none is needed).
-std::string token_refusal(const HttpRequest& request, const std::string& access_token);
+// Why a request's Authorization does not allow what it asks for (`right`, on `dataset` unless
+// that is ""), as a 401 or 403 response's status and text; nothing when it does.
+struct AccessRefusal {
+  boost::beast::http::status status;
+  std::string text;
+};
+std::optional<AccessRefusal> access_refusal(const HttpRequest& request, const AccessGate& gate,
+                                            auth::Right right, std::string_view dataset,
+                                            std::int64_t now_s);
 
 }  // namespace lf::server

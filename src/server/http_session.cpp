@@ -88,7 +88,7 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
         co_return;
       }
     } else {
-      const HttpSite site{shared_.web, shared_.catalog, config.server_name, config.access_token,
+      const HttpSite site{shared_.web, shared_.catalog, config.server_name, shared_.gate,
                           [this] { return prometheus_metrics(shared_); }};
       response = route(request, site);
     }

@@ -14,6 +14,7 @@
 #include <sstream>
 #include <thread>
 
+#include "auth/access_token.h"
 #include "common/error.h"
 #include "common/parallel.h"
 #include "server/catalog.h"
@@ -72,6 +73,9 @@ std::string ServerConfig::describe() const {
       << " s, write " << write_timeout_s << " s, shutdown grace " << shutdown_grace_s << " s\n"
       << "  cache-bytes       " << cache_bytes << "\n"
       << "  access-token      " << (access_token.empty() ? "(none)" : "(set)") << "\n"
+      << "  token-secret-file "
+      << (token_secret_file.empty() ? "(none: no signed tokens)" : token_secret_file.string())
+      << "\n"
       << "  access-log        " << (access_log.empty() ? "(off)" : access_log) << "\n"
       << "  stats-interval    " << stats_interval_s << " s\n"
       << "  verify            " << (verify == Verify::kFull ? "full" : "structure") << "\n";
@@ -155,6 +159,10 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   config.validate();
   s.config = std::move(config);
+  // Read first: a missing secret is a start-up error before any dataset is verified.
+  const std::string token_secret = s.config.token_secret_file.empty()
+                                       ? std::string()
+                                       : auth::read_secret_file(s.config.token_secret_file);
   for (const auto& path : s.config.datasets) {
     std::string name = path.filename().string();
     if (name.empty()) name = path.parent_path().filename().string();
@@ -175,6 +183,7 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
   for (int i = 0; i < loops; ++i) s.loops.push_back(std::make_unique<server::Loop>(i, *s.tiles));
   s.shared = std::make_unique<server::Shared>(s.config, s.catalog);
   for (auto& loop : s.loops) s.shared->loops.push_back(loop.get());
+  s.shared->gate = server::AccessGate(s.config.access_token, token_secret);
   if (!s.config.access_log.empty()) {
     std::shared_ptr<spdlog::sinks::sink> sink;
     if (s.config.access_log == "-") {

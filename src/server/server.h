@@ -41,7 +41,10 @@ struct ServerConfig {
   // Decoded tiles for rendering, one copy for all loops: the bound on all decoded bytes held
   // (lfserver --help says how it is counted and when it is exceeded).
   std::size_t cache_bytes = 512u << 20;
-  std::string access_token;      // required in hello when not empty
+  std::string access_token;  // required in hello when not empty
+  // Signed tokens (docs/operations.md, "Access tokens") are accepted when set: the file holds
+  // the secret they are signed with. With access_token too, either is accepted.
+  std::filesystem::path token_secret_file;
   std::string access_log;        // "" off, "-" to the log, else a file
   double stats_interval_s = 10;  // periodic stats line; 0: off
   double shutdown_grace_s = 10;  // in-flight work gets this long on SIGINT/SIGTERM

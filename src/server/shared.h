@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "protocol/messages.h"
+#include "server/access.h"
 #include "server/catalog.h"
 #include "server/loop.h"
 #include "server/server.h"
@@ -21,6 +22,7 @@ struct Shared {
 
   const ServerConfig& config;
   const Catalog& catalog;
+  AccessGate gate;  // who may connect, with what rights
   StaticFiles web;  // the viewer's files, when the HTTP listener is on
   std::vector<Loop*> loops;
   std::atomic<int> open_connections{0};

@@ -1,11 +1,14 @@
 // lfserver: the light field server daemon. Options come from the command line and from a
 // config file (configs/server.ini documents every one); the command line wins.
+// `lfserver token ...` mints a signed access token instead (docs/operations.md, "Access tokens").
 #include <spdlog/spdlog.h>
 
 #include <fstream>
 #include <iostream>
 
+#include "auth/access_token.h"
 #include "cli/cli.h"
+#include "common/error.h"
 #include "common/file_io.h"
 #include "server/server.h"
 
@@ -72,7 +75,11 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
       "footprint larger than it, or loops reading during each other's frames), until those "
       "frames end");
   add("access-token", po::value<std::string>(&c.access_token)->default_value(c.access_token),
-      "if set, clients must present it in HELLO");
+      "if set, clients may present it in HELLO (or as HTTP's Authorization: Bearer) for every "
+      "right; with --token-secret-file too, either it or a signed token is accepted");
+  add("token-secret-file", po::value<std::string>(),
+      "accept signed tokens (lfserver token) made with the secret in this file: clients must "
+      "present one, and get what its rights and datasets allow");
   add("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log),
       "log every connection and request: '-' to stderr, or a file");
   add("stats-interval", po::value<double>(&c.stats_interval_s)->default_value(c.stats_interval_s),
@@ -98,12 +105,64 @@ std::filesystem::path installed_web_root() {
   return {};
 }
 
+// lfserver token: a signed token on stdout.
+int token_main(int argc, const char* const* argv) {
+  po::options_description o(
+      "lfserver token --secret-file F --subject NAME --datasets A,B --rights R,S --ttl 8h\n\n"
+      "Prints a signed access token for servers started with --token-secret-file F\n"
+      "(docs/operations.md, \"Access tokens\").\n\noptions");
+  auto add = o.add_options();
+  add("help,h", "show this help");
+  add("secret-file", po::value<std::string>()->required(), "the server's token secret");
+  add("subject", po::value<std::string>()->required(), "who the token is for (logged)");
+  add("datasets", po::value<std::string>()->default_value("*"),
+      "datasets it allows, comma-separated; '*': every one");
+  add("rights", po::value<std::string>()->required(),
+      "what it allows, comma-separated: read (datasets: metadata, images, tiles, streams), "
+      "render, control (rooms), stats (GET_STATS, /metrics)");
+  add("ttl", po::value<std::string>()->default_value("8h"),
+      "how long it is valid: seconds, or a number with s, m, h or d");
+  po::variables_map vm;
+  if (!cli::parse(argc, argv, o, vm)) return 0;
+  auth::Claims claims;
+  claims.subject = vm["subject"].as<std::string>();
+  if (claims.subject.empty()) throw cli::UsageError("--subject must not be empty");
+  std::string_view list = vm["datasets"].as<std::string>();
+  while (!list.empty()) {
+    const std::size_t comma = list.find(',');
+    const std::string_view name = list.substr(0, comma);
+    if (name.empty()) throw cli::UsageError("--datasets: an empty dataset name");
+    claims.datasets.emplace_back(name);
+    list = comma == std::string_view::npos ? std::string_view() : list.substr(comma + 1);
+  }
+  if (claims.datasets.empty()) throw cli::UsageError("--datasets: no dataset given ('*': all)");
+  try {
+    claims.rights = auth::parse_rights(vm["rights"].as<std::string>());
+  } catch (const Error& e) {
+    throw cli::UsageError(std::string("--rights: ") + e.what());
+  }
+  std::int64_t ttl_s = 0;
+  try {
+    ttl_s = auth::parse_duration_s(vm["ttl"].as<std::string>());
+  } catch (const Error& e) {
+    throw cli::UsageError(std::string("--ttl: ") + e.what());
+  }
+  claims.expiry_s = auth::unix_now_s() + ttl_s;
+  const std::string secret = auth::read_secret_file(vm["secret-file"].as<std::string>());
+  std::cout << auth::mint(claims, secret) << "\n";
+  std::cerr << "token for " << claims.subject << ": rights " << auth::rights_string(claims.rights)
+            << ", expires " << auth::format_utc(claims.expiry_s) << "\n";
+  return 0;
+}
+
 int lfserver_main(int argc, const char* const* argv) {
   ServerConfig config;
   std::vector<std::string> datasets;
   po::options_description general(
-      "lfserver [options]\n\nServes light field datasets to lfloadgen and other clients "
-      "(docs/protocol.md).\n\ngeneral");
+      "lfserver [options]\nlfserver token --secret-file F --subject NAME --rights R,S ... "
+      "(lfserver token --help)\n\nServes light field datasets to lfloadgen and other clients "
+      "(docs/protocol.md); `token` mints a signed access token for --token-secret-file.\n\n"
+      "general");
   auto add = general.add_options();
   add("help,h", "show this help");
   add("config,c", po::value<std::string>(), "read options from this file (configs/server.ini)");
@@ -129,6 +188,8 @@ int lfserver_main(int argc, const char* const* argv) {
   }
   cli::setup_logging(vm);
   for (const auto& d : datasets) config.datasets.emplace_back(d);
+  if (vm.count("token-secret-file"))
+    config.token_secret_file = vm["token-secret-file"].as<std::string>();
   if (vm.count("partition-map")) config.partition_map = vm["partition-map"].as<std::string>();
   if (vm.count("web-root")) {
     config.web_root = vm["web-root"].as<std::string>();
@@ -183,5 +244,8 @@ int lfserver_main(int argc, const char* const* argv) {
 }  // namespace lf
 
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string_view(argv[1]) == "token") {
+    return lf::cli::run("lfserver token", [&] { return lf::token_main(argc - 1, argv + 1); });
+  }
   return lf::cli::run("lfserver", [&] { return lf::lfserver_main(argc, argv); });
 }

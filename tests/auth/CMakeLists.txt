@@ -1,0 +1,1 @@
+lf_add_test(auth SOURCES access_token_test.cpp DEPS lf::auth OpenSSL::Crypto)
