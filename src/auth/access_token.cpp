@@ -84,7 +84,9 @@ std::optional<Right> right_named(std::string_view name) {
   return std::nullopt;
 }
 
-Verified refused(std::string why) { return {std::nullopt, std::move(why)}; }
+Verified refused(std::string why) {
+  return {std::nullopt, std::move(why)};
+}
 
 // The claims of a verified payload, or why they are unusable.
 Verified claims_of(const std::string& json_text) {
@@ -118,10 +120,14 @@ Verified claims_of(const std::string& json_text) {
 
 const char* name_of(Right right) {
   switch (right) {
-    case Right::kRead: return "read";
-    case Right::kRender: return "render";
-    case Right::kControl: return "control";
-    case Right::kStats: return "stats";
+    case Right::kRead:
+      return "read";
+    case Right::kRender:
+      return "render";
+    case Right::kControl:
+      return "control";
+    case Right::kStats:
+      return "stats";
   }
   return "?";
 }
@@ -175,7 +181,9 @@ std::string mint(const Claims& claims, std::string_view secret) {
   return signed_part + "." + base64url(hmac_sha256(secret, signed_part));
 }
 
-bool is_signed_token(std::string_view token) { return token.starts_with(kPrefix); }
+bool is_signed_token(std::string_view token) {
+  return token.starts_with(kPrefix);
+}
 
 Verified verify(std::string_view token, std::string_view secret, std::int64_t now_s) {
   if (!is_signed_token(token)) return refused("malformed token: it does not start with lf1.");

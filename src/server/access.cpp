@@ -6,7 +6,9 @@ namespace {
 Admission admitted(std::optional<auth::Claims> claims = std::nullopt) {
   return {true, std::move(claims), {}};
 }
-Admission refused(std::string why) { return {false, std::nullopt, std::move(why)}; }
+Admission refused(std::string why) {
+  return {false, std::nullopt, std::move(why)};
+}
 
 }  // namespace
 

@@ -177,8 +177,8 @@ TEST_CASE("secret and token files are trimmed, and must not be empty") {
   CHECK(verify(read_token_file(dir / "token"), "s3cret", kNow).claims);
   CHECK_THROWS_WITH_AS(read_secret_file(dir / "empty"), doctest::Contains("is empty"), Error);
   CHECK_THROWS_WITH_AS(read_token_file(dir / "empty"), doctest::Contains("is empty"), Error);
-  CHECK_THROWS_WITH_AS(read_secret_file(dir / "absent"),
-                       doctest::Contains("token secret file"), Error);
+  CHECK_THROWS_WITH_AS(read_secret_file(dir / "absent"), doctest::Contains("token secret file"),
+                       Error);
 }
 
 }  // namespace

@@ -52,10 +52,11 @@ double num(const Row& r, const std::string& key) {
 struct Fixture {
   testing::TempDir dir;
   std::unique_ptr<testing::ServerProcess> server;
-  Fixture() {
+  explicit Fixture(std::vector<std::string> extra = {}) {
     testing::write_test_datasets(dir.path());
-    server = std::make_unique<testing::ServerProcess>(
-        dir.path(), std::vector<std::string>{"--dataset", (dir / "tiled").string()});
+    std::vector<std::string> args = {"--dataset", (dir / "tiled").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server = std::make_unique<testing::ServerProcess>(dir.path(), args);
   }
   std::string loadgen(const std::string& args) const {
     return testing::program("lfloadgen") +
@@ -304,6 +305,42 @@ TEST_CASE("a run whose every client failed exits non-zero, and failed rows say h
   const auto summary = read_csv(f.dir / "out" / "summary.csv");
   REQUIRE(summary.size() == 1);
   CHECK(num(summary[0], "failed_clients") == 3);
+}
+
+TEST_CASE(
+    "--token-file: a signed token with the rights runs, one without render gets its frames "
+    "refused") {
+  testing::TempDir secret_dir;
+  write_file_atomic(secret_dir / "secret", std::string_view("s3cret\n"));
+  Fixture f({"--token-secret-file", (secret_dir / "secret").string()});
+  const auto mint = [&](const std::string& rights, const std::string& file) {
+    const auto minted = testing::run_command(
+        "(" + testing::program("lfserver") + " token --secret-file " +
+        (secret_dir / "secret").string() + " --subject loadgen --datasets tiled --rights " +
+        rights + " --ttl 10m >" + (secret_dir / file).string() + ")");
+    REQUIRE_MESSAGE(minted.exit_code == 0, minted.output);
+  };
+  mint("read,render", "good");
+  mint("read", "reader");
+  const auto good = testing::run_command(
+      f.loadgen("--mode remote --clients 1 --frames 2 --save-frames 0 --token-file " +
+                (secret_dir / "good").string()));
+  CHECK_MESSAGE(good.exit_code == 0, good.output);
+  const auto reader = testing::run_command(
+      f.loadgen("--mode remote --clients 1 --frames 2 --save-frames 0 --token-file " +
+                (secret_dir / "reader").string()));
+  // Each frame fails, saying why; the connection stays up (FORBIDDEN is not fatal).
+  const auto rows = read_csv(f.dir / "out" / "frames.csv");
+  REQUIRE(rows.size() == 2);
+  for (const Row& r : rows) {
+    CHECK(r.at("status") == "error");
+    CHECK(r.at("error").find("token for loadgen does not allow render") != std::string::npos);
+  }
+  CHECK_MESSAGE(reader.output.find("2 failed frames") != std::string::npos, reader.output);
+  const auto both =
+      testing::run_command(f.loadgen("--token x --token-file " + (secret_dir / "good").string()));
+  CHECK(both.exit_code == 2);
+  CHECK(both.output.find("give --token or --token-file, not both") != std::string::npos);
 }
 
 TEST_CASE("open loop: fps is a client's frames over its time in the run") {

@@ -52,6 +52,8 @@ TEST_CASE("the protocol document's example frames are real") {
                                               .crc32 = 0,
                                               .data = jpeg})},
       {"ERROR", encode_frame(5, ErrorReply{ErrorCode::kUnknownDataset, "no dataset named \"x\""})},
+      {"ERROR_FORBIDDEN",
+       encode_frame(2, ErrorReply{ErrorCode::kForbidden, "token for alice does not allow render"})},
       {"PING", encode_frame(6, Ping{42})},
       {"GET_DATASET", encode_frame(7, GetDataset{"default", WantedEncoding::kStored})},
       {"DATASET_END", encode_frame(7, DatasetEnd{256, 4096, 9298612})},

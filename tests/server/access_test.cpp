@@ -31,10 +31,9 @@ struct Fixture {
   explicit Fixture(std::vector<std::string> extra = {}) {
     testing::write_test_datasets(dir.path());
     write_file_atomic(dir / "secret", std::string(kSecret) + "\n");
-    std::vector<std::string> args = {"--dataset",           (dir / "tiled").string(),
-                                     "--dataset",           (dir / "raw").string(),
-                                     "--token-secret-file", (dir / "secret").string(),
-                                     "--http-port",         "0"};
+    std::vector<std::string> args = {
+        "--dataset",           (dir / "tiled").string(),  "--dataset",   (dir / "raw").string(),
+        "--token-secret-file", (dir / "secret").string(), "--http-port", "0"};
     args.insert(args.end(), extra.begin(), extra.end());
     server = std::make_unique<testing::ServerProcess>(dir.path(), args);
   }
@@ -110,7 +109,8 @@ TEST_CASE("a signed token with the rights gets its requests answered") {
   as<proto::Stats>(*c.receive());
 }
 
-TEST_CASE("a request outside the token's rights is FORBIDDEN, naming the right, and the rest goes on") {
+TEST_CASE(
+    "a request outside the token's rights is FORBIDDEN, naming the right, and the rest goes on") {
   Fixture f;
   testing::Connection c(f.server->port());
   c.hello(token("read"));
@@ -134,8 +134,8 @@ TEST_CASE("a dataset the token does not name is FORBIDDEN, naming it, and lists 
   CHECK(metadata.message == "token for alice does not allow dataset tiled");
   CHECK(refused(c, 3, render_of("tiled")).message ==
         "token for alice does not allow dataset tiled");
-  CHECK(refused(c, 4, proto::GetImage{"tiled", 0, 0, {}, proto::WantedEncoding::kStored})
-            .code == proto::ErrorCode::kForbidden);
+  CHECK(refused(c, 4, proto::GetImage{"tiled", 0, 0, {}, proto::WantedEncoding::kStored}).code ==
+        proto::ErrorCode::kForbidden);
   c.send(5, proto::ListDatasets{});
   const auto list = as<proto::DatasetList>(*c.receive());
   REQUIRE(list.datasets.size() == 1);
@@ -216,10 +216,10 @@ TEST_CASE("lfserver token mints a token the server accepts, and refuses bad flag
   Fixture f;
   const std::string lfserver = testing::program("lfserver");
   const std::string secret = (f.dir / "secret").string();
-  const testing::CommandResult minted = testing::run_command(
-      "(" + lfserver + " token --secret-file " + secret +
-      " --subject bob --datasets raw --rights read,render --ttl 1h >" + (f.dir / "token").string() +
-      ")");
+  const testing::CommandResult minted =
+      testing::run_command("(" + lfserver + " token --secret-file " + secret +
+                           " --subject bob --datasets raw --rights read,render --ttl 1h >" +
+                           (f.dir / "token").string() + ")");
   REQUIRE_MESSAGE(minted.exit_code == 0, minted.output);
   CHECK(minted.output.find("token for bob: rights read,render, expires ") != std::string::npos);
   const std::string t = auth::read_token_file(f.dir / "token");
@@ -244,8 +244,16 @@ TEST_CASE("lfserver token mints a token the server accepts, and refuses bad flag
   CHECK(bad_ttl.exit_code == 2);
   CHECK(bad_ttl.output.find("--ttl: bad duration \"8w\"") != std::string::npos);
   CHECK(run("--rights read").exit_code == 2);  // no subject
-  const testing::CommandResult no_secret = testing::run_command(
-      lfserver + " token --secret-file " + (f.dir / "absent").string() + " --subject a --rights read");
+  std::string many;
+  for (int i = 0; i < 80; ++i)
+    many += (i == 0 ? "" : ",") + std::string("dataset") + std::to_string(i);
+  const testing::CommandResult too_long = run("--subject bob --rights read --datasets " + many);
+  CHECK(too_long.exit_code == 2);
+  CHECK(too_long.output.find("over HELLO's 1024: name fewer datasets, or '*'") !=
+        std::string::npos);
+  const testing::CommandResult no_secret =
+      testing::run_command(lfserver + " token --secret-file " + (f.dir / "absent").string() +
+                           " --subject a --rights read");
   CHECK(no_secret.exit_code == 1);
   CHECK(no_secret.output.find("token secret file") != std::string::npos);
 }
@@ -255,15 +263,15 @@ TEST_CASE("a missing or empty secret file stops the server at start-up, saying s
   testing::write_test_datasets(dir.path());
   write_file_atomic(dir / "empty", std::string_view("\n"));
   const std::string lfserver = testing::program("lfserver");
-  const testing::CommandResult empty = testing::run_command(
-      lfserver + " --port 0 --dataset " + (dir / "raw").string() + " --token-secret-file " +
-      (dir / "empty").string());
+  const testing::CommandResult empty =
+      testing::run_command(lfserver + " --port 0 --dataset " + (dir / "raw").string() +
+                           " --token-secret-file " + (dir / "empty").string());
   CHECK(empty.exit_code == 1);
   CHECK(empty.output.find("token secret file " + (dir / "empty").string() + " is empty") !=
         std::string::npos);
-  const testing::CommandResult absent = testing::run_command(
-      lfserver + " --port 0 --dataset " + (dir / "raw").string() + " --token-secret-file " +
-      (dir / "absent").string());
+  const testing::CommandResult absent =
+      testing::run_command(lfserver + " --port 0 --dataset " + (dir / "raw").string() +
+                           " --token-secret-file " + (dir / "absent").string());
   CHECK(absent.exit_code == 1);
   CHECK(absent.output.find("token secret file") != std::string::npos);
 }

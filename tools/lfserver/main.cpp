@@ -10,6 +10,7 @@
 #include "cli/cli.h"
 #include "common/error.h"
 #include "common/file_io.h"
+#include "protocol/messages.h"
 #include "server/server.h"
 
 namespace po = boost::program_options;
@@ -149,7 +150,13 @@ int token_main(int argc, const char* const* argv) {
   }
   claims.expiry_s = auth::unix_now_s() + ttl_s;
   const std::string secret = auth::read_secret_file(vm["secret-file"].as<std::string>());
-  std::cout << auth::mint(claims, secret) << "\n";
+  const std::string token = auth::mint(claims, secret);
+  if (token.size() > protocol::kMaxTokenBytes) {
+    throw cli::UsageError("the token would take " + std::to_string(token.size()) +
+                          " bytes, over HELLO's " + std::to_string(protocol::kMaxTokenBytes) +
+                          ": name fewer datasets, or '*'");
+  }
+  std::cout << token << "\n";
   std::cerr << "token for " << claims.subject << ": rights " << auth::rights_string(claims.rights)
             << ", expires " << auth::format_utc(claims.expiry_s) << "\n";
   return 0;
