@@ -2,7 +2,9 @@
 // over the thesis's viewpoints against its error to the ray-traced ground truth, with the bytes it
 // moves as a fraction of memory-copy bandwidth and its speed-up over the double-precision
 // reference. The levels are timed in turn at each viewpoint, so that they share the machine's
-// moments; the reference, the same at every level, is timed once.
+// moments; the reference, the same at every level, is timed once. Beside the render, the view's
+// footprint (the tiles an on-demand client fetches for it) computed row by row and by the
+// per-pixel walk, each also as a fraction of the render's time at the same level.
 #include <algorithm>
 
 #include "common/image_metrics.h"
@@ -11,6 +13,7 @@
 #include "dataset/decoded.h"
 #include "lfbench/metrics.h"
 #include "lfbench/render_bench.h"
+#include "render/footprint.h"
 #include "render/frame_cost.h"
 #include "render/render.h"
 #include "render/simd.h"
@@ -25,10 +28,30 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
   const std::vector<Vec3> path = thesis_path(settings.views);
   Table table("Run time against error: " + dataset.name() + ", " + std::to_string(path.size()) +
                   " viewpoints of the thesis's path, one core",
-              {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s",
-               "psnr_db", "max_error", "samples_per_pixel", "mb_per_frame", "effective_gb_per_s",
-               "memcpy_gb_per_s", "fraction_of_memcpy", "reference_ms_median",
-               "speedup_vs_reference", "reference_psnr_db", "simd"});
+              {"scheme",
+               "size",
+               "views",
+               "frames",
+               "ms_median",
+               "ms_p95",
+               "mpixel_per_s",
+               "psnr_db",
+               "max_error",
+               "samples_per_pixel",
+               "mb_per_frame",
+               "effective_gb_per_s",
+               "memcpy_gb_per_s",
+               "fraction_of_memcpy",
+               "reference_ms_median",
+               "speedup_vs_reference",
+               "reference_psnr_db",
+               "footprint_ms",
+               "footprint_per_render",
+               "walk_ms",
+               "walk_per_render",
+               "simd"});
+  // The dataset's tiles, or the default tile size for a dataset stored whole.
+  const int tile_size = dataset.tiled() ? dataset.tile_grid().tile_size() : kDefaultTileSize;
 
   Progress progress("run time against error",
                     settings.sizes.size() * (1 + settings.schemes.size()) * path.size(),
@@ -59,13 +82,14 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
       options.background = dataset.spec().background;
       options.threads = 1;
       struct LevelFigures {
-        std::vector<double> ms, psnr;
+        std::vector<double> ms, psnr, footprint_ms, walk_ms;
         int max_error = 0;
       };
       std::vector<LevelFigures> by_level(levels.size());
       std::vector<double> reference_ms, reference_psnr;
       double bytes = 0, samples = 0, pixels = 0;
       Image frame, reference;
+      Footprint footprint, walked;
       for (std::size_t i = 0; i < viewers.size(); ++i) {
         const Viewer& viewer = viewers[i];
         for (std::size_t k = 0; k < levels.size(); ++k) {
@@ -74,6 +98,17 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
           const auto ms = time_frames(settings.warmup, settings.repeats,
                                       [&] { render(light_field, viewer, options, frame); });
           figures.ms.insert(figures.ms.end(), ms.begin(), ms.end());
+          const auto fp_ms = time_frames(settings.warmup, settings.repeats, [&] {
+            compute_footprint(g, viewer, scheme, tile_size, footprint);
+          });
+          figures.footprint_ms.insert(figures.footprint_ms.end(), fp_ms.begin(), fp_ms.end());
+          const auto walk_ms = time_frames(settings.warmup, settings.repeats, [&] {
+            walk_footprint(g, viewer, scheme, tile_size, walked);
+          });
+          figures.walk_ms.insert(figures.walk_ms.end(), walk_ms.begin(), walk_ms.end());
+          if (footprint.tiles() != walked.tiles()) {
+            throw Error("the footprint differs from the per-pixel walk's");
+          }
           const ImageError error = compare_images(frame, truths[i]);
           figures.psnr.push_back(error.psnr_db);
           figures.max_error = std::max(figures.max_error, error.max_abs);
@@ -94,15 +129,31 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
       for (std::size_t k = 0; k < levels.size(); ++k) {
         const LevelFigures& figures = by_level[k];
         const Summary fast = summarize(figures.ms);
+        const double footprint_ms = summarize(figures.footprint_ms).median;
+        const double walk_ms = summarize(figures.walk_ms).median;
         const double gbps = gigabytes_per_second(bytes / n, fast.median);
         rows_by_level[k].push_back(
-            {to_string(scheme), std::to_string(size), std::to_string(viewers.size()),
-             std::to_string(fast.count), fixed(fast.median, 3), fixed(fast.p95, 3),
+            {to_string(scheme),
+             std::to_string(size),
+             std::to_string(viewers.size()),
+             std::to_string(fast.count),
+             fixed(fast.median, 3),
+             fixed(fast.p95, 3),
              fixed(megapixels_per_second(static_cast<std::uint64_t>(size) * size, fast.median), 1),
-             fixed(summarize(figures.psnr).mean, 2), std::to_string(figures.max_error),
-             fixed(samples / pixels, 2), fixed(bytes / n / 1e6, 3), fixed(gbps, 2),
-             fixed(memcpy_gbps, 2), fixed(gbps / memcpy_gbps, 3), fixed(ref.median, 3),
-             fixed(speedup(ref.median, fast.median), 2), fixed(summarize(reference_psnr).mean, 2),
+             fixed(summarize(figures.psnr).mean, 2),
+             std::to_string(figures.max_error),
+             fixed(samples / pixels, 2),
+             fixed(bytes / n / 1e6, 3),
+             fixed(gbps, 2),
+             fixed(memcpy_gbps, 2),
+             fixed(gbps / memcpy_gbps, 3),
+             fixed(ref.median, 3),
+             fixed(speedup(ref.median, fast.median), 2),
+             fixed(summarize(reference_psnr).mean, 2),
+             fixed(footprint_ms, 3),
+             fixed(footprint_ms / fast.median, 3),
+             fixed(walk_ms, 3),
+             fixed(walk_ms / fast.median, 3),
              to_string(levels[k])});
       }
     }

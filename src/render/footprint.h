@@ -1,7 +1,8 @@
 // A frame's footprint: the camera images, and the tiles of them, whose pixels the renderer
 // reads with non-zero weight for one view. It is exact (rendering with only these tiles loaded
 // gives the same pixels) and minimal (nothing read with weight zero), because it is computed by
-// the renderer's own per-pixel code. On-demand clients fetch exactly this set.
+// the renderer's own per-pixel code (for the pixels it must look at). On-demand clients fetch
+// exactly this set.
 #pragma once
 
 #include <cstdint>
@@ -53,12 +54,18 @@ class Footprint {
 
 inline constexpr int kDefaultTileSize = 64;
 
-// Throws lf::Error for an invalid geometry or viewer.
+// Computed row by row from the geometry (footprint.cpp says how): the renderer's taps of a few
+// pixels per row, each standing for a run of pixels whose cells provably do not change, and of the
+// pixels near where they may. Throws lf::Error for an invalid geometry or viewer.
 Footprint compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
                             int tile_size = kDefaultTileSize);
 // The same into `out`, whose storage is reused: a caller computing one footprint per frame
 // allocates nothing once it has seen its largest.
 void compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
                        int tile_size, Footprint& out);
+// The same set from the renderer's taps of every output pixel: the reference compute_footprint is
+// tested against, and the cost it is measured against.
+void walk_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
+                    int tile_size, Footprint& out);
 
 }  // namespace lf

@@ -1,5 +1,8 @@
 #include "render/footprint.h"
 
+#include <numbers>
+#include <random>
+
 #include "fixture.h"
 #include "render/kernel.h"
 #include "render/render.h"
@@ -82,12 +85,108 @@ TEST_CASE("the footprint is every cell the per-pixel walk reads, with every inst
           const Footprint fast = compute_footprint(g, viewer, scheme, tile_size);
           const Footprint walked = walked_footprint(g, viewer, scheme, tile_size);
           CHECK(fast.tiles() == walked.tiles());
+          Footprint walk;
+          walk_footprint(g, viewer, scheme, tile_size, walk);
+          CHECK(walk.tiles() == walked.tiles());
           CHECK_FALSE(fast.empty());
         }
       }
     }
   }
   set_simd_level(best_simd_level());
+}
+
+// Viewpoints of every kind the row-by-row footprint must get right: anywhere in front of the
+// focal plane, near the camera plane, exactly on cameras and grid edges, grazing the planes (rows
+// whose rays turn away from the slab), looking along the axis or away from the slab.
+std::vector<Viewer> many_viewers(const SlabGeometry& g, int width, int height, int count,
+                                 std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const auto uniform = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  std::vector<Viewer> out;
+  while (static_cast<int>(out.size()) < count) {
+    const int kind = static_cast<int>(out.size()) % 6;
+    Viewer v;
+    v.width = width;
+    v.height = height;
+    v.fov_y_degrees = uniform(2, 120);
+    v.look_at = {uniform(g.s0() - 0.5, -g.s0() + 0.5), uniform(g.t0() - 0.5, -g.t0() + 0.5),
+                 -g.focal_distance};
+    switch (kind) {
+      case 0:  // anywhere in front of the focal plane
+        v.eye = {uniform(-2, 2), uniform(-2, 2), uniform(-2.9, 20)};
+        break;
+      case 1:  // near the camera plane, either side
+        v.eye = {uniform(-1.5, 1.5), uniform(-1.5, 1.5), uniform(-1e-3, 1e-3)};
+        break;
+      case 2: {  // exactly on a camera, in its plane or above it
+        v.eye = g.camera_position(static_cast<int>(uniform(0, g.cameras_u - 1e-9)),
+                                  static_cast<int>(uniform(0, g.cameras_v - 1e-9)));
+        if (uniform(0, 1) < 0.5) v.eye.z = uniform(0.1, 10);
+        break;
+      }
+      case 3: {  // grazing: looking almost parallel to the planes
+        const double a = uniform(0, 2 * std::numbers::pi);
+        const double dz[] = {0.0, -1e-9, -1e-5, -1e-3, -0.1, 1e-9};
+        v.eye = {uniform(-1, 1), uniform(-1, 1), uniform(0.01, 5)};
+        v.look_at = v.eye + Vec3{std::cos(a), std::sin(a), dz[static_cast<int>(uniform(0, 6))]};
+        v.up = {0, 0, 1};
+        break;
+      }
+      case 4:  // along the axis, or away from the slab
+        v.eye = {uniform(-1, 1), uniform(-1, 1), uniform(0.01, 20)};
+        v.look_at = v.eye + Vec3{0, 0, uniform(0, 1) < 0.7 ? -1.0 : 1.0};
+        break;
+      default:  // on the grid's edges
+        v.eye = {uniform(0, 1) < 0.5 ? g.u0() : -g.u0(), uniform(g.v0(), -g.v0()),
+                 uniform(0, 1) < 0.5 ? 0.0 : uniform(0.01, 8)};
+        break;
+    }
+    try {
+      validate(g, v);
+      out.push_back(v);
+    } catch (const Error&) {
+    }
+  }
+  return out;
+}
+
+TEST_CASE("the row-by-row footprint names exactly the per-pixel walk's cells") {
+  const SlabGeometry g = testing::small_geometry();
+  SlabGeometry large = g;  // images of 300 x 260 pixels: many tiles, many per output row
+  large.image_width = 300;
+  large.image_height = 260;
+  large.pixel_pitch_s = g.pixel_pitch_s * g.image_width / large.image_width;
+  large.pixel_pitch_t = g.pixel_pitch_t * g.image_height / large.image_height;
+  struct Case {
+    const SlabGeometry* geometry;
+    int width, height, views;
+  };
+  long long cells = 0;
+  int footprints = 0;
+  for (const Case c : {Case{&g, 37, 29, 300}, Case{&g, 160, 120, 60}, Case{&large, 301, 203, 60},
+                       Case{&large, 512, 512, 12}}) {
+    for (const Viewer& viewer :
+         many_viewers(*c.geometry, c.width, c.height, c.views, 7 + c.width)) {
+      for (const int tile_size : {1, 5, 8, 64}) {
+        for (const Scheme scheme : kAllSchemes) {
+          CAPTURE(c.width);
+          CAPTURE(tile_size);
+          CAPTURE(to_string(scheme));
+          Footprint fast, walked;
+          compute_footprint(*c.geometry, viewer, scheme, tile_size, fast);
+          walk_footprint(*c.geometry, viewer, scheme, tile_size, walked);
+          REQUIRE(fast.tiles() == walked.tiles());
+          cells += fast.tile_count();
+          ++footprints;
+        }
+      }
+    }
+  }
+  MESSAGE(footprints << " footprints, " << cells << " cells");
+  CHECK(cells > footprints);  // the viewpoints mostly see the slab
 }
 
 TEST_CASE("the footprint holds nothing the reference weighs zero") {

@@ -259,6 +259,12 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
       ++footprint_errors;
       problem(where + ": rendering with only the footprint differs");
     }
+    Footprint walked;
+    walk_footprint(g, viewer, options.scheme, kTileSize, walked);
+    if (footprint.tiles() != walked.tiles()) {
+      ++footprint_errors;
+      problem(where + ": the footprint differs from the per-pixel walk's");
+    }
   }
 
   MESSAGE("pixels " << pixels << ", covered " << covered << ", ambiguous " << ambiguous);
