@@ -78,13 +78,30 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   const auto check = [&](const std::string& file, const std::vector<std::string>& columns,
                          std::size_t rows) { return check_csv(dir / "out" / file, columns, rows); };
   // Four schemes at the two quick sizes, scheme by scheme.
-  const Csv runtime =
-      check("runtime.csv",
-            {"scheme", "size", "views", "frames", "ms_median", "ms_p95", "mpixel_per_s", "psnr_db",
-             "max_error", "samples_per_pixel", "mb_per_frame", "effective_gb_per_s",
-             "memcpy_gb_per_s", "fraction_of_memcpy", "reference_ms_median", "speedup_vs_reference",
-             "reference_psnr_db", "simd"},
-            8);
+  const Csv runtime = check("runtime.csv",
+                            {"scheme",
+                             "size",
+                             "views",
+                             "frames",
+                             "ms_median",
+                             "ms_p95",
+                             "mpixel_per_s",
+                             "psnr_db",
+                             "max_error",
+                             "samples_per_pixel",
+                             "mb_per_frame",
+                             "effective_gb_per_s",
+                             "memcpy_gb_per_s",
+                             "fraction_of_memcpy",
+                             "reference_ms_median",
+                             "speedup_vs_reference",
+                             "reference_psnr_db",
+                             "footprint_ms",
+                             "footprint_per_render",
+                             "walk_ms",
+                             "walk_per_render",
+                             "simd"},
+                            8);
   // Scheme by scheme, each through the sizes.
   CHECK(runtime.rows[0][0] == "nearest");
   CHECK(runtime.rows[1][0] == "nearest");

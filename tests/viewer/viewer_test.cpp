@@ -555,6 +555,7 @@ TEST_CASE(
         FRAME_PREFIX: prefix(p.encode_frame(4, p.Frame, {width: 256, height: 256, encoding: 1, queued_us: 35, cache_us: 1200, render_us: 2400,
                                                          encode_us: 800, crc32: 0, data: jpeg})),
         ERROR: hex(p.encode_frame(5, p.ErrorReply, {code: 7, message: 'no dataset named "x"'})),
+        ERROR_FORBIDDEN: hex(p.encode_frame(2, p.ErrorReply, {code: 18, message: 'token for alice does not allow render'})),
         PING: hex(p.encode_frame(6, p.Ping, {payload: 42})),
         GET_DATASET: hex(p.encode_frame(7, p.GetDataset, {dataset: 'default', encoding: 0})),
         DATASET_END: hex(p.encode_frame(7, p.DatasetEnd, {images: 256, parts: 4096, bytes: 9298612})),
