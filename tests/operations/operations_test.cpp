@@ -252,15 +252,30 @@ TEST_CASE("replicas behind a real HAProxy: balanced, a draining replica leaves l
 
   // A render in flight on every client, then replica A is told to stop: every render is answered
   // (A finishes its own before closing), and A leaves HAProxy's pool.
+  // Each render is followed by a PING: its PONG says the replica has read the render (one
+  // stream, in order), so the stop comes after every render has arrived, not while one is still
+  // in HAProxy's buffers.
+  std::vector<bool> framed(clients.size(), false);
   for (std::size_t i = 0; i < clients.size(); ++i) {
     clients[i]->send(10, small_render(0.01 * static_cast<double>(i)));
+    clients[i]->send(11, proto::Ping{.payload = i});
+  }
+  for (std::size_t i = 0; i < clients.size(); ++i) {
+    while (true) {
+      const auto r = clients[i]->receive();
+      REQUIRE(r);
+      if (r->header.request_id == 11) break;
+      CHECK(as<proto::Frame>(*r).width == 48);
+      framed[i] = true;
+    }
   }
   int a_exit = -2;
   std::thread stopping([&] { a_exit = a.stop(SIGTERM); });
-  for (auto& c : clients) {
-    const auto r = c->receive();
-    REQUIRE(r);
-    CHECK(as<proto::Frame>(*r).width == 48);
+  for (std::size_t i = 0; i < clients.size(); ++i) {
+    if (framed[i]) continue;
+    const auto r = clients[i]->receive();
+    CHECK(r);
+    if (r) CHECK(as<proto::Frame>(*r).width == 48);
   }
   stopping.join();
   CHECK(a_exit == 0);
