@@ -13,6 +13,7 @@
 
 #include "common/error.h"
 #include "common/file_io.h"
+#include "common/parse.h"
 
 namespace lf::auth {
 namespace {
@@ -133,19 +134,15 @@ const char* name_of(Right right) {
 }
 
 Rights parse_rights(std::string_view list) {
+  if (trim(list).empty()) throw Error("no rights given (rights are read, render, control, stats)");
   Rights rights = 0;
-  while (!list.empty()) {
-    const std::size_t comma = list.find(',');
-    const std::string_view name = trim(list.substr(0, comma));
+  for (const std::string& name : parse_list(list)) {
     const std::optional<Right> right = right_named(name);
     if (!right) {
-      throw Error("unknown right \"" + std::string(name) +
-                  "\" (rights are read, render, control, stats)");
+      throw Error("unknown right \"" + name + "\" (rights are read, render, control, stats)");
     }
     rights |= static_cast<Rights>(*right);
-    list = comma == std::string_view::npos ? std::string_view{} : list.substr(comma + 1);
   }
-  if (rights == 0) throw Error("no rights given (rights are read, render, control, stats)");
   return rights;
 }
 
