@@ -22,6 +22,7 @@ proto::Render render_request(const std::string& dataset, const Viewer& viewer, S
       .encoding = format.encoding,
       .jpeg_quality = static_cast<std::uint8_t>(format.jpeg_quality),
       .subsampling = format.subsampling,
+      .focal_disparity = viewer.focal_disparity,
   };
 }
 
@@ -33,6 +34,7 @@ Viewer viewer_of(const proto::Render& request) {
   viewer.fov_y_degrees = request.fov_y_degrees;
   viewer.width = request.width;
   viewer.height = request.height;
+  viewer.focal_disparity = request.focal_disparity;
   return viewer;
 }
 

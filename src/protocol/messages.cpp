@@ -26,6 +26,11 @@ class FieldWriter {
   void u32(std::uint32_t v) { w_.u32(v); }
   void u64(std::uint64_t v) { w_.u64(v); }
   void f64(double v) { w_.f64(v); }
+  // A message's last field, optional: written only when not zero, so that a message without it is
+  // byte for byte what it was before the field existed.
+  void trailing_f64(double v) {
+    if (v != 0) f64(v);
+  }
   void vec3(const Vec3& v) {
     f64(v.x);
     f64(v.y);
@@ -80,6 +85,7 @@ class FieldReader {
   void u32(std::uint32_t& v) { v = r_.u32(); }
   void u64(std::uint64_t& v) { v = r_.u64(); }
   void f64(double& v) { v = r_.f64(); }
+  void trailing_f64(double& v) { v = r_.finished() ? 0.0 : r_.f64(); }
   void vec3(Vec3& v) {
     f64(v.x);
     f64(v.y);

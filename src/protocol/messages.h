@@ -297,6 +297,9 @@ struct Render {
   ImageEncoding encoding = ImageEncoding::kRaw;
   std::uint8_t jpeg_quality = 90;
   Subsampling subsampling = Subsampling::k420;
+  // Optional, last: the focal plane as its disparity (render/geometry.h's Viewer); 0, the slab's
+  // own plane, is not sent.
+  double focal_disparity = 0;
   static void fields(auto& m, auto& io) {
     io.string(m.dataset, kMaxNameBytes);
     io.vec3(m.eye);
@@ -309,6 +312,7 @@ struct Render {
     io.u8(m.encoding);
     io.u8(m.jpeg_quality);
     io.u8(m.subsampling);
+    io.trailing_f64(m.focal_disparity);
   }
   std::string out_of_range() const;
   friend bool operator==(const Render&, const Render&) = default;

@@ -62,9 +62,16 @@ inline std::uint32_t blend4(const Weights4& w, const std::uint8_t* p00, const st
 
 // One covered pixel of scheme S from its taps (chunk index i), written to out[0..2]. Src is
 // anything camera_pixel(src, j, k, x, y) finds pixels in: Sources, or render_tiles.cpp's tiled
-// sources.
-template <Scheme S, class Src>
+// sources. Refocused: the plan was, so camera column u1 and row v1 have their own image taps.
+template <Scheme S, bool Refocused, class Src>
 inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t* out) {
+  // The image taps of camera column u1 and camera row v1.
+  const int* sb0 = Refocused ? t.sb0 : t.s0;
+  const int* sb1 = Refocused ? t.sb1 : t.s1;
+  const int* wsb = Refocused ? t.wsb : t.ws;
+  const int* tb0 = Refocused ? t.tb0 : t.t0;
+  const int* tb1 = Refocused ? t.tb1 : t.t1;
+  const int* wtb = Refocused ? t.wtb : t.wt;
   if constexpr (S == Scheme::kNearest) {
     const std::uint8_t* p = camera_pixel(src, t.u0[i], t.v0[i], t.s0[i], t.t0[i]);
     out[0] = p[0];
@@ -72,11 +79,11 @@ inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t*
     out[2] = p[2];
   } else if constexpr (S == Scheme::kUVBilinear) {
     const Weights4 w = weights4(t.wu[i], t.wv[i]);
-    const int x = t.s0[i], y = t.t0[i];
-    const std::uint8_t* p00 = camera_pixel(src, t.u0[i], t.v0[i], x, y);
-    const std::uint8_t* p10 = camera_pixel(src, t.u1[i], t.v0[i], x, y);
-    const std::uint8_t* p01 = camera_pixel(src, t.u0[i], t.v1[i], x, y);
-    const std::uint8_t* p11 = camera_pixel(src, t.u1[i], t.v1[i], x, y);
+    const int xa = t.s0[i], ya = t.t0[i], xb = sb0[i], yb = tb0[i];
+    const std::uint8_t* p00 = camera_pixel(src, t.u0[i], t.v0[i], xa, ya);
+    const std::uint8_t* p10 = camera_pixel(src, t.u1[i], t.v0[i], xb, ya);
+    const std::uint8_t* p01 = camera_pixel(src, t.u0[i], t.v1[i], xa, yb);
+    const std::uint8_t* p11 = camera_pixel(src, t.u1[i], t.v1[i], xb, yb);
     for (int c = 0; c < 3; ++c) out[c] = round2(blend4(w, p00, p10, p01, p11, c));
   } else if constexpr (S == Scheme::kSTBilinear) {
     const Weights4 w = weights4(t.ws[i], t.wt[i]);
@@ -89,17 +96,20 @@ inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t*
   } else {
     // Quadrilinear: the (s,t) blend of each of the four images exactly, then the (u,v) blend of
     // those in 64 bits (at most 255 * 2^40).
-    const Weights4 wst = weights4(t.ws[i], t.wt[i]);
     const Weights4 wuv = weights4(t.wu[i], t.wv[i]);
     const int js[2] = {t.u0[i], t.u1[i]}, ks[2] = {t.v0[i], t.v1[i]};
+    const int s0[2] = {t.s0[i], sb0[i]}, s1[2] = {t.s1[i], sb1[i]}, ws[2] = {t.ws[i], wsb[i]};
+    const int t0[2] = {t.t0[i], tb0[i]}, t1[2] = {t.t1[i], tb1[i]}, wt[2] = {t.wt[i], wtb[i]};
     const std::uint32_t w_uv[4] = {wuv.w00, wuv.w10, wuv.w01, wuv.w11};
     std::uint64_t sum[3] = {0, 0, 0};
     for (int corner = 0; corner < 4; ++corner) {
-      const int j = js[corner & 1], k = ks[corner >> 1];
-      const std::uint8_t* p00 = camera_pixel(src, j, k, t.s0[i], t.t0[i]);
-      const std::uint8_t* p10 = camera_pixel(src, j, k, t.s1[i], t.t0[i]);
-      const std::uint8_t* p01 = camera_pixel(src, j, k, t.s0[i], t.t1[i]);
-      const std::uint8_t* p11 = camera_pixel(src, j, k, t.s1[i], t.t1[i]);
+      const int a = corner & 1, b = corner >> 1;
+      const int j = js[a], k = ks[b];
+      const Weights4 wst = weights4(ws[a], wt[b]);
+      const std::uint8_t* p00 = camera_pixel(src, j, k, s0[a], t0[b]);
+      const std::uint8_t* p10 = camera_pixel(src, j, k, s1[a], t0[b]);
+      const std::uint8_t* p01 = camera_pixel(src, j, k, s0[a], t1[b]);
+      const std::uint8_t* p11 = camera_pixel(src, j, k, s1[a], t1[b]);
       for (int c = 0; c < 3; ++c)
         sum[c] += std::uint64_t{w_uv[corner]} * blend4(wst, p00, p10, p01, p11, c);
     }
@@ -112,13 +122,13 @@ inline void blend_pixel(const Src& src, const ChunkTaps& t, int i, std::uint8_t*
 // The portable loop over pixels [begin, end) of a chunk whose taps are computed: each covered pixel
 // blended, the others given the background. `row` is the chunk's first output pixel. The vector
 // loops end here for the pixels they do not handle.
-template <Scheme S, class Src>
+template <Scheme S, bool Refocused = false, class Src>
 inline void blend_span(const Src& src, const ChunkTaps& t, int begin, int end, Rgb8 background,
                        std::uint8_t* row) {
   for (int i = begin; i < end; ++i) {
     std::uint8_t* p = row + 3 * i;
     if (t.inside[i]) {
-      blend_pixel<S>(src, t, i, p);
+      blend_pixel<S, Refocused>(src, t, i, p);
     } else {
       p[0] = background.r;
       p[1] = background.g;
@@ -128,13 +138,18 @@ inline void blend_span(const Src& src, const ChunkTaps& t, int begin, int end, R
 }
 
 // The portable loop over one chunk of a row (pixels x0 .. x0+n-1, written from `row` on): its
-// taps, then its pixels. render() runs it from loops_portable.cpp, the tiled render() with its own
-// sources.
+// taps, then its pixels. The vector loops take it for refocused plans, whose cameras' samples
+// their windows and gathers do not follow. render() runs it from loops_portable.cpp, the tiled
+// render() with its own sources.
 template <Scheme S, class Src>
 inline void render_chunk(const FramePlan& plan, const RowForms& forms, int x0, int n, ChunkTaps& t,
                          const Src& src, Rgb8 background, std::uint8_t* row) {
   chunk_taps<S>(plan, forms, x0, n, t);
-  blend_span<S>(src, t, 0, n, background, row);
+  if (plan.refocused) {
+    blend_span<S, true>(src, t, 0, n, background, row);
+  } else {
+    blend_span<S>(src, t, 0, n, background, row);
+  }
 }
 
 }  // namespace lf::detail::inline LF_RENDER_ISA

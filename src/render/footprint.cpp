@@ -59,13 +59,15 @@ namespace {
 
 // The cells of pixel i of `t` (its ray inside the slab) added to `footprint`, unless they equal the
 // previous pixel's (`last`): neighbouring pixels nearly always fall in the same cameras and tiles.
+// In a refocused plan camera column u1 and row v1 have their own tiles (kernel.h's ChunkTaps).
 template <Scheme S>
 struct CellAdder {
   const SlabGeometry& g;
   const std::vector<int>& tile_column;
   const std::vector<int>& tile_row;
   Footprint& footprint;
-  std::array<int, 8> last;
+  bool refocused;
+  std::array<int, 12> last;
 
   void add(const detail::ChunkTaps& t, int i) {
     constexpr bool kUvLinear = bilinear_in_uv(S);
@@ -73,22 +75,38 @@ struct CellAdder {
     if (!t.inside[i]) return;
     // A linear axis with one tap has both indices equal (and weight 0); a nearest one has one.
     const int u1 = kUvLinear ? t.u1[i] : t.u0[i], v1 = kUvLinear ? t.v1[i] : t.v0[i];
-    const int s1 = kStLinear ? t.s1[i] : t.s0[i], t1 = kStLinear ? t.t1[i] : t.t0[i];
-    const std::array<int, 8> cells = {t.u0[i],
-                                      u1,
-                                      t.v0[i],
-                                      v1,
-                                      tile_column[static_cast<std::size_t>(t.s0[i])],
-                                      tile_column[static_cast<std::size_t>(s1)],
-                                      tile_row[static_cast<std::size_t>(t.t0[i])],
-                                      tile_row[static_cast<std::size_t>(t1)]};
+    const bool own = kUvLinear && refocused;
+    const auto column = [&](const int* first, const int* second) {
+      return tile_column[static_cast<std::size_t>(kStLinear ? second[i] : first[i])];
+    };
+    const auto row = [&](const int* first, const int* second) {
+      return tile_row[static_cast<std::size_t>(kStLinear ? second[i] : first[i])];
+    };
+    const int a_column0 = tile_column[static_cast<std::size_t>(t.s0[i])];
+    const int a_column1 = column(t.s0, t.s1);
+    const int a_row0 = tile_row[static_cast<std::size_t>(t.t0[i])];
+    const int a_row1 = row(t.t0, t.t1);
+    const std::array<int, 12> cells = {
+        t.u0[i],
+        u1,
+        t.v0[i],
+        v1,
+        a_column0,
+        a_column1,
+        own ? tile_column[static_cast<std::size_t>(t.sb0[i])] : a_column0,
+        own ? column(t.sb0, t.sb1) : a_column1,
+        a_row0,
+        a_row1,
+        own ? tile_row[static_cast<std::size_t>(t.tb0[i])] : a_row0,
+        own ? row(t.tb0, t.tb1) : a_row1};
     if (cells == last) return;
     last = cells;
-    for (const int v : {cells[2], cells[3]}) {
-      for (const int u : {cells[0], cells[1]}) {
-        const int camera = v * g.cameras_u + u;
-        for (const int row : {cells[6], cells[7]}) {
-          for (const int column : {cells[4], cells[5]}) footprint.add(camera, row + column);
+    for (int b = 0; b < 2; ++b) {
+      for (int a = 0; a < 2; ++a) {
+        const int camera = cells[2 + b] * g.cameras_u + cells[a];
+        for (const int tile_row_first : {cells[8 + 2 * b], cells[9 + 2 * b]}) {
+          for (const int tile_col : {cells[4 + 2 * a], cells[5 + 2 * a]})
+            footprint.add(camera, tile_row_first + tile_col);
         }
       }
     }
@@ -161,7 +179,8 @@ bool add_row_by_ranges(const detail::FramePlan& plan, const detail::RowForms& r,
     inv_dz_size = std::max(inv_dz_size, 1.0 / std::abs(dz));
   }
   if (positive) return true;  // every ray points away from the slab
-  if (!negative) return false;
+  // A refocused plan's image coordinates differ per camera: those rows are walked.
+  if (!negative || plan.refocused) return false;
   ranges.clear();
   const detail::SlabBounds bounds = detail::slab_bounds(plan);
   const float forms[4][2] = {
@@ -266,7 +285,7 @@ void footprint_of(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, in
     // same taps; this one is the fastest) and read straight from their arrays.
     const detail::ChunkTapsFunction taps = detail::chunk_loops(S).taps;
     detail::ChunkTaps t;
-    CellAdder<S> adder{g, tile_column, tile_row, footprint, {}};
+    CellAdder<S> adder{g, tile_column, tile_row, footprint, plan.refocused, {}};
     adder.last.fill(-1);
     for (int y = 0; y < plan.height; ++y) {
       const detail::RowForms forms = detail::row_forms(plan, y, S);

@@ -1,6 +1,8 @@
 #include "render/geometry.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <type_traits>
 
@@ -65,12 +67,20 @@ void validate(const SlabGeometry& g, const Viewer& v) {
             return "view size " + std::to_string(v.width) + "x" + std::to_string(v.height) +
                    " is out of range (each side 1.." + std::to_string(kMaxViewSize) + ")";
           });
-  require(v.fov_y_degrees > 0 && v.fov_y_degrees <= 179, [&] {
-    return "field of view " + std::to_string(v.fov_y_degrees) + " degrees is outside (0, 179]";
+  require(std::isfinite(v.focal_disparity), "focal disparity is not finite");
+  const FocalShear shear = focal_shear(g, v);
+  require(std::abs(shear.x) <= kMaxFocalDisparity && std::abs(shear.y) <= kMaxFocalDisparity, [&] {
+    return "focal disparity " + std::to_string(v.focal_disparity) + " (" + std::to_string(shear.x) +
+           " x " + std::to_string(shear.y) + " pixels per camera step along s and t) is beyond +-" +
+           std::to_string(static_cast<int>(kMaxFocalDisparity));
   });
   require(v.eye.z > -g.focal_distance, [&] {
-    return "eye z = " + std::to_string(v.eye.z) +
-           " is not in front of the focal plane z = " + std::to_string(-g.focal_distance);
+    return "eye at (" + std::to_string(v.eye.x) + ", " + std::to_string(v.eye.y) + ", " +
+           std::to_string(v.eye.z) +
+           ") is not in front of the focal plane z = " + std::to_string(-g.focal_distance);
+  });
+  require(v.fov_y_degrees > 0 && v.fov_y_degrees <= kMaxFieldOfView, [&] {
+    return "field of view " + std::to_string(v.fov_y_degrees) + " degrees is outside (0, 179]";
   });
   const Vec3 forward = v.look_at - v.eye;
   const double distance = length(forward);
@@ -80,6 +90,26 @@ void validate(const SlabGeometry& g, const Viewer& v) {
   require(std::isfinite(up_length), "up vector is too long");
   const Vec3 side = cross(forward / distance, v.up / up_length);
   require(length(side) > 1e-9, "up vector is parallel to the viewing direction");
+}
+
+FocalShear focal_shear(const SlabGeometry& g, const Viewer& v) {
+  // The disparity along s is (1 - D/F) du / ds; the same plane moves samples along t by
+  // (1 - D/F) dv / dt, downwards in raster rows for a camera higher up.
+  const double shift = v.focal_disparity * g.pixel_pitch_s / g.camera_spacing_u;  // 1 - D/F
+  return {v.focal_disparity, -shift * g.camera_spacing_v / g.pixel_pitch_t};
+}
+
+double focal_disparity_from_depth(const SlabGeometry& g, double depth) {
+  require(!std::isnan(depth), "focal depth is not a number");
+  require(depth != 0, "focal depth 0 is the camera plane, which has no finite disparity");
+  return (1.0 - g.focal_distance / depth) * g.camera_spacing_u / g.pixel_pitch_s;
+}
+
+double focal_depth_from_disparity(const SlabGeometry& g, double disparity) {
+  require(!std::isnan(disparity), "focal disparity is not a number");
+  const double shift = disparity * g.pixel_pitch_s / g.camera_spacing_u;  // 1 - D/F
+  if (shift == 1.0) return std::numeric_limits<double>::infinity();
+  return g.focal_distance / (1.0 - shift);
 }
 
 Vec3 eye_from_thesis_viewpoint(const SlabGeometry& g, double vx, double vy, double vz) {
@@ -93,7 +123,10 @@ Vec3 thesis_viewpoint_from_eye(const SlabGeometry& g, Vec3 eye) {
 double fitting_fov_degrees(const SlabGeometry& g, Vec3 eye) {
   const Vec3 centre{0, 0, -g.focal_distance};
   const double half_height = 0.5 * g.image_height * g.pixel_pitch_t;
-  return 2.0 * std::atan(half_height / length(centre - eye)) * 180.0 / std::numbers::pi;
+  // An eye close to the focal plane would need nearly 180 degrees: clamped to the widest field
+  // validate() accepts, so that any eye in front of the plane has a usable default.
+  return std::min(kMaxFieldOfView,
+                  2.0 * std::atan(half_height / length(centre - eye)) * 180.0 / std::numbers::pi);
 }
 
 Viewer default_viewer(const SlabGeometry& g, Vec3 eye, int width, int height) {

@@ -64,18 +64,42 @@ struct Viewer {
   // rectangle through such an off-axis window (camera_viewer).
   double shift_x = 0;
   double shift_y = 0;
+  // The focal plane the view interpolates on, as its disparity: how many pixels along s a point
+  // on it moves between neighbouring cameras along u. 0 is the slab's own focal plane (z = -D);
+  // positive values focus farther, negative nearer (focal_disparity_from_depth converts).
+  double focal_disparity = 0;
 };
 
 // Limits a viewer must respect (checked by validate).
 inline constexpr int kMaxViewSize = 16384;
 inline constexpr double kMaxCoordinate = 1e7;
 inline constexpr double kMaxLensShift = 1e3;
+inline constexpr double kMaxFieldOfView = 179;     // degrees
+inline constexpr double kMaxFocalDisparity = 1e4;  // pixels per camera step, along s and along t
 
 // Throws lf::Error before any rendering if a viewer parameter is non-finite or out of range:
 // eye at or behind the focal plane, eye equal to look-at, up parallel to the view direction,
 // field of view outside (0, 179] degrees, size outside [1, kMaxViewSize], lens shift beyond
-// +-kMaxLensShift.
+// +-kMaxLensShift, focal disparity non-finite or beyond +-kMaxFocalDisparity along either axis.
 void validate(const SlabGeometry& geometry, const Viewer& viewer);
+
+// A moved focal plane z = -F (Isaksen et al.'s dynamic reparameterization). The images hold the
+// rays through the slab's plane z = -D; the ray from camera j towards the point where a viewing
+// ray meets z = -F crosses z = -D displaced by (u_j - u*)(1 - D/F) from where the viewing ray
+// crosses it. So camera (j, k)'s sample moves, in raster pixels, by (j - grid_u) times `x` and
+// (k - grid_v) times `y` (docs/geometry.md "Focal depth").
+struct FocalShear {
+  double x = 0, y = 0;
+  bool zero() const { return x == 0 && y == 0; }
+};
+FocalShear focal_shear(const SlabGeometry& geometry, const Viewer& viewer);
+
+// The disparity of the plane z = -depth, and back. Depth 0 (the camera plane) has no finite
+// disparity: throws lf::Error for it and for NaN. An infinite depth has the disparity du / ds
+// (parallel rays) and converts back to +infinity; larger disparities are planes behind the
+// camera plane (negative depths).
+double focal_disparity_from_depth(const SlabGeometry& geometry, double depth);
+double focal_depth_from_disparity(const SlabGeometry& geometry, double disparity);
 
 // The thesis's viewpoint (Vx, Vy, Vz): (Vx, Vy) in units of the camera grid's half extent, so
 // (0, 0) is the centre and (+-1, +-1) the corner cameras; Vz in units of the plane distance D.
@@ -84,7 +108,8 @@ Vec3 eye_from_thesis_viewpoint(const SlabGeometry& geometry, double vx, double v
 Vec3 thesis_viewpoint_from_eye(const SlabGeometry& geometry, Vec3 eye);
 
 // The vertical field of view (degrees) at which the focal rectangle's height exactly fills the
-// view of an eye looking at the focal-plane centre: the default when none is given.
+// view of an eye looking at the focal-plane centre: the default when none is given. At most
+// kMaxFieldOfView (an eye very near the focal plane sees less than the whole rectangle).
 double fitting_fov_degrees(const SlabGeometry& geometry, Vec3 eye);
 
 // A viewer at `eye` looking at the focal-plane centre, y up, with the fitting field of view.

@@ -69,6 +69,12 @@ FramePlan make_frame_plan(const SlabGeometry& g, const Viewer& viewer) {
   plan.grid_v = scaled(plan.grid_v, k * kCoordinateUnit);
   plan.pixel_x = scaled(plan.pixel_x, k * kCoordinateUnit);
   plan.pixel_y = scaled(plan.pixel_y, k * kCoordinateUnit);
+
+  // Shears are ratios of two coordinates in the same unit: the unit and the scale cancel.
+  const FocalShear shear = focal_shear(g, viewer);
+  plan.shear_x = static_cast<float>(shear.x);
+  plan.shear_y = static_cast<float>(shear.y);
+  plan.refocused = plan.shear_x != 0 || plan.shear_y != 0;
   return plan;
 }
 

@@ -38,6 +38,12 @@ struct FramePlan {
   int cameras_u = 0, cameras_v = 0;             // U, V
   int image_width = 0, image_height = 0;        // S, T
   Affine dz, grid_u, grid_v, pixel_x, pixel_y;  // numerators over dz, times kCoordinateUnit
+  // A moved focal plane (geometry.h's FocalShear, in float): camera column j's samples are at
+  // pixel_x + (j kCoordinateUnit - grid_u) shear_x, camera row k's at pixel_y + (k kCoordinateUnit
+  // - grid_v) shear_y, all in coordinate units. `refocused` unless both are zero; the loops take
+  // the per-camera taps only then.
+  float shear_x = 0, shear_y = 0;
+  bool refocused = false;
 };
 
 FramePlan make_frame_plan(const SlabGeometry& geometry, const Viewer& viewer);
@@ -49,6 +55,7 @@ struct RowForms {
   float dz_base, dz_slope;
   float u_base, u_slope, v_base, v_slope;
   float x_base, x_slope, y_base, y_slope;
+  float shear_x, shear_y;  // the plan's
   Scheme scheme;
   int interior_begin[4], interior_end[4];
 };
@@ -63,12 +70,18 @@ inline constexpr int kChunk = 128;  // pixels whose taps are computed together
 // always reads both taps reads the first one twice, never a pixel outside the footprint. A nearest
 // axis has only the first index (the other arrays are not written). Entries of pixels outside the
 // slab are valid indices (the renderer ignores them).
+//
+// The s taps are camera column u0's and the t taps camera row v0's. In a refocused plan each camera
+// column and row has its own: then, on a linear (u,v) axis, sb* are column u1's s taps and tb* row
+// v1's t taps (equal to the first ones where the axis has one tap); otherwise they are not written.
 struct ChunkTaps {
   int inside[kChunk];
   int u0[kChunk], u1[kChunk], wu[kChunk];
   int v0[kChunk], v1[kChunk], wv[kChunk];
   int s0[kChunk], s1[kChunk], ws[kChunk];
   int t0[kChunk], t1[kChunk], wt[kChunk];
+  int sb0[kChunk], sb1[kChunk], wsb[kChunk];
+  int tb0[kChunk], tb1[kChunk], wtb[kChunk];
 };
 
 // The plan's coordinates come in units of 1/kCoordinateUnit of an index: the forms carry that
@@ -81,6 +94,13 @@ struct AxisTaps {
   int count;
   int index[2];
   float weight[2];
+};
+
+// One pixel's taps, axis by axis: s[i] along the image rows of camera column u.index[i], t[i] along
+// the columns of camera row v.index[i] (the same for both unless the plan is refocused).
+struct PixelTaps {
+  AxisTaps u, v;
+  AxisTaps s[2], t[2];
 };
 
 }  // namespace lf::detail
@@ -197,6 +217,8 @@ inline RowForms row_forms(const FramePlan& plan, int y, Scheme scheme) {
              slope(plan.pixel_x),
              base(plan.pixel_y),
              slope(plan.pixel_y),
+             plan.shear_x,
+             plan.shear_y,
              scheme,
              {},
              {}};
@@ -237,7 +259,18 @@ inline RowForms row_forms(const FramePlan& plan, int y, Scheme scheme) {
         1;
     const double last = (counts[a] - 1) * kWhole;
     const bool linear = a < 2 ? bilinear_in_uv(scheme) : bilinear_in_st(scheme);
-    const double low = linear ? 0.0 : -kHalf, high = linear ? last : last + kHalf - 1;
+    double low = linear ? 0.0 : -kHalf, high = linear ? last : last + kHalf - 1;
+    if (a >= 2 && plan.refocused) {
+      // A camera's sample is the coordinate plus (j kWhole - grid_u) shear, and its camera tap j
+      // is within an index of grid_u (half an index on a nearest axis), two units for rounding:
+      // interior where the coordinate is that far inside.
+      const double shear = abs(a == 2 ? r.shear_x : r.shear_y);
+      const double reach = (bilinear_in_uv(scheme) ? kWhole : kHalf) + 2;
+      const double shift = reach * shear * (1 + 1e-6);
+      const double rounding = 8 * kEps * (c_size + shift) + 2;
+      low += shift + rounding;
+      high -= shift + rounding;
+    }
     const double min = mins[a], max = maxs[a];
     const Span span = span_within(b, m, db, ds, (low > min ? low : min) + error,
                                   (high < max ? high : max) - error, plan.width);
@@ -261,12 +294,36 @@ inline LastTaps last_taps(const FramePlan& plan) {
           last(bilinear_in_st(S), plan.image_width), last(bilinear_in_st(S), plan.image_height)};
 }
 
+// The s and t taps of chunk pixel i whose (clamped) coordinates are u, v, x, y and whose camera
+// taps are written: one pair for all cameras, or in a refocused plan (Refocused) each camera
+// column's and row's own, its coordinate moved by (j kCoordinateUnit - u) shear_x (rows alike).
+template <Scheme S, bool Refocused, bool Clamp>
+inline void image_taps(const RowForms& r, LastTaps last, float u, float v, float x, float y, int i,
+                       ChunkTaps& t) {
+  constexpr bool kStLinear = bilinear_in_st(S);
+  if constexpr (!Refocused) {
+    axis_tap<kStLinear, Clamp>(x, last.s, i, t.s0, t.s1, t.ws);
+    axis_tap<kStLinear, Clamp>(y, last.t, i, t.t0, t.t1, t.wt);
+  } else {
+    constexpr float kUnit = static_cast<float>(kCoordinateUnit);
+    const float xa = x + (static_cast<float>(t.u0[i]) * kUnit - u) * r.shear_x;
+    const float ya = y + (static_cast<float>(t.v0[i]) * kUnit - v) * r.shear_y;
+    axis_tap<kStLinear, Clamp>(xa, last.s, i, t.s0, t.s1, t.ws);
+    axis_tap<kStLinear, Clamp>(ya, last.t, i, t.t0, t.t1, t.wt);
+    if constexpr (bilinear_in_uv(S)) {
+      const float xb = x + (static_cast<float>(t.u1[i]) * kUnit - u) * r.shear_x;
+      const float yb = y + (static_cast<float>(t.v1[i]) * kUnit - v) * r.shear_y;
+      axis_tap<kStLinear, Clamp>(xb, last.s, i, t.sb0, t.sb1, t.wsb);
+      axis_tap<kStLinear, Clamp>(yb, last.t, i, t.tb0, t.tb1, t.wtb);
+    }
+  }
+}
+
 // Chunk pixels [from, to): per pixel whether the ray meets the slab, then the clamped taps.
-template <Scheme S>
+template <Scheme S, bool Refocused>
 inline void taps_tested(const RowForms& r, SlabBounds b, LastTaps last, int x0, int from, int to,
                         ChunkTaps& t) {
   constexpr bool kUvLinear = bilinear_in_uv(S);
-  constexpr bool kStLinear = bilinear_in_st(S);
   for (int i = from; i < to; ++i) {
     const float xf = static_cast<float>(x0 + i);
     const float dz = r.dz_base + r.dz_slope * xf;
@@ -281,27 +338,29 @@ inline void taps_tested(const RowForms& r, SlabBounds b, LastTaps last, int x0, 
                        (py <= b.max_y);
     t.inside[i] = inside;
     // Rays outside take coordinates 0, so that no infinity or NaN is ever converted to an integer.
-    axis_tap<kUvLinear>(inside != 0 ? u : 0.0f, last.u, i, t.u0, t.u1, t.wu);
-    axis_tap<kUvLinear>(inside != 0 ? v : 0.0f, last.v, i, t.v0, t.v1, t.wv);
-    axis_tap<kStLinear>(inside != 0 ? px : 0.0f, last.s, i, t.s0, t.s1, t.ws);
-    axis_tap<kStLinear>(inside != 0 ? py : 0.0f, last.t, i, t.t0, t.t1, t.wt);
+    const float uc = inside != 0 ? u : 0.0f, vc = inside != 0 ? v : 0.0f;
+    axis_tap<kUvLinear>(uc, last.u, i, t.u0, t.u1, t.wu);
+    axis_tap<kUvLinear>(vc, last.v, i, t.v0, t.v1, t.wv);
+    image_taps<S, Refocused, true>(r, last, uc, vc, inside != 0 ? px : 0.0f,
+                                   inside != 0 ? py : 0.0f, i, t);
   }
 }
 
 // Chunk pixels [from, to), all interior (row_forms): the same values without tests and clamps.
-template <Scheme S>
+template <Scheme S, bool Refocused>
 inline void taps_interior(const RowForms& r, LastTaps last, int x0, int from, int to,
                           ChunkTaps& t) {
   constexpr bool kUvLinear = bilinear_in_uv(S);
-  constexpr bool kStLinear = bilinear_in_st(S);
   for (int i = from; i < to; ++i) {
     const float xf = static_cast<float>(x0 + i);
     const float inv = 1.0f / (r.dz_base + r.dz_slope * xf);
     t.inside[i] = 1;
-    axis_tap<kUvLinear, false>((r.u_base + r.u_slope * xf) * inv, last.u, i, t.u0, t.u1, t.wu);
-    axis_tap<kUvLinear, false>((r.v_base + r.v_slope * xf) * inv, last.v, i, t.v0, t.v1, t.wv);
-    axis_tap<kStLinear, false>((r.x_base + r.x_slope * xf) * inv, last.s, i, t.s0, t.s1, t.ws);
-    axis_tap<kStLinear, false>((r.y_base + r.y_slope * xf) * inv, last.t, i, t.t0, t.t1, t.wt);
+    const float u = (r.u_base + r.u_slope * xf) * inv;
+    const float v = (r.v_base + r.v_slope * xf) * inv;
+    axis_tap<kUvLinear, false>(u, last.u, i, t.u0, t.u1, t.wu);
+    axis_tap<kUvLinear, false>(v, last.v, i, t.v0, t.v1, t.wv);
+    image_taps<S, Refocused, false>(r, last, u, v, (r.x_base + r.x_slope * xf) * inv,
+                                    (r.y_base + r.y_slope * xf) * inv, i, t);
   }
 }
 
@@ -320,9 +379,15 @@ inline void chunk_taps(const FramePlan& plan, const RowForms& r, int x0, int n, 
   if (begin >= end || r.scheme != S) begin = end = n;  // (forms made for another scheme: none)
   const LastTaps last = last_taps<S>(plan);
   const SlabBounds b = slab_bounds(plan);
-  taps_tested<S>(r, b, last, x0, 0, begin, t);
-  taps_interior<S>(r, last, x0, begin, end, t);
-  taps_tested<S>(r, b, last, x0, end, n, t);
+  if (plan.refocused) {
+    taps_tested<S, true>(r, b, last, x0, 0, begin, t);
+    taps_interior<S, true>(r, last, x0, begin, end, t);
+    taps_tested<S, true>(r, b, last, x0, end, n, t);
+  } else {
+    taps_tested<S, false>(r, b, last, x0, 0, begin, t);
+    taps_interior<S, false>(r, last, x0, begin, end, t);
+    taps_tested<S, false>(r, b, last, x0, end, n, t);
+  }
 }
 
 template <bool Linear>
@@ -336,8 +401,8 @@ inline AxisTaps axis_at(const int* first, const int* second, const int* weight, 
 }
 
 // Iterates over one row's pixels: calls background(x) for rays that miss the slab and
-// pixel(x, u, v, s, t) with the four axes' taps otherwise, one tap at a time: what the frame cost
-// and the tests walk (the renderer and the footprint read the chunk's arrays themselves).
+// pixel(x, taps) with the pixel's PixelTaps otherwise: what the frame cost and the tests walk (the
+// renderer and the footprint read the chunk's arrays themselves).
 template <Scheme S, class Background, class Pixel>
 inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& background,
                                   Pixel&& pixel) {
@@ -353,9 +418,16 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
         background(x0 + i);
         continue;
       }
-      pixel(x0 + i, axis_at<kUvLinear>(t.u0, t.u1, t.wu, i),
-            axis_at<kUvLinear>(t.v0, t.v1, t.wv, i), axis_at<kStLinear>(t.s0, t.s1, t.ws, i),
-            axis_at<kStLinear>(t.t0, t.t1, t.wt, i));
+      PixelTaps p;
+      p.u = axis_at<kUvLinear>(t.u0, t.u1, t.wu, i);
+      p.v = axis_at<kUvLinear>(t.v0, t.v1, t.wv, i);
+      p.s[0] = p.s[1] = axis_at<kStLinear>(t.s0, t.s1, t.ws, i);
+      p.t[0] = p.t[1] = axis_at<kStLinear>(t.t0, t.t1, t.wt, i);
+      if (kUvLinear && plan.refocused) {
+        p.s[1] = axis_at<kStLinear>(t.sb0, t.sb1, t.wsb, i);
+        p.t[1] = axis_at<kStLinear>(t.tb0, t.tb1, t.wtb, i);
+      }
+      pixel(x0 + i, p);
     }
   }
 }
@@ -379,17 +451,14 @@ inline void dispatch_scheme(Scheme scheme, F&& f) {
   }
 }
 
-// Calls pixel(u, v, s, t) with the four axes' taps of every pixel of the frame whose ray meets the
-// slab: what the footprint and the frame cost walk.
+// Calls pixel(taps) with the PixelTaps of every pixel of the frame whose ray meets the slab: what
+// the frame cost and the tests walk.
 template <class Pixel>
 inline void for_each_covered_pixel(const FramePlan& plan, Scheme scheme, Pixel&& pixel) {
   dispatch_scheme(scheme, [&]<Scheme S>() {
     for (int y = 0; y < plan.height; ++y) {
       for_each_pixel_in_row<S>(
-          plan, y, [](int) {},
-          [&](int, const AxisTaps& u, const AxisTaps& v, const AxisTaps& s, const AxisTaps& t) {
-            pixel(u, v, s, t);
-          });
+          plan, y, [](int) {}, [&](int, const PixelTaps& taps) { pixel(taps); });
     }
   });
 }

@@ -18,6 +18,10 @@ struct Avx512Loops {
   }
   static int render(const FramePlan& plan, const RowForms& forms, int x0, int n, ChunkTaps& t,
                     const Sources& src, Rgb8 background, std::uint8_t* row) {
+    if (plan.refocused) {
+      render_chunk<S>(plan, forms, x0, n, t, src, background, row);
+      return 0;
+    }
     chunk_taps<S>(plan, forms, x0, n, t);
     return avx512::blend_span16<S>(src, t, 0, n, background, row);
   }

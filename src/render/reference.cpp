@@ -43,20 +43,29 @@ AxisTaps linear(double c, int n) {
 
 }  // namespace
 
-ReferenceSamples reference_samples(const SlabGeometry& g, Scheme scheme, const SlabHit& hit) {
+ReferenceSamples reference_samples(const SlabGeometry& g, Scheme scheme, const SlabHit& hit,
+                                   FocalShear shear) {
   const bool uv_linear = bilinear_in_uv(scheme);
   const bool st_linear = bilinear_in_st(scheme);
   const AxisTaps u = uv_linear ? linear(hit.grid_u, g.cameras_u) : nearest(hit.grid_u, g.cameras_u);
   const AxisTaps v = uv_linear ? linear(hit.grid_v, g.cameras_v) : nearest(hit.grid_v, g.cameras_v);
-  const AxisTaps s =
-      st_linear ? linear(hit.pixel_x, g.image_width) : nearest(hit.pixel_x, g.image_width);
-  const AxisTaps t =
-      st_linear ? linear(hit.pixel_y, g.image_height) : nearest(hit.pixel_y, g.image_height);
+  // Each camera column's and row's own image coordinate: where the ray from that camera through
+  // the point the viewing ray meets the focal plane crosses the slab's plane (geometry.h).
+  const auto s_of = [&](int j) {
+    const double x = hit.pixel_x + (j - hit.grid_u) * shear.x;
+    return st_linear ? linear(x, g.image_width) : nearest(x, g.image_width);
+  };
+  const auto t_of = [&](int k) {
+    const double y = hit.pixel_y + (k - hit.grid_v) * shear.y;
+    return st_linear ? linear(y, g.image_height) : nearest(y, g.image_height);
+  };
   // Eq. 4.5: the sum over the corners of the (u,v) cell and the (s,t) cell of the products of
   // the per-axis weights.
   ReferenceSamples out;
   for (int iv = 0; iv < v.count; ++iv) {
+    const AxisTaps t = t_of(v.index[iv]);
     for (int iu = 0; iu < u.count; ++iu) {
+      const AxisTaps s = s_of(u.index[iu]);
       for (int it = 0; it < t.count; ++it) {
         for (int is = 0; is < s.count; ++is) {
           ReferenceSample& sample = out.samples[static_cast<std::size_t>(out.count++)];
@@ -72,9 +81,10 @@ ReferenceSamples reference_samples(const SlabGeometry& g, Scheme scheme, const S
   return out;
 }
 
-Rgb8 reference_value(const LightFieldView& lf, Scheme scheme, const SlabHit& hit) {
+Rgb8 reference_value(const LightFieldView& lf, Scheme scheme, const SlabHit& hit,
+                     FocalShear shear) {
   const SlabGeometry& g = lf.geometry;
-  const ReferenceSamples samples = reference_samples(g, scheme, hit);
+  const ReferenceSamples samples = reference_samples(g, scheme, hit, shear);
   double sum[3] = {0, 0, 0};
   for (int i = 0; i < samples.count; ++i) {
     const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
@@ -103,11 +113,12 @@ void render_reference(const LightFieldView& lf, const Viewer& viewer, const Rend
   if (out.width != viewer.width || out.height != viewer.height)
     out = Image(viewer.width, viewer.height);
   const ViewerRays rays(viewer);
+  const FocalShear shear = focal_shear(lf.geometry, viewer);
   for (int y = 0; y < viewer.height; ++y) {
     for (int x = 0; x < viewer.width; ++x) {
       SlabHit hit;
       const bool inside = intersect_slab(lf.geometry, rays(x, y), hit);
-      out.set(x, y, inside ? reference_value(lf, options.scheme, hit) : options.background);
+      out.set(x, y, inside ? reference_value(lf, options.scheme, hit, shear) : options.background);
     }
   }
 }

@@ -22,11 +22,15 @@ struct ReferenceSamples {
   std::array<ReferenceSample, 16> samples;
 };
 
-// The samples for a ray that hits the slab at `hit` (intersect_slab returned true). Weights
-// may be zero (a ray exactly on a camera or pixel centre); they are in [0, 1] and sum to 1.
-ReferenceSamples reference_samples(const SlabGeometry& geometry, Scheme scheme, const SlabHit& hit);
+// The samples for a ray that hits the slab at `hit` (intersect_slab returned true), on the focal
+// plane `shear` says (the slab's own by default). Weights may be zero (a ray exactly on a camera
+// or pixel centre); they are in [0, 1] and sum to 1. A camera's sample moved off its image by the
+// shear takes the image's border pixel.
+ReferenceSamples reference_samples(const SlabGeometry& geometry, Scheme scheme, const SlabHit& hit,
+                                   FocalShear shear = {});
 
 // The weighted sum of those samples, rounded to 8 bits; zero-weight samples are not read.
-Rgb8 reference_value(const LightFieldView& light_field, Scheme scheme, const SlabHit& hit);
+Rgb8 reference_value(const LightFieldView& light_field, Scheme scheme, const SlabHit& hit,
+                     FocalShear shear = {});
 
 }  // namespace lf

@@ -1,5 +1,6 @@
 #include "fixture.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -57,20 +58,29 @@ bool covered(const SlabGeometry& g, const SlabHit& h) {
          h.pixel_y >= -0.5 && h.pixel_y <= g.image_height - 0.5;
 }
 
-// The axes whose coordinate is within the margin of one of the scheme's discontinuities.
-std::vector<int> ambiguous_axes(const SlabGeometry& g, Scheme scheme, const SlabHit& hit) {
+// The axes whose coordinate is within the margin of one of the scheme's discontinuities. On a
+// refocused view an image axis's coordinate differs per camera (reference.h): each camera column or
+// row the pixel may read is checked.
+std::vector<int> ambiguous_axes(const SlabGeometry& g, Scheme scheme, const SlabHit& hit,
+                                FocalShear shear) {
   std::vector<int> axes;
   SlabHit h = hit;
   const int sizes[4] = {g.cameras_u, g.cameras_v, g.image_width, g.image_height};
   for (int a = 0; a < 4; ++a) {
-    const double c = coordinate(h, a);
     const bool pixel_axis = a >= 2;
     const bool nearest = pixel_axis ? !bilinear_in_st(scheme) : !bilinear_in_uv(scheme);
     const double lo = pixel_axis ? -0.5 : 0.0, hi = pixel_axis ? sizes[a] - 0.5 : sizes[a] - 1.0;
+    const double c = coordinate(h, a);
     bool near_edge = std::abs(c - lo) < kDecisionMargin || std::abs(c - hi) < kDecisionMargin;
-    if (nearest && c > lo - 1 && c < hi + 1) {
-      const double half = c - std::floor(c);  // distance to the x.5 boundaries
-      near_edge = near_edge || std::abs(half - 0.5) < kDecisionMargin;
+    // The cameras along the matching camera axis whose samples the pixel may take.
+    const double camera = a == 2 ? hit.grid_u : hit.grid_v;
+    const double step = a == 2 ? shear.x : a == 3 ? shear.y : 0.0;
+    for (const double j : {std::floor(camera), std::floor(camera) + 1, std::floor(camera + 0.5)}) {
+      const double cj = pixel_axis ? c + (j - camera) * step : c;
+      if (nearest && cj > lo - 1 && cj < hi + 1) {
+        const double half = cj - std::floor(cj);  // distance to the x.5 boundaries
+        near_edge = near_edge || std::abs(half - 0.5) < kDecisionMargin;
+      }
     }
     if (near_edge) axes.push_back(a);
   }
@@ -80,9 +90,9 @@ std::vector<int> ambiguous_axes(const SlabGeometry& g, Scheme scheme, const Slab
 // Calls f(hit, inside) for the hit itself and, on ambiguous axes, every combination of nudges
 // to either side of the decision.
 template <class F>
-void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit, bool direction_ok,
-                        F&& f) {
-  const std::vector<int> axes = ambiguous_axes(g, scheme, hit);
+void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit, FocalShear shear,
+                        bool direction_ok, F&& f) {
+  const std::vector<int> axes = ambiguous_axes(g, scheme, hit, shear);
   f(hit, direction_ok && covered(g, hit));
   const int combos = 1 << axes.size();
   for (int mask = 0; mask < combos && !axes.empty(); ++mask) {
@@ -95,6 +105,48 @@ void for_each_candidate(const SlabGeometry& g, Scheme scheme, const SlabHit& hit
   }
 }
 
+// The reference value with each camera column's and row's image coordinate nudged on its own, by
+// -1, 0 or +1 times twice the margin as the base-3 digits of `nudges` say (columns u0, u1, rows
+// v0, v1): on a refocused view each camera's sample is its own decision, and near a half-way point
+// the fast path may take either side for each.
+Rgb8 nudged_reference(const LightFieldView& lf, Scheme scheme, const SlabHit& hit, FocalShear shear,
+                      int nudges) {
+  const SlabGeometry& g = lf.geometry;
+  const ReferenceSamples base = reference_samples(g, scheme, hit, shear);
+  int first_j = g.cameras_u, first_k = g.cameras_v;
+  for (int i = 0; i < base.count; ++i) {
+    first_j = std::min(first_j, base.samples[static_cast<std::size_t>(i)].camera_j);
+    first_k = std::min(first_k, base.samples[static_cast<std::size_t>(i)].camera_k);
+  }
+  const auto nudge = [&](int digit) {
+    int n = nudges;
+    for (int d = 0; d < digit; ++d) n /= 3;
+    return (n % 3 - 1) * 2 * kDecisionMargin;
+  };
+  double sum[3] = {0, 0, 0};
+  for (int b = 0; b < 2; ++b) {
+    for (int a = 0; a < 2; ++a) {
+      SlabHit h = hit;
+      h.pixel_x += nudge(a);
+      h.pixel_y += nudge(2 + b);
+      const ReferenceSamples samples = reference_samples(g, scheme, h, shear);
+      for (int i = 0; i < samples.count; ++i) {
+        const ReferenceSample& sample = samples.samples[static_cast<std::size_t>(i)];
+        if (sample.weight == 0 || sample.camera_j - first_j != a || sample.camera_k - first_k != b)
+          continue;
+        const std::uint8_t* p =
+            lf.images[static_cast<std::size_t>(g.camera_index(sample.camera_j, sample.camera_k))] +
+            3 * (static_cast<std::size_t>(sample.pixel_y) * g.image_width + sample.pixel_x);
+        for (int c = 0; c < 3; ++c) sum[c] += sample.weight * p[c];
+      }
+    }
+  }
+  const auto to8 = [](double v) {
+    return static_cast<std::uint8_t>(std::clamp(std::floor(v + 0.5), 0.0, 255.0));
+  };
+  return {to8(sum[0]), to8(sum[1]), to8(sum[2])};
+}
+
 bool close(Rgb8 a, Rgb8 b) {
   return std::abs(a.r - b.r) <= 1 && std::abs(a.g - b.g) <= 1 && std::abs(a.b - b.b) <= 1;
 }
@@ -105,6 +157,7 @@ Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer,
                                  const RenderOptions& options, const Image& fast) {
   const SlabGeometry& g = lf.geometry;
   const ViewerRays rays(viewer);
+  const FocalShear shear = focal_shear(g, viewer);
   Agreement a;
   for (int y = 0; y < viewer.height; ++y) {
     for (int x = 0; x < viewer.width; ++x) {
@@ -114,16 +167,20 @@ Agreement compare_with_reference(const LightFieldView& lf, const Viewer& viewer,
       const bool inside = intersect_slab(g, ray, hit);
       const bool direction_ok = ray.direction.z < 0;
       const Rgb8 got = fast.at(x, y);
-      const Rgb8 expected = inside ? reference_value(lf, options.scheme, hit) : options.background;
+      const Rgb8 expected =
+          inside ? reference_value(lf, options.scheme, hit, shear) : options.background;
       a.covered += inside ? 1 : 0;
       if (close(got, expected)) continue;
       bool ambiguous = false, matched = false;
-      if (direction_ok && !ambiguous_axes(g, options.scheme, hit).empty()) {
+      if (direction_ok && !ambiguous_axes(g, options.scheme, hit, shear).empty()) {
         ambiguous = true;
-        for_each_candidate(g, options.scheme, hit, direction_ok, [&](const SlabHit& h, bool in) {
-          matched = matched ||
-                    close(got, in ? reference_value(lf, options.scheme, h) : options.background);
-        });
+        for_each_candidate(
+            g, options.scheme, hit, shear, direction_ok, [&](const SlabHit& h, bool in) {
+              matched = matched || close(got, in ? reference_value(lf, options.scheme, h, shear)
+                                                 : options.background);
+              for (int n = 0; n < 81 && in && !shear.zero() && !matched; ++n)
+                matched = close(got, nudged_reference(lf, options.scheme, h, shear, n));
+            });
       }
       a.ambiguous += ambiguous ? 1 : 0;
       if (!matched) {
@@ -146,20 +203,23 @@ Footprint reference_footprint_bound(const SlabGeometry& g, const Viewer& viewer,
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   Footprint bound(g.camera_count(), grid);
   const ViewerRays rays(viewer);
+  const FocalShear shear = focal_shear(g, viewer);
   for (int y = 0; y < viewer.height; ++y) {
     for (int x = 0; x < viewer.width; ++x) {
       const Ray ray = rays(x, y);
       SlabHit hit;
       intersect_slab(g, ray, hit);
-      for_each_candidate(g, scheme, hit, ray.direction.z < 0, [&](const SlabHit& h, bool in) {
-        if (!in) return;
-        const ReferenceSamples samples = reference_samples(g, scheme, h);
-        for (int i = 0; i < samples.count; ++i) {
-          const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
-          if (s.weight > 0)
-            bound.add(g.camera_index(s.camera_j, s.camera_k), grid.tile_at(s.pixel_x, s.pixel_y));
-        }
-      });
+      for_each_candidate(
+          g, scheme, hit, shear, ray.direction.z < 0, [&](const SlabHit& h, bool in) {
+            if (!in) return;
+            const ReferenceSamples samples = reference_samples(g, scheme, h, shear);
+            for (int i = 0; i < samples.count; ++i) {
+              const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
+              if (s.weight > 0)
+                bound.add(g.camera_index(s.camera_j, s.camera_k),
+                          grid.tile_at(s.pixel_x, s.pixel_y));
+            }
+          });
     }
   }
   return bound;

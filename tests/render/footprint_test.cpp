@@ -49,14 +49,13 @@ Footprint walked_footprint(const SlabGeometry& g, const Viewer& viewer, Scheme s
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   Footprint f(g.camera_count(), grid);
   detail::for_each_covered_pixel(
-      detail::make_frame_plan(g, viewer), scheme,
-      [&](const detail::AxisTaps& u, const detail::AxisTaps& v, const detail::AxisTaps& s,
-          const detail::AxisTaps& t) {
-        for (int iv = 0; iv < v.count; ++iv) {
-          for (int iu = 0; iu < u.count; ++iu) {
+      detail::make_frame_plan(g, viewer), scheme, [&](const detail::PixelTaps& p) {
+        for (int iv = 0; iv < p.v.count; ++iv) {
+          for (int iu = 0; iu < p.u.count; ++iu) {
+            const detail::AxisTaps &s = p.s[iu], &t = p.t[iv];
             for (int it = 0; it < t.count; ++it) {
               for (int is = 0; is < s.count; ++is) {
-                f.add(v.index[iv] * g.cameras_u + u.index[iu],
+                f.add(p.v.index[iv] * g.cameras_u + p.u.index[iu],
                       (t.index[it] / tile_size) * grid.tiles_x() + s.index[is] / tile_size);
               }
             }

@@ -1,11 +1,13 @@
 #include "render/render.h"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "common/error.h"
+#include "common/image_metrics.h"
 #include "fixture.h"
 #include "render/blend.h"
 #include "render/frame_cost.h"
@@ -100,6 +102,115 @@ TEST_CASE("every camera's own view reproduces its image exactly, every scheme") 
         CHECK(compute_footprint(g, viewer, scheme, 8).images() ==
               std::vector<int>{g.camera_index(j, k)});
       }
+    }
+  }
+}
+
+TEST_CASE("refocused views match the reference within 1 per channel, every scheme") {
+  const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 17);
+  for (const double disparity : {0.6, -1.3, 3.7, -9.0}) {
+    for (const Scheme scheme : kAllSchemes) {
+      for (Viewer viewer : sample_viewers(lf.geometry, 53, 41)) {
+        viewer.focal_disparity = disparity;
+        CAPTURE(disparity);
+        CAPTURE(to_string(scheme));
+        CAPTURE(viewer.eye.x);
+        CAPTURE(viewer.eye.z);
+        RenderOptions options;
+        options.scheme = scheme;
+        options.background = {10, 20, 30};
+        Image fast;
+        render(lf.view(), viewer, options, fast);
+        const testing::Agreement a =
+            testing::compare_with_reference(lf.view(), viewer, options, fast);
+        CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
+        CHECK(a.covered > 0);
+        CHECK(a.ambiguous * 50 <= a.pixels);
+      }
+    }
+  }
+}
+
+TEST_CASE("a camera's own view is its image on any focal plane") {
+  SlabGeometry g = testing::small_geometry();
+  g.pixel_pitch_t = g.pixel_pitch_s;
+  const testing::TestLightField lf = testing::noise_light_field(g, 13);
+  for (const Scheme scheme : kAllSchemes) {
+    RenderOptions options;
+    options.scheme = scheme;
+    Viewer viewer = camera_viewer(g, g.camera_position(3, 2));
+    viewer.focal_disparity = scheme == Scheme::kNearest ? -2.25 : 1.5;
+    Image fast;
+    render(lf.view(), viewer, options, fast);
+    CHECK(fast.pixels == lf.images[static_cast<std::size_t>(g.camera_index(3, 2))].pixels);
+  }
+}
+
+// A light field of a textured plane at z = -depth, and the view of it from `eye` through the
+// focal rectangle: exact images, no ray tracer needed.
+struct PlaneScene {
+  SlabGeometry g;
+  double depth;
+  Rgb8 texture(double x, double y) const {
+    const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 100 * v); };
+    return {level(std::sin(4 * x) * std::cos(3 * y)), level(std::cos(5 * x + 2 * y)),
+            level(std::sin(3 * y - 2 * x))};
+  }
+  // Raster pixel (x, y) seen from `from` (on the camera plane) through its focal-plane centre.
+  Rgb8 seen(Vec3 from, int x, int y) const {
+    const Vec3 q = g.focal_point(x, y);
+    const Vec3 p = from + (q - from) * (depth / g.focal_distance);
+    return texture(p.x, p.y);
+  }
+  Image view_from(Vec3 from) const {
+    Image out(g.image_width, g.image_height);
+    for (int y = 0; y < out.height; ++y) {
+      for (int x = 0; x < out.width; ++x) out.set(x, y, seen(from, x, y));
+    }
+    return out;
+  }
+  testing::TestLightField light_field() const {
+    testing::TestLightField lf{g, {}};
+    for (int k = 0; k < g.cameras_v; ++k) {
+      for (int j = 0; j < g.cameras_u; ++j) lf.images.push_back(view_from(g.camera_position(j, k)));
+    }
+    return lf;
+  }
+};
+
+TEST_CASE("a plane off the slab's focal plane is sharp when the view focuses on its depth") {
+  PlaneScene scene{testing::small_geometry(), 0};
+  scene.g.image_width = scene.g.image_height = 48;
+  scene.g.pixel_pitch_s = scene.g.pixel_pitch_t = 0.05;
+  for (const double depth : {2 * scene.g.focal_distance, 0.6 * scene.g.focal_distance}) {
+    scene.depth = depth;
+    const testing::TestLightField lf = scene.light_field();
+    // Between four cameras, where every camera's sample moves.
+    const SlabGeometry& g = scene.g;
+    const Vec3 eye{g.u0() + 1.5 * g.camera_spacing_u, g.v0() + 1.5 * g.camera_spacing_v, 0};
+    const Image truth = scene.view_from(eye);
+    for (const Scheme scheme : {Scheme::kUVBilinear, Scheme::kQuadrilinear}) {
+      CAPTURE(depth);
+      CAPTURE(to_string(scheme));
+      RenderOptions options;
+      options.scheme = scheme;
+      Viewer viewer = camera_viewer(g, eye);
+      Image on_slab_plane, focused;
+      render(lf.view(), viewer, options, on_slab_plane);
+      viewer.focal_disparity = focal_disparity_from_depth(g, depth);
+      render(lf.view(), viewer, options, focused);
+      // Away from the border, where moved samples fall off the images and take their edges.
+      const auto inner = [](const Image& image) {
+        constexpr int kMargin = 5;
+        return crop(image, kMargin, kMargin, image.width - 2 * kMargin, image.height - 2 * kMargin);
+      };
+      const double before = compare_images(inner(on_slab_plane), inner(truth)).psnr_db;
+      const double after = compare_images(inner(focused), inner(truth)).psnr_db;
+      MESSAGE(to_string(scheme) << " plane at " << depth << ": " << before << " dB on the slab's "
+                                << "plane, " << after << " dB focused on it");
+      CHECK(after > before + 6);
+      // Nearest in (s,t) rounds each moved sample to a pixel; bilinear follows it exactly.
+      CHECK(after > (scheme == Scheme::kQuadrilinear ? 40 : 25));
     }
   }
 }
@@ -252,6 +363,11 @@ TEST_CASE("every vector level gives the portable loop's pixels, with all or only
     const testing::TestLightField lf = testing::noise_light_field(g, 21);
     CAPTURE(g.image_width);
     std::vector<NamedViewer> viewers = vector_path_viewers(g);
+    for (const NamedViewer& named : vector_path_viewers(g)) {  // on other focal planes (portable)
+      Viewer refocused = named.viewer;
+      refocused.focal_disparity = named.viewer.eye.x > 0 ? 1.75 : -0.8;
+      viewers.push_back({named.name + ", refocused", refocused});
+    }
     for (int n = 0; n < 200; ++n) {
       // Magnified and minified, straight and tilted, near and far.
       Viewer viewer =

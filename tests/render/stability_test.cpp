@@ -2,7 +2,9 @@
 // adversarial viewpoints: eyes 1e-7 from either plane and 1e6 away, grazing rays, eyes exactly
 // on camera positions, grid edges and corners, look-at straight along and away from the axis.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -25,10 +27,11 @@ class ViewpointGenerator {
  public:
   ViewpointGenerator(const SlabGeometry& g, std::uint64_t seed) : g_(g), rng_(seed) {}
 
-  // Viewpoint `i`, of the kind i % 10.
+  // Viewpoint `i`, of the kind i % 10, every other one on a moved focal plane.
   Viewer next(int i) {
     for (int attempt = 0;; ++attempt) {
       Viewer v = make(i % 10);
+      if (i % 2 == 1) v.focal_disparity = focal_disparity(v);
       try {
         validate(g_, v);
         return v;
@@ -57,6 +60,27 @@ class ViewpointGenerator {
   Vec3 focal_target(double margin) {
     return {uniform(g_.s0() - margin, -g_.s0() + margin),
             uniform(g_.t0() - margin, -g_.t0() + margin), -g_.focal_distance};
+  }
+
+  // A focal plane: anywhere by disparity, near and far depths, behind the camera plane (negative
+  // depths), behind an eye between the planes, and disparities of many images' widths.
+  double focal_disparity(const Viewer& v) {
+    const double d = g_.focal_distance;
+    switch (integer(0, 5)) {
+      case 0:
+        return uniform(-4, 4);
+      case 1:
+        return focal_disparity_from_depth(g_, d * std::exp(uniform(std::log(0.2), std::log(20.0))));
+      case 2:
+        return focal_disparity_from_depth(g_, -uniform(0.1, 10) * d);
+      case 3:
+        return focal_disparity_from_depth(
+            g_, v.eye.z < 0 ? uniform(0.01, 1) * -v.eye.z : uniform(0.01, 1) * d);
+      case 4:
+        return uniform(-1, 1) * 3 * g_.image_width;
+      default:
+        return focal_disparity_from_depth(g_, std::numeric_limits<double>::infinity());
+    }
   }
 
   Viewer make(int kind) {
@@ -141,8 +165,11 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
     RenderOptions options;
     options.scheme = kAllSchemes[static_cast<std::size_t>(i / 10 % 4)];
     options.background = {1, 2, 3};
-    const std::string where = "viewpoint " + std::to_string(i) + " (" +
-                              generator.kind_name(i % 10) + ", " + to_string(options.scheme) + ")";
+    const std::string where =
+        "viewpoint " + std::to_string(i) + " (" + generator.kind_name(i % 10) + ", " +
+        to_string(options.scheme) + ", focal disparity " + std::to_string(viewer.focal_disparity) +
+        ", eye " + std::to_string(viewer.eye.x) + "," + std::to_string(viewer.eye.y) + "," +
+        std::to_string(viewer.eye.z) + ")";
 
     // The reference's weights: finite, in [0, 1], summing to 1.
     const ViewerRays rays(viewer);
@@ -173,12 +200,13 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
       for (int y = 0; y < viewer.height; ++y) {
         detail::for_each_pixel_in_row<S>(
             plan, y, [](int) {},
-            [&](int, const detail::AxisTaps& u, const detail::AxisTaps& v,
-                const detail::AxisTaps& s, const detail::AxisTaps& t) {
-              const int sizes[4] = {g.cameras_u, g.cameras_v, g.image_width, g.image_height};
-              const detail::AxisTaps* axes[4] = {&u, &v, &s, &t};
+            [&](int, const detail::PixelTaps& p) {
+              const int sizes[6] = {g.cameras_u,   g.cameras_v,    g.image_width,
+                                    g.image_width, g.image_height, g.image_height};
+              const detail::AxisTaps* axes[6] = {&p.u, &p.v, &p.s[0], &p.s[1], &p.t[0], &p.t[1]};
+              // Each camera's (s,t) weights sum to one, so the product over the six does.
               double product = 1;
-              for (int a = 0; a < 4; ++a) {
+              for (int a = 0; a < 6; ++a) {
                 double sum = 0;
                 for (int n = 0; n < axes[a]->count; ++n) {
                   const float w = axes[a]->weight[n];
@@ -221,17 +249,23 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
             const int n = std::min(detail::kChunk, viewer.width - x0);
             taps(plan, forms, x0, n, fast_taps);
             taps(plan, tested, x0, n, tested_taps);
-            const int* arrays[2][13] = {
-                {fast_taps.inside, fast_taps.u0, fast_taps.v0, fast_taps.s0, fast_taps.t0,
-                 fast_taps.u1, fast_taps.wu, fast_taps.v1, fast_taps.wv, fast_taps.s1, fast_taps.ws,
-                 fast_taps.t1, fast_taps.wt},
-                {tested_taps.inside, tested_taps.u0, tested_taps.v0, tested_taps.s0, tested_taps.t0,
-                 tested_taps.u1, tested_taps.wu, tested_taps.v1, tested_taps.wv, tested_taps.s1,
-                 tested_taps.ws, tested_taps.t1, tested_taps.wt}};
-            // Nearest axes write only their first index.
+            const auto arrays_of = [](const detail::ChunkTaps& t) {
+              return std::array<const int*, 19>{t.inside, t.u0,  t.v0,  t.s0,  t.t0, t.u1, t.wu,
+                                                t.v1,     t.wv,  t.s1,  t.ws,  t.t1, t.wt, t.sb0,
+                                                t.tb0,    t.sb1, t.wsb, t.tb1, t.wtb};
+            };
+            const std::array<const int*, 19> arrays[2] = {arrays_of(fast_taps),
+                                                          arrays_of(tested_taps)};
+            // Nearest axes write only their first index; the second camera column's and row's
+            // image taps exist in refocused plans on linear (u,v) axes.
             const int count = 5 + (bilinear_in_uv(S) ? 4 : 0);
-            for (int k = 0; k < 13; ++k) {
-              if (k >= count && !(bilinear_in_st(S) && k >= 9)) continue;
+            const bool own = plan.refocused && bilinear_in_uv(S);
+            for (int k = 0; k < 19; ++k) {
+              if (k >= 13) {
+                if (!own || (k >= 15 && !bilinear_in_st(S))) continue;
+              } else if (k >= count && !(bilinear_in_st(S) && k >= 9)) {
+                continue;
+              }
               if (!std::equal(arrays[0][k], arrays[0][k] + n, arrays[1][k])) {
                 ++interior_errors;
                 problem(where + ": interior taps differ in row " + std::to_string(y) + " at " +
@@ -290,10 +324,11 @@ TEST_CASE("non-finite and out-of-range parameters are rejected before rendering"
                         std::numeric_limits<double>::infinity(),
                         -std::numeric_limits<double>::infinity(), 1e300};
   for (const double value : bad) {
-    for (int field = 0; field < 10; ++field) {
+    for (int field = 0; field < 11; ++field) {
       Viewer v = default_viewer(g, {0, 0, 5}, 4, 4);
-      double* targets[] = {&v.eye.x,     &v.eye.y, &v.eye.z, &v.look_at.x, &v.look_at.y,
-                           &v.look_at.z, &v.up.x,  &v.up.y,  &v.up.z,      &v.fov_y_degrees};
+      double* targets[] = {&v.eye.x,     &v.eye.y,         &v.eye.z,          &v.look_at.x,
+                           &v.look_at.y, &v.look_at.z,     &v.up.x,           &v.up.y,
+                           &v.up.z,      &v.fov_y_degrees, &v.focal_disparity};
       *targets[field] = value;
       CAPTURE(field);
       CAPTURE(value);
@@ -302,6 +337,39 @@ TEST_CASE("non-finite and out-of-range parameters are rejected before rendering"
       CHECK_THROWS_AS(compute_footprint(g, v, Scheme::kUVBilinear), Error);
     }
   }
+}
+
+TEST_CASE("focal depths convert to disparities and back; the camera plane and NaN have none") {
+  const SlabGeometry g = testing::small_geometry();
+  CHECK(focal_disparity_from_depth(g, g.focal_distance) == 0);
+  const double parallel = g.camera_spacing_u / g.pixel_pitch_s;
+  CHECK(focal_disparity_from_depth(g, std::numeric_limits<double>::infinity()) ==
+        doctest::Approx(parallel));
+  CHECK(std::isinf(focal_depth_from_disparity(g, parallel)));
+  for (const double depth : {0.5, 2.0, 7.0, 1e6, -3.0}) {
+    CAPTURE(depth);
+    CHECK(focal_depth_from_disparity(g, focal_disparity_from_depth(g, depth)) ==
+          doctest::Approx(depth).epsilon(1e-9));
+  }
+  CHECK(focal_disparity_from_depth(g, 2 * g.focal_distance) > 0);  // farther: positive
+  CHECK(focal_disparity_from_depth(g, 0.5 * g.focal_distance) < 0);
+  CHECK(focal_disparity_from_depth(g, -1.0) > parallel);  // behind the camera plane
+  CHECK_THROWS_WITH_AS(focal_disparity_from_depth(g, 0.0), doctest::Contains("camera plane"),
+                       Error);
+  CHECK_THROWS_AS(focal_disparity_from_depth(g, std::nan("")), Error);
+  Viewer v = default_viewer(g, {0, 0, 5}, 4, 4);
+  v.focal_disparity = 2 * kMaxFocalDisparity;
+  CHECK_THROWS_WITH_AS(validate(g, v), doctest::Contains("focal disparity"), Error);
+}
+
+TEST_CASE("an eye just in front of the focal plane has a usable default field of view") {
+  const SlabGeometry g = testing::small_geometry();
+  const Viewer v = default_viewer(g, {0.1, 0.1, -g.focal_distance + 1e-6}, 8, 8);
+  CHECK(v.fov_y_degrees <= kMaxFieldOfView);
+  CHECK_NOTHROW(validate(g, v));
+  Viewer behind = v;
+  behind.eye.z = -g.focal_distance - 1;
+  CHECK_THROWS_WITH_AS(validate(g, behind), doctest::Contains("eye at (0.1"), Error);
 }
 
 }  // namespace

@@ -22,7 +22,8 @@ TEST_CASE("rendering from tiles gives the pixels of rendering from whole images"
       for (const Vec3 eye : {Vec3{0.2, -0.1, 7}, Vec3{-0.8, 0.5, 2}, Vec3{0.1, 0.1, -1.5}}) {
         CAPTURE(tile_size);
         CAPTURE(to_string(scheme));
-        const Viewer viewer = default_viewer(g, eye, 37, 29);
+        Viewer viewer = default_viewer(g, eye, 37, 29);
+        viewer.focal_disparity = eye.x > 0 ? 0.0 : eye.z > 0 ? 1.7 : -2.4;  // and refocused
         RenderOptions options;
         options.scheme = scheme;
         options.background = {3, 2, 1};

@@ -112,7 +112,8 @@ export const Render = {
   kType: 11, kName: 'RENDER',
   fields: [['dataset', 'string', kMaxNameBytes], ['eye', 'vec3'], ['look_at', 'vec3'], ['up', 'vec3'],
            ['fov_y_degrees', 'f64'], ['width', 'u16'], ['height', 'u16'], ['scheme', 'u8'],
-           ['encoding', 'u8'], ['jpeg_quality', 'u8'], ['subsampling', 'u8']],
+           ['encoding', 'u8'], ['jpeg_quality', 'u8'], ['subsampling', 'u8'],
+           ['focal_disparity', 'trailing_f64']],
   out_of_range: (m) => {
     if (m.scheme > 3) return `scheme ${m.scheme} is not 0..3`;
     const p = image_encoding_problem(m.encoding) || subsampling_problem(m.subsampling);
@@ -225,6 +226,8 @@ function write_fields(w, fields, m) {
       case 'u32': w.u32(v ?? 0); break;
       case 'u64': w.u64(v ?? 0); break;
       case 'f64': w.f64(v ?? 0); break;
+      // A message's optional last field: written only when not zero.
+      case 'trailing_f64': if (v) w.f64(v); break;
       case 'vec3': w.f64(v.x); w.f64(v.y); w.f64(v.z); break;
       case 'rect': w.u16(v.x); w.u16(v.y); w.u16(v.width); w.u16(v.height); break;
       case 'string': w.string(v, argument); break;
@@ -336,6 +339,7 @@ function read_fields(r, fields) {
       case 'u32': m[name] = r.u32(); break;
       case 'u64': m[name] = r.u64(); break;
       case 'f64': m[name] = r.f64(); break;
+      case 'trailing_f64': m[name] = r.finished() ? 0 : r.f64(); break;
       case 'vec3': m[name] = { x: r.f64(), y: r.f64(), z: r.f64() }; break;
       case 'rect': m[name] = { x: r.u16(), y: r.u16(), width: r.u16(), height: r.u16() }; break;
       case 'string': m[name] = r.string(argument); break;

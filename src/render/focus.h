@@ -1,0 +1,69 @@
+// Auto-focus: the focal plane on which the cameras a view interpolates agree best (the
+// photo-consistency of Isaksen et al.'s dynamic reparameterization), cheap enough to run per frame.
+// docs/geometry.md "Focal depth" has the long form.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "render/geometry.h"
+#include "render/light_field.h"
+
+namespace lf {
+
+// How a view chooses its focal plane, as the tools' --focus takes it: "plane" (the slab's own,
+// the default), "depth=F" (the plane z = -F, scene units; "inf" for parallel rays),
+// "disparity=D" (pixels per camera step along s), "recommended" (the dataset's) or "auto"
+// (auto_focus below, per view).
+struct FocusSpec {
+  enum class Kind { kSlabPlane, kDepth, kDisparity, kRecommended, kAuto };
+  Kind kind = Kind::kSlabPlane;
+  double value = 0;  // the depth or the disparity
+};
+
+// Throws lf::Error saying what is accepted.
+FocusSpec parse_focus(std::string_view text);
+std::string to_string(const FocusSpec& focus);
+
+// The disparity a spec names, for `geometry`; `recommended_depth` is the dataset's, if it has
+// one. Throws lf::Error for "recommended" without one, for a depth of 0, and for "auto" (which
+// needs the images: auto_focus).
+double focal_disparity_of(const FocusSpec& focus, const SlabGeometry& geometry,
+                          std::optional<double> recommended_depth);
+
+// The disparities searched, pixels per camera step along s (Viewer::focal_disparity).
+struct FocusRange {
+  double min_disparity = -2;
+  double max_disparity = 2;
+};
+
+// A search range for a geometry when nothing better is known: +-2% of the image width per camera
+// step, at least +-2 pixels.
+FocusRange default_focus_range(const SlabGeometry& geometry);
+// The range between the disparities of two depths (scene units), widened by a tenth each side.
+FocusRange focus_range_of_depths(const SlabGeometry& geometry, double nearest, double farthest);
+
+struct FocusOptions {
+  FocusRange range;
+  int samples = 256;  // output pixels sampled, on a regular grid over the view
+};
+
+struct FocusResult {
+  double disparity = 0;  // the best plane; 0 when no sampled pixel sees two cameras
+  int pixels = 0;        // sampled pixels whose rays meet the slab between cameras
+  double cost = 0;       // at the best plane: mean capped variance across cameras per pixel
+};
+
+// For each sampled pixel whose ray meets the slab, the four cameras around where it crosses the
+// camera plane, weighted as uv-bilinear weighs them; for each candidate plane, their samples
+// where that plane puts them (bilinear in s and t); the candidate's cost is the sum over pixels of
+// the weighted variance of those samples across the cameras, capped per pixel so that occlusions
+// and specular highlights do not outvote the rest. Candidates: 17 over the range, then 9 around the
+// best at a quarter of that spacing, then the minimum of a parabola through the best three.
+// Pixels reading an image that is not loaded are skipped. Throws lf::Error for an invalid
+// geometry or viewer.
+FocusResult auto_focus(const LightFieldView& light_field, const Viewer& viewer,
+                       const FocusOptions& options);
+
+}  // namespace lf
