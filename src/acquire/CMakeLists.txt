@@ -1,3 +1,3 @@
 lf_add_library(acquire
-  SOURCES file_pattern.cpp grid_fit.cpp import.cpp synth.cpp
+  SOURCES file_pattern.cpp grid_fit.cpp hci.cpp import.cpp synth.cpp
   DEPS lf::dataset lf::scene lf::codec lf::common)

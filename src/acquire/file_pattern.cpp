@@ -47,7 +47,7 @@ FileNamePattern::FileNamePattern(std::string pattern) : text_(std::move(pattern)
   const auto fail = [&](const std::string& what) {
     return Error("file name pattern '" + text_ + "': " + what);
   };
-  bool seen[5] = {};
+  bool seen[6] = {};
   std::string literal;
   const auto flush = [&] {
     if (!literal.empty()) segments_.push_back({Field::kLiteral, literal});
@@ -75,13 +75,14 @@ FileNamePattern::FileNamePattern(std::string pattern) : text_(std::move(pattern)
     const std::size_t close = text_.find('}', i);
     if (close == std::string::npos) throw fail("unmatched '{'");
     const std::string name = text_.substr(i + 1, close - i - 1);
-    const Field field = name == "row"   ? Field::kRow
-                        : name == "col" ? Field::kCol
-                        : name == "x"   ? Field::kX
-                        : name == "y"   ? Field::kY
-                                        : Field::kLiteral;
+    const Field field = name == "row"     ? Field::kRow
+                        : name == "col"   ? Field::kCol
+                        : name == "x"     ? Field::kX
+                        : name == "y"     ? Field::kY
+                        : name == "index" ? Field::kIndex
+                                          : Field::kLiteral;
     if (field == Field::kLiteral)
-      throw fail("unknown placeholder {" + name + "} (use {row}, {col}, {x}, {y})");
+      throw fail("unknown placeholder {" + name + "} (use {row}, {col}, {index}, {x}, {y})");
     if (seen[static_cast<int>(field)]) throw fail("{" + name + "} appears twice");
     seen[static_cast<int>(field)] = true;
     flush();
@@ -89,8 +90,11 @@ FileNamePattern::FileNamePattern(std::string pattern) : text_(std::move(pattern)
     i = close;
   }
   flush();
-  if (!seen[static_cast<int>(Field::kRow)] || !seen[static_cast<int>(Field::kCol)])
-    throw fail("needs both {row} and {col}");
+  const bool row = seen[static_cast<int>(Field::kRow)], col = seen[static_cast<int>(Field::kCol)];
+  index_ = seen[static_cast<int>(Field::kIndex)];
+  if (index_ && (row || col))
+    throw fail("has {index} and {row} or {col}: a view is numbered either way, not both");
+  if (!index_ && !(row && col)) throw fail("needs both {row} and {col}, or {index}");
   if (seen[static_cast<int>(Field::kX)] != seen[static_cast<int>(Field::kY)])
     throw fail("has only one of {x} and {y}");
   positions_ = seen[static_cast<int>(Field::kX)];
@@ -104,7 +108,7 @@ bool FileNamePattern::match_from(std::string_view name, std::size_t segment,
     return name.substr(0, s.literal.size()) == s.literal &&
            match_from(name.substr(s.literal.size()), segment + 1, values);
   }
-  const bool integer = s.field == Field::kRow || s.field == Field::kCol;
+  const bool integer = s.field == Field::kRow || s.field == Field::kCol || s.field == Field::kIndex;
   for (std::size_t length = name.size(); length > 0; --length) {
     const std::string_view token = name.substr(0, length);
     if (!(integer ? is_integer(token) : is_number(token))) continue;
@@ -115,7 +119,7 @@ bool FileNamePattern::match_from(std::string_view name, std::size_t segment,
 }
 
 std::optional<FileNameFields> FileNamePattern::match(std::string_view file_name) const {
-  std::vector<std::string_view> values(5);
+  std::vector<std::string_view> values(6);
   if (!match_from(file_name, 0, values)) return std::nullopt;
   // The parsers take no explicit plus sign.
   for (std::string_view& v : values) {
@@ -123,10 +127,15 @@ std::optional<FileNameFields> FileNamePattern::match(std::string_view file_name)
   }
   try {
     FileNameFields f;
-    f.row = static_cast<int>(
-        parse_int(values[static_cast<std::size_t>(Field::kRow)], -1000000, 1000000));
-    f.col = static_cast<int>(
-        parse_int(values[static_cast<std::size_t>(Field::kCol)], -1000000, 1000000));
+    if (index_) {
+      f.index = static_cast<int>(
+          parse_int(values[static_cast<std::size_t>(Field::kIndex)], 0, 1000000000));
+    } else {
+      f.row = static_cast<int>(
+          parse_int(values[static_cast<std::size_t>(Field::kRow)], -1000000, 1000000));
+      f.col = static_cast<int>(
+          parse_int(values[static_cast<std::size_t>(Field::kCol)], -1000000, 1000000));
+    }
     if (positions_) {
       f.x = parse_double(values[static_cast<std::size_t>(Field::kX)]);
       f.y = parse_double(values[static_cast<std::size_t>(Field::kY)]);

@@ -51,6 +51,8 @@ ImportOptions import_options_from_json(const nlohmann::json& config, ImportOptio
     try {
       if (key == "pattern") {
         o.pattern = value.get<std::string>();
+      } else if (key == "grid") {
+        o.grid = parse_size(value.get<std::string>());
       } else if (key == "rows_go") {
         o.rows_go = parse_rows_go(value.get<std::string>());
       } else if (key == "cols_go") {
@@ -86,6 +88,127 @@ ImportOptions import_options_from_json(const nlohmann::json& config, ImportOptio
   return o;
 }
 
+namespace {
+
+std::string range_text(int lo, int hi) {
+  return std::to_string(lo) + ".." + std::to_string(hi);
+}
+
+// The camera (j, k) of every view from its row and column, the grid's rows r0..r1 and columns
+// c0..c1; throws for two views in one place. Returns which cameras have a view.
+std::vector<char> place_views(const ImportOptions& options, std::vector<ImportedView>& found,
+                              int r0, int r1, int c0, int c1, ImportScan& scan) {
+  const fs::path& folder = options.folder;
+  scan.first_row = r0;
+  scan.first_col = c0;
+  scan.cameras_v = r1 - r0 + 1;
+  scan.cameras_u = c1 - c0 + 1;
+  if (scan.cameras_u < 2 || scan.cameras_v < 2) {
+    throw Error("the images in " + folder.string() + " form a " + std::to_string(scan.cameras_v) +
+                " x " + std::to_string(scan.cameras_u) + " grid (rows " + range_text(r0, r1) +
+                ", columns " + range_text(c0, c1) + "); a light field needs at least 2 x 2 views");
+  }
+  const std::size_t count =
+      static_cast<std::size_t>(scan.cameras_u) * static_cast<std::size_t>(scan.cameras_v);
+  if (count > 4096u * 4096u)
+    throw Error("a " + std::to_string(scan.cameras_v) + " x " + std::to_string(scan.cameras_u) +
+                " grid is too large");
+  scan.views.assign(count, ImportedView{});
+  std::vector<char> present(count, 0);
+  for (ImportedView& view : found) {
+    view.j = options.cols_go == ColsGo::kRight ? view.col - c0 : c1 - view.col;
+    view.k = options.rows_go == RowsGo::kUp ? view.row - r0 : r1 - view.row;
+    const std::size_t index = static_cast<std::size_t>(view.k) * scan.cameras_u + view.j;
+    if (present[index]) {
+      throw Error(scan.views[index].file.string() + " and " + view.file.filename().string() +
+                  (view.index ? " are both index " + std::to_string(*view.index)
+                              : " are both row " + std::to_string(view.row) + ", column " +
+                                    std::to_string(view.col)));
+    }
+    present[index] = 1;
+    scan.views[index] = view;
+  }
+  return present;
+}
+
+// Rows and columns as named: the grid spans the smallest to the largest of each.
+void place_by_row_and_column(const ImportOptions& options, std::vector<ImportedView>& found,
+                             ImportScan& scan) {
+  const auto [row_lo, row_hi] = std::minmax_element(found.begin(), found.end(),
+                                                    [](auto& a, auto& b) { return a.row < b.row; });
+  const auto [col_lo, col_hi] = std::minmax_element(found.begin(), found.end(),
+                                                    [](auto& a, auto& b) { return a.col < b.col; });
+  const int r0 = row_lo->row, r1 = row_hi->row, c0 = col_lo->col, c1 = col_hi->col;
+  const std::vector<char> present = place_views(options, found, r0, r1, c0, c1, scan);
+  const auto missing = static_cast<std::size_t>(std::count(present.begin(), present.end(), 0));
+  if (missing > 0) {
+    const std::size_t index =
+        static_cast<std::size_t>(std::find(present.begin(), present.end(), 0) - present.begin());
+    const int j = static_cast<int>(index % scan.cameras_u),
+              k = static_cast<int>(index / scan.cameras_u);
+    const int row = options.rows_go == RowsGo::kUp ? r0 + k : r1 - k;
+    const int col = options.cols_go == ColsGo::kRight ? c0 + j : c1 - j;
+    throw Error("folder " + options.folder.string() + " has no image for row " +
+                std::to_string(row) + ", column " + std::to_string(col) + " (" +
+                std::to_string(missing) + " of the grid's " + std::to_string(present.size()) +
+                " views, rows " + range_text(r0, r1) + " and columns " + range_text(c0, c1) +
+                ", are missing)");
+  }
+}
+
+// One number per view, row by row over the given grid from the smallest number found.
+void place_by_index(const ImportOptions& options, const FileNamePattern& pattern,
+                    std::vector<ImportedView>& found, ImportScan& scan) {
+  if (!options.grid) {
+    throw Error("the pattern '" + pattern.text() +
+                "' numbers views with {index}: give the grid's shape (--grid COLSxROWS)");
+  }
+  const int cols = options.grid->width, rows = options.grid->height;
+  if (cols < 2 || rows < 2 || cols > 4096 || rows > 4096) {
+    throw Error("grid " + std::to_string(cols) + "x" + std::to_string(rows) +
+                ": a light field needs 2..4096 columns and rows");
+  }
+  const int first = std::min_element(found.begin(), found.end(), [](auto& a, auto& b) {
+                      return *a.index < *b.index;
+                    })->index.value();
+  const long long count = static_cast<long long>(cols) * rows;
+  for (ImportedView& view : found) {
+    const long long offset = static_cast<long long>(*view.index) - first;
+    if (offset >= count) {
+      throw Error(view.file.string() + ": index " + std::to_string(*view.index) +
+                  " is beyond the " + std::to_string(cols) + "x" + std::to_string(rows) +
+                  " grid (its views are numbered " +
+                  range_text(first, static_cast<int>(first + count - 1)) + ")");
+    }
+    view.row = static_cast<int>(offset / cols);
+    view.col = static_cast<int>(offset % cols);
+  }
+  scan.first_index = first;
+  const std::vector<char> present = place_views(options, found, 0, rows - 1, 0, cols - 1, scan);
+  // The missing views by index, in index order, the first few named.
+  std::vector<int> missing;
+  for (int offset = 0; offset < count; ++offset) {
+    const int row = offset / cols, col = offset % cols;
+    const int j = options.cols_go == ColsGo::kRight ? col : cols - 1 - col;
+    const int k = options.rows_go == RowsGo::kUp ? row : rows - 1 - row;
+    if (!present[static_cast<std::size_t>(k) * cols + j]) missing.push_back(first + offset);
+  }
+  if (!missing.empty()) {
+    constexpr std::size_t kNamed = 10;
+    std::string named;
+    for (std::size_t i = 0; i < std::min(missing.size(), kNamed); ++i)
+      named += (i > 0 ? ", " : "") + std::to_string(missing[i]);
+    if (missing.size() > kNamed) named += ", ...";
+    throw Error("folder " + options.folder.string() + " has no image for " +
+                (missing.size() == 1 ? "index " : "indices ") + named + " (" +
+                std::to_string(missing.size()) + " of the " + std::to_string(cols) + "x" +
+                std::to_string(rows) + " grid's " + std::to_string(count) + " views, numbered " +
+                range_text(first, static_cast<int>(first + count - 1)) + ", are missing)");
+  }
+}
+
+}  // namespace
+
 ImportScan scan_folder(const ImportOptions& options) {
   const fs::path& folder = options.folder;
   std::error_code ec;
@@ -118,6 +241,7 @@ ImportScan scan_folder(const ImportOptions& options) {
     view.file = file;
     view.row = fields->row;
     view.col = fields->col;
+    if (pattern.has_index()) view.index = fields->index;
     if (pattern.has_positions()) view.recorded = PlanePoint{fields->x, fields->y};
     found.push_back(view);
   }
@@ -127,57 +251,18 @@ ImportScan scan_folder(const ImportOptions& options) {
                 (files.empty() ? " (it is empty)"
                                : " (the first file is " + files.front().filename().string() + ")"));
   }
-
-  const auto [row_lo, row_hi] = std::minmax_element(found.begin(), found.end(),
-                                                    [](auto& a, auto& b) { return a.row < b.row; });
-  const auto [col_lo, col_hi] = std::minmax_element(found.begin(), found.end(),
-                                                    [](auto& a, auto& b) { return a.col < b.col; });
-  const int r0 = row_lo->row, r1 = row_hi->row, c0 = col_lo->col, c1 = col_hi->col;
-  const auto range = [](int lo, int hi) { return std::to_string(lo) + ".." + std::to_string(hi); };
-  scan.first_row = r0;
-  scan.first_col = c0;
-  scan.cameras_v = r1 - r0 + 1;
-  scan.cameras_u = c1 - c0 + 1;
-  if (scan.cameras_u < 2 || scan.cameras_v < 2) {
-    throw Error("the images in " + folder.string() + " form a " + std::to_string(scan.cameras_v) +
-                " x " + std::to_string(scan.cameras_u) + " grid (rows " + range(r0, r1) +
-                ", columns " + range(c0, c1) + "); a light field needs at least 2 x 2 views");
-  }
-  const std::size_t count =
-      static_cast<std::size_t>(scan.cameras_u) * static_cast<std::size_t>(scan.cameras_v);
-  if (count > 4096u * 4096u)
-    throw Error("a " + std::to_string(scan.cameras_v) + " x " + std::to_string(scan.cameras_u) +
-                " grid is too large");
-  scan.views.assign(count, ImportedView{});
-  std::vector<char> present(count, 0);
-  for (ImportedView& view : found) {
-    view.j = options.cols_go == ColsGo::kRight ? view.col - c0 : c1 - view.col;
-    view.k = options.rows_go == RowsGo::kUp ? view.row - r0 : r1 - view.row;
-    const std::size_t index = static_cast<std::size_t>(view.k) * scan.cameras_u + view.j;
-    if (present[index]) {
-      throw Error(scan.views[index].file.string() + " and " + view.file.filename().string() +
-                  " are both row " + std::to_string(view.row) + ", column " +
-                  std::to_string(view.col));
+  if (pattern.has_index()) {
+    place_by_index(options, pattern, found, scan);
+  } else {
+    if (options.grid) {
+      throw Error("a grid shape is for patterns with {index}; '" + pattern.text() +
+                  "' names rows and columns");
     }
-    present[index] = 1;
-    scan.views[index] = view;
-  }
-  const auto missing = static_cast<std::size_t>(std::count(present.begin(), present.end(), 0));
-  if (missing > 0) {
-    const std::size_t index =
-        static_cast<std::size_t>(std::find(present.begin(), present.end(), 0) - present.begin());
-    const int j = static_cast<int>(index % scan.cameras_u),
-              k = static_cast<int>(index / scan.cameras_u);
-    const int row = options.rows_go == RowsGo::kUp ? r0 + k : r1 - k;
-    const int col = options.cols_go == ColsGo::kRight ? c0 + j : c1 - j;
-    throw Error("folder " + folder.string() + " has no image for row " + std::to_string(row) +
-                ", column " + std::to_string(col) + " (" + std::to_string(missing) +
-                " of the grid's " + std::to_string(count) + " views, rows " + range(r0, r1) +
-                " and columns " + range(c0, c1) + ", are missing)");
+    place_by_row_and_column(options, found, scan);
   }
   if (pattern.has_positions()) {
     std::vector<GridSample> samples;
-    samples.reserve(count);
+    samples.reserve(scan.views.size());
     for (const ImportedView& view : scan.views) samples.push_back({view.j, view.k, *view.recorded});
     try {
       scan.fit = fit_regular_grid(samples);
@@ -254,10 +339,12 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
   g.focal_distance = o.focal_distance.value_or(4.0 * half_extent);
   if (o.fov_degrees && !(*o.fov_degrees > 0 && *o.fov_degrees < 179))
     throw Error("field of view must be in (0, 179) degrees");
+  if (o.pixel_pitch && !(*o.pixel_pitch > 0 && std::isfinite(*o.pixel_pitch)))
+    throw Error("pixel pitch must be positive");
   const double half_width =
       o.fov_degrees ? g.focal_distance * std::tan(0.5 * *o.fov_degrees * std::numbers::pi / 180.0)
                     : half_extent;
-  g.pixel_pitch_s = g.pixel_pitch_t = 2.0 * half_width / g.image_width;
+  g.pixel_pitch_s = g.pixel_pitch_t = o.pixel_pitch.value_or(2.0 * half_width / g.image_width);
   spec.background = o.background;
 
   nlohmann::json storage = {{"encoding", to_string(o.encoding)}};
@@ -316,7 +403,14 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
         {"focal_distance", o.focal_distance ? "given" : "4 x the camera grid's half extent"},
         {"fov_degrees", 2.0 * std::atan(0.5 * g.image_width * g.pixel_pitch_s / g.focal_distance) *
                             180.0 / std::numbers::pi},
-        {"fov", o.fov_degrees ? "given" : "the focal rectangle as wide as the camera grid"}}}};
+        {"fov", o.pixel_pitch   ? "from the given pixel pitch"
+                : o.fov_degrees ? "given"
+                                : "the focal rectangle as wide as the camera grid"}}}};
+  if (scan.first_index) {
+    const int last = *scan.first_index + scan.cameras_u * scan.cameras_v - 1;
+    provenance["source"]["indices"] = {*scan.first_index, last};
+    provenance["source"]["grid"] = {scan.cameras_u, scan.cameras_v};
+  }
   if (scan.fit) {
     const GridFit& f = *scan.fit;
     provenance["grid_fit"] = {{"units", "as recorded in the file names"},

@@ -6,7 +6,11 @@
 // Orientation: camera (j, k) of a dataset has j increasing along +x (u) and k along +y (v), k = 0
 // the bottom row. Folders number rows and columns their own way; `rows_go` and `cols_go` say which
 // way in the world increasing row and column numbers go (for the Stanford archive: rows up,
-// columns left; docs/results.md shows how that was read off the images' parallax).
+// columns left; docs/results.md shows how that was read off the images' parallax). A folder whose
+// names carry one number per view ({index}) numbers them row by row: with `grid` C x R, index
+// first + r C + c is row r, column c, where first is the smallest index found; with the default
+// directions, row 0 is the top row and column 0 the left one, so the first index is the top-left
+// view as seen by the viewer (as in the HCI benchmark).
 #pragma once
 
 #include <filesystem>
@@ -20,6 +24,7 @@
 #include "acquire/grid_fit.h"
 #include "codec/jpeg.h"
 #include "common/image.h"
+#include "common/parse.h"
 #include "common/progress.h"
 #include "dataset/dataset.h"
 
@@ -41,6 +46,7 @@ std::string to_string(ImportEncoding e);
 struct ImportOptions {
   std::filesystem::path folder;
   std::string pattern;
+  std::optional<Size2> grid;  // columns x rows: needed with, and only with, an {index} pattern
   RowsGo rows_go = RowsGo::kDown;
   ColsGo cols_go = ColsGo::kRight;
   // Geometry, in world units. Camera spacing: given, or the grid fit's (in the recorded
@@ -51,6 +57,7 @@ struct ImportOptions {
   std::optional<double> camera_spacing;
   std::optional<double> focal_distance;
   std::optional<double> fov_degrees;
+  std::optional<double> pixel_pitch;  // on the focal plane; overrides fov_degrees (HCI import)
   ImportEncoding encoding = ImportEncoding::kKeep;
   int jpeg_quality = 95;
   ChromaSubsampling subsampling = ChromaSubsampling::k444;
@@ -59,14 +66,16 @@ struct ImportOptions {
   bool skip_unmatched = false;  // ignore (and report) files that do not match the pattern
 };
 
-// Reads a config file's settings over `base`: a JSON object with any of "pattern", "rows_go",
+// Reads a config file's settings over `base`: a JSON object with any of "pattern", "grid"
+// ("COLSxROWS"), "rows_go",
 // "cols_go", "camera_spacing", "focal_distance", "fov_degrees", "encoding", "quality",
 // "subsampling", "tile_size", "background" ("r,g,b"), "skip_unmatched". Unknown keys are errors.
 ImportOptions import_options_from_json(const nlohmann::json& config, ImportOptions base);
 
 struct ImportedView {
   std::filesystem::path file;
-  int row = 0, col = 0;                // as named
+  int row = 0, col = 0;                // as named, or from the index
+  std::optional<int> index;            // as named, with an {index} pattern
   int j = 0, k = 0;                    // in the dataset
   std::optional<PlanePoint> recorded;  // the position in the name, if the pattern has one
 };
@@ -76,13 +85,16 @@ struct ImportScan {
   ImportOptions options;
   int cameras_u = 0, cameras_v = 0;
   int first_row = 0, first_col = 0;            // the smallest row and column numbers
+  std::optional<int> first_index;              // with an {index} pattern: the smallest index
   std::vector<ImportedView> views;             // by camera index k U + j
   std::vector<std::filesystem::path> skipped;  // files that did not match (with skip_unmatched)
   std::optional<GridFit> fit;  // in the recorded positions' units and grid indices (j, k)
 };
 
 // Throws lf::Error naming the folder or file: a missing or empty folder, a name that does not
-// match the pattern, two files for one grid position, a grid with holes or fewer than 2 x 2 views.
+// match the pattern, two files for one grid position, a grid with holes (with {index}: which
+// indices are missing) or fewer than 2 x 2 views, an {index} pattern without a grid shape or an
+// index beyond it, a grid shape with a {row} and {col} pattern.
 ImportScan scan_folder(const ImportOptions& options);
 
 // One view's file: its bytes and decoded pixels. Throws lf::Error naming the file when it cannot

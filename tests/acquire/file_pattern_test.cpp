@@ -35,9 +35,25 @@ TEST_CASE("a pattern maps names to rows, columns and recorded positions") {
   CHECK(g->col == 12);
 }
 
+TEST_CASE("an {index} pattern numbers views instead of naming rows and columns") {
+  const FileNamePattern hci("input_Cam{index}.png");
+  CHECK(hci.has_index());
+  CHECK_FALSE(hci.has_positions());
+  CHECK(hci.match("input_Cam000.png")->index == 0);
+  CHECK(hci.match("input_Cam080.png")->index == 80);
+  CHECK(hci.match("input_Cam1234.png")->index == 1234);
+  CHECK_FALSE(hci.match("input_Cam.png"));
+  CHECK_FALSE(FileNamePattern("{row}_{col}.png").has_index());
+  CHECK_THROWS_WITH_AS(hci.match("input_Cam-3.png"), doctest::Contains("input_Cam-3.png"), Error);
+}
+
 TEST_CASE("bad patterns and out-of-range numbers are errors that say what is wrong") {
   CHECK_THROWS_WITH_AS(FileNamePattern("img_{row}.png"),
-                       doctest::Contains("needs both {row} and {col}"), Error);
+                       doctest::Contains("needs both {row} and {col}, or {index}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("img_{index}_{row}.png"),
+                       doctest::Contains("has {index} and {row} or {col}"), Error);
+  CHECK_THROWS_WITH_AS(FileNamePattern("img_{index}_{index}.png"),
+                       doctest::Contains("{index} appears twice"), Error);
   CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{x}.png"),
                        doctest::Contains("only one of {x} and {y}"), Error);
   CHECK_THROWS_WITH_AS(FileNamePattern("{row}_{col}_{z}.png"),

@@ -2,6 +2,7 @@
 #include <signal.h>
 
 #include <chrono>
+#include <cstdio>
 
 #include "codec/image_file.h"
 #include "common/file_io.h"
@@ -140,6 +141,49 @@ TEST_CASE(
   CHECK(r.output.find("not a row direction") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x"));
   CHECK(testing::run_command(lfgen + " import --help").exit_code == 0);
+}
+
+TEST_CASE("lfgen import reads numbered folders with --grid and detects the HCI benchmark layout") {
+  testing::TempDir dir;
+  fs::create_directories(dir / "numbered");
+  for (int i = 0; i < 6; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "input_Cam%03d.png", i);
+    write_image_file(dir / "numbered" / name,
+                     testing::smooth_image(16, 12, static_cast<std::uint64_t>(i)));
+  }
+  const std::string lfgen = testing::program("lfgen");
+  const std::string input = " --input " + quote(dir / "numbered");
+  auto r = testing::run_command(lfgen + " import --quiet" + input +
+                                " --pattern 'input_Cam{index}.png' --grid 3x2 --camera-spacing 1 "
+                                "--encoding raw --output " +
+                                quote(dir / "ds"));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  CHECK(Dataset::open(dir / "ds").geometry().cameras_u == 3);
+  r = testing::run_command(lfgen + " import" + input +
+                           " --pattern 'input_Cam{index}.png' --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("give the grid's shape (--grid COLSxROWS)") != std::string::npos);
+
+  write_file_atomic(dir / "numbered" / "parameters.cfg",
+                    std::string("[intrinsics]\nfocal_length_mm = 100\nimage_resolution_x_px = 16\n"
+                                "image_resolution_y_px = 12\nsensor_size_mm = 35\n"
+                                "[extrinsics]\nnum_cams_x = 3\nnum_cams_y = 2\nbaseline_mm = 90\n"
+                                "focus_distance_m = 8\n[meta]\ndisp_min = -1.5\ndisp_max = 1.5\n"));
+  r = testing::run_command(lfgen + " import --quiet" + input + " --output " + quote(dir / "hci"));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  CHECK(r.output.find("importing it as the HCI benchmark") != std::string::npos);
+  CHECK(r.output.find("HCI disparity range -1.5..1.5 px") != std::string::npos);
+  const Dataset hci = Dataset::open(dir / "hci");
+  CHECK(hci.geometry().focal_distance == 8);
+  CHECK(hci.geometry().camera_spacing_u == doctest::Approx(0.09));
+  CHECK(hci.spec().encoding == Encoding::kRaw);
+  CHECK(hci.spec().provenance["hci"]["disparity_range"][1] == 1.5);
+  r = testing::run_command(lfgen + " import --layout hci --grid 9x9" + input + " --output " +
+                           quote(dir / "x"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--grid does not go with --layout hci") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "x"));
 }
 
 TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {
