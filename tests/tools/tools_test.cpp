@@ -8,6 +8,7 @@
 #include "common/file_io.h"
 #include "common/process.h"
 #include "dataset/dataset.h"
+#include "dataset/decoded.h"
 #include "testing/testing.h"
 
 namespace lf {
@@ -184,6 +185,46 @@ TEST_CASE("lfgen import reads numbered folders with --grid and detects the HCI b
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--grid does not go with --layout hci") != std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x"));
+}
+
+TEST_CASE("lfrender --camera renders exactly the camera's stored image, and checks j,k") {
+  testing::TempDir dir;
+  const std::string lfrender = testing::program("lfrender");
+  REQUIRE(testing::run_command(testing::program("lfgen") +
+                               " synth --quiet --cameras 4x3 --size 24 --primitives 20 "
+                               "--samples 1 --tile-size 8 --output " +
+                               quote(dir / "ds"))
+              .exit_code == 0);
+  const Dataset d = Dataset::open(dir / "ds");
+  const DecodedLightField stored = decode_all(d, 2);
+  for (const char* scheme : {"nearest", "uv-bilinear", "quadrilinear"}) {
+    CAPTURE(scheme);
+    const auto r = testing::run_command(
+        lfrender + " --dataset " + quote(dir / "ds") + " --camera 2,1 --scheme " + scheme +
+        " --output " + quote(dir / "cam.png") + " --ground-truth " + quote(dir / "truth.png"));
+    REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+    CHECK(r.output.find("camera=2,1") != std::string::npos);
+    CHECK(r.output.find("against camera (2, 1)'s stored image: PSNR inf dB") != std::string::npos);
+    CHECK(r.output.find("against the ground truth: PSNR") != std::string::npos);
+    // The stored JPEG's decoded pixels exactly: what the renderer itself reads.
+    CHECK(read_image_file(dir / "cam.png").pixels ==
+          stored.images[static_cast<std::size_t>(d.geometry().camera_index(2, 1))].pixels);
+    CHECK(read_image_file(dir / "truth.png").width == 24);
+  }
+  auto r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --camera 4,0");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("--camera 4,0: j must be in 0..3 (the dataset has 4x3 cameras)") !=
+        std::string::npos);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --camera 0,-1");
+  CHECK(r.exit_code == 1);
+  CHECK(r.output.find("k must be in 0..2") != std::string::npos);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") + " --camera 1");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--camera takes j,k") != std::string::npos);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") +
+                           " --camera 1,1 --eye 0,0,4");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--eye does not go with --camera") != std::string::npos);
 }
 
 TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {

@@ -1,5 +1,7 @@
 // lfrender: renders one novel view of a dataset to an image file, optionally with the
-// ray-traced ground truth of the same view and an error heat map between the two.
+// ray-traced ground truth of the same view and an error heat map between the two. A view may be
+// that of one of the dataset's own cameras (--camera), to score a capture against its own
+// photographs.
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -23,6 +25,26 @@ namespace po = boost::program_options;
 namespace lf {
 namespace {
 
+struct CameraIndex {
+  int j = 0, k = 0;
+};
+
+// "j,k", each within the dataset's camera grid.
+CameraIndex parse_camera(const std::string& text, const SlabGeometry& g) {
+  const std::vector<std::string> parts = parse_list(text);
+  if (parts.size() != 2) throw cli::UsageError("--camera takes j,k, not '" + text + "'");
+  const auto in_range = [&](const std::string& part, int count, const char* axis) {
+    try {
+      return static_cast<int>(parse_int(part, 0, count - 1));
+    } catch (const Error& e) {
+      throw Error("--camera " + text + ": " + axis + " must be in 0.." + std::to_string(count - 1) +
+                  " (the dataset has " + std::to_string(g.cameras_u) + "x" +
+                  std::to_string(g.cameras_v) + " cameras): " + e.what());
+    }
+  };
+  return {in_range(parts[0], g.cameras_u, "j"), in_range(parts[1], g.cameras_v, "k")};
+}
+
 double elapsed_ms(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
       .count();
@@ -32,7 +54,9 @@ int lfrender_main(int argc, const char* const* argv) {
   po::options_description options(
       "lfrender --dataset DIR [options]\n\n"
       "Renders a novel view of a light field to PNG or JPEG. The viewpoint is the thesis's\n"
-      "(Vx,Vy,Vz) by default (docs/geometry.md), or a world-space eye with --eye.\n\noptions");
+      "(Vx,Vy,Vz) by default (docs/geometry.md), a world-space eye with --eye, or the view a\n"
+      "camera of the dataset recorded with --camera j,k (camera (0,0) is the bottom left one;\n"
+      "the image is then compared with that camera's stored image).\n\noptions");
   auto add = options.add_options();
   add("help,h", "show this help");
   add("dataset,d", po::value<std::string>()->required(), "dataset directory");
@@ -43,6 +67,8 @@ int lfrender_main(int argc, const char* const* argv) {
   add("size", po::value<std::string>(), "output size W or WxH (default: the dataset's image size)");
   add("view", po::value<std::string>()->default_value("0,0,4"), "thesis-style viewpoint Vx,Vy,Vz");
   add("eye", po::value<std::string>(), "eye position x,y,z in scene units (overrides --view)");
+  add("camera", po::value<std::string>(),
+      "render the view camera j,k recorded (its position, field of view and size)");
   add("look-at", po::value<std::string>(), "look-at point x,y,z (default: the focal-plane centre)");
   add("up", po::value<std::string>()->default_value("0,1,0"), "up vector");
   add("fov", po::value<double>(),
@@ -66,17 +92,33 @@ int lfrender_main(int argc, const char* const* argv) {
   const Scheme scheme = parse_scheme(vm["scheme"].as<std::string>());
   Size2 size{g.image_width, g.image_height};
   if (vm.count("size")) size = parse_size(vm["size"].as<std::string>());
+  std::optional<CameraIndex> camera;
   Vec3 eye;
-  if (vm.count("eye")) {
-    eye = parse_vec3(vm["eye"].as<std::string>());
+  Viewer viewer;
+  if (vm.count("camera")) {
+    // A camera's view has its own position, window and size: a second description of any of them
+    // could only contradict it.
+    for (const char* flag : {"eye", "look-at", "fov", "size"}) {
+      if (vm.count(flag))
+        throw cli::UsageError(std::string("--") + flag + " does not go with --camera");
+    }
+    if (!vm["view"].defaulted()) throw cli::UsageError("--view does not go with --camera");
+    camera = parse_camera(vm["camera"].as<std::string>(), g);
+    eye = g.camera_position(camera->j, camera->k);
+    viewer = camera_viewer(g, eye);
+    size = {viewer.width, viewer.height};
   } else {
-    const Vec3 v = parse_vec3(vm["view"].as<std::string>());
-    eye = eye_from_thesis_viewpoint(g, v.x, v.y, v.z);
+    if (vm.count("eye")) {
+      eye = parse_vec3(vm["eye"].as<std::string>());
+    } else {
+      const Vec3 v = parse_vec3(vm["view"].as<std::string>());
+      eye = eye_from_thesis_viewpoint(g, v.x, v.y, v.z);
+    }
+    viewer = default_viewer(g, eye, size.width, size.height);
+    if (vm.count("look-at")) viewer.look_at = parse_vec3(vm["look-at"].as<std::string>());
+    viewer.up = parse_vec3(vm["up"].as<std::string>());
+    viewer.fov_y_degrees = vm.count("fov") ? vm["fov"].as<double>() : fitting_fov_degrees(g, eye);
   }
-  Viewer viewer = default_viewer(g, eye, size.width, size.height);
-  if (vm.count("look-at")) viewer.look_at = parse_vec3(vm["look-at"].as<std::string>());
-  viewer.up = parse_vec3(vm["up"].as<std::string>());
-  viewer.fov_y_degrees = vm.count("fov") ? vm["fov"].as<double>() : fitting_fov_degrees(g, eye);
   validate(g, viewer);
 
   RenderOptions render_options;
@@ -110,12 +152,24 @@ int lfrender_main(int argc, const char* const* argv) {
                g.camera_count() * footprint.grid().count());
   const int quality = vm["quality"].as<int>();
   write_image_file(vm["output"].as<std::string>(), frame, quality);
+  if (camera) {
+    // At a camera's own centre every scheme should give back its stored image: anything else is
+    // the renderer's error, not the light field's.
+    const Image& stored =
+        light_field.images[static_cast<std::size_t>(g.camera_index(camera->j, camera->k))];
+    const ImageError error = compare_images(frame, stored);
+    spdlog::info(
+        "against camera ({}, {})'s stored image: PSNR {:.2f} dB, max error {}, mean error "
+        "{:.2f}",
+        camera->j, camera->k, error.psnr_db, error.max_abs, error.mean_abs);
+  }
   // One machine-readable line on stdout; the log above is for people.
   std::string result = "scheme=" + to_string(scheme) + " size=" + std::to_string(size.width) + "x" +
                        std::to_string(size.height) +
                        " render_ms=" + fmt::format("{:.3f}", render_ms) +
                        " images=" + std::to_string(footprint.image_count()) +
                        " tiles=" + std::to_string(footprint.tile_count());
+  if (camera) result += " camera=" + std::to_string(camera->j) + "," + std::to_string(camera->k);
 
   if (vm.count("ground-truth") || vm.count("diff")) {
     const auto source = synthetic_source(dataset.spec().provenance);
