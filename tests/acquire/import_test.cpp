@@ -267,6 +267,14 @@ TEST_CASE("import settings from a config, unknown keys refused") {
   CHECK(o.jpeg_quality == 80);
   CHECK(*o.tile_size == 32);
   CHECK(o.background == Rgb8{1, 2, 3});
+  CHECK_FALSE(o.grid);
+  const ImportOptions numbered = import_options_from_json(
+      nlohmann::json::parse(R"({"pattern": "view_{index}.png", "grid": "9x5"})"), {});
+  REQUIRE(numbered.grid);
+  CHECK(numbered.grid->width == 9);
+  CHECK(numbered.grid->height == 5);
+  CHECK_THROWS_WITH_AS(import_options_from_json(nlohmann::json::parse(R"({"grid": "9y9"})"), {}),
+                       doctest::Contains("'grid': "), Error);
   CHECK_THROWS_WITH_AS(import_options_from_json(nlohmann::json::parse(R"({"patern": "x"})"), {}),
                        "'patern': unknown setting", Error);
   CHECK_THROWS_WITH_AS(
