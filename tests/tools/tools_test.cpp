@@ -184,6 +184,12 @@ TEST_CASE("lfgen import reads numbered folders with --grid and detects the HCI b
                            quote(dir / "x"));
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--grid does not go with --layout hci") != std::string::npos);
+  write_file_atomic(dir / "import.json", std::string(R"({"camera_spacing": 2})"));
+  r = testing::run_command(lfgen + " import --layout hci --config " + quote(dir / "import.json") +
+                           input + " --output " + quote(dir / "x"));
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("the config's \"camera_spacing\" does not go with --layout hci") !=
+        std::string::npos);
   CHECK_FALSE(fs::exists(dir / "x"));
 }
 
@@ -225,6 +231,10 @@ TEST_CASE("lfrender --camera renders exactly the camera's stored image, and chec
                            " --camera 1,1 --eye 0,0,4");
   CHECK(r.exit_code == 2);
   CHECK(r.output.find("--eye does not go with --camera") != std::string::npos);
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "ds") +
+                           " --camera 1,1 --up 1,0,0");
+  CHECK(r.exit_code == 2);
+  CHECK(r.output.find("--up does not go with --camera") != std::string::npos);
 }
 
 TEST_CASE("an interrupted generation leaves nothing that looks like a dataset") {

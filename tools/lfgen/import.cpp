@@ -80,13 +80,12 @@ int import(int argc, const char* const* argv) {
     cli::setup_logging(vm);
 
     ImportOptions o;
-    bool encoding_configured = false;
+    nlohmann::json config = nlohmann::json::object();
     if (vm.count("config")) {
       const std::string path = vm["config"].as<std::string>();
       try {
-        const nlohmann::json config = nlohmann::json::parse(read_text_file(path));
+        config = nlohmann::json::parse(read_text_file(path));
         o = import_options_from_json(config, o);
-        encoding_configured = config.contains("encoding");
       } catch (const nlohmann::json::exception& e) {
         throw Error(path + ": not valid JSON: " + e.what());
       } catch (const Error& e) {
@@ -113,6 +112,13 @@ int import(int argc, const char* const* argv) {
           throw cli::UsageError(std::string("--") + flag + " does not go with --layout hci: " +
                                 kHciParameters + " describes the grid and the cameras");
       }
+      for (const char* key : {"pattern", "grid", "rows_go", "cols_go", "camera_spacing",
+                              "focal_distance", "fov_degrees"}) {
+        if (config.contains(key))
+          throw cli::UsageError(std::string("the config's \"") + key +
+                                "\" does not go with --layout hci: " + kHciParameters +
+                                " describes the grid and the cameras");
+      }
     }
     if (vm.count("pattern")) o.pattern = vm["pattern"].as<std::string>();
     if (o.pattern.empty() && !hci)
@@ -125,7 +131,7 @@ int import(int argc, const char* const* argv) {
     if (vm.count("focal-distance")) o.focal_distance = vm["focal-distance"].as<double>();
     if (vm.count("fov")) o.fov_degrees = vm["fov"].as<double>();
     // The benchmark's views are PNG, which cannot be kept as JPEG; raw keeps their pixels exactly.
-    if (hci && !encoding_configured) o.encoding = ImportEncoding::kRaw;
+    if (hci && !config.contains("encoding")) o.encoding = ImportEncoding::kRaw;
     if (vm.count("encoding")) o.encoding = parse_import_encoding(vm["encoding"].as<std::string>());
     if (vm.count("quality")) o.jpeg_quality = vm["quality"].as<int>();
     if (vm.count("subsampling"))

@@ -102,7 +102,10 @@ int lfrender_main(int argc, const char* const* argv) {
       if (vm.count(flag))
         throw cli::UsageError(std::string("--") + flag + " does not go with --camera");
     }
-    if (!vm["view"].defaulted()) throw cli::UsageError("--view does not go with --camera");
+    for (const char* flag : {"view", "up"}) {
+      if (!vm[flag].defaulted())
+        throw cli::UsageError(std::string("--") + flag + " does not go with --camera");
+    }
     camera = parse_camera(vm["camera"].as<std::string>(), g);
     eye = g.camera_position(camera->j, camera->k);
     viewer = camera_viewer(g, eye);
