@@ -79,6 +79,9 @@ int run_command(int argc, const char* const* argv) {
   add("scheme", po::value<std::string>()->default_value("uv-bilinear"),
       "nearest, uv-bilinear, st-bilinear, quadrilinear");
   add("size", po::value<std::string>(), "frame size W or WxH (default: the dataset's image size)");
+  add("focus", po::value<std::string>()->default_value("plane"),
+      "every frame's focal plane: plane (the dataset's own), recommended (the one it recommends), "
+      "depth=F (the plane z = -F, scene units) or disparity=D (pixels per camera step)");
   add("encoding", po::value<std::string>()->default_value("raw"), "remote frames: raw or jpeg");
   add("quality", po::value<int>(&cfg.model.frame.jpeg_quality)->default_value(90),
       "remote JPEG frames: quality");
@@ -145,6 +148,14 @@ int run_command(int argc, const char* const* argv) {
   cfg.loop = loop == "open" ? Loop::kOpen : Loop::kClosed;
   if (cfg.loop == Loop::kOpen && !(cfg.rate > 0)) throw cli::UsageError("--rate must be positive");
   cfg.model.scheme = parse_scheme(vm["scheme"].as<std::string>());
+  try {
+    cfg.focus = parse_focus(vm["focus"].as<std::string>());
+  } catch (const Error& e) {
+    throw cli::UsageError(std::string("--focus: ") + e.what());
+  }
+  if (cfg.focus.kind == FocusSpec::Kind::kAuto)
+    throw cli::UsageError(
+        "--focus auto chooses a plane from the images: lfrender and lfbench take it");
   if (vm.count("size")) {
     const Size2 size = parse_size(vm["size"].as<std::string>());
     cfg.width = size.width;
@@ -198,11 +209,12 @@ int run_command(int argc, const char* const* argv) {
   std::vector<Summary> summaries;
   int unreachable = 0;
   for (const client::Mode m : modes) {
-    spdlog::info(
-        "{}: {} clients, {} loop, path {} ({} points), scheme {}{}", client::to_string(m),
-        cfg.clients, loop, cfg.path.name, cfg.path.points.size(), to_string(cfg.model.scheme),
-        m == client::Mode::kOnDemand ? ", prefetch " + client::to_string(cfg.model.prefetch)
-                                     : std::string());
+    spdlog::info("{}: {} clients, {} loop, path {} ({} points), scheme {}, focus {}{}",
+                 client::to_string(m), cfg.clients, loop, cfg.path.name, cfg.path.points.size(),
+                 to_string(cfg.model.scheme), to_string(cfg.focus),
+                 m == client::Mode::kOnDemand
+                     ? ", prefetch " + client::to_string(cfg.model.prefetch)
+                     : std::string());
     const auto started = std::chrono::steady_clock::now();
     try {
       runs.push_back(run_mode(cfg, m));

@@ -163,6 +163,15 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
     const SlabGeometry& g = model_->dataset().geometry;
     width_ = cfg.width > 0 ? cfg.width : g.image_width;
     height_ = cfg.height > 0 ? cfg.height : g.image_height;
+    try {
+      const double recommended = model_->dataset().metadata.recommended_focal_depth;
+      focal_disparity_ = focal_disparity_of(
+          cfg.focus, g, recommended != 0 ? std::optional(recommended) : std::nullopt);
+    } catch (const Error& e) {
+      record_error(-2, {}, started_, e.what());
+      failed_ = true;
+      co_return;
+    }
 
     if (shared_.mode == client::Mode::kLocal) {
       const auto t0 = Clock::now();
@@ -257,7 +266,8 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
   // One frame; false if the connection is gone.
   asio::awaitable<bool> frame(int k, const client::PathPoint& point, Clock::time_point due) {
     const SlabGeometry& g = model_->dataset().geometry;
-    const Viewer viewer = client::viewer_at(g, point, width_, height_);
+    Viewer viewer = client::viewer_at(g, point, width_, height_);
+    viewer.focal_disparity = focal_disparity_;
     FrameRecord r = base(k, point.view, ms_since(shared_.start, due));
     Image image;
     const int reconnects = model_->reconnects();
@@ -319,6 +329,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
   std::shared_ptr<Connection> connection_;
   std::unique_ptr<client::Model> model_;
   int width_ = 0, height_ = 0;
+  double focal_disparity_ = 0;
 };
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "client/models.h"
 #include "client/path.h"
 #include "protocol/messages.h"
+#include "render/focus.h"
 
 namespace lf::loadgen {
 
@@ -30,6 +31,7 @@ struct RunConfig {
   int clients = 4;
   int threads = 0;            // 0: one per core
   int width = 0, height = 0;  // 0: the dataset's image size
+  FocusSpec focus;            // every frame's focal plane (not auto: that needs the images)
   client::ModelOptions model;
   int cache_images = 0;  // on-demand cache in whole images' worth; 0: model.cache_bytes
   client::Path path;

@@ -1,6 +1,8 @@
 // Table 2: real images, where no ray tracer gives a ground truth. A light field built from every
 // second view of the folder (in both directions) is rendered at each left-out camera's position,
-// as that camera saw the focal rectangle (camera_viewer), and scored against its photograph.
+// as that camera saw the focal rectangle (camera_viewer), and scored against its photograph: on
+// the capture's own focal plane, on the single plane that scores best (found by a sweep: an
+// oracle, the most any fixed plane can give), and auto-focused per view (render/focus.h).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -12,6 +14,7 @@
 #include "common/progress.h"
 #include "common/stats.h"
 #include "lfbench/render_bench.h"
+#include "render/focus.h"
 #include "render/render.h"
 
 namespace lf::bench {
@@ -98,34 +101,77 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
                 " views, every second kept (" + std::to_string(kept.cameras_u) + "x" +
                 std::to_string(kept.cameras_v) + "), " + std::to_string(left_out.size()) +
                 " rendered at the left-out cameras",
-            {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db",
-             "psnr_max_db", "mean_abs_error", "max_error", "ms_median"});
-  Progress progress("real data: leave-out renders",
-                    settings.schemes.size() * placements.size() * left_out.size(),
-                    settings.progress);
+            {"scheme", "positions", "focus", "disparity_mean", "views", "clamped", "psnr_mean_db",
+             "psnr_min_db", "psnr_max_db", "mean_abs_error", "max_error", "ms_median",
+             "focus_ms_median"});
+  const FocusOptions focus_options{focus_range(kept, full.focus)};
+
+  // Mean PSNR of uv-bilinear at the grid positions on each of a sweep of planes over auto-focus's
+  // range; the best stands for what a single plane can do.
+  constexpr int kSweep = 41;
+  Progress sweeping("real data: sweeping focal planes", kSweep, settings.progress);
   Image frame;
+  double best_disparity = 0, best_psnr = -1;
+  for (int i = 0; i < kSweep; ++i) {
+    const double disparity =
+        focus_options.range.min_disparity +
+        (focus_options.range.max_disparity - focus_options.range.min_disparity) * i / (kSweep - 1);
+    double sum = 0;
+    for (std::size_t n = 0; n < left_out.size(); ++n) {
+      Viewer viewer = camera_viewer(kept, placements[0].eyes[n]);
+      viewer.focal_disparity = disparity;
+      render(light_field, viewer, {.scheme = Scheme::kUVBilinear, .background = full.background},
+             frame);
+      sum += compare_images(frame, photos[static_cast<std::size_t>(left_out[n])]).psnr_db;
+    }
+    const double mean = sum / static_cast<double>(left_out.size());
+    if (mean > best_psnr) {
+      best_psnr = mean;
+      best_disparity = disparity;
+    }
+    sweeping.advance();
+  }
+  sweeping.finish();
+
+  const char* const focus_modes[] = {"plane", "best", "auto"};
+  Progress progress("real data: leave-out renders",
+                    settings.schemes.size() * placements.size() * left_out.size() * 3,
+                    settings.progress);
   for (const Scheme scheme : settings.schemes) {
     for (const Placement& placement : placements) {
-      RenderOptions options;
-      options.scheme = scheme;
-      options.background = full.background;
-      std::vector<double> psnr, mean_abs, ms;
-      int max_error = 0;
-      for (std::size_t n = 0; n < left_out.size(); ++n) {
-        const Viewer viewer = camera_viewer(kept, placement.eyes[n]);
-        const auto times = time_frames(0, 1, [&] { render(light_field, viewer, options, frame); });
-        ms.push_back(times[0]);
-        const ImageError e = compare_images(frame, photos[static_cast<std::size_t>(left_out[n])]);
-        psnr.push_back(e.psnr_db);
-        mean_abs.push_back(e.mean_abs);
-        max_error = std::max(max_error, e.max_abs);
-        progress.advance();
+      for (const std::string focus : focus_modes) {
+        RenderOptions options;
+        options.scheme = scheme;
+        options.background = full.background;
+        std::vector<double> psnr, mean_abs, ms, focus_ms, disparities;
+        int max_error = 0;
+        for (std::size_t n = 0; n < left_out.size(); ++n) {
+          Viewer viewer = camera_viewer(kept, placement.eyes[n]);
+          if (focus == "best") viewer.focal_disparity = best_disparity;
+          if (focus == "auto") {
+            const auto chosen = time_frames(0, 1, [&] {
+              viewer.focal_disparity = auto_focus(light_field, viewer, focus_options).disparity;
+            });
+            focus_ms.push_back(chosen[0]);
+          }
+          disparities.push_back(viewer.focal_disparity);
+          const auto times =
+              time_frames(0, 1, [&] { render(light_field, viewer, options, frame); });
+          ms.push_back(times[0]);
+          const ImageError e = compare_images(frame, photos[static_cast<std::size_t>(left_out[n])]);
+          psnr.push_back(e.psnr_db);
+          mean_abs.push_back(e.mean_abs);
+          max_error = std::max(max_error, e.max_abs);
+          progress.advance();
+        }
+        const Summary p = summarize(psnr);
+        out.leave_out.add_row(
+            {to_string(scheme), placement.name, focus, fixed(summarize(disparities).mean, 3),
+             std::to_string(left_out.size()), std::to_string(placement.clamped), fixed(p.mean, 2),
+             fixed(p.min, 2), fixed(p.max, 2), fixed(summarize(mean_abs).mean, 2),
+             std::to_string(max_error), fixed(summarize(ms).median, 3),
+             focus_ms.empty() ? "" : fixed(summarize(focus_ms).median, 3)});
       }
-      const Summary p = summarize(psnr);
-      out.leave_out.add_row({to_string(scheme), placement.name, std::to_string(left_out.size()),
-                             std::to_string(placement.clamped), fixed(p.mean, 2), fixed(p.min, 2),
-                             fixed(p.max, 2), fixed(summarize(mean_abs).mean, 2),
-                             std::to_string(max_error), fixed(summarize(ms).median, 3)});
     }
   }
   progress.finish();

@@ -72,7 +72,9 @@ void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path&
                              const std::function<bool()>& stop) {
   const Scene scene(plan.scene);
   const SlabGeometry& g = plan.spec.geometry;
-  DatasetWriter writer(directory, plan.spec, replace);
+  DatasetSpec spec = plan.spec;
+  spec.focus = measure_scene_focus(scene, g);
+  DatasetWriter writer(directory, spec, replace);
   parallel_for(g.camera_count(), std::max(1, threads), [&](int camera) {
     if (stop && stop()) throw Error("interrupted; no dataset was written");
     const int j = camera % g.cameras_u, k = camera / g.cameras_u;

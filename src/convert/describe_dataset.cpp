@@ -33,6 +33,7 @@ proto::Metadata metadata_of(const std::string& name, const Dataset& d) {
       .tile_size = static_cast<std::uint16_t>(s.tile_size),
       .background = {s.background.r, s.background.g, s.background.b},
       .stored_bytes = stored,
+      .recommended_focal_depth = s.focus ? s.focus->recommended_depth : 0.0,
   };
 }
 

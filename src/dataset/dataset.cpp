@@ -1,6 +1,7 @@
 #include "dataset/dataset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 
@@ -33,6 +34,13 @@ void validate(const DatasetSpec& spec) {
   if (spec.tile_size > 0 && spec.tile_size < 8) throw Error("tile size must be at least 8 pixels");
   if (spec.encoding == Encoding::kJpeg && (spec.jpeg_quality < 1 || spec.jpeg_quality > 100)) {
     throw Error("JPEG quality must be in [1, 100]");
+  }
+  if (spec.focus) {
+    const SceneFocus& f = *spec.focus;
+    const bool finite =
+        std::isfinite(f.recommended_depth) && std::isfinite(f.nearest) && std::isfinite(f.farthest);
+    if (!finite || !(f.recommended_depth > 0) || !(f.nearest > 0) || !(f.nearest <= f.farthest))
+      throw Error("focus must have a positive recommended depth and 0 < nearest <= farthest");
   }
 }
 

@@ -8,6 +8,7 @@
 #include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 #include "common/file_io.h"
 #include "common/image.h"
 #include "common/mapped_file.h"
+#include "render/focus.h"
 #include "render/geometry.h"
 #include "render/tiles.h"
 
@@ -35,6 +37,10 @@ struct DatasetSpec {
   int tile_size = 0;  // 0: each image stored whole; otherwise square tiles of this many pixels
   Rgb8 background{0, 0, 0};
   nlohmann::json provenance = nlohmann::json::object();
+  std::optional<SceneFocus> focus;  // where the scene lies, when known (render/focus.h)
+  std::optional<double> recommended_focal_depth() const {
+    return focus ? std::optional(focus->recommended_depth) : std::nullopt;
+  }
 
   // Tiles as stored: one tile covering the image when untiled.
   TileGrid tile_grid() const;

@@ -102,6 +102,10 @@ json to_json(const Manifest& m) {
       {"images", images},
       {"provenance", s.provenance},
   };
+  if (s.focus) {
+    out["focus"] = {{"recommended_depth", s.focus->recommended_depth},
+                    {"depth_range", {s.focus->nearest, s.focus->farthest}}};
+  }
   if (m.is_part) {
     out["part"] = {{"cameras", {m.part_cameras.first, m.part_cameras.end}},
                    {"whole_version", m.whole_version}};
@@ -119,7 +123,7 @@ Manifest parse_manifest(const std::string& manifest_text) {
   if (!root.is_object()) fail("manifest", "must be a JSON object");
   only_keys(root, "",
             {"format", "version", "geometry", "channels", "encoding", "tile_size", "background",
-             "pack", "images", "provenance", "part"});
+             "pack", "images", "provenance", "part", "focus"});
   if (text(member(root, "", "format"), "format") != kManifestFormat) {
     fail("format", std::string("must be \"") + kManifestFormat + "\"");
   }
@@ -247,6 +251,16 @@ Manifest parse_manifest(const std::string& manifest_text) {
   const json& provenance = member(root, "", "provenance");
   if (!provenance.is_object()) fail("provenance", "must be an object");
   s.provenance = provenance;
+  if (const auto focus = root.find("focus"); focus != root.end()) {
+    if (!focus->is_object()) fail("focus", "must be an object");
+    only_keys(*focus, "focus", {"recommended_depth", "depth_range"});
+    const json& range = member(*focus, "focus", "depth_range");
+    if (!range.is_array() || range.size() != 2)
+      fail("focus.depth_range", "must be [nearest, farthest]");
+    s.focus = SceneFocus{
+        number(member(*focus, "focus", "recommended_depth"), "focus.recommended_depth"),
+        number(range[0], "focus.depth_range[0]"), number(range[1], "focus.depth_range[1]")};
+  }
   try {
     validate(s);
   } catch (const Error& e) {

@@ -85,7 +85,8 @@ class FieldReader {
   void u32(std::uint32_t& v) { v = r_.u32(); }
   void u64(std::uint64_t& v) { v = r_.u64(); }
   void f64(double& v) { v = r_.f64(); }
-  void trailing_f64(double& v) { v = r_.finished() ? 0.0 : r_.f64(); }
+  // Absent unless a whole value is left (fewer bytes are trailing bytes).
+  void trailing_f64(double& v) { v = r_.remaining() >= 8 ? r_.f64() : 0.0; }
   void vec3(Vec3& v) {
     f64(v.x);
     f64(v.y);

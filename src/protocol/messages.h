@@ -194,6 +194,9 @@ struct Metadata {
   std::uint16_t tile_size = 0;  // 0: images stored whole
   std::array<std::uint8_t, 3> background{};
   std::uint64_t stored_bytes = 0;  // all images as stored: what a dataset stream carries
+  // Optional, last: the focal depth the dataset recommends (dataset.h's SceneFocus); 0, none, is
+  // not sent.
+  double recommended_focal_depth = 0;
   static void fields(auto& m, auto& io) {
     io.string(m.dataset, kMaxNameBytes);
     io.u16(m.cameras_u);
@@ -211,6 +214,7 @@ struct Metadata {
     io.u16(m.tile_size);
     for (auto& channel : m.background) io.u8(channel);
     io.u64(m.stored_bytes);
+    io.trailing_f64(m.recommended_focal_depth);
   }
   std::string out_of_range() const;
   friend bool operator==(const Metadata&, const Metadata&) = default;

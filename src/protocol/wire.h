@@ -71,6 +71,7 @@ class Reader {
     return out;
   }
   bool ok() const { return ok_; }
+  std::size_t remaining() const { return ok_ ? in_.size() - pos_ : 0; }
   // True when everything was read and nothing is left over.
   bool finished() const { return ok_ && pos_ == in_.size(); }
 

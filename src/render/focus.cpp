@@ -124,6 +124,10 @@ std::string to_string(const FocusSpec& focus) {
   return "plane";
 }
 
+SceneFocus scene_focus_of_depths(double nearest, double farthest) {
+  return {2 / (1 / nearest + 1 / farthest), nearest, farthest};
+}
+
 double focal_disparity_of(const FocusSpec& focus, const SlabGeometry& g,
                           std::optional<double> recommended_depth) {
   switch (focus.kind) {
@@ -143,14 +147,13 @@ double focal_disparity_of(const FocusSpec& focus, const SlabGeometry& g,
   throw Error("focus \"auto\" is chosen per view from the images (auto_focus)");
 }
 
-FocusRange default_focus_range(const SlabGeometry& g) {
-  const double reach = std::max(2.0, 0.02 * g.image_width);
-  return {-reach, reach};
-}
-
-FocusRange focus_range_of_depths(const SlabGeometry& g, double nearest, double farthest) {
-  const double a = focal_disparity_from_depth(g, nearest);
-  const double b = focal_disparity_from_depth(g, farthest);
+FocusRange focus_range(const SlabGeometry& g, const std::optional<SceneFocus>& scene) {
+  if (!scene) {
+    const double reach = std::max(2.0, 0.02 * g.image_width);
+    return {-reach, reach};
+  }
+  const double a = focal_disparity_from_depth(g, scene->nearest);
+  const double b = focal_disparity_from_depth(g, scene->farthest);
   const double margin = 0.1 * std::abs(b - a);
   return {std::min(a, b) - margin, std::max(a, b) + margin};
 }

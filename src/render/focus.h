@@ -12,6 +12,19 @@
 
 namespace lf {
 
+// Where a scene lies, when known (a dataset's manifest says, docs/dataset-format.md "focus"): the
+// nearest and farthest depths its cameras see (scene units, in front of the camera plane) and the
+// focal depth that renders it best on one plane. lfgen synth writes the ray tracer's.
+struct SceneFocus {
+  double recommended_depth = 0;
+  double nearest = 0, farthest = 0;
+  friend bool operator==(const SceneFocus&, const SceneFocus&) = default;
+};
+
+// The plane that best renders depths in [nearest, farthest] (Chai et al. 2000, plenoptic
+// sampling): the harmonic mean of the two.
+SceneFocus scene_focus_of_depths(double nearest, double farthest);
+
 // How a view chooses its focal plane, as the tools' --focus takes it: "plane" (the slab's own,
 // the default), "depth=F" (the plane z = -F, scene units; "inf" for parallel rays),
 // "disparity=D" (pixels per camera step along s), "recommended" (the dataset's) or "auto"
@@ -26,9 +39,9 @@ struct FocusSpec {
 FocusSpec parse_focus(std::string_view text);
 std::string to_string(const FocusSpec& focus);
 
-// The disparity a spec names, for `geometry`; `recommended_depth` is the dataset's, if it has
-// one. Throws lf::Error for "recommended" without one, for a depth of 0, and for "auto" (which
-// needs the images: auto_focus).
+// The disparity a spec names, for `geometry`; `recommended_depth` is the dataset's, if it has one
+// (SceneFocus, or METADATA's). Throws lf::Error for "recommended" without one, for a depth of 0,
+// and for "auto" (which needs the images: auto_focus).
 double focal_disparity_of(const FocusSpec& focus, const SlabGeometry& geometry,
                           std::optional<double> recommended_depth);
 
@@ -38,11 +51,9 @@ struct FocusRange {
   double max_disparity = 2;
 };
 
-// A search range for a geometry when nothing better is known: +-2% of the image width per camera
-// step, at least +-2 pixels.
-FocusRange default_focus_range(const SlabGeometry& geometry);
-// The range between the disparities of two depths (scene units), widened by a tenth each side.
-FocusRange focus_range_of_depths(const SlabGeometry& geometry, double nearest, double farthest);
+// The range auto-focus searches: the disparities of the scene's depth range widened by a tenth
+// each side when it is known, otherwise +-2% of the image width per camera step (at least +-2).
+FocusRange focus_range(const SlabGeometry& geometry, const std::optional<SceneFocus>& scene);
 
 struct FocusOptions {
   FocusRange range;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "common/parallel.h"
 
@@ -40,6 +41,25 @@ Image acquire_camera_image(const Scene& scene, const SlabGeometry& g, int j, int
     }
   }
   return image;
+}
+
+std::optional<SceneFocus> measure_scene_focus(const Scene& scene, const SlabGeometry& g) {
+  double nearest = std::numeric_limits<double>::infinity(), farthest = 0;
+  const int corners_u[] = {0, g.cameras_u - 1, 0, g.cameras_u - 1, g.cameras_u / 2};
+  const int corners_v[] = {0, 0, g.cameras_v - 1, g.cameras_v - 1, g.cameras_v / 2};
+  for (int c = 0; c < 5; ++c) {
+    const Vec3 camera = g.camera_position(corners_u[c], corners_v[c]);
+    for (int y = 0; y < g.image_height; y += 4) {
+      for (int x = 0; x < g.image_width; x += 4) {
+        const std::optional<Vec3> hit = scene.first_hit(camera, g.focal_point(x, y) - camera);
+        if (!hit || !(-hit->z > 0)) continue;
+        nearest = std::min(nearest, -hit->z);
+        farthest = std::max(farthest, -hit->z);
+      }
+    }
+  }
+  if (!(nearest <= farthest)) return std::nullopt;
+  return scene_focus_of_depths(nearest, farthest);
 }
 
 Image ground_truth_view(const Scene& scene, const SlabGeometry& g, const Viewer& viewer,

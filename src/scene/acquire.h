@@ -1,7 +1,10 @@
 // Ray tracing the scene into light field images and into ground-truth novel views.
 #pragma once
 
+#include <optional>
 #include "common/image.h"
+
+#include "render/focus.h"
 #include "render/geometry.h"
 #include "scene/scene.h"
 
@@ -11,6 +14,11 @@ namespace lf {
 // from the camera centre through a stratified grid of points in that pixel's focal-plane cell.
 Image acquire_camera_image(const Scene& scene, const SlabGeometry& geometry, int j, int k,
                            int samples_per_axis);
+
+// The depths the cameras see: the first surfaces met by the rays of every fourth pixel (each axis)
+// of the grid's corner and centre cameras, as distances in front of the camera plane, and the
+// plane that renders them best (scene_focus_of_depths). Nothing if no ray meets a surface.
+std::optional<SceneFocus> measure_scene_focus(const Scene& scene, const SlabGeometry& geometry);
 
 // The novel view ray traced directly: a pixel whose centre ray misses the slab gets
 // `background` (as in the light field renderer); the others the mean of samples_per_axis^2

@@ -447,6 +447,13 @@ Vec3 Scene::trace_without_hierarchy(Vec3 origin, Vec3 direction) const {
   return shade(origin, direction, false);
 }
 
+std::optional<Vec3> Scene::first_hit(Vec3 origin, Vec3 direction) const {
+  const Vec3 d = normalize(direction);
+  Hit hit;
+  if (!impl_->closest(origin, d, 0.0, hit)) return std::nullopt;
+  return origin + d * hit.t;
+}
+
 Vec3 Scene::shade(Vec3 origin, Vec3 direction, bool hierarchy) const {
   const Impl& s = *impl_;
   const Vec3 d = normalize(direction);

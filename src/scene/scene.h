@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,8 @@ class Scene {
   Vec3 trace(Vec3 origin, Vec3 direction) const;
   // The same, testing every primitive instead of walking the hierarchy: for tests.
   Vec3 trace_without_hierarchy(Vec3 origin, Vec3 direction) const;
+  // Where the ray first meets a surface (the backdrop included), or nothing.
+  std::optional<Vec3> first_hit(Vec3 origin, Vec3 direction) const;
 
  private:
   struct Impl;

@@ -113,12 +113,18 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
         {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual",
          "max_residual", "rms_residual_spacings", "max_residual_spacings", "worst_file"},
         1);
-  // Four schemes, at the fitted grid positions and at the recorded ones.
-  const Csv real = check("real.csv",
-                         {"scheme", "positions", "views", "clamped", "psnr_mean_db", "psnr_min_db",
-                          "psnr_max_db", "mean_abs_error", "max_error", "ms_median"},
-                         8);
-  CHECK(real.rows[0][2] == "5");  // of 3 x 3 views, the four corners are kept
+  // Four schemes, at the fitted grid positions and at the recorded ones, each on the capture's
+  // plane, the best single plane and auto-focused.
+  const Csv real = check(
+      "real.csv",
+      {"scheme", "positions", "focus", "disparity_mean", "views", "clamped", "psnr_mean_db",
+       "psnr_min_db", "psnr_max_db", "mean_abs_error", "max_error", "ms_median", "focus_ms_median"},
+      24);
+  CHECK(real.rows[0][4] == "5");  // of 3 x 3 views, the four corners are kept
+  CHECK(real.rows[0][2] == "plane");
+  CHECK(real.rows[0][3] == "0.000");
+  CHECK(real.rows[2][2] == "auto");
+  CHECK_FALSE(real.rows[2][12].empty());
   // Two sources, two subsamplings, two qualities.
   check("jpeg.csv",
         {"source", "quality", "subsampling", "images", "bytes_per_image", "bits_per_pixel",

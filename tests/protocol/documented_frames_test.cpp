@@ -33,6 +33,8 @@ TEST_CASE("the protocol document's example frames are real") {
   render.encoding = ImageEncoding::kJpeg;
   render.jpeg_quality = 90;
   render.subsampling = Subsampling::k420;
+  Render refocused = render;
+  refocused.focal_disparity = 1.5;
   const std::map<std::string, std::vector<std::uint8_t>> expected = {
       {"HELLO", encode_frame(1, Hello{1, 1, 0, "lfloadgen", ""})},
       {"WELCOME", encode_frame(1, Welcome{1, 15, 65536, 64, "lfserver"})},
@@ -42,6 +44,7 @@ TEST_CASE("the protocol document's example frames are real") {
        encode_prefix(3,
                      ImageData{7, 8, {64, 128, 64, 64}, ImageEncoding::kJpeg, 0x1a2b3c4d, jpeg})},
       {"RENDER", encode_frame(4, render)},
+      {"RENDER_REFOCUSED", encode_frame(4, refocused)},
       {"FRAME_PREFIX", encode_prefix(4, Frame{.width = 256,
                                               .height = 256,
                                               .encoding = ImageEncoding::kJpeg,

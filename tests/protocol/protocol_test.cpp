@@ -90,11 +90,29 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
     FrameHeader header;
     REQUIRE(parse_header(frame, header) == HeaderStatus::kOk);
     const auto payload = std::span(frame).subspan(kHeaderBytes);
+    // A message whose last field is optional (RENDER, METADATA) also decodes without it, as the
+    // same message with that field zero.
+    Message without_tail = m;
+    std::visit(
+        [](auto& message) {
+          if constexpr (requires { message.focal_disparity; }) message.focal_disparity = 0;
+          if constexpr (requires { message.recommended_focal_depth; })
+            message.recommended_focal_depth = 0;
+        },
+        without_tail);
+    const bool optional_tail = !(without_tail == m);
     for (std::size_t n = 0; n < payload.size(); ++n) {
       const Decoded d = decode_payload(header, payload.first(n));
+      if (optional_tail && n == payload.size() - 8) {
+        REQUIRE_MESSAGE(d.ok, d.what);
+        CHECK(d.message == without_tail);
+        continue;
+      }
       CHECK_FALSE(d.ok);
       CHECK(d.error == ErrorCode::kMalformed);
     }
+    CHECK(optional_tail ==
+          (std::holds_alternative<Render>(m) || std::holds_alternative<Metadata>(m)));
     std::vector<std::uint8_t> longer(payload.begin(), payload.end());
     longer.push_back(0);
     const Decoded d = decode_payload(header, longer);

@@ -29,6 +29,7 @@ inline std::vector<Message> every_message() {
   metadata.tile_size = 64;
   metadata.background = {1, 2, 3};
   metadata.stored_bytes = 123456789012ull;
+  metadata.recommended_focal_depth = 4.25;
   Render render;
   render.dataset = "default";
   render.eye = {-0.5, 0.25, 16};
@@ -41,6 +42,7 @@ inline std::vector<Message> every_message() {
   render.encoding = ImageEncoding::kJpeg;
   render.jpeg_quality = 75;
   render.subsampling = Subsampling::k444;
+  render.focal_disparity = -1.5;
   Stats stats;
   stats.uptime_ms = 1;
   stats.loops = 2;

@@ -39,6 +39,34 @@ TestLightField noise_light_field(const SlabGeometry& g, std::uint64_t seed) {
   return lf;
 }
 
+Rgb8 PlaneScene::texture(double x, double y) const {
+  const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 100 * v); };
+  return {level(std::sin(4 * x) * std::cos(3 * y)), level(std::cos(5 * x + 2 * y)),
+          level(std::sin(3 * y - 2 * x))};
+}
+
+Rgb8 PlaneScene::seen(Vec3 from, int x, int y) const {
+  const Vec3 q = g.focal_point(x, y);
+  const Vec3 p = from + (q - from) * (depth / g.focal_distance);
+  return texture(p.x, p.y);
+}
+
+Image PlaneScene::view_from(Vec3 from) const {
+  Image out(g.image_width, g.image_height);
+  for (int y = 0; y < out.height; ++y) {
+    for (int x = 0; x < out.width; ++x) out.set(x, y, seen(from, x, y));
+  }
+  return out;
+}
+
+TestLightField PlaneScene::light_field() const {
+  TestLightField lf{g, {}};
+  for (int k = 0; k < g.cameras_v; ++k) {
+    for (int j = 0; j < g.cameras_u; ++j) lf.images.push_back(view_from(g.camera_position(j, k)));
+  }
+  return lf;
+}
+
 namespace {
 
 struct AxisInfo {

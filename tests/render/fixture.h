@@ -23,6 +23,18 @@ SlabGeometry small_geometry();
 // Every camera image random noise.
 TestLightField noise_light_field(const SlabGeometry& geometry, std::uint64_t seed);
 
+// A light field of a textured plane at z = -depth, and the view of it from any point of the camera
+// plane through the focal rectangle: exact images, no ray tracer needed.
+struct PlaneScene {
+  SlabGeometry g;
+  double depth;
+  Rgb8 texture(double x, double y) const;
+  // Raster pixel (x, y) seen from `from` through its focal-plane centre.
+  Rgb8 seen(Vec3 from, int x, int y) const;
+  Image view_from(Vec3 from) const;
+  TestLightField light_field() const;
+};
+
 // How a fast render compares with the reference, pixel by pixel. A pixel is ambiguous when its
 // reference coordinates lie within kDecisionMargin of a discontinuity of the scheme (the slab's
 // edges, the half-way points of a nearest-neighbour axis): float and double may legitimately

@@ -146,40 +146,8 @@ TEST_CASE("a camera's own view is its image on any focal plane") {
   }
 }
 
-// A light field of a textured plane at z = -depth, and the view of it from `eye` through the
-// focal rectangle: exact images, no ray tracer needed.
-struct PlaneScene {
-  SlabGeometry g;
-  double depth;
-  Rgb8 texture(double x, double y) const {
-    const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 100 * v); };
-    return {level(std::sin(4 * x) * std::cos(3 * y)), level(std::cos(5 * x + 2 * y)),
-            level(std::sin(3 * y - 2 * x))};
-  }
-  // Raster pixel (x, y) seen from `from` (on the camera plane) through its focal-plane centre.
-  Rgb8 seen(Vec3 from, int x, int y) const {
-    const Vec3 q = g.focal_point(x, y);
-    const Vec3 p = from + (q - from) * (depth / g.focal_distance);
-    return texture(p.x, p.y);
-  }
-  Image view_from(Vec3 from) const {
-    Image out(g.image_width, g.image_height);
-    for (int y = 0; y < out.height; ++y) {
-      for (int x = 0; x < out.width; ++x) out.set(x, y, seen(from, x, y));
-    }
-    return out;
-  }
-  testing::TestLightField light_field() const {
-    testing::TestLightField lf{g, {}};
-    for (int k = 0; k < g.cameras_v; ++k) {
-      for (int j = 0; j < g.cameras_u; ++j) lf.images.push_back(view_from(g.camera_position(j, k)));
-    }
-    return lf;
-  }
-};
-
 TEST_CASE("a plane off the slab's focal plane is sharp when the view focuses on its depth") {
-  PlaneScene scene{testing::small_geometry(), 0};
+  testing::PlaneScene scene{testing::small_geometry(), 0};
   scene.g.image_width = scene.g.image_height = 48;
   scene.g.pixel_pitch_s = scene.g.pixel_pitch_t = 0.05;
   for (const double depth : {2 * scene.g.focal_distance, 0.6 * scene.g.focal_distance}) {

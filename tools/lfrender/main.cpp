@@ -15,6 +15,7 @@
 #include "common/parse.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
+#include "render/focus.h"
 #include "render/footprint.h"
 #include "render/render.h"
 #include "scene/acquire.h"
@@ -73,6 +74,11 @@ int lfrender_main(int argc, const char* const* argv) {
   add("up", po::value<std::string>()->default_value("0,1,0"), "up vector");
   add("fov", po::value<double>(),
       "vertical field of view, degrees (default: the focal rectangle fills the view)");
+  add("focus", po::value<std::string>()->default_value("plane"),
+      "focal plane: plane (the dataset's own), recommended (the one its manifest gives), auto "
+      "(where the cameras agree best, chosen for this view), depth=F (the plane z = -F, scene "
+      "units; inf for parallel rays) or disparity=D (pixels a point on it moves between "
+      "neighbouring cameras)");
   add("reference", "use the double-precision reference renderer");
   add("ground-truth", po::value<std::string>(),
       "also ray trace the same view into this file (synthetic datasets)");
@@ -90,6 +96,12 @@ int lfrender_main(int argc, const char* const* argv) {
   const Dataset dataset = Dataset::open(vm["dataset"].as<std::string>());
   const SlabGeometry& g = dataset.geometry();
   const Scheme scheme = parse_scheme(vm["scheme"].as<std::string>());
+  FocusSpec focus;
+  try {
+    focus = parse_focus(vm["focus"].as<std::string>());
+  } catch (const Error& e) {
+    throw cli::UsageError(std::string("--focus: ") + e.what());
+  }
   Size2 size{g.image_width, g.image_height};
   if (vm.count("size")) size = parse_size(vm["size"].as<std::string>());
   std::optional<CameraIndex> camera;
@@ -135,6 +147,22 @@ int lfrender_main(int argc, const char* const* argv) {
                g.cameras_v, g.image_width, g.image_height, to_string(dataset.spec().encoding),
                elapsed_ms(load_start));
 
+  if (focus.kind == FocusSpec::Kind::kAuto) {
+    const auto focus_start = std::chrono::steady_clock::now();
+    const FocusResult chosen =
+        auto_focus(light_field.view(), viewer, {focus_range(g, dataset.spec().focus)});
+    viewer.focal_disparity = chosen.disparity;
+    spdlog::info("auto-focus: {} pixels sampled in {:.3f} ms", chosen.pixels,
+                 elapsed_ms(focus_start));
+  } else {
+    viewer.focal_disparity = focal_disparity_of(focus, g, dataset.spec().recommended_focal_depth());
+  }
+  validate(g, viewer);
+  if (focus.kind != FocusSpec::Kind::kSlabPlane) {
+    spdlog::info("focal plane: disparity {:.4g} pixels per camera step, depth {:.6g}",
+                 viewer.focal_disparity, focal_depth_from_disparity(g, viewer.focal_disparity));
+  }
+
   const Footprint footprint = compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size());
   Image frame;
   const auto render_start = std::chrono::steady_clock::now();
@@ -173,6 +201,7 @@ int lfrender_main(int argc, const char* const* argv) {
                        " images=" + std::to_string(footprint.image_count()) +
                        " tiles=" + std::to_string(footprint.tile_count());
   if (camera) result += " camera=" + std::to_string(camera->j) + "," + std::to_string(camera->k);
+  result += fmt::format(" focal_disparity={:.6g}", viewer.focal_disparity);
 
   if (vm.count("ground-truth") || vm.count("diff")) {
     const auto source = synthetic_source(dataset.spec().provenance);

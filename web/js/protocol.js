@@ -81,7 +81,8 @@ export const Metadata = {
            ['camera_spacing_u', 'f64'], ['camera_spacing_v', 'f64'], ['focal_distance', 'f64'],
            ['image_width', 'u16'], ['image_height', 'u16'], ['pixel_pitch_s', 'f64'],
            ['pixel_pitch_t', 'f64'], ['encoding', 'u8'], ['jpeg_quality', 'u8'], ['subsampling', 'u8'],
-           ['tile_size', 'u16'], ['background', 'bytes3'], ['stored_bytes', 'u64']],
+           ['tile_size', 'u16'], ['background', 'bytes3'], ['stored_bytes', 'u64'],
+           ['recommended_focal_depth', 'trailing_f64']],
   out_of_range: (m) => image_encoding_problem(m.encoding) || subsampling_problem(m.subsampling),
 };
 export const GetImage = {
@@ -339,7 +340,8 @@ function read_fields(r, fields) {
       case 'u32': m[name] = r.u32(); break;
       case 'u64': m[name] = r.u64(); break;
       case 'f64': m[name] = r.f64(); break;
-      case 'trailing_f64': m[name] = r.finished() ? 0 : r.f64(); break;
+      // Absent unless a whole value is left (fewer bytes are trailing bytes).
+      case 'trailing_f64': m[name] = r.ok && r.bytes.length - r.at >= 8 ? r.f64() : 0; break;
       case 'vec3': m[name] = { x: r.f64(), y: r.f64(), z: r.f64() }; break;
       case 'rect': m[name] = { x: r.u16(), y: r.u16(), width: r.u16(), height: r.u16() }; break;
       case 'string': m[name] = r.string(argument); break;
