@@ -12,6 +12,7 @@
 #include <sstream>
 #include <thread>
 
+#include "codec/image_file.h"
 #include "common/file_io.h"
 #include "common/histogram.h"
 #include "common/process.h"
@@ -125,6 +126,47 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
   }
   // A few frames were saved.
   CHECK(fs::exists(f.dir / "out" / "frames" / "remote_client0_frame0.png"));
+}
+
+TEST_CASE("--focus: every model renders every frame on the plane asked for, the same pixels") {
+  Fixture f;
+  const auto frames_of = [&](const std::string& focus, const std::string& out) {
+    const auto run = testing::run_command(
+        testing::program("lfloadgen") + " --quiet --server 127.0.0.1:" +
+        std::to_string(f.server->port()) + " --out " + (f.dir / out).string() +
+        " --mode all --clients 1 --frames 3 --save-frames 3 --size 40x30 --focus " + focus);
+    REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+    CHECK(run.output.find("focus " + focus) != std::string::npos);
+    std::map<std::string, Image> frames;
+    for (const char* mode : {"local", "remote", "ondemand"}) {
+      for (int k = 0; k < 3; ++k) {
+        const std::string name = std::string(mode) + "_client0_frame" + std::to_string(k) + ".png";
+        frames[name] = read_image_file(f.dir / out / "frames" / name);
+      }
+    }
+    return frames;
+  };
+  auto plane = frames_of("plane", "plane");
+  auto refocused = frames_of("disparity=1.5", "refocused");
+  int differing = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::string frame = "_client0_frame" + std::to_string(k) + ".png";
+    CAPTURE(frame);
+    CHECK(refocused["remote" + frame].pixels == refocused["local" + frame].pixels);
+    CHECK(refocused["ondemand" + frame].pixels == refocused["local" + frame].pixels);
+    differing += refocused["local" + frame].pixels != plane["local" + frame].pixels ? 1 : 0;
+  }
+  CHECK(differing == 3);
+  // The test datasets recommend no plane: each client says so; auto needs the images.
+  const auto recommended =
+      testing::run_command(f.loadgen("--mode remote --clients 1 --frames 1 --focus recommended"));
+  CHECK(recommended.exit_code != 0);
+  const auto rows = read_csv(f.dir / "out" / "frames.csv");
+  REQUIRE_FALSE(rows.empty());
+  CHECK(rows[0].at("error").find("recommends no focal depth") != std::string::npos);
+  const auto automatic = testing::run_command(f.loadgen("--mode remote --focus auto"));
+  CHECK(automatic.exit_code == 2);
+  CHECK(automatic.output.find("--focus auto") != std::string::npos);
 }
 
 TEST_CASE("open loop: frames are due at the requested Poisson rate") {

@@ -73,6 +73,21 @@ TEST_CASE("raw datasets round trip exactly, whole or tiled") {
   }
 }
 
+TEST_CASE("a dataset's focus (where its scene lies) round trips, and is optional") {
+  testing::TempDir dir;
+  DatasetSpec spec = small_spec(Encoding::kRaw, 0);
+  const auto images = images_for(spec, false);
+  write_dataset(dir / "plain", spec, images);
+  CHECK_FALSE(Dataset::open(dir / "plain").spec().focus.has_value());
+  CHECK_FALSE(Dataset::open(dir / "plain").spec().recommended_focal_depth().has_value());
+  spec.focus = scene_focus_of_depths(3.5, 4.75);
+  write_dataset(dir / "focused", spec, images);
+  const Dataset d = Dataset::open(dir / "focused");
+  REQUIRE(d.spec().focus.has_value());
+  CHECK(*d.spec().focus == *spec.focus);
+  CHECK(d.spec().recommended_focal_depth() == spec.focus->recommended_depth);
+}
+
 TEST_CASE("JPEG datasets: stored tiles are JPEG files that decode into their place") {
   testing::TempDir dir;
   const DatasetSpec spec = small_spec(Encoding::kJpeg, 16);
@@ -190,6 +205,25 @@ TEST_CASE("damaged datasets are refused with an error naming the file and the pr
       {"future version",
        [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["version"] = 7; }); },
        "version: 7 is not supported"},
+      {"focus without a range",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) { m["focus"] = {{"recommended_depth", 4.0}}; });
+       },
+       "focus.depth_range"},
+      {"focus range upside down",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) {
+           m["focus"] = {{"recommended_depth", 4.0}, {"depth_range", {5.0, 3.0}}};
+         });
+       },
+       "0 < nearest <= farthest"},
+      {"focus behind the cameras",
+       [](const fs::path& d) {
+         edit_manifest(d, [](auto& m) {
+           m["focus"] = {{"recommended_depth", -4.0}, {"depth_range", {3.0, 5.0}}};
+         });
+       },
+       "positive recommended depth"},
   };
   for (const Corruption& c : cases) {
     CAPTURE(c.name);

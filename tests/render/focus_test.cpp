@@ -68,9 +68,8 @@ TEST_CASE("auto-focus finds the depth of a plane off the slab's focal plane") {
     options.range = {-6, 6};
     const auto start = std::chrono::steady_clock::now();
     const FocusResult chosen = auto_focus(lf.view(), viewer, options);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() -
-                                                                start)
-                          .count();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     MESSAGE("plane at disparity " << truth << ": auto-focus chose " << chosen.disparity << " from "
                                   << chosen.pixels << " pixels in " << ms << " ms");
     CHECK(chosen.pixels > 200);

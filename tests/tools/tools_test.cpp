@@ -33,6 +33,13 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
   CHECK(d.geometry().image_width == 48);
   CHECK(d.tile_grid().count() == 9);
   CHECK(d.spec().provenance["scene"]["primitives"] == 30);
+  // The scene's depths, from the ray tracer: around the focal plane z = -4, the backdrop behind.
+  REQUIRE(d.spec().focus.has_value());
+  CHECK(d.spec().focus->nearest > 2);
+  CHECK(d.spec().focus->nearest < 4);
+  CHECK(d.spec().focus->farthest > 4);
+  CHECK(d.spec().focus->recommended_depth ==
+        doctest::Approx(2 / (1 / d.spec().focus->nearest + 1 / d.spec().focus->farthest)));
 
   const auto out = testing::run_command(
       testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
@@ -46,6 +53,30 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
     CHECK(image.width == 40);
     CHECK(image.height == 30);
   }
+
+  // Other focal planes: each named on the result line, auto-focus's time in the log.
+  const auto focused = [&](const std::string& focus) {
+    return testing::run_command(testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
+                                " --view 0.3,-0.2,4 --size 40x30 --focus " + focus + " --output " +
+                                quote(dir / "focused.png"));
+  };
+  const auto plane = focused("plane");
+  REQUIRE_MESSAGE(plane.exit_code == 0, plane.output);
+  CHECK(plane.output.find("focal_disparity=0\n") != std::string::npos);
+  const auto recommended = focused("recommended");
+  REQUIRE_MESSAGE(recommended.exit_code == 0, recommended.output);
+  CHECK(recommended.output.find("focal plane: disparity") != std::string::npos);
+  const auto automatic = focused("auto");
+  REQUIRE_MESSAGE(automatic.exit_code == 0, automatic.output);
+  CHECK(automatic.output.find("auto-focus:") != std::string::npos);
+  const auto by_depth = focused("depth=8");
+  REQUIRE_MESSAGE(by_depth.exit_code == 0, by_depth.output);
+  CHECK(by_depth.output.find("depth 8") != std::string::npos);
+  const auto bad = focused("depth=0");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.output.find("camera plane") != std::string::npos);
+  CHECK(focused("sharp").exit_code == 2);
+  CHECK(focused("disparity=1e9").exit_code == 1);  // beyond what a view may ask
 }
 
 TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
