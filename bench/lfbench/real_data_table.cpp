@@ -1,11 +1,14 @@
 // Table 2: real images, where no ray tracer gives a ground truth. A light field built from every
 // second view of the folder (in both directions) is rendered at each left-out camera's position,
 // as that camera saw the focal rectangle (camera_viewer), and scored against its photograph: on
-// the capture's own focal plane, on the single plane that scores best (found by a sweep: an
-// oracle, the most any fixed plane can give), and auto-focused per view (render/focus.h).
+// the capture's own focal plane, on the single plane that scores best for the scheme (found by a
+// sweep: an oracle, the most any fixed plane can give), and auto-focused per view
+// (render/focus.h).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
+#include <map>
 
 #include "acquire/import.h"
 #include "common/error.h"
@@ -106,30 +109,41 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
              "focus_ms_median"});
   const FocusOptions focus_options{focus_range(kept, full.focus)};
 
-  // Mean PSNR of uv-bilinear at the grid positions on each of a sweep of planes over auto-focus's
-  // range; the best stands for what a single plane can do.
+  // Per scheme, the mean PSNR at the grid positions on each of a sweep of planes over
+  // auto-focus's range; the best stands for what a single plane can do. Planes are tried nearest
+  // the capture's first, so that of equally good ones (a nearest (s,t) axis ignores shifts under
+  // half a pixel) the capture's own is kept.
   constexpr int kSweep = 41;
-  Progress sweeping("real data: sweeping focal planes", kSweep, settings.progress);
-  Image frame;
-  double best_disparity = 0, best_psnr = -1;
+  std::vector<double> sweep;
   for (int i = 0; i < kSweep; ++i) {
-    const double disparity =
-        focus_options.range.min_disparity +
-        (focus_options.range.max_disparity - focus_options.range.min_disparity) * i / (kSweep - 1);
-    double sum = 0;
-    for (std::size_t n = 0; n < left_out.size(); ++n) {
-      Viewer viewer = camera_viewer(kept, placements[0].eyes[n]);
-      viewer.focal_disparity = disparity;
-      render(light_field, viewer, {.scheme = Scheme::kUVBilinear, .background = full.background},
-             frame);
-      sum += compare_images(frame, photos[static_cast<std::size_t>(left_out[n])]).psnr_db;
+    sweep.push_back(focus_options.range.min_disparity +
+                    (focus_options.range.max_disparity - focus_options.range.min_disparity) * i /
+                        (kSweep - 1));
+  }
+  sweep.push_back(0);
+  std::stable_sort(sweep.begin(), sweep.end(),
+                   [](double a, double b) { return std::abs(a) < std::abs(b); });
+  Progress sweeping("real data: sweeping focal planes", settings.schemes.size() * sweep.size(),
+                    settings.progress);
+  Image frame;
+  std::map<Scheme, double> best_disparity;
+  for (const Scheme scheme : settings.schemes) {
+    double best_psnr = -1;
+    for (const double disparity : sweep) {
+      double sum = 0;
+      for (std::size_t n = 0; n < left_out.size(); ++n) {
+        Viewer viewer = camera_viewer(kept, placements[0].eyes[n]);
+        viewer.focal_disparity = disparity;
+        render(light_field, viewer, {.scheme = scheme, .background = full.background}, frame);
+        sum += compare_images(frame, photos[static_cast<std::size_t>(left_out[n])]).psnr_db;
+      }
+      const double mean = sum / static_cast<double>(left_out.size());
+      if (mean > best_psnr + 1e-9) {
+        best_psnr = mean;
+        best_disparity[scheme] = disparity;
+      }
+      sweeping.advance();
     }
-    const double mean = sum / static_cast<double>(left_out.size());
-    if (mean > best_psnr) {
-      best_psnr = mean;
-      best_disparity = disparity;
-    }
-    sweeping.advance();
   }
   sweeping.finish();
 
@@ -147,7 +161,7 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
         int max_error = 0;
         for (std::size_t n = 0; n < left_out.size(); ++n) {
           Viewer viewer = camera_viewer(kept, placement.eyes[n]);
-          if (focus == "best") viewer.focal_disparity = best_disparity;
+          if (focus == "best") viewer.focal_disparity = best_disparity[scheme];
           if (focus == "auto") {
             const auto chosen = time_frames(0, 1, [&] {
               viewer.focal_disparity = auto_focus(light_field, viewer, focus_options).disparity;

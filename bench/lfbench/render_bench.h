@@ -67,6 +67,9 @@ std::vector<double> time_frames(int warmup, int repeats, Frame&& frame);
 // and speed-up.
 Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
                     double memcpy_gbps);
+// Table 1b: the slab's plane, a refocused plane and auto-focus, per scheme and size: time, the
+// ratios to the slab's plane, error and footprint time.
+Table focus_table(const RenderBenchSettings& settings, const Dataset& dataset);
 // Table 2: leave-out error on real images, and the grid fit of their recorded positions; empty
 // when the folder is absent.
 struct RealDataTables {

@@ -26,14 +26,16 @@ using namespace lf::bench;
 
 namespace {
 
-const std::vector<std::string> kTables = {"runtime", "real", "jpeg", "frames", "complexity"};
+const std::vector<std::string> kTables = {"runtime", "focus",  "real",
+                                          "jpeg",    "frames", "complexity"};
 
 po::options_description render_options() {
   po::options_description options(
       "lfbench render [options]\n\n"
       "Measures the renderer: run time against error per scheme, output size and instruction\n"
-      "set level (table 1), error on real images by leaving views out (2), JPEG settings (3),\n"
-      "scene complexity (4), and a plot of table 1; with --tables frames, remote JPEG frames'\n"
+      "set level (table 1), the cost of another focal plane and of auto-focus (1b), error on\n"
+      "real images by leaving views out on several focal planes (2), JPEG settings (3), scene\n"
+      "complexity (4), and a plot of table 1; with --tables frames, remote JPEG frames'\n"
       "render and encode time from RGB8 or from YCbCr planes, accurate and fast DCT, at\n"
       "--sizes (3b). Prints the tables and writes them as CSV into --out.\n\noptions");
   auto add = options.add_options();
@@ -42,8 +44,8 @@ po::options_description render_options() {
       "directory for the CSVs, the plot and the report");
   add("cache", po::value<std::string>(),
       "directory for generated datasets and ground truths (default: --out)");
-  add("tables", po::value<std::string>()->default_value("runtime,real,jpeg,complexity"),
-      "tables to make (runtime, real, jpeg, frames, complexity)");
+  add("tables", po::value<std::string>()->default_value("runtime,focus,real,jpeg,complexity"),
+      "tables to make (runtime, focus, real, jpeg, frames, complexity)");
   add("headline", "table 1 for the default scheme only (what scripts/demo prints)");
   add("dataset", po::value<std::string>(),
       "synthetic dataset for table 1 (default: generated like lfgen synth's default)");
@@ -149,7 +151,8 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
   }
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
     if (std::find(kTables.begin(), kTables.end(), t) == kTables.end()) {
-      throw cli::UsageError("unknown table '" + t + "' (runtime, real, jpeg, frames, complexity)");
+      throw cli::UsageError("unknown table '" + t +
+                            "' (runtime, focus, real, jpeg, frames, complexity)");
     }
     run.tables.insert(t);
   }
@@ -262,6 +265,13 @@ int render(int argc, const char* const* argv) {
     Report report(s.out_dir);
     const Summary copy = write_circumstances(run, report);
     if (run.wants("runtime")) runtime_table_and_plot(s, copy.median, report);
+    if (run.wants("focus")) {
+      const Dataset dataset = s.dataset.empty()
+                                  ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
+                                                             runtime_dataset_params(s.quick))
+                                  : Dataset::open(s.dataset, Verify::kStructure);
+      report.emit(focus_table(s, dataset), "focus.csv");
+    }
     if (run.wants("real")) real_tables(s, report);
     if (run.wants("jpeg")) report.emit(jpeg_table(s), "jpeg.csv");
     if (run.wants("frames")) {

@@ -19,8 +19,9 @@ struct Avx2Loops {
   static int render(const FramePlan& plan, const RowForms& forms, int x0, int n, ChunkTaps& t,
                     const Sources& src, Rgb8 background, std::uint8_t* row) {
     if (plan.refocused) {
-      render_chunk<S>(plan, forms, x0, n, t, src, background, row);
-      return 0;
+      // Eight at a time, with each camera's own taps (simd_avx2.h's blend8).
+      chunk_taps<S>(plan, forms, x0, n, t);
+      return avx2::blend_span8<S, true>(src, t, 0, n, background, row);
     }
     chunk_taps<S>(plan, forms, x0, n, t);
     return avx2::blend_span8<S>(src, t, 0, n, background, row);

@@ -369,6 +369,29 @@ LF_AVX2 bool uv_bilinear8(const Sources& src, const ChunkTaps& t, int i, std::ui
   return true;
 }
 
+// uv-bilinear on a refocused plan: each camera column's and row's own raster pixel (kernel.h's
+// sb0 for column u1, tb0 for row v1), gathered.
+LF_AVX2 bool uv_bilinear8_refocused(const Sources& src, const ChunkTaps& t, int i,
+                                    std::uint8_t* out) {
+  const GroupCameras g = group_cameras(cell_key(t, src.cameras_u, i));
+  if (!g.usable) return false;
+  const __m256i offset[4] = {offsets(src, t.s0, t.t0, i), offsets(src, t.sb0, t.t0, i),
+                             offsets(src, t.s0, t.tb0, i), offsets(src, t.sb0, t.tb0, i)};
+  for (int k = 0; k < 4; ++k) {
+    if (!loadable(offset[k], src.image_bytes)) return false;
+  }
+  __m256i x[3][4];
+  for (int k = 0; k < 4; ++k) {
+    const __m256i samples =
+        gather2(corner_image(src, t, i, k), corner_image(src, t, i + 7, k), g, offset[k]);
+    for (int c = 0; c < 3; ++c) x[c][k] = channel(samples, c);
+  }
+  __m256i weights[4];
+  weights4x8(t.wu, t.wv, i, weights);
+  store_rgb8(blend_rgb(weights, x), out);
+  return true;
+}
+
 // st-bilinear: four samples of one camera, columns s0, s1 of rows t0, t1.
 LF_AVX2 bool st_bilinear8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   const __m256i key = camera_key(t, src.cameras_u, i);
@@ -447,15 +470,22 @@ LF_AVX2 bool quadrilinear8(const Sources& src, const ChunkTaps& t, int i, std::u
   return true;
 }
 
-template <Scheme S>
+// Refocused: the plan was (kernel.h). Nearest and st-bilinear read one camera per pixel, whose
+// taps are the first ones either way; uv-bilinear gathers each camera's own pixel; quadrilinear
+// leaves refocused groups to the portable code.
+template <Scheme S, bool Refocused = false>
 LF_AVX2 bool blend8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   if (!all_inside(t, i)) return false;
   if constexpr (S == Scheme::kNearest) {
     return nearest8(src, t, i, out);
+  } else if constexpr (S == Scheme::kUVBilinear && Refocused) {
+    return uv_bilinear8_refocused(src, t, i, out);
   } else if constexpr (S == Scheme::kUVBilinear) {
     return uv_bilinear8(src, t, i, out);
   } else if constexpr (S == Scheme::kSTBilinear) {
     return st_bilinear8(src, t, i, out);
+  } else if constexpr (Refocused) {
+    return false;
   } else {
     return quadrilinear8(src, t, i, out);
   }
@@ -464,19 +494,19 @@ LF_AVX2 bool blend8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t*
 // Pixels [begin, end) of a chunk whose taps are computed: blend8 for each group of eight, the
 // portable code for the groups it does not handle and the rest. Returns how many pixels blend8
 // blended.
-template <Scheme S>
+template <Scheme S, bool Refocused = false>
 inline int blend_span8(const Sources& src, const ChunkTaps& t, int begin, int end, Rgb8 background,
                        std::uint8_t* row) {
   int vector_pixels = 0;
   int i = begin;
   for (; i + 8 <= end; i += 8) {
-    if (blend8<S>(src, t, i, row + 3 * i)) {
+    if (blend8<S, Refocused>(src, t, i, row + 3 * i)) {
       vector_pixels += 8;
     } else {
-      blend_span<S>(src, t, i, i + 8, background, row);
+      blend_span<S, Refocused>(src, t, i, i + 8, background, row);
     }
   }
-  blend_span<S>(src, t, i, end, background, row);
+  blend_span<S, Refocused>(src, t, i, end, background, row);
   return vector_pixels;
 }
 

@@ -109,6 +109,15 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   CHECK(runtime.rows[2][0] == "uv-bilinear");
   // By default at this processor's best level only.
   for (const auto& row : runtime.rows) CHECK(row.back() == to_string(best_simd_level()));
+  // The same schemes and sizes on three focal planes.
+  const Csv focus = check(
+      "focus.csv",
+      {"scheme", "size", "frames", "plane_ms", "plane_psnr_db", "refocused_ms",
+       "refocused_per_plane", "refocused_psnr_db", "auto_focus_ms", "auto_ms", "auto_per_plane",
+       "auto_disparity_mean", "auto_psnr_db", "plane_footprint_ms", "refocused_footprint_ms"},
+      8);
+  CHECK(focus.rows[0][0] == "nearest");
+  CHECK(std::stod(focus.rows[0][3]) > 0);
   check("real_fit.csv",
         {"views", "cameras", "spacing_u", "spacing_v", "angle_degrees", "rms_residual",
          "max_residual", "rms_residual_spacings", "max_residual_spacings", "worst_file"},
