@@ -23,14 +23,14 @@ Table focus_table(const RenderBenchSettings& settings, const Dataset& dataset) {
   // A dataset that recommends nothing is refocused on a plane a tenth of D farther.
   const double disparity =
       focal_disparity_from_depth(g, recommended.value_or(1.1 * g.focal_distance));
-  Table table("Focal planes: " + dataset.name() + ", " + std::to_string(path.size()) +
-                  " viewpoints of the thesis's path, one core; refocused on depth " +
-                  fixed(focal_depth_from_disparity(g, disparity), 4) + " (disparity " +
-                  fixed(disparity, 4) + ")",
-              {"scheme", "size", "frames", "plane_ms", "plane_psnr_db", "refocused_ms",
-               "refocused_per_plane", "refocused_psnr_db", "auto_focus_ms", "auto_ms",
-               "auto_per_plane", "auto_disparity_mean", "auto_psnr_db", "plane_footprint_ms",
-               "refocused_footprint_ms"});
+  Table table(
+      "Focal planes: " + dataset.name() + ", " + std::to_string(path.size()) +
+          " viewpoints of the thesis's path, one core; refocused on depth " +
+          fixed(focal_depth_from_disparity(g, disparity), 4) + " (disparity " +
+          fixed(disparity, 4) + ")",
+      {"scheme", "size", "frames", "plane_ms", "plane_psnr_db", "refocused_ms",
+       "refocused_per_plane", "refocused_psnr_db", "auto_focus_ms", "auto_ms", "auto_per_plane",
+       "auto_disparity_mean", "auto_psnr_db", "plane_footprint_ms", "refocused_footprint_ms"});
   const int tile_size = dataset.tiled() ? dataset.tile_grid().tile_size() : kDefaultTileSize;
   const FocusOptions focus_options{focus_range(g, dataset.spec().focus)};
   Progress progress("focal planes", settings.sizes.size() * settings.schemes.size() * path.size(),

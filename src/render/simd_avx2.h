@@ -471,8 +471,64 @@ LF_AVX2 bool quadrilinear8(const Sources& src, const ChunkTaps& t, int i, std::u
 }
 
 // Refocused: the plan was (kernel.h). Nearest and st-bilinear read one camera per pixel, whose
-// taps are the first ones either way; uv-bilinear gathers each camera's own pixel; quadrilinear
-// leaves refocused groups to the portable code.
+// taps are the first ones either way; uv-bilinear and quadrilinear gather each camera's own
+// pixels.
+// Quadrilinear on a refocused plan: each camera's own (s,t) cell, gathered (16 samples a pixel),
+// its exact (s,t) sum in 32 bits, then the (u,v) blend in 64 as quadrilinear8.
+LF_AVX2 bool quadrilinear8_refocused(const Sources& src, const ChunkTaps& t, int i,
+                                     std::uint8_t* out) {
+  const GroupCameras g = group_cameras(cell_key(t, src.cameras_u, i));
+  if (!g.usable) return false;
+  // Camera column a's s taps and row b's t taps (kernel.h's ChunkTaps).
+  const int* const s0[2] = {t.s0, t.sb0};
+  const int* const s1[2] = {t.s1, t.sb1};
+  const int* const ws[2] = {t.ws, t.wsb};
+  const int* const t0[2] = {t.t0, t.tb0};
+  const int* const t1[2] = {t.t1, t.tb1};
+  const int* const wt[2] = {t.wt, t.wtb};
+  __m256i offset[4][4];
+  for (int corner = 0; corner < 4; ++corner) {
+    const int a = corner & 1, b = corner >> 1;
+    __m256i* o = offset[corner];
+    o[0] = offsets(src, s0[a], t0[b], i);
+    o[1] = offsets(src, s1[a], t0[b], i);
+    o[2] = offsets(src, s0[a], t1[b], i);
+    o[3] = offsets(src, s1[a], t1[b], i);
+    if (!loadable(o[3], src.image_bytes)) return false;  // (s1, t1) lies furthest in
+  }
+  __m256i w_uv_even[4], w_uv_odd[4];
+  weights4x8(t.wu, t.wv, i, w_uv_even);
+  for (int corner = 0; corner < 4; ++corner)
+    w_uv_odd[corner] = _mm256_srli_epi64(w_uv_even[corner], 32);
+  const __m256i half =
+      _mm256_set1_epi64x(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
+  __m256i even[3] = {half, half, half}, odd[3] = {half, half, half};
+  for (int corner = 0; corner < 4; ++corner) {
+    const int a = corner & 1, b = corner >> 1;
+    __m256i w_st[4];
+    weights4x8(ws[a], wt[b], i, w_st);
+    const std::uint8_t* first = corner_image(src, t, i, corner);
+    const std::uint8_t* last = corner_image(src, t, i + 7, corner);
+    __m256i samples[4];
+    for (int q = 0; q < 4; ++q) samples[q] = gather2(first, last, g, offset[corner][q]);
+    for (int c = 0; c < 3; ++c) {
+      __m256i st = _mm256_mullo_epi32(w_st[0], channel(samples[0], c));
+      for (int q = 1; q < 4; ++q)
+        st = _mm256_add_epi32(st, _mm256_mullo_epi32(w_st[q], channel(samples[q], c)));
+      even[c] = _mm256_add_epi64(even[c], _mm256_mul_epu32(w_uv_even[corner], st));
+      odd[c] =
+          _mm256_add_epi64(odd[c], _mm256_mul_epu32(w_uv_odd[corner], _mm256_srli_epi64(st, 32)));
+    }
+  }
+  __m256i value[3];
+  for (int c = 0; c < 3; ++c) {
+    value[c] = _mm256_or_si256(_mm256_srli_epi64(even[c], 4 * kWeightBits),
+                               _mm256_slli_epi64(_mm256_srli_epi64(odd[c], 4 * kWeightBits), 32));
+  }
+  store_rgb8(rgbx(value), out);
+  return true;
+}
+
 template <Scheme S, bool Refocused = false>
 LF_AVX2 bool blend8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   if (!all_inside(t, i)) return false;
@@ -485,7 +541,7 @@ LF_AVX2 bool blend8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t*
   } else if constexpr (S == Scheme::kSTBilinear) {
     return st_bilinear8(src, t, i, out);
   } else if constexpr (Refocused) {
-    return false;
+    return quadrilinear8_refocused(src, t, i, out);
   } else {
     return quadrilinear8(src, t, i, out);
   }

@@ -379,16 +379,11 @@ TEST_CASE("the identical-pixel views reach the vector code and the narrower code
         }
         CHECK(vector * 3 > covered);
         CHECK(vector < covered);
-        // Refocused, each camera its own pixel: gathered for uv-bilinear (nearest and st-bilinear
-        // read one camera, as on the slab's plane), the portable code for quadrilinear.
+        // Refocused, each camera its own pixels: gathered for uv-bilinear and quadrilinear
+        // (nearest and st-bilinear read one camera, as on the slab's plane).
         Viewer refocused = vector_path_viewers(g)[0].viewer;
         refocused.focal_disparity = 1.25;
-        const int refocused_vector = vector_pixels(lf, refocused, scheme, level);
-        if (scheme == Scheme::kQuadrilinear) {
-          CHECK(refocused_vector == 0);
-        } else {
-          CHECK(refocused_vector > 0);
-        }
+        CHECK(vector_pixels(lf, refocused, scheme, level) > 0);
       }
     }
   }
