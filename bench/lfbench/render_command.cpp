@@ -229,12 +229,16 @@ Summary write_circumstances(const Run& run, Report& report) {
   return copy;
 }
 
+// The synthetic dataset of tables 1, 1b and 3b: --dataset, or the default one generated.
+Dataset synthetic_dataset(const RenderBenchSettings& s) {
+  return s.dataset.empty() ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
+                                                      runtime_dataset_params(s.quick))
+                           : Dataset::open(s.dataset, Verify::kStructure);
+}
+
 // Table 1 (run time against error) and its plot.
 void runtime_table_and_plot(const RenderBenchSettings& s, double memcpy_gb_per_s, Report& report) {
-  const Dataset dataset = s.dataset.empty()
-                              ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
-                                                         runtime_dataset_params(s.quick))
-                              : Dataset::open(s.dataset, Verify::kStructure);
+  const Dataset dataset = synthetic_dataset(s);
   const Table runtime = runtime_table(s, dataset, memcpy_gb_per_s);
   report.emit(runtime, "runtime.csv");
   report.add(plot_runtime(s, runtime) + "\n");
@@ -265,22 +269,10 @@ int render(int argc, const char* const* argv) {
     Report report(s.out_dir);
     const Summary copy = write_circumstances(run, report);
     if (run.wants("runtime")) runtime_table_and_plot(s, copy.median, report);
-    if (run.wants("focus")) {
-      const Dataset dataset = s.dataset.empty()
-                                  ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
-                                                             runtime_dataset_params(s.quick))
-                                  : Dataset::open(s.dataset, Verify::kStructure);
-      report.emit(focus_table(s, dataset), "focus.csv");
-    }
+    if (run.wants("focus")) report.emit(focus_table(s, synthetic_dataset(s)), "focus.csv");
     if (run.wants("real")) real_tables(s, report);
     if (run.wants("jpeg")) report.emit(jpeg_table(s), "jpeg.csv");
-    if (run.wants("frames")) {
-      const Dataset dataset = s.dataset.empty()
-                                  ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
-                                                             runtime_dataset_params(s.quick))
-                                  : Dataset::open(s.dataset, Verify::kStructure);
-      report.emit(frame_table(s, dataset), "frames.csv");
-    }
+    if (run.wants("frames")) report.emit(frame_table(s, synthetic_dataset(s)), "frames.csv");
     if (run.wants("complexity")) report.emit(complexity_table(s), "complexity.csv");
 
     // Noise: the same copy again after all the work; a wide gap says the machine was busy.

@@ -430,9 +430,37 @@ LF_AVX2 bool st_bilinear8(const Sources& src, const ChunkTaps& t, int i, std::ui
   return true;
 }
 
+// Quadrilinear's (u,v) blend of the four cameras' exact (s,t) sums in 64 bits (at most
+// 255 x 2^40), as blend.h does: even and odd dword lanes as 64-bit products, summed, rounded, and
+// put back together.
+struct UvSums {
+  __m256i w_even[4], w_odd[4];
+  __m256i even[3], odd[3];
+
+  LF_AVX2 UvSums(const ChunkTaps& t, int i) {
+    weights4x8(t.wu, t.wv, i, w_even);
+    for (int corner = 0; corner < 4; ++corner)
+      w_odd[corner] = _mm256_srli_epi64(w_even[corner], 32);
+    const __m256i half =
+        _mm256_set1_epi64x(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
+    for (int c = 0; c < 3; ++c) even[c] = odd[c] = half;
+  }
+  LF_AVX2 void add(int corner, int c, __m256i st) {
+    even[c] = _mm256_add_epi64(even[c], _mm256_mul_epu32(w_even[corner], st));
+    odd[c] = _mm256_add_epi64(odd[c], _mm256_mul_epu32(w_odd[corner], _mm256_srli_epi64(st, 32)));
+  }
+  LF_AVX2 void store(std::uint8_t* out) const {
+    __m256i value[3];
+    for (int c = 0; c < 3; ++c) {
+      value[c] = _mm256_or_si256(_mm256_srli_epi64(even[c], 4 * kWeightBits),
+                                 _mm256_slli_epi64(_mm256_srli_epi64(odd[c], 4 * kWeightBits), 32));
+    }
+    store_rgb8(rgbx(value), out);
+  }
+};
+
 // Quadrilinear: the (s,t) blend of each of the cell's four cameras exactly in 32 bits, then the
-// (u,v) blend of those in 64 (at most 255 x 2^40), as blend.h does: even and odd dword lanes as
-// 64-bit products, summed, rounded, and put back together.
+// (u,v) blend of those in 64 (UvSums).
 LF_AVX2 bool quadrilinear8(const Sources& src, const ChunkTaps& t, int i, std::uint8_t* out) {
   const HalfCameras cameras = half_cameras(cell_key(t, src.cameras_u, i));
   if (!cameras.usable) return false;
@@ -441,32 +469,17 @@ LF_AVX2 bool quadrilinear8(const Sources& src, const ChunkTaps& t, int i, std::u
   const __m256i s_pair = weight_pair(t.ws, i);
   const __m256i t_second = load8(t.wt + i),
                 t_first = _mm256_sub_epi32(_mm256_set1_epi32(kWeightOne), t_second);
-  __m256i w_uv_even[4], w_uv_odd[4];
-  weights4x8(t.wu, t.wv, i, w_uv_even);
-  for (int corner = 0; corner < 4; ++corner)
-    w_uv_odd[corner] = _mm256_srli_epi64(w_uv_even[corner], 32);
   const __m256i index[3] = {pair_index(w.offset0, w.offset1, 0),
                             pair_index(w.offset0, w.offset1, 1),
                             pair_index(w.offset0, w.offset1, 2)};
-  const __m256i half =
-      _mm256_set1_epi64x(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
-  __m256i even[3] = {half, half, half}, odd[3] = {half, half, half};
+  UvSums sums(t, i);
   for (int corner = 0; corner < 4; ++corner) {
     const RowBytes row0 = row_bytes(src, t, i, corner, w.start0, cameras);
     const RowBytes row1 = row_bytes(src, t, i, corner, w.start1, cameras);
-    for (int c = 0; c < 3; ++c) {
-      const __m256i st = st_sum(row0, row1, index[c], cameras, s_pair, t_first, t_second);
-      even[c] = _mm256_add_epi64(even[c], _mm256_mul_epu32(w_uv_even[corner], st));
-      odd[c] =
-          _mm256_add_epi64(odd[c], _mm256_mul_epu32(w_uv_odd[corner], _mm256_srli_epi64(st, 32)));
-    }
+    for (int c = 0; c < 3; ++c)
+      sums.add(corner, c, st_sum(row0, row1, index[c], cameras, s_pair, t_first, t_second));
   }
-  __m256i value[3];
-  for (int c = 0; c < 3; ++c) {
-    value[c] = _mm256_or_si256(_mm256_srli_epi64(even[c], 4 * kWeightBits),
-                               _mm256_slli_epi64(_mm256_srli_epi64(odd[c], 4 * kWeightBits), 32));
-  }
-  store_rgb8(rgbx(value), out);
+  sums.store(out);
   return true;
 }
 
@@ -474,7 +487,7 @@ LF_AVX2 bool quadrilinear8(const Sources& src, const ChunkTaps& t, int i, std::u
 // taps are the first ones either way; uv-bilinear and quadrilinear gather each camera's own
 // pixels.
 // Quadrilinear on a refocused plan: each camera's own (s,t) cell, gathered (16 samples a pixel),
-// its exact (s,t) sum in 32 bits, then the (u,v) blend in 64 as quadrilinear8.
+// its exact (s,t) sum in 32 bits, then the (u,v) blend in 64 (UvSums).
 LF_AVX2 bool quadrilinear8_refocused(const Sources& src, const ChunkTaps& t, int i,
                                      std::uint8_t* out) {
   const GroupCameras g = group_cameras(cell_key(t, src.cameras_u, i));
@@ -496,13 +509,7 @@ LF_AVX2 bool quadrilinear8_refocused(const Sources& src, const ChunkTaps& t, int
     o[3] = offsets(src, s1[a], t1[b], i);
     if (!loadable(o[3], src.image_bytes)) return false;  // (s1, t1) lies furthest in
   }
-  __m256i w_uv_even[4], w_uv_odd[4];
-  weights4x8(t.wu, t.wv, i, w_uv_even);
-  for (int corner = 0; corner < 4; ++corner)
-    w_uv_odd[corner] = _mm256_srli_epi64(w_uv_even[corner], 32);
-  const __m256i half =
-      _mm256_set1_epi64x(static_cast<long long>(std::uint64_t{1} << (4 * kWeightBits - 1)));
-  __m256i even[3] = {half, half, half}, odd[3] = {half, half, half};
+  UvSums sums(t, i);
   for (int corner = 0; corner < 4; ++corner) {
     const int a = corner & 1, b = corner >> 1;
     __m256i w_st[4];
@@ -515,17 +522,10 @@ LF_AVX2 bool quadrilinear8_refocused(const Sources& src, const ChunkTaps& t, int
       __m256i st = _mm256_mullo_epi32(w_st[0], channel(samples[0], c));
       for (int q = 1; q < 4; ++q)
         st = _mm256_add_epi32(st, _mm256_mullo_epi32(w_st[q], channel(samples[q], c)));
-      even[c] = _mm256_add_epi64(even[c], _mm256_mul_epu32(w_uv_even[corner], st));
-      odd[c] =
-          _mm256_add_epi64(odd[c], _mm256_mul_epu32(w_uv_odd[corner], _mm256_srli_epi64(st, 32)));
+      sums.add(corner, c, st);
     }
   }
-  __m256i value[3];
-  for (int c = 0; c < 3; ++c) {
-    value[c] = _mm256_or_si256(_mm256_srli_epi64(even[c], 4 * kWeightBits),
-                               _mm256_slli_epi64(_mm256_srli_epi64(odd[c], 4 * kWeightBits), 32));
-  }
-  store_rgb8(rgbx(value), out);
+  sums.store(out);
   return true;
 }
 

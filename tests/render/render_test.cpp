@@ -38,23 +38,28 @@ std::vector<Viewer> sample_viewers(const SlabGeometry& g, int width, int height)
   return out;
 }
 
-TEST_CASE("fast path matches the reference within 1 per channel, every scheme") {
+TEST_CASE("fast path matches the reference within 1 per channel, every scheme, any focal plane") {
   const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 7);
-  for (const Scheme scheme : kAllSchemes) {
-    for (const Viewer& viewer : sample_viewers(lf.geometry, 61, 47)) {
-      CAPTURE(to_string(scheme));
-      CAPTURE(viewer.eye.x);
-      CAPTURE(viewer.eye.z);
-      RenderOptions options;
-      options.scheme = scheme;
-      options.background = {10, 20, 30};
-      Image fast;
-      render(lf.view(), viewer, options, fast);
-      const testing::Agreement a =
-          testing::compare_with_reference(lf.view(), viewer, options, fast);
-      CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
-      CHECK(a.covered > 0);
-      CHECK(a.ambiguous * 100 <= a.pixels);
+  for (const double disparity : {0.0, 0.6, -1.3, 3.7, -9.0}) {
+    for (const Scheme scheme : kAllSchemes) {
+      for (Viewer viewer : sample_viewers(lf.geometry, 61, 47)) {
+        viewer.focal_disparity = disparity;
+        CAPTURE(disparity);
+        CAPTURE(to_string(scheme));
+        CAPTURE(viewer.eye.x);
+        CAPTURE(viewer.eye.z);
+        RenderOptions options;
+        options.scheme = scheme;
+        options.background = {10, 20, 30};
+        Image fast;
+        render(lf.view(), viewer, options, fast);
+        const testing::Agreement a =
+            testing::compare_with_reference(lf.view(), viewer, options, fast);
+        CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
+        CHECK(a.covered > 0);
+        // (A refocused pixel near a half-way point is ambiguous for each camera it reads.)
+        CHECK(a.ambiguous * (disparity == 0 ? 100 : 50) <= a.pixels);
+      }
     }
   }
 }
@@ -101,31 +106,6 @@ TEST_CASE("every camera's own view reproduces its image exactly, every scheme") 
         CHECK(reference.pixels == image);
         CHECK(compute_footprint(g, viewer, scheme, 8).images() ==
               std::vector<int>{g.camera_index(j, k)});
-      }
-    }
-  }
-}
-
-TEST_CASE("refocused views match the reference within 1 per channel, every scheme") {
-  const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 17);
-  for (const double disparity : {0.6, -1.3, 3.7, -9.0}) {
-    for (const Scheme scheme : kAllSchemes) {
-      for (Viewer viewer : sample_viewers(lf.geometry, 53, 41)) {
-        viewer.focal_disparity = disparity;
-        CAPTURE(disparity);
-        CAPTURE(to_string(scheme));
-        CAPTURE(viewer.eye.x);
-        CAPTURE(viewer.eye.z);
-        RenderOptions options;
-        options.scheme = scheme;
-        options.background = {10, 20, 30};
-        Image fast;
-        render(lf.view(), viewer, options, fast);
-        const testing::Agreement a =
-            testing::compare_with_reference(lf.view(), viewer, options, fast);
-        CHECK_MESSAGE(a.mismatched == 0, a.first_mismatch);
-        CHECK(a.covered > 0);
-        CHECK(a.ambiguous * 50 <= a.pixels);
       }
     }
   }
