@@ -32,7 +32,7 @@ Table focus_table(const RenderBenchSettings& settings, const Dataset& dataset) {
        "refocused_per_plane", "refocused_psnr_db", "auto_focus_ms", "auto_ms", "auto_per_plane",
        "auto_disparity_mean", "auto_psnr_db", "plane_footprint_ms", "refocused_footprint_ms"});
   const int tile_size = dataset.tiled() ? dataset.tile_grid().tile_size() : kDefaultTileSize;
-  const FocusOptions focus_options{focus_range(g, dataset.spec().focus)};
+  const FocusOptions focus_options{.range = focus_range(g, dataset.spec().focus)};
   Progress progress("focal planes", settings.sizes.size() * settings.schemes.size() * path.size(),
                     settings.progress);
   for (const Scheme scheme : settings.schemes) {

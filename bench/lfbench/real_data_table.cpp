@@ -107,7 +107,7 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
             {"scheme", "positions", "focus", "disparity_mean", "views", "clamped", "psnr_mean_db",
              "psnr_min_db", "psnr_max_db", "mean_abs_error", "max_error", "ms_median",
              "focus_ms_median"});
-  const FocusOptions focus_options{focus_range(kept, full.focus)};
+  const FocusOptions focus_options{.range = focus_range(kept, full.focus)};
 
   // Per scheme, the mean PSNR at the grid positions on each of a sweep of planes over
   // auto-focus's range; the best stands for what a single plane can do. Planes are tried nearest

@@ -438,6 +438,22 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first) {
   return spec;
 }
 
+std::optional<SceneFocus> estimate_imported_focus(const ImportScan& scan, const SlabGeometry& g) {
+  LightFieldView light_field{
+      g, std::vector<const std::uint8_t*>(static_cast<std::size_t>(g.camera_count()), nullptr)};
+  std::vector<Image> images;
+  const std::vector<int> cameras = scene_focus_cameras(g);
+  images.reserve(cameras.size());
+  for (const int camera : cameras) {
+    const ImportedView& view = scan.views[static_cast<std::size_t>(camera)];
+    images.push_back(read_view(view).image);
+    if (images.back().width != g.image_width || images.back().height != g.image_height)
+      throw size_mismatch(view, images.back(), scan.views[0], g.image_width, g.image_height);
+    light_field.images[static_cast<std::size_t>(camera)] = images.back().pixels.data();
+  }
+  return estimate_scene_focus(light_field, focus_range(g, std::nullopt));
+}
+
 void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec,
                             const fs::path& directory, bool replace, int threads,
                             Progress* progress, const std::function<bool()>& stop) {

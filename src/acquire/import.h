@@ -119,6 +119,11 @@ DatasetSpec import_spec(const ImportScan& scan, const ViewFile& first);
 // view's chroma subsampling) and stored, `threads` at a time, atomically at `directory`. `stop`
 // (if set) is polled between views; when it returns true the work is abandoned with an lf::Error
 // and nothing appears at `directory`.
+// Where the imported scene lies, estimated from the four views around the grid's centre
+// (render/focus.h's estimate_scene_focus); nothing when no plane is found in front of the cameras.
+std::optional<SceneFocus> estimate_imported_focus(const ImportScan& scan,
+                                                  const SlabGeometry& geometry);
+
 void write_imported_dataset(const ImportScan& scan, const DatasetSpec& spec,
                             const std::filesystem::path& directory, bool replace, int threads,
                             Progress* progress = nullptr, const std::function<bool()>& stop = {});

@@ -172,19 +172,28 @@ FocusResult auto_focus(const LightFieldView& lf, const Viewer& viewer,
     throw Error("light field has " + std::to_string(lf.images.size()) + " images, geometry needs " +
                 std::to_string(g.camera_count()));
 
-  // The sampled pixels: a regular grid over the view with about `samples` points.
+  // The sampled pixels: a regular grid over the view (or its window) with about `samples` points.
+  PixelWindow area{0, 0, viewer.width, viewer.height};
+  if (options.window) {
+    const PixelWindow& w = *options.window;
+    const int x0 = std::clamp(w.x, 0, viewer.width), y0 = std::clamp(w.y, 0, viewer.height);
+    const int x1 = std::clamp(w.x + w.width, x0, viewer.width);
+    const int y1 = std::clamp(w.y + w.height, y0, viewer.height);
+    area = {x0, y0, x1 - x0, y1 - y0};
+    if (area.width == 0 || area.height == 0) return {};
+  }
   const int wanted = std::max(1, options.samples);
   const int columns = std::clamp(static_cast<int>(std::lround(std::sqrt(
-                                     static_cast<double>(wanted) * viewer.width / viewer.height))),
-                                 1, viewer.width);
-  const int rows = std::clamp(wanted / columns, 1, viewer.height);
+                                     static_cast<double>(wanted) * area.width / area.height))),
+                                 1, area.width);
+  const int rows = std::clamp(wanted / columns, 1, area.height);
   thread_local std::vector<Probe> probes;
   probes.clear();
   const ViewerRays rays(viewer);
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < columns; ++c) {
-      const double x = std::floor((c + 0.5) * viewer.width / columns);
-      const double y = std::floor((r + 0.5) * viewer.height / rows);
+      const double x = area.x + std::floor((c + 0.5) * area.width / columns);
+      const double y = area.y + std::floor((r + 0.5) * area.height / rows);
       SlabHit hit;
       if (!intersect_slab(g, rays(x, y), hit)) continue;
       const int j = std::min(static_cast<int>(hit.grid_u), g.cameras_u - 2);
@@ -254,6 +263,38 @@ FocusResult auto_focus(const LightFieldView& lf, const Viewer& viewer,
   }
   result.cost = best.cost / static_cast<double>(probes.size());
   return result;
+}
+
+std::vector<int> scene_focus_cameras(const SlabGeometry& g) {
+  const int j = (g.cameras_u - 2) / 2, k = (g.cameras_v - 2) / 2;
+  return {g.camera_index(j, k), g.camera_index(j + 1, k), g.camera_index(j, k + 1),
+          g.camera_index(j + 1, k + 1)};
+}
+
+std::optional<SceneFocus> estimate_scene_focus(const LightFieldView& lf, FocusRange range) {
+  const SlabGeometry& g = lf.geometry;
+  const int j = (g.cameras_u - 2) / 2, k = (g.cameras_v - 2) / 2;
+  const Vec3 a = g.camera_position(j, k), b = g.camera_position(j + 1, k + 1);
+  const Viewer viewer =
+      default_viewer(g, {0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0}, g.image_width, g.image_height);
+  constexpr int kTiles = 4;
+  double nearest = std::numeric_limits<double>::infinity(), farthest = 0;
+  for (int ty = 0; ty < kTiles; ++ty) {
+    for (int tx = 0; tx < kTiles; ++tx) {
+      const FocusOptions options{
+          range, 64,
+          PixelWindow{tx * viewer.width / kTiles, ty * viewer.height / kTiles,
+                      viewer.width / kTiles, viewer.height / kTiles}};
+      const FocusResult found = auto_focus(lf, viewer, options);
+      if (found.pixels < 16) continue;
+      const double depth = focal_depth_from_disparity(g, found.disparity);
+      if (!(depth > 0) || !std::isfinite(depth)) continue;
+      nearest = std::min(nearest, depth);
+      farthest = std::max(farthest, depth);
+    }
+  }
+  if (!(nearest <= farthest)) return std::nullopt;
+  return scene_focus_of_depths(nearest, farthest);
 }
 
 }  // namespace lf

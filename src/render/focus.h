@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "render/geometry.h"
 #include "render/light_field.h"
@@ -55,9 +56,15 @@ struct FocusRange {
 // each side when it is known, otherwise +-2% of the image width per camera step (at least +-2).
 FocusRange focus_range(const SlabGeometry& geometry, const std::optional<SceneFocus>& scene);
 
+// A rectangle of the output raster (pixels [x, x + width) x [y, y + height)).
+struct PixelWindow {
+  int x = 0, y = 0, width = 0, height = 0;
+};
+
 struct FocusOptions {
   FocusRange range;
-  int samples = 256;  // output pixels sampled, on a regular grid over the view
+  int samples = 256;  // output pixels sampled, on a regular grid over the view (or the window)
+  std::optional<PixelWindow> window = std::nullopt;  // only this part of the view (clipped to it)
 };
 
 struct FocusResult {
@@ -76,5 +83,14 @@ struct FocusResult {
 // geometry or viewer.
 FocusResult auto_focus(const LightFieldView& light_field, const Viewer& viewer,
                        const FocusOptions& options);
+
+// Where a captured scene lies, from its images alone (lfgen import writes it): auto-focus over
+// each of 4 x 4 tiles of the view from the middle of the grid's central cell (only the four
+// cameras around it are read; the others may be absent), each tile's plane a depth; the nearest
+// and farthest of those and their harmonic mean. Nothing if no tile's plane lies in front of the
+// camera plane.
+std::optional<SceneFocus> estimate_scene_focus(const LightFieldView& light_field, FocusRange range);
+// The four cameras estimate_scene_focus reads, as camera indices.
+std::vector<int> scene_focus_cameras(const SlabGeometry& geometry);
 
 }  // namespace lf

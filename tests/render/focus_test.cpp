@@ -93,6 +93,28 @@ TEST_CASE("auto-focus finds the depth of a plane off the slab's focal plane") {
   }
 }
 
+TEST_CASE("a capture's scene depth is estimated from the four views around its centre") {
+  testing::PlaneScene scene{testing::small_geometry(), 0};
+  scene.g.image_width = scene.g.image_height = 64;
+  scene.g.pixel_pitch_s = scene.g.pixel_pitch_t = 0.04;
+  scene.depth = 1.4 * scene.g.focal_distance;
+  const testing::TestLightField lf = scene.light_field();
+  // Only the four cameras it reads are loaded.
+  LightFieldView four{lf.geometry, std::vector<const std::uint8_t*>(lf.images.size(), nullptr)};
+  for (const int camera : scene_focus_cameras(lf.geometry))
+    four.images[static_cast<std::size_t>(camera)] =
+        lf.images[static_cast<std::size_t>(camera)].pixels.data();
+  const std::optional<SceneFocus> found = estimate_scene_focus(four, {-6, 6});
+  REQUIRE(found.has_value());
+  CHECK(found->nearest == doctest::Approx(scene.depth).epsilon(0.02));
+  CHECK(found->farthest == doctest::Approx(scene.depth).epsilon(0.02));
+  CHECK(found->recommended_depth == doctest::Approx(scene.depth).epsilon(0.02));
+  // Nothing loaded: nothing found.
+  const LightFieldView none{lf.geometry,
+                            std::vector<const std::uint8_t*>(lf.images.size(), nullptr)};
+  CHECK_FALSE(estimate_scene_focus(none, {-6, 6}).has_value());
+}
+
 TEST_CASE("auto-focus skips what is not loaded and rejects an empty range") {
   const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 4);
   const SlabGeometry& g = lf.geometry;

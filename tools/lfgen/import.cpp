@@ -195,6 +195,15 @@ int import(int argc, const char* const* argv) {
         g.image_height,
         o.encoding == ImportEncoding::kKeep ? "source JPEG files kept"
                                             : "encoded as " + to_string(spec.encoding));
+    spec.focus = estimate_imported_focus(scan, g);
+    if (spec.focus) {
+      spdlog::info(
+          "focus: the scene lies at depths {:.6g} to {:.6g} (auto-focus over the central view), "
+          "recommended focal depth {:.6g}",
+          spec.focus->nearest, spec.focus->farthest, spec.focus->recommended_depth);
+    } else {
+      spdlog::info("focus: no plane in front of the cameras found; none recommended");
+    }
     spec.provenance["created"] = cli::utc_timestamp();
     spec.provenance["command"] = "lfgen " + cli::command_line(argc, argv);
 

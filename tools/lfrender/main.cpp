@@ -150,7 +150,7 @@ int lfrender_main(int argc, const char* const* argv) {
   if (focus.kind == FocusSpec::Kind::kAuto) {
     const auto focus_start = std::chrono::steady_clock::now();
     const FocusResult chosen =
-        auto_focus(light_field.view(), viewer, {focus_range(g, dataset.spec().focus)});
+        auto_focus(light_field.view(), viewer, {.range = focus_range(g, dataset.spec().focus)});
     viewer.focal_disparity = chosen.disparity;
     spdlog::info("auto-focus: {} pixels sampled in {:.3f} ms", chosen.pixels,
                  elapsed_ms(focus_start));
