@@ -85,8 +85,17 @@ class FieldReader {
   void u32(std::uint32_t& v) { v = r_.u32(); }
   void u64(std::uint64_t& v) { v = r_.u64(); }
   void f64(double& v) { v = r_.f64(); }
-  // Absent unless a whole value is left (fewer bytes are trailing bytes).
-  void trailing_f64(double& v) { v = r_.remaining() >= 8 ? r_.f64() : 0.0; }
+  // Absent unless a whole value is left (fewer bytes are trailing bytes). Present, it must not be
+  // 0 (which a sender leaves out), so that every message has one encoding.
+  void trailing_f64(double& v) {
+    if (r_.remaining() < 8) {
+      v = 0;
+      return;
+    }
+    v = r_.f64();
+    zero_tail_ = zero_tail_ || v == 0;
+  }
+  bool zero_tail() const { return zero_tail_; }
   void vec3(Vec3& v) {
     f64(v.x);
     f64(v.y);
@@ -117,6 +126,7 @@ class FieldReader {
 
  private:
   Reader r_;
+  bool zero_tail_ = false;
 };
 
 // Header, payload, then the length patched in: the one place a frame's length is written.
@@ -142,6 +152,10 @@ Decoded decode_as(std::span<const std::uint8_t> payload) {
   Decoded out;
   if (!reader.reader().ok()) {
     out.what = std::string(M::kName) + " payload is truncated or has an over-long string";
+    return out;
+  }
+  if (reader.zero_tail()) {
+    out.what = std::string(M::kName) + " payload's optional last field is present but 0";
     return out;
   }
   if constexpr (requires { message.out_of_range(); }) {

@@ -1,5 +1,6 @@
 #include "protocol/messages.h"
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -113,6 +114,20 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
     }
     CHECK(optional_tail ==
           (std::holds_alternative<Render>(m) || std::holds_alternative<Metadata>(m)));
+    if (optional_tail) {
+      // The field present but 0 (or -0) is not the message without it: one encoding each.
+      for (const double zero : {0.0, -0.0}) {
+        std::vector<std::uint8_t> explicit_zero(payload.begin(), payload.end() - 8);
+        std::uint64_t bits = 0;
+        std::memcpy(&bits, &zero, sizeof bits);
+        for (int b = 0; b < 8; ++b)
+          explicit_zero.push_back(static_cast<std::uint8_t>(bits >> (8 * b)));
+        const Decoded d = decode_payload(header, explicit_zero);
+        CHECK_FALSE(d.ok);
+        CHECK(d.error == ErrorCode::kMalformed);
+        CHECK(d.what.find("optional last field is present but 0") != std::string::npos);
+      }
+    }
     std::vector<std::uint8_t> longer(payload.begin(), payload.end());
     longer.push_back(0);
     const Decoded d = decode_payload(header, longer);

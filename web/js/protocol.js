@@ -341,7 +341,15 @@ function read_fields(r, fields) {
       case 'u64': m[name] = r.u64(); break;
       case 'f64': m[name] = r.f64(); break;
       // Absent unless a whole value is left (fewer bytes are trailing bytes).
-      case 'trailing_f64': m[name] = r.ok && r.bytes.length - r.at >= 8 ? r.f64() : 0; break;
+      // Present, it must not be 0 (which a sender leaves out): one encoding per message.
+      case 'trailing_f64':
+        if (r.ok && r.bytes.length - r.at >= 8) {
+          m[name] = r.f64();
+          if (m[name] === 0) r.ok = false;
+        } else {
+          m[name] = 0;
+        }
+        break;
       case 'vec3': m[name] = { x: r.f64(), y: r.f64(), z: r.f64() }; break;
       case 'rect': m[name] = { x: r.u16(), y: r.u16(), width: r.u16(), height: r.u16() }; break;
       case 'string': m[name] = r.string(argument); break;
