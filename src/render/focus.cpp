@@ -265,15 +265,27 @@ FocusResult auto_focus(const LightFieldView& lf, const Viewer& viewer,
   return result;
 }
 
+namespace {
+
+// The grid's central cell, by its first camera (j, k): cameras j, j+1 and rows k, k+1.
+struct Cell {
+  int j, k;
+};
+Cell central_cell(const SlabGeometry& g) {
+  return {(g.cameras_u - 2) / 2, (g.cameras_v - 2) / 2};
+}
+
+}  // namespace
+
 std::vector<int> scene_focus_cameras(const SlabGeometry& g) {
-  const int j = (g.cameras_u - 2) / 2, k = (g.cameras_v - 2) / 2;
+  const auto [j, k] = central_cell(g);
   return {g.camera_index(j, k), g.camera_index(j + 1, k), g.camera_index(j, k + 1),
           g.camera_index(j + 1, k + 1)};
 }
 
 std::optional<SceneFocus> estimate_scene_focus(const LightFieldView& lf, FocusRange range) {
   const SlabGeometry& g = lf.geometry;
-  const int j = (g.cameras_u - 2) / 2, k = (g.cameras_v - 2) / 2;
+  const auto [j, k] = central_cell(g);
   const Vec3 a = g.camera_position(j, k), b = g.camera_position(j + 1, k + 1);
   const Viewer viewer =
       default_viewer(g, {0.5 * (a.x + b.x), 0.5 * (a.y + b.y), 0}, g.image_width, g.image_height);
