@@ -38,6 +38,26 @@ Viewer viewer_of(const proto::Render& request) {
   return viewer;
 }
 
+Viewer viewer_of(const proto::RoomView& view, int width, int height) {
+  Viewer viewer;
+  viewer.eye = view.eye;
+  viewer.look_at = view.look_at;
+  viewer.up = view.up;
+  viewer.fov_y_degrees = view.fov_y_degrees;
+  viewer.width = width;
+  viewer.height = height;
+  viewer.focal_disparity = view.focal_disparity;
+  return viewer;
+}
+
+proto::RoomView room_view_of(const Viewer& viewer) {
+  return {.eye = viewer.eye,
+          .look_at = viewer.look_at,
+          .up = viewer.up,
+          .fov_y_degrees = viewer.fov_y_degrees,
+          .focal_disparity = viewer.focal_disparity};
+}
+
 Scheme scheme_of(const proto::Render& request) {
   return static_cast<Scheme>(request.scheme);
 }

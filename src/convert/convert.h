@@ -36,6 +36,9 @@ protocol::Render render_request(const std::string& dataset, const Viewer& viewer
 // The viewer a RENDER asks for (not validated: the caller checks it against the geometry).
 Viewer viewer_of(const protocol::Render& request);
 Scheme scheme_of(const protocol::Render& request);
+// A room's view seen at a frame size (not validated either), and the room view of a viewer.
+Viewer viewer_of(const protocol::RoomView& view, int width, int height);
+protocol::RoomView room_view_of(const Viewer& viewer);
 
 // ---- Datasets -----------------------------------------------------------------------------
 

@@ -275,6 +275,46 @@ std::string Frame::out_of_range() const {
   return image_encoding_problem(encoding);
 }
 
+std::string WantedFrame::out_of_range() const {
+  if (width == 0 && height == 0) return {};  // the viewpoints alone
+  Render as_render;
+  as_render.width = width;
+  as_render.height = height;
+  as_render.scheme = scheme;
+  as_render.encoding = encoding;
+  as_render.jpeg_quality = jpeg_quality;
+  as_render.subsampling = subsampling;
+  return as_render.out_of_range();
+}
+
+namespace {
+
+std::string policy_problem(RoomPolicy policy) {
+  const auto p = static_cast<unsigned>(policy);
+  return p > 1
+             ? "room policy " + std::to_string(p) + " is not 0 (single controller) or 1 (multiple)"
+             : "";
+}
+
+std::string role_problem(RoomRole role) {
+  const auto r = static_cast<unsigned>(role);
+  return r > 1 ? "room role " + std::to_string(r) + " is not 0 (viewer) or 1 (controller)" : "";
+}
+
+}  // namespace
+
+std::string CreateRoom::out_of_range() const {
+  return first_of({policy_problem(policy), role_problem(role), wanted.out_of_range()});
+}
+
+std::string JoinRoom::out_of_range() const {
+  return first_of({role_problem(role), wanted.out_of_range()});
+}
+
+std::string RoomJoined::out_of_range() const {
+  return first_of({policy_problem(policy), role_problem(role)});
+}
+
 std::string Holders::out_of_range() const {
   std::uint32_t next = 0;
   for (const HolderPart& p : parts) {
@@ -328,6 +368,10 @@ std::string to_string(ErrorCode code) {
       return "superseded";
     case ErrorCode::kForbidden:
       return "forbidden";
+    case ErrorCode::kUnknownRoom:
+      return "unknown room";
+    case ErrorCode::kRoomMembership:
+      return "room membership";
   }
   return "error " + std::to_string(static_cast<int>(code));
 }

@@ -52,6 +52,7 @@ inline constexpr std::uint32_t kCapabilityJpegFrames = 2;
 inline constexpr std::uint32_t kCapabilityDatasetStream = 4;
 inline constexpr std::uint32_t kCapabilityStats = 8;
 inline constexpr std::uint32_t kCapabilityPartitions = 16;  // GET_HOLDERS
+inline constexpr std::uint32_t kCapabilityRooms = 32;       // CREATE_ROOM and the rest
 
 // The header's type byte. Its values are the messages' kType; a received header may carry any
 // byte, including types this build does not know.
@@ -75,7 +76,10 @@ enum class ErrorCode : std::uint16_t {
   kTimeout = 15,     // fatal: idle, or a frame that arrived too slowly
   kNotHeld = 16,     // a camera (or a whole dataset) this server holds no copy of: ask its holders
   kSuperseded = 17,  // a spoilable render replaced by a newer one before it started
-  kForbidden = 18,   // the access token does not allow this request (a right or a dataset)
+  kForbidden = 18,   // the access token does not allow this request (a right or a dataset), or
+                     // a room member's role does not (a viewer moving the view)
+  kUnknownRoom = 19,
+  kRoomMembership = 20,  // not in a room (MOVE_ROOM, LEAVE_ROOM), or already in one (CREATE, JOIN)
 };
 std::string to_string(ErrorCode code);
 
@@ -474,11 +478,175 @@ struct Holders {
   friend bool operator==(const Holders&, const Holders&) = default;
 };
 
+// ---- Rooms: a viewpoint shared by several clients (docs/protocol.md, "Rooms") ----------------
+
+enum class RoomPolicy : std::uint8_t {
+  kSingleController = 0,     // one member moves the view; control passes on when it leaves
+  kMultipleControllers = 1,  // every controller moves it; the server orders the moves
+};
+enum class RoomRole : std::uint8_t { kViewer = 0, kController = 1 };
+
+// A room's shared viewpoint: a RENDER's view without its frame's size and format.
+struct RoomView {
+  Vec3 eye, look_at, up{0, 1, 0};
+  double fov_y_degrees = 0;
+  double focal_disparity = 0;  // as RENDER's; 0 the slab's own plane
+  static void fields(auto& m, auto& io) {
+    io.vec3(m.eye);
+    io.vec3(m.look_at);
+    io.vec3(m.up);
+    io.f64(m.fov_y_degrees);
+    io.f64(m.focal_disparity);
+  }
+  friend bool operator==(const RoomView&, const RoomView&) = default;
+};
+
+// What a member receives with each viewpoint: width = height = 0, the viewpoint alone (a member
+// that renders itself); otherwise also the frame the server renders of it, as RENDER's fields.
+struct WantedFrame {
+  std::uint16_t width = 0, height = 0;
+  std::uint8_t scheme = 1;
+  ImageEncoding encoding = ImageEncoding::kJpeg;
+  std::uint8_t jpeg_quality = 90;
+  Subsampling subsampling = Subsampling::k420;
+  bool frames() const { return width != 0; }
+  static void fields(auto& m, auto& io) {
+    io.u16(m.width);
+    io.u16(m.height);
+    io.u8(m.scheme);
+    io.u8(m.encoding);
+    io.u8(m.jpeg_quality);
+    io.u8(m.subsampling);
+  }
+  std::string out_of_range() const;
+  friend bool operator==(const WantedFrame&, const WantedFrame&) = default;
+};
+
+// Creates a room on a dataset with its first view, and joins it (as JOIN_ROOM): answered by
+// ROOM_JOINED, then the room's views.
+struct CreateRoom {
+  static constexpr MessageType kType{21};  // client -> server
+  static constexpr const char* kName = "CREATE_ROOM";
+  std::string dataset;
+  RoomPolicy policy = RoomPolicy::kSingleController;
+  RoomRole role = RoomRole::kController;
+  WantedFrame wanted{};
+  RoomView view{};
+  static void fields(auto& m, auto& io) {
+    io.string(m.dataset, kMaxNameBytes);
+    io.u8(m.policy);
+    io.u8(m.role);
+    WantedFrame::fields(m.wanted, io);
+    RoomView::fields(m.view, io);
+  }
+  std::string out_of_range() const;
+  friend bool operator==(const CreateRoom&, const CreateRoom&) = default;
+};
+
+// Joins a room by its name: answered by ROOM_JOINED, then ROOM_VIEW (with its FRAME, for a
+// member that wants frames) for the current view and each one after it, all with this request's
+// id, until LEAVE_ROOM or the connection's end. A connection is in one room at a time.
+struct JoinRoom {
+  static constexpr MessageType kType{22};  // client -> server
+  static constexpr const char* kName = "JOIN_ROOM";
+  std::string room;
+  RoomRole role = RoomRole::kViewer;
+  WantedFrame wanted{};
+  static void fields(auto& m, auto& io) {
+    io.string(m.room, kMaxNameBytes);
+    io.u8(m.role);
+    WantedFrame::fields(m.wanted, io);
+  }
+  std::string out_of_range() const;
+  friend bool operator==(const JoinRoom&, const JoinRoom&) = default;
+};
+
+struct RoomJoined {
+  static constexpr MessageType kType{23};  // server -> client
+  static constexpr const char* kName = "ROOM_JOINED";
+  std::string room;  // its name: what others join it by
+  std::string dataset;
+  RoomPolicy policy = RoomPolicy::kSingleController;
+  RoomRole role = RoomRole::kViewer;  // as asked
+  std::uint32_t member = 0;           // this member's number in the room (from 1)
+  std::uint32_t controller = 0;       // the member in control (single controller), or 0
+  std::uint32_t members = 0;
+  static void fields(auto& m, auto& io) {
+    io.string(m.room, kMaxNameBytes);
+    io.string(m.dataset, kMaxNameBytes);
+    io.u8(m.policy);
+    io.u8(m.role);
+    io.u32(m.member);
+    io.u32(m.controller);
+    io.u32(m.members);
+  }
+  std::string out_of_range() const;
+  friend bool operator==(const RoomJoined&, const RoomJoined&) = default;
+};
+
+// A controller moves the room's view: answered by the ROOM_VIEW it became (its sequence number),
+// which every member then receives on its join's stream.
+struct MoveRoom {
+  static constexpr MessageType kType{24};  // client -> server
+  static constexpr const char* kName = "MOVE_ROOM";
+  RoomView view;
+  static void fields(auto& m, auto& io) { RoomView::fields(m.view, io); }
+  friend bool operator==(const MoveRoom&, const MoveRoom&) = default;
+};
+
+// One view of a room, in the order the server accepted them: sequence numbers rise by one per
+// view (a member that is sent only the newest sees gaps). For a member that wants frames, its
+// FRAME follows at once, with the same request id.
+struct RoomViewUpdate {
+  static constexpr MessageType kType{25};  // server -> client
+  static constexpr const char* kName = "ROOM_VIEW";
+  std::uint64_t sequence = 0;
+  std::uint32_t author = 0;      // the member that moved it; 0: the server (control passed on)
+  std::uint32_t controller = 0;  // the member in control now (single controller), or 0
+  std::uint32_t members = 0;
+  std::uint64_t accepted_us = 0;  // when the server accepted it: its clock, as PONG's
+  RoomView view;
+  static void fields(auto& m, auto& io) {
+    io.u64(m.sequence);
+    io.u32(m.author);
+    io.u32(m.controller);
+    io.u32(m.members);
+    io.u64(m.accepted_us);
+    RoomView::fields(m.view, io);
+  }
+  friend bool operator==(const RoomViewUpdate&, const RoomViewUpdate&) = default;
+};
+
+struct LeaveRoom {
+  static constexpr MessageType kType{26};  // client -> server
+  static constexpr const char* kName = "LEAVE_ROOM";
+  static void fields(auto&, auto&) {}
+  friend bool operator==(const LeaveRoom&, const LeaveRoom&) = default;
+};
+
+// The answer to LEAVE_ROOM: nothing more follows on the join's stream. What the member was sent,
+// and the views it was not sent because a newer one replaced them while it was still reading an
+// older one (spoiled).
+struct RoomLeft {
+  static constexpr MessageType kType{27};  // server -> client
+  static constexpr const char* kName = "ROOM_LEFT";
+  std::uint64_t views = 0;
+  std::uint64_t frames = 0;
+  std::uint64_t spoiled = 0;
+  static void fields(auto& m, auto& io) {
+    io.u64(m.views);
+    io.u64(m.frames);
+    io.u64(m.spoiled);
+  }
+  friend bool operator==(const RoomLeft&, const RoomLeft&) = default;
+};
+
 // Every message of the protocol: the one list from which type numbers, names, encoders and
 // decoders are derived.
 using Message = std::variant<Hello, Welcome, ListDatasets, DatasetList, GetMetadata, Metadata,
                              GetImage, ImageData, GetDataset, DatasetEnd, Render, Frame, Ping, Pong,
-                             ErrorReply, Bye, GetStats, Stats, GetHolders, Holders>;
+                             ErrorReply, Bye, GetStats, Stats, GetHolders, Holders, CreateRoom,
+                             JoinRoom, RoomJoined, MoveRoom, RoomViewUpdate, LeaveRoom, RoomLeft>;
 
 MessageType type_of(const Message& message);
 // The message's name ("RENDER"), or "UNKNOWN" for a type no message has.

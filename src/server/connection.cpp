@@ -6,6 +6,7 @@
 #include <boost/asio/use_awaitable.hpp>
 
 #include "server/handlers.h"
+#include "server/rooms.h"
 
 namespace lf::server {
 
@@ -27,6 +28,7 @@ Connection::Connection(Loop& loop, Shared& shared, std::string peer)
 }
 
 Connection::~Connection() {
+  leave_room();
   loop_.connections().erase(this);
   loop_.stats().connections_open.fetch_sub(1, std::memory_order_relaxed);
   shared_.open_connections.fetch_sub(1, std::memory_order_relaxed);
@@ -68,6 +70,21 @@ bool Connection::may_read() const {
 }
 
 Connection::WriterStep Connection::next_writer_step() {
+  if (room_next_) {
+    // A room's newest update goes with the next write; while that write is in progress, a newer
+    // one replaces the next in line.
+    if (!reading_done_) {
+      if (room) {
+        ++room->views;
+        if (room_next_->keep) ++room->frames;
+      }
+      queued_bytes_ += room_next_->footprint();
+      queue_.push_back(std::move(*room_next_));
+    } else {
+      recycle(*room_next_);
+    }
+    room_next_.reset();
+  }
   if (queue_.empty() && dataset_stream) pump_stream(*this);
   if (!queue_.empty()) return WriterStep::kWrite;
   const bool finished = reading_done_ && in_flight_ == 0 && !dataset_stream;
@@ -147,6 +164,7 @@ void Connection::begin_shutdown() {
 
 void Connection::close() {
   if (closed_) return;
+  leave_room();
   closed_ = true;
   reading_done_ = true;
   close_transport();
@@ -189,8 +207,46 @@ void Connection::enqueue(Outgoing out) {
 }
 
 void Connection::recycle(Outgoing& out) {
+  out.keep.reset();
   if (out.head.capacity() > 0) loop_.give_head(std::move(out.head));
   if (out.body.capacity() > 0) loop_.give_buffer(std::move(out.body));
+}
+
+void Connection::offer_room(std::uint32_t member, const RoomDelivery& delivery) {
+  if (closed_ || reading_done_ || !room || room->member != member ||
+      delivery.update.sequence <= room->sequence) {
+    return;
+  }
+  room->sequence = delivery.update.sequence;
+  Outgoing out;
+  out.head = loop_.take_head();
+  proto::append_frame(out.head, room->request_id, delivery.update);
+  if (delivery.frame) {
+    proto::append_prefix(out.head, room->request_id, delivery.frame->reply);
+    out.mapped = delivery.frame->body;
+    out.keep = delivery.frame;
+  }
+  if (room_next_) {
+    ++room->spoiled;
+    loop_.stats().add(loop_.stats().room_spoiled);
+    recycle(*room_next_);
+  }
+  room_next_ = std::move(out);
+  wake_writer();
+}
+
+std::optional<RoomMembership> Connection::leave_room() {
+  if (!room) return std::nullopt;
+  RoomMembership left = std::move(*room);
+  room.reset();
+  if (room_next_) {
+    recycle(*room_next_);
+    room_next_.reset();
+  }
+  if (left.room->leave(loop_, left.member, micros_between(shared_.started, Clock::now()))) {
+    shared_.rooms.remove(*left.room);
+  }
+  return left;
 }
 
 void Connection::release(std::size_t bytes) {

@@ -29,9 +29,10 @@ namespace lf::server {
 
 // A reply on its way out, written with one gather write of its parts.
 struct Outgoing {
-  std::vector<std::uint8_t> head;        // header and fixed fields, or a whole small frame
-  std::vector<std::uint8_t> body;        // owned data (a pooled buffer), or empty
-  std::span<const std::uint8_t> mapped;  // data in a dataset mapping, or empty
+  std::vector<std::uint8_t> head{};        // header and fixed fields, or a whole small frame
+  std::vector<std::uint8_t> body{};        // owned data (a pooled buffer), or empty
+  std::span<const std::uint8_t> mapped{};  // data in a dataset mapping or in `keep`, or empty
+  std::shared_ptr<const void> keep{};      // what mapped points into, when shared (a room's frame)
   std::size_t size() const { return head.size() + body.size() + mapped.size(); }
   // What it counts against the connection's queue limit: what it occupies, not only the bytes
   // it sends (a PONG's 32 bytes sit in a queue slot and an allocation several times their size).
@@ -56,6 +57,18 @@ inline std::size_t Outgoing::footprint() const {
 inline std::size_t reply_footprint(std::size_t data_bytes) {
   return 2 * sizeof(Outgoing) + 2 * kAllocationOverhead + 64 + data_bytes;
 }
+
+class Room;
+struct RoomDelivery;
+
+// The room a connection is a member of (rooms.h), and what it was sent of it.
+struct RoomMembership {
+  std::shared_ptr<Room> room;
+  std::uint32_t member = 0;
+  std::uint32_t request_id = 0;  // its CREATE_ROOM's or JOIN_ROOM's: every update carries it
+  std::uint64_t sequence = 0;    // of the newest update queued
+  std::uint64_t views = 0, frames = 0, spoiled = 0;
+};
 
 // A dataset stream in progress (GET_DATASET): where it is, and what it has sent.
 struct DatasetStream {
@@ -175,6 +188,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::optional<DatasetStream> dataset_stream;
   std::optional<std::uint32_t> bye;     // BYE received: its id, answered last
   std::uint64_t spoilable_renders = 0;  // RENDERs with kFlagSpoilable received: the newest's number
+  std::optional<RoomMembership> room;
+  // An update of the connection's room for member `member` (on this connection's loop): queued
+  // to be written next, replacing one still waiting (spoiled, counted); dropped when the
+  // connection has left the room, is closing, or has a newer one.
+  void offer_room(std::uint32_t member, const RoomDelivery& delivery);
+  // Leaves its room, if in one: what it was sent there.
+  std::optional<RoomMembership> leave_room();
   // The footprints of the queued replies and the reservations of those being made.
   std::size_t queued_bytes() const { return queued_bytes_ + reserved_bytes_; }
 
@@ -196,8 +216,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Clock::time_point read_deadline_ = Clock::time_point::max();
   Clock::time_point write_deadline_ = Clock::time_point::max();
   Fifo<Outgoing> queue_;
-  std::size_t queued_bytes_ = 0;    // footprints of the replies in queue_
-  std::size_t reserved_bytes_ = 0;  // see reserve()
+  std::optional<Outgoing> room_next_;  // a room's update waiting for the write in progress
+  std::size_t queued_bytes_ = 0;       // footprints of the replies in queue_
+  std::size_t reserved_bytes_ = 0;     // see reserve()
   int in_flight_ = 0;
   bool reading_done_ = false;  // no more requests will be read
   bool abort_ = false;         // close after the queued replies even if work is in flight

@@ -8,20 +8,16 @@
 #include "render/footprint.h"
 #include "render/render.h"
 #include "server/connection.h"
+#include "server/frame_render.h"
 #include "server/partition_map.h"
+#include "server/request.h"
+#include "server/room_handlers.h"
 
 namespace lf::server {
 namespace {
 
 namespace proto = protocol;
 using Clock = std::chrono::steady_clock;
-
-// What every handler knows of its request besides the message.
-struct Request {
-  std::uint32_t id = 0;
-  std::uint16_t flags = 0;
-  Clock::time_point arrival;
-};
 
 // The catalog index of a dataset, or -1 after answering UNKNOWN_DATASET.
 int find_dataset(Connection& c, std::uint32_t id, const std::string& name) {
@@ -34,18 +30,6 @@ int find_dataset(Connection& c, std::uint32_t id, const std::string& name) {
 
 const Dataset& dataset_at(const Connection& c, int index) {
   return *c.shared().catalog.at(index).dataset;
-}
-
-// Adds the cache's hits and misses since `before` to the loop's counters.
-struct CacheCounts {
-  std::uint64_t hits, misses;
-};
-CacheCounts counts_of(const ImageCache& cache) {
-  return {cache.hits(), cache.misses()};
-}
-void count_cache(Loop& loop, const CacheCounts& before) {
-  loop.stats().add(loop.stats().cache_hits, loop.cache().hits() - before.hits);
-  loop.stats().add(loop.stats().cache_misses, loop.cache().misses() - before.misses);
 }
 
 // ---- HELLO, and the replies that need no work -----------------------------------------------
@@ -81,7 +65,7 @@ void handle(Connection& c, const Request& r, const proto::Hello& m) {
                     .version = proto::kVersion,
                     .capabilities = proto::kCapabilityTiles | proto::kCapabilityJpegFrames |
                                     proto::kCapabilityDatasetStream | proto::kCapabilityStats |
-                                    proto::kCapabilityPartitions,
+                                    proto::kCapabilityPartitions | proto::kCapabilityRooms,
                     .max_request_bytes = c.config().max_request_bytes,
                     .max_in_flight = static_cast<std::uint32_t>(c.config().max_in_flight),
                     .server_name = c.config().server_name,
@@ -339,81 +323,14 @@ void handle(Connection& c, const Request& r, const proto::GetDataset& m) {
 
 // A render, as its job needs it once the request's bytes are gone (not the dataset's name: a
 // long one would cost the job an allocation).
-struct RenderFrame {
+struct RenderRequest {
   std::uint32_t id;
-  int dataset;
-  Viewer viewer;
-  Scheme scheme;
-  convert::FrameFormat format;
-  bool checksum;
+  FrameJob frame;
   std::uint64_t spoilable;  // its number among the connection's spoilable renders, or 0
-  Clock::time_point arrival;
-  std::size_t reserved;  // Connection::reserve: the raw frame's footprint
+  std::size_t reserved;     // Connection::reserve: the raw frame's footprint
 };
 
-// The light field a frame reads, whole or its footprint's tiles (valid until the job ends), and
-// how long finding it took.
-struct FrameSources {
-  const LightFieldView* whole = nullptr;
-  const TiledLightFieldView* tiles = nullptr;
-  Clock::time_point footprint_done, cache_done;
-};
-
-// A light field the cache holds whole and complete needs no footprint: the frame may read any
-// image. Until it is complete, frames take their footprints and the rest is decoded between
-// requests.
-FrameSources frame_sources(Loop& loop, const RenderFrame& job, const Dataset& ds, Scheme scheme) {
-  ImageCache& cache = loop.cache();
-  const bool holds_whole = cache.holds_whole(job.dataset, ds);
-  const bool whole = holds_whole && cache.complete(job.dataset, ds);
-  Footprint& footprint = loop.frame_footprint();
-  if (!whole)
-    compute_footprint(ds.geometry(), job.viewer, scheme, ds.tile_grid().tile_size(), footprint);
-  FrameSources sources;
-  sources.footprint_done = Clock::now();
-  const CacheCounts before = counts_of(cache);
-  if (whole) {
-    sources.whole = &cache.whole(job.dataset, ds);
-  } else {
-    sources.tiles = &cache.view(job.dataset, ds, footprint, loop.codec());
-  }
-  if (holds_whole && !whole) loop.complete_in_background(job.dataset, ds);
-  count_cache(loop, before);
-  sources.cache_done = Clock::now();
-  return sources;
-}
-
-// The frame rendered as the request wants it sent, into pooled buffers: raw RGB8 pixels; or for
-// JPEG, YCbCr planes (render.h: the colour conversion done by the renderer while each row band is
-// in cache) compressed by TurboJPEG's YUV interface: the JPEG of the RGB8 pixels without the
-// encoder's colour conversion (common/yuv_image.h). Returns the body; `render_done` is when the
-// pixels or planes were finished.
-template <class Sources>
-std::vector<std::uint8_t> render_frame_pixels(Loop& loop, const RenderFrame& job,
-                                              const Sources& sources, const RenderOptions& options,
-                                              JpegDct dct, Clock::time_point& render_done) {
-  if (job.format.encoding != proto::ImageEncoding::kJpeg) {
-    Image frame;
-    frame.width = job.viewer.width;
-    frame.height = job.viewer.height;
-    frame.pixels = loop.take_buffer();
-    frame.pixels.resize(static_cast<std::size_t>(frame.width) * frame.height * 3);
-    render(sources, job.viewer, options, frame);
-    render_done = Clock::now();
-    return std::move(frame.pixels);
-  }
-  YuvImage planes;
-  planes.subsampling = convert::chroma_subsampling(job.format.subsampling);
-  planes.data = loop.take_buffer();
-  render(sources, job.viewer, options, planes);
-  render_done = Clock::now();
-  std::vector<std::uint8_t> body = loop.take_buffer();
-  loop.codec().encode_yuv_into(planes, job.format.jpeg_quality, body, dct);
-  loop.give_buffer(std::move(planes.data));
-  return body;
-}
-
-void render_frame(Connection& c, const RenderFrame& job) {
+void render_frame(Connection& c, const RenderRequest& job) {
   Reserved reserved(c, job.reserved);
   Loop& loop = c.loop();
   if (job.spoilable != 0 && job.spoilable != c.spoilable_renders) {
@@ -424,48 +341,18 @@ void render_frame(Connection& c, const RenderFrame& job) {
     c.end_request();
     return;
   }
-  const Dataset& ds = dataset_at(c, job.dataset);
-  const Scheme scheme = job.scheme;
-  const auto start = Clock::now();
-  const FrameSources sources = frame_sources(loop, job, ds, scheme);
-  const RenderOptions options{scheme, ds.spec().background, 1};
-  const JpegDct dct = c.config().jpeg_dct;
-  Clock::time_point render_done;
-  std::vector<std::uint8_t> body =
-      sources.whole != nullptr
-          ? render_frame_pixels(loop, job, *sources.whole, options, dct, render_done)
-          : render_frame_pixels(loop, job, *sources.tiles, options, dct, render_done);
-  const auto encode_done = Clock::now();
-
-  const auto us = [](Clock::time_point a, Clock::time_point b) {
-    return static_cast<std::uint32_t>(micros_between(a, b));
-  };
-  const proto::Frame reply{
-      .width = static_cast<std::uint16_t>(job.viewer.width),
-      .height = static_cast<std::uint16_t>(job.viewer.height),
-      .encoding = job.format.encoding,
-      .queued_us = us(job.arrival, start),
-      .cache_us = us(sources.footprint_done, sources.cache_done),
-      .render_us = us(start, sources.footprint_done) + us(sources.cache_done, render_done),
-      .encode_us = us(render_done, encode_done),
-      .crc32 = job.checksum ? crc32(body) : 0u,
-      .data = body,
-  };
-  std::vector<std::uint8_t> head = loop.take_head();
-  proto::append_prefix(head, job.id, reply);
-  loop.stats().add(loop.stats().renders);
-  loop.stats().queue_us.record(reply.queued_us);
-  loop.stats().render_us.record(micros_between(start, encode_done));
-  if (job.format.encoding == proto::ImageEncoding::kJpeg)
-    loop.stats().encode_us.record(reply.encode_us);
+  const Dataset& ds = dataset_at(c, job.frame.dataset);
+  RenderedFrame frame = render_frame_for(loop, ds, job.frame, c.config().jpeg_dct);
   if (c.shared().access_log) {  // its arguments alone would cost allocations
     c.log_access("render {} eye ({:.6g},{:.6g},{:.6g}) {}x{} {} queued {} us served {} us {} bytes",
-                 ds.name(), job.viewer.eye.x, job.viewer.eye.y, job.viewer.eye.z, reply.width,
-                 reply.height, to_string(scheme), reply.queued_us,
-                 micros_between(start, encode_done), body.size());
+                 ds.name(), job.frame.viewer.eye.x, job.frame.viewer.eye.y, job.frame.viewer.eye.z,
+                 frame.reply.width, frame.reply.height, to_string(job.frame.scheme),
+                 frame.reply.queued_us, frame.served_us, frame.body.size());
   }
+  std::vector<std::uint8_t> head = loop.take_head();
+  proto::append_prefix(head, job.id, frame.reply);
   reserved.release();
-  c.enqueue({std::move(head), std::move(body), {}});
+  c.enqueue({std::move(head), std::move(frame.body), {}});
   c.end_request();
 }
 
@@ -497,17 +384,17 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
   const std::size_t reserved = reply_footprint(pixels * 3);
   c.reserve(reserved);
   c.begin_request();
-  const RenderFrame job{
+  const RenderRequest job{
       .id = r.id,
-      .dataset = index,
-      .viewer = viewer,
-      .scheme = convert::scheme_of(m),
-      .format = {.encoding = m.encoding,
-                 .jpeg_quality = m.jpeg_quality,
-                 .subsampling = m.subsampling},
-      .checksum = (r.flags & proto::kFlagFrameChecksum) != 0,
+      .frame = {.dataset = index,
+                .viewer = viewer,
+                .scheme = convert::scheme_of(m),
+                .format = {.encoding = m.encoding,
+                           .jpeg_quality = m.jpeg_quality,
+                           .subsampling = m.subsampling},
+                .checksum = (r.flags & proto::kFlagFrameChecksum) != 0,
+                .arrival = r.arrival},
       .spoilable = (r.flags & proto::kFlagSpoilable) != 0 ? ++c.spoilable_renders : 0,
-      .arrival = r.arrival,
       .reserved = reserved,
   };
   c.run_job(r.id, "render", [job](Connection& on) { render_frame(on, job); });
@@ -515,12 +402,9 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
 
 // ---- What a signed token must allow ---------------------------------------------------------
 
-// The right a request needs, and the dataset it names (none: it names none). Every handled
-// message has one (a new message without it does not compile).
-struct Need {
-  std::optional<auth::Right> right;  // none: any admitted client may
-  std::string_view dataset;
-};
+constexpr auth::Rights rights_of(auth::Right right) {
+  return static_cast<auth::Rights>(right);
+}
 Need need_of(const proto::Hello&) {
   return {};
 }
@@ -531,46 +415,25 @@ Need need_of(const proto::Bye&) {
   return {};
 }
 Need need_of(const proto::ListDatasets&) {
-  return {auth::Right::kRead, {}};
+  return {rights_of(auth::Right::kRead), {}};
 }
 Need need_of(const proto::GetMetadata& m) {
-  return {auth::Right::kRead, m.dataset};
+  return {rights_of(auth::Right::kRead), m.dataset};
 }
 Need need_of(const proto::GetImage& m) {
-  return {auth::Right::kRead, m.dataset};
+  return {rights_of(auth::Right::kRead), m.dataset};
 }
 Need need_of(const proto::GetDataset& m) {
-  return {auth::Right::kRead, m.dataset};
+  return {rights_of(auth::Right::kRead), m.dataset};
 }
 Need need_of(const proto::GetHolders& m) {
-  return {auth::Right::kRead, m.dataset};
+  return {rights_of(auth::Right::kRead), m.dataset};
 }
 Need need_of(const proto::Render& m) {
-  return {auth::Right::kRender, m.dataset};
+  return {rights_of(auth::Right::kRender), m.dataset};
 }
 Need need_of(const proto::GetStats&) {
-  return {auth::Right::kStats, {}};
-}
-
-// Whether the connection's token allows request `m`; answers it when not: FORBIDDEN for a
-// missing right or dataset, UNAUTHORIZED (fatal) once the token has expired.
-template <class M>
-bool permitted(Connection& c, const Request& r, const M& m) {
-  if (!c.claims) return true;
-  const Need need = need_of(m);
-  if (!need.right) return true;
-  const auth::Claims& claims = *c.claims;
-  if (auth::unix_now_s() >= claims.expiry_s) {
-    c.reply_error(
-        r.id, proto::ErrorCode::kUnauthorized,
-        "token for " + claims.subject + " expired at " + auth::format_utc(claims.expiry_s), true);
-    return false;
-  }
-  if (const std::string why = forbidden(claims, *need.right, need.dataset); !why.empty()) {
-    c.reply_error(r.id, proto::ErrorCode::kForbidden, why);
-    return false;
-  }
-  return true;
+  return {rights_of(auth::Right::kStats), {}};
 }
 
 // The types the server handles, and the types the protocol knows: one it knows and does not
@@ -590,6 +453,26 @@ constexpr TypeKinds type_kinds(std::variant<Ms...>*) {
 constexpr TypeKinds kTypeKinds = type_kinds(static_cast<proto::Message*>(nullptr));
 
 }  // namespace
+
+bool permitted(Connection& c, const Request& r, const Need& need) {
+  if (!c.claims || need.rights == 0) return true;
+  const auth::Claims& claims = *c.claims;
+  if (auth::unix_now_s() >= claims.expiry_s) {
+    c.reply_error(
+        r.id, proto::ErrorCode::kUnauthorized,
+        "token for " + claims.subject + " expired at " + auth::format_utc(claims.expiry_s), true);
+    return false;
+  }
+  for (const auth::Right right :
+       {auth::Right::kRead, auth::Right::kRender, auth::Right::kControl, auth::Right::kStats}) {
+    if ((need.rights & rights_of(right)) == 0) continue;
+    if (const std::string why = forbidden(claims, right, need.dataset); !why.empty()) {
+      c.reply_error(r.id, proto::ErrorCode::kForbidden, why);
+      return false;
+    }
+  }
+  return true;
+}
 
 void pump_stream(Connection& c) {
   // Tops the reply queue up to half its limit, so a stream never holds more than that in
@@ -643,7 +526,7 @@ void handle_frame(Connection& c, const proto::FrameHeader& header,
     std::visit(
         [&](const auto& m) {
           if constexpr (requires { handle(c, request, m); }) {
-            if (permitted(c, request, m)) handle(c, request, m);
+            if (permitted(c, request, need_of(m))) handle(c, request, m);
           } else {
             c.reply_error(request.id, proto::ErrorCode::kUnknownType,
                           std::string(m.kName) + " is a server-to-client message");

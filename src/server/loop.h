@@ -58,6 +58,7 @@ struct LoopStats {
   std::atomic<std::uint64_t> errors{0};
   std::atomic<std::uint64_t> renders{0};
   std::atomic<std::uint64_t> spoiled_frames{0};  // spoilable renders superseded, not rendered
+  std::atomic<std::uint64_t> room_spoiled{0};    // room updates replaced before being written
   std::atomic<std::uint64_t> image_parts{0};
   std::atomic<std::uint64_t> bytes_in{0};
   std::atomic<std::uint64_t> bytes_out{0};

@@ -93,6 +93,8 @@ std::string prometheus_metrics(const Shared& shared) {
     x.sample("lfserver_connections_open", loop_label(*loop),
              stats_of(loop).connections_open.load(std::memory_order_relaxed));
   }
+  x.family("lfserver_rooms_open", "gauge", "Rooms with at least one member.");
+  x.sample("lfserver_rooms_open", "", shared.rooms.size());
   per_loop(x, shared, "lfserver_connections_total", "Protocol connections accepted.",
            &LoopStats::connections_total);
 
@@ -120,7 +122,7 @@ std::string prometheus_metrics(const Shared& shared) {
                n);
     }
   }
-  per_loop(x, shared, "lfserver_renders_total", "Frames rendered for RENDER requests.",
+  per_loop(x, shared, "lfserver_renders_total", "Frames rendered for RENDER requests and rooms.",
            &LoopStats::renders);
   per_loop(x, shared, "lfserver_image_parts_total",
            "Images and tiles sent over the protocol, dataset streams included.",
@@ -135,8 +137,12 @@ std::string prometheus_metrics(const Shared& shared) {
   per_loop(x, shared, "lfserver_http_sent_bytes_total", "HTTP response body bytes sent.",
            &LoopStats::http_bytes_out);
   per_loop(x, shared, "lfserver_frames_spoiled_total",
-           "Spoilable renders superseded by a newer one before their work started.",
+           "Spoilable renders, and renders of a room's view, superseded by a newer one before "
+           "their work started.",
            &LoopStats::spoiled_frames);
+  per_loop(x, shared, "lfserver_room_updates_spoiled_total",
+           "Room updates replaced by a newer one while their member was still reading an older.",
+           &LoopStats::room_spoiled);
   per_loop(x, shared, "lfserver_cache_hits_total",
            "Tiles a render found decoded in the server's cache.", &LoopStats::cache_hits);
   per_loop(x, shared, "lfserver_cache_misses_total", "Tiles a render had to decode.",

@@ -12,6 +12,7 @@
 #include "server/access.h"
 #include "server/catalog.h"
 #include "server/loop.h"
+#include "server/rooms.h"
 #include "server/server.h"
 #include "server/static_files.h"
 
@@ -24,6 +25,7 @@ struct Shared {
   const Catalog& catalog;
   AccessGate gate;  // who may connect, with what rights
   StaticFiles web;  // the viewer's files, when the HTTP listener is on
+  Rooms rooms;
   std::vector<Loop*> loops;
   std::atomic<int> open_connections{0};
   std::shared_ptr<spdlog::logger> access_log;  // null when off

@@ -1,0 +1,32 @@
+// Internal to src/server: what every request handler knows of its request besides the message,
+// and the check of what a signed token allows, shared by the handlers of every message.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <string_view>
+
+#include "auth/access_token.h"
+
+namespace lf::server {
+
+class Connection;
+
+struct Request {
+  std::uint32_t id = 0;
+  std::uint16_t flags = 0;
+  std::chrono::steady_clock::time_point arrival;
+};
+
+// The rights a request needs, and the dataset it names (none: it names none). Every handled
+// message declares one (handlers.cpp: a new message without it does not compile).
+struct Need {
+  auth::Rights rights = 0;  // none: any admitted client may
+  std::string_view dataset;
+};
+
+// Whether the connection's token allows what `need` says; answers request `r` when not:
+// FORBIDDEN for a missing right or dataset, UNAUTHORIZED (fatal) once the token has expired.
+bool permitted(Connection& c, const Request& r, const Need& need);
+
+}  // namespace lf::server
