@@ -35,6 +35,23 @@ TEST_CASE("the protocol document's example frames are real") {
   render.subsampling = Subsampling::k420;
   Render refocused = render;
   refocused.focal_disparity = 1.5;
+  const RoomView first{.eye = render.eye,
+                       .look_at = render.look_at,
+                       .up = render.up,
+                       .fov_y_degrees = render.fov_y_degrees,
+                       .focal_disparity = 0};
+  const RoomView moved{.eye = {0.5, 0.25, 16},
+                       .look_at = {0, 0, -4},
+                       .up = {0, 1, 0},
+                       .fov_y_degrees = 5.72,
+                       .focal_disparity = 1.5};
+  const WantedFrame jpeg_frames{.width = 256,
+                                .height = 256,
+                                .scheme = 1,
+                                .encoding = ImageEncoding::kJpeg,
+                                .jpeg_quality = 90,
+                                .subsampling = Subsampling::k420};
+  const std::string room = "4f1c0b7e9a2d83c6e5b1f0a7d4c39e28";
   const std::map<std::string, std::vector<std::uint8_t>> expected = {
       {"HELLO", encode_frame(1, Hello{1, 1, 0, "lfloadgen", ""})},
       {"WELCOME", encode_frame(1, Welcome{1, 15, 65536, 64, "lfserver"})},
@@ -64,6 +81,29 @@ TEST_CASE("the protocol document's example frames are real") {
       {"HOLDERS", encode_frame(8, Holders{"knights",
                                           {{0, 145, 1, {"10.0.0.1:7700"}},
                                            {145, 289, 0, {"10.0.0.2:7700", "10.0.0.3:7700"}}}})},
+      {"CREATE_ROOM", encode_frame(9, CreateRoom{.dataset = "default",
+                                                 .policy = RoomPolicy::kSingleController,
+                                                 .role = RoomRole::kController,
+                                                 .wanted = jpeg_frames,
+                                                 .view = first})},
+      {"ROOM_JOINED", encode_frame(9, RoomJoined{.room = room,
+                                                 .dataset = "default",
+                                                 .policy = RoomPolicy::kSingleController,
+                                                 .role = RoomRole::kController,
+                                                 .member = 1,
+                                                 .controller = 1,
+                                                 .members = 1})},
+      {"JOIN_ROOM",
+       encode_frame(2, JoinRoom{.room = room, .role = RoomRole::kViewer, .wanted = WantedFrame{}})},
+      {"MOVE_ROOM", encode_frame(10, MoveRoom{moved})},
+      {"ROOM_VIEW", encode_frame(9, RoomViewUpdate{.sequence = 3,
+                                                   .author = 1,
+                                                   .controller = 1,
+                                                   .members = 2,
+                                                   .accepted_us = 81234567,
+                                                   .view = moved})},
+      {"LEAVE_ROOM", encode_frame(11, LeaveRoom{})},
+      {"ROOM_LEFT", encode_frame(11, RoomLeft{42, 42, 3})},
   };
   CHECK(doc.size() == expected.size());
   for (const auto& [name, bytes] : expected) {
