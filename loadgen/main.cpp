@@ -13,6 +13,7 @@
 #include "common/error.h"
 #include "common/parse.h"
 #include "report.h"
+#include "room_run.h"
 #include "run.h"
 
 namespace po = boost::program_options;
@@ -62,7 +63,16 @@ int run_command(int argc, const char* const* argv) {
   add("dataset", po::value<std::string>(&cfg.model.dataset)->default_value(""),
       "dataset name (default: the server's first)");
   add("mode", po::value<std::string>()->default_value("all"),
-      "local, remote, ondemand, or all (one after another)");
+      "local, remote, ondemand, or all (one after another); or room: the clients share views in\n"
+      "rooms (--controllers, --room-size, --room-views)");
+  RoomConfig rooms;
+  add("controllers", po::value<int>(&rooms.controllers)->default_value(rooms.controllers),
+      "--mode room: members per room that replay the path (the first of each room creates it);\n"
+      "more than one: the multiple-controllers policy");
+  add("room-size", po::value<int>(&rooms.room_size)->default_value(0),
+      "--mode room: members per room; 0: every client in one room");
+  add("room-views", po::bool_switch(&rooms.views_only),
+      "--mode room: members want the views alone (they would render themselves), not frames");
   add("clients,n", po::value<int>(&cfg.clients)->default_value(cfg.clients),
       "concurrent simulated clients (1..100000)");
   cli::add_threads_option(options, &cfg.threads, "client threads; 0: one per core");
@@ -192,7 +202,17 @@ int run_command(int argc, const char* const* argv) {
 
   std::vector<client::Mode> modes;
   const std::string mode = vm["mode"].as<std::string>();
-  if (mode == "all") {
+  const bool room_run = mode == "room";
+  if (room_run) {
+    if (rooms.controllers < 1) throw cli::UsageError("--controllers must be at least 1");
+    if (rooms.room_size < 0) throw cli::UsageError("--room-size must not be negative");
+    const int size = rooms.room_size > 0 ? std::min(rooms.room_size, cfg.clients) : cfg.clients;
+    if (rooms.controllers > size) {
+      throw cli::UsageError("--controllers " + std::to_string(rooms.controllers) +
+                            " do not fit rooms of " + std::to_string(size) + " members");
+    }
+    modes = {client::Mode::kRemote};  // one run, of rooms
+  } else if (mode == "all") {
     modes = {client::Mode::kLocal, client::Mode::kRemote, client::Mode::kOnDemand};
   } else {
     modes = {client::parse_mode(mode)};
@@ -210,14 +230,14 @@ int run_command(int argc, const char* const* argv) {
   int unreachable = 0;
   for (const client::Mode m : modes) {
     spdlog::info("{}: {} clients, {} loop, path {} ({} points), scheme {}, focus {}{}",
-                 client::to_string(m), cfg.clients, loop, cfg.path.name, cfg.path.points.size(),
-                 to_string(cfg.model.scheme), to_string(cfg.focus),
+                 room_run ? "room" : client::to_string(m), cfg.clients, loop, cfg.path.name,
+                 cfg.path.points.size(), to_string(cfg.model.scheme), to_string(cfg.focus),
                  m == client::Mode::kOnDemand
                      ? ", prefetch " + client::to_string(cfg.model.prefetch)
                      : std::string());
     const auto started = std::chrono::steady_clock::now();
     try {
-      runs.push_back(run_mode(cfg, m));
+      runs.push_back(room_run ? run_rooms(cfg, rooms) : run_mode(cfg, m));
     } catch (const Error& e) {
       // This mode could not run (the server gone, say): its clients' rows say why, and the
       // modes before it keep what they measured.

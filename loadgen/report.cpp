@@ -42,12 +42,15 @@ std::string csv_rows(const RunResult& result) {
     const client::FrameCost& c = r.cost;
     out << result.clients_requested << ',' << result.width << ',' << result.height << ','
         << to_string(result.scheme) << ',' << r.client << ',' << r.frame << ','
-        << client::to_string(r.mode) << ',' << number(r.view.x, 6) << ',' << number(r.view.y, 6)
-        << ',' << number(r.view.z, 6) << ',' << number(r.start_ms) << ',' << number(c.render_ms)
-        << ',' << number(c.transfer_ms) << ',' << number(c.queue_ms) << ',' << number(c.server_ms)
-        << ',' << number(c.total_ms) << ',' << c.bytes << ',' << c.fetched << ',' << c.cache_hits
-        << ',' << c.prefetch_hits << ',' << r.reconnects << ',' << (r.ok ? "ok" : "error") << ','
-        << csv_field(r.error) << '\n';
+        << (result.rooms ? "room" : client::to_string(r.mode)) << ',' << number(r.view.x, 6) << ','
+        << number(r.view.y, 6) << ',' << number(r.view.z, 6) << ',' << number(r.start_ms) << ','
+        << number(c.render_ms) << ',' << number(c.transfer_ms) << ',' << number(c.queue_ms) << ','
+        << number(c.server_ms) << ',' << number(c.total_ms) << ',' << c.bytes << ',' << c.fetched
+        << ',' << c.cache_hits << ',' << c.prefetch_hits << ',' << r.reconnects << ','
+        << (r.ok        ? "ok"
+            : r.spoiled ? "spoiled"
+                        : "error")
+        << ',' << csv_field(r.error) << '\n';
   }
   return out.str();
 }
@@ -60,7 +63,8 @@ void write_frames_csv(const std::filesystem::path& file, const std::vector<RunRe
 
 Summary summarize(const RunResult& result) {
   Summary s;
-  s.mode = client::to_string(result.mode);
+  s.mode = result.rooms ? "room" : client::to_string(result.mode);
+  s.room_size = result.room_size;
   s.clients = result.clients_connected;
   s.timeouts = result.timeouts;
   s.connect_failures = result.connect_failures;
@@ -75,6 +79,10 @@ Summary summarize(const RunResult& result) {
   for (const FrameRecord& r : result.records) {
     bytes += r.cost.bytes;
     if (r.reconnects > 0) ++(r.ok ? s.frames_retried : s.frames_lost);
+    if (r.spoiled) {
+      ++s.spoiled;
+      continue;
+    }
     if (!r.ok) {
       ++s.errors;
       continue;
@@ -115,6 +123,18 @@ Summary summarize(const RunResult& result) {
     ++fps_clients;
   }
   if (fps_clients > 0) s.fps_mean = fps_sum / fps_clients;
+  if (result.rooms) {
+    std::map<int, int> moves;  // by room: the most views any member was due, shown or spoiled
+    std::map<int, int> due;
+    for (const FrameRecord& r : result.records) {
+      if (r.frame >= 0 && (r.ok || r.spoiled)) ++due[r.client];
+    }
+    for (const auto& [client, n] : due) {
+      int& m = moves[client / std::max(1, result.room_size)];
+      m = std::max(m, n);
+    }
+    for (const auto& [room, n] : moves) s.room_moves += n;
+  }
   if (result.wall_s > 0) s.mb_per_s = static_cast<double>(bytes) / result.wall_s / 1e6;
   const auto& c = result.cache;
   if (c.hits + c.misses > 0)
@@ -149,7 +169,7 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
          "server_queue_p50_ms,"
          "server_queue_p99_ms,server_cache_hit_rate,failed_clients,checksum_errors,reconnects,"
          "frames_lost,"
-         "frames_retried\n";
+         "frames_retried,room_size,room_moves,spoiled\n";
   for (const Summary& s : summaries) {
     out << s.mode << ',' << s.clients << ',' << s.frames << ',' << s.errors << ',' << s.timeouts
         << ',' << s.connect_failures << ',' << number(s.wall_s) << ',' << number(s.fps_mean) << ','
@@ -167,7 +187,8 @@ void write_summary_csv(const std::filesystem::path& file, const std::vector<Summ
       out << ",,,,,";  // unavailable: empty, not zeros
     }
     out << ',' << s.failed_clients << ',' << s.checksum_errors << ',' << s.reconnects << ','
-        << s.frames_lost << ',' << s.frames_retried << '\n';
+        << s.frames_lost << ',' << s.frames_retried << ',' << s.room_size << ',' << s.room_moves
+        << ',' << s.spoiled << '\n';
   }
   write_file_atomic(file, out.str());
 }
@@ -195,6 +216,12 @@ std::string summary_table(const std::vector<Summary>& summaries) {
          " transfer, queue, server: mean ms per frame; MB/s received by all clients; hits: client "
          "cache hit rate)\n";
   for (const Summary& s : summaries) {
+    if (s.room_size > 0) {
+      out << s.mode << ": rooms of " << s.room_size << " members, " << s.room_moves
+          << " moves; fan-out (move to display) p50 " << number(s.latency_p50_ms, 2) << " ms, p99 "
+          << number(s.latency_p99_ms, 2) << " ms, max " << number(s.latency_max_ms, 2) << " ms; "
+          << s.spoiled << " views spoiled\n";
+    }
     if (s.setup_ms > 0)
       out << s.mode << ": the whole-dataset download took " << number(s.setup_ms, 1)
           << " ms per client\n";

@@ -11,7 +11,7 @@
 namespace lf::loadgen {
 
 struct Summary {
-  std::string mode;
+  std::string mode;  // "room" for a room run
   int clients = 0;
   int frames = 0;  // successful frames (the local download not counted)
   int errors = 0, timeouts = 0, connect_failures = 0;
@@ -38,6 +38,11 @@ struct Summary {
   double server_mb_out = 0;
   double server_queue_p50_ms = 0, server_queue_p99_ms = 0;  // since the server started
   double server_cache_hit_rate = -1;
+  // A room run: members per room, the moves its controllers made, and the views members never
+  // got (spoiled); its frames are the views members were shown, latency from the move.
+  int room_size = 0;
+  int room_moves = 0;
+  int spoiled = 0;
 };
 
 Summary summarize(const RunResult& result);

@@ -32,11 +32,7 @@ double ms_since(Clock::time_point start, Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(t - start).count();
 }
 
-// The server's dataset list and totals, over a short-lived connection of its own.
-struct Probe {
-  std::vector<proto::DatasetSummary> datasets;
-  proto::Stats stats;
-};
+}  // namespace
 
 Probe probe(const RunConfig& cfg) {
   asio::io_context io;
@@ -69,6 +65,8 @@ Probe probe(const RunConfig& cfg) {
   }
   return out;
 }
+
+namespace {
 
 // A client's tile source over HTTP (RunConfig::http_tiles).
 asio::awaitable<std::unique_ptr<client::TileSource>> open_http_tiles(

@@ -56,7 +56,8 @@ struct FrameRecord {
   client::FrameCost cost;  // total_ms counts from start_ms
   int reconnects = 0;      // of the client's connection while this frame was under way
   bool ok = true;
-  std::string error;  // when !ok
+  bool spoiled = false;  // a room's view this member never got (a newer one replaced it)
+  std::string error;     // when !ok
 };
 
 // The part of a run in which a client rendered frames, for its frame rate: closed loop, from
@@ -70,6 +71,8 @@ struct ClientSpan {
 
 struct RunResult {
   client::Mode mode = client::Mode::kRemote;
+  bool rooms = false;  // a room run (room_run.h): its rows are views shown to room members
+  int room_size = 0;
   int clients_requested = 0;
   Scheme scheme = Scheme::kUVBilinear;
   std::vector<FrameRecord> records;
@@ -88,6 +91,14 @@ struct RunResult {
   std::string dataset;
   int width = 0, height = 0;
 };
+
+// The server's dataset list and totals, over a short-lived connection of its own; throws
+// lf::Error when it cannot be reached.
+struct Probe {
+  std::vector<protocol::DatasetSummary> datasets;
+  protocol::Stats stats;
+};
+Probe probe(const RunConfig& config);
 
 // Runs one mode; throws lf::Error if the server cannot be reached at all.
 RunResult run_mode(const RunConfig& config, client::Mode mode);

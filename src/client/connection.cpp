@@ -180,7 +180,10 @@ std::uint32_t Connection::send(const proto::Message& request, std::uint16_t flag
   const std::uint32_t id = next_id_++;
   std::vector<std::uint8_t> frame = proto::encode_frame(id, request, flags);
   Pending& p = pending_[id];
-  p.stream = std::holds_alternative<proto::GetDataset>(request);
+  // Answered by several replies: a dataset stream, and a room's views (until LEAVE_ROOM).
+  p.stream = std::holds_alternative<proto::GetDataset>(request) ||
+             std::holds_alternative<proto::CreateRoom>(request) ||
+             std::holds_alternative<proto::JoinRoom>(request);
   if (policy_.max_attempts > 0 && !std::holds_alternative<proto::Bye>(request)) p.request = frame;
   if (connected_) {
     // While reconnecting, requests wait in pending_ and are sent after the handshake.

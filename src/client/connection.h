@@ -122,10 +122,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
     std::deque<Reply> replies;
     boost::asio::steady_timer* waiter = nullptr;
     std::vector<std::uint8_t> request;  // its frame, to send again after a reconnect
-    bool stream = false;                // answered by several replies (GET_DATASET)
-    bool done = false;                  // its last reply has arrived
-    bool cut = false;                   // its stream was cut by a reconnect
-    std::size_t received = 0;           // replies arrived
+    bool stream = false;       // answered by several replies (GET_DATASET, CREATE_ROOM, JOIN_ROOM)
+    bool done = false;         // its last reply has arrived
+    bool cut = false;          // its stream was cut by a reconnect
+    std::size_t received = 0;  // replies arrived
   };
   // Connects the socket to `server` and handshakes, all within `timeout`.
   boost::asio::awaitable<protocol::Welcome> connect(const Endpoint& server,

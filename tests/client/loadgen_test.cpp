@@ -128,6 +128,66 @@ TEST_CASE("lfloadgen writes one row per frame and a summary consistent with the 
   CHECK(fs::exists(f.dir / "out" / "frames" / "remote_client0_frame0.png"));
 }
 
+TEST_CASE(
+    "--mode room: rooms of members who see each controller's move once, in order, or "
+    "spoiled") {
+  Fixture f;
+  // 7 clients in rooms of 3: two full rooms and one of 1; two controllers per room (one in the
+  // last), 12 moves each.
+  const auto run = testing::run_command(
+      f.loadgen("--mode room --clients 7 --room-size 3 --controllers 2 --frames 12 --path orbit "
+                "--size 40x30 --encoding jpeg"));
+  REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+  CHECK(run.output.find("rooms of 3 members") != std::string::npos);
+  const auto rows = read_csv(f.dir / "out" / "frames.csv");
+  // Per room, the moves (sequence numbers) its members were due; per member, what it got.
+  std::map<int, std::set<int>> room_moves;
+  std::map<int, std::vector<int>> shown;
+  int spoiled = 0;
+  for (const Row& r : rows) {
+    CHECK(r.at("mode") == "room");
+    const int client = std::stoi(r.at("client"));
+    const int sequence = std::stoi(r.at("frame"));
+    room_moves[client / 3].insert(sequence);
+    if (r.at("status") == "spoiled") {
+      ++spoiled;
+      continue;
+    }
+    REQUIRE(r.at("status") == "ok");
+    shown[client].push_back(sequence);
+    CHECK(num(r, "bytes") > 40);  // a view and its JPEG frame
+    CHECK(num(r, "total_ms") >= 0);
+  }
+  REQUIRE(room_moves.size() == 3);
+  CHECK(room_moves[0].size() == 24);
+  CHECK(room_moves[1].size() == 24);
+  CHECK(room_moves[2].size() == 12);
+  for (auto& [client, sequences] : shown) {
+    CAPTURE(client);
+    CHECK(std::is_sorted(sequences.begin(), sequences.end()));
+    CHECK(std::adjacent_find(sequences.begin(), sequences.end()) == sequences.end());
+    CHECK(room_moves[client / 3].count(sequences.back()) == 1);
+    // The last move of its room always reaches a member: nothing newer can replace it.
+    CHECK(sequences.back() == *room_moves[client / 3].rbegin());
+  }
+  CHECK(rows.size() == 2 * 3 * 24 + 12);
+  const auto summary = read_csv(f.dir / "out" / "summary.csv");
+  REQUIRE(summary.size() == 1);
+  CHECK(summary[0].at("mode") == "room");
+  CHECK(num(summary[0], "room_size") == 3);
+  CHECK(num(summary[0], "room_moves") == 24 + 24 + 12);
+  CHECK(num(summary[0], "spoiled") == spoiled);
+  CHECK(num(summary[0], "frames") == static_cast<double>(rows.size()) - spoiled);
+  // The server renders each room's view once (members share the format), the first views
+  // included, a view moved on from before its render started not at all.
+  CHECK(num(summary[0], "server_renders") <= 24 + 24 + 12 + 3);
+  CHECK(num(summary[0], "server_renders") >= 3);
+
+  const auto misfit = testing::run_command(f.loadgen("--mode room --clients 2 --controllers 3"));
+  CHECK(misfit.exit_code == 2);
+  CHECK(misfit.output.find("--controllers 3 do not fit rooms of 2 members") != std::string::npos);
+}
+
 TEST_CASE("--focus: every model renders every frame on the plane asked for, the same pixels") {
   Fixture f;
   const auto frames_of = [&](const std::string& focus, const std::string& out) {
