@@ -383,9 +383,13 @@ struct ErrorReply {
   static constexpr const char* kName = "ERROR";
   ErrorCode code = ErrorCode::kInternal;
   std::string message;  // cut to kMaxMessageBytes when encoded
+  // Optional, last: when a BUSY request may be tried again, in seconds (a per-subject rate
+  // limit); 0, none, is not sent.
+  double retry_after_s = 0;
   static void fields(auto& m, auto& io) {
     io.u16(m.code);
     io.string(m.message, kMaxMessageBytes);
+    io.trailing_f64(m.retry_after_s);
   }
   friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
 };

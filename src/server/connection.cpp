@@ -4,6 +4,7 @@
 
 #include <boost/asio/redirect_error.hpp>
 #include <boost/asio/use_awaitable.hpp>
+#include <cmath>
 
 #include "server/handlers.h"
 #include "server/rooms.h"
@@ -29,6 +30,7 @@ Connection::Connection(Loop& loop, Shared& shared, std::string peer)
 
 Connection::~Connection() {
   leave_room();
+  if (subject_counted) shared_.limits.close(subject);
   loop_.connections().erase(this);
   loop_.stats().connections_open.fetch_sub(1, std::memory_order_relaxed);
   shared_.open_connections.fetch_sub(1, std::memory_order_relaxed);
@@ -194,6 +196,21 @@ void Connection::reply_error(std::uint32_t id, proto::ErrorCode code, const std:
     abort_ = true;
     begin_shutdown();
   }
+}
+
+bool Connection::render_allowed(std::uint32_t id, Clock::time_point now) {
+  const double wait_s = shared_.limits.take_render(subject, now);
+  if (wait_s <= 0) return true;
+  const std::string what =
+      fmt::format("{} may render {} frames per second (burst {}): retry in {:.0f} ms", subject,
+                  shared_.limits.settings().renders_per_second,
+                  shared_.limits.settings().render_burst, std::ceil(wait_s * 1000));
+  loop_.stats().add(loop_.stats().errors);
+  loop_.stats().add(
+      loop_.stats().errors_by_code[static_cast<std::uint16_t>(proto::ErrorCode::kBusy)]);
+  log_access("error {}: {}", proto::to_string(proto::ErrorCode::kBusy), what);
+  reply(id, proto::ErrorReply{proto::ErrorCode::kBusy, what, wait_s});
+  return false;
 }
 
 void Connection::enqueue(Outgoing out) {

@@ -148,6 +148,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // An ERROR reply; a fatal one ends the connection once the replies queued before it are sent.
   void reply_error(std::uint32_t id, protocol::ErrorCode code, const std::string& what,
                    bool fatal = false);
+  // Whether the connection's subject may render now; answers request `id` with a BUSY that says
+  // when to retry when not.
+  bool render_allowed(std::uint32_t id, Clock::time_point now);
   void enqueue(Outgoing out);
   // A reply's parts go back to the loop's pools.
   void recycle(Outgoing& out);
@@ -185,6 +188,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // ---- What the protocol remembers per connection (handlers.cpp) ----
   bool hello_done = false;
   std::optional<auth::Claims> claims;  // a signed token's, from HELLO; none: every right
+  // Whose connection it is for the per-subject limits (subject_limits.h), counted there from
+  // HELLO until the connection ends.
+  std::string subject;
+  bool subject_counted = false;
   std::optional<DatasetStream> dataset_stream;
   std::optional<std::uint32_t> bye;     // BYE received: its id, answered last
   std::uint64_t spoilable_renders = 0;  // RENDERs with kFlagSpoilable received: the newest's number

@@ -53,6 +53,18 @@ void handle(Connection& c, const Request& r, const proto::Hello& m) {
     c.reply_error(r.id, proto::ErrorCode::kUnauthorized, admission.refusal, true);
     return;
   }
+  // The subject the per-subject limits count: the token's, else the peer's address.
+  const std::string subject =
+      admission.claims ? admission.claims->subject : c.peer().substr(0, c.peer().rfind(':'));
+  if (!c.shared().limits.open(subject)) {
+    c.reply_error(r.id, proto::ErrorCode::kBusy,
+                  subject + " has " + std::to_string(c.shared().limits.settings().max_connections) +
+                      " connections open, the limit per subject (max-connections-per-subject)",
+                  true);
+    return;
+  }
+  c.subject = subject;
+  c.subject_counted = true;
   c.hello_done = true;
   c.claims = std::move(admission.claims);
   if (c.claims) {
@@ -379,6 +391,7 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
     c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
     return;
   }
+  if (!c.render_allowed(r.id, r.arrival)) return;
   // The frame counts against the queue limit from now: a client that asks for frames and does
   // not read them stops being read before they are rendered, not after.
   const std::size_t reserved = reply_footprint(pixels * 3);

@@ -146,6 +146,8 @@ void handle(Connection& c, const Request& r, const proto::MoveRoom& m) {
   const std::shared_ptr<Room> room = c.room->room;
   if (!permitted(c, r, {rights_of(auth::Right::kControl), room->dataset_name()})) return;
   if (!view_valid(c, r, room->light_field(), m.view)) return;
+  // A move costs a render per format in use; counted as one for the mover.
+  if (!c.render_allowed(r.id, r.arrival)) return;
   auto moved = room->move(c, c.room->member, m.view, now_us(c));
   if (const auto* refusal = std::get_if<std::string>(&moved)) {
     c.reply_error(r.id, proto::ErrorCode::kForbidden, *refusal);

@@ -40,6 +40,12 @@ void ServerConfig::validate() const {
   require(max_request_bytes >= 1024 && max_request_bytes <= protocol::kMaxPayloadBytes,
           "max-request-bytes must be 1024 .. " + std::to_string(protocol::kMaxPayloadBytes));
   require(max_in_flight >= 1, "max-in-flight must be at least 1");
+  require(max_connections_per_subject >= 0,
+          "max-connections-per-subject must be 0 (no limit) or positive");
+  require(std::isfinite(renders_per_second_per_subject) && renders_per_second_per_subject >= 0,
+          "renders-per-second-per-subject must be 0 (no limit) or positive");
+  require(std::isfinite(render_burst) && render_burst >= 0,
+          "render-burst must be 0 (the rate, at least 1) or positive");
   require(max_queued_bytes >= 64 * 1024, "max-queued-bytes must be at least 65536");
   // A raw frame's payload: 29 bytes of fixed fields, then 3 bytes a pixel.
   constexpr std::uint64_t kMaxFramePixels = (protocol::kMaxPayloadBytes - 29) / 3;
@@ -64,6 +70,17 @@ std::string ServerConfig::describe() const {
   out << "  listen            " << listen_address << ":" << port << "\n"
       << "  threads           " << (threads == 0 ? hardware_threads() : threads) << " event loops\n"
       << "  max-connections   " << max_connections << "\n"
+      << "  per subject       "
+      << (max_connections_per_subject == 0
+              ? std::string("no connection limit")
+              : std::to_string(max_connections_per_subject) + " connections")
+      << ", "
+      << (renders_per_second_per_subject == 0
+              ? std::string("no render limit")
+              : fmt::format("{} renders/s (burst {})", renders_per_second_per_subject,
+                            render_burst > 0 ? render_burst
+                                             : std::max(1.0, renders_per_second_per_subject)))
+      << "\n"
       << "  max-request-bytes " << max_request_bytes << "\n"
       << "  max-in-flight     " << max_in_flight << " per connection\n"
       << "  max-queued-bytes  " << max_queued_bytes << " per connection\n"

@@ -32,6 +32,12 @@ struct ServerConfig {
   std::size_t max_http_request_bytes = 16 * 1024;  // an HTTP request's head, and its body
   int threads = 0;                                 // event loops; 0: one per core
   int max_connections = 1024;
+  // Per subject (a signed token's subject, else the peer's address; docs/security.md): 0 is no
+  // limit. Connections beyond it are refused at HELLO (BUSY); renders beyond the rate (a token
+  // bucket of render_burst, 0: max(1, rate)) get a BUSY with a retry hint.
+  int max_connections_per_subject = 0;
+  double renders_per_second_per_subject = 0;
+  double render_burst = 0;
   std::uint32_t max_request_bytes = 64 * 1024;  // largest request payload accepted
   int max_in_flight = 64;                       // requests per connection before reading pauses
   std::size_t max_queued_bytes = 16u << 20;  // reply backlog per connection before reading pauses

@@ -15,15 +15,22 @@
 #include "server/rooms.h"
 #include "server/server.h"
 #include "server/static_files.h"
+#include "server/subject_limits.h"
 
 namespace lf::server {
 
 struct Shared {
-  Shared(const ServerConfig& c, const Catalog& d) : config(c), catalog(d) {}
+  Shared(const ServerConfig& c, const Catalog& d)
+      : config(c),
+        catalog(d),
+        limits({.max_connections = c.max_connections_per_subject,
+                .renders_per_second = c.renders_per_second_per_subject,
+                .render_burst = c.render_burst}) {}
 
   const ServerConfig& config;
   const Catalog& catalog;
   AccessGate gate;  // who may connect, with what rights
+  SubjectLimits limits;
   StaticFiles web;  // the viewer's files, when the HTTP listener is on
   Rooms rooms;
   std::vector<Loop*> loops;

@@ -99,6 +99,7 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
           if constexpr (requires { message.focal_disparity; }) message.focal_disparity = 0;
           if constexpr (requires { message.recommended_focal_depth; })
             message.recommended_focal_depth = 0;
+          if constexpr (requires { message.retry_after_s; }) message.retry_after_s = 0;
         },
         without_tail);
     const bool optional_tail = !(without_tail == m);
@@ -113,7 +114,8 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
       CHECK(d.error == ErrorCode::kMalformed);
     }
     CHECK(optional_tail ==
-          (std::holds_alternative<Render>(m) || std::holds_alternative<Metadata>(m)));
+          (std::holds_alternative<Render>(m) || std::holds_alternative<Metadata>(m) ||
+           (std::holds_alternative<ErrorReply>(m) && std::get<ErrorReply>(m).retry_after_s != 0)));
     if (optional_tail) {
       // The field present but 0 (or -0) is not the message without it: one encoding each.
       for (const double zero : {0.0, -0.0}) {

@@ -7,6 +7,8 @@
 #include <cerrno>
 #include <thread>
 
+#include "auth/access_token.h"
+#include "common/file_io.h"
 #include "convert/convert.h"
 #include "dataset/dataset.h"
 #include "render/geometry.h"
@@ -187,6 +189,99 @@ TEST_CASE("a ping flood that never reads its pongs is bounded by what the pongs 
 #if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   CHECK(rss_after - rss_before < 2 * kLimit);
 #endif
+}
+
+// ---- Per subject ----------------------------------------------------------------------------
+
+// lfserver serving "raw" with signed tokens and the per-subject limits in `extra`.
+struct SubjectFixture {
+  testing::TempDir dir;
+  std::string secret = "subject limits";
+  std::unique_ptr<testing::ServerProcess> server;
+  explicit SubjectFixture(std::vector<std::string> extra) {
+    testing::write_test_datasets(dir.path());
+    write_file_atomic(dir / "secret", secret);
+    std::vector<std::string> args = {"--dataset", (dir / "raw").string(), "--token-secret-file",
+                                     (dir / "secret").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    server = std::make_unique<testing::ServerProcess>(dir.path(), args);
+  }
+  std::string token(const std::string& subject) const {
+    return auth::mint({.subject = subject,
+                       .datasets = {"*"},
+                       .rights = auth::parse_rights("read,render"),
+                       .expiry_s = auth::unix_now_s() + 3600},
+                      secret);
+  }
+};
+
+TEST_CASE("per subject: connections beyond the limit are refused at HELLO, others' are not") {
+  SubjectFixture f({"--max-connections-per-subject", "2"});
+  const std::uint16_t port = f.server->port();
+  auto a1 = std::make_unique<testing::Connection>(port);
+  testing::Connection a2(port), a3(port), b1(port), b2(port);
+  a1->hello(f.token("alice"));
+  a2.hello(f.token("alice"));
+  a3.send(1, proto::Hello{1, 1, 0, "limits_test", f.token("alice")});
+  const auto refused = a3.receive();
+  REQUIRE(refused);
+  const proto::ErrorReply& e = as<proto::ErrorReply>(*refused);
+  CHECK(e.code == proto::ErrorCode::kBusy);
+  CHECK(e.message ==
+        "alice has 2 connections open, the limit per subject (max-connections-per-subject)");
+  CHECK(a3.closed_by_server());
+  // Another subject is not held back by alice.
+  b1.hello(f.token("bob"));
+  b2.hello(f.token("bob"));
+  // A connection of alice's ends: another may open.
+  a1.reset();
+  bool admitted = false;
+  for (int attempt = 0; attempt < 50 && !admitted; ++attempt) {
+    testing::Connection again(port);
+    again.send(1, proto::Hello{1, 1, 0, "limits_test", f.token("alice")});
+    const auto r = again.receive();
+    REQUIRE(r);
+    admitted = std::holds_alternative<proto::Welcome>(r->message);
+    if (!admitted) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK(admitted);
+}
+
+TEST_CASE("per subject: renders beyond the rate get BUSY with when to retry, others render") {
+  SubjectFixture f({"--renders-per-second-per-subject", "4", "--render-burst", "3"});
+  const std::uint16_t port = f.server->port();
+  const Dataset d = Dataset::open(f.dir / "raw");
+  testing::Connection alice(port), bob(port);
+  alice.hello(f.token("alice"));
+  bob.hello(f.token("bob"));
+  // Six at once: the burst of three renders, the other three are refused.
+  for (std::uint32_t id = 1; id <= 6; ++id) alice.send(id, raw_render(d, 16, 12));
+  int frames = 0;
+  double retry_after_s = 0;
+  for (int i = 0; i < 6; ++i) {
+    const auto r = alice.receive();
+    REQUIRE(r);
+    if (std::holds_alternative<proto::Frame>(r->message)) {
+      ++frames;
+      continue;
+    }
+    const proto::ErrorReply& e = as<proto::ErrorReply>(*r);
+    CHECK(e.code == proto::ErrorCode::kBusy);
+    CHECK(e.message.find("alice may render 4 frames per second (burst 3): retry in ") == 0);
+    CHECK(e.retry_after_s > 0);
+    CHECK(e.retry_after_s <= 0.25 + 1e-9);  // one token at 4 per second
+    retry_after_s = e.retry_after_s;
+  }
+  CHECK(frames == 3);
+  // Bob has his own bucket.
+  bob.send(1, raw_render(d, 16, 12));
+  CHECK(std::holds_alternative<proto::Frame>(bob.receive()->message));
+  // After the hint's wait, alice renders again.
+  std::this_thread::sleep_for(std::chrono::duration<double>(retry_after_s + 0.02));
+  alice.send(7, raw_render(d, 16, 12));
+  const auto again = alice.receive();
+  REQUIRE(again);
+  CHECK(std::holds_alternative<proto::Frame>(again->message));
 }
 
 }  // namespace

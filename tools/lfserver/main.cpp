@@ -45,6 +45,18 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   cli::add_threads_option(o, &c.threads, "event loops, one thread each; 0: one per core");
   add("max-connections", po::value<int>(&c.max_connections)->default_value(c.max_connections),
       "connections beyond this are refused with a BUSY error");
+  add("max-connections-per-subject",
+      po::value<int>(&c.max_connections_per_subject)->default_value(c.max_connections_per_subject),
+      "connections one subject (a signed token's subject, else the client's address) may have "
+      "open; beyond it HELLO gets a BUSY error; 0: no limit");
+  add("renders-per-second-per-subject",
+      po::value<double>(&c.renders_per_second_per_subject)
+          ->default_value(c.renders_per_second_per_subject),
+      "RENDERs (and room moves) one subject may ask for per second, on average; beyond it a "
+      "BUSY error says when to retry; 0: no limit");
+  add("render-burst", po::value<double>(&c.render_burst)->default_value(c.render_burst),
+      "renders a subject may ask for at once within its rate (the token bucket's size); 0: the "
+      "rate, at least 1");
   add("max-request-bytes",
       po::value<std::uint32_t>(&c.max_request_bytes)->default_value(c.max_request_bytes),
       "largest request payload; larger frames close the connection");
