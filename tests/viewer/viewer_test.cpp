@@ -544,6 +544,13 @@ TEST_CASE(
       const hex = (b) => Array.from(b, (x) => x.toString(16).padStart(2, '0')).join('');
       const jpeg = new Uint8Array([0xff, 0xd8, 0xff, 0xe0]);
       const prefix = (b) => hex(b.subarray(0, b.length - 4));
+      // The rooms' values (tests/protocol/documented_frames_test.cpp): the first view is RENDER's.
+      const first = {eye: {x: -0.649806, y: -0.375056, z: 16}, look_at: {x: 0, y: 0, z: -4}, up: {x: 0, y: 1, z: 0}, fov_y_degrees: 5.72, focal_disparity: 0};
+      const moved = {eye: {x: 0.5, y: 0.25, z: 16}, look_at: {x: 0, y: 0, z: -4}, up: {x: 0, y: 1, z: 0}, fov_y_degrees: 5.72, focal_disparity: 1.5};
+      const jpeg_frames = {width: 256, height: 256, scheme: 1, encoding: 1, jpeg_quality: 90, subsampling: 0};
+      // WantedFrame{}: no frames, the C++ defaults in the other fields.
+      const views_alone = {width: 0, height: 0, scheme: 1, encoding: 1, jpeg_quality: 90, subsampling: 0};
+      const room = '4f1c0b7e9a2d83c6e5b1f0a7d4c39e28';
       const frames = {
         HELLO: hex(p.encode_frame(1, p.Hello, {min_version: 1, max_version: 1, capabilities: 0, client_name: 'lfloadgen', access_token: ''})),
         WELCOME: hex(p.encode_frame(1, p.Welcome, {version: 1, capabilities: 15, max_request_bytes: 65536, max_in_flight: 64, server_name: 'lfserver'})),
@@ -567,11 +574,31 @@ TEST_CASE(
         HOLDERS: hex(p.encode_frame(8, p.Holders, {dataset: 'knights', parts: [
           {first_camera: 0, end_camera: 145, here: 1, servers: ['10.0.0.1:7700']},
           {first_camera: 145, end_camera: 289, here: 0, servers: ['10.0.0.2:7700', '10.0.0.3:7700']}]})),
+        CREATE_ROOM: hex(p.encode_frame(9, p.CreateRoom, {dataset: 'default', policy: p.RoomPolicy.kSingleController, role: p.RoomRole.kController,
+          wanted: jpeg_frames, view: first})),
+        ROOM_JOINED: hex(p.encode_frame(9, p.RoomJoined, {room, dataset: 'default', policy: p.RoomPolicy.kSingleController,
+          role: p.RoomRole.kController, member: 1, controller: 1, members: 1})),
+        JOIN_ROOM: hex(p.encode_frame(2, p.JoinRoom, {room, role: p.RoomRole.kViewer, wanted: views_alone})),
+        MOVE_ROOM: hex(p.encode_frame(10, p.MoveRoom, {view: moved})),
+        ROOM_VIEW: hex(p.encode_frame(9, p.RoomViewUpdate, {sequence: 3, author: 1, controller: 1, members: 2, accepted_us: 81234567, view: moved})),
+        LEAVE_ROOM: hex(p.encode_frame(11, p.LeaveRoom)),
+        ROOM_LEFT: hex(p.encode_frame(11, p.RoomLeft, {views: 42, frames: 42, spoiled: 3})),
       };
       // And back: every whole frame decodes to what was encoded.
       const render = p.decode_frame(p.encode_frame(4, p.Render, {dataset: 'd', eye: {x: 1, y: 2, z: 3}, look_at: {x: 0, y: 0, z: -4},
         up: {x: 0, y: 1, z: 0}, fov_y_degrees: 5, width: 2, height: 3, scheme: 3, encoding: 0, jpeg_quality: 1, subsampling: 1}));
-      return {frames, render: render.decoded.message, type: render.decoded.type.kName};)");
+      // A room's messages decode to what was encoded, and their range checks are the C++ ones.
+      const view = p.decode_frame(p.encode_frame(9, p.RoomViewUpdate, {sequence: 3, author: 1, controller: 1, members: 2, accepted_us: 5, view: moved})).decoded;
+      const refused = (M, m) => p.decode_frame(p.encode_frame(1, M, m)).decoded.what;
+      const out_of_range = {
+        policy: refused(p.CreateRoom, {dataset: 'd', policy: 2, role: 1, wanted: views_alone, view: first}),
+        role: refused(p.JoinRoom, {room, role: 2, wanted: views_alone}),
+        size: refused(p.JoinRoom, {room, role: 0, wanted: {...jpeg_frames, width: 0}}),
+        quality: refused(p.JoinRoom, {room, role: 0, wanted: {...jpeg_frames, jpeg_quality: 0}}),
+        joined: refused(p.RoomJoined, {room, dataset: 'd', policy: 0, role: 3, member: 1, controller: 1, members: 1}),
+      };
+      return {frames, render: render.decoded.message, type: render.decoded.type.kName, view: view.message, view_type: view.type.kName,
+              out_of_range, names: [19, 20].map(p.error_code_name), rooms_bit: p.kCapabilityRooms};)");
     for (const auto& [name, hex] : documented_frames_hex()) {
       CAPTURE(name);
       CHECK(js["frames"][name] == hex);
@@ -579,6 +606,18 @@ TEST_CASE(
     CHECK(js["type"] == "RENDER");
     CHECK(js["render"]["eye"]["z"] == 3.0);
     CHECK(js["render"]["scheme"] == 3);
+    CHECK(js["view_type"] == "ROOM_VIEW");
+    CHECK(js["view"]["sequence"] == 3);
+    CHECK(js["view"]["view"]["eye"] == json({{"x", 0.5}, {"y", 0.25}, {"z", 16.0}}));
+    CHECK(js["view"]["view"]["focal_disparity"] == 1.5);
+    const json& refused = js["out_of_range"];
+    CHECK(refused["policy"] == "room policy 2 is not 0 (single controller) or 1 (multiple)");
+    CHECK(refused["role"] == "room role 2 is not 0 (viewer) or 1 (controller)");
+    CHECK(refused["size"] == "frame size 0x256 is outside 1..16384");
+    CHECK(refused["quality"] == "JPEG quality 0 is outside 1..100");
+    CHECK(refused["joined"] == "room role 3 is not 0 (viewer) or 1 (controller)");
+    CHECK(js["names"] == json({"unknown room", "room membership"}));
+    CHECK(js["rooms_bit"] == protocol::kCapabilityRooms);
   }
 }
 

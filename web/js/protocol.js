@@ -23,12 +23,13 @@ export const kCapabilityJpegFrames = 2;
 export const kCapabilityDatasetStream = 4;
 export const kCapabilityStats = 8;
 export const kCapabilityPartitions = 16;  // GET_HOLDERS
+export const kCapabilityRooms = 32;       // CREATE_ROOM and the rest
 
 export const ErrorCode = Object.freeze({
   kBadMagic: 1, kUnsupportedVersion: 2, kUnknownType: 3, kFrameTooLarge: 4, kMalformed: 5,
   kOutOfRange: 6, kUnknownDataset: 7, kUnknownCamera: 8, kInvalidViewpoint: 9, kUnauthorized: 10,
   kHelloRequired: 11, kBusy: 12, kInternal: 13, kShuttingDown: 14, kTimeout: 15,
-  kNotHeld: 16,
+  kNotHeld: 16, kSuperseded: 17, kForbidden: 18, kUnknownRoom: 19, kRoomMembership: 20,
 });
 
 const kErrorNames = {
@@ -36,6 +37,7 @@ const kErrorNames = {
   5: 'malformed message', 6: 'field out of range', 7: 'unknown dataset', 8: 'unknown camera',
   9: 'invalid viewpoint', 10: 'unauthorized', 11: 'hello required', 12: 'server busy',
   13: 'internal error', 14: 'shutting down', 15: 'timeout', 16: 'not held',
+  17: 'superseded', 18: 'forbidden', 19: 'unknown room', 20: 'room membership',
 };
 // The C++ to_string(ErrorCode).
 export function error_code_name(code) { return kErrorNames[code] ?? `error ${code}`; }
@@ -48,7 +50,8 @@ export const Subsampling = Object.freeze({ k420: 0, k444: 1 });
 // A field is [name, kind, argument]: u8 u16 u32 u64 (u64 as a Number: exact below 2^53) f64,
 // vec3 ({x, y, z}), rect ({x, y, width, height}), string (max bytes), data (Uint8Array, a view
 // into the received buffer), list (the element's fields), strings (max bytes: a u16 count of
-// strings), bytes3 (three u8 as an array).
+// strings), bytes3 (three u8 as an array), group (the fields of a nested struct, written inline
+// with no count: the C++ RoomView::fields called from CreateRoom::fields).
 
 function image_encoding_problem(e) { return e > 1 ? `encoding ${e} is not 0 (raw) or 1 (jpeg)` : ''; }
 function subsampling_problem(s) { return s > 1 ? `subsampling ${s} is not 0 (4:2:0) or 1 (4:4:4)` : ''; }
@@ -172,10 +175,60 @@ export const Holders = {
   },
 };
 
+// ---- Rooms: a viewpoint shared by several clients (docs/protocol.md, "Rooms") -------------------
+
+export const RoomPolicy = Object.freeze({ kSingleController: 0, kMultipleControllers: 1 });
+export const RoomRole = Object.freeze({ kViewer: 0, kController: 1 });
+
+// A room's shared viewpoint: a RENDER's view without its frame's size and format.
+const kRoomView = [
+  ['eye', 'vec3'], ['look_at', 'vec3'], ['up', 'vec3'], ['fov_y_degrees', 'f64'], ['focal_disparity', 'f64'],
+];
+// What a member receives with each viewpoint: width = height = 0, the viewpoint alone.
+const kWantedFrame = [
+  ['width', 'u16'], ['height', 'u16'], ['scheme', 'u8'], ['encoding', 'u8'], ['jpeg_quality', 'u8'], ['subsampling', 'u8'],
+];
+
+function policy_problem(p) { return p > 1 ? `room policy ${p} is not 0 (single controller) or 1 (multiple)` : ''; }
+function role_problem(r) { return r > 1 ? `room role ${r} is not 0 (viewer) or 1 (controller)` : ''; }
+// WantedFrame::out_of_range: no frames, or RENDER's frame fields.
+function wanted_problem(w) {
+  if (w.width === 0 && w.height === 0) return '';
+  return Render.out_of_range({ ...w });
+}
+
+export const CreateRoom = {
+  kType: 21, kName: 'CREATE_ROOM',
+  fields: [['dataset', 'string', kMaxNameBytes], ['policy', 'u8'], ['role', 'u8'],
+           ['wanted', 'group', kWantedFrame], ['view', 'group', kRoomView]],
+  out_of_range: (m) => policy_problem(m.policy) || role_problem(m.role) || wanted_problem(m.wanted),
+};
+export const JoinRoom = {
+  kType: 22, kName: 'JOIN_ROOM',
+  fields: [['room', 'string', kMaxNameBytes], ['role', 'u8'], ['wanted', 'group', kWantedFrame]],
+  out_of_range: (m) => role_problem(m.role) || wanted_problem(m.wanted),
+};
+export const RoomJoined = {
+  kType: 23, kName: 'ROOM_JOINED',
+  fields: [['room', 'string', kMaxNameBytes], ['dataset', 'string', kMaxNameBytes], ['policy', 'u8'],
+           ['role', 'u8'], ['member', 'u32'], ['controller', 'u32'], ['members', 'u32']],
+  out_of_range: (m) => policy_problem(m.policy) || role_problem(m.role),
+};
+export const MoveRoom = { kType: 24, kName: 'MOVE_ROOM', fields: [['view', 'group', kRoomView]] };
+export const RoomViewUpdate = {
+  kType: 25, kName: 'ROOM_VIEW',
+  fields: [['sequence', 'u64'], ['author', 'u32'], ['controller', 'u32'], ['members', 'u32'],
+           ['accepted_us', 'u64'], ['view', 'group', kRoomView]],
+};
+export const LeaveRoom = { kType: 26, kName: 'LEAVE_ROOM', fields: [] };
+export const RoomLeft = {
+  kType: 27, kName: 'ROOM_LEFT', fields: [['views', 'u64'], ['frames', 'u64'], ['spoiled', 'u64']],
+};
+
 // Every message of the protocol: the one list names, encoders and decoders derive from.
 export const MESSAGES = [Hello, Welcome, ListDatasets, DatasetList, GetMetadata, Metadata, GetImage,
   ImageData, GetDataset, DatasetEnd, Render, Frame, Ping, Pong, ErrorReply, Bye, GetStats, Stats,
-  GetHolders, Holders];
+  GetHolders, Holders, CreateRoom, JoinRoom, RoomJoined, MoveRoom, RoomViewUpdate, LeaveRoom, RoomLeft];
 
 const kByType = new Map(MESSAGES.map((m) => [m.kType, m]));
 if (kByType.size !== MESSAGES.length) throw new Error('two messages share a type number');
@@ -234,6 +287,7 @@ function write_fields(w, fields, m) {
       case 'string': w.string(v, argument); break;
       case 'data': w.u32(v.length); w.raw(v); break;
       case 'bytes3': for (let i = 0; i < 3; ++i) w.u8(v[i]); break;
+      case 'group': write_fields(w, argument, v ?? {}); break;
       case 'list':
         w.u16(v.length);
         for (const item of v) write_fields(w, argument, item);
@@ -355,6 +409,7 @@ function read_fields(r, fields) {
       case 'string': m[name] = r.string(argument); break;
       case 'data': m[name] = r.raw(r.u32()); break;
       case 'bytes3': m[name] = [r.u8(), r.u8(), r.u8()]; break;
+      case 'group': m[name] = read_fields(r, argument); break;
       case 'list': {
         const n = r.u16();
         const items = [];
