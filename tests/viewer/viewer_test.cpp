@@ -2,7 +2,8 @@
 // replays the thesis's path and its canvas is compared with lfrender's image of the same
 // viewpoint, scheme and size; the HUD's counters add up; models and datasets switch mid-session;
 // the server's WebSocket limits (oversized frames, tokens, origins) show as clear errors in the
-// page; the page's protocol module writes docs/protocol.md's example frames.
+// page; the page's protocol module writes docs/protocol.md's example frames; two pages share a
+// room (one controls, the other follows and cannot move it; control passes on when one leaves).
 //
 // Environment: LF_VIEWER_FIGURES=1 writes the screenshots into docs/figures/viewer/ (otherwise
 // into the test's temporary directory); LF_VIEWER_MEASURE=FILE runs the measurement case
@@ -476,6 +477,187 @@ TEST_CASE(
   CHECK(moves["wheel"]["view"]["z"].get<double>() > moves["drag"]["view"]["z"].get<double>());
   CHECK(moves["pinch"]["view"]["z"].get<double>() < 4);  // fingers apart: closer
   CHECK(moves["frames"].get<int>() >= 7);
+  require_no_errors(s.browser);
+}
+
+// ---- Rooms ------------------------------------------------------------------------------------
+
+// The page's room state once `condition` (a JS expression over `s`, lf.room.state()) holds.
+json room_state_when(Browser& browser, const std::string& condition) {
+  return browser.run(R"(
+    const holds = new Function('s', 'return ' + arguments[0]);
+    return new Promise((resolve, reject) => {
+      const start = performance.now();
+      const poll = () => {
+        const s = lf.room.state();
+        if (holds(s)) resolve(s);
+        else if (performance.now() - start > 10000) reject(new Error('room state never ' + arguments[0] + ': ' + JSON.stringify(s)));
+        else setTimeout(poll, 20);
+      };
+      poll();
+    });)",
+                     json::array({condition}));
+}
+
+TEST_CASE(
+    "rooms: a page creates a room, a second page joins it by its link as a viewer and follows the "
+    "controller's moves, cannot move it itself, and both leave") {
+  Stage s;
+  const std::uint16_t port = s.server.http_port();
+  const std::string query = "model=local&dataset=synth-raw&size=64x48&scheme=uv-bilinear";
+  REQUIRE(open_viewer(s.browser, port, query) == "");
+
+  // A creates the room from its view, and controls it.
+  const json created = s.browser.run("return lf.room.create('single')");
+  INFO("created: " << created.dump());
+  const std::string name = created["member_of"].get<std::string>();
+  CHECK(name.size() == 32);
+  CHECK(created["role"] == "controller");
+  CHECK(created["member"] == 1);
+  CHECK(created["in_control"] == true);
+  CHECK(created["dataset"] == "synth-raw");
+  const std::string link = s.browser.run("return lf.room.link('viewer')").get<std::string>();
+  CHECK(link.find("room=" + name) != std::string::npos);
+  CHECK(link.find("role=viewer") != std::string::npos);
+
+  // B opens the link: joined as a viewer, at the room's view.
+  Browser viewer(s.tmp.path());
+  viewer.open(link);
+  REQUIRE(viewer.run_error("return lf.ready.then(() => true)") == "");
+  const json joined = room_state_when(viewer, "s.sequence > 0");
+  INFO("joined: " << joined.dump());
+  CHECK(joined["member_of"] == name);
+  CHECK(joined["role"] == "viewer");
+  CHECK(joined["member"] == 2);
+  CHECK(joined["controller"] == 1);
+  CHECK(joined["members"] == 2);
+  CHECK(joined["in_control"] == false);
+  CHECK(joined["view"] == room_state_when(s.browser, "s.sequence > 0")["view"]);
+  const std::string status = viewer.run("return lf.room.status_text()").get<std::string>();
+  CHECK(status.find("member 2 (viewer)") != std::string::npos);
+  CHECK(status.find("member 1 controls") != std::string::npos);
+  CHECK(status.find("2 members") != std::string::npos);
+
+  // A moves: B receives that view (the same sequence number and view) and draws it, the pixels
+  // lfrender's of the viewpoint.
+  const json to = {{"x", 0.45}, {"y", -0.3}, {"z", 3}};
+  const json moved = s.browser.run(
+      "return lf.view(arguments[0]).then(() => lf.room.moved()).then(() => lf.room.state())",
+      json::array({to}));
+  INFO("moved: " << moved.dump());
+  CHECK(moved["sequence"].get<int>() > joined["sequence"].get<int>());
+  CHECK(moved["moves_sent"] == 1);
+  CHECK(moved["moves_refused"] == 0);
+  const json followed =
+      room_state_when(viewer, "s.sequence === " + std::to_string(moved["sequence"].get<int>()));
+  CHECK(followed["view"] == moved["view"]);
+  CHECK(followed["author"] == 1);
+  const json capture = viewer.run(
+      "return lf.session.idle().then(() => ({...lf.read_pixels(), view: arguments[0], nav: "
+      "lf.navigation.state()}))",
+      json::array({to}));
+  CHECK(capture["nav"]["view"]["x"].get<double>() == doctest::Approx(0.45));
+  CHECK(capture["nav"]["view"]["z"].get<double>() == doctest::Approx(3));
+  check_capture(s.tmp, s.datasets.path("synth-raw"), capture, "uv-bilinear", false,
+                "a room's viewer following its controller");
+  screenshot(viewer, s.tmp, "room");
+
+  // B cannot move it: its keys move nothing and send no MOVE_ROOM; lf.view is refused in the
+  // page; a MOVE_ROOM sent anyway is refused by the server (FORBIDDEN), shown in B's errors.
+  const json held = viewer.run(R"(
+    const before = lf.navigation.state();
+    document.dispatchEvent(new KeyboardEvent('keydown', {key: 'ArrowLeft', bubbles: true}));
+    document.dispatchEvent(new KeyboardEvent('keydown', {key: 'r', bubbles: true}));
+    return lf.session.idle().then(() => lf.view({x: 0, y: 0, z: 4}).then(() => 'moved', (e) => e.message))
+      .then((refused) => lf.room.force_move({x: 0, y: 0, z: 4}).then(() => 'moved', (e) => e.message)
+      .then((forced) => ({refused, forced, before, after: lf.navigation.state(), inputs: lf.room.refused_inputs(),
+                          state: lf.room.state(), errors: lf.errors, status: document.getElementById('status').textContent})));)");
+  INFO("held: " << held.dump());
+  CHECK(held["after"] == held["before"]);
+  CHECK(held["inputs"] == 2);
+  CHECK(held["refused"].get<std::string>().find("follows the room's view") != std::string::npos);
+  CHECK(held["forced"].get<std::string>().find("forbidden") != std::string::npos);
+  CHECK(held["forced"].get<std::string>().find("as a viewer: only controllers move its view") !=
+        std::string::npos);
+  CHECK(held["state"]["moves_sent"] == 1);  // the forced one alone
+  CHECK(held["state"]["moves_refused"] == 1);
+  CHECK(held["state"]["sequence"] == moved["sequence"]);
+  CHECK(held["status"].get<std::string>().find("member 1 moves the view") != std::string::npos);
+  REQUIRE(held["errors"].size() == 1);
+  CHECK(held["errors"][0]["source"] == "room");
+  CHECK(held["errors"][0]["message"].get<std::string>().find("forbidden") != std::string::npos);
+  CHECK(s.browser.run("return lf.room.state().sequence") == moved["sequence"]);
+
+  // A member joins no other room before it leaves.
+  CHECK(viewer.run("return lf.room.join('nosuchroom', 'viewer').then(() => '', (e) => e.message)")
+            .get<std::string>()
+            .find("already a member of room " + name) != std::string::npos);
+
+  // B leaves: ROOM_LEFT counts what it was sent (views, no frames); A's next move no longer
+  // reaches it, and A sees one member.
+  const json left =
+      viewer.run("return lf.room.leave().then((left) => ({left, state: lf.room.state()}))");
+  INFO("left: " << left.dump());
+  CHECK(left["left"]["views"].get<int>() >= 2);
+  CHECK(left["left"]["frames"] == 0);
+  CHECK(left["state"]["member_of"] == "");
+  CHECK(viewer.run("return lf.room.status_text()").get<std::string>().find("not in a room") !=
+        std::string::npos);
+  // A room that does not exist, and a role that is not one, are clear errors.
+  CHECK(viewer.run("return lf.room.join('nosuchroom', 'viewer').then(() => '', (e) => e.message)")
+            .get<std::string>()
+            .find("unknown room: no room named \"nosuchroom\"") != std::string::npos);
+  CHECK(viewer
+            .run("return lf.room.join(arguments[0], 'boss').then(() => '', (e) => e.message)",
+                 json::array({name}))
+            .get<std::string>()
+            .find("room role \"boss\" is not viewer or controller") != std::string::npos);
+  const json again = s.browser.run(
+      "return lf.view({x: -0.2, y: 0.1, z: 4}).then(() => lf.room.moved()).then(() => "
+      "lf.room.state())");
+  CHECK(again["sequence"].get<int>() == moved["sequence"].get<int>() + 1);
+  CHECK(again["members"] == 1);
+  CHECK(viewer.run("return lf.room.state().sequence") == 0);
+
+  // B joins again as a controller: under a single controller, not in control while A is, so
+  // its keys still move nothing.
+  const json waiting = viewer.run(R"(
+    return lf.room.join(arguments[0], 'controller').then(() => {
+      document.dispatchEvent(new KeyboardEvent('keydown', {key: 'ArrowLeft', bubbles: true}));
+      return lf.room.state();
+    });)",
+                                  json::array({name}));
+  INFO("waiting: " << waiting.dump());
+  CHECK(waiting["role"] == "controller");
+  CHECK(waiting["member"] == 3);
+  CHECK(waiting["controller"] == 1);
+  CHECK(waiting["in_control"] == false);
+  CHECK(waiting["moves_sent"] == 0);
+  CHECK(viewer.run("return lf.room.refused_inputs()") == 3);
+
+  // A leaves: its navigation moves its own view again, with no MOVE_ROOM; control passes to B,
+  // whose keys now move the room, from the room's view.
+  const json a_left = s.browser.run(
+      "return lf.room.leave().then(() => lf.view({x: 0.1, y: 0.1, z: 4})).then(() => "
+      "lf.room.state())");
+  CHECK(a_left["member_of"] == "");
+  CHECK(a_left["moves_sent"] == 2);
+  const json in_control = room_state_when(viewer, "s.in_control");
+  CHECK(in_control["controller"] == 3);
+  CHECK(in_control["author"] == 0);  // the server passed control on
+  const json b_moved = viewer.run(R"(
+    document.dispatchEvent(new KeyboardEvent('keydown', {key: 'ArrowRight', bubbles: true}));
+    return lf.room.moved().then(() => ({state: lf.room.state(), nav: lf.navigation.state(), inputs: lf.room.refused_inputs(),
+                                        errors: lf.errors.length}));)");
+  INFO("b moved: " << b_moved.dump());
+  CHECK(b_moved["state"]["moves_sent"] == 1);
+  CHECK(b_moved["state"]["moves_refused"] == 0);
+  CHECK(b_moved["state"]["sequence"].get<int>() > in_control["sequence"].get<int>());
+  CHECK(b_moved["state"]["author"] == 3);
+  CHECK(b_moved["nav"]["view"]["x"].get<double>() == doctest::Approx(-0.2 + 0.05));
+  CHECK(b_moved["inputs"] == 3);
+  CHECK(b_moved["errors"] == 1);  // the forced move's refusal alone
+  CHECK(viewer.run("return lf.room.leave().then((left) => left.frames)") == 0);
   require_no_errors(s.browser);
 }
 

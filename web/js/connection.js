@@ -34,7 +34,7 @@ export class Connection {
   constructor(url) {
     this.url = url;
     this.socket = null;
-    this.pending = new Map();  // request id -> { replies: [], waiters: [] }
+    this.pending = new Map();  // request id -> { replies: [], waiters: [], stream }
     this.next_id = 1;
     this.failure = null;
     this.welcome = null;
@@ -96,7 +96,7 @@ export class Connection {
   send(M, m = {}, flags = 0) {
     const id = this.next_id++;
     this.send_bytes(proto.encode_frame(id, M, m, flags));
-    this.pending.set(id, { replies: [], waiters: [] });
+    this.pending.set(id, { replies: [], waiters: [], stream: null });
     return id;
   }
 
@@ -121,6 +121,18 @@ export class Connection {
       }, timeout_ms);
       p.waiters.push(waiter);
     });
+  }
+
+  // Hands every reply to request `id`, those already arrived and those to come, to
+  // on_reply(reply) as it arrives instead of queueing it: for a request answered by a stream of
+  // replies (a room's JOIN_ROOM: its views until LEAVE_ROOM). on_failure(error) is called once if
+  // the connection fails (or has failed) meanwhile; forget(id) ends the stream.
+  stream(id, on_reply, on_failure) {
+    const p = this.pending.get(id);
+    if (!p) throw new ClientError('protocol', `no request ${id} is pending`);
+    p.stream = { on_reply, on_failure };
+    while (p.replies.length > 0) on_reply(p.replies.shift());
+    if (this.failure) on_failure(this.failure);
   }
 
   has_reply(id) { return (this.pending.get(id)?.replies.length ?? 0) > 0; }
@@ -178,6 +190,10 @@ export class Connection {
       this.discarded_bytes += bytes.length;
       return;
     }
+    if (p.stream) {
+      p.stream.on_reply(reply);
+      return;
+    }
     const waiter = p.waiters.shift();
     if (waiter) {
       clearTimeout(waiter.timer);
@@ -196,6 +212,7 @@ export class Connection {
         w.reject(error);
       }
       p.waiters = [];
+      if (p.stream) p.stream.on_failure(error);
     }
     if (!quiet && this.on_failure) this.on_failure(error);
   }

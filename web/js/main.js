@@ -13,6 +13,7 @@ import { compute_footprint } from './footprint.js';
 import { kModes } from './models.js';
 import { kPrefetchModes } from './predict.js';
 import * as proto from './protocol.js';
+import { Room, room_view_of, same_view, thesis_state_of } from './room.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -59,8 +60,22 @@ try {
 }
 const session = new Session(renderer, { url: query.get('server') || default_server_url(location), token: query.get('token') || '', report });
 session.options = { ...session.options, ...initial };
-const navigation = new Navigation((state) => { if (session.model) session.show(state).catch(() => {}); });
+const room = new Room(session, report);
+const navigation = new Navigation((state) => { navigate(state).catch(() => {}); });
 navigation.attach($('view'));
+
+// Shows a navigation state; in a room, the member in control also moves the room there (the
+// room spoils its moves as the frame loop spoils its frames: one in flight, the newest waiting).
+let shown_room_view = null;  // the room view last given to the frame loop
+function navigate(state) {
+  if (!session.model) return Promise.resolve({ superseded: true });
+  const shown = session.show(state);
+  if (room.is_member() && room.in_control()) {
+    shown_room_view = room_view_of(session.viewer_for(state));
+    room.move(shown_room_view).catch(() => {});  // a refusal is reported by the room
+  }
+  return shown;
+}
 
 function fill(select, entries, value) {
   select.replaceChildren(...entries.map(([v, label]) => new Option(label, v)));
@@ -93,7 +108,7 @@ async function apply(changes = {}) {
   try {
     const setup = await session.configure(options);
     $('status').textContent = '';
-    await session.show(navigation.state());
+    await session.show(current_state());
     return setup;
   } catch (e) {
     $('status').textContent = '';
@@ -106,6 +121,125 @@ for (const id of ['dataset', 'model', 'scheme', 'size', 'encoding', 'prefetch'])
 }
 $('reset').addEventListener('click', () => navigation.reset());
 $('play').addEventListener('click', () => replay($('path').value).catch((e) => report('path', e.message)));
+
+// ---- Rooms ----------------------------------------------------------------------------------------
+
+// What the page shows now: the room's view while following it, else the navigation's.
+function current_state() {
+  if (room.is_member() && !room.in_control() && room.update && session.dataset) {
+    return { ...thesis_state_of(session.dataset.geometry, room.update.view), room_view: room.update.view };
+  }
+  return navigation.state();
+}
+
+// A view from the room's stream: shown unless it is this member's own move, already on screen or
+// about to be replaced by a newer move of its own (showing it would make the view jump back).
+room.on_view((update) => {
+  if (same_view(update.view, shown_room_view)) return;
+  if (update.author === room.joined.member && room.moving()) return;
+  follow(update.view);
+});
+
+let refocus_warned = false;
+// Draws a room's view as the room has it (its eye, look-at, up and field of view), and puts the
+// navigation there, so that it goes on from the room's view if control passes to this member.
+function follow(view) {
+  shown_room_view = view;
+  // Before the model is set up on the room's dataset there is nothing to draw it with; the join
+  // shows the room's newest view once it is.
+  if (!session.model || !session.dataset || session.dataset.metadata.dataset !== room.joined.dataset) return;
+  if (view.focal_disparity !== 0 && session.options.model !== 'remote' && !refocus_warned) {
+    refocus_warned = true;
+    report('room', `the room's view is refocused (disparity ${view.focal_disparity}); the ${session.options.model} model draws ` +
+                   'the slab\'s own focal plane: choose the remote model to see it refocused');
+  }
+  const state = thesis_state_of(session.dataset.geometry, view);
+  navigation.set(state.view, state.look, false);
+  session.show({ ...state, room_view: view }).catch(() => {});
+}
+
+function rooms_offered() {
+  return !!(session.welcome && (session.welcome.capabilities & proto.kCapabilityRooms));
+}
+
+// Creates a room on the current dataset from the current view, this page its controller.
+async function create_room(policy = $('room-policy').value) {
+  if (!rooms_offered()) throw new Error('this server does not offer rooms');
+  if (!session.model) throw new Error('creating a room: set up a dataset first');
+  const view = room_view_of(session.viewer_for(navigation.state()));
+  const state = await room.create({ dataset: session.dataset.metadata.dataset, policy, view });
+  shown_room_view = view;  // on screen already
+  refocus_warned = false;
+  return state;
+}
+
+// Joins a room and shows its view, setting the model up on the room's dataset first if this page
+// shows another.
+async function join_room(name, role = $('room-role').value) {
+  if (!rooms_offered()) throw new Error('this server does not offer rooms');
+  const state = await room.join(name, role);
+  refocus_warned = false;
+  if (!session.dataset || session.dataset.metadata.dataset !== state.dataset) {
+    if (![...$('dataset').options].some((o) => o.value === state.dataset)) $('dataset').append(new Option(state.dataset, state.dataset));
+    $('dataset').value = state.dataset;
+    await apply({ dataset: state.dataset });
+  }
+  if (room.update) follow(room.update.view);
+  return room.state();
+}
+
+async function leave_room() {
+  const left = await room.leave();
+  return left;
+}
+
+// This page's URL with the room's name and a role: what another viewer opens to join.
+function room_link(role) {
+  const j = room.joined;
+  if (!j) return '';
+  const url = new URL(location.href);
+  url.searchParams.delete('path');
+  url.searchParams.set('dataset', j.dataset);
+  url.searchParams.set('room', j.room);
+  url.searchParams.set('role', role);
+  return url.toString();
+}
+
+function update_room_panel() {
+  const s = room.state();
+  const member = room.is_member();
+  navigation.locked = member && !s.in_control;
+  $('dataset').disabled = member;  // a room is on one dataset
+  for (const id of ['room-create', 'room-join', 'room-role', 'room-policy']) $(id).disabled = member || room.busy || !rooms_offered();
+  $('room-name').readOnly = member;  // the room's name, to copy
+  $('room-leave').disabled = !member || room.busy;
+  $('room-links').hidden = !member;
+  if (member) {
+    $('room-name').value = s.member_of;
+    $('room-link-viewer').href = room_link('viewer');
+    $('room-link-controller').href = room_link('controller');
+    const who = s.policy === 'multiple' ? 'every controller moves it' : s.controller ? `member ${s.controller} controls` : 'no one controls';
+    $('room-status').textContent = `room ${s.member_of} on ${s.dataset} · member ${s.member} (${s.role}${s.in_control ? ', in control' : ''}) · ` +
+                                   `${who} · ${s.members} member${s.members === 1 ? '' : 's'} · view ${s.sequence}`;
+  } else if (session.welcome && !rooms_offered()) {
+    $('room-status').textContent = 'this server does not offer rooms';
+  } else if (s.left) {
+    $('room-status').textContent = s.left.lost ? `not in a room (the last one was lost: ${s.left.lost})`
+                                               : `not in a room (left the last one after ${s.left.views} views, ${s.left.spoiled} spoiled)`;
+  } else {
+    $('room-status').textContent = 'not in a room';
+  }
+}
+room.on_update(update_room_panel);
+session.on_update(update_room_panel);
+navigation.on_refused = () => {
+  const s = room.state();
+  $('status').textContent = `following room ${s.member_of}: ${s.controller ? `member ${s.controller}` : 'its controller'} moves the view`;
+};
+const run_room = (f) => f().catch((e) => report('room', e.message)).finally(update_room_panel);
+$('room-create').addEventListener('click', () => run_room(() => create_room()));
+$('room-join').addEventListener('click', () => run_room(() => join_room($('room-name').value)));
+$('room-leave').addEventListener('click', () => run_room(leave_room));
 
 // ---- Paths ----------------------------------------------------------------------------------------
 
@@ -163,8 +297,29 @@ window.lf = {
     }
     return apply(changes);
   },
-  // Shows one viewpoint { x, y, z } (thesis units), with an optional look-at.
-  view: (view, look) => { navigation.set(view, look, false); return session.show(navigation.state()); },
+  // Shows one viewpoint { x, y, z } (thesis units), with an optional look-at; in a room, moves the
+  // room there (refused while following it).
+  view: (view, look) => {
+    if (room.is_member() && !room.in_control()) {
+      return Promise.reject(new Error(`member ${room.joined.member} of room ${room.joined.room} follows the room's view: it does not move it`));
+    }
+    navigation.set(view, look, false);
+    return navigate(navigation.state());
+  },
+  // The room panel: state(), create(policy), join(name, role), leave(), link(role); moved()
+  // resolves when no move is in flight; force_move(view, look) sends MOVE_ROOM whatever this
+  // member's role (the server's refusal shows in the errors).
+  room: {
+    state: () => room.state(),
+    create: (policy) => create_room(policy),
+    join: (name, role) => join_room(name, role),
+    leave: leave_room,
+    link: room_link,
+    moved: () => room.moved(),
+    force_move: (view, look) => room.move(room_view_of(session.viewer_for({ view, look: look || { x: 0, y: 0, z: -1 } })), { force: true }),
+    refused_inputs: () => navigation.refused,
+    status_text: () => $('room-status').textContent,
+  },
   replay,
   read_pixels,
   counters: () => session.counters(),
@@ -195,6 +350,13 @@ window.lf.ready = (async () => {
   if (session.datasets.length === 0) report('server', 'the server lists no datasets');
   $('server').textContent = `${session.welcome.server_name} · ${session.url}`;
   if (query.get('autostart') !== '0' && session.datasets.length) await apply();
+  update_room_panel();
+  // A room's link: joined once the page is set up; a failure is the page's error, not the page's end.
+  if (query.get('room') !== null) {
+    await join_room(query.get('room'), query.get('role') || 'viewer').catch((e) => report('room', e.message));
+  } else if (query.get('role') !== null) {
+    report('room', `role=${query.get('role')} without room=NAME: no room to join`);
+  }
   if (query.get('path')) await replay(query.get('path'));
   return session.datasets;
 })();

@@ -160,6 +160,7 @@ class RemoteModel {
       fov_y_degrees: viewer.fov_y_degrees, width: viewer.width, height: viewer.height,
       scheme: this.options.scheme, encoding: jpeg ? proto.ImageEncoding.kJpeg : proto.ImageEncoding.kRaw,
       jpeg_quality: this.options.jpeg_quality, subsampling: proto.Subsampling.k420,
+      focal_disparity: viewer.focal_disparity ?? 0,  // a room's refocused view
     });
     let r;
     try {

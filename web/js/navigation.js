@@ -16,7 +16,20 @@ export class Navigation {
   // on_change(state) is called with { view, look } after every move.
   constructor(on_change) {
     this.on_change = on_change;
+    // While locked (a room member following the room's view) input moves nothing: each refused
+    // move is counted and on_refused() is called, so the page can say why.
+    this.locked = false;
+    this.refused = 0;
+    this.on_refused = () => {};
     this.reset(false);
+  }
+
+  // Whether a move by input is refused.
+  refuse() {
+    if (!this.locked) return false;
+    ++this.refused;
+    this.on_refused();
+    return true;
   }
 
   state() { return { view: { ...this.view }, look: { ...this.look } }; }
@@ -27,14 +40,19 @@ export class Navigation {
     if (notify) this.on_change(this.state());
   }
 
-  reset(notify = true) { this.set(kHome.view, kHome.look, notify); }
+  reset(notify = true) {
+    if (notify && this.refuse()) return;
+    this.set(kHome.view, kHome.look, notify);
+  }
 
   orbit(dx, dy) {
+    if (this.refuse()) return;
     this.view = vec3(clamp(this.view.x + dx, -3, 3), clamp(this.view.y + dy, -3, 3), this.view.z);
     this.on_change(this.state());
   }
 
   pan(dx, dy) {
+    if (this.refuse()) return;
     const x = clamp(this.view.x + dx, -3, 3) - this.view.x, y = clamp(this.view.y + dy, -3, 3) - this.view.y;
     this.view = vec3(this.view.x + x, this.view.y + y, this.view.z);
     this.look = vec3(this.look.x + x, this.look.y + y, this.look.z);
@@ -43,6 +61,7 @@ export class Navigation {
 
   // factor > 1 moves away.
   zoom(factor) {
+    if (this.refuse()) return;
     const z = clamp((this.view.z + 1) * factor - 1, -0.9, 60);
     this.view = vec3(this.view.x, this.view.y, z);
     this.on_change(this.state());

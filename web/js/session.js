@@ -8,6 +8,7 @@ import * as proto from './protocol.js';
 import { Connection, describe_error } from './connection.js';
 import { make_model } from './models.js';
 import { viewer_at } from './geometry.js';
+import { viewer_of } from './room.js';
 
 const now = () => performance.now();
 
@@ -100,7 +101,10 @@ export class Session {
     return setup;
   }
 
+  // The viewer of a state: a navigation state { view, look } in thesis units, or a room's view
+  // ({ room_view }: world units, drawn as the room has it) at this page's frame size.
   viewer_for(state) {
+    if (state.room_view) return viewer_of(state.room_view, this.options.width, this.options.height);
     const look = state.look && (state.look.x !== 0 || state.look.y !== 0 || state.look.z !== -1) ? state.look : null;
     return viewer_at(this.dataset.geometry, state.view, look, this.options.width, this.options.height);
   }
