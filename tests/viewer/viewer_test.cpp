@@ -619,15 +619,19 @@ TEST_CASE(
   CHECK(again["members"] == 1);
   CHECK(viewer.run("return lf.room.state().sequence") == 0);
 
-  // B joins again as a controller: under a single controller, not in control while A is, so
-  // its keys still move nothing.
+  // B, showing another dataset now, joins again as a controller: the page is set up on the
+  // room's dataset at the room's view; under a single controller, B is not in control while A
+  // is, so its keys still move nothing.
   const json waiting = viewer.run(R"(
-    return lf.room.join(arguments[0], 'controller').then(() => {
+    return lf.configure({dataset: 'tiled'}).then(() => lf.room.join(arguments[0], 'controller')).then(() => {
       document.dispatchEvent(new KeyboardEvent('keydown', {key: 'ArrowLeft', bubbles: true}));
-      return lf.room.state();
+      return lf.session.idle().then(() => ({...lf.room.state(), shown: lf.counters().dataset, nav: lf.navigation.state()}));
     });)",
                                   json::array({name}));
   INFO("waiting: " << waiting.dump());
+  CHECK(waiting["shown"] == "synth-raw");
+  CHECK(waiting["nav"]["view"]["x"].get<double>() == doctest::Approx(-0.2));
+  CHECK(waiting["nav"]["view"]["y"].get<double>() == doctest::Approx(0.1));
   CHECK(waiting["role"] == "controller");
   CHECK(waiting["member"] == 3);
   CHECK(waiting["controller"] == 1);

@@ -124,9 +124,12 @@ $('play').addEventListener('click', () => replay($('path').value).catch((e) => r
 
 // ---- Rooms ----------------------------------------------------------------------------------------
 
+// Whether this page follows a room's view (a member not in control) rather than moving its own.
+function following() { return room.is_member() && !room.in_control(); }
+
 // What the page shows now: the room's view while following it, else the navigation's.
 function current_state() {
-  if (room.is_member() && !room.in_control() && room.update && session.dataset) {
+  if (following() && room.update && session.dataset) {
     return { ...thesis_state_of(session.dataset.geometry, room.update.view), room_view: room.update.view };
   }
   return navigation.state();
@@ -183,15 +186,13 @@ async function join_room(name, role = $('room-role').value) {
     if (![...$('dataset').options].some((o) => o.value === state.dataset)) $('dataset').append(new Option(state.dataset, state.dataset));
     $('dataset').value = state.dataset;
     await apply({ dataset: state.dataset });
+    // The views that arrived meanwhile were not drawn (another dataset's model): the newest is.
+    if (room.update) follow(room.update.view);
   }
-  if (room.update) follow(room.update.view);
   return room.state();
 }
 
-async function leave_room() {
-  const left = await room.leave();
-  return left;
-}
+const leave_room = () => room.leave();
 
 // This page's URL with the room's name and a role: what another viewer opens to join.
 function room_link(role) {
@@ -208,7 +209,7 @@ function room_link(role) {
 function update_room_panel() {
   const s = room.state();
   const member = room.is_member();
-  navigation.locked = member && !s.in_control;
+  navigation.locked = following();
   $('dataset').disabled = member;  // a room is on one dataset
   for (const id of ['room-create', 'room-join', 'room-role', 'room-policy']) $(id).disabled = member || room.busy || !rooms_offered();
   $('room-name').readOnly = member;  // the room's name, to copy
@@ -248,6 +249,7 @@ let replaying = false;
 // optionally reading the canvas back at some frames. Returns the frames' costs and the captures.
 async function replay(name_or_url, { capture = [], frames = 0 } = {}) {
   if (replaying) throw new Error('a path is already being replayed');
+  if (following()) throw new Error(`member ${room.joined.member} of room ${room.joined.room} follows the room's view: it replays no path`);
   replaying = true;
   try {
     const path = await fetch_path(name_or_url);
@@ -257,7 +259,7 @@ async function replay(name_or_url, { capture = [], frames = 0 } = {}) {
     for (let i = 0; i < points.length; ++i) {
       const p = points[i];
       navigation.set(p.view, p.look_at || undefined, false);
-      const cost = await session.show(navigation.state());
+      const cost = await navigate(navigation.state());  // in control of a room, the room follows
       costs.push(cost);
       if (capture.includes(i)) captures.push({ index: i, view: p.view, look_at: p.look_at, ...read_pixels() });
     }
@@ -300,7 +302,7 @@ window.lf = {
   // Shows one viewpoint { x, y, z } (thesis units), with an optional look-at; in a room, moves the
   // room there (refused while following it).
   view: (view, look) => {
-    if (room.is_member() && !room.in_control()) {
+    if (following()) {
       return Promise.reject(new Error(`member ${room.joined.member} of room ${room.joined.room} follows the room's view: it does not move it`));
     }
     navigation.set(view, look, false);
