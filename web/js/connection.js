@@ -1,7 +1,8 @@
 // A protocol connection over the server's WebSocket (/ws: one protocol frame per binary message
 // each way), as client/connection.h is over TCP: open() connects and handshakes, send() queues a
 // request and returns its id, receive(id) awaits that request's next reply. Any number of
-// requests may be in flight (pipelining); replies are routed by id. Connection failures,
+// requests may be in flight (pipelining); replies are routed by id; stream(id) hands each reply
+// of a request answered by many (a room's views) to a callback. Connection failures,
 // timeouts and malformed replies are ClientErrors; server ERROR replies arrive as replies, except
 // a connection-level one (request id 0) or a fatal one, which also fail the connection.
 
