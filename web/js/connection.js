@@ -1,7 +1,8 @@
 // A protocol connection over the server's WebSocket (/ws: one protocol frame per binary message
 // each way), as client/connection.h is over TCP: open() connects and handshakes, send() queues a
 // request and returns its id, receive(id) awaits that request's next reply. Any number of
-// requests may be in flight (pipelining); replies are routed by id. Connection failures,
+// requests may be in flight (pipelining); replies are routed by id; stream(id) hands each reply
+// of a request answered by many (a room's views) to a callback. Connection failures,
 // timeouts and malformed replies are ClientErrors; server ERROR replies arrive as replies, except
 // a connection-level one (request id 0) or a fatal one, which also fail the connection.
 
@@ -34,7 +35,7 @@ export class Connection {
   constructor(url) {
     this.url = url;
     this.socket = null;
-    this.pending = new Map();  // request id -> { replies: [], waiters: [] }
+    this.pending = new Map();  // request id -> { replies: [], waiters: [], stream }
     this.next_id = 1;
     this.failure = null;
     this.welcome = null;
@@ -96,7 +97,7 @@ export class Connection {
   send(M, m = {}, flags = 0) {
     const id = this.next_id++;
     this.send_bytes(proto.encode_frame(id, M, m, flags));
-    this.pending.set(id, { replies: [], waiters: [] });
+    this.pending.set(id, { replies: [], waiters: [], stream: null });
     return id;
   }
 
@@ -121,6 +122,18 @@ export class Connection {
       }, timeout_ms);
       p.waiters.push(waiter);
     });
+  }
+
+  // Hands every reply to request `id`, those already arrived and those to come, to
+  // on_reply(reply) as it arrives instead of queueing it: for a request answered by a stream of
+  // replies (a room's JOIN_ROOM: its views until LEAVE_ROOM). on_failure(error) is called once if
+  // the connection fails (or has failed) meanwhile; forget(id) ends the stream.
+  stream(id, on_reply, on_failure) {
+    const p = this.pending.get(id);
+    if (!p) throw new ClientError('protocol', `no request ${id} is pending`);
+    p.stream = { on_reply, on_failure };
+    while (p.replies.length > 0) on_reply(p.replies.shift());
+    if (this.failure) on_failure(this.failure);
   }
 
   has_reply(id) { return (this.pending.get(id)?.replies.length ?? 0) > 0; }
@@ -178,6 +191,10 @@ export class Connection {
       this.discarded_bytes += bytes.length;
       return;
     }
+    if (p.stream) {
+      p.stream.on_reply(reply);
+      return;
+    }
     const waiter = p.waiters.shift();
     if (waiter) {
       clearTimeout(waiter.timer);
@@ -196,6 +213,7 @@ export class Connection {
         w.reject(error);
       }
       p.waiters = [];
+      if (p.stream) p.stream.on_failure(error);
     }
     if (!quiet && this.on_failure) this.on_failure(error);
   }
