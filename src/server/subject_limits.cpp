@@ -5,7 +5,8 @@
 namespace lf::server {
 
 SubjectLimits::SubjectLimits(Settings settings) : settings_(settings) {
-  if (settings_.render_burst <= 0) settings_.render_burst = std::max(1.0, settings_.renders_per_second);
+  if (settings_.render_burst <= 0)
+    settings_.render_burst = std::max(1.0, settings_.renders_per_second);
 }
 
 SubjectLimits::Entry& SubjectLimits::entry(const std::string& subject, Clock::time_point now) {

@@ -141,7 +141,7 @@ export const Frame = {
 export const Ping = { kType: 13, kName: 'PING', fields: [['payload', 'u64']] };
 export const Pong = { kType: 14, kName: 'PONG', fields: [['payload', 'u64'], ['server_time_us', 'u64']] };
 export const ErrorReply = {
-  kType: 15, kName: 'ERROR', fields: [['code', 'u16'], ['message', 'string', kMaxMessageBytes]],
+  kType: 15, kName: 'ERROR', fields: [['code', 'u16'], ['message', 'string', kMaxMessageBytes], ['retry_after_s', 'trailing_f64']],
 };
 export const Bye = { kType: 16, kName: 'BYE', fields: [] };
 export const GetStats = { kType: 17, kName: 'GET_STATS', fields: [] };
