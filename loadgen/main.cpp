@@ -53,6 +53,13 @@ int run_command(int argc, const char* const* argv) {
   add("token-file", po::value<std::string>(),
       "read the access token from this file (a signed token from lfserver token; surrounding "
       "whitespace is ignored)");
+  add("tls-ca", po::value<std::string>(),
+      "speak TLS to the server (its --tls-cert), verifying its certificate against the CAs of "
+      "this file (PEM)");
+  add("tls-cert", po::value<std::string>(),
+      "with --tls-ca: present this client certificate (PEM), for a server that asks for one "
+      "(its --tls-client-ca); needs --tls-key");
+  add("tls-key", po::value<std::string>(), "the client certificate's private key (PEM)");
   add("http-tiles", po::value<std::string>(),
       "HOST:PORT[,HOST:PORT...]: on-demand and local clients fetch stored tiles over HTTP from\n"
       "these (lfserver's --http-port, or a cache in front of it such as\n"
@@ -127,6 +134,17 @@ int run_command(int argc, const char* const* argv) {
   if (vm.count("token-file")) {
     if (!cfg.token.empty()) throw cli::UsageError("give --token or --token-file, not both");
     cfg.token = auth::read_token_file(vm["token-file"].as<std::string>());
+  }
+  if (vm.count("tls-ca")) {
+    client::TlsOptions tls{
+        .ca_file = vm["tls-ca"].as<std::string>(), .certificate_file = {}, .key_file = {}};
+    if (vm.count("tls-cert")) tls.certificate_file = vm["tls-cert"].as<std::string>();
+    if (vm.count("tls-key")) tls.key_file = vm["tls-key"].as<std::string>();
+    if (tls.certificate_file.empty() != tls.key_file.empty())
+      throw cli::UsageError("--tls-cert and --tls-key go together");
+    cfg.tls = client::make_tls_context(tls);
+  } else if (vm.count("tls-cert") || vm.count("tls-key")) {
+    throw cli::UsageError("--tls-cert and --tls-key need --tls-ca (TLS)");
   }
   if (vm.count("http-tiles")) {
     try {

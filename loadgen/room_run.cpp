@@ -117,6 +117,7 @@ class RoomClient : public std::enable_shared_from_this<RoomClient> {
   asio::awaitable<void> session() {
     const RunConfig& cfg = run_.config;
     connection_ = std::make_shared<Connection>(io_);
+    connection_->use_tls(cfg.tls);
     try {
       co_await connection_->open(cfg.servers, "lfloadgen-room-" + std::to_string(index_), cfg.token,
                                  cfg.connect_timeout, cfg.reconnect);

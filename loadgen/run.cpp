@@ -42,6 +42,7 @@ Probe probe(const RunConfig& cfg) {
       io,
       [&]() -> asio::awaitable<void> {
         auto c = std::make_shared<Connection>(io);
+        c->use_tls(cfg.tls);
         co_await c->open(cfg.servers, "lfloadgen-probe", cfg.token, cfg.connect_timeout,
                          client::ReconnectPolicy{});
         std::uint32_t id = c->send(proto::ListDatasets{});
@@ -147,6 +148,7 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
   asio::awaitable<void> session() {
     const RunConfig& cfg = shared_.config;
     connection_ = std::make_shared<Connection>(io_);
+    connection_->use_tls(cfg.tls);
     try {
       co_await connection_->open(cfg.servers, "lfloadgen-" + std::to_string(index_), cfg.token,
                                  cfg.connect_timeout, cfg.reconnect);

@@ -24,6 +24,8 @@ struct RunConfig {
   std::vector<client::Endpoint> servers{{"127.0.0.1", 7420}};
   client::ReconnectPolicy reconnect{.max_attempts = 8};
   std::string token;
+  // TLS for every connection (--tls-ca and the rest); null: plain TCP.
+  std::shared_ptr<boost::asio::ssl::context> tls;
   // On-demand and local: fetch stored tiles over HTTP from these (lfserver's HTTP listener, or a
   // cache in front of it), failing over in order; empty: over the protocol connection.
   std::vector<client::Endpoint> http_tiles;

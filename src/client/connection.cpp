@@ -8,6 +8,7 @@
 #include <boost/asio/detached.hpp>
 #include <boost/asio/read.hpp>
 #include <boost/asio/redirect_error.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/asio/use_awaitable.hpp>
 #include <boost/asio/write.hpp>
 
@@ -92,12 +93,45 @@ asio::awaitable<proto::Welcome> Connection::open(std::vector<Endpoint> servers,
   throw ClientError(ClientError::Kind::kConnect, "no server answered; the last: " + last);
 }
 
+std::shared_ptr<asio::ssl::context> make_tls_context(const TlsOptions& options) {
+  auto context = std::make_shared<asio::ssl::context>(asio::ssl::context::tls_client);
+  SSL_CTX_set_min_proto_version(context->native_handle(), TLS1_2_VERSION);
+  const auto load = [](const std::filesystem::path& file, const char* what, auto&& how) {
+    error_code ec;
+    how(ec);
+    if (ec)
+      throw Error("cannot load the TLS " + std::string(what) + " " + file.string() + ": " +
+                  ec.message());
+  };
+  if (options.ca_file.empty()) {
+    load("", "system CAs", [&](error_code& ec) { context->set_default_verify_paths(ec); });
+  } else {
+    load(options.ca_file, "CA file",
+         [&](error_code& ec) { context->load_verify_file(options.ca_file.string(), ec); });
+  }
+  if (options.certificate_file.empty() != options.key_file.empty())
+    throw Error("a TLS client certificate needs its key, and a key its certificate");
+  if (!options.certificate_file.empty()) {
+    load(options.certificate_file, "certificate", [&](error_code& ec) {
+      context->use_certificate_chain_file(options.certificate_file.string(), ec);
+    });
+    load(options.key_file, "key", [&](error_code& ec) {
+      context->use_private_key_file(options.key_file.string(), asio::ssl::context::pem, ec);
+    });
+  }
+  return context;
+}
+
 asio::awaitable<proto::Welcome> Connection::connect(const Endpoint& server,
                                                     std::chrono::milliseconds timeout) {
   const std::string where = server.to_string();
   error_code ec;
   drop_socket();
-  socket_ = tcp::socket(io_);
+  if (tls_context_) {
+    tls_ = std::make_shared<TlsStream>(io_, *tls_context_);
+  } else {
+    socket_ = tcp::socket(io_);
+  }
   tcp::resolver resolver(io_);
   const auto endpoints = co_await resolver.async_resolve(server.host, std::to_string(server.port),
                                                          asio::redirect_error(use_awaitable, ec));
@@ -112,7 +146,7 @@ asio::awaitable<proto::Welcome> Connection::connect(const Endpoint& server,
   guard.async_wait([this, done](error_code e) {
     if (!e && !*done) {
       error_code ignored;
-      socket_.close(ignored);
+      socket().close(ignored);
     }
   });
   struct Disarm {
@@ -123,25 +157,55 @@ asio::awaitable<proto::Welcome> Connection::connect(const Endpoint& server,
       guard.cancel();
     }
   } disarm{done, guard};
-  co_await asio::async_connect(socket_, endpoints, asio::redirect_error(use_awaitable, ec));
+  co_await asio::async_connect(socket(), endpoints, asio::redirect_error(use_awaitable, ec));
   if (ec) {
     throw ClientError(ClientError::Kind::kConnect,
                       "cannot connect to " + where + ": " +
                           (ec == asio::error::operation_aborted ? "timed out" : ec.message()));
   }
-  socket_.set_option(tcp::no_delay(true), ec);
+  socket().set_option(tcp::no_delay(true), ec);
+  if (tls_) {
+    // The server's certificate must name the host (SNI and verification alike).
+    SSL* ssl = tls_->native_handle();
+    error_code not_ip;
+    asio::ip::make_address(server.host, not_ip);
+    X509_VERIFY_PARAM* param = SSL_get0_param(ssl);
+    if (not_ip) {
+      // SSL_set_tlsext_host_name, without its macro's C cast.
+      SSL_ctrl(ssl, SSL_CTRL_SET_TLSEXT_HOSTNAME, TLSEXT_NAMETYPE_host_name,
+               const_cast<char*>(server.host.c_str()));
+      X509_VERIFY_PARAM_set1_host(param, server.host.c_str(), 0);
+    } else {
+      X509_VERIFY_PARAM_set1_ip_asc(param, server.host.c_str());
+    }
+    tls_->set_verify_mode(asio::ssl::verify_peer);
+    co_await tls_->async_handshake(asio::ssl::stream_base::client,
+                                   asio::redirect_error(use_awaitable, ec));
+    if (ec) {
+      throw ClientError(ClientError::Kind::kConnect,
+                        "TLS handshake with " + where + " failed: " +
+                            (ec == asio::error::operation_aborted ? "timed out" : ec.message()));
+    }
+  }
   // HELLO and its WELCOME, before any request: nothing else is on the wire yet.
   const std::vector<std::uint8_t> hello = proto::encode_frame(
       next_id_++, proto::Hello{proto::kVersion, proto::kVersion, 0, client_name_, token_});
-  co_await asio::async_write(socket_, asio::buffer(hello), asio::redirect_error(use_awaitable, ec));
+  if (tls_) {
+    co_await asio::async_write(*tls_, asio::buffer(hello), asio::redirect_error(use_awaitable, ec));
+  } else {
+    co_await asio::async_write(socket_, asio::buffer(hello),
+                               asio::redirect_error(use_awaitable, ec));
+  }
   bytes_sent_ += hello.size();
   proto::FrameReader reader(1 << 20, 4096);
   proto::FrameHeader header;
   proto::HeaderStatus status = proto::HeaderStatus::kNeedMore;
   while (!ec && (status = reader.next(header)) == proto::HeaderStatus::kNeedMore) {
     const std::span<std::uint8_t> space = reader.space();
-    const std::size_t n = co_await socket_.async_read_some(asio::buffer(space.data(), space.size()),
-                                                           asio::redirect_error(use_awaitable, ec));
+    const auto buffer = asio::buffer(space.data(), space.size());
+    const std::size_t n =
+        tls_ ? co_await tls_->async_read_some(buffer, asio::redirect_error(use_awaitable, ec))
+             : co_await socket_.async_read_some(buffer, asio::redirect_error(use_awaitable, ec));
     reader.filled(n);
   }
   if (ec) {
@@ -251,7 +315,7 @@ void Connection::close() {
   if (!open_) return;
   open_ = false;
   error_code ignored;
-  socket_.shutdown(tcp::socket::shutdown_both, ignored);
+  socket().shutdown(tcp::socket::shutdown_both, ignored);
   reconnect_pause_.cancel();
   drop_socket();
   fail("connection closed");
@@ -261,7 +325,7 @@ void Connection::drop_socket() {
   connected_ = false;
   ++generation_;  // the loops of this socket stop
   error_code ignored;
-  socket_.close(ignored);
+  socket().close(ignored);
   out_.clear();
   writer_wake_.cancel();
 }
@@ -338,6 +402,7 @@ asio::awaitable<void> Connection::reconnect(std::shared_ptr<Connection>, std::st
 asio::awaitable<void> Connection::read_loop(std::shared_ptr<Connection>, std::uint64_t generation) {
   // Replies may be large (raw frames): the reader grows to the largest one.
   proto::FrameReader reader(proto::kMaxPayloadBytes, 256 * 1024);
+  const std::shared_ptr<TlsStream> tls = tls_;  // this socket's, alive while the loop runs
   error_code ec;
   while (generation == generation_) {
     // Hand out every complete frame that has arrived.
@@ -351,8 +416,10 @@ asio::awaitable<void> Connection::read_loop(std::shared_ptr<Connection>, std::ui
       co_return;
     }
     const std::span<std::uint8_t> space = reader.space();
-    const std::size_t n = co_await socket_.async_read_some(asio::buffer(space.data(), space.size()),
-                                                           asio::redirect_error(use_awaitable, ec));
+    const auto buffer = asio::buffer(space.data(), space.size());
+    const std::size_t n =
+        tls ? co_await tls->async_read_some(buffer, asio::redirect_error(use_awaitable, ec))
+            : co_await socket_.async_read_some(buffer, asio::redirect_error(use_awaitable, ec));
     if (generation != generation_) co_return;
     if (ec) {
       lost(ec == asio::error::eof ? "the server closed the connection"
@@ -399,6 +466,7 @@ bool Connection::take_reply(const proto::FrameHeader& header, std::span<const st
 
 asio::awaitable<void> Connection::write_loop(std::shared_ptr<Connection>,
                                              std::uint64_t generation) {
+  const std::shared_ptr<TlsStream> tls = tls_;  // this socket's, alive while the loop runs
   std::vector<asio::const_buffer> buffers;
   error_code ec;
   while (generation == generation_) {
@@ -414,7 +482,11 @@ asio::awaitable<void> Connection::write_loop(std::shared_ptr<Connection>,
       buffers.emplace_back(asio::buffer(frame));
       ++count;
     }
-    co_await asio::async_write(socket_, buffers, asio::redirect_error(use_awaitable, ec));
+    if (tls) {
+      co_await asio::async_write(*tls, buffers, asio::redirect_error(use_awaitable, ec));
+    } else {
+      co_await asio::async_write(socket_, buffers, asio::redirect_error(use_awaitable, ec));
+    }
     if (generation != generation_) co_return;  // out_ now belongs to another socket
     if (ec) {
       lost("connection lost while sending: " + ec.message(), generation);

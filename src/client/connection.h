@@ -12,10 +12,13 @@
 #include <boost/asio/awaitable.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ssl/context.hpp>
+#include <boost/asio/ssl/stream.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -59,6 +62,17 @@ struct ReconnectPolicy {
   std::chrono::milliseconds delay(int attempt) const;
 };
 
+// TLS for a client's connections (docs/security.md): the CA file that signs the servers'
+// certificates (empty: the system's CAs), and for servers that ask for one (mutual TLS) a client
+// certificate and its key. The server's certificate must name the host connected to (DNS name
+// or IP address).
+struct TlsOptions {
+  std::filesystem::path ca_file, certificate_file, key_file;
+};
+// A context for `options`, shared by many connections (TLS 1.2 and later); throws lf::Error
+// naming a file it cannot load.
+std::shared_ptr<boost::asio::ssl::context> make_tls_context(const TlsOptions& options);
+
 struct Reply {
   protocol::FrameHeader header;
   std::vector<std::uint8_t> payload;
@@ -88,6 +102,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
                                                  std::string client_name, std::string token,
                                                  std::chrono::milliseconds timeout,
                                                  ReconnectPolicy policy);
+
+  // Speaks TLS with `context` from the next open (and every reconnect) on; null: plain TCP.
+  void use_tls(std::shared_ptr<boost::asio::ssl::context> context) {
+    tls_context_ = std::move(context);
+  }
+  const std::shared_ptr<boost::asio::ssl::context>& tls_context() const { return tls_context_; }
 
   // Queues a request; returns its id. Replies are kept until receive() takes them.
   std::uint32_t send(const protocol::Message& request, std::uint16_t flags = 0);
@@ -142,8 +162,16 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void drop_socket();
   void fail(const std::string& why);
 
+  using TlsStream = boost::asio::ssl::stream<boost::asio::ip::tcp::socket>;
+  // The socket connected now: the plain one, or the one under TLS.
+  boost::asio::ip::tcp::socket& socket() { return tls_ ? tls_->next_layer() : socket_; }
+
   boost::asio::io_context& io_;
-  boost::asio::ip::tcp::socket socket_;
+  boost::asio::ip::tcp::socket socket_;  // without TLS
+  std::shared_ptr<boost::asio::ssl::context> tls_context_;
+  // With TLS, the stream of the socket connected now; the loops of a socket hold it while they
+  // run, so that a reconnect's new stream does not pull an old one from under their operations.
+  std::shared_ptr<TlsStream> tls_;
   boost::asio::steady_timer writer_wake_;
   boost::asio::steady_timer reconnect_pause_;  // close() ends a reconnect's wait at once
   std::deque<std::vector<std::uint8_t>> out_;

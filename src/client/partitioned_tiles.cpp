@@ -64,6 +64,7 @@ boost::asio::awaitable<std::unique_ptr<PartitionedTileSource>> PartitionedTileSo
         }
       }
       range.own = std::make_shared<Connection>(connection.io());
+      range.own->use_tls(connection.tls_context());
       try {
         co_await range.own->open(servers, connection.client_name(), connection.token(),
                                  connection.timeout(), connection.policy());

@@ -192,6 +192,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // HELLO until the connection ends.
   std::string subject;
   bool subject_counted = false;
+  // Mutual TLS: the common name of the client's verified certificate; empty otherwise.
+  std::string certificate_subject;
   std::optional<DatasetStream> dataset_stream;
   std::optional<std::uint32_t> bye;     // BYE received: its id, answered last
   std::uint64_t spoilable_renders = 0;  // RENDERs with kFlagSpoilable received: the newest's number

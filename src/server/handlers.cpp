@@ -53,9 +53,20 @@ void handle(Connection& c, const Request& r, const proto::Hello& m) {
     c.reply_error(r.id, proto::ErrorCode::kUnauthorized, admission.refusal, true);
     return;
   }
-  // The subject the per-subject limits count: the token's, else the peer's address.
-  const std::string subject =
-      admission.claims ? admission.claims->subject : c.peer().substr(0, c.peer().rfind(':'));
+  // Over mutual TLS a signed token must be the certificate's own.
+  if (admission.claims && !c.certificate_subject.empty() &&
+      admission.claims->subject != c.certificate_subject) {
+    c.reply_error(r.id, proto::ErrorCode::kUnauthorized,
+                  "token for " + admission.claims->subject + " presented with the certificate of " +
+                      c.certificate_subject,
+                  true);
+    return;
+  }
+  // The subject the per-subject limits count: the token's, else the certificate's, else the
+  // peer's address.
+  std::string subject = c.peer().substr(0, c.peer().rfind(':'));
+  if (!c.certificate_subject.empty()) subject = c.certificate_subject;
+  if (admission.claims) subject = admission.claims->subject;
   if (!c.shared().limits.open(subject)) {
     c.reply_error(r.id, proto::ErrorCode::kBusy,
                   subject + " has " + std::to_string(c.shared().limits.settings().max_connections) +

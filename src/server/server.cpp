@@ -7,6 +7,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/signal_set.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/write.hpp>
 #include <cmath>
@@ -60,6 +61,10 @@ void ServerConfig::validate() const {
           "stats-interval must be 0 (off) or positive");
   require(http_port <= 65535, "http-port must be a port number (or negative: off)");
   require(max_http_request_bytes >= 1024, "max-http-request-bytes must be at least 1024");
+  require(tls_certificate_file.empty() == tls_key_file.empty(),
+          "tls-cert and tls-key go together: the certificate and its key");
+  require(tls_client_ca_file.empty() || !tls_certificate_file.empty(),
+          "tls-client-ca needs tls-cert and tls-key: client certificates are asked for in TLS");
 }
 
 std::string ServerConfig::describe() const {
@@ -92,6 +97,14 @@ std::string ServerConfig::describe() const {
       << "  access-token      " << (access_token.empty() ? "(none)" : "(set)") << "\n"
       << "  token-secret-file "
       << (token_secret_file.empty() ? "(none: no signed tokens)" : token_secret_file.string())
+      << "\n"
+      << "  tls               "
+      << (tls_certificate_file.empty()
+              ? std::string("(off: plain TCP)")
+              : "certificate " + tls_certificate_file.string() + ", key " + tls_key_file.string() +
+                    (tls_client_ca_file.empty()
+                         ? std::string(", no client certificates")
+                         : ", client certificates signed by " + tls_client_ca_file.string()))
       << "\n"
       << "  access-log        " << (access_log.empty() ? "(off)" : access_log) << "\n"
       << "  stats-interval    " << stats_interval_s << " s\n"
@@ -140,6 +153,46 @@ protocol::Stats Shared::stats() const {
 
 }  // namespace server
 
+namespace {
+
+// The TLS context of the protocol listener: TLS 1.2 and later, the configured certificate and
+// key, and the client CA when client certificates are required. Throws lf::Error naming a file
+// it cannot load.
+std::unique_ptr<asio::ssl::context> tls_context(const ServerConfig& config) {
+  auto context = std::make_unique<asio::ssl::context>(asio::ssl::context::tls_server);
+  context->set_options(asio::ssl::context::default_workarounds | asio::ssl::context::no_sslv2 |
+                       asio::ssl::context::no_sslv3 | asio::ssl::context::no_tlsv1 |
+                       asio::ssl::context::no_tlsv1_1 | asio::ssl::context::single_dh_use);
+  SSL_CTX_set_min_proto_version(context->native_handle(), TLS1_2_VERSION);
+  const auto load = [](const std::filesystem::path& file, const char* what, auto&& how) {
+    error_code ec;
+    how(ec);
+    if (ec) {
+      throw Error("cannot load the TLS " + std::string(what) + " " + file.string() + ": " +
+                  ec.message());
+    }
+  };
+  load(config.tls_certificate_file, "certificate", [&](error_code& ec) {
+    context->use_certificate_chain_file(config.tls_certificate_file.string(), ec);
+  });
+  load(config.tls_key_file, "key", [&](error_code& ec) {
+    context->use_private_key_file(config.tls_key_file.string(), asio::ssl::context::pem, ec);
+  });
+  if (SSL_CTX_check_private_key(context->native_handle()) != 1) {
+    throw Error("the TLS key " + config.tls_key_file.string() + " is not the key of " +
+                config.tls_certificate_file.string());
+  }
+  if (!config.tls_client_ca_file.empty()) {
+    load(config.tls_client_ca_file, "client CA file", [&](error_code& ec) {
+      context->load_verify_file(config.tls_client_ca_file.string(), ec);
+    });
+    context->set_verify_mode(asio::ssl::verify_peer | asio::ssl::verify_fail_if_no_peer_cert);
+  }
+  return context;
+}
+
+}  // namespace
+
 struct Server::Impl {
   ServerConfig config;
   server::Catalog catalog;
@@ -147,6 +200,7 @@ struct Server::Impl {
   std::vector<std::unique_ptr<server::Loop>> loops;
   std::unique_ptr<server::Shared> shared;
   std::unique_ptr<tcp::acceptor> acceptor;
+  std::unique_ptr<asio::ssl::context> tls;       // null: the protocol listener is plain TCP
   std::unique_ptr<tcp::acceptor> http_acceptor;  // null when the HTTP listener is off
   std::unique_ptr<asio::signal_set> signals;
   std::unique_ptr<asio::steady_timer> stats_timer;
@@ -213,6 +267,7 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
     s.shared->access_log->flush_on(spdlog::level::info);
   }
 
+  if (!s.config.tls_certificate_file.empty()) s.tls = tls_context(s.config);
   s.acceptor = s.listen(s.config.port, "");
   if (s.config.http_port >= 0) {
     if (s.config.web_root.empty()) {
@@ -279,7 +334,13 @@ void Server::Impl::accept(tcp::acceptor& on, Start start) {
 
 void Server::Impl::accept() {
   accept(*acceptor, [this](server::Loop& loop, tcp::socket socket) {
-    std::make_shared<server::TcpSession>(loop, *shared, std::move(socket))->start();
+    if (tls) {
+      std::make_shared<server::TlsSession>(loop, *shared,
+                                           asio::ssl::stream<tcp::socket>(std::move(socket), *tls))
+          ->start();
+    } else {
+      std::make_shared<server::TcpSession>(loop, *shared, std::move(socket))->start();
+    }
   });
   if (http_acceptor) {
     accept(*http_acceptor, [this](server::Loop& loop, tcp::socket socket) {

@@ -51,6 +51,10 @@ struct ServerConfig {
   // Signed tokens (docs/operations.md, "Access tokens") are accepted when set: the file holds
   // the secret they are signed with. With access_token too, either is accepted.
   std::filesystem::path token_secret_file;
+  // TLS on the protocol's TCP listener (docs/security.md): the server's certificate chain and key
+  // (PEM), both or neither; with a client CA, clients must present a certificate it signed
+  // (mutual TLS), whose common name a signed token must then name as its subject.
+  std::filesystem::path tls_certificate_file, tls_key_file, tls_client_ca_file;
   std::string access_log;        // "" off, "-" to the log, else a file
   double stats_interval_s = 10;  // periodic stats line; 0: off
   double shutdown_grace_s = 10;  // in-flight work gets this long on SIGINT/SIGTERM

@@ -1,8 +1,12 @@
 #include "server/tcp_session.h"
 
+#include <spdlog/spdlog.h>
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/detached.hpp>
+
 #include <boost/asio/redirect_error.hpp>
+#include <boost/asio/ssl.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/use_awaitable.hpp>
 #include <boost/asio/write.hpp>
 #include <span>
@@ -31,34 +35,108 @@ std::string peer_name(const tcp::socket& socket) {
             : endpoint.address().to_string() + ":" + std::to_string(endpoint.port());
 }
 
-TcpSession::TcpSession(Loop& loop, Shared& shared, tcp::socket socket)
-    : Connection(loop, shared, peer_name(socket)),
-      socket_(std::move(socket)),
-      reader_(shared.config.max_request_bytes, read_buffer_bytes(shared.config)) {
-  error_code ignored;
-  socket_.set_option(tcp::no_delay(true), ignored);
+namespace {
+
+template <class Stream>
+constexpr bool kTls = std::is_same_v<Stream, asio::ssl::stream<tcp::socket>>;
+
+tcp::socket& socket_of(tcp::socket& s) {
+  return s;
+}
+tcp::socket& socket_of(asio::ssl::stream<tcp::socket>& s) {
+  return s.next_layer();
 }
 
-void TcpSession::start() {
+}  // namespace
+
+template <class Stream>
+StreamSession<Stream>::StreamSession(Loop& loop, Shared& shared, Stream stream)
+    : Connection(loop, shared, peer_name(socket_of(stream))),
+      stream_(std::move(stream)),
+      reader_(shared.config.max_request_bytes, read_buffer_bytes(shared.config)) {
+  error_code ignored;
+  socket().set_option(tcp::no_delay(true), ignored);
+}
+
+template <class Stream>
+tcp::socket& StreamSession<Stream>::socket() {
+  return socket_of(stream_);
+}
+
+template <class Stream>
+void StreamSession<Stream>::start() {
   log_access("connect");
-  const auto self = std::static_pointer_cast<TcpSession>(shared_from_this());
+  const auto self = std::static_pointer_cast<StreamSession>(shared_from_this());
+  if constexpr (kTls<Stream>) {
+    asio::co_spawn(loop().io(), handshake(self), asio::detached);
+  } else {
+    start_loops();
+  }
+}
+
+template <class Stream>
+void StreamSession<Stream>::start_loops() {
+  const auto self = std::static_pointer_cast<StreamSession>(shared_from_this());
   asio::co_spawn(loop().io(), read_loop(self), asio::detached);
   asio::co_spawn(loop().io(), write_loop(self), asio::detached);
   asio::co_spawn(loop().io(), watchdog(self), asio::detached);
 }
 
-void TcpSession::stop_reading() {
-  error_code ignored;
-  socket_.shutdown(tcp::socket::shutdown_receive, ignored);  // ends a pending read
+template <class Stream>
+asio::awaitable<void> StreamSession<Stream>::handshake(std::shared_ptr<StreamSession> self) {
+  if constexpr (kTls<Stream>) {
+    // A client that does not complete the handshake within the read timeout is dropped: the
+    // socket's close ends the handshake.
+    asio::steady_timer deadline(loop().io());
+    deadline.expires_after(seconds(config().read_timeout_s));
+    deadline.async_wait([weak = std::weak_ptr<StreamSession>(self)](error_code ec) {
+      if (ec) return;
+      if (const auto s = weak.lock()) {
+        error_code ignored;
+        s->socket().close(ignored);
+      }
+    });
+    error_code ec;
+    co_await stream_.async_handshake(asio::ssl::stream_base::server,
+                                     asio::redirect_error(use_awaitable, ec));
+    deadline.cancel();
+    if (!ec) {
+      // A verified client certificate (mutual TLS) names its holder.
+      if (X509* certificate = SSL_get1_peer_certificate(stream_.native_handle())) {
+        char name[256] = {};
+        if (X509_NAME_get_text_by_NID(X509_get_subject_name(certificate), NID_commonName, name,
+                                      sizeof name) > 0) {
+          certificate_subject = name;
+        }
+        X509_free(certificate);
+      }
+    }
+    if (ec) {
+      // No ERROR frame: without TLS there is no channel to send one in.
+      spdlog::info("{}: TLS handshake failed: {}", peer(), ec.message());
+      log_access("TLS handshake failed: {}", ec.message());
+      close();
+      co_return;
+    }
+    start_loops();
+  }
 }
 
-void TcpSession::close_transport() {
+template <class Stream>
+void StreamSession<Stream>::stop_reading() {
   error_code ignored;
-  socket_.shutdown(tcp::socket::shutdown_both, ignored);
-  socket_.close(ignored);
+  socket().shutdown(tcp::socket::shutdown_receive, ignored);  // ends a pending read
 }
 
-asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
+template <class Stream>
+void StreamSession<Stream>::close_transport() {
+  error_code ignored;
+  socket().shutdown(tcp::socket::shutdown_both, ignored);
+  socket().close(ignored);
+}
+
+template <class Stream>
+asio::awaitable<void> StreamSession<Stream>::read_loop(std::shared_ptr<StreamSession>) {
   const ServerConfig& c = config();
   bool frame_started = false;
   error_code ec;
@@ -92,7 +170,7 @@ asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
       frame_started = true;
     }
     const std::span<std::uint8_t> space = reader_.space();
-    const std::size_t n = co_await socket_.async_read_some(asio::buffer(space.data(), space.size()),
+    const std::size_t n = co_await stream_.async_read_some(asio::buffer(space.data(), space.size()),
                                                            asio::redirect_error(use_awaitable, ec));
     if (ec) break;
     reader_.filled(n);
@@ -103,7 +181,8 @@ asio::awaitable<void> TcpSession::read_loop(std::shared_ptr<TcpSession>) {
   begin_shutdown();
 }
 
-asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
+template <class Stream>
+asio::awaitable<void> StreamSession<Stream>::write_loop(std::shared_ptr<StreamSession>) {
   const ServerConfig& c = config();
   std::vector<asio::const_buffer> buffers;
   error_code ec;
@@ -128,7 +207,7 @@ asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
     set_write_deadline(Clock::now() + seconds(c.write_timeout_s));
     // A span, not the vector: the write's operation keeps a copy of its buffer sequence, and a
     // copied vector would cost two allocations per write.
-    co_await asio::async_write(socket_, std::span<const asio::const_buffer>(buffers),
+    co_await asio::async_write(stream_, std::span<const asio::const_buffer>(buffers),
                                asio::redirect_error(use_awaitable, ec));
     clear_write_deadline();
     if (ec) break;  // the client vanished mid-transfer
@@ -136,5 +215,8 @@ asio::awaitable<void> TcpSession::write_loop(std::shared_ptr<TcpSession>) {
   }
   close();
 }
+
+template class StreamSession<tcp::socket>;
+template class StreamSession<asio::ssl::stream<tcp::socket>>;
 
 }  // namespace lf::server

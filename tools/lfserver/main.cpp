@@ -93,6 +93,13 @@ po::options_description server_options(ServerConfig& c, std::vector<std::string>
   add("token-secret-file", po::value<std::string>(),
       "accept signed tokens (lfserver token) made with the secret in this file: clients must "
       "present one, and get what its rights and datasets allow");
+  add("tls-cert", po::value<std::string>(),
+      "serve the protocol's TCP port in TLS (1.2 and later) with this certificate chain (PEM); "
+      "needs --tls-key");
+  add("tls-key", po::value<std::string>(), "the TLS certificate's private key (PEM)");
+  add("tls-client-ca", po::value<std::string>(),
+      "require client certificates signed by a CA of this file (mutual TLS); a signed token must "
+      "then name the certificate's common name as its subject");
   add("access-log", po::value<std::string>(&c.access_log)->default_value(c.access_log),
       "log every connection and request: '-' to stderr, or a file");
   add("stats-interval", po::value<double>(&c.stats_interval_s)->default_value(c.stats_interval_s),
@@ -209,6 +216,9 @@ int lfserver_main(int argc, const char* const* argv) {
   for (const auto& d : datasets) config.datasets.emplace_back(d);
   if (vm.count("token-secret-file"))
     config.token_secret_file = vm["token-secret-file"].as<std::string>();
+  if (vm.count("tls-cert")) config.tls_certificate_file = vm["tls-cert"].as<std::string>();
+  if (vm.count("tls-key")) config.tls_key_file = vm["tls-key"].as<std::string>();
+  if (vm.count("tls-client-ca")) config.tls_client_ca_file = vm["tls-client-ca"].as<std::string>();
   if (vm.count("partition-map")) config.partition_map = vm["partition-map"].as<std::string>();
   if (vm.count("web-root")) {
     config.web_root = vm["web-root"].as<std::string>();
