@@ -48,7 +48,7 @@ void handle(Connection& c, const Request& r, const proto::Hello& m) {
                   true);
     return;
   }
-  Admission admission = c.shared().gate.admit(m.access_token, auth::unix_now_s());
+  Admission admission = c.shared().gate()->admit(m.access_token, auth::unix_now_s());
   if (!admission.admitted) {
     c.reply_error(r.id, proto::ErrorCode::kUnauthorized, admission.refusal, true);
     return;

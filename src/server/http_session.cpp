@@ -156,7 +156,8 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
         co_return;
       }
     } else {
-      const HttpSite site{shared_.web, shared_.catalog, config.server_name, shared_.gate,
+      const std::shared_ptr<const AccessGate> gate = shared_.gate();
+      const HttpSite site{shared_.web, shared_.catalog, config.server_name, *gate,
                           [this] { return prometheus_metrics(shared_); }};
       response = route(request, site);
     }

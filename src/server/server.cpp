@@ -158,8 +158,8 @@ namespace {
 // The TLS context of the protocol listener: TLS 1.2 and later, the configured certificate and
 // key, and the client CA when client certificates are required. Throws lf::Error naming a file
 // it cannot load.
-std::unique_ptr<asio::ssl::context> tls_context(const ServerConfig& config) {
-  auto context = std::make_unique<asio::ssl::context>(asio::ssl::context::tls_server);
+std::shared_ptr<asio::ssl::context> tls_context(const ServerConfig& config) {
+  auto context = std::make_shared<asio::ssl::context>(asio::ssl::context::tls_server);
   context->set_options(asio::ssl::context::default_workarounds | asio::ssl::context::no_sslv2 |
                        asio::ssl::context::no_sslv3 | asio::ssl::context::no_tlsv1 |
                        asio::ssl::context::no_tlsv1_1 | asio::ssl::context::single_dh_use);
@@ -200,7 +200,10 @@ struct Server::Impl {
   std::vector<std::unique_ptr<server::Loop>> loops;
   std::unique_ptr<server::Shared> shared;
   std::unique_ptr<tcp::acceptor> acceptor;
-  std::unique_ptr<asio::ssl::context> tls;       // null: the protocol listener is plain TCP
+  // Null: the protocol listener is plain TCP. Replaced by SIGHUP's reload (on loop 0), read by
+  // the loops that start sessions; a session's stream keeps the context it began with.
+  std::atomic<std::shared_ptr<asio::ssl::context>> tls;
+  std::unique_ptr<asio::signal_set> reload_signals;
   std::unique_ptr<tcp::acceptor> http_acceptor;  // null when the HTTP listener is off
   std::unique_ptr<asio::signal_set> signals;
   std::unique_ptr<asio::steady_timer> stats_timer;
@@ -222,6 +225,10 @@ struct Server::Impl {
   void accept();
   void reject(server::Loop& loop, tcp::socket socket, bool http);
   void schedule_stats();
+  // SIGHUP: the token secret and the TLS certificate, key and client CA read again; new
+  // connections get them, open ones keep what they have. What cannot be read is kept as it was.
+  void reload();
+  void await_reload();
   void shutdown();
   void watch_drained();
 };
@@ -254,7 +261,7 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
   for (int i = 0; i < loops; ++i) s.loops.push_back(std::make_unique<server::Loop>(i, *s.tiles));
   s.shared = std::make_unique<server::Shared>(s.config, s.catalog);
   for (auto& loop : s.loops) s.shared->loops.push_back(loop.get());
-  s.shared->gate = server::AccessGate(s.config.access_token, token_secret);
+  s.shared->set_gate(server::AccessGate(s.config.access_token, token_secret));
   if (!s.config.access_log.empty()) {
     std::shared_ptr<spdlog::sinks::sink> sink;
     if (s.config.access_log == "-") {
@@ -267,7 +274,7 @@ Server::Server(ServerConfig config) : impl_(std::make_unique<Impl>()) {
     s.shared->access_log->flush_on(spdlog::level::info);
   }
 
-  if (!s.config.tls_certificate_file.empty()) s.tls = tls_context(s.config);
+  if (!s.config.tls_certificate_file.empty()) s.tls.store(tls_context(s.config));
   s.acceptor = s.listen(s.config.port, "");
   if (s.config.http_port >= 0) {
     if (s.config.web_root.empty()) {
@@ -334,9 +341,9 @@ void Server::Impl::accept(tcp::acceptor& on, Start start) {
 
 void Server::Impl::accept() {
   accept(*acceptor, [this](server::Loop& loop, tcp::socket socket) {
-    if (tls) {
-      std::make_shared<server::TlsSession>(loop, *shared,
-                                           asio::ssl::stream<tcp::socket>(std::move(socket), *tls))
+    if (const std::shared_ptr<asio::ssl::context> context = tls.load()) {
+      std::make_shared<server::TlsSession>(
+          loop, *shared, asio::ssl::stream<tcp::socket>(std::move(socket), *context))
           ->start();
     } else {
       std::make_shared<server::TcpSession>(loop, *shared, std::move(socket))->start();
@@ -407,6 +414,7 @@ void Server::Impl::shutdown() {
       error_code ignored;
       acceptor->close(ignored);
       if (http_acceptor) http_acceptor->close(ignored);
+      if (reload_signals) reload_signals->cancel(ignored);
       if (signals) signals->cancel(ignored);
       if (stats_timer) stats_timer->cancel();
       for (auto& loop : loops) {
@@ -467,6 +475,10 @@ void Server::run(bool handle_signals) {
       stop();
     });
   }
+  if (handle_signals) {
+    s.reload_signals = std::make_unique<asio::signal_set>(s.loop0().io(), SIGHUP);
+    s.await_reload();
+  }
   s.stats_timer = std::make_unique<asio::steady_timer>(s.loop0().io());
   s.last_stats_time = std::chrono::steady_clock::now();
   s.schedule_stats();
@@ -479,6 +491,38 @@ void Server::run(bool handle_signals) {
   s.loop0().io().run();
   threads.clear();
   spdlog::info("lfserver stopped");
+}
+
+void Server::Impl::await_reload() {
+  reload_signals->async_wait([this](error_code ec, int) {
+    if (ec) return;
+    reload();
+    await_reload();
+  });
+}
+
+void Server::Impl::reload() {
+  std::vector<std::string> reloaded;
+  if (!config.token_secret_file.empty()) {
+    try {
+      shared->set_gate(server::AccessGate(config.access_token,
+                                          auth::read_secret_file(config.token_secret_file)));
+      reloaded.push_back("token secret " + config.token_secret_file.string());
+    } catch (const Error& e) {
+      spdlog::error("SIGHUP: keeping the token secret in use: {}", e.what());
+    }
+  }
+  if (tls.load()) {
+    try {
+      tls.store(tls_context(config));
+      reloaded.push_back("TLS certificate " + config.tls_certificate_file.string());
+    } catch (const Error& e) {
+      spdlog::error("SIGHUP: keeping the TLS certificate in use: {}", e.what());
+    }
+  }
+  std::string what;
+  for (const std::string& r : reloaded) what += (what.empty() ? "" : ", ") + r;
+  spdlog::info("SIGHUP: reloaded {}; open connections carry on", what.empty() ? "nothing" : what);
 }
 
 void Server::stop() {

@@ -29,7 +29,12 @@ struct Shared {
 
   const ServerConfig& config;
   const Catalog& catalog;
-  AccessGate gate;  // who may connect, with what rights
+  // Who may connect, with what rights: replaced whole when SIGHUP reloads the token secret,
+  // read by every loop (a connection keeps the one it was admitted by).
+  std::shared_ptr<const AccessGate> gate() const { return gate_.load(); }
+  void set_gate(AccessGate gate) {
+    gate_.store(std::make_shared<const AccessGate>(std::move(gate)));
+  }
   SubjectLimits limits;
   StaticFiles web;  // the viewer's files, when the HTTP listener is on
   Rooms rooms;
@@ -39,6 +44,9 @@ struct Shared {
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   protocol::Stats stats() const;
+
+ private:
+  std::atomic<std::shared_ptr<const AccessGate>> gate_{std::make_shared<const AccessGate>()};
 };
 
 }  // namespace lf::server

@@ -4,13 +4,22 @@
 // port; mutual TLS admits certificates of its CA only, and binds a signed token to the
 // certificate's name.
 
+#include <csignal>
+
+#include <boost/asio/ssl.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/use_awaitable.hpp>
+
 #include "auth/access_token.h"
+#include "client/connection.h"
 #include "common/file_io.h"
+#include "testing/run_client.h"
 #include "testing/server_harness.h"
 
 namespace lf {
 namespace {
 
+namespace asio = boost::asio;
 namespace fs = std::filesystem;
 namespace proto = protocol;
 
@@ -139,6 +148,80 @@ TEST_CASE("mutual TLS: certificates of the client CA only; a signed token must b
   CHECK(borrowed.exit_code != 0);
   CHECK(borrowed.output.find("token for bob presented with the certificate of alice") !=
         std::string::npos);
+}
+
+TEST_CASE("SIGHUP reloads the TLS certificate and the token secret; open connections carry on") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  Certificates old_ca(dir.path(), "old"), new_ca(dir.path(), "new");
+  old_ca.sign("server-old", "127.0.0.1");
+  new_ca.sign("server-new", "127.0.0.1");
+  fs::copy_file(old_ca.pem("server-old"), dir / "server.pem");
+  fs::copy_file(old_ca.key("server-old"), dir / "server.key");
+  write_file_atomic(dir / "secret", "the old secret");
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "tiled").string(), "--tls-cert",
+                   (dir / "server.pem").string(), "--tls-key", (dir / "server.key").string(),
+                   "--token-secret-file", (dir / "secret").string()});
+  const auto token = [](const std::string& secret) {
+    return auth::mint({.subject = "alice",
+                       .datasets = {"*"},
+                       .rights = auth::parse_rights("read"),
+                       .expiry_s = auth::unix_now_s() + 3600},
+                      secret);
+  };
+  const auto old_tls = client::make_tls_context(
+      {.ca_file = old_ca.ca_pem(), .certificate_file = {}, .key_file = {}});
+  const auto new_tls = client::make_tls_context(
+      {.ca_file = new_ca.ca_pem(), .certificate_file = {}, .key_file = {}});
+  const std::chrono::milliseconds timeout(10000);
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    const auto ping = [&](client::Connection& c) -> asio::awaitable<bool> {
+      const std::uint32_t id = c.send(proto::Ping{7});
+      const client::Reply r = co_await c.receive(id, timeout);
+      co_return std::holds_alternative<proto::Pong>(r.message);
+    };
+    // Opened with the old certificate and secret, before the reload.
+    auto open = std::make_shared<client::Connection>(io);
+    open->use_tls(old_tls);
+    co_await open->open("127.0.0.1", server.port(), "tls_test", token("the old secret"), timeout);
+    CHECK(co_await ping(*open));
+
+    fs::copy_file(new_ca.pem("server-new"), dir / "server.pem",
+                  fs::copy_options::overwrite_existing);
+    fs::copy_file(new_ca.key("server-new"), dir / "server.key",
+                  fs::copy_options::overwrite_existing);
+    write_file_atomic(dir / "secret", "the new secret");
+    server.signal(SIGHUP);
+    asio::steady_timer pause(io);
+    for (int i = 0; i < 100 && server.log().find("SIGHUP: reloaded") == std::string::npos; ++i) {
+      pause.expires_after(std::chrono::milliseconds(50));
+      co_await pause.async_wait(asio::use_awaitable);
+    }
+    CHECK(server.log().find("SIGHUP: reloaded token secret") != std::string::npos);
+    // The open connection carries on.
+    CHECK(co_await ping(*open));
+    // New connections: the new certificate (the old CA no longer verifies it) and the new secret.
+    const auto refused = [&](std::shared_ptr<asio::ssl::context> tls,
+                             std::string presented) -> asio::awaitable<std::string> {
+      auto c = std::make_shared<client::Connection>(io);
+      c->use_tls(std::move(tls));
+      try {
+        co_await c->open("127.0.0.1", server.port(), "tls_test", std::move(presented), timeout);
+      } catch (const client::ClientError& e) {
+        co_return e.what();
+      }
+      c->close();
+      co_return "";
+    };
+    const std::string old_certificate = co_await refused(old_tls, token("the new secret"));
+    CHECK(old_certificate.find("certificate verify failed") != std::string::npos);
+    const std::string old_secret = co_await refused(new_tls, token("the old secret"));
+    CHECK(old_secret.find("bad token signature") != std::string::npos);
+    CHECK((co_await refused(new_tls, token("the new secret"))).empty());
+    open->close();
+  });
+  CHECK(server.running());
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "testing/server_harness.h"
 
+#include <csignal>
+
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
@@ -50,6 +52,10 @@ ServerProcess::ServerProcess(const fs::path& dir, const std::vector<std::string>
 int ServerProcess::stop(int signal) {
   // The server's own grace period is shorter; a server that outlives this is a failure anyway.
   return process_->stop(signal, 60);
+}
+
+void ServerProcess::signal(int signal) {
+  ::kill(process_->pid(), signal);
 }
 
 bool ServerProcess::running() {

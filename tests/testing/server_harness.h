@@ -27,6 +27,8 @@ class ServerProcess {
   std::uint16_t http_port() const { return http_port_; }  // with --http-port
   // Sends `signal` and waits; returns the exit status (-1 if it died of a signal).
   int stop(int signal = 15);
+  // Sends `signal` and returns at once (SIGHUP: a reload).
+  void signal(int signal);
   bool running();
   std::string log() const;
   // Its resident memory now (VmRSS of /proc/PID/status), in bytes.
