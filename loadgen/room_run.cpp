@@ -1,7 +1,5 @@
 #include "room_run.h"
 
-#include <unistd.h>
-
 #include <boost/asio/co_spawn.hpp>
 #include <boost/asio/detached.hpp>
 #include <boost/asio/redirect_error.hpp>
@@ -407,33 +405,13 @@ RunResult run_rooms(const RunConfig& cfg, const RoomConfig& rooms) {
         *loops[static_cast<std::size_t>(c % threads)], [client] { return client->run(); },
         asio::detached);
   }
-  std::atomic<bool> running{true};
-  std::jthread progress;
-  if (cfg.progress) {
-    progress = std::jthread([&] {
-      const bool tty = ::isatty(STDERR_FILENO) != 0;
-      auto next = Clock::now();
-      while (running) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        if (Clock::now() < next) continue;
-        next = Clock::now() + (tty ? std::chrono::milliseconds(250) : std::chrono::seconds(5));
-        std::fprintf(stderr, "%s[room] %d moves, %d views shown, %d members running, %d errors%s",
-                     tty ? "\r" : "", run.moves_done.load(), run.views_shown.load(),
-                     run.clients_running.load(), run.errors.load(), tty ? "\033[K" : "\n");
-        std::fflush(stderr);
-      }
-      if (tty) std::fprintf(stderr, "\r\033[K");
-    });
-  }
-  {
-    std::vector<std::jthread> workers;
-    for (int t = 1; t < threads; ++t)
-      workers.emplace_back([&loops, t] { loops[static_cast<std::size_t>(t)]->run(); });
-    loops[0]->run();
-  }
+  run_loops(loops, cfg.progress, [&] {
+    return "[room] " + std::to_string(run.moves_done.load()) + " moves, " +
+           std::to_string(run.views_shown.load()) + " views shown, " +
+           std::to_string(run.clients_running.load()) + " members running, " +
+           std::to_string(run.errors.load()) + " errors";
+  });
   result.wall_s = std::chrono::duration<double>(Clock::now() - run.start).count();
-  running = false;
-  if (progress.joinable()) progress.join();
 
   result.records = records_of(run);
   std::sort(result.records.begin(), result.records.end(),

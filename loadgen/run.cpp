@@ -334,6 +334,34 @@ class SimulatedClient : public std::enable_shared_from_this<SimulatedClient> {
 
 }  // namespace
 
+void run_loops(std::vector<std::unique_ptr<asio::io_context>>& loops, bool progress,
+               const std::function<std::string()>& progress_line) {
+  std::atomic<bool> running{true};
+  std::jthread reporter;
+  if (progress) {
+    reporter = std::jthread([&] {
+      const bool tty = ::isatty(STDERR_FILENO) != 0;
+      auto next = Clock::now();
+      while (running) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (Clock::now() < next) continue;
+        next = Clock::now() + (tty ? std::chrono::milliseconds(250) : std::chrono::seconds(5));
+        std::fprintf(stderr, "%s%s%s", tty ? "\r" : "", progress_line().c_str(),
+                     tty ? "\033[K" : "\n");
+        std::fflush(stderr);
+      }
+      if (tty) std::fprintf(stderr, "\r\033[K");
+    });
+  }
+  {
+    std::vector<std::jthread> workers;
+    for (std::size_t t = 1; t < loops.size(); ++t)
+      workers.emplace_back([&loops, t] { loops[t]->run(); });
+    loops[0]->run();
+  }
+  running = false;
+}
+
 RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
   if (cfg.path.points.empty()) throw Error("the navigation path is empty");
   const Probe before = probe(cfg);
@@ -385,38 +413,18 @@ RunResult run_mode(const RunConfig& cfg, client::Mode mode) {
         *loops[t], [client]() { return client->run(); }, asio::detached);
   }
 
-  std::atomic<bool> running{true};
-  std::jthread progress;
-  if (cfg.progress) {
-    progress = std::jthread([&] {
-      const bool tty = ::isatty(STDERR_FILENO) != 0;
-      const int total = cfg.clients * shared.frames_per_client;
-      auto next = Clock::now();
-      while (running) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-        if (Clock::now() < next) continue;
-        next =
-            Clock::now() + (tty ? std::chrono::milliseconds(250) : std::chrono::milliseconds(5000));
-        const double s = std::chrono::duration<double>(Clock::now() - shared.start).count();
-        std::fprintf(stderr, "%s[%s] %d/%d frames, %.1f frames/s, %d clients running, %d errors%s",
-                     tty ? "\r" : "", client::to_string(mode).c_str(), shared.frames_done.load(),
-                     total, shared.frames_done.load() / std::max(s, 1e-9),
-                     shared.clients_running.load(), shared.frame_errors.load(),
-                     tty ? "\033[K" : "\n");
-        std::fflush(stderr);
-      }
-      if (tty) std::fprintf(stderr, "\r\033[K");
-    });
-  }
-  {
-    std::vector<std::jthread> workers;
-    for (int t = 1; t < threads; ++t)
-      workers.emplace_back([&loops, t] { loops[static_cast<std::size_t>(t)]->run(); });
-    loops[0]->run();
-  }
+  const int total = cfg.clients * shared.frames_per_client;
+  run_loops(loops, cfg.progress, [&] {
+    const double s = std::chrono::duration<double>(Clock::now() - shared.start).count();
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "[%s] %d/%d frames, %.1f frames/s, %d clients running, %d errors",
+                  client::to_string(mode).c_str(), shared.frames_done.load(), total,
+                  shared.frames_done.load() / std::max(s, 1e-9), shared.clients_running.load(),
+                  shared.frame_errors.load());
+    return std::string(line);
+  });
   result.wall_s = std::chrono::duration<double>(Clock::now() - shared.start).count();
-  running = false;
-  if (progress.joinable()) progress.join();
 
   for (auto& r : records) result.records.insert(result.records.end(), r.begin(), r.end());
   std::sort(result.records.begin(), result.records.end(),

@@ -6,6 +6,8 @@
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -101,6 +103,12 @@ struct Probe {
   protocol::Stats stats;
 };
 Probe probe(const RunConfig& config);
+
+// Runs `loops` until their work is done, one thread each (the caller's runs the first), with a
+// progress line on stderr from `progress_line` when `progress` (every 250 ms on a terminal,
+// every 5 s otherwise).
+void run_loops(std::vector<std::unique_ptr<boost::asio::io_context>>& loops, bool progress,
+               const std::function<std::string()>& progress_line);
 
 // Runs one mode; throws lf::Error if the server cannot be reached at all.
 RunResult run_mode(const RunConfig& config, client::Mode mode);
