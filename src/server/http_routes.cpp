@@ -137,12 +137,14 @@ HttpResponse route(const HttpRequest& request, const HttpSite& site) {
   return with_body(std::move(r), request, site.metrics_text(), kMetricsContentType);
 }
 
-std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed) {
+std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed,
+                           bool tls) {
   const auto origin = request.find(http::field::origin);
   if (origin == request.end()) return {};
   const std::string value(origin->value());
   if (allowed.empty()) {
-    const std::string own = "http://" + std::string(request[http::field::host]);
+    const std::string own =
+        (tls ? "https://" : "http://") + std::string(request[http::field::host]);
     if (value == own) return {};
     return "origin " + value + " is not this server's (" + own + "); list it in --allowed-origin";
   }

@@ -62,8 +62,9 @@ HttpResponse error_response(boost::beast::http::status status, const std::string
 
 // Why a WebSocket upgrade's Origin is refused, or "" when it may connect. No Origin (not a
 // browser) may; otherwise the Origin must be one of `allowed` ("*" allows any), or, when
-// `allowed` is empty, the page's own origin (http://<Host>).
-std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed);
+// `allowed` is empty, the page's own origin (http://<Host>, or https://<Host> when `tls`).
+std::string origin_refusal(const HttpRequest& request, const std::vector<std::string>& allowed,
+                           bool tls = false);
 
 // Why a request's Authorization does not allow what it asks for (`right`, on `dataset` unless
 // that is ""), as a 401 or 403 response's status and text; nothing when it does.

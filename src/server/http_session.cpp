@@ -14,6 +14,7 @@
 #include <boost/beast/http/read.hpp>
 #include <boost/beast/http/serializer.hpp>
 #include <boost/beast/http/write.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
 
 #include "server/http_routes.h"
@@ -29,27 +30,42 @@ namespace http = beast::http;
 using asio::use_awaitable;
 using boost::system::error_code;
 
-HttpSession::HttpSession(Loop& loop, Shared& shared, asio::ip::tcp::socket socket)
-    : loop_(loop), shared_(shared), stream_(std::move(socket)), peer_(peer_name(stream_.socket())) {
+namespace {
+
+template <class Stream>
+constexpr bool kTls = !std::is_same_v<Stream, beast::tcp_stream>;
+
+}  // namespace
+
+template <class Stream>
+BasicHttpSession<Stream>::BasicHttpSession(Loop& loop, Shared& shared, Stream stream)
+    : loop_(loop),
+      shared_(shared),
+      stream_(std::move(stream)),
+      peer_(peer_name(beast::get_lowest_layer(stream_).socket())) {
   loop_.http_sessions().insert(this);
   // Without it, a response written while the previous one is unacknowledged waits for the
   // client's delayed ACK (tens of milliseconds): every pipelined batch that takes two reads.
   error_code ignored;
-  stream_.socket().set_option(asio::ip::tcp::no_delay(true), ignored);
+  beast::get_lowest_layer(stream_).socket().set_option(asio::ip::tcp::no_delay(true), ignored);
 }
 
-HttpSession::~HttpSession() {
+template <class Stream>
+BasicHttpSession<Stream>::~BasicHttpSession() {
   loop_.http_sessions().erase(this);
   if (!handed_over_) shared_.open_connections.fetch_sub(1, std::memory_order_relaxed);
 }
 
-void HttpSession::start() {
-  asio::co_spawn(loop_.io(), run(shared_from_this()), asio::detached);
+template <class Stream>
+void BasicHttpSession<Stream>::start() {
+  asio::co_spawn(loop_.io(), run(this->shared_from_this()), asio::detached);
 }
 
-void HttpSession::close() {
+template <class Stream>
+void BasicHttpSession<Stream>::close() {
   error_code ignored;
-  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_receive, ignored);
+  beast::get_lowest_layer(stream_).socket().shutdown(asio::ip::tcp::socket::shutdown_receive,
+                                                     ignored);
 }
 
 namespace {
@@ -94,8 +110,21 @@ void append_serialized(HttpResponse& response, std::string& out) {
 
 }  // namespace
 
-asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
+template <class Stream>
+asio::awaitable<void> BasicHttpSession<Stream>::run(std::shared_ptr<BasicHttpSession>) {
   const ServerConfig& config = shared_.config;
+  auto& tcp = beast::get_lowest_layer(stream_);
+  if constexpr (kTls<Stream>) {
+    error_code handshake;
+    tcp.expires_after(seconds(config.read_timeout_s));
+    co_await stream_.async_handshake(asio::ssl::stream_base::server,
+                                     asio::redirect_error(use_awaitable, handshake));
+    if (handshake) {
+      spdlog::info("{}: HTTP TLS handshake failed: {}", peer_, handshake.message());
+      tcp.close();
+      co_return;
+    }
+  }
   beast::flat_buffer buffer;
   // Responses not yet written: the answers to requests that arrived pipelined in one read go
   // out in one write, not one each.
@@ -104,7 +133,7 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
   error_code ec;
   const auto write_gathered = [&]() -> asio::awaitable<bool> {
     if (gathered.empty()) co_return true;
-    stream_.expires_after(seconds(config.write_timeout_s));
+    tcp.expires_after(seconds(config.write_timeout_s));
     co_await asio::async_write(stream_, asio::buffer(gathered),
                                asio::redirect_error(use_awaitable, ec));
     gathered.clear();
@@ -120,7 +149,7 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
     ec = {};
     if (!parse_buffered(parser, buffer, ec)) {
       if (!co_await write_gathered()) break;
-      stream_.expires_after(seconds(config.read_timeout_s));
+      tcp.expires_after(seconds(config.read_timeout_s));
       co_await http::async_read(stream_, buffer, parser, asio::redirect_error(use_awaitable, ec));
     }
     if (ec == http::error::end_of_stream || ec == asio::error::eof) break;
@@ -141,7 +170,7 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
                                 request, config.server_name);
     } else if (beast::websocket::is_upgrade(request) &&
                request.target().substr(0, request.target().find('?')) == kWebSocketPath) {
-      if (const std::string refusal = origin_refusal(request, config.allowed_origins);
+      if (const std::string refusal = origin_refusal(request, config.allowed_origins, kTls<Stream>);
           !refusal.empty()) {
         spdlog::info("{}: WebSocket refused: {}", peer_, refusal);
         request.keep_alive(false);
@@ -150,8 +179,8 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
         // The connection becomes a protocol connection; its count goes with it.
         if (!co_await write_gathered()) break;
         handed_over_ = true;
-        stream_.expires_never();
-        std::make_shared<WebSocketSession>(loop_, shared_, std::move(stream_), peer_)
+        tcp.expires_never();
+        std::make_shared<BasicWebSocketSession<Stream>>(loop_, shared_, std::move(stream_), peer_)
             ->start(std::move(request));
         co_return;
       }
@@ -176,8 +205,11 @@ asio::awaitable<void> HttpSession::run(std::shared_ptr<HttpSession>) {
     }
   }
   error_code ignored;
-  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
-  stream_.close();
+  tcp.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ignored);
+  tcp.close();
 }
+
+template class BasicHttpSession<beast::tcp_stream>;
+template class BasicHttpSession<beast::ssl_stream<beast::tcp_stream>>;
 
 }  // namespace lf::server

@@ -26,7 +26,7 @@
 namespace lf::server {
 
 class Connection;
-class HttpSession;
+class HttpSessionBase;
 
 // Memory for the operation that posts a loop's turn (Loop::schedule); one turn is posted at a
 // time, so one block serves them all (see TurnAllocator in loop.cpp).
@@ -89,7 +89,7 @@ class Loop {
   JpegCodec& codec() { return codec_; }
   LoopStats& stats() { return stats_; }
   std::unordered_set<Connection*>& connections() { return connections_; }
-  std::unordered_set<HttpSession*>& http_sessions() { return http_sessions_; }
+  std::unordered_set<HttpSessionBase*>& http_sessions() { return http_sessions_; }
 
   // Queues a job behind those already queued on this loop; jobs run in order, one per turn of
   // the loop, so reads and writes of other connections proceed between them.
@@ -124,7 +124,7 @@ class Loop {
   JpegCodec codec_;
   LoopStats stats_;
   std::unordered_set<Connection*> connections_;
-  std::unordered_set<HttpSession*> http_sessions_;
+  std::unordered_set<HttpSessionBase*> http_sessions_;
   Fifo<Job> work_;
   // Background work, run only when work_ is empty: each call does a slice, true when finished.
   std::deque<std::function<bool()>> idle_;

@@ -10,6 +10,7 @@
 #include <boost/asio/ssl.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/write.hpp>
+#include <boost/beast/ssl.hpp>
 #include <cmath>
 #include <mutex>
 #include <sstream>
@@ -28,6 +29,7 @@
 namespace lf {
 
 namespace asio = boost::asio;
+namespace beast = boost::beast;
 using asio::ip::tcp;
 using boost::system::error_code;
 
@@ -351,7 +353,15 @@ void Server::Impl::accept() {
   });
   if (http_acceptor) {
     accept(*http_acceptor, [this](server::Loop& loop, tcp::socket socket) {
-      std::make_shared<server::HttpSession>(loop, *shared, std::move(socket))->start();
+      if (const std::shared_ptr<asio::ssl::context> context = tls.load()) {
+        std::make_shared<server::HttpsSession>(
+            loop, *shared,
+            beast::ssl_stream<beast::tcp_stream>(beast::tcp_stream(std::move(socket)), *context))
+            ->start();
+      } else {
+        std::make_shared<server::HttpSession>(loop, *shared, beast::tcp_stream(std::move(socket)))
+            ->start();
+      }
     });
   }
 }
@@ -423,9 +433,9 @@ void Server::Impl::shutdown() {
           const std::vector<server::Connection*> open(l->connections().begin(),
                                                       l->connections().end());
           for (server::Connection* c : open) c->begin_shutdown();
-          const std::vector<server::HttpSession*> http(l->http_sessions().begin(),
-                                                       l->http_sessions().end());
-          for (server::HttpSession* h : http) h->close();
+          const std::vector<server::HttpSessionBase*> http(l->http_sessions().begin(),
+                                                           l->http_sessions().end());
+          for (server::HttpSessionBase* h : http) h->close();
         });
       }
       grace_timer = std::make_unique<asio::steady_timer>(loop0().io());

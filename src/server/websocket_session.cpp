@@ -7,7 +7,9 @@
 #include <boost/asio/detached.hpp>
 #include <boost/asio/redirect_error.hpp>
 #include <boost/asio/use_awaitable.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket/error.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 
 namespace lf::server {
 
@@ -26,8 +28,9 @@ constexpr std::size_t kReadPart = 64 * 1024;
 
 }  // namespace
 
-WebSocketSession::WebSocketSession(Loop& loop, Shared& shared, beast::tcp_stream stream,
-                                   std::string peer)
+template <class Stream>
+BasicWebSocketSession<Stream>::BasicWebSocketSession(Loop& loop, Shared& shared, Stream stream,
+                                                     std::string peer)
     : Connection(loop, shared, std::move(peer)), ws_(std::move(stream)) {
   ws_.binary(true);
   // The frame checks below refuse anything larger first; this is the last line.
@@ -37,24 +40,28 @@ WebSocketSession::WebSocketSession(Loop& loop, Shared& shared, beast::tcp_stream
   beast::get_lowest_layer(ws_).socket().set_option(asio::ip::tcp::no_delay(true), ignored);
 }
 
-void WebSocketSession::start(HttpRequest request) {
-  const auto self = std::static_pointer_cast<WebSocketSession>(shared_from_this());
+template <class Stream>
+void BasicWebSocketSession<Stream>::start(HttpRequest request) {
+  const auto self = std::static_pointer_cast<BasicWebSocketSession>(shared_from_this());
   asio::co_spawn(loop().io(), run(self, std::move(request)), asio::detached);
 }
 
-void WebSocketSession::stop_reading() {
+template <class Stream>
+void BasicWebSocketSession<Stream>::stop_reading() {
   error_code ignored;
   beast::get_lowest_layer(ws_).socket().shutdown(asio::ip::tcp::socket::shutdown_receive, ignored);
 }
 
-void WebSocketSession::close_transport() {
+template <class Stream>
+void BasicWebSocketSession<Stream>::close_transport() {
   error_code ignored;
   beast::get_lowest_layer(ws_).socket().shutdown(asio::ip::tcp::socket::shutdown_both, ignored);
   beast::get_lowest_layer(ws_).socket().close(ignored);
 }
 
-asio::awaitable<void> WebSocketSession::run(std::shared_ptr<WebSocketSession> self,
-                                            HttpRequest request) {
+template <class Stream>
+asio::awaitable<void> BasicWebSocketSession<Stream>::run(
+    std::shared_ptr<BasicWebSocketSession> self, HttpRequest request) {
   error_code ec;
   set_write_deadline(Clock::now() + seconds(config().write_timeout_s));
   co_spawn(loop().io(), watchdog(self), asio::detached);
@@ -70,7 +77,8 @@ asio::awaitable<void> WebSocketSession::run(std::shared_ptr<WebSocketSession> se
   co_await read_loop();
 }
 
-asio::awaitable<bool> WebSocketSession::read_message(proto::FrameHeader& header) {
+template <class Stream>
+asio::awaitable<bool> BasicWebSocketSession<Stream>::read_message(proto::FrameHeader& header) {
   in_.clear();
   bool started = false;
   error_code ec;
@@ -117,7 +125,8 @@ asio::awaitable<bool> WebSocketSession::read_message(proto::FrameHeader& header)
   co_return true;
 }
 
-asio::awaitable<void> WebSocketSession::read_loop() {
+template <class Stream>
+asio::awaitable<void> BasicWebSocketSession<Stream>::read_loop() {
   while (!reading_done()) {
     if (!may_read()) {
       co_await reader_pause();
@@ -133,7 +142,9 @@ asio::awaitable<void> WebSocketSession::read_loop() {
   begin_shutdown();
 }
 
-asio::awaitable<void> WebSocketSession::write_loop(std::shared_ptr<WebSocketSession>) {
+template <class Stream>
+asio::awaitable<void> BasicWebSocketSession<Stream>::write_loop(
+    std::shared_ptr<BasicWebSocketSession>) {
   error_code ec;
   while (!closed()) {
     const WriterStep step = next_writer_step();
@@ -161,5 +172,8 @@ asio::awaitable<void> WebSocketSession::write_loop(std::shared_ptr<WebSocketSess
   }
   close();
 }
+
+template class BasicWebSocketSession<beast::tcp_stream>;
+template class BasicWebSocketSession<beast::ssl_stream<beast::tcp_stream>>;
 
 }  // namespace lf::server

@@ -9,6 +9,7 @@
 #include <boost/asio/awaitable.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/ssl/ssl_stream.hpp>
 #include <boost/beast/websocket/stream.hpp>
 #include <memory>
 #include <string>
@@ -18,25 +19,31 @@
 
 namespace lf::server {
 
-class WebSocketSession final : public Connection {
+// Over the HTTP session's stream: plain TCP, or TLS.
+template <class Stream>
+class BasicWebSocketSession final : public Connection {
  public:
-  WebSocketSession(Loop& loop, Shared& shared, boost::beast::tcp_stream stream, std::string peer);
+  BasicWebSocketSession(Loop& loop, Shared& shared, Stream stream, std::string peer);
 
   // Completes the upgrade `request` asked for, then serves the connection.
   void start(HttpRequest request);
 
  private:
-  boost::asio::awaitable<void> run(std::shared_ptr<WebSocketSession>, HttpRequest request);
+  boost::asio::awaitable<void> run(std::shared_ptr<BasicWebSocketSession>, HttpRequest request);
   boost::asio::awaitable<void> read_loop();
   // One whole message into in_; false when the connection ended or the message was refused.
   boost::asio::awaitable<bool> read_message(protocol::FrameHeader& header);
-  boost::asio::awaitable<void> write_loop(std::shared_ptr<WebSocketSession>);
+  boost::asio::awaitable<void> write_loop(std::shared_ptr<BasicWebSocketSession>);
 
   void stop_reading() override;
   void close_transport() override;
 
-  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  boost::beast::websocket::stream<Stream> ws_;
   boost::beast::flat_buffer in_;
 };
+
+using WebSocketSession = BasicWebSocketSession<boost::beast::tcp_stream>;
+using SecureWebSocketSession =
+    BasicWebSocketSession<boost::beast::ssl_stream<boost::beast::tcp_stream>>;
 
 }  // namespace lf::server

@@ -9,10 +9,17 @@
 #include <boost/asio/ssl.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/use_awaitable.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
+#include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 
 #include "auth/access_token.h"
 #include "client/connection.h"
 #include "common/file_io.h"
+#include "testing/front_harness.h"
 #include "testing/run_client.h"
 #include "testing/server_harness.h"
 
@@ -20,6 +27,8 @@ namespace lf {
 namespace {
 
 namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
 namespace fs = std::filesystem;
 namespace proto = protocol;
 
@@ -148,6 +157,66 @@ TEST_CASE("mutual TLS: certificates of the client CA only; a signed token must b
   CHECK(borrowed.exit_code != 0);
   CHECK(borrowed.output.find("token for bob presented with the certificate of alice") !=
         std::string::npos);
+}
+
+TEST_CASE(
+    "TLS on the HTTP listener: HTTPS requests and the protocol over WSS; plain HTTP refused") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  Certificates certs(dir.path());
+  certs.sign("server", "127.0.0.1");
+  testing::ServerProcess server(dir.path(), {"--dataset", (dir / "tiled").string(), "--tls-cert",
+                                             certs.pem("server").string(), "--tls-key",
+                                             certs.key("server").string(), "--http-port", "0"});
+  asio::io_context io;
+  asio::ssl::context tls(asio::ssl::context::tls_client);
+  tls.load_verify_file(certs.ca_pem().string());
+  tls.set_verify_mode(asio::ssl::verify_peer);
+  const auto connect = [&] {
+    auto stream = std::make_unique<beast::ssl_stream<beast::tcp_stream>>(io, tls);
+    X509_VERIFY_PARAM_set1_ip_asc(SSL_get0_param(stream->native_handle()), "127.0.0.1");
+    beast::get_lowest_layer(*stream).connect(
+        asio::ip::tcp::endpoint(asio::ip::make_address("127.0.0.1"), server.http_port()));
+    stream->handshake(asio::ssl::stream_base::client);
+    return stream;
+  };
+
+  SUBCASE("HTTPS") {
+    auto stream = connect();
+    http::request<http::string_body> get(http::verb::get, "/datasets/", 11);
+    get.set(http::field::host, "127.0.0.1");
+    http::write(*stream, get);
+    beast::flat_buffer buffer;
+    http::response<http::string_body> response;
+    http::read(*stream, buffer, response);
+    CHECK(response.result() == http::status::ok);
+    CHECK(response.body().find("tiled") != std::string::npos);
+  }
+  SUBCASE("the protocol over WSS, from the page's own https origin") {
+    beast::websocket::stream<beast::ssl_stream<beast::tcp_stream>> ws(std::move(*connect()));
+    ws.set_option(beast::websocket::stream_base::decorator([&](beast::websocket::request_type& r) {
+      r.set(http::field::origin, "https://127.0.0.1:" + std::to_string(server.http_port()));
+    }));
+    ws.handshake("127.0.0.1:" + std::to_string(server.http_port()), "/ws");
+    ws.binary(true);
+    ws.write(asio::buffer(proto::encode_frame(1, proto::Hello{1, 1, 0, "tls_test", ""})));
+    beast::flat_buffer buffer;
+    ws.read(buffer);
+    const auto* bytes = static_cast<const std::uint8_t*>(buffer.data().data());
+    proto::FrameHeader header;
+    REQUIRE(proto::parse_header(std::span(bytes, buffer.size()), header) ==
+            proto::HeaderStatus::kOk);
+    const proto::Decoded d = proto::decode_payload(
+        header, std::span(bytes + proto::kHeaderBytes, buffer.size() - proto::kHeaderBytes));
+    REQUIRE(d.ok);
+    CHECK(std::holds_alternative<proto::Welcome>(d.message));
+  }
+  SUBCASE("plain HTTP on the TLS port gets no response") {
+    // The server answers the handshake it expected with an alert and closes: no HTTP response
+    // to parse.
+    CHECK_THROWS(testing::http_get(server.http_port(), "/datasets/"));
+    CHECK(server.log().find("HTTP TLS handshake failed") != std::string::npos);
+  }
 }
 
 TEST_CASE("SIGHUP reloads the TLS certificate and the token secret; open connections carry on") {

@@ -119,6 +119,10 @@ TEST_CASE("WebSocket origins: the page's own, listed ones, any, and no browser a
   CHECK(server::origin_refusal(r, {"*"}).empty());
   CHECK(server::origin_refusal(r, {"http://good.example"}) ==
         "origin http://evil.example is not among the allowed origins");
+  // Served over TLS, the page's own origin is https.
+  r.set(http::field::origin, "https://127.0.0.1:8080");
+  CHECK(server::origin_refusal(r, {}, true).empty());
+  CHECK(!server::origin_refusal(r, {}).empty());
 }
 
 // ---- Against a real server -------------------------------------------------------------
