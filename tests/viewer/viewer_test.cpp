@@ -807,6 +807,33 @@ TEST_CASE(
   }
 }
 
+TEST_CASE("the viewer from a TLS server: the page over HTTPS speaks the protocol over WSS") {
+  TempDir tmp;
+  Datasets datasets = make_datasets(tmp);
+  // A self-signed certificate for 127.0.0.1; the test's Chromium ignores certificate errors
+  // (webdriver.cpp), the client library's verification is tested in tests/client/tls_test.cpp.
+  const fs::path cert = tmp / "server.pem", key = tmp / "server.key";
+  const CommandResult made = run_command(
+      "openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj /CN=127.0.0.1 -addext "
+      "subjectAltName=IP:127.0.0.1 -keyout " +
+      key.string() + " -out " + cert.string());
+  REQUIRE_MESSAGE(made.exit_code == 0, made.output);
+  ServerProcess server{
+      tmp.path(), with(datasets.server_args(), {"--http-port", "0", "--threads", "1", "--tls-cert",
+                                                cert.string(), "--tls-key", key.string()})};
+  Browser browser{tmp.path()};
+  browser.open("https://127.0.0.1:" + std::to_string(server.http_port()) +
+               "/?model=remote&dataset=synth-raw&size=64");
+  json ready;
+  REQUIRE(browser.run_error("return lf.ready.then(() => true)", &ready) == "");
+  CHECK(browser.run("return lf.session.url").get<std::string>() ==
+        "wss://127.0.0.1:" + std::to_string(server.http_port()) + "/ws");
+  const json shown = browser.run(
+      "return lf.view({x: 0.2, y: 0.1, z: 3}).then(() => lf.session.run.totals.frames)");
+  CHECK(shown.get<int>() >= 1);
+  require_no_errors(browser);
+}
+
 // ---- Measurement ------------------------------------------------------------------------------
 
 TEST_CASE(

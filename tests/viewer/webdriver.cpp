@@ -93,18 +93,12 @@ Browser::Browser(const fs::path& dir, BrowserOptions options) {
   fs::create_directories(profile);
   // Software WebGL2 (SwiftShader through ANGLE), and nothing that calls out: this machine's
   // network is closed, and a test should not depend on it anyway.
-  const json args = {"--headless=new",
-                     "--use-angle=swiftshader",
-                     "--enable-unsafe-swiftshader",
-                     "--no-sandbox",
-                     "--disable-gpu-sandbox",
-                     "--no-first-run",
-                     "--disable-background-networking",
-                     "--disable-component-update",
-                     "--disable-sync",
-                     "--disable-default-apps",
-                     "--disable-extensions",
-                     "--user-data-dir=" + profile.string(),
+  const json args = {"--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                     "--no-sandbox", "--disable-gpu-sandbox", "--no-first-run",
+                     "--disable-background-networking", "--disable-component-update",
+                     "--disable-sync", "--disable-default-apps", "--disable-extensions",
+                     // The tests' TLS servers have certificates of their own making.
+                     "--ignore-certificate-errors", "--user-data-dir=" + profile.string(),
                      "--window-size=" + std::to_string(options.window_width) + "," +
                          std::to_string(options.window_height)};
   const json capabilities = {
