@@ -459,10 +459,22 @@ TEST_CASE(
       }
     });
   }
+  // Each move once both its renders are done (and 10 ms), so that none is skipped as moved on
+  // from however slow the build (the sanitizers'): every reader is due every view.
+  testing::Connection stats(port);
+  stats.hello();
+  const auto rendered = [&] {
+    stats.send(1, proto::GetStats{});
+    return as<proto::Stats>(*stats.receive()).renders;
+  };
   for (int m = 0; m < kMoves; ++m) {
     sent_us[m].store(since());
     const proto::RoomViewUpdate accepted = move(controller, 100 + m, view_at(0.002 * m));
     CHECK(accepted.sequence == last_sequence + 1 + m);
+    const auto deadline = Clock::now() + std::chrono::seconds(20);
+    while (rendered() < renders_before + 2 * (m + 1) && Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   for (std::thread& t : threads) t.join();
@@ -481,7 +493,11 @@ TEST_CASE(
   const std::uint64_t resident_after = f.server->resident_bytes();
   // Frames are shared by the members that want them, so even an unbounded backlog would hold
   // only the 60 distinct large frames (8.8 MB); bounded, each idle member holds two at most.
+  // Not under the sanitizers, whose allocators keep freed memory aside (ASan's quarantine) or
+  // add their own: there the server's own counter below is the check.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   CHECK(resident_after < resident_before + (4u << 20));
+#endif
   // The server's own count: what the idle members were not sent, replaced by newer updates.
   CHECK(sum_of(testing::http_get(f.server->http_port(), "/metrics").body(),
                "lfserver_room_updates_spoiled_total") >= kIdle * (kMoves / 2));
