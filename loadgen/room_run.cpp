@@ -27,10 +27,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-double ms_since(Clock::time_point start, Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(t - start).count();
-}
-
 // One room: its name once its creator has it, the moves its controllers made (sequence number
 // and when each was sent), and whether they are done.
 struct RoomState {

@@ -26,14 +26,6 @@ using client::ClientError;
 using client::Connection;
 using Clock = std::chrono::steady_clock;
 
-namespace {
-
-double ms_since(Clock::time_point start, Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(t - start).count();
-}
-
-}  // namespace
-
 Probe probe(const RunConfig& cfg) {
   asio::io_context io;
   Probe out;

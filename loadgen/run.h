@@ -4,6 +4,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -95,6 +96,12 @@ struct RunResult {
   std::string dataset;
   int width = 0, height = 0;
 };
+
+// Milliseconds from `start` to `t`, as the run's rows count them.
+inline double ms_since(std::chrono::steady_clock::time_point start,
+                       std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(t - start).count();
+}
 
 // The server's dataset list and totals, over a short-lived connection of its own; throws
 // lf::Error when it cannot be reached.

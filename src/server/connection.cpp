@@ -184,14 +184,15 @@ void Connection::reply(std::uint32_t id, const proto::Message& message) {
 }
 
 void Connection::reply_error(std::uint32_t id, proto::ErrorCode code, const std::string& what,
-                             bool fatal) {
+                             bool fatal, double retry_after_s) {
   loop_.stats().add(loop_.stats().errors);
   loop_.stats().add(loop_.stats().errors_by_code[static_cast<std::uint16_t>(code) % 32]);
   spdlog::debug("{}: request {}: {}: {}{}", peer_, id, proto::to_string(code), what,
                 fatal ? " (closing)" : "");
   log_access("error {}: {}", proto::to_string(code), what);
   // Valid UTF-8 whatever the request held (an error may echo its dataset name).
-  reply(id, proto::ErrorReply{code, proto::valid_utf8(what, proto::kMaxMessageBytes)});
+  reply(id,
+        proto::ErrorReply{code, proto::valid_utf8(what, proto::kMaxMessageBytes), retry_after_s});
   if (fatal) {
     abort_ = true;
     begin_shutdown();
@@ -205,11 +206,7 @@ bool Connection::render_allowed(std::uint32_t id, Clock::time_point now) {
       fmt::format("{} may render {} frames per second (burst {}): retry in {:.0f} ms", subject,
                   shared_.limits.settings().renders_per_second,
                   shared_.limits.settings().render_burst, std::ceil(wait_s * 1000));
-  loop_.stats().add(loop_.stats().errors);
-  loop_.stats().add(
-      loop_.stats().errors_by_code[static_cast<std::uint16_t>(proto::ErrorCode::kBusy)]);
-  log_access("error {}: {}", proto::to_string(proto::ErrorCode::kBusy), what);
-  reply(id, proto::ErrorReply{proto::ErrorCode::kBusy, what, wait_s});
+  reply_error(id, proto::ErrorCode::kBusy, what, false, wait_s);
   return false;
 }
 

@@ -146,8 +146,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   void reply(std::uint32_t id, const protocol::Message& message);
   // An ERROR reply; a fatal one ends the connection once the replies queued before it are sent.
+  // `retry_after_s` > 0: when the request may succeed if sent again (ERROR's optional field).
   void reply_error(std::uint32_t id, protocol::ErrorCode code, const std::string& what,
-                   bool fatal = false);
+                   bool fatal = false, double retry_after_s = 0);
   // Whether the connection's subject may render now; answers request `id` with a BUSY that says
   // when to retry when not.
   bool render_allowed(std::uint32_t id, Clock::time_point now);

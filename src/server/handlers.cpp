@@ -387,22 +387,13 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
                   render_not_held_message(c.shared().catalog.at(index)));
     return;
   }
-  const std::uint64_t pixels = std::uint64_t{m.width} * m.height;
-  if (pixels > c.config().max_frame_pixels) {
-    c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
-                  "frame size " + std::to_string(m.width) + "x" + std::to_string(m.height) +
-                      " is " + std::to_string(pixels) + " pixels, over this server's limit of " +
-                      std::to_string(c.config().max_frame_pixels) + " (max-frame-pixels)");
-    return;
-  }
   const Viewer viewer = convert::viewer_of(m);
-  try {
-    validate(dataset_at(c, index).geometry(), viewer);
-  } catch (const Error& e) {
-    c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
+  if (!frame_size_allowed(c, r, m.width, m.height) ||
+      !viewer_valid(c, r, dataset_at(c, index).geometry(), viewer) ||
+      !c.render_allowed(r.id, r.arrival)) {
     return;
   }
-  if (!c.render_allowed(r.id, r.arrival)) return;
+  const std::uint64_t pixels = std::uint64_t{m.width} * m.height;
   // The frame counts against the queue limit from now: a client that asks for frames and does
   // not read them stops being read before they are rendered, not after.
   const std::size_t reserved = reply_footprint(pixels * 3);
@@ -426,9 +417,6 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
 
 // ---- What a signed token must allow ---------------------------------------------------------
 
-constexpr auth::Rights rights_of(auth::Right right) {
-  return static_cast<auth::Rights>(right);
-}
 Need need_of(const proto::Hello&) {
   return {};
 }
@@ -477,6 +465,27 @@ constexpr TypeKinds type_kinds(std::variant<Ms...>*) {
 constexpr TypeKinds kTypeKinds = type_kinds(static_cast<proto::Message*>(nullptr));
 
 }  // namespace
+
+bool frame_size_allowed(Connection& c, const Request& r, int width, int height) {
+  const std::uint64_t pixels = std::uint64_t(width) * std::uint64_t(height);
+  if (pixels <= c.config().max_frame_pixels) return true;
+  c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
+                "frame size " + std::to_string(width) + "x" + std::to_string(height) + " is " +
+                    std::to_string(pixels) + " pixels, over this server's limit of " +
+                    std::to_string(c.config().max_frame_pixels) + " (max-frame-pixels)");
+  return false;
+}
+
+bool viewer_valid(Connection& c, const Request& r, const SlabGeometry& geometry,
+                  const Viewer& viewer) {
+  try {
+    validate(geometry, viewer);
+    return true;
+  } catch (const Error& e) {
+    c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
+    return false;
+  }
+}
 
 bool permitted(Connection& c, const Request& r, const Need& need) {
   if (!c.claims || need.rights == 0) return true;

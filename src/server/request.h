@@ -7,6 +7,7 @@
 #include <string_view>
 
 #include "auth/access_token.h"
+#include "render/geometry.h"
 
 namespace lf::server {
 
@@ -24,9 +25,20 @@ struct Need {
   auth::Rights rights = 0;  // none: any admitted client may
   std::string_view dataset;
 };
+constexpr auth::Rights rights_of(auth::Right right) {
+  return static_cast<auth::Rights>(right);
+}
 
 // Whether the connection's token allows what `need` says; answers request `r` when not:
 // FORBIDDEN for a missing right or dataset, UNAUTHORIZED (fatal) once the token has expired.
 bool permitted(Connection& c, const Request& r, const Need& need);
+
+// Whether a frame of `width` x `height` fits the server's max-frame-pixels; answers OUT_OF_RANGE
+// naming the limit when not.
+bool frame_size_allowed(Connection& c, const Request& r, int width, int height);
+// Whether `viewer` can see the slab of `geometry`; answers INVALID_VIEWPOINT with the reason
+// when not.
+bool viewer_valid(Connection& c, const Request& r, const SlabGeometry& geometry,
+                  const Viewer& viewer);
 
 }  // namespace lf::server

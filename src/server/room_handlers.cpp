@@ -1,6 +1,5 @@
 #include "server/room_handlers.h"
 
-#include "common/error.h"
 #include "convert/convert.h"
 #include "dataset/dataset.h"
 #include "render/geometry.h"
@@ -12,10 +11,6 @@ namespace {
 
 namespace proto = protocol;
 using Clock = std::chrono::steady_clock;
-
-constexpr auth::Rights rights_of(auth::Right right) {
-  return static_cast<auth::Rights>(right);
-}
 
 // What joining with `role` and `wanted` needs.
 auth::Rights member_rights(proto::RoomRole role, const proto::WantedFrame& wanted) {
@@ -44,28 +39,11 @@ bool inside_a_room(Connection& c, const Request& r) {
   return false;
 }
 
-// Whether the frames a member wants fit the server's limit; answers OUT_OF_RANGE when not.
-bool frame_size_allowed(Connection& c, const Request& r, const proto::WantedFrame& wanted) {
-  const std::uint64_t pixels = std::uint64_t{wanted.width} * wanted.height;
-  if (pixels <= c.config().max_frame_pixels) return true;
-  c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
-                "frame size " + std::to_string(wanted.width) + "x" + std::to_string(wanted.height) +
-                    " is " + std::to_string(pixels) + " pixels, over this server's limit of " +
-                    std::to_string(c.config().max_frame_pixels) + " (max-frame-pixels)");
-  return false;
-}
-
 // Whether a room's view is one the dataset can be seen from; answers INVALID_VIEWPOINT when
 // not. Checked at a nominal frame size: what makes a view unusable does not depend on it.
 bool view_valid(Connection& c, const Request& r, const Dataset& dataset,
                 const proto::RoomView& view) {
-  try {
-    validate(dataset.geometry(), convert::viewer_of(view, 256, 256));
-    return true;
-  } catch (const Error& e) {
-    c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
-    return false;
-  }
+  return viewer_valid(c, r, dataset.geometry(), convert::viewer_of(view, 256, 256));
 }
 
 // Joins `room` as the request asks: false (answered UNKNOWN_ROOM) when it has just ended.
@@ -113,7 +91,7 @@ void handle(Connection& c, const Request& r, const proto::CreateRoom& m) {
                   "this server holds part of \"" + m.dataset + "\": a room renders the whole");
     return;
   }
-  if (!outside_rooms(c, r) || !frame_size_allowed(c, r, m.wanted) ||
+  if (!outside_rooms(c, r) || !frame_size_allowed(c, r, m.wanted.width, m.wanted.height) ||
       !view_valid(c, r, dataset, m.view)) {
     return;
   }
@@ -135,7 +113,7 @@ void handle(Connection& c, const Request& r, const proto::JoinRoom& m) {
     return;
   }
   if (!permitted(c, r, {member_rights(m.role, m.wanted), room->dataset_name()}) ||
-      !frame_size_allowed(c, r, m.wanted)) {
+      !frame_size_allowed(c, r, m.wanted.width, m.wanted.height)) {
     return;
   }
   join(c, r, room, m.role, m.wanted);

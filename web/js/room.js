@@ -191,21 +191,25 @@ export class Room {
     this.notify();
   }
 
+  // One request on `c` answered by one reply: the reply, its bytes counted.
+  async ask(c, M, m) {
+    const id = c.send(M, m);
+    try {
+      const r = await c.receive(id, this.session.options.timeout_ms);
+      this.count_bytes(r);
+      return r;
+    } finally {
+      c.forget(id);
+    }
+  }
+
   // Leaves the room: resolves with ROOM_LEFT's counts.
   async leave() {
     if (!this.joined) throw new Error('leaving: not a member of a room');
     if (this.busy) throw new Error('leaving: another room request is under way');
     this.busy = true;
     try {
-      const c = this.connection;
-      const id = c.send(proto.LeaveRoom);
-      let r;
-      try {
-        r = await c.receive(id, this.session.options.timeout_ms);
-      } finally {
-        c.forget(id);
-      }
-      this.count_bytes(r);
+      const r = await this.ask(this.connection, proto.LeaveRoom);
       if (r.type === proto.ErrorReply) throw new Error(`leaving room ${this.joined.room}: ${describe_error(r.message)}`);
       if (r.type !== proto.RoomLeft) throw new ClientError('protocol', `leaving: unexpected ${r.type.kName}`);
       // Nothing more follows on the join's stream.
@@ -242,16 +246,8 @@ export class Room {
       this.move_pending = null;
       const room = this.joined.room;
       try {
-        const c = this.connection;
-        const id = c.send(proto.MoveRoom, { view });
         ++this.counts.moves_sent;
-        let r;
-        try {
-          r = await c.receive(id, this.session.options.timeout_ms);
-        } finally {
-          c.forget(id);
-        }
-        this.count_bytes(r);
+        const r = await this.ask(this.connection, proto.MoveRoom, { view });
         if (r.type === proto.ErrorReply) {
           ++this.counts.moves_refused;
           throw new Error(`moving room ${room}: ${describe_error(r.message)}`);
