@@ -17,6 +17,10 @@ struct LightFieldView {
   // it as long as it lies outside the frame's footprint (render/footprint.h), and for partly
   // loaded images only the footprint's tiles are read.
   std::vector<const std::uint8_t*> images;
+  // The scene's depth as disparity maps (render/depth_map.h), by camera index, or empty when the
+  // light field has none: only the depth-corrected scheme reads them. A null entry is a map not
+  // loaded, read under the same rule as the images.
+  std::vector<const float*> disparities{};
 };
 
 // A light field held as separately stored tiles, as on-demand clients hold it: tile t of camera
@@ -32,12 +36,15 @@ struct TiledLightFieldView {
 // A light field held whole in memory: one decoded raster per camera.
 struct DecodedLightField {
   SlabGeometry geometry;
-  std::vector<Image> images;  // by camera index
+  std::vector<Image> images;                      // by camera index
+  std::vector<std::vector<float>> disparities{};  // by camera index; empty without depth
 
   LightFieldView view() const {
-    LightFieldView v{geometry, {}};
+    LightFieldView v{geometry, {}, {}};
     v.images.reserve(images.size());
     for (const Image& image : images) v.images.push_back(image.pixels.data());
+    v.disparities.reserve(disparities.size());
+    for (const std::vector<float>& map : disparities) v.disparities.push_back(map.data());
     return v;
   }
 };

@@ -1,0 +1,25 @@
+// Scene depth as light fields carry it and the depth-corrected scheme reads it.
+//
+// A depth map is one camera's raster of S x T floats, rows top to bottom like its image: for each
+// pixel, the depth of the first surface the camera's ray through that pixel's centre meets, as its
+// distance in front of the camera plane (scene units: the point's -z), +infinity where the ray meets
+// nothing. Datasets store depth maps (docs/dataset-format.md); the renderer reads them as disparity
+// maps: the same rasters holding each surface point's focal disparity (geometry.h: the pixels along
+// s it moves between neighbouring cameras along u), so that where a point projects into another
+// camera is one multiply-add away.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "render/geometry.h"
+
+namespace lf {
+
+// One camera's disparity map from its depth map (both S x T): focal_disparity_from_depth of each
+// value, du / ds for +infinity. Throws lf::Error for a size other than S x T or a value that is
+// not a depth (NaN, zero, negative: nothing in front of the cameras lies there).
+std::vector<float> disparity_map_from_depth(const SlabGeometry& geometry,
+                                            std::span<const float> depth);
+
+}  // namespace lf
