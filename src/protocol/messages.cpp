@@ -255,7 +255,7 @@ std::string GetDataset::out_of_range() const {
 }
 
 std::string Render::out_of_range() const {
-  if (scheme > 3) return "scheme " + std::to_string(scheme) + " is not 0..3";
+  if (scheme > 4) return "scheme " + std::to_string(scheme) + " is not 0..4";
   if (std::string p =
           first_of({image_encoding_problem(encoding), subsampling_problem(subsampling)});
       !p.empty()) {

@@ -24,9 +24,23 @@ std::vector<float> disparity_map_from_depth(const SlabGeometry& g, std::span<con
                   std::to_string(i / static_cast<std::size_t>(g.image_width)) +
                   ") is not a depth in front of the cameras");
     }
-    disparity[i] = static_cast<float>((1.0 - g.focal_distance / static_cast<double>(z)) * at_infinity);
+    disparity[i] =
+        static_cast<float>((1.0 - g.focal_distance / static_cast<double>(z)) * at_infinity);
   }
   return disparity;
+}
+
+void check_depth(const LightFieldView& lf, Scheme scheme) {
+  if (!needs_depth(scheme)) return;
+  if (lf.disparities.empty()) {
+    throw Error("the " + to_string(scheme) +
+                " scheme needs depth maps, and this light field has none (lfgen synth writes "
+                "them; lfgen depth DATASET estimates them from the images)");
+  }
+  if (lf.disparities.size() != static_cast<std::size_t>(lf.geometry.camera_count())) {
+    throw Error("light field has " + std::to_string(lf.disparities.size()) +
+                " depth maps, geometry needs " + std::to_string(lf.geometry.camera_count()));
+  }
 }
 
 }  // namespace lf

@@ -2,17 +2,19 @@
 //
 // A depth map is one camera's raster of S x T floats, rows top to bottom like its image: for each
 // pixel, the depth of the first surface the camera's ray through that pixel's centre meets, as its
-// distance in front of the camera plane (scene units: the point's -z), +infinity where the ray meets
-// nothing. Datasets store depth maps (docs/dataset-format.md); the renderer reads them as disparity
-// maps: the same rasters holding each surface point's focal disparity (geometry.h: the pixels along
-// s it moves between neighbouring cameras along u), so that where a point projects into another
-// camera is one multiply-add away.
+// distance in front of the camera plane (scene units: the point's -z), +infinity where the ray
+// meets nothing. Datasets store depth maps (docs/dataset-format.md); the renderer reads them as
+// disparity maps: the same rasters holding each surface point's focal disparity (geometry.h: the
+// pixels along s it moves between neighbouring cameras along u), so that where a point projects
+// into another camera is one multiply-add away.
 #pragma once
 
 #include <span>
 #include <vector>
 
 #include "render/geometry.h"
+#include "render/light_field.h"
+#include "render/scheme.h"
 
 namespace lf {
 
@@ -21,5 +23,9 @@ namespace lf {
 // not a depth (NaN, zero, negative: nothing in front of the cameras lies there).
 std::vector<float> disparity_map_from_depth(const SlabGeometry& geometry,
                                             std::span<const float> depth);
+
+// Throws lf::Error, saying how to get them, when `scheme` needs depth maps (needs_depth) and the
+// light field has none, or a number of them other than its cameras'.
+void check_depth(const LightFieldView& light_field, Scheme scheme);
 
 }  // namespace lf

@@ -268,6 +268,11 @@ void footprint_of(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, in
                   Footprint& footprint) {
   validate(g);
   validate(g, viewer);
+  if (needs_depth(scheme)) {
+    throw Error("the " + to_string(scheme) +
+                " scheme has no footprint: its samples follow the depth maps, so it renders from "
+                "light fields held whole");
+  }
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   footprint.reset(g.camera_count(), grid);
   // Tile column of each pixel column and tile row of each pixel row, to avoid a division per tap;

@@ -13,7 +13,8 @@ namespace lf {
 struct FrameCost {
   std::uint64_t pixels = 0;   // output pixels, every one written (3 bytes)
   std::uint64_t covered = 0;  // pixels whose ray meets the slab; the others get the background
-  std::uint64_t samples = 0;  // camera pixels read with non-zero weight (3 bytes each)
+  std::uint64_t samples = 0;  // camera pixels read with non-zero weight (3 bytes each); at most
+                              // that for the depth-corrected scheme, which also reads its maps
 };
 
 // Throws lf::Error for an invalid geometry or viewer.

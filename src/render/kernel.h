@@ -432,7 +432,7 @@ inline void for_each_pixel_in_row(const FramePlan& plan, int y, Background&& bac
   }
 }
 
-// Calls f.template operator()<S>() with the scheme as a compile-time constant.
+// Calls f.template operator()<S>() with a plane scheme (kPlaneSchemes) as a compile-time constant.
 template <class F>
 inline void dispatch_scheme(Scheme scheme, F&& f) {
   switch (scheme) {
@@ -447,6 +447,8 @@ inline void dispatch_scheme(Scheme scheme, F&& f) {
       break;
     case Scheme::kQuadrilinear:
       f.template operator()<Scheme::kQuadrilinear>();
+      break;
+    case Scheme::kDepthCorrected:  // not a plane scheme: its callers refuse it first
       break;
   }
 }

@@ -24,6 +24,14 @@ const ChunkLoops& chunk_loops(Scheme scheme) {
   return chunk_loops(scheme, simd_level());
 }
 
+RenderDepthChunkFunction depth_chunk_loop(SimdLevel level) {
+  return loop_table(level).depth;
+}
+
+RenderDepthChunkFunction depth_chunk_loop() {
+  return depth_chunk_loop(simd_level());
+}
+
 const YccLoops& ycc_loops(SimdLevel level) {
   return loop_table(level).ycc;
 }

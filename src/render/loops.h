@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "common/image.h"
+#include "render/depth_kernel.h"
 #include "render/isa_namespace.h"
 #include "render/kernel.h"
 #include "render/scheme.h"
@@ -19,7 +20,9 @@
 
 namespace lf::detail {
 
-struct Sources;  // blend.h
+struct Sources;       // blend.h
+struct DepthSources;  // depth_kernel.h
+struct DepthChunk;    // depth_kernel.h
 
 // The taps of pixels x0 .. x0+n-1 of a row (kernel.h's chunk_taps).
 using ChunkTapsFunction = void (*)(const FramePlan& plan, const RowForms& forms, int x0, int n,
@@ -32,16 +35,23 @@ using RenderChunkFunction = int (*)(const FramePlan& plan, const RowForms& forms
                                     ChunkTaps& taps, const Sources& sources, Rgb8 background,
                                     std::uint8_t* row);
 
+// The depth-corrected scheme's loop over those pixels (depth_kernel.h), with `chunk` as scratch.
+using RenderDepthChunkFunction = void (*)(const FramePlan& plan, const RowForms& forms, int x0,
+                                          int n, DepthChunk& chunk, const Sources& sources,
+                                          const DepthSources& depth, Rgb8 background,
+                                          std::uint8_t* row);
+
 struct ChunkLoops {
   Scheme scheme = Scheme::kNearest;  // the forms they take are row_forms(plan, y, scheme)
   ChunkTapsFunction taps = nullptr;
   RenderChunkFunction render = nullptr;
 };
 
-// One instruction set's loops, indexed by the Scheme's value, and its RGB to YCbCr conversions
-// (ycc.h).
+// One instruction set's loops: the plane schemes' indexed by the Scheme's value, the
+// depth-corrected scheme's, and its RGB to YCbCr conversions (ycc.h).
 struct LoopTable {
   ChunkLoops by_scheme[4];
+  RenderDepthChunkFunction depth = nullptr;
   YccLoops ycc;
 };
 
@@ -51,9 +61,13 @@ const LoopTable& portable_loops();
 const LoopTable& avx2_loops();
 const LoopTable& avx512_loops();
 
-// The loops of `scheme` at `level`, or at simd_level(): what render() and compute_footprint() run.
+// The loops of a plane scheme (kPlaneSchemes) at `level`, or at simd_level(): what render() and
+// compute_footprint() run.
 const ChunkLoops& chunk_loops(Scheme scheme, SimdLevel level);
 const ChunkLoops& chunk_loops(Scheme scheme);
+// The depth-corrected scheme's loop at `level`, or at simd_level().
+RenderDepthChunkFunction depth_chunk_loop(SimdLevel level);
+RenderDepthChunkFunction depth_chunk_loop();
 // The conversions at `level`, or at simd_level().
 const YccLoops& ycc_loops(SimdLevel level);
 const YccLoops& ycc_loops();
@@ -69,6 +83,7 @@ template <template <Scheme> class Loops>
 constexpr LoopTable loop_table(YccLoops ycc) {
   LoopTable table;
   table.ycc = ycc;
+  table.depth = render_depth_chunk;
   const auto set = [&table]<Scheme S>() {
     table.by_scheme[static_cast<int>(S)] = {S, Loops<S>::taps, Loops<S>::render};
   };

@@ -6,6 +6,8 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "render/depth_corrected.h"
+#include "render/depth_map.h"
 #include "render/reference.h"
 #include "render/render.h"
 
@@ -45,6 +47,9 @@ AxisTaps linear(double c, int n) {
 
 ReferenceSamples reference_samples(const SlabGeometry& g, Scheme scheme, const SlabHit& hit,
                                    FocalShear shear) {
+  if (needs_depth(scheme))
+    throw Error(
+        "the depth-corrected scheme's samples need the depth maps (reference_depth_samples)");
   const bool uv_linear = bilinear_in_uv(scheme);
   const bool st_linear = bilinear_in_st(scheme);
   const AxisTaps u = uv_linear ? linear(hit.grid_u, g.cameras_u) : nearest(hit.grid_u, g.cameras_u);
@@ -81,10 +86,103 @@ ReferenceSamples reference_samples(const SlabGeometry& g, Scheme scheme, const S
   return out;
 }
 
+ReferenceSamples reference_depth_samples(const LightFieldView& lf, const SlabHit& hit,
+                                         double* surface_disparity) {
+  const SlabGeometry& g = lf.geometry;
+  check_depth(lf, Scheme::kDepthCorrected);
+  const AxisTaps u = linear(hit.grid_u, g.cameras_u);
+  const AxisTaps v = linear(hit.grid_v, g.cameras_v);
+  const double r = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+
+  struct Camera {
+    int j, k;
+    double weight;
+    double du, dv;  // (j - u*), (k - v*) r: a disparity's move along x and y
+    const float* map;
+  };
+  Camera cameras[4];
+  for (int iv = 0; iv < 2; ++iv) {
+    for (int iu = 0; iu < 2; ++iu) {
+      Camera& c = cameras[2 * iv + iu];
+      c.j = u.index[iu];
+      c.k = v.index[iv];
+      c.weight = u.weight[iu] * v.weight[iv];
+      c.du = c.j - hit.grid_u;
+      c.dv = (c.k - hit.grid_v) * r;
+      c.map = lf.disparities[static_cast<std::size_t>(g.camera_index(c.j, c.k))];
+      if (c.map == nullptr) throw Error("reference renderer needs every depth map loaded");
+    }
+  }
+  // A camera's map at the projection of the ray's point of disparity d.
+  const auto map_at = [&](const Camera& c, double d) {
+    const AxisTaps s = nearest(hit.pixel_x + c.du * d, g.image_width);
+    const AxisTaps t = nearest(hit.pixel_y + c.dv * d, g.image_height);
+    return static_cast<double>(
+        c.map[static_cast<std::size_t>(t.index[0]) * g.image_width + s.index[0]]);
+  };
+
+  // Steps 2 and 3: each camera's proposal, the nearest that holds.
+  int heaviest = 0;
+  for (int i = 1; i < 4; ++i) {
+    if (cameras[i].weight > cameras[heaviest].weight) heaviest = i;
+  }
+  double surface = 0, fallback = 0;
+  bool found = false;
+  for (int i = 0; i < 4; ++i) {
+    const Camera& c = cameras[i];
+    double previous = 0, d = map_at(c, 0);
+    for (int step = 0; step < detail::kDepthRefinements; ++step) {
+      previous = d;
+      d = map_at(c, d);
+    }
+    const double moved = std::max(std::abs(c.du), std::abs(c.dv)) * std::abs(d - previous);
+    if (moved <= detail::kDepthConsistencyPixels && (!found || d < surface)) {
+      surface = d;
+      found = true;
+    }
+    if (i == heaviest) fallback = d;
+  }
+  if (!found) surface = fallback;
+  if (surface_disparity != nullptr) *surface_disparity = surface;
+
+  // Step 4: who sees that point, and the weights scaled over them.
+  double seen_weight = 0;
+  bool seen[4];
+  for (int i = 0; i < 4; ++i) {
+    seen[i] = cameras[i].weight > 0 &&
+              map_at(cameras[i], surface) >= surface - detail::kOcclusionTolerance;
+    if (seen[i]) seen_weight += cameras[i].weight;
+  }
+  double scale[4];
+  for (int i = 0; i < 4; ++i) scale[i] = seen[i] ? cameras[i].weight / seen_weight : 0;
+  if (seen_weight == 0) scale[heaviest] = 1;
+
+  // Step 5: bilinear in (s,t) at each seen camera's projection.
+  ReferenceSamples out;
+  for (int i = 0; i < 4; ++i) {
+    if (scale[i] == 0) continue;
+    const Camera& c = cameras[i];
+    const AxisTaps s = linear(hit.pixel_x + c.du * surface, g.image_width);
+    const AxisTaps t = linear(hit.pixel_y + c.dv * surface, g.image_height);
+    for (int it = 0; it < 2; ++it) {
+      for (int is = 0; is < 2; ++is) {
+        ReferenceSample& sample = out.samples[static_cast<std::size_t>(out.count++)];
+        sample.camera_j = c.j;
+        sample.camera_k = c.k;
+        sample.pixel_x = s.index[is];
+        sample.pixel_y = t.index[it];
+        sample.weight = scale[i] * s.weight[is] * t.weight[it];
+      }
+    }
+  }
+  return out;
+}
+
 Rgb8 reference_value(const LightFieldView& lf, Scheme scheme, const SlabHit& hit,
                      FocalShear shear) {
   const SlabGeometry& g = lf.geometry;
-  const ReferenceSamples samples = reference_samples(g, scheme, hit, shear);
+  const ReferenceSamples samples = needs_depth(scheme) ? reference_depth_samples(lf, hit)
+                                                       : reference_samples(g, scheme, hit, shear);
   double sum[3] = {0, 0, 0};
   for (int i = 0; i < samples.count; ++i) {
     const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
@@ -110,6 +208,7 @@ void render_reference(const LightFieldView& lf, const Viewer& viewer, const Rend
     throw Error("light field has " + std::to_string(lf.images.size()) + " images, geometry needs " +
                 std::to_string(lf.geometry.camera_count()));
   }
+  check_depth(lf, options.scheme);
   if (out.width != viewer.width || out.height != viewer.height)
     out = Image(viewer.width, viewer.height);
   const ViewerRays rays(viewer);

@@ -29,7 +29,15 @@ struct ReferenceSamples {
 ReferenceSamples reference_samples(const SlabGeometry& geometry, Scheme scheme, const SlabHit& hit,
                                    FocalShear shear = {});
 
-// The weighted sum of those samples, rounded to 8 bits; zero-weight samples are not read.
+// The depth-corrected scheme's samples for that ray (render/depth_corrected.h), read from the
+// light field's disparity maps (which must be loaded for the cell's cameras: lf::Error
+// otherwise); `surface_disparity`, if not null, receives the disparity of the surface the ray was
+// found to meet.
+ReferenceSamples reference_depth_samples(const LightFieldView& light_field, const SlabHit& hit,
+                                         double* surface_disparity = nullptr);
+
+// The weighted sum of the scheme's samples (of reference_samples, or for the depth-corrected
+// scheme reference_depth_samples), rounded to 8 bits; zero-weight samples are not read.
 Rgb8 reference_value(const LightFieldView& light_field, Scheme scheme, const SlabHit& hit,
                      FocalShear shear = {});
 

@@ -41,10 +41,14 @@ const std::uint8_t* camera_pixel(const TiledSources& src, int j, int k, int x, i
 
 // Checks the light field and the viewer, and returns its sources over the calling thread's lookup
 // tables.
-TiledSources tiled_sources(const TiledLightFieldView& lf, const Viewer& viewer) {
+TiledSources tiled_sources(const TiledLightFieldView& lf, const Viewer& viewer, Scheme scheme) {
   const SlabGeometry& g = lf.geometry;
   validate(g);
   validate(g, viewer);
+  if (needs_depth(scheme)) {
+    throw Error("the " + to_string(scheme) +
+                " scheme renders from light fields held whole, not from separately stored tiles");
+  }
   if (lf.tiles.size() != static_cast<std::size_t>(g.camera_count()) * lf.grid.count()) {
     throw Error("tiled light field has " + std::to_string(lf.tiles.size()) +
                 " tiles, geometry and grid need " +
@@ -86,7 +90,7 @@ void render_row(const TiledSources& src, const detail::FramePlan& plan, Rgb8 bac
 
 void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
             Image& out) {
-  const TiledSources src = tiled_sources(lf, viewer);
+  const TiledSources src = tiled_sources(lf, viewer, options.scheme);
   if (out.width != viewer.width || out.height != viewer.height)
     out = Image(viewer.width, viewer.height);
   const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
@@ -99,7 +103,7 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
 
 void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
             YuvImage& out) {
-  const TiledSources src = tiled_sources(lf, viewer);
+  const TiledSources src = tiled_sources(lf, viewer, options.scheme);
   out.reshape(viewer.width, viewer.height, out.subsampling);
   const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
   detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {

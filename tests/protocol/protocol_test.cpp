@@ -154,7 +154,7 @@ TEST_CASE("fields out of range are refused with what is wrong") {
   r.width = r.height = 8;
   // Render payload: string (2+1), 10 doubles (80), width, height (4), scheme, encoding, quality,
   // subsampling.
-  check(r, 87, 4, "scheme 4");
+  check(r, 87, 5, "scheme 5");
   check(r, 88, 2, "encoding 2");
   check(r, 90, 2, "subsampling 2");
   check(r, 83, 0, "frame size");  // width low byte 0: width 0

@@ -24,7 +24,7 @@ std::vector<Viewer> viewers(const SlabGeometry& g) {
 TEST_CASE("rendering with only the footprint loaded gives identical pixels") {
   const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 21);
   for (const int tile_size : {4, 7, 64}) {
-    for (const Scheme scheme : kAllSchemes) {
+    for (const Scheme scheme : kPlaneSchemes) {
       for (const Viewer& viewer : viewers(lf.geometry)) {
         CAPTURE(tile_size);
         CAPTURE(to_string(scheme));
@@ -75,7 +75,7 @@ TEST_CASE("the footprint is every cell the per-pixel walk reads, with every inst
   for (const SimdLevel level : {SimdLevel::kPortable, SimdLevel::kAvx2, SimdLevel::kAvx512}) {
     set_simd_level(level);
     for (const int tile_size : {3, 8, 64}) {
-      for (const Scheme scheme : kAllSchemes) {
+      for (const Scheme scheme : kPlaneSchemes) {
         for (const Viewer& viewer : views) {
           CAPTURE(to_string(simd_level()));
           CAPTURE(tile_size);
@@ -170,7 +170,7 @@ TEST_CASE("the row-by-row footprint names exactly the per-pixel walk's cells") {
     for (const Viewer& viewer :
          many_viewers(*c.geometry, c.width, c.height, c.views, 7 + c.width)) {
       for (const int tile_size : {1, 5, 8, 64}) {
-        for (const Scheme scheme : kAllSchemes) {
+        for (const Scheme scheme : kPlaneSchemes) {
           CAPTURE(c.width);
           CAPTURE(tile_size);
           CAPTURE(to_string(scheme));
@@ -190,7 +190,7 @@ TEST_CASE("the row-by-row footprint names exactly the per-pixel walk's cells") {
 
 TEST_CASE("the footprint holds nothing the reference weighs zero") {
   const SlabGeometry g = testing::small_geometry();
-  for (const Scheme scheme : kAllSchemes) {
+  for (const Scheme scheme : kPlaneSchemes) {
     for (const Viewer& viewer : viewers(g)) {
       const Footprint footprint = compute_footprint(g, viewer, scheme, 5);
       const Footprint bound = testing::reference_footprint_bound(g, viewer, scheme, 5);

@@ -41,7 +41,7 @@ std::vector<Viewer> sample_viewers(const SlabGeometry& g, int width, int height)
 TEST_CASE("fast path matches the reference within 1 per channel, every scheme, any focal plane") {
   const testing::TestLightField lf = testing::noise_light_field(testing::small_geometry(), 7);
   for (const double disparity : {0.0, 0.6, -1.3, 3.7, -9.0}) {
-    for (const Scheme scheme : kAllSchemes) {
+    for (const Scheme scheme : kPlaneSchemes) {
       for (Viewer viewer : sample_viewers(lf.geometry, 61, 47)) {
         viewer.focal_disparity = disparity;
         CAPTURE(disparity);
@@ -72,7 +72,7 @@ TEST_CASE("an eye on a camera centre in the camera plane reproduces that camera'
   g.pixel_pitch_t = g.pixel_pitch_s;
   const testing::TestLightField lf = testing::noise_light_field(g, 11);
   const Viewer viewer = default_viewer(g, g.camera_position(1, 1), g.image_width, g.image_height);
-  for (const Scheme scheme : kAllSchemes) {
+  for (const Scheme scheme : kPlaneSchemes) {
     CAPTURE(to_string(scheme));
     RenderOptions options;
     options.scheme = scheme;
@@ -89,7 +89,7 @@ TEST_CASE("every camera's own view reproduces its image exactly, every scheme") 
   SlabGeometry g = testing::small_geometry();
   g.pixel_pitch_t = g.pixel_pitch_s;
   const testing::TestLightField lf = testing::noise_light_field(g, 12);
-  for (const Scheme scheme : kAllSchemes) {
+  for (const Scheme scheme : kPlaneSchemes) {
     RenderOptions options;
     options.scheme = scheme;
     for (int k = 0; k < g.cameras_v; ++k) {
@@ -115,7 +115,7 @@ TEST_CASE("a camera's own view is its image on any focal plane") {
   SlabGeometry g = testing::small_geometry();
   g.pixel_pitch_t = g.pixel_pitch_s;
   const testing::TestLightField lf = testing::noise_light_field(g, 13);
-  for (const Scheme scheme : kAllSchemes) {
+  for (const Scheme scheme : kPlaneSchemes) {
     RenderOptions options;
     options.scheme = scheme;
     Viewer viewer = camera_viewer(g, g.camera_position(3, 2));
@@ -326,7 +326,7 @@ TEST_CASE("every vector level gives the portable loop's pixels, with all or only
       viewers.push_back({"random " + std::to_string(n), viewer});
     }
     for (const NamedViewer& named : viewers) {
-      for (const Scheme scheme : kAllSchemes) {
+      for (const Scheme scheme : kPlaneSchemes) {
         CAPTURE(named.name);
         CAPTURE(to_string(scheme));
         RenderOptions options;
@@ -343,7 +343,7 @@ TEST_CASE("the identical-pixel views reach the vector code and the narrower code
     if (level > best_simd_level()) continue;
     for (const SlabGeometry& g : vector_test_geometries()) {
       const testing::TestLightField lf = testing::noise_light_field(g, 21);
-      for (const Scheme scheme : kAllSchemes) {
+      for (const Scheme scheme : kPlaneSchemes) {
         CAPTURE(to_string(level));
         CAPTURE(g.image_width);
         CAPTURE(to_string(scheme));
@@ -385,7 +385,7 @@ TEST_CASE("render rejects invalid input before reading any image") {
 }
 
 TEST_CASE("scheme names") {
-  for (const Scheme s : kAllSchemes) CHECK(parse_scheme(to_string(s)) == s);
+  for (const Scheme s : kPlaneSchemes) CHECK(parse_scheme(to_string(s)) == s);
   CHECK(parse_scheme("b") == Scheme::kUVBilinear);
   CHECK_THROWS_WITH_AS(parse_scheme("bicubic"), doctest::Contains("unknown scheme 'bicubic'"),
                        Error);

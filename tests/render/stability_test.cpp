@@ -163,7 +163,7 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
   for (int i = 0; i < kViewpoints; ++i) {
     const Viewer viewer = generator.next(i);
     RenderOptions options;
-    options.scheme = kAllSchemes[static_cast<std::size_t>(i / 10 % 4)];
+    options.scheme = kPlaneSchemes[static_cast<std::size_t>(i / 10 % 4)];
     options.background = {1, 2, 3};
     const std::string where =
         "viewpoint " + std::to_string(i) + " (" + generator.kind_name(i % 10) + ", " +

@@ -18,7 +18,7 @@ TEST_CASE("rendering from tiles gives the pixels of rendering from whole images"
         tiles.push_back(crop(lf.images[static_cast<std::size_t>(c)], r.x, r.y, r.width, r.height));
       }
     }
-    for (const Scheme scheme : kAllSchemes) {
+    for (const Scheme scheme : kPlaneSchemes) {
       for (const Vec3 eye : {Vec3{0.2, -0.1, 7}, Vec3{-0.8, 0.5, 2}, Vec3{0.1, 0.1, -1.5}}) {
         CAPTURE(tile_size);
         CAPTURE(to_string(scheme));

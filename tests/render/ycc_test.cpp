@@ -96,7 +96,7 @@ TEST_CASE("YCbCr frames are TurboJPEG's conversion of the RGB frames, every leve
   const int sizes[][2] = {{1, 1}, {2, 3}, {33, 17}, {61, 47}, {64, 64}, {129, 50}, {200, 151}};
   for (const auto& size : sizes) {
     const Viewer viewer = default_viewer(g, {0.3, -0.2, 6}, size[0], size[1]);
-    for (const Scheme scheme : kAllSchemes) {
+    for (const Scheme scheme : kPlaneSchemes) {
       RenderOptions options;
       options.scheme = scheme;
       options.background = {250, 3, 40};

@@ -1,9 +1,12 @@
 #include "scene/scene.h"
 
+#include <limits>
+#include <optional>
 #include <random>
 
 #include "common/error.h"
 #include "common/image_metrics.h"
+#include "render/depth_map.h"
 #include "render/render.h"
 #include "scene/acquire.h"
 #include "scene/scene_json.h"
@@ -93,7 +96,7 @@ TEST_CASE("interpolating in (u,v) beats nearest against the ray-traced ground tr
   const Viewer viewer = default_viewer(g, {0.37, -0.21, 9}, 64, 64);
   const Image truth = ground_truth_view(scene, g, viewer, {0, 0, 0}, 1, 2);
   double psnr[4];
-  for (const Scheme s : kAllSchemes) {
+  for (const Scheme s : kPlaneSchemes) {
     Image frame;
     render(view, viewer, {s, {0, 0, 0}, 1}, frame);
     psnr[static_cast<int>(s)] = compare_images(frame, truth).psnr_db;
@@ -104,6 +107,50 @@ TEST_CASE("interpolating in (u,v) beats nearest against the ray-traced ground tr
   CHECK(psnr[static_cast<int>(Scheme::kQuadrilinear)] >
         psnr[static_cast<int>(Scheme::kSTBilinear)]);
   CHECK(psnr[static_cast<int>(Scheme::kUVBilinear)] > 15);
+}
+
+// Camera (j, k)'s depth map: the depth of the first surface its ray through each pixel centre
+// meets (render/depth_map.h), +infinity where none.
+std::vector<float> exact_depth_map(const Scene& scene, const SlabGeometry& g, int j, int k) {
+  std::vector<float> depth(static_cast<std::size_t>(g.image_width) * g.image_height);
+  const Vec3 camera = g.camera_position(j, k);
+  for (int y = 0; y < g.image_height; ++y) {
+    for (int x = 0; x < g.image_width; ++x) {
+      const std::optional<Vec3> hit = scene.first_hit(camera, g.focal_point(x, y) - camera);
+      depth[static_cast<std::size_t>(y) * g.image_width + x] =
+          hit ? static_cast<float>(-hit->z) : std::numeric_limits<float>::infinity();
+    }
+  }
+  return depth;
+}
+
+TEST_CASE("the depth-corrected scheme beats quadrilinear against the ray-traced ground truth") {
+  const int cameras = 8, pixels = 64, view_size = 96;
+  const SlabGeometry g = tiny_geometry(cameras, pixels);
+  SceneSpec spec;
+  spec.primitives = 100;
+  const Scene scene(spec);
+  DecodedLightField lf{g, {}, {}};
+  for (int k = 0; k < g.cameras_v; ++k) {
+    for (int j = 0; j < g.cameras_u; ++j) {
+      lf.images.push_back(acquire_camera_image(scene, g, j, k, 2));
+      lf.disparities.push_back(disparity_map_from_depth(g, exact_depth_map(scene, g, j, k)));
+    }
+  }
+  const LightFieldView view = lf.view();
+  double quadrilinear = 0, corrected = 0;
+  for (const Vec3 eye : {Vec3{0.37, -0.21, 9}, Vec3{-0.6, 0.45, 6}, Vec3{0.1, 0.8, 14}}) {
+    const Viewer viewer = default_viewer(g, eye, view_size, view_size);
+    const Image truth = ground_truth_view(scene, g, viewer, {0, 0, 0}, 2, 2);
+    Image frame;
+    render(view, viewer, {Scheme::kQuadrilinear, {0, 0, 0}, 1}, frame);
+    quadrilinear += compare_images(frame, truth).psnr_db / 3;
+    render(view, viewer, {Scheme::kDepthCorrected, {0, 0, 0}, 1}, frame);
+    corrected += compare_images(frame, truth).psnr_db / 3;
+  }
+  MESSAGE("quadrilinear " << quadrilinear << " dB, depth-corrected " << corrected << " dB");
+  CHECK(corrected >
+        quadrilinear + 0.5);  // measured +1.1 dB here, +2.8 at the default 16 x 16 x 256
 }
 
 TEST_CASE("invalid scene specs are rejected") {

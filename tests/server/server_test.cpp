@@ -345,7 +345,7 @@ TEST_CASE("remote frames are the local renderer's pixels, with the server's timi
   c.hello();
   for (const char* name : {"tiled", "raw"}) {
     const Dataset d = Dataset::open(f.dir / name);
-    for (const Scheme scheme : kAllSchemes) {
+    for (const Scheme scheme : kPlaneSchemes) {
       CAPTURE(name);
       CAPTURE(to_string(scheme));
       const proto::Render req =

@@ -217,7 +217,7 @@ asio::awaitable<void> measure_all(Calibration& k) {
   co_await measure_latency(k);
   co_await measure_bandwidth(k);
   co_await measure_decode(k);
-  for (const Scheme scheme : kAllSchemes) co_await measure_render_cost(k, scheme);
+  for (const Scheme scheme : kPlaneSchemes) co_await measure_render_cost(k, scheme);
   co_await measure_jpeg_frames(k);
   co_await measure_ondemand(k);
   co_await ask_server_cores(k);

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "cli/cli.h"
 #include "codec/image_file.h"
@@ -64,7 +65,8 @@ int lfrender_main(int argc, const char* const* argv) {
   add("output,o", po::value<std::string>()->default_value("view.png"),
       "output image (.png or .jpg)");
   add("scheme,s", po::value<std::string>()->default_value("uv-bilinear"),
-      "nearest, uv-bilinear, st-bilinear, quadrilinear (or a, b, c, d)");
+      "nearest, uv-bilinear, st-bilinear, quadrilinear, depth-corrected (or a-e); "
+      "depth-corrected needs the dataset's depth maps (lfgen depth)");
   add("size", po::value<std::string>(), "output size W or WxH (default: the dataset's image size)");
   add("view", po::value<std::string>()->default_value("0,0,4"), "thesis-style viewpoint Vx,Vy,Vz");
   add("eye", po::value<std::string>(), "eye position x,y,z in scene units (overrides --view)");
@@ -163,7 +165,11 @@ int lfrender_main(int argc, const char* const* argv) {
                  viewer.focal_disparity, focal_depth_from_disparity(g, viewer.focal_disparity));
   }
 
-  const Footprint footprint = compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size());
+  // The depth-corrected scheme's samples follow the depth maps: it has no footprint.
+  const std::optional<Footprint> footprint =
+      needs_depth(scheme) ? std::nullopt
+                          : std::optional(compute_footprint(g, viewer, scheme,
+                                                            dataset.tile_grid().tile_size()));
   Image frame;
   const auto render_start = std::chrono::steady_clock::now();
   if (vm.count("reference")) {
@@ -178,9 +184,11 @@ int lfrender_main(int argc, const char* const* argv) {
       "ms{}",
       size.width, size.height, to_string(scheme), eye.x, eye.y, eye.z, tv.x, tv.y, tv.z, render_ms,
       vm.count("reference") ? " (reference)" : "");
-  spdlog::info("footprint: {} of {} images, {} of {} tiles", footprint.image_count(),
-               g.camera_count(), footprint.tile_count(),
-               g.camera_count() * footprint.grid().count());
+  if (footprint) {
+    spdlog::info("footprint: {} of {} images, {} of {} tiles", footprint->image_count(),
+                 g.camera_count(), footprint->tile_count(),
+                 g.camera_count() * footprint->grid().count());
+  }
   const int quality = vm["quality"].as<int>();
   write_image_file(vm["output"].as<std::string>(), frame, quality);
   if (camera) {
@@ -197,9 +205,11 @@ int lfrender_main(int argc, const char* const* argv) {
   // One machine-readable line on stdout; the log above is for people.
   std::string result = "scheme=" + to_string(scheme) + " size=" + std::to_string(size.width) + "x" +
                        std::to_string(size.height) +
-                       " render_ms=" + fmt::format("{:.3f}", render_ms) +
-                       " images=" + std::to_string(footprint.image_count()) +
-                       " tiles=" + std::to_string(footprint.tile_count());
+                       " render_ms=" + fmt::format("{:.3f}", render_ms);
+  if (footprint) {
+    result += " images=" + std::to_string(footprint->image_count()) +
+              " tiles=" + std::to_string(footprint->tile_count());
+  }
   if (camera) result += " camera=" + std::to_string(camera->j) + "," + std::to_string(camera->k);
   result += fmt::format(" focal_disparity={:.6g}", viewer.focal_disparity);
 

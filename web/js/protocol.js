@@ -119,7 +119,7 @@ export const Render = {
            ['encoding', 'u8'], ['jpeg_quality', 'u8'], ['subsampling', 'u8'],
            ['focal_disparity', 'trailing_f64']],
   out_of_range: (m) => {
-    if (m.scheme > 3) return `scheme ${m.scheme} is not 0..3`;
+    if (m.scheme > 4) return `scheme ${m.scheme} is not 0..4`;
     const p = image_encoding_problem(m.encoding) || subsampling_problem(m.subsampling);
     if (p) return p;
     if (m.width < 1 || m.height < 1 || m.width > 16384 || m.height > 16384) {

@@ -1,0 +1,182 @@
+// Internal to src/render: the depth-corrected scheme's fast path (depth_corrected.h's rules in
+// float), per chunk of a row: the slab coordinates in a flat loop the compiler vectorises, as
+// kernel.h's taps, then per pixel the ray's surface, the cameras that see it and their bilinear
+// samples. Compiled once per instruction set (isa_namespace.h).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "common/image.h"
+#include "render/blend.h"
+#include "render/depth_corrected.h"
+#include "render/isa_namespace.h"
+#include "render/kernel.h"
+
+namespace lf::detail {
+
+// What the depth-corrected loop reads besides the images: the disparity maps (render/depth_map.h)
+// and how a disparity moves a sample along y per camera row (depth_corrected.h's r).
+struct DepthSources {
+  const float* const* maps;  // by camera index
+  float shear_ratio = 0;
+};
+
+// One chunk's slab coordinates, in index units.
+struct DepthChunk {
+  int inside[kChunk];
+  float u[kChunk], v[kChunk], x[kChunk], y[kChunk];
+};
+
+}  // namespace lf::detail
+
+namespace lf::detail::inline LF_RENDER_ISA {
+
+// The coordinates of pixels x0 .. x0+n-1 of a row and whether their rays meet the slab, as
+// kernel.h's taps_tested decides it.
+inline void depth_coordinates(const FramePlan& plan, const RowForms& r, int x0, int n,
+                              DepthChunk& c) {
+  const SlabBounds b = slab_bounds(plan);
+  constexpr float kToIndex = 1.0f / static_cast<float>(kCoordinateUnit);  // a power of two
+  for (int i = 0; i < n; ++i) {
+    const float xf = static_cast<float>(x0 + i);
+    const float dz = r.dz_base + r.dz_slope * xf;
+    const float inv = 1.0f / dz;
+    const float u = (r.u_base + r.u_slope * xf) * inv;
+    const float v = (r.v_base + r.v_slope * xf) * inv;
+    const float px = (r.x_base + r.x_slope * xf) * inv;
+    const float py = (r.y_base + r.y_slope * xf) * inv;
+    const int inside = (dz < 0.0f) & (u >= b.min_u) & (u <= b.max_u) & (v >= b.min_v) &
+                       (v <= b.max_v) & (px >= b.min_x) & (px <= b.max_x) & (py >= b.min_y) &
+                       (py <= b.max_y);
+    c.inside[i] = inside;
+    c.u[i] = inside != 0 ? u * kToIndex : 0.0f;
+    c.v[i] = inside != 0 ? v * kToIndex : 0.0f;
+    c.x[i] = inside != 0 ? px * kToIndex : 0.0f;
+    c.y[i] = inside != 0 ? py * kToIndex : 0.0f;
+  }
+}
+
+// Clamped to [low, high], without std:: (isa_namespace.h).
+inline float clamp_float(float value, float low, float high) {
+  const float above = value > low ? value : low;
+  return above < high ? above : high;
+}
+
+// A linear axis's taps at c in [0, n-1] after clamping: the first index and the second's weight.
+struct LinearTap {
+  int first;
+  float weight;
+};
+inline LinearTap linear_tap(float c, int n) {
+  const float clamped = clamp_float(c, 0.0f, static_cast<float>(n - 1));
+  int m = static_cast<int>(clamped);
+  m = m < n - 2 ? m : n - 2;
+  return {m, clamped - static_cast<float>(m)};
+}
+
+// One covered pixel whose ray meets the slab at (u, v, x, y), into out[0..2].
+inline void depth_pixel(const Sources& src, const DepthSources& depth, int cameras_v,
+                        int image_width, int image_height, float u, float v, float x, float y,
+                        std::uint8_t* out) {
+  const LinearTap tu = linear_tap(u, src.cameras_u), tv = linear_tap(v, cameras_v);
+  const float uc = static_cast<float>(tu.first) + tu.weight;  // the clamped coordinates
+  const float vc = static_cast<float>(tv.first) + tv.weight;
+  const float last_x = static_cast<float>(image_width - 1);
+  const float last_y = static_cast<float>(image_height - 1);
+  float weight[4], du[4], dv[4];
+  const float* map[4];
+  int camera[4];
+  for (int i = 0; i < 4; ++i) {
+    const int a = i & 1, b = i >> 1;
+    const int j = tu.first + a, k = tv.first + b;
+    weight[i] = (a != 0 ? tu.weight : 1.0f - tu.weight) * (b != 0 ? tv.weight : 1.0f - tv.weight);
+    du[i] = static_cast<float>(j) - uc;
+    dv[i] = (static_cast<float>(k) - vc) * depth.shear_ratio;
+    camera[i] = k * src.cameras_u + j;
+    map[i] = depth.maps[camera[i]];
+  }
+  const auto map_at = [&](int i, float d) {
+    const float px = clamp_float(x + du[i] * d + 0.5f, 0.0f, last_x);
+    const float py = clamp_float(y + dv[i] * d + 0.5f, 0.0f, last_y);
+    return map[i][static_cast<std::size_t>(static_cast<int>(py)) * static_cast<std::size_t>(image_width) +
+                  static_cast<std::size_t>(static_cast<int>(px))];
+  };
+
+  int heaviest = 0;
+  for (int i = 1; i < 4; ++i) heaviest = weight[i] > weight[heaviest] ? i : heaviest;
+  float surface = 0, fallback = 0;
+  bool found = false;
+  for (int i = 0; i < 4; ++i) {
+    float previous = 0, d = map_at(i, 0.0f);
+    for (int step = 0; step < kDepthRefinements; ++step) {
+      previous = d;
+      d = map_at(i, d);
+    }
+    const float reach = (du[i] < 0 ? -du[i] : du[i]) > (dv[i] < 0 ? -dv[i] : dv[i])
+                            ? (du[i] < 0 ? -du[i] : du[i])
+                            : (dv[i] < 0 ? -dv[i] : dv[i]);
+    const float change = d > previous ? d - previous : previous - d;
+    if (reach * change <= static_cast<float>(kDepthConsistencyPixels) && (!found || d < surface)) {
+      surface = d;
+      found = true;
+    }
+    if (i == heaviest) fallback = d;
+  }
+  if (!found) surface = fallback;
+
+  float scale[4], seen_weight = 0;
+  for (int i = 0; i < 4; ++i) {
+    const bool seen = weight[i] > 0 &&
+                      map_at(i, surface) >= surface - static_cast<float>(kOcclusionTolerance);
+    scale[i] = seen ? weight[i] : 0.0f;
+    seen_weight += scale[i];
+  }
+  if (seen_weight > 0) {
+    const float inv = 1.0f / seen_weight;
+    for (int i = 0; i < 4; ++i) scale[i] *= inv;
+  } else {
+    scale[heaviest] = 1;
+  }
+
+  float sum[3] = {0, 0, 0};
+  for (int i = 0; i < 4; ++i) {
+    if (scale[i] == 0) continue;
+    const LinearTap ts = linear_tap(x + du[i] * surface, image_width);
+    const LinearTap tt = linear_tap(y + dv[i] * surface, image_height);
+    const std::uint8_t* row0 = src.images[camera[i]] +
+                               src.row_bytes * static_cast<std::size_t>(tt.first) +
+                               3 * static_cast<std::size_t>(ts.first);
+    const std::uint8_t* row1 = row0 + src.row_bytes;
+    const float w00 = scale[i] * (1.0f - ts.weight) * (1.0f - tt.weight);
+    const float w10 = scale[i] * ts.weight * (1.0f - tt.weight);
+    const float w01 = scale[i] * (1.0f - ts.weight) * tt.weight;
+    const float w11 = scale[i] * ts.weight * tt.weight;
+    for (int c = 0; c < 3; ++c) {
+      sum[c] += w00 * static_cast<float>(row0[c]) + w10 * static_cast<float>(row0[3 + c]) +
+                w01 * static_cast<float>(row1[c]) + w11 * static_cast<float>(row1[3 + c]);
+    }
+  }
+  for (int c = 0; c < 3; ++c)
+    out[c] = static_cast<std::uint8_t>(static_cast<int>(clamp_float(sum[c] + 0.5f, 0.0f, 255.0f)));
+}
+
+// Pixels x0 .. x0+n-1 of a row, written from `row` on.
+inline void render_depth_chunk(const FramePlan& plan, const RowForms& forms, int x0, int n,
+                               DepthChunk& c, const Sources& src, const DepthSources& depth,
+                               Rgb8 background, std::uint8_t* row) {
+  depth_coordinates(plan, forms, x0, n, c);
+  for (int i = 0; i < n; ++i) {
+    std::uint8_t* p = row + 3 * i;
+    if (c.inside[i]) {
+      depth_pixel(src, depth, plan.cameras_v, plan.image_width, plan.image_height, c.u[i], c.v[i],
+                  c.x[i], c.y[i], p);
+    } else {
+      p[0] = background.r;
+      p[1] = background.g;
+      p[2] = background.b;
+    }
+  }
+}
+
+}  // namespace lf::detail::inline LF_RENDER_ISA

@@ -1,0 +1,280 @@
+// The depth-corrected scheme: its fast path against the double reference, its rules on scenes whose
+// depth is known exactly, and its refusals.
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "common/image_metrics.h"
+#include "render/depth_corrected.h"
+#include "render/depth_map.h"
+#include "render/footprint.h"
+#include "render/reference.h"
+#include "render/render.h"
+#include "render/simd.h"
+#include "render/tiles.h"
+#include "testing/testing.h"
+#include "fixture.h"
+
+namespace lf {
+namespace {
+
+// A textured back plane at z = -back and, in front of it at z = -front, a textured strip
+// strip_min <= x <= strip_max (all y): images, depth maps and any view exact, with edges in depth.
+struct LayeredScene {
+  SlabGeometry g = testing::small_geometry();
+  double back = 4.0, front = 2.2;
+  double strip_min = -0.35, strip_max = 0.25;
+
+  static Rgb8 back_texture(double x, double y) {
+    const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 100 * v); };
+    return {level(std::sin(4 * x) * std::cos(3 * y)), level(std::cos(5 * x + 2 * y)),
+            level(std::sin(3 * y - 2 * x))};
+  }
+  static Rgb8 front_texture(double x, double y) {
+    const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 90 * v); };
+    return {level(std::cos(7 * y)), level(std::sin(6 * x + y)), level(std::cos(4 * x - 5 * y))};
+  }
+  // The first surface along the ray from `origin` through `through`, and its depth.
+  Rgb8 trace(Vec3 origin, Vec3 through, double* depth = nullptr) const {
+    const Vec3 d = through - origin;
+    const auto at = [&](double z) { return origin + d * ((-z - origin.z) / d.z); };
+    const Vec3 f = at(front);
+    if (f.x >= strip_min && f.x <= strip_max) {
+      if (depth != nullptr) *depth = front;
+      return front_texture(f.x, f.y);
+    }
+    const Vec3 b = at(back);
+    if (depth != nullptr) *depth = back;
+    return back_texture(b.x, b.y);
+  }
+  DecodedLightField light_field() const {
+    DecodedLightField lf{g, {}, {}};
+    for (int k = 0; k < g.cameras_v; ++k) {
+      for (int j = 0; j < g.cameras_u; ++j) {
+        Image image(g.image_width, g.image_height);
+        std::vector<float> depth(static_cast<std::size_t>(g.image_width) * g.image_height);
+        for (int y = 0; y < g.image_height; ++y) {
+          for (int x = 0; x < g.image_width; ++x) {
+            double z = 0;
+            image.set(x, y, trace(g.camera_position(j, k), g.focal_point(x, y), &z));
+            depth[static_cast<std::size_t>(y) * g.image_width + x] = static_cast<float>(z);
+          }
+        }
+        lf.images.push_back(std::move(image));
+        lf.disparities.push_back(disparity_map_from_depth(g, depth));
+      }
+    }
+    return lf;
+  }
+  // The exact view, pixels whose ray misses the slab black as the renderer leaves them.
+  Image view(const Viewer& viewer) const {
+    Image out(viewer.width, viewer.height);
+    const ViewerRays rays(viewer);
+    for (int y = 0; y < viewer.height; ++y) {
+      for (int x = 0; x < viewer.width; ++x) {
+        const Ray ray = rays(x, y);
+        SlabHit hit;
+        out.set(x, y,
+                intersect_slab(g, ray, hit) ? trace(ray.origin, ray.origin + ray.direction)
+                                            : Rgb8{0, 0, 0});
+      }
+    }
+    return out;
+  }
+};
+
+std::vector<Viewer> test_viewers(const SlabGeometry& g) {
+  std::vector<Viewer> viewers;
+  for (const Vec3 eye : {Vec3{0.31, -0.17, 7}, Vec3{-0.62, 0.4, 4.5}, Vec3{0.9, 0.7, 11},
+                         Vec3{0, 0, 6}, Vec3{-0.2, -0.55, 2.5}}) {
+    viewers.push_back(default_viewer(g, eye, 40, 34));
+  }
+  return viewers;
+}
+
+// Whether every disparity map value a pixel's lookups can reach is the same surface's: each
+// camera's map constant over 5 x 5 pixels around where the ray crosses the focal rectangle and
+// around where the surface projects. There float and double decide alike.
+bool away_from_edges(const LightFieldView& lf, const SlabHit& hit, double surface) {
+  const SlabGeometry& g = lf.geometry;
+  const double r = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+  const int j0 = std::min(static_cast<int>(std::floor(hit.grid_u)), g.cameras_u - 2);
+  const int k0 = std::min(static_cast<int>(std::floor(hit.grid_v)), g.cameras_v - 2);
+  for (int k = k0; k <= k0 + 1; ++k) {
+    for (int j = j0; j <= j0 + 1; ++j) {
+      const float* map = lf.disparities[static_cast<std::size_t>(g.camera_index(j, k))];
+      for (const double d : {0.0, surface}) {
+        const int cx = static_cast<int>(std::floor(hit.pixel_x + (j - hit.grid_u) * d + 0.5));
+        const int cy = static_cast<int>(std::floor(hit.pixel_y + (k - hit.grid_v) * r * d + 0.5));
+        const auto value = [&](int x, int y) {
+          x = std::clamp(x, 0, g.image_width - 1);
+          y = std::clamp(y, 0, g.image_height - 1);
+          return map[static_cast<std::size_t>(y) * g.image_width + x];
+        };
+        for (int y = cy - 2; y <= cy + 2; ++y) {
+          for (int x = cx - 2; x <= cx + 2; ++x) {
+            if (value(x, y) != value(cx, cy)) return false;
+          }
+        }
+      }
+    }
+  }
+  return true;
+}
+
+TEST_CASE("depth-corrected: the fast path is within 1 of the reference away from depth edges") {
+  const LayeredScene scene;
+  const DecodedLightField lf = scene.light_field();
+  const LightFieldView view = lf.view();
+  const RenderOptions options{Scheme::kDepthCorrected, {0, 0, 0}, 1};
+  int away = 0, covered = 0, near_edges = 0, near_mismatched = 0;
+  for (const Viewer& viewer : test_viewers(scene.g)) {
+    Image fast, reference;
+    render(view, viewer, options, fast);
+    render_reference(view, viewer, options, reference);
+    const ViewerRays rays(viewer);
+    for (int y = 0; y < viewer.height; ++y) {
+      for (int x = 0; x < viewer.width; ++x) {
+        const Rgb8 a = fast.at(x, y), b = reference.at(x, y);
+        const int difference = std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+        SlabHit hit;
+        if (!intersect_slab(scene.g, rays(x, y), hit)) {
+          REQUIRE(difference == 0);
+          continue;
+        }
+        ++covered;
+        double surface = 0;
+        reference_depth_samples(view, hit, &surface);
+        if (away_from_edges(view, hit, surface)) {
+          ++away;
+          REQUIRE_MESSAGE(difference <= 1, "pixel (" << x << ", " << y << ") differs by "
+                                                     << difference);
+        } else {
+          ++near_edges;
+          near_mismatched += difference > 1;
+        }
+      }
+    }
+  }
+  MESSAGE(away << " of " << covered << " covered pixels away from edges; " << near_mismatched
+               << " of the " << near_edges << " near them differ by more than 1");
+  CHECK(away > covered / 2);
+  CHECK(near_edges > 0);
+  CHECK(near_mismatched <= near_edges / 10);
+}
+
+TEST_CASE("depth-corrected: on one plane it is quadrilinear focused on that plane") {
+  testing::PlaneScene plane{testing::small_geometry(), 2.4};
+  const testing::TestLightField images = plane.light_field();
+  DecodedLightField lf{plane.g, images.images, {}};
+  const std::vector<float> depth(static_cast<std::size_t>(plane.g.image_width) *
+                                     plane.g.image_height,
+                                 static_cast<float>(plane.depth));
+  for (int c = 0; c < plane.g.camera_count(); ++c)
+    lf.disparities.push_back(disparity_map_from_depth(plane.g, depth));
+  const LightFieldView view = lf.view();
+  for (Viewer viewer : test_viewers(plane.g)) {
+    Image corrected, focused, unfocused;
+    render_reference(view, viewer, {Scheme::kDepthCorrected, {0, 0, 0}, 1}, corrected);
+    render_reference(view, viewer, {Scheme::kQuadrilinear, {0, 0, 0}, 1}, unfocused);
+    viewer.focal_disparity = focal_disparity_from_depth(plane.g, plane.depth);
+    render_reference(view, viewer, {Scheme::kQuadrilinear, {0, 0, 0}, 1}, focused);
+    CHECK(compare_images(corrected, focused).max_abs <= 1);
+    CHECK(compare_images(corrected, unfocused).max_abs > 4);
+  }
+}
+
+TEST_CASE("depth-corrected: only cameras that see the surface are blended, and it shows") {
+  const LayeredScene scene;
+  const DecodedLightField lf = scene.light_field();
+  const LightFieldView view = lf.view();
+  const SlabGeometry& g = scene.g;
+  int left_out = 0;
+  double corrected_db = 0, quadrilinear_db = 0;
+  const std::vector<Viewer> viewers = test_viewers(g);
+  for (const Viewer& viewer : viewers) {
+    const ViewerRays rays(viewer);
+    for (int y = 0; y < viewer.height; ++y) {
+      for (int x = 0; x < viewer.width; ++x) {
+        SlabHit hit;
+        if (!intersect_slab(g, rays(x, y), hit)) continue;
+        double surface = 0;
+        const ReferenceSamples samples = reference_depth_samples(view, hit, &surface);
+        int cameras_used = 0;
+        for (int i = 0; i < samples.count; i += 4) {
+          const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
+          ++cameras_used;
+          // The camera's own depth where it was sampled: the surface's, not a nearer one.
+          const float seen = view.disparities[static_cast<std::size_t>(
+              g.camera_index(s.camera_j, s.camera_k))][static_cast<std::size_t>(s.pixel_y) *
+                                                           g.image_width +
+                                                       s.pixel_x];
+          if (away_from_edges(view, hit, surface))
+            CHECK(seen >= surface - detail::kOcclusionTolerance - 1e-6);
+        }
+        left_out += cameras_used < 4;
+      }
+    }
+    Image frame;
+    const Image truth = scene.view(viewer);
+    render(view, viewer, {Scheme::kDepthCorrected, {0, 0, 0}, 1}, frame);
+    corrected_db += compare_images(frame, truth).psnr_db / static_cast<double>(viewers.size());
+    render(view, viewer, {Scheme::kQuadrilinear, {0, 0, 0}, 1}, frame);
+    quadrilinear_db += compare_images(frame, truth).psnr_db / static_cast<double>(viewers.size());
+  }
+  MESSAGE(left_out << " pixels left an occluded camera out; PSNR against the exact views: "
+                   << corrected_db << " dB depth-corrected, " << quadrilinear_db
+                   << " dB quadrilinear");
+  CHECK(left_out > 0);
+  CHECK(corrected_db > quadrilinear_db + 3);
+}
+
+TEST_CASE("depth-corrected: every instruction set level renders the same pixels") {
+  const LayeredScene scene;
+  const DecodedLightField lf = scene.light_field();
+  for (const Viewer& viewer : test_viewers(scene.g)) {
+    Image best;
+    render(lf.view(), viewer, {Scheme::kDepthCorrected, {0, 0, 0}, 1}, best);
+    for (const SimdLevel level : kAllSimdLevels) {
+      set_simd_level(level);
+      Image frame;
+      render(lf.view(), viewer, {Scheme::kDepthCorrected, {0, 0, 0}, 2}, frame);
+      set_simd_level(best_simd_level());
+      CHECK(frame.pixels == best.pixels);
+    }
+  }
+}
+
+TEST_CASE("depth-corrected: without depth maps, tiles or a footprint it says why") {
+  const testing::TestLightField images = testing::noise_light_field(testing::small_geometry(), 3);
+  const Viewer viewer = default_viewer(images.geometry, {0.1, 0.2, 6}, 16, 16);
+  const RenderOptions options{Scheme::kDepthCorrected, {0, 0, 0}, 1};
+  Image frame;
+  CHECK_THROWS_WITH_AS(render(images.view(), viewer, options, frame),
+                       doctest::Contains("needs depth maps"), Error);
+  CHECK_THROWS_WITH_AS(render_reference(images.view(), viewer, options, frame),
+                       doctest::Contains("lfgen depth"), Error);
+  CHECK_THROWS_WITH_AS(compute_footprint(images.geometry, viewer, Scheme::kDepthCorrected),
+                       doctest::Contains("held whole"), Error);
+  const TileGrid grid(images.geometry.image_width, images.geometry.image_height, 8);
+  const TiledLightFieldView tiled{images.geometry, grid, {}};
+  CHECK_THROWS_WITH_AS(render(tiled, viewer, options, frame), doctest::Contains("held whole"),
+                       Error);
+  std::vector<float> depth(static_cast<std::size_t>(images.geometry.image_width) *
+                               images.geometry.image_height,
+                           3.0f);
+  depth[5] = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_WITH_AS(disparity_map_from_depth(images.geometry, depth),
+                       doctest::Contains("pixel (5, 0)"), Error);
+  depth[5] = 0;
+  CHECK_THROWS_WITH_AS(disparity_map_from_depth(images.geometry, depth),
+                       doctest::Contains("not a depth"), Error);
+  CHECK_THROWS_WITH_AS(disparity_map_from_depth(images.geometry, std::span(depth).first(7)),
+                       doctest::Contains("7 values"), Error);
+  CHECK(parse_scheme("depth-corrected") == Scheme::kDepthCorrected);
+  CHECK(parse_scheme("e") == Scheme::kDepthCorrected);
+  CHECK(to_string(Scheme::kDepthCorrected) == "depth-corrected");
+}
+
+}  // namespace
+}  // namespace lf
