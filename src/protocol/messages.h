@@ -301,7 +301,8 @@ struct Render {
   Vec3 eye, look_at, up{0, 1, 0};
   double fov_y_degrees = 0;
   std::uint16_t width = 0, height = 0;
-  std::uint8_t scheme = 1;  // 0 nearest, 1 uv-bilinear, 2 st-bilinear, 3 quadrilinear, 4 depth-corrected
+  std::uint8_t scheme =
+      1;  // 0 nearest, 1 uv-bilinear, 2 st-bilinear, 3 quadrilinear, 4 depth-corrected
   ImageEncoding encoding = ImageEncoding::kRaw;
   std::uint8_t jpeg_quality = 90;
   Subsampling subsampling = Subsampling::k420;

@@ -99,7 +99,8 @@ inline void depth_pixel(const Sources& src, const DepthSources& depth, int camer
   const auto map_at = [&](int i, float d) {
     const float px = clamp_float(x + du[i] * d + 0.5f, 0.0f, last_x);
     const float py = clamp_float(y + dv[i] * d + 0.5f, 0.0f, last_y);
-    return map[i][static_cast<std::size_t>(static_cast<int>(py)) * static_cast<std::size_t>(image_width) +
+    return map[i][static_cast<std::size_t>(static_cast<int>(py)) *
+                      static_cast<std::size_t>(image_width) +
                   static_cast<std::size_t>(static_cast<int>(px))];
   };
 
@@ -127,8 +128,8 @@ inline void depth_pixel(const Sources& src, const DepthSources& depth, int camer
 
   float scale[4], seen_weight = 0;
   for (int i = 0; i < 4; ++i) {
-    const bool seen = weight[i] > 0 &&
-                      map_at(i, surface) >= surface - static_cast<float>(kOcclusionTolerance);
+    const bool seen =
+        weight[i] > 0 && map_at(i, surface) >= surface - static_cast<float>(kOcclusionTolerance);
     scale[i] = seen ? weight[i] : 0.0f;
     seen_weight += scale[i];
   }

@@ -5,6 +5,7 @@
 
 #include "common/error.h"
 #include "common/image_metrics.h"
+#include "fixture.h"
 #include "render/depth_corrected.h"
 #include "render/depth_map.h"
 #include "render/footprint.h"
@@ -13,7 +14,6 @@
 #include "render/simd.h"
 #include "render/tiles.h"
 #include "testing/testing.h"
-#include "fixture.h"
 
 namespace lf {
 namespace {
@@ -92,36 +92,6 @@ std::vector<Viewer> test_viewers(const SlabGeometry& g) {
   return viewers;
 }
 
-// Whether every disparity map value a pixel's lookups can reach is the same surface's: each
-// camera's map constant over 5 x 5 pixels around where the ray crosses the focal rectangle and
-// around where the surface projects. There float and double decide alike.
-bool away_from_edges(const LightFieldView& lf, const SlabHit& hit, double surface) {
-  const SlabGeometry& g = lf.geometry;
-  const double r = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
-  const int j0 = std::min(static_cast<int>(std::floor(hit.grid_u)), g.cameras_u - 2);
-  const int k0 = std::min(static_cast<int>(std::floor(hit.grid_v)), g.cameras_v - 2);
-  for (int k = k0; k <= k0 + 1; ++k) {
-    for (int j = j0; j <= j0 + 1; ++j) {
-      const float* map = lf.disparities[static_cast<std::size_t>(g.camera_index(j, k))];
-      for (const double d : {0.0, surface}) {
-        const int cx = static_cast<int>(std::floor(hit.pixel_x + (j - hit.grid_u) * d + 0.5));
-        const int cy = static_cast<int>(std::floor(hit.pixel_y + (k - hit.grid_v) * r * d + 0.5));
-        const auto value = [&](int x, int y) {
-          x = std::clamp(x, 0, g.image_width - 1);
-          y = std::clamp(y, 0, g.image_height - 1);
-          return map[static_cast<std::size_t>(y) * g.image_width + x];
-        };
-        for (int y = cy - 2; y <= cy + 2; ++y) {
-          for (int x = cx - 2; x <= cx + 2; ++x) {
-            if (value(x, y) != value(cx, cy)) return false;
-          }
-        }
-      }
-    }
-  }
-  return true;
-}
-
 TEST_CASE("depth-corrected: the fast path is within 1 of the reference away from depth edges") {
   const LayeredScene scene;
   const DecodedLightField lf = scene.light_field();
@@ -136,7 +106,8 @@ TEST_CASE("depth-corrected: the fast path is within 1 of the reference away from
     for (int y = 0; y < viewer.height; ++y) {
       for (int x = 0; x < viewer.width; ++x) {
         const Rgb8 a = fast.at(x, y), b = reference.at(x, y);
-        const int difference = std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+        const int difference =
+            std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
         SlabHit hit;
         if (!intersect_slab(scene.g, rays(x, y), hit)) {
           REQUIRE(difference == 0);
@@ -145,10 +116,10 @@ TEST_CASE("depth-corrected: the fast path is within 1 of the reference away from
         ++covered;
         double surface = 0;
         reference_depth_samples(view, hit, &surface);
-        if (away_from_edges(view, hit, surface)) {
+        if (testing::depth_lookups_uniform(view, hit, surface)) {
           ++away;
-          REQUIRE_MESSAGE(difference <= 1, "pixel (" << x << ", " << y << ") differs by "
-                                                     << difference);
+          REQUIRE_MESSAGE(difference <= 1,
+                          "pixel (" << x << ", " << y << ") differs by " << difference);
         } else {
           ++near_edges;
           near_mismatched += difference > 1;
@@ -167,9 +138,9 @@ TEST_CASE("depth-corrected: on one plane it is quadrilinear focused on that plan
   testing::PlaneScene plane{testing::small_geometry(), 2.4};
   const testing::TestLightField images = plane.light_field();
   DecodedLightField lf{plane.g, images.images, {}};
-  const std::vector<float> depth(static_cast<std::size_t>(plane.g.image_width) *
-                                     plane.g.image_height,
-                                 static_cast<float>(plane.depth));
+  const std::vector<float> depth(
+      static_cast<std::size_t>(plane.g.image_width) * plane.g.image_height,
+      static_cast<float>(plane.depth));
   for (int c = 0; c < plane.g.camera_count(); ++c)
     lf.disparities.push_back(disparity_map_from_depth(plane.g, depth));
   const LightFieldView view = lf.view();
@@ -205,11 +176,10 @@ TEST_CASE("depth-corrected: only cameras that see the surface are blended, and i
           const ReferenceSample& s = samples.samples[static_cast<std::size_t>(i)];
           ++cameras_used;
           // The camera's own depth where it was sampled: the surface's, not a nearer one.
-          const float seen = view.disparities[static_cast<std::size_t>(
-              g.camera_index(s.camera_j, s.camera_k))][static_cast<std::size_t>(s.pixel_y) *
-                                                           g.image_width +
-                                                       s.pixel_x];
-          if (away_from_edges(view, hit, surface))
+          const float seen =
+              view.disparities[static_cast<std::size_t>(g.camera_index(s.camera_j, s.camera_k))]
+                              [static_cast<std::size_t>(s.pixel_y) * g.image_width + s.pixel_x];
+          if (testing::depth_lookups_uniform(view, hit, surface))
             CHECK(seen >= surface - detail::kOcclusionTolerance - 1e-6);
         }
         left_out += cameras_used < 4;
@@ -260,9 +230,8 @@ TEST_CASE("depth-corrected: without depth maps, tiles or a footprint it says why
   const TiledLightFieldView tiled{images.geometry, grid, {}};
   CHECK_THROWS_WITH_AS(render(tiled, viewer, options, frame), doctest::Contains("held whole"),
                        Error);
-  std::vector<float> depth(static_cast<std::size_t>(images.geometry.image_width) *
-                               images.geometry.image_height,
-                           3.0f);
+  std::vector<float> depth(
+      static_cast<std::size_t>(images.geometry.image_width) * images.geometry.image_height, 3.0f);
   depth[5] = std::numeric_limits<float>::quiet_NaN();
   CHECK_THROWS_WITH_AS(disparity_map_from_depth(images.geometry, depth),
                        doctest::Contains("pixel (5, 0)"), Error);

@@ -276,4 +276,31 @@ Image render_with_only_footprint(const TestLightField& lf, const Viewer& viewer,
   return out;
 }
 
+bool depth_lookups_uniform(const LightFieldView& lf, const SlabHit& hit, double surface) {
+  const SlabGeometry& g = lf.geometry;
+  const double r = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+  const int j0 = std::min(static_cast<int>(std::floor(hit.grid_u)), g.cameras_u - 2);
+  const int k0 = std::min(static_cast<int>(std::floor(hit.grid_v)), g.cameras_v - 2);
+  for (int k = k0; k <= k0 + 1; ++k) {
+    for (int j = j0; j <= j0 + 1; ++j) {
+      const float* map = lf.disparities[static_cast<std::size_t>(g.camera_index(j, k))];
+      for (const double d : {0.0, surface}) {
+        const int cx = static_cast<int>(std::floor(hit.pixel_x + (j - hit.grid_u) * d + 0.5));
+        const int cy = static_cast<int>(std::floor(hit.pixel_y + (k - hit.grid_v) * r * d + 0.5));
+        const auto value = [&](int x, int y) {
+          x = std::clamp(x, 0, g.image_width - 1);
+          y = std::clamp(y, 0, g.image_height - 1);
+          return map[static_cast<std::size_t>(y) * g.image_width + x];
+        };
+        for (int y = cy - 2; y <= cy + 2; ++y) {
+          for (int x = cx - 2; x <= cx + 2; ++x) {
+            if (value(x, y) != value(cx, cy)) return false;
+          }
+        }
+      }
+    }
+  }
+  return true;
+}
+
 }  // namespace lf::testing

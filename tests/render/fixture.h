@@ -60,4 +60,10 @@ Footprint reference_footprint_bound(const SlabGeometry& geometry, const Viewer& 
 Image render_with_only_footprint(const TestLightField& light_field, const Viewer& viewer,
                                  const RenderOptions& options, const Footprint& footprint);
 
+// For the depth-corrected scheme: whether every disparity map value the lookups of a ray meeting
+// the slab at `hit` can reach, with `surface` the reference's surface (reference_depth_samples),
+// is the same: each cell camera's map constant over 5 x 5 pixels around where the ray crosses the
+// focal rectangle and around where the surface projects. There float and double decide alike.
+bool depth_lookups_uniform(const LightFieldView& light_field, const SlabHit& hit, double surface);
+
 }  // namespace lf::testing

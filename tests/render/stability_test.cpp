@@ -10,10 +10,12 @@
 
 #include "common/error.h"
 #include "fixture.h"
+#include "render/depth_map.h"
 #include "render/footprint.h"
 #include "render/kernel.h"
 #include "render/loops.h"
 #include "render/reference.h"
+#include "render/render.h"
 #include "render/simd.h"
 #include "testing/testing.h"
 
@@ -314,6 +316,70 @@ TEST_CASE("100,000 random and adversarial viewpoints") {
   CHECK(interior > covered / 4);     // the interior loop is exercised
   CHECK(covered > pixels / 20);      // the generator really exercises the slab
   CHECK(ambiguous * 200 < covered);  // decisions on a knife edge stay rare
+}
+
+TEST_CASE("100,000 viewpoints of the depth-corrected scheme over blocks of random depth") {
+  // Noise images, so that any sample taken elsewhere shows; disparity maps of 8 x 8 pixel blocks,
+  // each camera's own, of any disparity within +-3 pixels per camera step or the background's,
+  // so that proposals disagree, cameras are left out and edges in depth are everywhere.
+  const testing::TestLightField images = testing::noise_light_field(testing::small_geometry(), 7);
+  const SlabGeometry& g = images.geometry;
+  DecodedLightField lf{g, images.images, {}};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> depth_of(0.6, 14.0);
+  for (int c = 0; c < g.camera_count(); ++c) {
+    std::vector<float> depth(static_cast<std::size_t>(g.image_width) * g.image_height);
+    std::vector<float> blocks(64);
+    for (float& b : blocks) {
+      b = rng() % 8 == 0 ? std::numeric_limits<float>::infinity()
+                         : static_cast<float>(depth_of(rng));
+    }
+    for (int y = 0; y < g.image_height; ++y) {
+      for (int x = 0; x < g.image_width; ++x)
+        depth[static_cast<std::size_t>(y) * g.image_width + x] = blocks[(y / 8) * 8 + x / 8];
+    }
+    lf.disparities.push_back(disparity_map_from_depth(g, depth));
+  }
+  const LightFieldView view = lf.view();
+  ViewpointGenerator generator(g, 77);
+  const RenderOptions options{Scheme::kDepthCorrected, {1, 2, 3}, 1};
+  long long covered = 0, uniform = 0, mismatched = 0, bad_weights = 0;
+  std::string first_problem;
+  for (int i = 0; i < kViewpoints; ++i) {
+    const Viewer viewer = generator.next(i);
+    Image fast, reference;
+    render(view, viewer, options, fast);
+    render_reference(view, viewer, options, reference);
+    const ViewerRays rays(viewer);
+    for (int y = 0; y < viewer.height; ++y) {
+      for (int x = 0; x < viewer.width; ++x) {
+        const Rgb8 a = fast.at(x, y), b = reference.at(x, y);
+        const int difference =
+            std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+        SlabHit hit;
+        if (!intersect_slab(g, rays(x, y), hit)) continue;
+        ++covered;
+        double surface = 0;
+        const ReferenceSamples s = reference_depth_samples(view, hit, &surface);
+        double sum = 0;
+        for (int n = 0; n < s.count; ++n) sum += s.samples[static_cast<std::size_t>(n)].weight;
+        if (!std::isfinite(surface) || std::abs(sum - 1) > 1e-6) ++bad_weights;
+        if (!testing::depth_lookups_uniform(view, hit, surface)) continue;
+        ++uniform;
+        if (difference > 1) {
+          ++mismatched;
+          if (first_problem.empty()) {
+            first_problem = "viewpoint " + std::to_string(i) + " pixel (" + std::to_string(x) +
+                            ", " + std::to_string(y) + ") differs by " + std::to_string(difference);
+          }
+        }
+      }
+    }
+  }
+  MESSAGE(covered << " covered pixels, " << uniform << " of them away from edges in depth");
+  CHECK_MESSAGE(mismatched == 0, first_problem);
+  CHECK(bad_weights == 0);
+  CHECK(uniform > covered / 8);  // 17.5% measured
 }
 
 TEST_CASE("non-finite and out-of-range parameters are rejected before rendering") {

@@ -167,9 +167,9 @@ int lfrender_main(int argc, const char* const* argv) {
 
   // The depth-corrected scheme's samples follow the depth maps: it has no footprint.
   const std::optional<Footprint> footprint =
-      needs_depth(scheme) ? std::nullopt
-                          : std::optional(compute_footprint(g, viewer, scheme,
-                                                            dataset.tile_grid().tile_size()));
+      needs_depth(scheme)
+          ? std::nullopt
+          : std::optional(compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size()));
   Image frame;
   const auto render_start = std::chrono::steady_clock::now();
   if (vm.count("reference")) {
