@@ -11,7 +11,7 @@
 // 1. The cameras are those of the (u,v) cell around (u*, v*), with bilinear weights, as
 //    uv-bilinear's.
 // 2. Each of the four proposes the depth of the surface the ray meets, as the camera sees it: its
-//    map at (x*, y*), then twice its map where that disparity projects the ray's point. The
+//    map at (x*, y*), then its map where that disparity projects the ray's point. The
 //    proposal holds when the last step moved the projection by at most kDepthConsistencyPixels
 //    (the camera sees a surface there, on the ray); a camera on the ray always holds.
 // 3. The ray's surface is the nearest (smallest disparity) proposal that holds; with none, the
@@ -30,7 +30,7 @@
 
 namespace lf::detail {
 
-inline constexpr int kDepthRefinements = 2;
+inline constexpr int kDepthRefinements = 1;
 inline constexpr double kDepthConsistencyPixels = 0.5;
 inline constexpr double kOcclusionTolerance = 0.25;  // disparity: pixels per camera step
 

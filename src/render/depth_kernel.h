@@ -106,25 +106,27 @@ inline void depth_pixel(const Sources& src, const DepthSources& depth, int camer
 
   int heaviest = 0;
   for (int i = 1; i < 4; ++i) heaviest = weight[i] > weight[heaviest] ? i : heaviest;
-  float surface = 0, fallback = 0;
+  // The four cameras' proposals step by step together, so that their lookups overlap.
+  float d[4], previous[4];
+  for (int i = 0; i < 4; ++i) d[i] = map_at(i, 0.0f);
+  for (int step = 0; step < kDepthRefinements; ++step) {
+    for (int i = 0; i < 4; ++i) {
+      previous[i] = d[i];
+      d[i] = map_at(i, d[i]);
+    }
+  }
+  float surface = d[heaviest];
   bool found = false;
   for (int i = 0; i < 4; ++i) {
-    float previous = 0, d = map_at(i, 0.0f);
-    for (int step = 0; step < kDepthRefinements; ++step) {
-      previous = d;
-      d = map_at(i, d);
-    }
     const float reach = (du[i] < 0 ? -du[i] : du[i]) > (dv[i] < 0 ? -dv[i] : dv[i])
                             ? (du[i] < 0 ? -du[i] : du[i])
                             : (dv[i] < 0 ? -dv[i] : dv[i]);
-    const float change = d > previous ? d - previous : previous - d;
-    if (reach * change <= static_cast<float>(kDepthConsistencyPixels) && (!found || d < surface)) {
-      surface = d;
-      found = true;
-    }
-    if (i == heaviest) fallback = d;
+    const float change = d[i] > previous[i] ? d[i] - previous[i] : previous[i] - d[i];
+    const bool holds = reach * change <= static_cast<float>(kDepthConsistencyPixels);
+    const bool nearer = !found || d[i] < surface;
+    surface = holds && nearer ? d[i] : surface;
+    found = found || holds;
   }
-  if (!found) surface = fallback;
 
   float scale[4], seen_weight = 0;
   for (int i = 0; i < 4; ++i) {
