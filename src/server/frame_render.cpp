@@ -1,6 +1,7 @@
 #include "server/frame_render.h"
 
 #include "common/crc32.h"
+#include "common/error.h"
 #include "common/yuv_image.h"
 #include "dataset/dataset.h"
 #include "render/footprint.h"
@@ -28,6 +29,9 @@ FrameSources frame_sources(Loop& loop, const FrameJob& job, const Dataset& ds) {
   const bool whole = holds_whole && cache.complete(job.dataset, ds);
   Footprint& footprint = loop.frame_footprint();
   if (!whole) {
+    // (The handlers let a depth-corrected frame through only once its dataset is held whole.)
+    if (needs_depth(job.scheme))
+      throw Error(to_string(job.scheme) + " frames need " + ds.name() + " held whole");
     compute_footprint(ds.geometry(), job.viewer, job.scheme, ds.tile_grid().tile_size(), footprint);
   }
   FrameSources sources;

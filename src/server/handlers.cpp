@@ -390,7 +390,7 @@ void handle(Connection& c, const Request& r, const proto::Render& m) {
   const Viewer viewer = convert::viewer_of(m);
   if (!frame_size_allowed(c, r, m.width, m.height) ||
       !viewer_valid(c, r, dataset_at(c, index).geometry(), viewer) ||
-      !c.render_allowed(r.id, r.arrival)) {
+      !scheme_available(c, r, index, convert::scheme_of(m)) || !c.render_allowed(r.id, r.arrival)) {
     return;
   }
   const std::uint64_t pixels = std::uint64_t{m.width} * m.height;
@@ -485,6 +485,40 @@ bool viewer_valid(Connection& c, const Request& r, const SlabGeometry& geometry,
     c.reply_error(r.id, proto::ErrorCode::kInvalidViewpoint, e.what());
     return false;
   }
+}
+
+bool scheme_available(Connection& c, const Request& r, int index, Scheme scheme) {
+  if (!needs_depth(scheme)) return true;
+  const Dataset& ds = dataset_at(c, index);
+  const auto refuse = [&](const std::string& why) {
+    c.reply_error(r.id, proto::ErrorCode::kOutOfRange, why);
+    return false;
+  };
+  if (!ds.has_depth()) {
+    return refuse("dataset " + ds.name() + " has no depth maps, which the " + to_string(scheme) +
+                  " scheme needs");
+  }
+  if (renders_from_mapping(ds)) {
+    return refuse("dataset " + ds.name() +
+                  " is raw and untiled, rendered from its mapping without "
+                  "its depth maps: the " +
+                  to_string(scheme) + " scheme needs it stored tiled or as JPEG (lfgen convert)");
+  }
+  ImageCache& cache = c.loop().cache();
+  if (!cache.holds_whole(index, ds)) {
+    return refuse("dataset " + ds.name() + " does not fit whole in this server's cache, and the " +
+                  to_string(scheme) +
+                  " scheme renders only from light fields held whole "
+                  "(cache-bytes)");
+  }
+  if (!cache.complete(index, ds)) {
+    c.reply_error(r.id, proto::ErrorCode::kBusy,
+                  "dataset " + ds.name() + " is still being decoded whole for the " +
+                      to_string(scheme) + " scheme",
+                  false, 0.25);
+    return false;
+  }
+  return true;
 }
 
 bool permitted(Connection& c, const Request& r, const Need& need) {

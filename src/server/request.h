@@ -8,6 +8,7 @@
 
 #include "auth/access_token.h"
 #include "render/geometry.h"
+#include "render/scheme.h"
 
 namespace lf::server {
 
@@ -40,5 +41,10 @@ bool frame_size_allowed(Connection& c, const Request& r, int width, int height);
 // when not.
 bool viewer_valid(Connection& c, const Request& r, const SlabGeometry& geometry,
                   const Viewer& viewer);
+// Whether frames of `scheme` can be rendered from catalog dataset `index`: always for the plane
+// schemes; the depth-corrected one needs the dataset's depth maps and its light field held whole
+// (OUT_OF_RANGE saying which is missing), and answers a non-fatal BUSY while the whole is still
+// being decoded.
+bool scheme_available(Connection& c, const Request& r, int index, Scheme scheme);
 
 }  // namespace lf::server

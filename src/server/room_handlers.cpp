@@ -46,6 +46,12 @@ bool view_valid(Connection& c, const Request& r, const Dataset& dataset,
   return viewer_valid(c, r, dataset.geometry(), convert::viewer_of(view, 256, 256));
 }
 
+// Whether the frames a member wants (if any) can be rendered from catalog dataset `index`.
+bool frames_available(Connection& c, const Request& r, int index,
+                      const proto::WantedFrame& wanted) {
+  return !wanted.frames() || scheme_available(c, r, index, static_cast<Scheme>(wanted.scheme));
+}
+
 // Joins `room` as the request asks: false (answered UNKNOWN_ROOM) when it has just ended.
 bool join(Connection& c, const Request& r, const std::shared_ptr<Room>& room, proto::RoomRole role,
           const proto::WantedFrame& wanted) {
@@ -92,7 +98,7 @@ void handle(Connection& c, const Request& r, const proto::CreateRoom& m) {
     return;
   }
   if (!outside_rooms(c, r) || !frame_size_allowed(c, r, m.wanted.width, m.wanted.height) ||
-      !view_valid(c, r, dataset, m.view)) {
+      !frames_available(c, r, index, m.wanted) || !view_valid(c, r, dataset, m.view)) {
     return;
   }
   const std::shared_ptr<Room> room = c.shared().rooms.create({.dataset = index,
@@ -113,7 +119,8 @@ void handle(Connection& c, const Request& r, const proto::JoinRoom& m) {
     return;
   }
   if (!permitted(c, r, {member_rights(m.role, m.wanted), room->dataset_name()}) ||
-      !frame_size_allowed(c, r, m.wanted.width, m.wanted.height)) {
+      !frame_size_allowed(c, r, m.wanted.width, m.wanted.height) ||
+      !frames_available(c, r, room->dataset(), m.wanted)) {
     return;
   }
   join(c, r, room, m.role, m.wanted);

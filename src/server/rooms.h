@@ -53,6 +53,7 @@ class Room : public std::enable_shared_from_this<Room> {
 
   const std::string& name() const { return settings_.name; }
   const std::string& dataset_name() const { return settings_.dataset_name; }
+  int dataset() const { return settings_.dataset; }
   const Dataset& light_field() const { return *settings_.light_field; }
 
   // Adds connection `c` (the caller, on its loop) as a member: its ROOM_JOINED. The member is

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "render/depth_map.h"
 #include "server/catalog.h"
 
 namespace lf::server {
@@ -11,8 +12,12 @@ namespace {
 constexpr auto kSeqCst = std::memory_order_seq_cst;
 constexpr auto kRelaxed = std::memory_order_relaxed;
 
+// A whole's bytes: its decoded images, and its disparity maps (4 bytes a pixel) when it has depth.
 std::size_t decoded_bytes(const Dataset& d) {
-  return static_cast<std::size_t>(d.geometry().camera_count()) * d.geometry().image_bytes();
+  const SlabGeometry& g = d.geometry();
+  const std::size_t pixels = static_cast<std::size_t>(g.image_width) * g.image_height;
+  return static_cast<std::size_t>(g.camera_count()) *
+         (g.image_bytes() + (d.has_depth() ? pixels * sizeof(float) : 0));
 }
 
 void raise_to(std::atomic<std::size_t>& peak, std::size_t value) {
@@ -249,6 +254,21 @@ bool TileStore::build_whole(int reader, int dataset, JpegCodec& codec, int max_t
       std::copy_n(pixels + static_cast<std::size_t>(y) * row, row, to + y * pitch);
   }
   if (d.next < total) return false;
+  if (ds.has_depth()) {
+    // The disparity maps with the last slice (the depth-corrected scheme renders only from wholes).
+    try {
+      std::vector<float> depth;
+      for (int camera = 0; camera < g.camera_count(); ++camera) {
+        ds.decode_depth(camera, depth);
+        d.building->images.disparities.push_back(disparity_map_from_depth(g, depth));
+      }
+    } catch (...) {
+      d.building.reset();
+      bytes_.fetch_sub(d.whole_bytes, kRelaxed);
+      whole_bytes_.fetch_sub(d.whole_bytes, kRelaxed);
+      throw;
+    }
+  }
   d.building->view = d.building->images.view();
   d.whole.store(d.building.release(), std::memory_order_release);
   // The dataset's frames read the whole from now on: its tiles make room for others'.

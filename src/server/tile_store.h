@@ -33,7 +33,8 @@
 // - Whole light fields (the fast path without a footprint): a dataset whose decoded images fit
 //   in half the capacity (all such datasets together, too) is held whole once one loop has built
 //   it between requests: a raster per camera, filled from the published tiles (decoding those
-//   missing), then published with one release store. Wholes are never freed while the server
+//   missing), and with a dataset's depth maps its disparity maps, then published with one release
+//   store. Wholes are never freed while the server
 //   runs; once a whole is published, that dataset's tiles are evicted.
 #pragma once
 
@@ -83,7 +84,8 @@ class TileStore {
   const WholeLightField* whole(int dataset) const {
     return datasets_[static_cast<std::size_t>(dataset)].whole.load(std::memory_order_acquire);
   }
-  // Whether the dataset may be held whole: its decoded images take at most half the capacity.
+  // Whether the dataset may be held whole: its decoded images (and disparity maps, for a dataset
+  // with depth: the depth-corrected scheme reads them) take at most half the capacity.
   bool may_hold_whole(int dataset) const;
   // Claims the building of a dataset's whole for the calling loop: true once, for one loop, if
   // its bytes fit beside the wholes already held (at most half the capacity together).

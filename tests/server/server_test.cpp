@@ -50,6 +50,86 @@ Image local_render(const Dataset& d, const proto::Render& r) {
   return out;
 }
 
+// A small tiled JPEG dataset with a depth map per camera: blocks of depth around D, each
+// camera's own, so that depth-corrected frames read every part of the rules.
+void write_depth_dataset(const std::filesystem::path& dir) {
+  DatasetSpec spec;
+  SlabGeometry& g = spec.geometry;
+  g.cameras_u = 5;
+  g.cameras_v = 4;
+  g.camera_spacing_u = g.camera_spacing_v = 0.5;
+  g.focal_distance = 4;
+  g.image_width = 48;
+  g.image_height = 40;
+  g.pixel_pitch_s = g.pixel_pitch_t = 2.0 / 48;
+  spec.tile_size = 16;
+  spec.depth = true;
+  DatasetWriter writer(dir, spec, false);
+  for (int c = 0; c < g.camera_count(); ++c) {
+    writer.add_image(c, testing::smooth_image(48, 40, static_cast<std::uint64_t>(c)));
+    std::vector<float> depth(48 * 40);
+    for (int y = 0; y < 40; ++y) {
+      for (int x = 0; x < 48; ++x)
+        depth[static_cast<std::size_t>(y) * 48 + x] =
+            3.2f + 0.3f * static_cast<float>((x / 8 + y / 8 + c) % 4);
+    }
+    writer.add_depth(c, depth);
+  }
+  writer.commit();
+}
+
+TEST_CASE("depth-corrected frames: the local renderer's pixels, or an error that says why not") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  write_depth_dataset(dir / "depth");
+  const std::vector<std::string> datasets = {"--dataset", (dir / "depth").string(), "--dataset",
+                                             (dir / "tiled").string()};
+  const Dataset d = Dataset::open(dir / "depth");
+  const proto::Render req = render_request("depth", d, {0.3, -0.2, 9}, 40, Scheme::kDepthCorrected,
+                                           proto::ImageEncoding::kRaw);
+  {
+    testing::ServerProcess server(dir.path(), datasets);
+    testing::Connection c(server.port());
+    c.hello();
+    // Until the whole light field (with its disparity maps) is decoded: BUSY, retry soon.
+    std::optional<testing::Reply> r;
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      c.send(50, req);
+      r = c.receive();
+      REQUIRE(r);
+      if (!std::holds_alternative<proto::ErrorReply>(r->message)) break;
+      const auto& error = as<proto::ErrorReply>(*r);
+      REQUIRE(error.code == proto::ErrorCode::kBusy);
+      CHECK(error.message.find("still being decoded whole") != std::string::npos);
+      CHECK(error.retry_after_s > 0);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    const auto& frame = as<proto::Frame>(*r);
+    const Image local = local_render(d, req);
+    CHECK(
+        std::equal(frame.data.begin(), frame.data.end(), local.pixels.begin(), local.pixels.end()));
+    // A dataset without depth maps.
+    c.send(51, render_request("tiled", Dataset::open(dir / "tiled"), {0.3, -0.2, 9}, 40,
+                              Scheme::kDepthCorrected, proto::ImageEncoding::kRaw));
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kOutOfRange);
+    CHECK(as<proto::ErrorReply>(*r).message ==
+          "dataset tiled has no depth maps, which the depth-corrected scheme needs");
+  }
+  // A cache too small to hold it whole.
+  std::vector<std::string> small = datasets;
+  small.insert(small.end(), {"--cache-bytes", "65536"});
+  testing::ServerProcess server(dir.path(), small);
+  testing::Connection c(server.port());
+  c.hello();
+  c.send(52, req);
+  const auto r = c.receive();
+  REQUIRE(r);
+  CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kOutOfRange);
+  CHECK(as<proto::ErrorReply>(*r).message.find("does not fit whole") != std::string::npos);
+}
+
 TEST_CASE("hello, datasets, metadata, ping, stats and bye") {
   Fixture f;
   testing::Connection c(f.server->port());
