@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <numeric>
 
 #include "common/crc32.h"
+#include "dataset/depth_tile.h"
 #include "dataset/manifest.h"
-#include "dataset/pack_format.h"
+#include "dataset/pack_file.h"
 
 namespace lf {
 namespace fs = std::filesystem;
@@ -44,22 +44,12 @@ void validate(const DatasetSpec& spec) {
   }
 }
 
-namespace {
-
-std::string camera_name(const SlabGeometry& g, int camera) {
-  return "camera (" + std::to_string(camera % g.cameras_u) + "," +
-         std::to_string(camera / g.cameras_u) + ")";
-}
-
-}  // namespace
-
 Dataset Dataset::open(const fs::path& directory, Verify verify) {
   std::error_code ec;
   if (!fs::exists(directory, ec)) throw Error("dataset " + directory.string() + " does not exist");
   if (!fs::is_directory(directory, ec))
     throw Error("dataset " + directory.string() + " is not a directory");
   const fs::path manifest_path = directory / kManifestFile;
-  const fs::path pack_path = directory / kPackFile;
   if (!fs::exists(manifest_path, ec)) {
     throw Error(manifest_path.string() +
                 " is missing (not a dataset, or its generation did not finish)");
@@ -85,143 +75,61 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   d.is_part_ = manifest.is_part;
   d.part_ = manifest.part_cameras;
   d.version_ = manifest.is_part ? manifest.whole_version : d.manifest_version_;
-  const SlabGeometry& g = d.spec_.geometry;
 
-  if (!fs::exists(pack_path, ec)) throw Error(pack_path.string() + " is missing");
-  d.pack_ = MappedFile(pack_path);
-  const auto fail = [&](const std::string& what) -> Error {
-    return Error(pack_path.string() + ": " + what);
-  };
-  const std::span<const std::uint8_t> pack = d.pack_.bytes();
-  if (pack.size() != manifest.pack_bytes) {
-    throw fail("is " + std::to_string(pack.size()) + " bytes, " + kManifestFile + " says " +
-               std::to_string(manifest.pack_bytes) +
-               (pack.size() < manifest.pack_bytes ? " (truncated)" : ""));
-  }
-
-  // Header.
-  if (pack.size() < detail::kPackHeaderBytes) throw fail("is too short for its header (truncated)");
-  if (!std::equal(pack.begin(), pack.begin() + 8, detail::kPackMagic))
-    throw fail("has no LFPACK01 signature");
-  const std::uint32_t version = detail::get_u32(&pack[8]);
-  if (version != detail::kPackVersion)
-    throw fail("version " + std::to_string(version) + " is not supported");
-  const std::uint32_t images = detail::get_u32(&pack[12]);
-  const std::uint32_t tiles = detail::get_u32(&pack[16]);
-  if (images != static_cast<std::uint32_t>(g.camera_count())) {
-    throw fail("holds " + std::to_string(images) + " images, the manifest's grid has " +
-               std::to_string(g.camera_count()));
-  }
-  if (tiles != static_cast<std::uint32_t>(d.grid_.count())) {
-    throw fail("has " + std::to_string(tiles) + " tiles per image, the manifest's tiling needs " +
-               std::to_string(d.grid_.count()));
-  }
-  if (detail::get_u64(&pack[24]) != pack.size())
-    throw fail("header's file size disagrees with the file (truncated?)");
-  const std::uint64_t entry_count = static_cast<std::uint64_t>(images) * tiles;
-  const std::uint64_t data_start = detail::pack_data_start(entry_count);
-  if (detail::get_u32(&pack[20]) != data_start) throw fail("header's data offset is wrong");
-  if (pack.size() < data_start) throw fail("is too short for its offset table (truncated)");
-
-  // Offset table: every entry of a held camera inside the data area, sized as its tile needs,
-  // none overlapping; every entry of a camera a part does not hold all zeros.
-  d.entries_.resize(entry_count);
-  for (std::uint64_t i = 0; i < entry_count; ++i) {
-    const std::uint8_t* p = &pack[detail::kPackHeaderBytes + detail::kPackEntryBytes * i];
-    d.entries_[i] = {detail::get_u64(p), detail::get_u32(p + 8), detail::get_u32(p + 12)};
-  }
+  // images.pack: raw tiles exactly their RGB8 rows, JPEG tiles a JPEG of the tile's size.
   JpegCodec codec;
-  for (int camera = 0; camera < g.camera_count(); ++camera) {
-    if (!d.holds(camera)) {
-      for (int tile = 0; tile < d.grid_.count(); ++tile) {
-        const Entry& e = d.entry(camera, tile);
-        if (e.offset != 0 || e.size != 0 || e.crc != 0) {
-          throw fail(camera_name(g, camera) + " tile " + std::to_string(tile) +
-                     " has an entry (offset " + std::to_string(e.offset) + ", " +
-                     std::to_string(e.size) + " bytes) but is outside the part's cameras [" +
-                     std::to_string(d.part_.first) + ", " + std::to_string(d.part_.end) +
-                     "), whose entries must be zero");
-        }
+  const auto check_image_tile = [&](int tile, std::span<const std::uint8_t> bytes) {
+    const TileRect r = d.grid_.rect(tile);
+    if (d.spec_.encoding == Encoding::kRaw) {
+      if (bytes.size() != static_cast<std::uint64_t>(r.width) * r.height * 3) {
+        throw Error("is " + std::to_string(bytes.size()) + " bytes, a raw " +
+                    std::to_string(r.width) + "x" + std::to_string(r.height) + " tile is " +
+                    std::to_string(r.width * r.height * 3));
       }
-      continue;
+      return;
     }
-    std::uint64_t stored = 0;
-    for (int tile = 0; tile < d.grid_.count(); ++tile) {
-      const Entry& e = d.entry(camera, tile);
-      const std::string where = camera_name(g, camera) + " tile " + std::to_string(tile);
-      if (e.size == 0 || e.offset < data_start || e.offset > pack.size() ||
-          e.size > pack.size() - e.offset) {
-        throw fail(where + " lies outside the file (offset " + std::to_string(e.offset) + ", " +
-                   std::to_string(e.size) + " bytes)");
-      }
-      const TileRect r = d.grid_.rect(tile);
-      if (d.spec_.encoding == Encoding::kRaw) {
-        if (e.size != static_cast<std::uint64_t>(r.width) * r.height * 3) {
-          throw fail(where + " is " + std::to_string(e.size) + " bytes, a raw " +
-                     std::to_string(r.width) + "x" + std::to_string(r.height) + " tile is " +
-                     std::to_string(r.width * r.height * 3));
-        }
-      } else {
-        try {
-          const JpegHeader h = codec.header(pack.subspan(e.offset, e.size));
-          if (h.width != r.width || h.height != r.height) {
-            throw Error("is " + std::to_string(h.width) + "x" + std::to_string(h.height) +
-                        ", expected " + std::to_string(r.width) + "x" + std::to_string(r.height));
-          }
-        } catch (const Error& err) {
-          throw fail(where + ": " + err.what());
-        }
-      }
-      stored += e.size;
+    const JpegHeader h = codec.header(bytes);
+    if (h.width != r.width || h.height != r.height) {
+      throw Error("is " + std::to_string(h.width) + "x" + std::to_string(h.height) + ", expected " +
+                  std::to_string(r.width) + "x" + std::to_string(r.height));
     }
-    if (stored != manifest.image_bytes[static_cast<std::size_t>(camera)]) {
-      throw fail(camera_name(g, camera) + " has " + std::to_string(stored) + " stored bytes, " +
-                 kManifestFile + " says " +
-                 std::to_string(manifest.image_bytes[static_cast<std::size_t>(camera)]));
-    }
-  }
-  std::vector<std::size_t> order(static_cast<std::size_t>(d.part_.count()) *
-                                 static_cast<std::size_t>(d.grid_.count()));
-  std::iota(order.begin(), order.end(),
-            static_cast<std::size_t>(d.part_.first) * static_cast<std::size_t>(d.grid_.count()));
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return d.entries_[a].offset < d.entries_[b].offset;
-  });
-  for (std::size_t i = 1; i < order.size(); ++i) {
-    const Entry& prev = d.entries_[order[i - 1]];
-    if (prev.offset + prev.size > d.entries_[order[i]].offset)
-      throw fail("has overlapping entries in its offset table");
-  }
+  };
+  d.pack_ = detail::open_pack(directory / kPackFile,
+                              {.geometry = &d.spec_.geometry,
+                               .tiles_per_image = d.grid_.count(),
+                               .held = d.part_,
+                               .bytes = manifest.pack_bytes,
+                               .image_bytes = manifest.image_bytes,
+                               .image_crcs = manifest.image_crcs},
+                              verify, check_image_tile);
 
-  if (verify == Verify::kFull) {
-    for (int camera = d.part_.first; camera < d.part_.end; ++camera) {
-      std::uint32_t image_crc = 0;
-      for (int tile = 0; tile < d.grid_.count(); ++tile) {
-        const Entry& e = d.entry(camera, tile);
-        const std::uint32_t crc = crc32(pack.subspan(e.offset, e.size));
-        if (crc != e.crc) {
-          throw fail(camera_name(g, camera) + " tile " + std::to_string(tile) +
-                     " is corrupt (checksum mismatch)");
-        }
-        image_crc = tile == 0 ? crc : crc32_combine(image_crc, crc, e.size);
-      }
-      if (image_crc != d.image_crcs_[static_cast<std::size_t>(camera)]) {
-        throw fail(camera_name(g, camera) + " does not match its checksum in " + kManifestFile);
-      }
-    }
+  // depth.pack: tiles that are zlib streams; whether they inflate to their size is seen when
+  // they are decoded (or, with Verify::kFull, any change to them by their checksums).
+  if (d.spec_.depth) {
+    d.depth_crcs_ = manifest.depth_crcs;
+    d.depth_ = detail::open_pack(directory / kDepthPackFile,
+                                 {.geometry = &d.spec_.geometry,
+                                  .tiles_per_image = d.grid_.count(),
+                                  .held = d.part_,
+                                  .bytes = manifest.depth_pack_bytes,
+                                  .image_bytes = manifest.depth_bytes,
+                                  .image_crcs = manifest.depth_crcs},
+                                 verify, [](int, std::span<const std::uint8_t> bytes) {
+                                   detail::check_depth_tile_header(bytes);
+                                 });
   }
   return d;
 }
 
 void Dataset::throw_not_held(int camera) const {
-  throw Error("dataset " + name() + ": " + camera_name(spec_.geometry, camera) +
+  throw Error("dataset " + name() + ": " + detail::camera_name(spec_.geometry, camera) +
               " is not held here (this part holds cameras " + std::to_string(part_.first) + ".." +
               std::to_string(part_.end - 1) + ")");
 }
 
 std::span<const std::uint8_t> Dataset::tile_bytes(int camera, int tile) const {
   const Entry& e = held_entry(camera, tile);
-  return pack_.bytes().subspan(e.offset, e.size);
+  return pack_.file.bytes().subspan(e.offset, e.size);
 }
 
 std::uint32_t Dataset::tile_crc(int camera, int tile) const {
@@ -254,8 +162,8 @@ void Dataset::decode_tile_to(int camera, int tile, std::uint8_t* dst, std::size_
   try {
     codec.decode_into(bytes, dst, r.width, r.height, pitch);
   } catch (const Error& e) {
-    const std::string where =
-        camera_name(spec_.geometry, camera) + " tile " + std::to_string(tile) + ": " + e.what();
+    const std::string where = detail::camera_name(spec_.geometry, camera) + " tile " +
+                              std::to_string(tile) + ": " + e.what();
     throw CorruptTile((path_ / kPackFile).string() + ": " + where,
                       "dataset " + name() + ": " + where);
   }
@@ -267,6 +175,82 @@ void Dataset::decode_image(int camera, Image& out, JpegCodec& codec) const {
     out = Image(g.image_width, g.image_height);
   for (int tile = 0; tile < grid_.count(); ++tile)
     decode_tile_into(camera, tile, out.pixels.data(), codec);
+}
+
+const detail::PackEntry& Dataset::held_depth_entry(int camera, int tile) const {
+  if (!has_depth()) throw Error("dataset " + name() + " has no depth maps");
+  if (!holds(camera)) throw_not_held(camera);
+  return depth_.entries[static_cast<std::size_t>(camera) * grid_.count() + tile];
+}
+
+std::span<const std::uint8_t> Dataset::depth_tile_bytes(int camera, int tile) const {
+  const Entry& e = held_depth_entry(camera, tile);
+  return depth_.file.bytes().subspan(e.offset, e.size);
+}
+
+std::uint32_t Dataset::depth_tile_crc(int camera, int tile) const {
+  return held_depth_entry(camera, tile).crc;
+}
+
+std::uint32_t Dataset::depth_crc(int camera) const {
+  if (!has_depth()) throw Error("dataset " + name() + " has no depth maps");
+  return depth_crcs_[static_cast<std::size_t>(camera)];
+}
+
+std::uint64_t Dataset::depth_stored_bytes(int camera) const {
+  if (!has_depth() || !holds(camera)) return 0;
+  std::uint64_t sum = 0;
+  for (int t = 0; t < grid_.count(); ++t)
+    sum += depth_.entries[static_cast<std::size_t>(camera) * grid_.count() + t].size;
+  return sum;
+}
+
+void Dataset::decode_depth_tile_to(int camera, int tile, float* out, std::size_t pitch) const {
+  const TileRect r = grid_.rect(tile);
+  const std::span<const std::uint8_t> bytes = depth_tile_bytes(camera, tile);
+  try {
+    detail::decode_depth_tile(bytes, r.width, r.height, out, pitch);
+  } catch (const Error& e) {
+    const std::string where = detail::camera_name(spec_.geometry, camera) + " depth tile " +
+                              std::to_string(tile) + ": " + e.what();
+    throw CorruptTile((path_ / kDepthPackFile).string() + ": " + where,
+                      "dataset " + name() + ": " + where);
+  }
+}
+
+void Dataset::decode_depth(int camera, std::vector<float>& out) const {
+  const SlabGeometry& g = spec_.geometry;
+  const auto width = static_cast<std::size_t>(g.image_width);
+  out.resize(width * static_cast<std::size_t>(g.image_height));
+  for (int tile = 0; tile < grid_.count(); ++tile) {
+    const TileRect r = grid_.rect(tile);
+    decode_depth_tile_to(camera, tile, out.data() + static_cast<std::size_t>(r.y) * width + r.x,
+                         width);
+  }
+}
+
+std::string describe(const Dataset& d) {
+  const SlabGeometry& g = d.geometry();
+  const DatasetSpec& s = d.spec();
+  std::string storage = to_string(s.encoding);
+  if (s.encoding == Encoding::kJpeg)
+    storage += " q" + std::to_string(s.jpeg_quality) + " " + to_string(s.subsampling);
+  storage += d.tiled() ? " in " + std::to_string(s.tile_size) + " px tiles" : ", untiled";
+  std::uint64_t images = 0, depth = 0;
+  for (int c = 0; c < g.camera_count(); ++c) {
+    images += d.image_stored_bytes(c);
+    depth += d.depth_stored_bytes(c);
+  }
+  std::string line = std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+                     " cameras, " + std::to_string(g.image_width) + "x" +
+                     std::to_string(g.image_height) + " px, " + storage;
+  if (d.is_part()) {
+    line += ", a part holding cameras " + std::to_string(d.part().first) + ".." +
+            std::to_string(d.part().end - 1);
+  }
+  line += "; images " + std::to_string(images) + " bytes, ";
+  line += d.has_depth() ? "depth maps " + std::to_string(depth) + " bytes" : "no depth maps";
+  return line;
 }
 
 }  // namespace lf

@@ -1,11 +1,13 @@
 // Light field datasets on disk (docs/dataset-format.md): a directory holding manifest.json
 // (geometry, encoding, tiling, per-image checksums, provenance) and images.pack (a header, an
-// offset table and the stored images or tiles, mapped read-only and shared by all readers).
+// offset table and the stored images or tiles, mapped read-only and shared by all readers), and
+// optionally depth.pack (one depth map per camera, render/depth_map.h, in the same layout).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -38,6 +40,7 @@ struct DatasetSpec {
   Rgb8 background{0, 0, 0};
   nlohmann::json provenance = nlohmann::json::object();
   std::optional<SceneFocus> focus;  // where the scene lies, when known (render/focus.h)
+  bool depth = false;               // the dataset carries a depth map per camera (depth.pack)
   std::optional<double> recommended_focal_depth() const {
     return focus ? std::optional(focus->recommended_depth) : std::nullopt;
   }
@@ -60,6 +63,7 @@ struct CameraRange {
 
 inline constexpr const char* kManifestFile = "manifest.json";
 inline constexpr const char* kPackFile = "images.pack";
+inline constexpr const char* kDepthPackFile = "depth.pack";
 
 enum class Verify {
   kFull,       // structure and every checksum (reads all data once)
@@ -77,6 +81,20 @@ class CorruptTile : public Error {
  private:
   std::string client_message_;
 };
+
+namespace detail {
+// One entry of a pack file's offset table, and a pack file as mapped (dataset/pack_format.h).
+struct PackEntry {
+  std::uint64_t offset = 0;
+  std::uint32_t size = 0;
+  std::uint32_t crc = 0;
+};
+struct MappedPack {
+  MappedFile file;
+  std::vector<PackEntry> entries;  // by camera index * tiles per image + tile
+};
+class PackWriter;
+}  // namespace detail
 
 class Dataset {
  public:
@@ -98,7 +116,7 @@ class Dataset {
   const std::string& version() const { return version_; }
   // The CRC-32 of this directory's own manifest.json (a part's differs from its whole's).
   const std::string& manifest_version() const { return manifest_version_; }
-  std::uint64_t pack_bytes() const { return pack_.size(); }
+  std::uint64_t pack_bytes() const { return pack_.file.size(); }
 
   // The cameras whose images this directory's pack holds: {0, U*V} for a whole dataset, the
   // manifest's part.cameras for a part of one (docs/dataset-format.md, "Parts").
@@ -124,15 +142,32 @@ class Dataset {
   void decode_tile_to(int camera, int tile, std::uint8_t* out, std::size_t pitch,
                       JpegCodec& codec) const;
 
+  // Depth maps (render/depth_map.h; docs/dataset-format.md, "Depth maps"): one per camera,
+  // stored losslessly in tiles of tile_grid(). The calls below throw lf::Error for a dataset
+  // without them, and for a camera the dataset does not hold.
+  bool has_depth() const { return spec_.depth; }
+  // A depth tile's stored (deflated) bytes, straight from the mapping of depth.pack.
+  std::span<const std::uint8_t> depth_tile_bytes(int camera, int tile) const;
+  std::uint32_t depth_tile_crc(int camera, int tile) const;
+  // The CRC-32 of a camera's depth tiles' stored bytes, as the manifest lists it.
+  std::uint32_t depth_crc(int camera) const;
+  // The stored bytes of a held camera's depth tiles; 0 for one a part does not hold, or without
+  // depth. depth_pack_bytes(): the size of depth.pack, 0 without depth.
+  std::uint64_t depth_stored_bytes(int camera) const;
+  std::uint64_t depth_pack_bytes() const { return depth_.file.size(); }
+  // Decodes a camera's depth map into `out` (resized to S x T values, rows top to bottom).
+  // Throws CorruptTile naming the dataset, camera and tile when a tile does not inflate to its
+  // size.
+  void decode_depth(int camera, std::vector<float>& out) const;
+  // Decodes one depth tile on its own: tile_grid().rect(tile) values at `out`, rows `pitch`
+  // floats apart.
+  void decode_depth_tile_to(int camera, int tile, float* out, std::size_t pitch) const;
+
  private:
-  struct Entry {
-    std::uint64_t offset;
-    std::uint32_t size;
-    std::uint32_t crc;
-  };
+  using Entry = detail::PackEntry;
   Dataset() = default;
   const Entry& entry(int camera, int tile) const {
-    return entries_[static_cast<std::size_t>(camera) * grid_.count() + tile];
+    return pack_.entries[static_cast<std::size_t>(camera) * grid_.count() + tile];
   }
   // entry(), after checking that the camera is held.
   const Entry& held_entry(int camera, int tile) const {
@@ -140,6 +175,8 @@ class Dataset {
       throw_not_held(camera);
     return entry(camera, tile);
   }
+  // The same in depth.pack, after checking that there is depth and the camera is held.
+  const Entry& held_depth_entry(int camera, int tile) const;
   [[noreturn]] void throw_not_held(int camera) const;
 
   std::filesystem::path path_;
@@ -150,10 +187,15 @@ class Dataset {
   std::string manifest_version_;
   CameraRange part_;
   bool is_part_ = false;
-  MappedFile pack_;
-  std::vector<Entry> entries_;
+  detail::MappedPack pack_;
   std::vector<std::uint32_t> image_crcs_;
+  detail::MappedPack depth_;  // empty without depth
+  std::vector<std::uint32_t> depth_crcs_;
 };
+
+// One line for logs: "16x16 cameras, 256x256 px, jpeg q90 420 in 64 px tiles; images 2990032
+// bytes, depth maps 8306219 bytes" (or "no depth maps"; a part says which cameras it holds).
+std::string describe(const Dataset& dataset);
 
 // Writes a dataset atomically: images are encoded by the calling threads and appended to a
 // staging pack file; commit() writes the offset table and manifest and renames the directory
@@ -175,37 +217,51 @@ class DatasetWriter {
   // checksums. Before adding any image; the spec must be the whole's.
   void make_part_of(const Dataset& whole, CameraRange cameras);
   // Copies a camera's stored tiles from `source` byte for byte (no decoding or re-encoding);
-  // `source` must have this dataset's spec. Thread-safe.
+  // `source` must store images as this dataset does (geometry, encoding, tiling; it may differ
+  // in depth). Thread-safe.
   void add_stored_image(const Dataset& source, int camera);
+  // With spec.depth: the camera's depth map (render/depth_map.h), S x T values, rows top to
+  // bottom; each camera exactly once. Every value must be a depth in front of the cameras or
+  // +infinity: NaN, zero or negative is an lf::Error naming the camera and pixel. Encoded (and
+  // deflated) on the calling thread; thread-safe.
+  void add_depth(int camera, std::span<const float> depth);
+  // Copies a camera's stored depth tiles from `source` (which has depth, and this dataset's
+  // camera grid, image size and tiling) byte for byte. Thread-safe.
+  void add_stored_depth(const Dataset& source, int camera);
+  // Refuses (lf::Error naming the camera) a dataset missing an image, or with spec.depth a
+  // depth map, of a camera it holds.
   void commit();
 
  private:
-  struct Entry {
-    std::uint64_t offset = 0;
-    std::uint32_t size = 0;
-    std::uint32_t crc = 0;
+  // The stores of images.pack or depth.pack: entries of cameras added, each camera's CRC-32.
+  struct Store {
+    std::unique_ptr<detail::PackWriter> pack;
+    std::vector<std::uint8_t> present;
+    std::vector<std::uint32_t> crcs;
   };
-  void append(int camera, std::vector<std::vector<std::uint8_t>> tiles);
+  void append(Store& store, const char* what, int camera,
+              const std::vector<std::vector<std::uint8_t>>& tiles);
 
   DatasetSpec spec_;
   TileGrid grid_;
   AtomicDirectory directory_;
-  int fd_ = -1;
-  std::uint64_t data_end_ = 0;
   std::mutex mutex_;
-  std::vector<Entry> entries_;
-  std::vector<std::uint8_t> present_;
-  std::vector<std::uint32_t> image_crcs_;
-  // A part's: the cameras it holds, the whole's version and its images' sizes and checksums.
+  Store images_;
+  Store depth_;  // no pack without spec.depth
+  // A part's: the cameras it holds, the whole's version and its images' (and depth maps') sizes
+  // and checksums.
   bool is_part_ = false;
   CameraRange part_;
   std::string whole_version_;
   std::vector<std::uint64_t> whole_image_bytes_;
   std::vector<std::uint32_t> whole_image_crcs_;
+  std::vector<std::uint64_t> whole_depth_bytes_;
+  std::vector<std::uint32_t> whole_depth_crcs_;
 };
 
 // Writes the part of `whole` holding `cameras` to `directory` atomically, copying the stored
-// tiles byte for byte (DatasetWriter::make_part_of). `on_camera` is called after each camera.
+// tiles (and depth tiles) byte for byte (DatasetWriter::make_part_of). `on_camera` is called
+// after each camera.
 void write_dataset_part(const Dataset& whole, CameraRange cameras,
                         const std::filesystem::path& directory, bool replace,
                         const std::function<void()>& on_camera = {});

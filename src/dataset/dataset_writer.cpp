@@ -1,53 +1,29 @@
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
 
-#include "common/crc32.h"
 #include "dataset/dataset.h"
+#include "dataset/depth_tile.h"
 #include "dataset/manifest.h"
-#include "dataset/pack_format.h"
+#include "dataset/pack_file.h"
 
 namespace lf {
 namespace fs = std::filesystem;
-
-namespace {
-
-void pwrite_all(int fd, const std::uint8_t* data, std::size_t size, std::uint64_t offset,
-                const fs::path& path) {
-  while (size > 0) {
-    const ssize_t n = ::pwrite(fd, data, size, static_cast<off_t>(offset));
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw Error("cannot write " + path.string() + ": " + std::strerror(errno));
-    }
-    data += n;
-    size -= static_cast<std::size_t>(n);
-    offset += static_cast<std::uint64_t>(n);
-  }
-}
-
-}  // namespace
 
 DatasetWriter::DatasetWriter(fs::path directory, DatasetSpec spec, bool replace)
     : spec_(std::move(spec)),
       grid_((validate(spec_), spec_.tile_grid())),
       directory_(std::move(directory), replace) {
-  const auto count = static_cast<std::size_t>(spec_.geometry.camera_count());
-  entries_.resize(count * grid_.count());
-  present_.assign(count, 0);
-  image_crcs_.assign(count, 0);
-  const fs::path pack = directory_.staging() / kPackFile;
-  fd_ = ::open(pack.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) throw Error("cannot create " + pack.string() + ": " + std::strerror(errno));
-  data_end_ = detail::pack_data_start(entries_.size());
+  const int count = spec_.geometry.camera_count();
+  const auto make_store = [&](Store& store, const char* file) {
+    store.pack =
+        std::make_unique<detail::PackWriter>(directory_.staging() / file, count, grid_.count());
+    store.present.assign(static_cast<std::size_t>(count), 0);
+    store.crcs.assign(static_cast<std::size_t>(count), 0);
+  };
+  make_store(images_, kPackFile);
+  if (spec_.depth) make_store(depth_, kDepthPackFile);
 }
 
-DatasetWriter::~DatasetWriter() {
-  if (fd_ >= 0) ::close(fd_);
-}
+DatasetWriter::~DatasetWriter() = default;
 
 void DatasetWriter::add_image(int camera, const Image& image) {
   const SlabGeometry& g = spec_.geometry;
@@ -74,7 +50,7 @@ void DatasetWriter::add_image(int camera, const Image& image) {
       tiles[static_cast<std::size_t>(t)].assign(bytes.begin(), bytes.end());
     }
   }
-  append(camera, std::move(tiles));
+  append(images_, "image", camera, tiles);
 }
 
 void DatasetWriter::add_encoded_image(int camera, std::span<const std::uint8_t> jpeg) {
@@ -93,7 +69,7 @@ void DatasetWriter::add_encoded_image(int camera, std::span<const std::uint8_t> 
   }
   std::vector<std::vector<std::uint8_t>> tiles(1);
   tiles[0].assign(jpeg.begin(), jpeg.end());
-  append(camera, std::move(tiles));
+  append(images_, "image", camera, tiles);
 }
 
 void DatasetWriter::make_part_of(const Dataset& whole, CameraRange cameras) {
@@ -104,16 +80,31 @@ void DatasetWriter::make_part_of(const Dataset& whole, CameraRange cameras) {
     throw Error("cameras [" + std::to_string(cameras.first) + ", " + std::to_string(cameras.end) +
                 ") are not a part of the " + std::to_string(g.camera_count()) + " cameras");
   }
-  if (std::find(present_.begin(), present_.end(), 1) != present_.end())
-    throw Error("make_part_of() after an image was added");
+  if (whole.has_depth() != spec_.depth) {
+    throw Error(std::string("a part's spec must be its whole's: dataset ") + whole.name() +
+                (whole.has_depth() ? " has" : " has no") + " depth maps");
+  }
+  const auto added = [](const Store& store) {
+    return std::find(store.present.begin(), store.present.end(), 1) != store.present.end();
+  };
+  if (added(images_) || added(depth_)) throw Error("make_part_of() after an image was added");
   is_part_ = true;
   part_ = cameras;
   whole_version_ = whole.version();
-  whole_image_bytes_.resize(present_.size());
-  whole_image_crcs_.resize(present_.size());
+  const auto count = static_cast<std::size_t>(g.camera_count());
+  whole_image_bytes_.resize(count);
+  whole_image_crcs_.resize(count);
   for (int c = 0; c < g.camera_count(); ++c) {
     whole_image_bytes_[static_cast<std::size_t>(c)] = whole.image_stored_bytes(c);
     whole_image_crcs_[static_cast<std::size_t>(c)] = whole.image_crc(c);
+  }
+  if (spec_.depth) {
+    whole_depth_bytes_.resize(count);
+    whole_depth_crcs_.resize(count);
+    for (int c = 0; c < g.camera_count(); ++c) {
+      whole_depth_bytes_[static_cast<std::size_t>(c)] = whole.depth_stored_bytes(c);
+      whole_depth_crcs_[static_cast<std::size_t>(c)] = whole.depth_crc(c);
+    }
   }
 }
 
@@ -132,31 +123,80 @@ void DatasetWriter::add_stored_image(const Dataset& source, int camera) {
     const std::span<const std::uint8_t> bytes = source.tile_bytes(camera, t);
     tiles[static_cast<std::size_t>(t)].assign(bytes.begin(), bytes.end());
   }
-  append(camera, std::move(tiles));
+  append(images_, "image", camera, tiles);
 }
 
-void DatasetWriter::append(int camera, std::vector<std::vector<std::uint8_t>> tiles) {
+void DatasetWriter::add_depth(int camera, std::span<const float> depth) {
+  const SlabGeometry& g = spec_.geometry;
+  if (!spec_.depth) {
+    throw Error(
+        "a depth map was added to a dataset written without depth maps "
+        "(DatasetSpec::depth is not set)");
+  }
+  if (camera < 0 || camera >= g.camera_count())
+    throw Error("camera index " + std::to_string(camera) + " out of range");
+  const auto width = static_cast<std::size_t>(g.image_width);
+  const std::size_t pixels = width * static_cast<std::size_t>(g.image_height);
+  const std::string name = detail::camera_name(g, camera);
+  if (depth.size() != pixels) {
+    throw Error("depth map of " + name + " has " + std::to_string(depth.size()) +
+                " values, the dataset's images have " + std::to_string(pixels) + " pixels (" +
+                std::to_string(g.image_width) + "x" + std::to_string(g.image_height) + ")");
+  }
+  for (std::size_t i = 0; i < pixels; ++i) {
+    if (!(depth[i] > 0)) {  // NaN, zero, negative (-infinity too)
+      throw Error("depth map of " + name + ": " + std::to_string(depth[i]) + " at pixel (" +
+                  std::to_string(i % width) + ", " + std::to_string(i / width) +
+                  ") is not a depth in front of the cameras (a positive distance, or +infinity "
+                  "where the ray meets nothing)");
+    }
+  }
+  // Deflate outside the lock, on the caller's thread.
+  std::vector<std::vector<std::uint8_t>> tiles(static_cast<std::size_t>(grid_.count()));
+  for (int t = 0; t < grid_.count(); ++t) {
+    const TileRect r = grid_.rect(t);
+    tiles[static_cast<std::size_t>(t)] = detail::encode_depth_tile(
+        depth.data() + static_cast<std::size_t>(r.y) * width + r.x, r.width, r.height, width);
+  }
+  append(depth_, "depth map", camera, tiles);
+}
+
+void DatasetWriter::add_stored_depth(const Dataset& source, int camera) {
+  const SlabGeometry& g = spec_.geometry;
+  const SlabGeometry& sg = source.geometry();
+  if (!spec_.depth) {
+    throw Error(
+        "a depth map was added to a dataset written without depth maps "
+        "(DatasetSpec::depth is not set)");
+  }
+  if (!source.has_depth()) throw Error("dataset " + source.name() + " has no depth maps");
+  if (source.spec().tile_size != spec_.tile_size || sg.cameras_u != g.cameras_u ||
+      sg.cameras_v != g.cameras_v || sg.image_width != g.image_width ||
+      sg.image_height != g.image_height) {
+    throw Error("dataset " + source.name() +
+                " stores depth maps in other tiles than the one being written");
+  }
+  if (camera < 0 || camera >= g.camera_count())
+    throw Error("camera index " + std::to_string(camera) + " out of range");
+  std::vector<std::vector<std::uint8_t>> tiles(static_cast<std::size_t>(grid_.count()));
+  for (int t = 0; t < grid_.count(); ++t) {
+    const std::span<const std::uint8_t> bytes = source.depth_tile_bytes(camera, t);
+    tiles[static_cast<std::size_t>(t)].assign(bytes.begin(), bytes.end());
+  }
+  append(depth_, "depth map", camera, tiles);
+}
+
+void DatasetWriter::append(Store& store, const char* what, int camera,
+                           const std::vector<std::vector<std::uint8_t>>& tiles) {
   std::lock_guard lock(mutex_);
-  if (present_[static_cast<std::size_t>(camera)])
-    throw Error("camera " + std::to_string(camera) + " added twice");
+  if (store.present[static_cast<std::size_t>(camera)])
+    throw Error(std::string(what) + " of camera " + std::to_string(camera) + " added twice");
   if (is_part_ && !part_.contains(camera)) {
     throw Error("camera " + std::to_string(camera) + " is outside the part's cameras [" +
                 std::to_string(part_.first) + ", " + std::to_string(part_.end) + ")");
   }
-  const fs::path pack = directory_.staging() / kPackFile;
-  std::uint32_t image_crc = 0;
-  for (std::size_t t = 0; t < tiles.size(); ++t) {
-    const auto& bytes = tiles[t];
-    Entry& e = entries_[static_cast<std::size_t>(camera) * grid_.count() + t];
-    e.offset = data_end_;
-    e.size = static_cast<std::uint32_t>(bytes.size());
-    e.crc = crc32(bytes);
-    pwrite_all(fd_, bytes.data(), bytes.size(), data_end_, pack);
-    data_end_ += bytes.size();
-    image_crc = t == 0 ? e.crc : crc32_combine(image_crc, e.crc, bytes.size());
-  }
-  image_crcs_[static_cast<std::size_t>(camera)] = image_crc;
-  present_[static_cast<std::size_t>(camera)] = 1;
+  store.crcs[static_cast<std::size_t>(camera)] = store.pack->append(camera, tiles);
+  store.present[static_cast<std::size_t>(camera)] = 1;
 }
 
 void DatasetWriter::commit() {
@@ -164,40 +204,28 @@ void DatasetWriter::commit() {
   const SlabGeometry& g = spec_.geometry;
   const CameraRange held = is_part_ ? part_ : CameraRange{0, g.camera_count()};
   for (int c = held.first; c < held.end; ++c) {
-    if (!present_[static_cast<std::size_t>(c)]) {
-      throw Error("dataset is incomplete: camera (" + std::to_string(c % g.cameras_u) + "," +
-                  std::to_string(c / g.cameras_u) + ") has no image");
+    if (!images_.present[static_cast<std::size_t>(c)]) {
+      throw Error("dataset is incomplete: " + detail::camera_name(g, c) + " has no image");
+    }
+    if (spec_.depth && !depth_.present[static_cast<std::size_t>(c)]) {
+      throw Error("dataset is incomplete: " + detail::camera_name(g, c) +
+                  " has no depth map (the dataset's spec says it has depth maps)");
     }
   }
-  const fs::path pack = directory_.staging() / kPackFile;
-  const std::uint64_t data_start = detail::pack_data_start(entries_.size());
-  std::vector<std::uint8_t> header(data_start, 0);
-  std::copy(std::begin(detail::kPackMagic), std::end(detail::kPackMagic), header.begin());
-  detail::put_u32(&header[8], detail::kPackVersion);
-  detail::put_u32(&header[12], static_cast<std::uint32_t>(g.camera_count()));
-  detail::put_u32(&header[16], static_cast<std::uint32_t>(grid_.count()));
-  detail::put_u32(&header[20], static_cast<std::uint32_t>(data_start));
-  detail::put_u64(&header[24], data_end_);
-  for (std::size_t i = 0; i < entries_.size(); ++i) {
-    std::uint8_t* p = &header[detail::kPackHeaderBytes + detail::kPackEntryBytes * i];
-    detail::put_u64(p, entries_[i].offset);
-    detail::put_u32(p + 8, entries_[i].size);
-    detail::put_u32(p + 12, entries_[i].crc);
-  }
-  pwrite_all(fd_, header.data(), header.size(), 0, pack);
-  if (::fsync(fd_) != 0) throw Error("cannot sync " + pack.string() + ": " + std::strerror(errno));
-  ::close(fd_);
-  fd_ = -1;
 
   detail::Manifest manifest;
   manifest.spec = spec_;
-  manifest.pack_bytes = data_end_;
-  manifest.image_crcs = image_crcs_;
-  manifest.image_bytes.resize(image_crcs_.size());
-  for (std::size_t c = 0; c < image_crcs_.size(); ++c) {
-    std::uint64_t sum = 0;
-    for (int t = 0; t < grid_.count(); ++t) sum += entries_[c * grid_.count() + t].size;
-    manifest.image_bytes[c] = sum;
+  manifest.pack_bytes = images_.pack->finish();
+  manifest.image_crcs = images_.crcs;
+  manifest.image_bytes.resize(images_.crcs.size());
+  for (int c = 0; c < g.camera_count(); ++c)
+    manifest.image_bytes[static_cast<std::size_t>(c)] = images_.pack->image_bytes(c);
+  if (spec_.depth) {
+    manifest.depth_pack_bytes = depth_.pack->finish();
+    manifest.depth_crcs = depth_.crcs;
+    manifest.depth_bytes.resize(depth_.crcs.size());
+    for (int c = 0; c < g.camera_count(); ++c)
+      manifest.depth_bytes[static_cast<std::size_t>(c)] = depth_.pack->image_bytes(c);
   }
   if (is_part_) {
     // Every camera as the whole has it; those held are the same bytes.
@@ -206,6 +234,8 @@ void DatasetWriter::commit() {
     manifest.whole_version = whole_version_;
     manifest.image_bytes = whole_image_bytes_;
     manifest.image_crcs = whole_image_crcs_;
+    manifest.depth_bytes = whole_depth_bytes_;
+    manifest.depth_crcs = whole_depth_crcs_;
   }
   write_file_atomic(directory_.staging() / kManifestFile, detail::to_json(manifest).dump(1) + "\n");
   directory_.commit();
@@ -217,6 +247,7 @@ void write_dataset_part(const Dataset& whole, CameraRange cameras, const fs::pat
   writer.make_part_of(whole, cameras);
   for (int c = cameras.first; c < cameras.end; ++c) {
     writer.add_stored_image(whole, c);
+    if (whole.has_depth()) writer.add_stored_depth(whole, c);
     if (on_camera) on_camera();
   }
   writer.commit();

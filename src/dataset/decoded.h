@@ -6,7 +6,8 @@
 
 namespace lf {
 
-// Decodes every image, `threads` at a time.
+// Decodes every image, `threads` at a time, and with them every depth map when the dataset has
+// them, as the renderer reads them: disparity maps (render/depth_map.h).
 DecodedLightField decode_all(const Dataset& dataset, int threads);
 
 }  // namespace lf

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <set>
 
+#include "dataset/depth_tile.h"
+
 namespace lf::detail {
 namespace {
 
@@ -67,6 +69,50 @@ std::uint32_t crc_from_hex(const json& v, const std::string& field) {
   return static_cast<std::uint32_t>(std::stoul(s, nullptr, 16));
 }
 
+// One entry per camera, {"camera": [j, k], "bytes": B, "crc32": "8 hex"}, in camera order.
+json image_list(const SlabGeometry& g, const std::vector<std::uint64_t>& bytes,
+                const std::vector<std::uint32_t>& crcs) {
+  json images = json::array();
+  for (int k = 0; k < g.cameras_v; ++k) {
+    for (int j = 0; j < g.cameras_u; ++j) {
+      const auto i = static_cast<std::size_t>(g.camera_index(j, k));
+      images.push_back({{"camera", {j, k}}, {"bytes", bytes[i]}, {"crc32", hex32(crcs[i])}});
+    }
+  }
+  return images;
+}
+
+// The inverse: every camera listed exactly once, in any order.
+void parse_image_list(const json& images, const std::string& field, const SlabGeometry& g,
+                      std::vector<std::uint64_t>& bytes, std::vector<std::uint32_t>& crcs) {
+  if (!images.is_array()) fail(field, "must be an array");
+  const auto count = static_cast<std::size_t>(g.camera_count());
+  if (images.size() != count) {
+    fail(field, "has " + std::to_string(images.size()) + " entries, the " +
+                    std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
+                    " grid needs " + std::to_string(count));
+  }
+  crcs.assign(count, 0);
+  bytes.assign(count, 0);
+  std::vector<bool> seen(count, false);
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const std::string entry = field + "[" + std::to_string(i) + "]";
+    const json& image = images[i];
+    only_keys(image, entry, {"camera", "bytes", "crc32"});
+    const json& cam = pair(member(image, entry, "camera"), entry + ".camera");
+    const int j = static_cast<int>(integer(cam[0], entry + ".camera[0]", 0, g.cameras_u - 1));
+    const int k = static_cast<int>(integer(cam[1], entry + ".camera[1]", 0, g.cameras_v - 1));
+    const auto index = static_cast<std::size_t>(g.camera_index(j, k));
+    if (seen[index])
+      fail(entry + ".camera",
+           "camera (" + std::to_string(j) + "," + std::to_string(k) + ") is listed twice");
+    seen[index] = true;
+    bytes[index] = static_cast<std::uint64_t>(
+        integer(member(image, entry, "bytes"), entry + ".bytes", 1, 1ll << 40));
+    crcs[index] = crc_from_hex(member(image, entry, "crc32"), entry + ".crc32");
+  }
+}
+
 }  // namespace
 
 json to_json(const Manifest& m) {
@@ -76,14 +122,6 @@ json to_json(const Manifest& m) {
   if (s.encoding == Encoding::kJpeg) {
     encoding["quality"] = s.jpeg_quality;
     encoding["subsampling"] = to_string(s.subsampling);
-  }
-  json images = json::array();
-  for (int k = 0; k < g.cameras_v; ++k) {
-    for (int j = 0; j < g.cameras_u; ++j) {
-      const auto i = static_cast<std::size_t>(g.camera_index(j, k));
-      images.push_back(
-          {{"camera", {j, k}}, {"bytes", m.image_bytes[i]}, {"crc32", hex32(m.image_crcs[i])}});
-    }
   }
   json out = {
       {"format", kManifestFormat},
@@ -99,12 +137,18 @@ json to_json(const Manifest& m) {
       {"tile_size", s.tile_size},
       {"background", {s.background.r, s.background.g, s.background.b}},
       {"pack", {{"file", kPackFile}, {"bytes", m.pack_bytes}}},
-      {"images", images},
+      {"images", image_list(g, m.image_bytes, m.image_crcs)},
       {"provenance", s.provenance},
   };
   if (s.focus) {
     out["focus"] = {{"recommended_depth", s.focus->recommended_depth},
                     {"depth_range", {s.focus->nearest, s.focus->farthest}}};
+  }
+  if (s.depth) {
+    out["depth"] = {{"file", kDepthPackFile},
+                    {"bytes", m.depth_pack_bytes},
+                    {"encoding", kDepthEncoding},
+                    {"images", image_list(g, m.depth_bytes, m.depth_crcs)}};
   }
   if (m.is_part) {
     out["part"] = {{"cameras", {m.part_cameras.first, m.part_cameras.end}},
@@ -123,7 +167,7 @@ Manifest parse_manifest(const std::string& manifest_text) {
   if (!root.is_object()) fail("manifest", "must be a JSON object");
   only_keys(root, "",
             {"format", "version", "geometry", "channels", "encoding", "tile_size", "background",
-             "pack", "images", "provenance", "part", "focus"});
+             "pack", "images", "provenance", "part", "focus", "depth"});
   if (text(member(root, "", "format"), "format") != kManifestFormat) {
     fail("format", std::string("must be \"") + kManifestFormat + "\"");
   }
@@ -198,32 +242,23 @@ Manifest parse_manifest(const std::string& manifest_text) {
   m.pack_bytes = static_cast<std::uint64_t>(
       integer(member(pack, "pack", "bytes"), "pack.bytes", 0, 1ll << 50));
 
-  const json& images = member(root, "", "images");
-  if (!images.is_array()) fail("images", "must be an array");
-  const auto count = static_cast<std::size_t>(g.camera_count());
-  if (images.size() != count) {
-    fail("images", "has " + std::to_string(images.size()) + " entries, the " +
-                       std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v) +
-                       " grid needs " + std::to_string(count));
-  }
-  m.image_crcs.assign(count, 0);
-  m.image_bytes.assign(count, 0);
-  std::vector<bool> seen(count, false);
-  for (std::size_t i = 0; i < images.size(); ++i) {
-    const std::string field = "images[" + std::to_string(i) + "]";
-    const json& image = images[i];
-    only_keys(image, field, {"camera", "bytes", "crc32"});
-    const json& cam = pair(member(image, field, "camera"), field + ".camera");
-    const int j = static_cast<int>(integer(cam[0], field + ".camera[0]", 0, g.cameras_u - 1));
-    const int k = static_cast<int>(integer(cam[1], field + ".camera[1]", 0, g.cameras_v - 1));
-    const auto index = static_cast<std::size_t>(g.camera_index(j, k));
-    if (seen[index])
-      fail(field + ".camera",
-           "camera (" + std::to_string(j) + "," + std::to_string(k) + ") is listed twice");
-    seen[index] = true;
-    m.image_bytes[index] = static_cast<std::uint64_t>(
-        integer(member(image, field, "bytes"), field + ".bytes", 1, 1ll << 40));
-    m.image_crcs[index] = crc_from_hex(member(image, field, "crc32"), field + ".crc32");
+  parse_image_list(member(root, "", "images"), "images", g, m.image_bytes, m.image_crcs);
+
+  if (const auto depth = root.find("depth"); depth != root.end()) {
+    if (!depth->is_object()) fail("depth", "must be an object");
+    only_keys(*depth, "depth", {"file", "bytes", "encoding", "images"});
+    if (text(member(*depth, "depth", "file"), "depth.file") != kDepthPackFile)
+      fail("depth.file", std::string("must be \"") + kDepthPackFile + "\"");
+    m.depth_pack_bytes = static_cast<std::uint64_t>(
+        integer(member(*depth, "depth", "bytes"), "depth.bytes", 0, 1ll << 50));
+    const std::string encoding = text(member(*depth, "depth", "encoding"), "depth.encoding");
+    if (encoding != kDepthEncoding) {
+      fail("depth.encoding", "\"" + encoding + "\" is not a depth encoding (this build reads \"" +
+                                 kDepthEncoding + "\")");
+    }
+    parse_image_list(member(*depth, "depth", "images"), "depth.images", g, m.depth_bytes,
+                     m.depth_crcs);
+    s.depth = true;
   }
 
   if (const auto part = root.find("part"); part != root.end()) {

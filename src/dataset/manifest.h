@@ -23,6 +23,10 @@ struct Manifest {
   std::uint64_t pack_bytes = 0;
   std::vector<std::uint32_t> image_crcs;   // by camera index
   std::vector<std::uint64_t> image_bytes;  // stored bytes of each image
+  // With spec.depth: depth.pack's size, each camera's depth tiles' CRC-32 and stored bytes.
+  std::uint64_t depth_pack_bytes = 0;
+  std::vector<std::uint32_t> depth_crcs;
+  std::vector<std::uint64_t> depth_bytes;
 };
 
 nlohmann::json to_json(const Manifest& manifest);
