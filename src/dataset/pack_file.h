@@ -21,8 +21,8 @@ std::string camera_name(const SlabGeometry& geometry, int camera);
 struct PackExpectation {
   const SlabGeometry* geometry = nullptr;
   int tiles_per_image = 1;
-  CameraRange held;                         // the cameras whose tiles it holds
-  std::uint64_t bytes = 0;                  // its exact size
+  CameraRange held;                            // the cameras whose tiles it holds
+  std::uint64_t bytes = 0;                     // its exact size
   std::span<const std::uint64_t> image_bytes;  // by camera: the stored bytes of its tiles
   std::span<const std::uint32_t> image_crcs;   // by camera: its tiles' bytes' CRC-32
 };

@@ -228,8 +228,7 @@ TEST_CASE("damaged depth maps are refused, naming depth.pack or the manifest's d
       {"flipped data byte",
        [&](const fs::path& d) { flip_byte(d / kDepthPackFile, data_start + 40); },
        "depth.pack: camera"},
-      {"not a zlib stream",
-       [&](const fs::path& d) { flip_byte(d / kDepthPackFile, data_start); },
+      {"not a zlib stream", [&](const fs::path& d) { flip_byte(d / kDepthPackFile, data_start); },
        "tile 0: is not a zlib stream"},
       {"unknown depth field",
        [](const fs::path& d) { edit_manifest(d, [](auto& m) { m["depth"]["levels"] = 2; }); },
@@ -331,8 +330,7 @@ TEST_CASE("parts carry their cameras' depth maps byte for byte") {
       CHECK(part.depth_stored_bytes(c) == 0);
       CHECK_THROWS_WITH_AS(part.depth_tile_bytes(c, 0), doctest::Contains("is not held here"),
                            Error);
-      CHECK_THROWS_WITH_AS(part.decode_depth(c, out), doctest::Contains("is not held here"),
-                           Error);
+      CHECK_THROWS_WITH_AS(part.decode_depth(c, out), doctest::Contains("is not held here"), Error);
       continue;
     }
     CHECK(part.depth_stored_bytes(c) == whole.depth_stored_bytes(c));
@@ -361,8 +359,8 @@ TEST_CASE("a dataset's images copied and depth maps added, or copied, as lfgen d
   std::vector<std::vector<float>> maps;
   {
     DatasetWriter writer(dir / "deep", spec, false);
-    CHECK_THROWS_WITH_AS(writer.add_stored_depth(plain, 0),
-                         "dataset plain has no depth maps", Error);
+    CHECK_THROWS_WITH_AS(writer.add_stored_depth(plain, 0), "dataset plain has no depth maps",
+                         Error);
     for (int c = 0; c < 12; ++c) {
       writer.add_stored_image(plain, c);  // differs from the spec in depth only
       maps.push_back(depth_map_for(spec.geometry, 100 + c));
