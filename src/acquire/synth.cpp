@@ -31,6 +31,7 @@ SynthPlan plan_synthetic_dataset(const SynthParams& p) {
   spec.subsampling = p.subsampling;
   spec.tile_size = p.tile_size;
   spec.background = p.background;
+  spec.depth = p.depth;
   validate(spec);
 
   plan.scene.seed = p.seed;
@@ -44,6 +45,10 @@ SynthPlan plan_synthetic_dataset(const SynthParams& p) {
   spec.provenance = {{"generator", "lfgen synth"},
                      {"scene", to_json(plan.scene)},
                      {"samples_per_axis", plan.samples_per_axis}};
+  if (spec.depth) {
+    spec.provenance["depth"] =
+        "exact: the first surface the ray through each pixel's centre meets, ray traced";
+  }
   return plan;
 }
 
@@ -59,7 +64,7 @@ bool matches(const Dataset& dataset, const SynthPlan& plan) {
       a.pixel_pitch_t == b.pixel_pitch_t;
   const bool same_storage =
       have.encoding == want.encoding && have.tile_size == want.tile_size &&
-      have.background == want.background &&
+      have.background == want.background && have.depth == want.depth &&
       (have.encoding == Encoding::kRaw ||
        (have.jpeg_quality == want.jpeg_quality && have.subsampling == want.subsampling));
   const auto source = synthetic_source(have.provenance);
@@ -79,6 +84,7 @@ void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path&
     if (stop && stop()) throw Error("interrupted; no dataset was written");
     const int j = camera % g.cameras_u, k = camera / g.cameras_u;
     writer.add_image(camera, acquire_camera_image(scene, g, j, k, plan.samples_per_axis));
+    if (spec.depth) writer.add_depth(camera, acquire_camera_depth(scene, g, j, k));
     if (progress != nullptr) progress->advance();
   });
   if (progress != nullptr) progress->finish();

@@ -29,6 +29,7 @@ struct SynthParams {
   int tile_size = 64;
   int samples_per_axis = 2;  // supersampling, 1..8
   Rgb8 background{0, 0, 0};
+  bool depth = true;  // store each camera's exact depth map (scene/acquire.h)
 };
 
 // What a synthetic dataset is: its spec (with a provenance naming the generator, the scene and
@@ -42,14 +43,14 @@ struct SynthPlan {
 // Throws lf::Error naming the unusable parameter.
 SynthPlan plan_synthetic_dataset(const SynthParams& params);
 
-// True if `dataset` was traced from this plan's scene with this geometry, encoding and tiling, so
-// a cached copy can stand in for a new one.
+// True if `dataset` was traced from this plan's scene with this geometry, encoding and tiling, and
+// has depth maps exactly when the plan has, so a cached copy can stand in for a new one.
 bool matches(const Dataset& dataset, const SynthPlan& plan);
 
-// Ray traces every camera image into a new dataset at `directory` (replacing an existing one only
-// if `replace`), `threads` at a time, advancing `progress` (if any) per camera. `stop` (if set) is
-// polled between images; when it returns true, the work is abandoned with an lf::Error and nothing
-// appears at `directory`.
+// Ray traces every camera image (and with plan.spec.depth its exact depth map) into a new dataset
+// at `directory` (replacing an existing one only if `replace`), `threads` at a time, advancing
+// `progress` (if any) per camera. `stop` (if set) is polled between images; when it returns true,
+// the work is abandoned with an lf::Error and nothing appears at `directory`.
 void write_synthetic_dataset(const SynthPlan& plan, const std::filesystem::path& directory,
                              bool replace, int threads, Progress* progress = nullptr,
                              const std::function<bool()>& stop = {});

@@ -43,6 +43,19 @@ Image acquire_camera_image(const Scene& scene, const SlabGeometry& g, int j, int
   return image;
 }
 
+std::vector<float> acquire_camera_depth(const Scene& scene, const SlabGeometry& g, int j, int k) {
+  std::vector<float> depth(static_cast<std::size_t>(g.image_width) * g.image_height);
+  const Vec3 camera = g.camera_position(j, k);
+  std::size_t i = 0;
+  for (int y = 0; y < g.image_height; ++y) {
+    for (int x = 0; x < g.image_width; ++x, ++i) {
+      const std::optional<Vec3> hit = scene.first_hit(camera, g.focal_point(x, y) - camera);
+      depth[i] = hit ? static_cast<float>(-hit->z) : std::numeric_limits<float>::infinity();
+    }
+  }
+  return depth;
+}
+
 std::optional<SceneFocus> measure_scene_focus(const Scene& scene, const SlabGeometry& g) {
   double nearest = std::numeric_limits<double>::infinity(), farthest = 0;
   const int corners_u[] = {0, g.cameras_u - 1, 0, g.cameras_u - 1, g.cameras_u / 2};

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <optional>
+#include <vector>
+
 #include "common/image.h"
 
 #include "render/focus.h"
@@ -14,6 +16,13 @@ namespace lf {
 // from the camera centre through a stratified grid of points in that pixel's focal-plane cell.
 Image acquire_camera_image(const Scene& scene, const SlabGeometry& geometry, int j, int k,
                            int samples_per_axis);
+
+// Camera (j, k)'s exact depth map (render/depth_map.h): raster pixel (x, y) holds -z of the first
+// surface the ray from the camera centre through the pixel's centre on the focal plane meets,
+// +infinity where it meets none. One ray per pixel whatever the images' supersampling: the depth
+// of the pixel's centre, not a mean over surfaces.
+std::vector<float> acquire_camera_depth(const Scene& scene, const SlabGeometry& geometry, int j,
+                                        int k);
 
 // The depths the cameras see: the first surfaces met by the rays of every fourth pixel (each axis)
 // of the grid's corner and centre cameras, as distances in front of the camera plane, and the

@@ -1,2 +1,3 @@
 lf_add_test(acquire SOURCES file_pattern_test.cpp grid_fit_test.cpp import_test.cpp numbered_import_test.cpp
+  synth_test.cpp
   DEPS lf::acquire)

@@ -33,6 +33,7 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
   CHECK(d.geometry().image_width == 48);
   CHECK(d.tile_grid().count() == 9);
   CHECK(d.spec().provenance["scene"]["primitives"] == 30);
+  CHECK(d.has_depth());  // the ray tracer's exact depth, by default
   // The scene's depths, from the ray tracer: around the focal plane z = -4, the backdrop behind.
   REQUIRE(d.spec().focus.has_value());
   CHECK(d.spec().focus->nearest > 2);
@@ -113,7 +114,15 @@ TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
                            quote(dir / "ds"));
   CHECK(r.exit_code == 1);
   CHECK(r.output.find("already exists") != std::string::npos);
-  CHECK(testing::run_command(lfgen + " synth --help").exit_code == 0);
+  const auto help = testing::run_command(lfgen + " synth --help");
+  CHECK(help.exit_code == 0);
+  CHECK(help.output.find("--no-depth") != std::string::npos);
+  r = testing::run_command(lfgen + " synth --cameras 2x2 --size 8 --no-depth --output " +
+                           quote(dir / "flat"));
+  REQUIRE_MESSAGE(r.exit_code == 0, r.output);
+  CHECK(r.output.find("no depth maps") != std::string::npos);  // the summary line
+  CHECK_FALSE(Dataset::open(dir / "flat").has_depth());
+  CHECK_FALSE(fs::exists(dir / "flat" / kDepthPackFile));
   CHECK(testing::run_command(lfrender + " --help").exit_code == 0);
 }
 
@@ -301,6 +310,7 @@ TEST_CASE("lfgen split writes parts holding the whole's stored tiles, and refuse
                              std::to_string(parts) + " --output " + quote(dir / "parts"));
     REQUIRE_MESSAGE(r.exit_code == 0, r.output);
     CHECK(r.output.find("lfgen split: 100%") != std::string::npos);
+    CHECK(r.output.find("depth maps") != std::string::npos);  // the summary line
     int next = 0;
     for (int i = 1; i <= parts; ++i) {
       const Dataset part = Dataset::open(
@@ -315,6 +325,8 @@ TEST_CASE("lfgen split writes parts holding the whole's stored tiles, and refuse
           const auto a = part.tile_bytes(c, t), b = whole.tile_bytes(c, t);
           CHECK(std::equal(a.begin(), a.end(), b.begin(), b.end()));
           CHECK(part.tile_crc(c, t) == whole.tile_crc(c, t));
+          const auto da = part.depth_tile_bytes(c, t), db = whole.depth_tile_bytes(c, t);
+          CHECK(std::equal(da.begin(), da.end(), db.begin(), db.end()));
         }
       }
     }

@@ -17,8 +17,9 @@ int split(int argc, const char* const* argv) {
     po::options_description options(
         "lfgen split DATASET --parts N --output DIR [options]\n\n"
         "Splits a dataset by camera range into N parts, DIR/NAME.part-I-of-N for I = 1..N, each\n"
-        "an ordinary dataset directory holding the stored tiles of its cameras, copied byte for\n"
-        "byte (no re-encoding), and written atomically. Part I holds the cameras with index\n"
+        "an ordinary dataset directory holding the stored tiles of its cameras (and their depth\n"
+        "maps when the dataset has them), copied byte for byte (no re-encoding), and written\n"
+        "atomically. Part I holds the cameras with index\n"
         "k*U + j in [floor((I-1)*C/N), floor(I*C/N)) of the C = U*V cameras; when N <= V the\n"
         "bounds are rounded down to whole rows of U cameras. lfserver --partition-map says which\n"
         "servers hold which part.\n\noptions");
@@ -88,8 +89,8 @@ int split(int argc, const char* const* argv) {
       });
     }
     progress.finish();
-    spdlog::info("wrote {} part{} of {} in {}", last - first + 1, first == last ? "" : "s",
-                 whole.name(), output.string());
+    spdlog::info("wrote {} part{} of {} ({}) in {}", last - first + 1, first == last ? "" : "s",
+                 whole.name(), describe(whole), output.string());
     return 0;
   });
 }

@@ -19,7 +19,9 @@ int synth(int argc, const char* const* argv) {
   return cli::run("lfgen synth", [&] {
     po::options_description options(
         "lfgen synth [options] --output DIR\n\n"
-        "Ray traces the procedural scene into a light field dataset.\n\noptions");
+        "Ray traces the procedural scene into a light field dataset: every camera's image and,\n"
+        "unless --no-depth, its exact depth map (the first surface each pixel's centre ray meets;\n"
+        "docs/dataset-format.md, \"Depth maps\").\n\noptions");
     auto add = options.add_options();
     add("help,h", "show this help");
     add("output,o", po::value<std::string>()->required(), "dataset directory to create");
@@ -45,6 +47,7 @@ int synth(int argc, const char* const* argv) {
         "supersampling: samples per pixel along each axis (1..8)");
     add("background", po::value<std::string>()->default_value("0,0,0"),
         "colour of rays outside the slab");
+    add("no-depth", "store no depth maps (depth.pack), only the images");
     cli::add_threads_option(options, hardware_threads(), "worker threads");
     cli::add_quiet_option(options);
     cli::add_log_level_option(options);
@@ -71,6 +74,7 @@ int synth(int argc, const char* const* argv) {
       throw cli::UsageError("extents must be positive");
     const auto bg = parse_rgb(vm["background"].as<std::string>());
     params.background = {bg[0], bg[1], bg[2]};
+    params.depth = vm.count("no-depth") == 0;
     SynthPlan plan = plan_synthetic_dataset(params);
     plan.spec.provenance["created"] = cli::utc_timestamp();
     plan.spec.provenance["command"] = "lfgen " + cli::command_line(argc, argv);
@@ -79,14 +83,15 @@ int synth(int argc, const char* const* argv) {
     const std::string output = vm["output"].as<std::string>();
     const int threads = cli::threads(vm);
     spdlog::info("building scene: {} primitives, seed {}", plan.scene.primitives, plan.scene.seed);
-    spdlog::info("tracing {}x{} cameras at {}x{} px, {} samples per pixel, {} threads -> {}",
+    spdlog::info("tracing {}x{} cameras at {}x{} px, {} samples per pixel{}, {} threads -> {}",
                  g.cameras_u, g.cameras_v, g.image_width, g.image_height,
-                 plan.samples_per_axis * plan.samples_per_axis, threads, output);
+                 plan.samples_per_axis * plan.samples_per_axis,
+                 plan.spec.depth ? " and exact depth maps" : "", threads, output);
     Progress progress("lfgen synth", static_cast<std::uint64_t>(g.camera_count()), !cli::quiet(vm));
     cli::stop_on_signals();
     write_synthetic_dataset(plan, output, vm.count("force") > 0, threads, &progress,
                             cli::interrupted);
-    spdlog::info("wrote {}", output);
+    spdlog::info("wrote {}: {}", output, describe(Dataset::open(output, Verify::kStructure)));
     return 0;
   });
 }

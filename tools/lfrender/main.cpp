@@ -143,8 +143,7 @@ int lfrender_main(int argc, const char* const* argv) {
 
   const auto load_start = std::chrono::steady_clock::now();
   const DecodedLightField light_field = decode_all(dataset, hardware_threads());
-  spdlog::info("loaded {} ({}x{} cameras, {}x{} px, {}) in {:.1f} ms", dataset.name(), g.cameras_u,
-               g.cameras_v, g.image_width, g.image_height, to_string(dataset.spec().encoding),
+  spdlog::info("loaded {} ({}) in {:.1f} ms", dataset.name(), describe(dataset),
                elapsed_ms(load_start));
 
   if (focus.kind == FocusSpec::Kind::kAuto) {
