@@ -193,13 +193,13 @@ class Dataset {
   std::vector<std::uint32_t> depth_crcs_;
 };
 
-// One line for logs: "16x16 cameras, 256x256 px, jpeg q90 420 in 64 px tiles; images 2990032
-// bytes, depth maps 8306219 bytes" (or "no depth maps"; a part says which cameras it holds).
+// One line for logs: "16x16 cameras, 256x256 px, jpeg q90 420 in 64 px tiles; images 9298612
+// bytes, depth maps 27947359 bytes" (or "no depth maps"; a part says which cameras it holds).
 std::string describe(const Dataset& dataset);
 
-// Writes a dataset atomically: images are encoded by the calling threads and appended to a
-// staging pack file; commit() writes the offset table and manifest and renames the directory
-// into place. Destroyed without commit(), nothing appears at the destination.
+// Writes a dataset atomically: images (and depth maps) are encoded by the calling threads and
+// appended to staging pack files; commit() writes their offset tables and the manifest and
+// renames the directory into place. Destroyed without commit(), nothing appears at the destination.
 class DatasetWriter {
  public:
   DatasetWriter(std::filesystem::path directory, DatasetSpec spec, bool replace);
@@ -223,7 +223,8 @@ class DatasetWriter {
   // With spec.depth: the camera's depth map (render/depth_map.h), S x T values, rows top to
   // bottom; each camera exactly once. Every value must be a depth in front of the cameras or
   // +infinity: NaN, zero or negative is an lf::Error naming the camera and pixel. Encoded (and
-  // deflated) on the calling thread; thread-safe.
+  // deflated) on the calling thread; thread-safe. Without spec.depth, an lf::Error at once (so
+  // that a dataset with depth maps its spec does not name never reaches commit()).
   void add_depth(int camera, std::span<const float> depth);
   // Copies a camera's stored depth tiles from `source` (which has depth, and this dataset's
   // camera grid, image size and tiling) byte for byte. Thread-safe.
