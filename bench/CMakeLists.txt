@@ -8,7 +8,7 @@ lf_add_program(lfbench
   SOURCES lfbench/main.cpp lfbench/render_command.cpp lfbench/bench_inputs.cpp lfbench/runtime_table.cpp
           lfbench/real_data_table.cpp lfbench/focus_table.cpp lfbench/jpeg_table.cpp lfbench/complexity_table.cpp lfbench/plot.cpp
           lfbench/server_command.cpp lfbench/servers.cpp lfbench/load.cpp lfbench/fetch_load.cpp lfbench/render_load.cpp lfbench/transport_load.cpp
-          lfbench/frame_table.cpp lfbench/floor_server.cpp
+          lfbench/frame_table.cpp lfbench/floor_server.cpp lfbench/depth_table.cpp
   DEPS lf::bench lf::cli lf::acquire lf::codec lf::client)
 # The frame table times libjpeg's entropy coder alone, through libjpeg's own API (jpeglib.h).
 find_package(JPEG REQUIRED)

@@ -26,8 +26,8 @@ using namespace lf::bench;
 
 namespace {
 
-const std::vector<std::string> kTables = {"runtime", "focus",  "real",
-                                          "jpeg",    "frames", "complexity"};
+const std::vector<std::string> kTables = {"runtime", "focus",      "real", "jpeg",
+                                          "frames",  "complexity", "depth"};
 
 po::options_description render_options() {
   po::options_description options(
@@ -37,7 +37,9 @@ po::options_description render_options() {
       "real images by leaving views out on several focal planes (2), JPEG settings (3), scene\n"
       "complexity (4), and a plot of table 1; with --tables frames, remote JPEG frames'\n"
       "render and encode time from RGB8 or from YCbCr planes, accurate and fast DCT, at\n"
-      "--sizes (3b). Prints the tables and writes them as CSV into --out.\n\noptions");
+      "--sizes (3b); with --tables depth, depth estimated from the images against the exact\n"
+      "depth of two synthetic scenes (5). Prints the tables and writes them as CSV into --out.\n\n"
+      "options");
   auto add = options.add_options();
   add("help,h", "show this help");
   add("out,o", po::value<std::string>()->default_value("out/bench"),
@@ -45,7 +47,7 @@ po::options_description render_options() {
   add("cache", po::value<std::string>(),
       "directory for generated datasets and ground truths (default: --out)");
   add("tables", po::value<std::string>()->default_value("runtime,focus,real,jpeg,complexity"),
-      "tables to make (runtime, focus, real, jpeg, frames, complexity)");
+      "tables to make (runtime, focus, real, jpeg, frames, complexity, depth)");
   add("headline", "table 1 for the default scheme only (what scripts/demo prints)");
   add("dataset", po::value<std::string>(),
       "synthetic dataset for table 1 (default: generated like lfgen synth's default)");
@@ -152,7 +154,7 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
   for (const std::string& t : parse_list(vm["tables"].as<std::string>())) {
     if (std::find(kTables.begin(), kTables.end(), t) == kTables.end()) {
       throw cli::UsageError("unknown table '" + t +
-                            "' (runtime, focus, real, jpeg, frames, complexity)");
+                            "' (runtime, focus, real, jpeg, frames, complexity, depth)");
     }
     run.tables.insert(t);
   }
@@ -229,7 +231,7 @@ Summary write_circumstances(const Run& run, Report& report) {
   return copy;
 }
 
-// The synthetic dataset of tables 1, 1b and 3b: --dataset, or the default one generated.
+// The synthetic dataset of tables 1, 1b, 3b and 5: --dataset, or the default one generated.
 Dataset synthetic_dataset(const RenderBenchSettings& s) {
   return s.dataset.empty() ? cached_synthetic_dataset(s, s.quick ? "quick" : "default",
                                                       runtime_dataset_params(s.quick))
@@ -274,6 +276,7 @@ int render(int argc, const char* const* argv) {
     if (run.wants("jpeg")) report.emit(jpeg_table(s), "jpeg.csv");
     if (run.wants("frames")) report.emit(frame_table(s, synthetic_dataset(s)), "frames.csv");
     if (run.wants("complexity")) report.emit(complexity_table(s), "complexity.csv");
+    if (run.wants("depth")) report.emit(depth_table(s, synthetic_dataset(s)), "depth.csv");
 
     // Noise: the same copy again after all the work; a wide gap says the machine was busy.
     const Summary after = copy_bandwidth(run);
