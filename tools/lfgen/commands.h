@@ -6,5 +6,6 @@ namespace lf::lfgen {
 int synth(int argc, const char* const* argv);
 int import(int argc, const char* const* argv);
 int split(int argc, const char* const* argv);
+int depth(int argc, const char* const* argv);
 
 }  // namespace lf::lfgen

@@ -4,7 +4,8 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: lfgen <command> [options]
+constexpr const char* kUsage =
+    R"(usage: lfgen <command> [options]
 
 Builds light field datasets (docs/dataset-format.md).
 
@@ -12,14 +13,22 @@ commands:
   synth     ray trace a procedural scene into a dataset (with a ground truth for any view)
   import    build a dataset from a folder of real camera images on a grid
   split     split a dataset by camera range into parts for several servers
-
+)"
+#ifdef LF_LFGEN_DEPTH
+    R"(  depth     estimate a dataset's depth maps from its images and store them with it
+)"
+#endif
+    R"(
 Run 'lfgen <command> --help' for a command's options.
 )";
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  return lf::cli::run_subcommands(
-      "lfgen", kUsage, argc, argv,
-      {{"synth", lf::lfgen::synth}, {"import", lf::lfgen::import}, {"split", lf::lfgen::split}});
+  std::vector<std::pair<std::string, lf::cli::Subcommand>> commands = {
+      {"synth", lf::lfgen::synth}, {"import", lf::lfgen::import}, {"split", lf::lfgen::split}};
+#ifdef LF_LFGEN_DEPTH  // until the dataset API stores depth maps (tools/CMakeLists.txt)
+  commands.emplace_back("depth", lf::lfgen::depth);
+#endif
+  return lf::cli::run_subcommands("lfgen", kUsage, argc, argv, commands);
 }
