@@ -115,23 +115,20 @@ void add_rows(const RenderBenchSettings& settings, const Dataset& dataset, Table
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     progress.finish();
     DisparityError e;
-    for (std::size_t c = 0; c < exact.size(); ++c)
-      e.add(disparity_error(g, estimate[c], exact[c]));
-    const double edge_share = e.all.pixels ? static_cast<double>(e.near_edges.pixels) /
-                                                 static_cast<double>(e.all.pixels)
-                                           : 0.0;
-    table.add_row({dataset.name(),
-                   std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v),
-                   std::to_string(g.image_width) + "x" + std::to_string(g.image_height),
-                   kVariants[v].name, std::to_string(options.planes),
-                   fixed(options.range.min_disparity, 2) + ".." +
-                       fixed(options.range.max_disparity, 2),
-                   std::to_string(settings.threads), fixed(seconds, 2),
-                   fixed(1000 * seconds / g.camera_count(), 1), fixed(e.all.mean_abs(), 4),
-                   fixed(e.all.rms(), 4), fixed(e.all.bad_fraction(), 4), fixed(edge_share, 3),
-                   fixed(e.near_edges.mean_abs(), 4), fixed(e.near_edges.bad_fraction(), 4),
-                   fixed(e.away_from_edges.mean_abs(), 4),
-                   fixed(e.away_from_edges.bad_fraction(), 4)});
+    for (std::size_t c = 0; c < exact.size(); ++c) e.add(disparity_error(g, estimate[c], exact[c]));
+    const double edge_share =
+        e.all.pixels ? static_cast<double>(e.near_edges.pixels) / static_cast<double>(e.all.pixels)
+                     : 0.0;
+    table.add_row(
+        {dataset.name(), std::to_string(g.cameras_u) + "x" + std::to_string(g.cameras_v),
+         std::to_string(g.image_width) + "x" + std::to_string(g.image_height), kVariants[v].name,
+         std::to_string(options.planes),
+         fixed(options.range.min_disparity, 2) + ".." + fixed(options.range.max_disparity, 2),
+         std::to_string(settings.threads), fixed(seconds, 2),
+         fixed(1000 * seconds / g.camera_count(), 1), fixed(e.all.mean_abs(), 4),
+         fixed(e.all.rms(), 4), fixed(e.all.bad_fraction(), 4), fixed(edge_share, 3),
+         fixed(e.near_edges.mean_abs(), 4), fixed(e.near_edges.bad_fraction(), 4),
+         fixed(e.away_from_edges.mean_abs(), 4), fixed(e.away_from_edges.bad_fraction(), 4)});
   }
 }
 

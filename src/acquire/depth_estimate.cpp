@@ -331,8 +331,8 @@ void validate(const SlabGeometry& g, const DepthEstimateOptions& o) {
                 std::to_string(kMaxFocalDisparity) + " pixels per camera step");
   }
   if (r.max_disparity > parallel_disparity(g)) {
-    throw Error("depth estimate: disparity range " + range_text(r) + " reaches beyond du/ds = " +
-                std::to_string(parallel_disparity(g)) +
+    throw Error("depth estimate: disparity range " + range_text(r) +
+                " reaches beyond du/ds = " + std::to_string(parallel_disparity(g)) +
                 ", the disparity of infinitely far points (larger ones lie behind the cameras)");
   }
   if (o.planes < 3 || o.planes > 1024)
@@ -368,10 +368,12 @@ std::vector<float> estimate_disparity_map(const LightFieldView& lf, int camera,
   const Neighbourhood hood = neighbourhood_of(g, j0, k0, o.neighbourhood, o.occlusion_aware);
   const Planes ref = to_planes(image(camera), pixels);
   std::vector<Planes> neighbours;
-  for (const Neighbour& nb : hood.neighbours) neighbours.push_back(to_planes(image(nb.camera), pixels));
+  for (const Neighbour& nb : hood.neighbours)
+    neighbours.push_back(to_planes(image(nb.camera), pixels));
 
   // Rows move by d * ry per camera step along v (raster rows count downwards).
-  const double ry = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+  const double ry =
+      -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
   const double first = o.range.min_disparity, last = o.range.max_disparity;
   const double step = (last - first) / (o.planes - 1);
   const std::size_t w = static_cast<std::size_t>(width);

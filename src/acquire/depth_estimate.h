@@ -2,16 +2,15 @@
 // sweep in disparity over its grid neighbours, for light fields that come without depth (real
 // captures, lfgen depth). docs/dataset-format.md "Estimated depth" has the long form.
 //
-// For one camera and each candidate disparity d, every neighbour (j, k) at grid offset (dj, dk) (the
-// eight directions at 1, 2, 4, ... steps)
-// is sampled where a point of that disparity seen at raster (x, y) appears in it:
-// (x + dj d, y + dk d ry), ry = -(ds/du)(dv/dt) (rows count downwards, cameras upwards). The
-// per-pixel cost of a neighbour is the truncated absolute colour difference; the neighbours are
-// grouped into the four half-neighbourhoods left, right, below and above, each half's mean cost is
-// summed over a square window, and a pixel's cost is the least of its halves, so that a point
-// hidden from the cameras on one side is still matched by those on the other (occlusion
-// awareness). Winner takes all over the candidates, refined between planes by the parabola through
-// the best three, then optionally a colour-weighted median of the disparities.
+// For one camera and each candidate disparity d, every neighbour (j, k) at grid offset (dj, dk)
+// (the eight directions at 1, 2, 4, ... steps) is sampled where a point of that disparity seen at
+// raster (x, y) appears in it: (x + dj d, y + dk d ry), ry = -(ds/du)(dv/dt) (rows count downwards,
+// cameras upwards). The per-pixel cost of a neighbour is the truncated absolute colour difference;
+// the neighbours are grouped into the four half-neighbourhoods left, right, below and above, each
+// half's mean cost is summed over a square window, and a pixel's cost is the least of its halves,
+// so that a point hidden from the cameras on one side is still matched by those on the other
+// (occlusion awareness). Winner takes all over the candidates, refined between planes by the
+// parabola through the best three, then optionally a colour-weighted median of the disparities.
 #pragma once
 
 #include <functional>
@@ -28,7 +27,7 @@ struct DepthEstimateOptions {
   // The disparities swept, pixels per camera step along s (Viewer::focal_disparity). The largest
   // may be du / ds (infinitely far) but no more: that would put points behind the camera plane.
   FocusRange range;
-  int planes = 64;              // candidate disparities, evenly spaced over the range (3..1024)
+  int planes = 64;  // candidate disparities, evenly spaced over the range (3..1024)
   // Neighbours in the eight grid directions at 1, 2, 4, ... grid steps, up to this many (1..64):
   // the near ones match most reliably, the far ones pin the disparity down.
   int neighbourhood = 4;

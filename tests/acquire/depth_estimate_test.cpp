@@ -92,8 +92,7 @@ struct LayerScene {
     }
     REQUIRE(estimate.size() == depth.size());
     DisparityError e;
-    for (std::size_t c = 0; c < depth.size(); ++c)
-      e.add(disparity_error(g, estimate[c], depth[c]));
+    for (std::size_t c = 0; c < depth.size(); ++c) e.add(disparity_error(g, estimate[c], depth[c]));
     return e;
   }
 };
@@ -106,9 +105,9 @@ DepthEstimateOptions options_for(const SlabGeometry& g) {
 void report(const std::string& what, const DisparityError& e) {
   MESSAGE(what << ": mean abs " << e.all.mean_abs() << " px, rms " << e.all.rms() << ", BadPix "
                << e.all.bad_fraction() << "; near edges " << e.near_edges.mean_abs() << " ("
-               << e.near_edges.pixels << " px, BadPix " << e.near_edges.bad_fraction()
-               << "), away " << e.away_from_edges.mean_abs() << " (BadPix "
-               << e.away_from_edges.bad_fraction() << ")");
+               << e.near_edges.pixels << " px, BadPix " << e.near_edges.bad_fraction() << "), away "
+               << e.away_from_edges.mean_abs() << " (BadPix " << e.away_from_edges.bad_fraction()
+               << ")");
 }
 
 TEST_CASE("the sweep recovers a textured fronto-parallel plane's depth") {
@@ -151,7 +150,8 @@ TEST_CASE("depth estimates are depths in front of the cameras, infinitely far at
 TEST_CASE("occlusion: both planes are found away from the edge, better with half-neighbourhoods") {
   // A square at depth 3.4 in front of a backdrop at 5: around its edges each camera sees
   // background its neighbours on one side do not.
-  const LayerScene scene({Layer{3.4, -0.45, 0.45, -0.45, 0.45, 1.0}, Layer{5, -1e9, 1e9, -1e9, 1e9, 2.0}});
+  const LayerScene scene(
+      {Layer{3.4, -0.45, 0.45, -0.45, 0.45, 1.0}, Layer{5, -1e9, 1e9, -1e9, 1e9, 2.0}});
   DepthEstimateOptions aware = options_for(scene.g);
   DepthEstimateOptions plain = aware;
   plain.occlusion_aware = false;
