@@ -19,9 +19,9 @@ TEST_CASE("lfgen depth stores estimated depth maps beside the dataset's images, 
   testing::TempDir dir;
   const std::string lfgen = testing::program("lfgen");
   // Without exact depth (--no-depth) so that it has none to start with.
-  auto r = testing::run_command(lfgen + " synth --quiet --cameras 4x4 --size 48 --primitives 30 " +
-                                "--tile-size 16 --samples 1 --no-depth --output " +
-                                quote(dir / "ds"));
+  auto r =
+      testing::run_command(lfgen + " synth --quiet --cameras 4x4 --size 48 --primitives 30 " +
+                           "--tile-size 16 --samples 1 --no-depth --output " + quote(dir / "ds"));
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   r = testing::run_command(lfgen + " depth --quiet " + quote(dir / "ds") + " --output " +
                            quote(dir / "est") + " --planes 24 --threads 2");
@@ -53,8 +53,11 @@ TEST_CASE("lfgen depth stores estimated depth maps beside the dataset's images, 
   CHECK(r.output.find("already has depth maps (use --force") != std::string::npos);
   r = testing::run_command(lfgen + " depth --quiet --force --planes 16 " + quote(dir / "est"));
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
-  CHECK(Dataset::open(dir / "est").spec().provenance.at("depth_estimate").at("options").at(
-            "planes") == 16);
+  CHECK(Dataset::open(dir / "est")
+            .spec()
+            .provenance.at("depth_estimate")
+            .at("options")
+            .at("planes") == 16);
   // An existing --output is not replaced without --force.
   r = testing::run_command(lfgen + " depth --quiet " + quote(dir / "ds") + " --output " +
                            quote(dir / "est"));
@@ -65,9 +68,9 @@ TEST_CASE("lfgen depth stores estimated depth maps beside the dataset's images, 
 TEST_CASE("lfgen depth refuses bad options and parts, saying why") {
   testing::TempDir dir;
   const std::string lfgen = testing::program("lfgen");
-  auto r = testing::run_command(lfgen + " synth --quiet --cameras 4x4 --size 16 --primitives 5 " +
-                                "--tile-size 0 --samples 1 --no-depth --output " +
-                                quote(dir / "ds"));
+  auto r =
+      testing::run_command(lfgen + " synth --quiet --cameras 4x4 --size 16 --primitives 5 " +
+                           "--tile-size 0 --samples 1 --no-depth --output " + quote(dir / "ds"));
   REQUIRE_MESSAGE(r.exit_code == 0, r.output);
   const std::string ds = " " + quote(dir / "ds") + " --output " + quote(dir / "x");
   r = testing::run_command(lfgen + " depth" + ds + " --planes 2");

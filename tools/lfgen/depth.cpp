@@ -131,15 +131,15 @@ int depth(int argc, const char* const* argv) {
     }
 
     const int threads = cli::threads(vm);
-    spdlog::info("{}: {}x{} cameras at {}x{} px; sweeping disparities {:.3f}..{:.3f} in {} planes, "
-                 "neighbours up to {} steps, window {}, {} threads",
-                 source.name(), g.cameras_u, g.cameras_v, g.image_width, g.image_height,
-                 o.range.min_disparity, o.range.max_disparity, o.planes, o.neighbourhood,
-                 2 * o.window + 1, threads);
+    spdlog::info(
+        "{}: {}x{} cameras at {}x{} px; sweeping disparities {:.3f}..{:.3f} in {} planes, "
+        "neighbours up to {} steps, window {}, {} threads",
+        source.name(), g.cameras_u, g.cameras_v, g.image_width, g.image_height,
+        o.range.min_disparity, o.range.max_disparity, o.planes, o.neighbourhood, 2 * o.window + 1,
+        threads);
     cli::stop_on_signals();
     const DecodedLightField decoded = decode_all(source, threads);
-    Progress progress("lfgen depth", static_cast<std::uint64_t>(g.camera_count()),
-                      !cli::quiet(vm));
+    Progress progress("lfgen depth", static_cast<std::uint64_t>(g.camera_count()), !cli::quiet(vm));
     const auto start = std::chrono::steady_clock::now();
     const std::vector<std::vector<float>> maps =
         estimate_depth_maps(decoded.view(), o, threads, &progress, cli::interrupted);
@@ -154,8 +154,7 @@ int depth(int argc, const char* const* argv) {
         provenance_of(o, "lfgen " + cli::command_line(argc, argv), seconds, threads);
     DatasetWriter writer(output, spec, in_place || force);
     for (int camera = 0; camera < g.camera_count(); ++camera) {
-      if (cli::interrupted())
-        throw Error("interrupted; " + output.string() + " was not written");
+      if (cli::interrupted()) throw Error("interrupted; " + output.string() + " was not written");
       writer.add_stored_image(source, camera);
       writer.add_depth(camera, maps[static_cast<std::size_t>(camera)]);
     }
