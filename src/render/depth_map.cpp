@@ -24,7 +24,8 @@ std::vector<float> disparity_map_from_depth(const SlabGeometry& g, std::span<con
                   std::to_string(i / static_cast<std::size_t>(g.image_width)) +
                   ") is not a depth in front of the cameras");
     }
-    disparity[i] = static_cast<float>((1.0 - g.focal_distance / static_cast<double>(z)) * at_infinity);
+    disparity[i] =
+        static_cast<float>((1.0 - g.focal_distance / static_cast<double>(z)) * at_infinity);
   }
   return disparity;
 }

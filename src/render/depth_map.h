@@ -2,11 +2,11 @@
 //
 // A depth map is one camera's raster of S x T floats, rows top to bottom like its image: for each
 // pixel, the depth of the first surface the camera's ray through that pixel's centre meets, as its
-// distance in front of the camera plane (scene units: the point's -z), +infinity where the ray meets
-// nothing. Datasets store depth maps (docs/dataset-format.md); the renderer reads them as disparity
-// maps: the same rasters holding each surface point's focal disparity (geometry.h: the pixels along
-// s it moves between neighbouring cameras along u), so that where a point projects into another
-// camera is one multiply-add away.
+// distance in front of the camera plane (scene units: the point's -z), +infinity where the ray
+// meets nothing. Datasets store depth maps (docs/dataset-format.md); the renderer reads them as
+// disparity maps: the same rasters holding each surface point's focal disparity (geometry.h: the
+// pixels along s it moves between neighbouring cameras along u), so that where a point projects
+// into another camera is one multiply-add away.
 #pragma once
 
 #include <span>
