@@ -1,4 +1,4 @@
-// Table 5: depth from the images (acquire/depth_estimate.h) against the exact depth of synthetic
+// Table 4b: depth from the images (acquire/depth_estimate.h) against the exact depth of synthetic
 // datasets. Per dataset and variant of the estimator: its time on all threads, and the disparity
 // error as the HCI benchmark scores it (mean absolute, RMS, BadPix(0.07)), over all pixels and
 // separately near depth discontinuities and away from them.

@@ -85,7 +85,7 @@ Table jpeg_table(const RenderBenchSettings& settings);
 Table frame_table(const RenderBenchSettings& settings, const Dataset& dataset);
 // Table 4: one view at growing scene complexity, light field against ray tracing.
 Table complexity_table(const RenderBenchSettings& settings);
-// Table 5: depth estimated from the images against the exact depth, on `dataset` (synthetic) and a
+// Table 4b: depth estimated from the images against the exact depth, on `dataset` (synthetic) and a
 // denser scene: estimation time and disparity error per variant of the estimator.
 Table depth_table(const RenderBenchSettings& settings, const Dataset& dataset);
 // The plot of table 1 (ms against PSNR) as PNG through gnuplot; returns what it did, for the log.

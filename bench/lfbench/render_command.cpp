@@ -38,7 +38,7 @@ po::options_description render_options() {
       "complexity (4), and a plot of table 1; with --tables frames, remote JPEG frames'\n"
       "render and encode time from RGB8 or from YCbCr planes, accurate and fast DCT, at\n"
       "--sizes (3b); with --tables depth, depth estimated from the images against the exact\n"
-      "depth of two synthetic scenes (5). Prints the tables and writes them as CSV into --out.\n\n"
+      "depth of two synthetic scenes (4b). Prints the tables and writes them as CSV into --out.\n\n"
       "options");
   auto add = options.add_options();
   add("help,h", "show this help");

@@ -173,6 +173,27 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   CHECK(frame_rows.rows[2][2] == "fast");
   CHECK(frame_rows.rows[0][10] == frame_rows.rows[1][10]);
 
+  // Depth estimated from the images against the exact depth: the default dataset and the dense
+  // one, one variant each when quick; errors are fractions and means of a finite sample.
+  const auto depth = testing::run_command(testing::program("lfbench") +
+                                          " render --quick --tables depth --quiet "
+                                          "--log-level warn --out '" +
+                                          (dir / "out").string() + "'");
+  REQUIRE_MESSAGE(depth.exit_code == 0, depth.output);
+  const Csv depth_rows =
+      check("depth.csv",
+            {"dataset", "cameras", "image", "variant", "planes", "disparities", "threads",
+             "estimate_s", "ms_per_camera", "mean_abs_px", "rms_px", "badpix", "near_edge_share",
+             "near_mean_abs_px", "near_badpix", "away_mean_abs_px", "away_badpix"},
+            2);
+  CHECK(depth_rows.rows[0][0] == "quick");
+  CHECK(depth_rows.rows[1][0] == "quick-dense");
+  for (const auto& row : depth_rows.rows) {
+    CHECK(row[3] == "default");
+    CHECK(std::stod(row[11]) >= 0);
+    CHECK(std::stod(row[11]) <= 1);
+  }
+
   // Every level forced in turn: rows level by level through the sizes, levels this processor
   // lacks skipped with a note.
   const auto levels = testing::run_command(testing::program("lfbench") +
