@@ -1,3 +1,5 @@
 lf_add_test(tools SOURCES tools_test.cpp DEPS lf::dataset lf::codec)
 add_dependencies(test_tools lfgen lfrender)
 lf_add_test(cli SOURCES cli_test.cpp DEPS lf::cli)
+lf_add_test(lfgen_depth SOURCES lfgen_depth_test.cpp DEPS lf::dataset)
+add_dependencies(test_lfgen_depth lfgen)

@@ -4,7 +4,8 @@
 
 namespace {
 
-constexpr const char* kUsage = R"(usage: lfgen <command> [options]
+constexpr const char* kUsage =
+    R"(usage: lfgen <command> [options]
 
 Builds light field datasets (docs/dataset-format.md).
 
@@ -12,6 +13,7 @@ commands:
   synth     ray trace a procedural scene into a dataset (with a ground truth for any view)
   import    build a dataset from a folder of real camera images on a grid
   split     split a dataset by camera range into parts for several servers
+  depth     estimate a dataset's depth maps from its images and store them with it
 
 Run 'lfgen <command> --help' for a command's options.
 )";
@@ -19,7 +21,10 @@ Run 'lfgen <command> --help' for a command's options.
 }  // namespace
 
 int main(int argc, char** argv) {
-  return lf::cli::run_subcommands(
-      "lfgen", kUsage, argc, argv,
-      {{"synth", lf::lfgen::synth}, {"import", lf::lfgen::import}, {"split", lf::lfgen::split}});
+  const std::vector<std::pair<std::string, lf::cli::Subcommand>> commands = {
+      {"synth", lf::lfgen::synth},
+      {"import", lf::lfgen::import},
+      {"split", lf::lfgen::split},
+      {"depth", lf::lfgen::depth}};
+  return lf::cli::run_subcommands("lfgen", kUsage, argc, argv, commands);
 }
