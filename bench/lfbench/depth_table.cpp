@@ -2,25 +2,16 @@
 // datasets. Per dataset and variant of the estimator: its time on all threads, and the disparity
 // error as the HCI benchmark scores it (mean absolute, RMS, BadPix(0.07)), over all pixels and
 // separately near depth discontinuities and away from them.
-#include <spdlog/spdlog.h>
-
 #include <chrono>
-#include <cstdio>
 
 #include "acquire/depth_error.h"
 #include "acquire/depth_estimate.h"
-#include "codec/pfm.h"
 #include "common/error.h"
-#include "common/file_io.h"
-#include "common/parallel.h"
 #include "common/progress.h"
 #include "dataset/decoded.h"
 #include "lfbench/render_bench.h"
-#include "scene/scene_json.h"
 
 namespace lf::bench {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -37,52 +28,13 @@ SynthParams dense_dataset_params(bool quick) {
   return p;
 }
 
-// Every camera's exact depth map: the first surface the ray through each pixel centre meets,
-// traced from the scene the dataset's provenance names, cached as one PFM of the maps stacked
-// camera by camera (keyed by the dataset's version, which names its geometry and images).
-std::vector<std::vector<float>> exact_depth_maps(const RenderBenchSettings& settings,
-                                                 const Dataset& dataset) {
-  const SlabGeometry& g = dataset.geometry();
-  const std::size_t pixels = static_cast<std::size_t>(g.image_width) * g.image_height;
-  const fs::path path = settings.cache_dir / "depth" / ("exact-" + dataset.version() + ".pfm");
-  std::vector<std::vector<float>> maps(static_cast<std::size_t>(g.camera_count()));
-  if (fs::exists(path)) {
-    const FloatImage stacked = read_pfm_file(path);
-    if (stacked.width == g.image_width && stacked.height == g.image_height * g.camera_count()) {
-      for (std::size_t c = 0; c < maps.size(); ++c) {
-        const auto first = stacked.values.begin() + static_cast<std::ptrdiff_t>(c * pixels);
-        maps[c].assign(first, first + static_cast<std::ptrdiff_t>(pixels));
-      }
-      return maps;
-    }
-  }
-  const auto source = synthetic_source(dataset.spec().provenance);
-  if (!source)
-    throw Error(dataset.path().string() + " is not a synthetic dataset: it has no exact depth");
-  const Scene scene(source->scene);
-  Progress progress("exact depth", maps.size(), settings.progress);
-  parallel_for(g.camera_count(), settings.threads, [&](int c) {
-    const int j = c % g.cameras_u, k = c / g.cameras_u;
-    const Vec3 camera = g.camera_position(j, k);
-    std::vector<float>& map = maps[static_cast<std::size_t>(c)];
-    map.resize(pixels);
-    for (int y = 0; y < g.image_height; ++y) {
-      for (int x = 0; x < g.image_width; ++x) {
-        const auto hit = scene.first_hit(camera, g.focal_point(x, y) - camera);
-        map[static_cast<std::size_t>(y) * g.image_width + x] =
-            hit && -hit->z > 0 ? static_cast<float>(-hit->z)
-                               : std::numeric_limits<float>::infinity();
-      }
-    }
-    progress.advance();
-  });
-  progress.finish();
-  FloatImage stacked{g.image_width, g.image_height * g.camera_count(), 1, {}};
-  stacked.values.reserve(pixels * maps.size());
-  for (const std::vector<float>& map : maps)
-    stacked.values.insert(stacked.values.end(), map.begin(), map.end());
-  fs::create_directories(path.parent_path());
-  write_file_atomic(path, encode_pfm(stacked));
+// Every camera's exact depth map: what lfgen synth stores, the ray tracer's first surface
+// through each pixel centre.
+std::vector<std::vector<float>> exact_depth_maps(const Dataset& dataset) {
+  if (!dataset.has_depth())
+    throw Error(dataset.path().string() + " has no depth maps: it has no exact depth to score");
+  std::vector<std::vector<float>> maps(static_cast<std::size_t>(dataset.geometry().camera_count()));
+  for (std::size_t c = 0; c < maps.size(); ++c) dataset.decode_depth(static_cast<int>(c), maps[c]);
   return maps;
 }
 
@@ -101,7 +53,7 @@ const Variant kVariants[] = {
 void add_rows(const RenderBenchSettings& settings, const Dataset& dataset, Table& table) {
   const SlabGeometry& g = dataset.geometry();
   const DecodedLightField decoded = decode_all(dataset, settings.threads);
-  const std::vector<std::vector<float>> exact = exact_depth_maps(settings, dataset);
+  const std::vector<std::vector<float>> exact = exact_depth_maps(dataset);
   const int variants = settings.quick ? 1 : static_cast<int>(std::size(kVariants));
   for (int v = 0; v < variants; ++v) {
     DepthEstimateOptions options = default_depth_estimate_options(g, dataset.spec().focus);

@@ -33,9 +33,14 @@ Table focus_table(const RenderBenchSettings& settings, const Dataset& dataset) {
        "auto_disparity_mean", "auto_psnr_db", "plane_footprint_ms", "refocused_footprint_ms"});
   const int tile_size = dataset.tiled() ? dataset.tile_grid().tile_size() : kDefaultTileSize;
   const FocusOptions focus_options{.range = focus_range(g, dataset.spec().focus)};
-  Progress progress("focal planes", settings.sizes.size() * settings.schemes.size() * path.size(),
-                    settings.progress);
+  // The plane schemes only: the depth-corrected one has no focal plane.
+  std::vector<Scheme> schemes;
   for (const Scheme scheme : settings.schemes) {
+    if (!needs_depth(scheme)) schemes.push_back(scheme);
+  }
+  Progress progress("focal planes", settings.sizes.size() * schemes.size() * path.size(),
+                    settings.progress);
+  for (const Scheme scheme : schemes) {
     for (const int size : settings.sizes) {
       RenderOptions options;
       options.scheme = scheme;

@@ -3,13 +3,15 @@
 // as that camera saw the focal rectangle (camera_viewer), and scored against its photograph: on
 // the capture's own focal plane, on the single plane that scores best for the scheme (found by a
 // sweep: an oracle, the most any fixed plane can give), and auto-focused per view
-// (render/focus.h).
+// (render/focus.h); and by the depth-corrected scheme through depth maps estimated from the kept
+// views alone (acquire/depth_estimate.h).
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <map>
 
+#include "acquire/depth_estimate.h"
 #include "acquire/import.h"
 #include "common/error.h"
 #include "common/file_io.h"
@@ -17,6 +19,7 @@
 #include "common/progress.h"
 #include "common/stats.h"
 #include "lfbench/render_bench.h"
+#include "render/depth_map.h"
 #include "render/focus.h"
 #include "render/render.h"
 
@@ -108,6 +111,15 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
              "psnr_min_db", "psnr_max_db", "mean_abs_error", "max_error", "ms_median",
              "focus_ms_median"});
   const FocusOptions focus_options{.range = focus_range(kept, full.focus)};
+  std::vector<Scheme> plane_schemes;
+  bool depth_corrected = false;
+  for (const Scheme scheme : settings.schemes) {
+    if (needs_depth(scheme)) {
+      depth_corrected = true;
+    } else {
+      plane_schemes.push_back(scheme);
+    }
+  }
 
   // Per scheme, the mean PSNR at the grid positions on each of a sweep of planes over
   // auto-focus's range; the best stands for what a single plane can do. Planes are tried nearest
@@ -123,11 +135,11 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
   sweep.push_back(0);
   std::stable_sort(sweep.begin(), sweep.end(),
                    [](double a, double b) { return std::abs(a) < std::abs(b); });
-  Progress sweeping("real data: sweeping focal planes", settings.schemes.size() * sweep.size(),
+  Progress sweeping("real data: sweeping focal planes", plane_schemes.size() * sweep.size(),
                     settings.progress);
   Image frame;
   std::map<Scheme, double> best_disparity;
-  for (const Scheme scheme : settings.schemes) {
+  for (const Scheme scheme : plane_schemes) {
     double best_psnr = -1;
     for (const double disparity : sweep) {
       double sum = 0;
@@ -148,17 +160,40 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
   sweeping.finish();
 
   const char* const focus_modes[] = {"plane", "best", "auto"};
-  Progress progress("real data: leave-out renders",
-                    settings.schemes.size() * placements.size() * left_out.size() * 3,
-                    settings.progress);
-  for (const Scheme scheme : settings.schemes) {
+  Progress progress(
+      "real data: leave-out renders",
+      (plane_schemes.size() * 3 + (depth_corrected ? 1 : 0)) * placements.size() * left_out.size(),
+      settings.progress);
+  // One row of the table: what the renders of each left-out view scored.
+  struct Scores {
+    std::vector<double> psnr, mean_abs, ms, focus_ms, disparities;
+    int max_error = 0;
+    void add(const Image& frame, const Image& photo, double render_ms) {
+      const ImageError e = compare_images(frame, photo);
+      psnr.push_back(e.psnr_db);
+      mean_abs.push_back(e.mean_abs);
+      ms.push_back(render_ms);
+      max_error = std::max(max_error, e.max_abs);
+    }
+  };
+  const auto add_row = [&](Scheme scheme, const Placement& placement, const std::string& focus,
+                           const Scores& s) {
+    const Summary p = summarize(s.psnr);
+    out.leave_out.add_row({to_string(scheme), placement.name, focus,
+                           s.disparities.empty() ? "" : fixed(summarize(s.disparities).mean, 3),
+                           std::to_string(left_out.size()), std::to_string(placement.clamped),
+                           fixed(p.mean, 2), fixed(p.min, 2), fixed(p.max, 2),
+                           fixed(summarize(s.mean_abs).mean, 2), std::to_string(s.max_error),
+                           fixed(summarize(s.ms).median, 3),
+                           s.focus_ms.empty() ? "" : fixed(summarize(s.focus_ms).median, 3)});
+  };
+  for (const Scheme scheme : plane_schemes) {
     for (const Placement& placement : placements) {
       for (const std::string focus : focus_modes) {
         RenderOptions options;
         options.scheme = scheme;
         options.background = full.background;
-        std::vector<double> psnr, mean_abs, ms, focus_ms, disparities;
-        int max_error = 0;
+        Scores scores;
         for (std::size_t n = 0; n < left_out.size(); ++n) {
           Viewer viewer = camera_viewer(kept, placement.eyes[n]);
           if (focus == "best") viewer.focal_disparity = best_disparity[scheme];
@@ -166,26 +201,45 @@ std::optional<RealDataTables> real_data_tables(const RenderBenchSettings& settin
             const auto chosen = time_frames(0, 1, [&] {
               viewer.focal_disparity = auto_focus(light_field, viewer, focus_options).disparity;
             });
-            focus_ms.push_back(chosen[0]);
+            scores.focus_ms.push_back(chosen[0]);
           }
-          disparities.push_back(viewer.focal_disparity);
+          scores.disparities.push_back(viewer.focal_disparity);
           const auto times =
               time_frames(0, 1, [&] { render(light_field, viewer, options, frame); });
-          ms.push_back(times[0]);
-          const ImageError e = compare_images(frame, photos[static_cast<std::size_t>(left_out[n])]);
-          psnr.push_back(e.psnr_db);
-          mean_abs.push_back(e.mean_abs);
-          max_error = std::max(max_error, e.max_abs);
+          scores.add(frame, photos[static_cast<std::size_t>(left_out[n])], times[0]);
           progress.advance();
         }
-        const Summary p = summarize(psnr);
-        out.leave_out.add_row(
-            {to_string(scheme), placement.name, focus, fixed(summarize(disparities).mean, 3),
-             std::to_string(left_out.size()), std::to_string(placement.clamped), fixed(p.mean, 2),
-             fixed(p.min, 2), fixed(p.max, 2), fixed(summarize(mean_abs).mean, 2),
-             std::to_string(max_error), fixed(summarize(ms).median, 3),
-             focus_ms.empty() ? "" : fixed(summarize(focus_ms).median, 3)});
+        add_row(scheme, placement, focus, scores);
       }
+    }
+  }
+  if (depth_corrected) {
+    // Depth maps of the kept views estimated from those views alone, as lfgen depth would; the
+    // estimate's time (all threads) per view in the focus column.
+    const DepthEstimateOptions depth_options = default_depth_estimate_options(kept, full.focus);
+    Progress estimating("real data: estimating depth",
+                        static_cast<std::uint64_t>(kept.camera_count()), settings.progress);
+    std::vector<std::vector<float>> disparities;
+    const auto estimate_ms = time_frames(0, 1, [&] {
+      for (const std::vector<float>& depth :
+           estimate_depth_maps(light_field, depth_options, settings.threads, &estimating)) {
+        disparities.push_back(disparity_map_from_depth(kept, depth));
+      }
+    });
+    estimating.finish();
+    LightFieldView with_depth = light_field;
+    for (const std::vector<float>& map : disparities) with_depth.disparities.push_back(map.data());
+    const RenderOptions options{.scheme = Scheme::kDepthCorrected, .background = full.background};
+    for (const Placement& placement : placements) {
+      Scores scores;
+      for (std::size_t n = 0; n < left_out.size(); ++n) {
+        const Viewer viewer = camera_viewer(kept, placement.eyes[n]);
+        const auto times = time_frames(0, 1, [&] { render(with_depth, viewer, options, frame); });
+        scores.add(frame, photos[static_cast<std::size_t>(left_out[n])], times[0]);
+        scores.focus_ms.push_back(estimate_ms[0] / static_cast<double>(left_out.size()));
+        progress.advance();
+      }
+      add_row(Scheme::kDepthCorrected, placement, "estimated depth", scores);
     }
   }
   progress.finish();

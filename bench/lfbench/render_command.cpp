@@ -52,7 +52,8 @@ po::options_description render_options() {
   add("dataset", po::value<std::string>(),
       "synthetic dataset for table 1 (default: generated like lfgen synth's default)");
   add("schemes",
-      po::value<std::string>()->default_value("nearest,uv-bilinear,st-bilinear,quadrilinear"),
+      po::value<std::string>()->default_value(
+          "nearest,uv-bilinear,st-bilinear,quadrilinear,depth-corrected"),
       "schemes of table 1");
   add("sizes", po::value<std::string>(), "output sizes of table 1 (default 128,256,512,640)");
   add("simd", po::value<std::string>(),

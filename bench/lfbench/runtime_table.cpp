@@ -4,7 +4,10 @@
 // reference. The levels are timed in turn at each viewpoint, so that they share the machine's
 // moments; the reference, the same at every level, is timed once. Beside the render, the view's
 // footprint (the tiles an on-demand client fetches for it) computed row by row and by the
-// per-pixel walk, each also as a fraction of the render's time at the same level.
+// per-pixel walk, each also as a fraction of the render's time at the same level (empty for the
+// depth-corrected scheme, which has none; its rows need a dataset with depth maps).
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 
 #include "common/image_metrics.h"
@@ -71,6 +74,12 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
   }
   const std::vector<SimdLevel>& levels = settings.simd_levels;
   for (const Scheme scheme : settings.schemes) {
+    if (needs_depth(scheme) && !dataset.has_depth()) {
+      spdlog::warn("{} has no depth maps: no {} rows", dataset.name(), to_string(scheme));
+      continue;
+    }
+    // The depth-corrected scheme has no footprint (its samples follow the depth maps).
+    const bool has_footprint = !needs_depth(scheme);
     // Each level's rows through the sizes, added level by level once the scheme is done.
     std::vector<std::vector<std::vector<std::string>>> rows_by_level(levels.size());
     for (std::size_t size_index = 0; size_index < settings.sizes.size(); ++size_index) {
@@ -98,16 +107,18 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
           const auto ms = time_frames(settings.warmup, settings.repeats,
                                       [&] { render(light_field, viewer, options, frame); });
           figures.ms.insert(figures.ms.end(), ms.begin(), ms.end());
-          const auto fp_ms = time_frames(settings.warmup, settings.repeats, [&] {
-            compute_footprint(g, viewer, scheme, tile_size, footprint);
-          });
-          figures.footprint_ms.insert(figures.footprint_ms.end(), fp_ms.begin(), fp_ms.end());
-          const auto walk_ms = time_frames(settings.warmup, settings.repeats, [&] {
-            walk_footprint(g, viewer, scheme, tile_size, walked);
-          });
-          figures.walk_ms.insert(figures.walk_ms.end(), walk_ms.begin(), walk_ms.end());
-          if (footprint.tiles() != walked.tiles()) {
-            throw Error("the footprint differs from the per-pixel walk's");
+          if (has_footprint) {
+            const auto fp_ms = time_frames(settings.warmup, settings.repeats, [&] {
+              compute_footprint(g, viewer, scheme, tile_size, footprint);
+            });
+            figures.footprint_ms.insert(figures.footprint_ms.end(), fp_ms.begin(), fp_ms.end());
+            const auto walk_ms = time_frames(settings.warmup, settings.repeats, [&] {
+              walk_footprint(g, viewer, scheme, tile_size, walked);
+            });
+            figures.walk_ms.insert(figures.walk_ms.end(), walk_ms.begin(), walk_ms.end());
+            if (footprint.tiles() != walked.tiles()) {
+              throw Error("the footprint differs from the per-pixel walk's");
+            }
           }
           const ImageError error = compare_images(frame, truths[i]);
           figures.psnr.push_back(error.psnr_db);
@@ -129,8 +140,11 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
       for (std::size_t k = 0; k < levels.size(); ++k) {
         const LevelFigures& figures = by_level[k];
         const Summary fast = summarize(figures.ms);
-        const double footprint_ms = summarize(figures.footprint_ms).median;
-        const double walk_ms = summarize(figures.walk_ms).median;
+        const auto cell = [&](const std::vector<double>& ms, bool per_render) {
+          if (!has_footprint) return std::string();
+          const double median = summarize(ms).median;
+          return fixed(per_render ? median / fast.median : median, 3);
+        };
         const double gbps = gigabytes_per_second(bytes / n, fast.median);
         rows_by_level[k].push_back(
             {to_string(scheme),
@@ -150,10 +164,10 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
              fixed(ref.median, 3),
              fixed(speedup(ref.median, fast.median), 2),
              fixed(summarize(reference_psnr).mean, 2),
-             fixed(footprint_ms, 3),
-             fixed(footprint_ms / fast.median, 3),
-             fixed(walk_ms, 3),
-             fixed(walk_ms / fast.median, 3),
+             cell(figures.footprint_ms, false),
+             cell(figures.footprint_ms, true),
+             cell(figures.walk_ms, false),
+             cell(figures.walk_ms, true),
              to_string(levels[k])});
       }
     }

@@ -512,6 +512,7 @@ bool scheme_available(Connection& c, const Request& r, int index, Scheme scheme)
                   "(cache-bytes)");
   }
   if (!cache.complete(index, ds)) {
+    c.loop().complete_in_background(index, ds);  // (a plane scheme's frame would have started it)
     c.reply_error(r.id, proto::ErrorCode::kBusy,
                   "dataset " + ds.name() + " is still being decoded whole for the " +
                       to_string(scheme) + " scheme",

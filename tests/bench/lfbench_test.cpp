@@ -77,7 +77,7 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
 
   const auto check = [&](const std::string& file, const std::vector<std::string>& columns,
                          std::size_t rows) { return check_csv(dir / "out" / file, columns, rows); };
-  // Four schemes at the two quick sizes, scheme by scheme.
+  // Five schemes at the two quick sizes, scheme by scheme.
   const Csv runtime = check("runtime.csv",
                             {"scheme",
                              "size",
@@ -101,7 +101,7 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
                              "walk_ms",
                              "walk_per_render",
                              "simd"},
-                            8);
+                            10);
   // Scheme by scheme, each through the sizes.
   CHECK(runtime.rows[0][0] == "nearest");
   CHECK(runtime.rows[1][0] == "nearest");
@@ -109,6 +109,10 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   CHECK(runtime.rows[2][0] == "uv-bilinear");
   // By default at this processor's best level only.
   for (const auto& row : runtime.rows) CHECK(row.back() == to_string(best_simd_level()));
+  // The depth-corrected scheme last, without a footprint.
+  CHECK(runtime.rows[8][0] == "depth-corrected");
+  CHECK(runtime.rows[8][17].empty());
+  CHECK(std::stod(runtime.rows[8][7]) > 0);
   // The same schemes and sizes on three focal planes.
   const Csv focus = check(
       "focus.csv",
@@ -123,12 +127,15 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
          "max_residual", "rms_residual_spacings", "max_residual_spacings", "worst_file"},
         1);
   // Four schemes, at the fitted grid positions and at the recorded ones, each on the capture's
-  // plane, the best single plane and auto-focused.
+  // plane, the best single plane and auto-focused; then the depth-corrected scheme at both
+  // positions through depth estimated from the kept views.
   const Csv real = check(
       "real.csv",
       {"scheme", "positions", "focus", "disparity_mean", "views", "clamped", "psnr_mean_db",
        "psnr_min_db", "psnr_max_db", "mean_abs_error", "max_error", "ms_median", "focus_ms_median"},
-      24);
+      26);
+  CHECK(real.rows[24][0] == "depth-corrected");
+  CHECK(real.rows[24][2] == "estimated depth");
   CHECK(real.rows[0][4] == "5");  // of 3 x 3 views, the four corners are kept
   CHECK(real.rows[0][2] == "plane");
   CHECK(real.rows[0][3] == "0.000");

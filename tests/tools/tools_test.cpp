@@ -55,6 +55,22 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
     CHECK(image.height == 30);
   }
 
+  // The depth-corrected scheme through the ray tracer's depth maps: no footprint, and closer to
+  // the ground truth than quadrilinear.
+  const auto psnr_of = [](const std::string& output) {
+    const std::size_t at = output.find("PSNR ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(output.substr(at + 5));
+  };
+  const auto corrected = testing::run_command(
+      testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
+      " --view 0.3,-0.2,4 --size 40x30 --scheme depth-corrected --output " +
+      quote(dir / "corrected.png") + " --ground-truth " + quote(dir / "truth.png"));
+  REQUIRE_MESSAGE(corrected.exit_code == 0, corrected.output);
+  CHECK(corrected.output.find("scheme=depth-corrected") != std::string::npos);
+  CHECK(corrected.output.find(" tiles=") == std::string::npos);
+  CHECK(psnr_of(corrected.output) > psnr_of(out.output));
+
   // Other focal planes: each named on the result line, auto-focus's time in the log.
   const auto focused = [&](const std::string& focus) {
     return testing::run_command(testing::program("lfrender") + " --dataset " + quote(dir / "ds") +
@@ -123,6 +139,11 @@ TEST_CASE("bad flags and bad input give clear errors and non-zero exit codes") {
   CHECK(r.output.find("no depth maps") != std::string::npos);  // the summary line
   CHECK_FALSE(Dataset::open(dir / "flat").has_depth());
   CHECK_FALSE(fs::exists(dir / "flat" / kDepthPackFile));
+  r = testing::run_command(lfrender + " --dataset " + quote(dir / "flat") +
+                           " --scheme depth-corrected --output " + quote(dir / "flat.png"));
+  CHECK(r.exit_code != 0);
+  CHECK(r.output.find("has no depth maps, which the depth-corrected scheme needs (lfgen depth") !=
+        std::string::npos);
   CHECK(testing::run_command(lfrender + " --help").exit_code == 0);
 }
 

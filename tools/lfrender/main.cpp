@@ -98,6 +98,10 @@ int lfrender_main(int argc, const char* const* argv) {
   const Dataset dataset = Dataset::open(vm["dataset"].as<std::string>());
   const SlabGeometry& g = dataset.geometry();
   const Scheme scheme = parse_scheme(vm["scheme"].as<std::string>());
+  if (needs_depth(scheme) && !dataset.has_depth()) {
+    throw Error("dataset " + dataset.name() + " has no depth maps, which the " + to_string(scheme) +
+                " scheme needs (lfgen depth " + dataset.path().string() + " estimates them)");
+  }
   FocusSpec focus;
   try {
     focus = parse_focus(vm["focus"].as<std::string>());
