@@ -1,5 +1,6 @@
 #include "render/depth_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -24,8 +25,11 @@ std::vector<float> disparity_map_from_depth(const SlabGeometry& g, std::span<con
                   std::to_string(i / static_cast<std::size_t>(g.image_width)) +
                   ") is not a depth in front of the cameras");
     }
-    disparity[i] =
-        static_cast<float>((1.0 - g.focal_distance / static_cast<double>(z)) * at_infinity);
+    // A surface almost on the camera plane would move samples by more than any view can focus
+    // on: held at that limit, so that every projection the renderer computes stays finite and
+    // representable.
+    const double d = (1.0 - g.focal_distance / static_cast<double>(z)) * at_infinity;
+    disparity[i] = static_cast<float>(std::clamp(d, -kMaxFocalDisparity, kMaxFocalDisparity));
   }
   return disparity;
 }

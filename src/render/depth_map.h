@@ -19,8 +19,10 @@
 namespace lf {
 
 // One camera's disparity map from its depth map (both S x T): focal_disparity_from_depth of each
-// value, du / ds for +infinity. Throws lf::Error for a size other than S x T or a value that is
-// not a depth (NaN, zero, negative: nothing in front of the cameras lies there).
+// value, du / ds for +infinity, held within +-kMaxFocalDisparity (a surface nearer the camera
+// plane than any view can focus on is held at that limit). Throws lf::Error for a size other than S
+// x T or a value that is not a depth (NaN, zero, negative: nothing in front of the cameras lies
+// there).
 std::vector<float> disparity_map_from_depth(const SlabGeometry& geometry,
                                             std::span<const float> depth);
 

@@ -238,6 +238,8 @@ TEST_CASE("depth-corrected: without depth maps, tiles or a footprint it says why
   depth[5] = 0;
   CHECK_THROWS_WITH_AS(disparity_map_from_depth(images.geometry, depth),
                        doctest::Contains("not a depth"), Error);
+  depth[5] = 1e-30f;  // on the camera plane, all but: held at the largest disparity a view takes
+  CHECK(disparity_map_from_depth(images.geometry, depth)[5] == -kMaxFocalDisparity);
   CHECK_THROWS_WITH_AS(disparity_map_from_depth(images.geometry, std::span(depth).first(7)),
                        doctest::Contains("7 values"), Error);
   CHECK(parse_scheme("depth-corrected") == Scheme::kDepthCorrected);
