@@ -94,7 +94,8 @@ int run_command(int argc, const char* const* argv) {
   add("rate", po::value<double>(&cfg.rate)->default_value(cfg.rate),
       "open loop: frames per second per client");
   add("scheme", po::value<std::string>()->default_value("uv-bilinear"),
-      "nearest, uv-bilinear, st-bilinear, quadrilinear");
+      "nearest, uv-bilinear, st-bilinear, quadrilinear, depth-corrected (remote and room frames "
+      "only: the server renders it through the dataset's depth maps)");
   add("size", po::value<std::string>(), "frame size W or WxH (default: the dataset's image size)");
   add("focus", po::value<std::string>()->default_value("plane"),
       "every frame's focal plane: plane (the dataset's own), recommended (the one it recommends), "
@@ -234,6 +235,19 @@ int run_command(int argc, const char* const* argv) {
     modes = {client::Mode::kLocal, client::Mode::kRemote, client::Mode::kOnDemand};
   } else {
     modes = {client::parse_mode(mode)};
+  }
+  if (needs_depth(cfg.model.scheme)) {
+    // Only the server holds the depth maps: local and on-demand clients, and members that want
+    // the views alone, render themselves.
+    for (const client::Mode m : modes) {
+      if (m != client::Mode::kRemote || (room_run && rooms.views_only)) {
+        throw cli::UsageError(
+            "--scheme " + to_string(cfg.model.scheme) +
+            " is rendered by the server alone (--mode remote, or room frames): " +
+            (room_run ? std::string("--room-views members") : client::to_string(m) + " clients") +
+            " render themselves and fetch no depth maps");
+      }
+    }
   }
 
   const std::filesystem::path out = vm["out"].as<std::string>();

@@ -227,6 +227,17 @@ TEST_CASE("--focus: every model renders every frame on the plane asked for, the 
   const auto automatic = testing::run_command(f.loadgen("--mode remote --focus auto"));
   CHECK(automatic.exit_code == 2);
   CHECK(automatic.output.find("--focus auto") != std::string::npos);
+  // The depth-corrected scheme only the server renders.
+  const auto corrected =
+      testing::run_command(f.loadgen("--mode ondemand --scheme depth-corrected"));
+  CHECK(corrected.exit_code == 2);
+  CHECK(corrected.output.find("--scheme depth-corrected is rendered by the server alone") !=
+        std::string::npos);
+  CHECK(corrected.output.find("ondemand clients render themselves") != std::string::npos);
+  const auto views = testing::run_command(
+      f.loadgen("--mode room --room-views --clients 2 --scheme depth-corrected"));
+  CHECK(views.exit_code == 2);
+  CHECK(views.output.find("--room-views members render themselves") != std::string::npos);
 }
 
 TEST_CASE("open loop: frames are due at the requested Poisson rate") {
