@@ -38,7 +38,9 @@ FrameSources frame_sources(Loop& loop, const FrameJob& job, const Dataset& ds) {
   sources.footprint_done = Clock::now();
   const CacheCounts before = counts_of(cache);
   if (whole) {
-    sources.whole = &cache.whole(job.dataset, ds);
+    // (The handlers let a depth-corrected frame through only once its disparity maps are built.)
+    sources.whole =
+        needs_depth(job.scheme) ? &cache.depth_view(job.dataset) : &cache.whole(job.dataset, ds);
   } else {
     sources.tiles = &cache.view(job.dataset, ds, footprint, loop.codec());
   }

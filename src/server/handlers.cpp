@@ -511,15 +511,37 @@ bool scheme_available(Connection& c, const Request& r, int index, Scheme scheme)
                   " scheme renders only from light fields held whole "
                   "(cache-bytes)");
   }
-  if (!cache.complete(index, ds)) {
-    c.loop().complete_in_background(index, ds);  // (a plane scheme's frame would have started it)
+  const auto busy = [&](const std::string& what) {
     c.reply_error(r.id, proto::ErrorCode::kBusy,
-                  "dataset " + ds.name() + " is still being decoded whole for the " +
+                  "dataset " + ds.name() + " is still being decoded whole" + what + " for the " +
                       to_string(scheme) + " scheme",
                   false, 0.25);
     return false;
+  };
+  if (!cache.complete(index, ds)) {
+    c.loop().complete_in_background(index, ds);  // (a plane scheme's frame would have started it)
+    return busy("");
   }
-  return true;
+  DepthState depth = DepthState::kBusy;
+  try {
+    depth = cache.build_depth(index);  // once per dataset, on the first such frame
+  } catch (const std::exception& e) {
+    c.report_failure(r.id, "decoding the depth maps", e);
+    return false;
+  }
+  switch (depth) {
+    case DepthState::kReady:
+      return true;
+    case DepthState::kBusy:
+      return busy(" with its depth maps");
+    case DepthState::kTooLarge:
+      return refuse("the depth maps of dataset " + ds.name() +
+                    " do not fit beside the light fields this server holds whole, and the " +
+                    to_string(scheme) + " scheme needs them (cache-bytes)");
+    case DepthState::kFailed:
+      break;
+  }
+  return refuse("the depth maps of dataset " + ds.name() + " could not be decoded");
 }
 
 bool permitted(Connection& c, const Request& r, const Need& need) {

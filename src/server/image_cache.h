@@ -40,6 +40,11 @@ class ImageCache {
   bool build_more(int dataset_id, JpegCodec& codec, int max_tiles);
   // Every image of a complete dataset; valid for as long as the server runs.
   const LightFieldView& whole(int dataset_id, const Dataset& dataset);
+  // For a complete dataset with depth maps (not one rendered from its mapping): its disparity
+  // maps, decoded on this loop if no loop has (TileStore::build_depth); then depth_view() is its
+  // whole with them, valid for as long as the server runs.
+  DepthState build_depth(int dataset_id) { return store_.build_depth(reader_, dataset_id); }
+  const LightFieldView& depth_view(int dataset_id) const { return store_.depth(dataset_id)->view; }
 
   // A rectangle of one camera image, copied out of its decoded tiles into `out` (resized).
   void cut(int dataset_id, const Dataset& dataset, int camera, const TileRect& rect, Image& out,

@@ -12,12 +12,16 @@ namespace {
 constexpr auto kSeqCst = std::memory_order_seq_cst;
 constexpr auto kRelaxed = std::memory_order_relaxed;
 
-// A whole's bytes: its decoded images, and its disparity maps (4 bytes a pixel) when it has depth.
 std::size_t decoded_bytes(const Dataset& d) {
+  return static_cast<std::size_t>(d.geometry().camera_count()) * d.geometry().image_bytes();
+}
+
+// Its disparity maps' bytes, 0 without depth.
+std::size_t depth_bytes(const Dataset& d) {
   const SlabGeometry& g = d.geometry();
-  const std::size_t pixels = static_cast<std::size_t>(g.image_width) * g.image_height;
-  return static_cast<std::size_t>(g.camera_count()) *
-         (g.image_bytes() + (d.has_depth() ? pixels * sizeof(float) : 0));
+  return d.has_depth() ? static_cast<std::size_t>(g.camera_count()) * g.image_width *
+                             g.image_height * sizeof(float)
+                       : 0;
 }
 
 void raise_to(std::atomic<std::size_t>& peak, std::size_t value) {
@@ -37,6 +41,7 @@ TileStore::TileStore(const Catalog& catalog, std::size_t capacity_bytes, int rea
     datasets_[i].dataset = &d;
     datasets_[i].first = slot_count_;
     datasets_[i].whole_bytes = decoded_bytes(d);
+    datasets_[i].depth_bytes = depth_bytes(d);
     slot_count_ += static_cast<std::size_t>(d.geometry().camera_count()) * d.tile_grid().count();
   }
   slots_ = std::make_unique<Slot[]>(slot_count_);
@@ -58,7 +63,10 @@ TileStore::~TileStore() {
   for (Reader& r : readers_) {
     for (const Retired& t : r.retired) delete[] t.pixels;
   }
-  for (DatasetSlots& d : datasets_) delete d.whole.load(kRelaxed);
+  for (DatasetSlots& d : datasets_) {
+    delete d.whole.load(kRelaxed);
+    delete d.depth.load(kRelaxed);
+  }
 }
 
 // ---- Readers ----------------------------------------------------------------------------------
@@ -254,27 +262,54 @@ bool TileStore::build_whole(int reader, int dataset, JpegCodec& codec, int max_t
       std::copy_n(pixels + static_cast<std::size_t>(y) * row, row, to + y * pitch);
   }
   if (d.next < total) return false;
-  if (ds.has_depth()) {
-    // The disparity maps with the last slice (the depth-corrected scheme renders only from wholes).
-    try {
-      std::vector<float> depth;
-      for (int camera = 0; camera < g.camera_count(); ++camera) {
-        ds.decode_depth(camera, depth);
-        d.building->images.disparities.push_back(disparity_map_from_depth(g, depth));
-      }
-    } catch (...) {
-      d.building.reset();
-      bytes_.fetch_sub(d.whole_bytes, kRelaxed);
-      whole_bytes_.fetch_sub(d.whole_bytes, kRelaxed);
-      throw;
-    }
-  }
   d.building->view = d.building->images.view();
   d.whole.store(d.building.release(), std::memory_order_release);
   // The dataset's frames read the whole from now on: its tiles make room for others'.
   for (std::size_t i = d.first; i < d.first + static_cast<std::size_t>(total); ++i)
     evict(reader, slots_[i]);
   return true;
+}
+
+DepthState TileStore::build_depth(int reader, int dataset) {
+  DatasetSlots& d = datasets_[static_cast<std::size_t>(dataset)];
+  if (d.depth.load(std::memory_order_acquire) != nullptr) return DepthState::kReady;
+  const auto settled = [&d] {
+    if (d.depth_too_large.load(kRelaxed)) return DepthState::kTooLarge;
+    if (d.depth_failed.load(kRelaxed)) return DepthState::kFailed;
+    return DepthState::kBusy;
+  };
+  if (d.depth_claimed.exchange(true, kSeqCst)) {
+    return d.depth.load(std::memory_order_acquire) != nullptr ? DepthState::kReady : settled();
+  }
+  // Beside the wholes, within the same half of the capacity.
+  std::size_t held = whole_bytes_.load(kRelaxed);
+  do {
+    if (held + d.depth_bytes > capacity_ / 2) {
+      d.depth_too_large.store(true, kRelaxed);
+      return DepthState::kTooLarge;
+    }
+  } while (!whole_bytes_.compare_exchange_weak(held, held + d.depth_bytes, kRelaxed));
+  add_bytes(reader, d.depth_bytes);
+  const WholeLightField& whole = *d.whole.load(std::memory_order_acquire);
+  const Dataset& ds = *d.dataset;
+  auto built = std::make_unique<WholeDepth>();
+  try {
+    std::vector<float> depth;
+    for (int camera = 0; camera < ds.geometry().camera_count(); ++camera) {
+      ds.decode_depth(camera, depth);
+      built->maps.push_back(disparity_map_from_depth(ds.geometry(), depth));
+    }
+  } catch (...) {
+    // A depth tile that does not decode: no maps for this dataset (claimed for good), bytes back.
+    bytes_.fetch_sub(d.depth_bytes, kRelaxed);
+    whole_bytes_.fetch_sub(d.depth_bytes, kRelaxed);
+    d.depth_failed.store(true, kRelaxed);
+    throw;
+  }
+  built->view = whole.view;
+  for (const std::vector<float>& map : built->maps) built->view.disparities.push_back(map.data());
+  d.depth.store(built.release(), std::memory_order_release);
+  return DepthState::kReady;
 }
 
 }  // namespace lf::server

@@ -33,8 +33,10 @@
 // - Whole light fields (the fast path without a footprint): a dataset whose decoded images fit
 //   in half the capacity (all such datasets together, too) is held whole once one loop has built
 //   it between requests: a raster per camera, filled from the published tiles (decoding those
-//   missing), and with a dataset's depth maps its disparity maps, then published with one release
-//   store. Wholes are never freed while the server
+//   missing), then published with one release store. A whole's disparity maps (the
+//   depth-corrected scheme's; render/depth_map.h) are built apart, on its first depth-corrected
+//   frame, and published beside it (build_depth), so that datasets with depth maps cost nothing
+//   more until a frame needs them. Wholes are never freed while the server
 //   runs; once a whole is published, that dataset's tiles are evicted.
 #pragma once
 
@@ -57,6 +59,18 @@ class Catalog;
 struct WholeLightField {
   DecodedLightField images;
   LightFieldView view;
+};
+
+// A whole's disparity maps, and its view with them (what depth-corrected frames read).
+struct WholeDepth {
+  std::vector<std::vector<float>> maps;
+  LightFieldView view;
+};
+enum class DepthState {
+  kReady,     // published
+  kBusy,      // another loop is decoding them
+  kTooLarge,  // they do not fit beside the wholes held (half the capacity for all of them)
+  kFailed,    // a depth tile did not decode (build_depth threw, once)
 };
 
 class TileStore {
@@ -84,8 +98,7 @@ class TileStore {
   const WholeLightField* whole(int dataset) const {
     return datasets_[static_cast<std::size_t>(dataset)].whole.load(std::memory_order_acquire);
   }
-  // Whether the dataset may be held whole: its decoded images (and disparity maps, for a dataset
-  // with depth: the depth-corrected scheme reads them) take at most half the capacity.
+  // Whether the dataset may be held whole: its decoded images take at most half the capacity.
   bool may_hold_whole(int dataset) const;
   // Claims the building of a dataset's whole for the calling loop: true once, for one loop, if
   // its bytes fit beside the wholes already held (at most half the capacity together).
@@ -94,6 +107,14 @@ class TileStore {
   // built (decoding those no loop has decoded; `misses` counts them); publishes it when complete
   // and returns true.
   bool build_whole(int reader, int dataset, JpegCodec& codec, int max_tiles, std::uint64_t& misses);
+  // The published whole's disparity maps, or null until built.
+  const WholeDepth* depth(int dataset) const {
+    return datasets_[static_cast<std::size_t>(dataset)].depth.load(std::memory_order_acquire);
+  }
+  // For a dataset with depth maps whose whole is published: decodes and publishes its disparity
+  // maps on the calling loop if no loop has, and they fit beside the wholes held. Throws what a
+  // depth tile that does not decode throws (the maps are then never built).
+  DepthState build_depth(int reader, int dataset);
 
   std::size_t bytes() const { return bytes_.load(std::memory_order_relaxed); }
   std::size_t capacity() const { return capacity_; }
@@ -116,6 +137,11 @@ class TileStore {
     std::atomic<bool> claimed{false};
     std::unique_ptr<WholeLightField> building;  // the claimer's, until published
     int next = 0;                               // the claimer's next tile (camera-major)
+    std::size_t depth_bytes = 0;                // its disparity maps', 4 a pixel
+    std::atomic<const WholeDepth*> depth{nullptr};
+    std::atomic<bool> depth_claimed{false};
+    std::atomic<bool> depth_too_large{false};
+    std::atomic<bool> depth_failed{false};
   };
   struct Retired {
     std::uint8_t* pixels;

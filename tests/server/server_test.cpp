@@ -50,6 +50,10 @@ Image local_render(const Dataset& d, const proto::Render& r) {
   return out;
 }
 
+const proto::ErrorReply& as_error(const testing::Reply& r) {
+  return as<proto::ErrorReply>(r);
+}
+
 // A small tiled JPEG dataset with a depth map per camera: blocks of depth around D, each
 // camera's own, so that depth-corrected frames read every part of the rules.
 void write_depth_dataset(const std::filesystem::path& dir) {
@@ -117,17 +121,29 @@ TEST_CASE("depth-corrected frames: the local renderer's pixels, or an error that
     CHECK(as<proto::ErrorReply>(*r).message ==
           "dataset tiled has no depth maps, which the depth-corrected scheme needs");
   }
-  // A cache too small to hold it whole.
-  std::vector<std::string> small = datasets;
-  small.insert(small.end(), {"--cache-bytes", "65536"});
-  testing::ServerProcess server(dir.path(), small);
-  testing::Connection c(server.port());
-  c.hello();
-  c.send(52, req);
-  const auto r = c.receive();
-  REQUIRE(r);
-  CHECK(as<proto::ErrorReply>(*r).code == proto::ErrorCode::kOutOfRange);
-  CHECK(as<proto::ErrorReply>(*r).message.find("does not fit whole") != std::string::npos);
+  // A cache too small to hold it whole; one that holds its images whole (115,200 bytes, under
+  // half of 300,000) but not its disparity maps beside them (153,600 more).
+  for (const char* cache : {"65536", "300000"}) {
+    CAPTURE(cache);
+    std::vector<std::string> small = datasets;
+    small.insert(small.end(), {"--cache-bytes", cache});
+    testing::ServerProcess server(dir.path(), small);
+    testing::Connection c(server.port());
+    c.hello();
+    std::optional<testing::Reply> r;
+    for (int attempt = 0; attempt < 200; ++attempt) {
+      c.send(52, req);
+      r = c.receive();
+      REQUIRE(r);
+      if (as_error(*r).code != proto::ErrorCode::kBusy) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    CHECK(as_error(*r).code == proto::ErrorCode::kOutOfRange);
+    CHECK(as_error(*r).message.find(std::string(cache) == "65536"
+                                        ? "does not fit whole"
+                                        : "depth maps of dataset depth do not fit beside") !=
+          std::string::npos);
+  }
 }
 
 TEST_CASE("hello, datasets, metadata, ping, stats and bye") {
