@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/parallel.h"
+#include "render/depth_map.h"
 
 namespace lf {
 namespace {
@@ -372,8 +373,7 @@ std::vector<float> estimate_disparity_map(const LightFieldView& lf, int camera,
     neighbours.push_back(to_planes(image(nb.camera), pixels));
 
   // Rows move by d * ry per camera step along v (raster rows count downwards).
-  const double ry =
-      -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+  const double ry = row_disparity_ratio(g);
   const double first = o.range.min_disparity, last = o.range.max_disparity;
   const double step = (last - first) / (o.planes - 1);
   const std::size_t w = static_cast<std::size_t>(width);

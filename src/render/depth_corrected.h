@@ -4,7 +4,7 @@
 //
 // A ray meets the slab at camera coordinates (u*, v*) and raster coordinates (x*, y*). A point on
 // it of disparity d (render/depth_map.h) projects into camera (j, k) at
-//   x = x* + (j - u*) d,   y = y* + (k - v*) d r,   r = -(ds / du)(dv / dt)
+//   x = x* + (j - u*) d,   y = y* + (k - v*) d r,   r = -(ds / du)(dv / dt)  (row_disparity_ratio)
 // (the focal shear of the plane through it, geometry.h). The disparity maps are read at the
 // nearest pixel, clamped to the image.
 //

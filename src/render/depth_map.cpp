@@ -8,6 +8,10 @@
 
 namespace lf {
 
+double row_disparity_ratio(const SlabGeometry& g) {
+  return -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+}
+
 std::vector<float> disparity_map_from_depth(const SlabGeometry& g, std::span<const float> depth) {
   const std::size_t pixels = static_cast<std::size_t>(g.image_width) * g.image_height;
   if (depth.size() != pixels) {

@@ -18,6 +18,11 @@
 
 namespace lf {
 
+// How far a point moves along the raster's rows, per camera step along v, for each pixel it moves
+// along s per camera step along u (its disparity): -(ds / du)(dv / dt), negative because raster
+// rows count downwards and cameras upwards (geometry.h's focal shear of the point's plane).
+double row_disparity_ratio(const SlabGeometry& geometry);
+
 // One camera's disparity map from its depth map (both S x T): focal_disparity_from_depth of each
 // value, du / ds for +infinity, held within +-kMaxFocalDisparity (a surface nearer the camera
 // plane than any view can focus on is held at that limit). Throws lf::Error for a size other than S

@@ -92,7 +92,7 @@ ReferenceSamples reference_depth_samples(const LightFieldView& lf, const SlabHit
   check_depth(lf, Scheme::kDepthCorrected);
   const AxisTaps u = linear(hit.grid_u, g.cameras_u);
   const AxisTaps v = linear(hit.grid_v, g.cameras_v);
-  const double r = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+  const double r = row_disparity_ratio(g);
 
   struct Camera {
     int j, k;

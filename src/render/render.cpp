@@ -45,9 +45,7 @@ struct FrameRows {
         src(detail::sources(lf)) {
     if (needs_depth(scheme)) {
       depth_loop = detail::depth_chunk_loop();
-      const SlabGeometry& g = lf.geometry;
-      depth = {lf.disparities.data(), static_cast<float>(-(g.pixel_pitch_s / g.camera_spacing_u) *
-                                                         (g.camera_spacing_v / g.pixel_pitch_t))};
+      depth = {lf.disparities.data(), static_cast<float>(row_disparity_ratio(lf.geometry))};
     } else {
       loops = &detail::chunk_loops(scheme);
     }

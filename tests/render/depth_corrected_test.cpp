@@ -105,9 +105,7 @@ TEST_CASE("depth-corrected: the fast path is within 1 of the reference away from
     const ViewerRays rays(viewer);
     for (int y = 0; y < viewer.height; ++y) {
       for (int x = 0; x < viewer.width; ++x) {
-        const Rgb8 a = fast.at(x, y), b = reference.at(x, y);
-        const int difference =
-            std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+        const int difference = testing::channel_difference(fast.at(x, y), reference.at(x, y));
         SlabHit hit;
         if (!intersect_slab(scene.g, rays(x, y), hit)) {
           REQUIRE(difference == 0);

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "render/depth_map.h"
 #include "render/reference.h"
 #include "testing/testing.h"
 
@@ -276,9 +277,13 @@ Image render_with_only_footprint(const TestLightField& lf, const Viewer& viewer,
   return out;
 }
 
+int channel_difference(Rgb8 a, Rgb8 b) {
+  return std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+}
+
 bool depth_lookups_uniform(const LightFieldView& lf, const SlabHit& hit, double surface) {
   const SlabGeometry& g = lf.geometry;
-  const double r = -(g.pixel_pitch_s / g.camera_spacing_u) * (g.camera_spacing_v / g.pixel_pitch_t);
+  const double r = row_disparity_ratio(g);
   const int j0 = std::min(static_cast<int>(std::floor(hit.grid_u)), g.cameras_u - 2);
   const int k0 = std::min(static_cast<int>(std::floor(hit.grid_v)), g.cameras_v - 2);
   for (int k = k0; k <= k0 + 1; ++k) {

@@ -60,6 +60,9 @@ Footprint reference_footprint_bound(const SlabGeometry& geometry, const Viewer& 
 Image render_with_only_footprint(const TestLightField& light_field, const Viewer& viewer,
                                  const RenderOptions& options, const Footprint& footprint);
 
+// The largest difference of two pixels' channels.
+int channel_difference(Rgb8 a, Rgb8 b);
+
 // For the depth-corrected scheme: whether every disparity map value the lookups of a ray meeting
 // the slab at `hit` can reach, with `surface` the reference's surface (reference_depth_samples),
 // is the same: each cell camera's map constant over 5 x 5 pixels around where the ray crosses the

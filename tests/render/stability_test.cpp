@@ -353,9 +353,7 @@ TEST_CASE("100,000 viewpoints of the depth-corrected scheme over blocks of rando
     const ViewerRays rays(viewer);
     for (int y = 0; y < viewer.height; ++y) {
       for (int x = 0; x < viewer.width; ++x) {
-        const Rgb8 a = fast.at(x, y), b = reference.at(x, y);
-        const int difference =
-            std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
+        const int difference = testing::channel_difference(fast.at(x, y), reference.at(x, y));
         SlabHit hit;
         if (!intersect_slab(g, rays(x, y), hit)) continue;
         ++covered;
