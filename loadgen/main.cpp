@@ -94,8 +94,8 @@ int run_command(int argc, const char* const* argv) {
   add("rate", po::value<double>(&cfg.rate)->default_value(cfg.rate),
       "open loop: frames per second per client");
   add("scheme", po::value<std::string>()->default_value("uv-bilinear"),
-      "nearest, uv-bilinear, st-bilinear, quadrilinear, depth-corrected (remote and room frames "
-      "only: the server renders it through the dataset's depth maps)");
+      "nearest, uv-bilinear, st-bilinear, quadrilinear, depth-corrected (through the dataset's "
+      "depth maps: remote and room frames, or on-demand clients that fetch the maps' tiles too)");
   add("size", po::value<std::string>(), "frame size W or WxH (default: the dataset's image size)");
   add("focus", po::value<std::string>()->default_value("plane"),
       "every frame's focal plane: plane (the dataset's own), recommended (the one it recommends), "
@@ -237,15 +237,20 @@ int run_command(int argc, const char* const* argv) {
     modes = {client::parse_mode(mode)};
   }
   if (needs_depth(cfg.model.scheme)) {
-    // Only the server holds the depth maps: local and on-demand clients, and members that want
-    // the views alone, render themselves.
+    // Local clients download the images alone, and members that want the views alone render
+    // from nothing.
     for (const client::Mode m : modes) {
-      if (m != client::Mode::kRemote || (room_run && rooms.views_only)) {
+      if (m == client::Mode::kOnDemand && !cfg.http_tiles.empty()) {
+        throw cli::UsageError("--scheme " + to_string(cfg.model.scheme) +
+                              " needs the depth maps' tiles, which --http-tiles does not serve "
+                              "(the HTTP listener serves images only)");
+      }
+      if (m == client::Mode::kLocal || (room_run && rooms.views_only)) {
         throw cli::UsageError(
             "--scheme " + to_string(cfg.model.scheme) +
-            " is rendered by the server alone (--mode remote, or room frames): " +
+            " needs the depth maps, which remote and on-demand clients get: " +
             (room_run ? std::string("--room-views members") : client::to_string(m) + " clients") +
-            " render themselves and fetch no depth maps");
+            " render themselves from the images alone");
       }
     }
   }

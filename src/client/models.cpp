@@ -15,9 +15,11 @@
 #include <boost/asio/use_awaitable.hpp>
 
 #include "client/partitioned_tiles.h"
+#include "codec/depth_tile.h"
 #include "codec/jpeg.h"
 #include "common/crc32.h"
 #include "common/error.h"
+#include "render/depth_map.h"
 #include "render/footprint.h"
 #include "render/light_field.h"
 #include "render/render.h"
@@ -394,7 +396,8 @@ class OnDemandModel final : public Model {
       : Model(connection, std::move(options), std::move(dataset), std::move(tiles)),
         cache_(dataset_.geometry, dataset_.grid,
                options_.cache_bytes > 0 ? options_.cache_bytes
-                                        : default_cache_bytes(dataset_, options_.scheme)),
+                                        : default_cache_bytes(dataset_, options_.scheme),
+               needs_depth(options_.scheme)),
         predictor_(make_predictor(options_.prefetch)) {}
 
   asio::awaitable<FrameCost> setup() override { co_return FrameCost{}; }
@@ -413,25 +416,24 @@ class OnDemandModel final : public Model {
     cost.bytes += take_arrived_prefetches();
     cache_.begin_frame();
 
-    // The footprint, split into what the cache has, what prefetch is already bringing, and
-    // what must be fetched now.
-    const Footprint footprint = compute_footprint(g, viewer, options_.scheme, grid.tile_size());
-    std::vector<std::pair<TileId, TileSource::Ticket>> fetches;
-    for (const TileId tile : footprint.tiles()) {
+    // The footprint's parts, split into what the cache has, what prefetch is already bringing,
+    // and what must be fetched now.
+    std::vector<std::pair<Part, TileSource::Ticket>> fetches;
+    for (const Part part : parts_of(footprint_of(viewer))) {
       bool prefetched = false;
-      if (cache_.demand(tile.camera, tile.tile, prefetched)) {
+      if (cache_.demand(part.tile.camera, part.tile.tile, prefetched, part.layer)) {
         ++cost.cache_hits;
         cost.prefetch_hits += prefetched ? 1 : 0;
         continue;
       }
-      const auto in_flight = prefetching_.find(key(tile));
+      const auto in_flight = prefetching_.find(key(part));
       if (in_flight != prefetching_.end()) {
         // Prefetched but still on its way: used, though not a cache hit.
-        fetches.emplace_back(tile, in_flight->second);
+        fetches.emplace_back(part, in_flight->second);
         prefetching_.erase(in_flight);
         cache_.count_late_prefetch();
       } else {
-        fetches.emplace_back(tile, request(tile));
+        fetches.emplace_back(part, request(part));
       }
     }
     cost.fetched = static_cast<int>(fetches.size());
@@ -468,11 +470,7 @@ class OnDemandModel final : public Model {
     }
     if (!corrupt.empty())
       throw ClientError(ClientError::Kind::kChecksum, "image fetch: " + corrupt);
-    for (std::size_t i = 0; i < parts.size(); ++i) {
-      std::vector<std::uint8_t> pixels;
-      decode_part(parts[i].image, codec_, pixels);
-      cache_.insert(fetches[i].first.camera, fetches[i].first.tile, std::move(pixels), false);
-    }
+    for (std::size_t i = 0; i < parts.size(); ++i) insert(fetches[i].first, parts[i].image, false);
     render(cache_.view(), viewer, {options_.scheme, background(), 1}, frame);
     cost.render_ms += thread_cpu_ms() - cpu_mark;
     cost.total_ms = ms_between(start, Clock::now());
@@ -489,11 +487,72 @@ class OnDemandModel final : public Model {
   const CacheCounters* cache_counters() const override { return &cache_.counters(); }
 
  private:
-  std::size_t key(TileId t) const {
-    return static_cast<std::size_t>(t.camera) * dataset_.grid.count() + t.tile;
+  // A part the model fetches: a tile of a camera's image, or of its disparity map.
+  struct Part {
+    TileId tile;
+    TileLayer layer = TileLayer::kImage;
+  };
+
+  std::size_t per_layer() const {
+    return static_cast<std::size_t>(dataset_.geometry.camera_count()) * dataset_.grid.count();
+  }
+  std::size_t key(Part p) const {
+    return (p.layer == TileLayer::kDisparity ? per_layer() : 0) +
+           static_cast<std::size_t>(p.tile.camera) * dataset_.grid.count() + p.tile.tile;
+  }
+  Part part_of_key(std::size_t k) const {
+    const auto per_image = static_cast<std::size_t>(dataset_.grid.count());
+    const TileLayer layer = k >= per_layer() ? TileLayer::kDisparity : TileLayer::kImage;
+    if (layer == TileLayer::kDisparity) k -= per_layer();
+    return {{static_cast<int>(k / per_image), static_cast<int>(k % per_image)}, layer};
   }
 
-  TileSource::Ticket request(TileId tile) { return tiles_->request(tile); }
+  // The tiles a view reads. Throws lf::Error for a viewer the renderer refuses.
+  Footprint footprint_of(const Viewer& viewer) const {
+    const SlabGeometry& g = dataset_.geometry;
+    const int tile_size = dataset_.grid.tile_size();
+    if (!needs_depth(options_.scheme))
+      return compute_footprint(g, viewer, options_.scheme, tile_size);
+    Footprint footprint;
+    compute_depth_footprint(g, viewer, depth_range(dataset_), tile_size, footprint);
+    return footprint;
+  }
+  // A footprint's parts: each tile's image, and for the depth-corrected scheme its disparity map.
+  std::vector<Part> parts_of(const Footprint& footprint) const {
+    std::vector<Part> parts;
+    for (const TileId tile : footprint.tiles()) {
+      parts.push_back({tile, TileLayer::kImage});
+      if (needs_depth(options_.scheme)) parts.push_back({tile, TileLayer::kDisparity});
+    }
+    return parts;
+  }
+
+  TileSource::Ticket request(Part part) {
+    return part.layer == TileLayer::kImage ? tiles_->request(part.tile)
+                                           : tiles_->request_depth(part.tile);
+  }
+
+  // Decodes a received part (its CRC-32 checked) into the cache.
+  void insert(Part part, const proto::ImageData& image, bool prefetched) {
+    if (part.layer == TileLayer::kImage) {
+      std::vector<std::uint8_t> pixels;
+      decode_part(image, codec_, pixels);
+      cache_.insert(part.tile.camera, part.tile.tile, std::move(pixels), prefetched);
+      return;
+    }
+    std::vector<float> values(static_cast<std::size_t>(image.rect.width) * image.rect.height);
+    try {
+      if (image.encoding != proto::ImageEncoding::kDepthDeflate)
+        throw Error("it is not in the depth encoding");
+      decode_depth_tile(image.data, image.rect.width, image.rect.height, values.data(),
+                        image.rect.width);
+      disparities_from_depths(dataset_.geometry, values);
+    } catch (const Error& e) {
+      throw ClientError(ClientError::Kind::kProtocol,
+                        std::string("corrupt depth part: ") + e.what());
+    }
+    cache_.insert_disparities(part.tile.camera, part.tile.tile, std::move(values), prefetched);
+  }
 
   // Requests the footprints of the predicted next viewpoints, up to the in-flight limit.
   void prefetch(const Viewer& viewer) {
@@ -508,14 +567,17 @@ class OnDemandModel final : public Model {
       next.fov_y_degrees = std::clamp(fitting_fov_degrees(g, eye) * fov_ratio, 1e-3, 179.0);
       Footprint footprint;
       try {
-        footprint = compute_footprint(g, next, options_.scheme, dataset_.grid.tile_size());
+        footprint = footprint_of(next);
       } catch (const Error&) {
         continue;  // an extrapolation the renderer cannot use
       }
-      for (const TileId tile : footprint.tiles()) {
+      for (const Part part : parts_of(footprint)) {
         if (static_cast<int>(prefetching_.size()) >= options_.prefetch_limit) return;
-        if (cache_.contains(tile.camera, tile.tile) || prefetching_.count(key(tile)) != 0) continue;
-        prefetching_.emplace(key(tile), request(tile));
+        if (cache_.contains(part.tile.camera, part.tile.tile, part.layer) ||
+            prefetching_.count(key(part)) != 0) {
+          continue;
+        }
+        prefetching_.emplace(key(part), request(part));
       }
     }
   }
@@ -538,17 +600,11 @@ class OnDemandModel final : public Model {
         continue;  // an error for a speculative request is not the frame's problem
       }
       bytes += stored.wire_bytes;
-      const proto::ImageData* part = &stored.image;
-      if (crc32(part->data) != part->crc32) {
+      if (crc32(stored.image.data) != stored.image.crc32) {
         ++checksum_errors_;  // dropped: demanded later, it is fetched again
         continue;
       }
-      std::vector<std::uint8_t> pixels;
-      decode_part(*part, codec_, pixels);
-      const int per_image = dataset_.grid.count();
-      cache_.insert(static_cast<int>(k / static_cast<std::size_t>(per_image)),
-                    static_cast<int>(k % static_cast<std::size_t>(per_image)), std::move(pixels),
-                    true);
+      insert(part_of_key(k), stored.image, true);
     }
     return bytes;
   }
@@ -560,7 +616,7 @@ class OnDemandModel final : public Model {
 
   TileCache cache_;
   std::unique_ptr<Predictor> predictor_;
-  std::unordered_map<std::size_t, TileSource::Ticket> prefetching_;  // by tile key
+  std::unordered_map<std::size_t, TileSource::Ticket> prefetching_;  // by part key
   JpegCodec codec_;
 };
 
@@ -605,15 +661,32 @@ double thread_cpu_ms() {
   return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
+DisparityRange depth_range(const RemoteDataset& dataset) {
+  const proto::Metadata& m = dataset.metadata;
+  if (m.depth_maps == 0) {
+    throw Error("dataset " + m.dataset +
+                " has no depth maps, which the depth-corrected scheme needs (lfgen depth "
+                "DATASET estimates them from its images)");
+  }
+  return {m.depth_disparity_low, m.depth_disparity_high};
+}
+
 std::size_t default_cache_bytes(const RemoteDataset& dataset, Scheme scheme) {
   const SlabGeometry& g = dataset.geometry;
   const Viewer viewer =
       default_viewer(g, eye_from_thesis_viewpoint(g, 0, 0, 4), g.image_width, g.image_height);
-  const Footprint footprint = compute_footprint(g, viewer, scheme, dataset.grid.tile_size());
+  Footprint footprint;
+  std::size_t bytes_per_pixel = 3;
+  if (needs_depth(scheme)) {
+    compute_depth_footprint(g, viewer, depth_range(dataset), dataset.grid.tile_size(), footprint);
+    bytes_per_pixel += sizeof(float);
+  } else {
+    compute_footprint(g, viewer, scheme, dataset.grid.tile_size(), footprint);
+  }
   std::size_t bytes = 0;
   for (const TileId t : footprint.tiles()) {
     const TileRect r = dataset.grid.rect(t.tile);
-    bytes += static_cast<std::size_t>(r.width) * r.height * 3;
+    bytes += static_cast<std::size_t>(r.width) * r.height * bytes_per_pixel;
   }
   return std::max<std::size_t>(3 * bytes, 4u << 20);
 }

@@ -24,6 +24,7 @@
 #include "common/image.h"
 #include "convert/convert.h"
 #include "protocol/messages.h"
+#include "render/depth_map.h"
 #include "render/geometry.h"
 #include "render/scheme.h"
 
@@ -130,5 +131,9 @@ boost::asio::awaitable<std::unique_ptr<Model>> make_model(Mode mode, Connection&
 // of one frame's tiles in the next, so this hits on such paths and leaves room for prefetch,
 // without holding the whole dataset (which would turn on-demand into local).
 std::size_t default_cache_bytes(const RemoteDataset& dataset, Scheme scheme);
+
+// The disparities the dataset's depth maps hold, as the server describes them; throws lf::Error,
+// saying how to get them, for a dataset without depth maps.
+DisparityRange depth_range(const RemoteDataset& dataset);
 
 }  // namespace lf::client

@@ -102,6 +102,11 @@ TileSource::Ticket PartitionedTileSource::request(TileId tile) {
   return ticket_of(range, ranges_[range].source->request(tile));
 }
 
+TileSource::Ticket PartitionedTileSource::request_depth(TileId tile) {
+  const std::size_t range = range_of(tile.camera);
+  return ticket_of(range, ranges_[range].source->request_depth(tile));
+}
+
 boost::asio::awaitable<StoredPart> PartitionedTileSource::receive(
     Ticket ticket, std::chrono::milliseconds timeout) {
   co_return co_await ranges_[ticket >> 32].source->receive(ticket & 0xffffffffu, timeout);

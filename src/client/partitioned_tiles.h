@@ -26,6 +26,7 @@ class PartitionedTileSource final : public TileSource {
   ~PartitionedTileSource() override;
 
   Ticket request(TileId tile) override;
+  Ticket request_depth(TileId tile) override;
   boost::asio::awaitable<StoredPart> receive(Ticket ticket,
                                              std::chrono::milliseconds timeout) override;
   bool arrived(Ticket ticket) const override;

@@ -1,7 +1,7 @@
 // The on-demand client's cache of decoded tiles (whole images are one tile each when a dataset
-// is stored untiled): least recently used out first, capacity in bytes of decoded pixels. It
-// keeps the tile table the renderer reads, and counts hits, misses and how prefetched tiles
-// fared.
+// is stored untiled), of the images and, for the depth-corrected scheme, of the disparity maps:
+// least recently used out first, capacity in bytes of decoded values. It keeps the tile tables
+// the renderer reads, and counts hits, misses and how prefetched tiles fared.
 #pragma once
 
 #include <cstdint>
@@ -23,18 +23,27 @@ struct CacheCounters {
   std::uint64_t prefetch_wasted = 0;  // prefetched tiles evicted before any demand
 };
 
+// Which raster of a camera a cached tile is of.
+enum class TileLayer { kImage = 0, kDisparity = 1 };
+
 class TileCache {
  public:
-  TileCache(const SlabGeometry& geometry, const TileGrid& grid, std::size_t capacity_bytes);
+  // `disparity_maps`: whether it holds disparity tiles too (the view's disparity_tiles table).
+  TileCache(const SlabGeometry& geometry, const TileGrid& grid, std::size_t capacity_bytes,
+            bool disparity_maps = false);
 
   // Starts a frame: tiles touched from now on are kept until the next frame starts.
   void begin_frame() { ++frame_; }
   // A demanded tile: true (and counted as a hit, marking it recently used) if cached. Sets
   // `was_prefetched` when this is the first demand of a prefetched tile.
-  bool demand(int camera, int tile, bool& was_prefetched);
-  bool contains(int camera, int tile) const { return view_.tiles[index(camera, tile)] != nullptr; }
+  bool demand(int camera, int tile, bool& was_prefetched, TileLayer layer = TileLayer::kImage);
+  bool contains(int camera, int tile, TileLayer layer = TileLayer::kImage) const {
+    return entries_.count(index(camera, tile, layer)) != 0;
+  }
   // Stores a decoded tile (grid.rect(tile) sized RGB8). Demanded inserts count as misses.
   void insert(int camera, int tile, std::vector<std::uint8_t> pixels, bool prefetched);
+  // Stores a disparity tile (grid.rect(tile) sized; render/depth_map.h's values).
+  void insert_disparities(int camera, int tile, std::vector<float> values, bool prefetched);
 
   const TiledLightFieldView& view() const { return view_; }
   const CacheCounters& counters() const { return counters_; }
@@ -50,17 +59,23 @@ class TileCache {
 
  private:
   struct Entry {
-    std::vector<std::uint8_t> pixels;
+    std::vector<std::uint8_t> pixels;  // an image tile's
+    std::vector<float> disparities;    // a disparity tile's
+    std::size_t bytes() const { return pixels.size() + sizeof(float) * disparities.size(); }
     std::list<std::size_t>::iterator lru;
     std::uint64_t frame = 0;
     bool prefetched_unused = false;
   };
-  std::size_t index(int camera, int tile) const {
-    return static_cast<std::size_t>(camera) * grid_.count() + tile;
+  // Image tiles first, then disparity tiles: the renderer's table index, plus per_layer_.
+  std::size_t index(int camera, int tile, TileLayer layer = TileLayer::kImage) const {
+    return (layer == TileLayer::kDisparity ? per_layer_ : 0) +
+           static_cast<std::size_t>(camera) * grid_.count() + tile;
   }
   void evict_for(std::size_t incoming);
+  void insert_entry(std::size_t key, Entry entry, bool prefetched);
 
   TileGrid grid_;
+  std::size_t per_layer_;  // tiles of one layer: cameras x tiles per image
   std::size_t capacity_;
   std::size_t bytes_ = 0;
   std::uint64_t frame_ = 0;

@@ -6,6 +6,20 @@ namespace lf::client {
 
 namespace proto = protocol;
 
+TileSource::Ticket TileSource::request_depth(TileId) {
+  throw ClientError(ClientError::Kind::kProtocol,
+                    "this tile source serves images only, not depth maps (fetch them over the "
+                    "protocol connection)");
+}
+
+TileSource::Ticket ConnectionTileSource::request_depth(TileId tile) {
+  proto::GetImage request = convert::tile_request(dataset_, geometry_, grid_, tile);
+  request.layer = proto::ImageLayer::kDepth;
+  const std::uint32_t id = connection_.send(request);
+  tiles_[id] = tile;
+  return id;
+}
+
 TileSource::Ticket ConnectionTileSource::request(TileId tile) {
   const std::uint32_t id =
       connection_.send(convert::tile_request(dataset_, geometry_, grid_, tile));

@@ -36,6 +36,10 @@ class TileSource {
 
   // Asks for one stored part; its answer is kept until receive() or take() takes it.
   virtual Ticket request(TileId tile) = 0;
+  // The same for a tile of the camera's depth map (GET_IMAGE's depth layer), answered as stored
+  // (ImageEncoding::kDepthDeflate). Throws ClientError (kProtocol) from a source that serves
+  // images only.
+  virtual Ticket request_depth(TileId tile);
   // The part asked for by `ticket`. Throws ClientError: kProtocol when the server refused it
   // (its reason in the text) or answered something else, kTimeout, kClosed when the source is
   // lost for good.
@@ -64,6 +68,7 @@ class ConnectionTileSource final : public TileSource {
       : connection_(connection), dataset_(std::move(dataset)), geometry_(geometry), grid_(grid) {}
 
   Ticket request(TileId tile) override;
+  Ticket request_depth(TileId tile) override;
   boost::asio::awaitable<StoredPart> receive(Ticket ticket,
                                              std::chrono::milliseconds timeout) override;
   bool arrived(Ticket ticket) const override;

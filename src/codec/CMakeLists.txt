@@ -1,4 +1,4 @@
 lf_add_library(codec
-  SOURCES jpeg.cpp png.cpp image_file.cpp pfm.cpp
+  SOURCES depth_tile.cpp jpeg.cpp png.cpp image_file.cpp pfm.cpp
   DEPS lf::common
-  PRIVATE_DEPS PkgConfig::TURBOJPEG PNG::PNG)
+  PRIVATE_DEPS PkgConfig::TURBOJPEG PNG::PNG ZLIB::ZLIB)

@@ -34,6 +34,9 @@ proto::Metadata metadata_of(const std::string& name, const Dataset& d) {
       .background = {s.background.r, s.background.g, s.background.b},
       .stored_bytes = stored,
       .recommended_focal_depth = s.focus ? s.focus->recommended_depth : 0.0,
+      .depth_maps = static_cast<std::uint8_t>(d.has_depth() ? 1 : 0),
+      .depth_disparity_low = d.has_depth() ? d.depth_disparity_range().low : 0.0,
+      .depth_disparity_high = d.has_depth() ? d.depth_disparity_range().high : 0.0,
   };
 }
 

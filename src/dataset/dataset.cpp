@@ -4,8 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "codec/depth_tile.h"
 #include "common/crc32.h"
-#include "dataset/depth_tile.h"
 #include "dataset/manifest.h"
 #include "dataset/pack_file.h"
 
@@ -107,16 +107,16 @@ Dataset Dataset::open(const fs::path& directory, Verify verify) {
   // they are decoded (or, with Verify::kFull, any change to them by their checksums).
   if (d.spec_.depth) {
     d.depth_crcs_ = manifest.depth_crcs;
-    d.depth_ = detail::open_pack(directory / kDepthPackFile,
-                                 {.geometry = &d.spec_.geometry,
-                                  .tiles_per_image = d.grid_.count(),
-                                  .held = d.part_,
-                                  .bytes = manifest.depth_pack_bytes,
-                                  .image_bytes = manifest.depth_bytes,
-                                  .image_crcs = manifest.depth_crcs},
-                                 verify, [](int, std::span<const std::uint8_t> bytes) {
-                                   detail::check_depth_tile_header(bytes);
-                                 });
+    d.depth_disparities_ = manifest.depth_disparities;
+    d.depth_ = detail::open_pack(
+        directory / kDepthPackFile,
+        {.geometry = &d.spec_.geometry,
+         .tiles_per_image = d.grid_.count(),
+         .held = d.part_,
+         .bytes = manifest.depth_pack_bytes,
+         .image_bytes = manifest.depth_bytes,
+         .image_crcs = manifest.depth_crcs},
+        verify, [](int, std::span<const std::uint8_t> bytes) { check_depth_tile_header(bytes); });
   }
   return d;
 }
@@ -192,6 +192,11 @@ std::uint32_t Dataset::depth_tile_crc(int camera, int tile) const {
   return held_depth_entry(camera, tile).crc;
 }
 
+DisparityRange Dataset::depth_disparity_range() const {
+  if (!has_depth()) throw Error("dataset " + name() + " has no depth maps");
+  return depth_disparities_;
+}
+
 std::uint32_t Dataset::depth_crc(int camera) const {
   if (!has_depth()) throw Error("dataset " + name() + " has no depth maps");
   return depth_crcs_[static_cast<std::size_t>(camera)];
@@ -209,7 +214,7 @@ void Dataset::decode_depth_tile_to(int camera, int tile, float* out, std::size_t
   const TileRect r = grid_.rect(tile);
   const std::span<const std::uint8_t> bytes = depth_tile_bytes(camera, tile);
   try {
-    detail::decode_depth_tile(bytes, r.width, r.height, out, pitch);
+    decode_depth_tile(bytes, r.width, r.height, out, pitch);
   } catch (const Error& e) {
     const std::string where = detail::camera_name(spec_.geometry, camera) + " depth tile " +
                               std::to_string(tile) + ": " + e.what();

@@ -20,6 +20,7 @@
 #include "common/file_io.h"
 #include "common/image.h"
 #include "common/mapped_file.h"
+#include "render/depth_map.h"
 #include "render/focus.h"
 #include "render/geometry.h"
 #include "render/tiles.h"
@@ -162,6 +163,10 @@ class Dataset {
   // Decodes one depth tile on its own: tile_grid().rect(tile) values at `out`, rows `pitch`
   // floats apart.
   void decode_depth_tile_to(int camera, int tile, float* out, std::size_t pitch) const;
+  // The disparities the maps hold (render/depth_map.h, as decode_all converts them): every value
+  // of every camera's map lies within it, a part's too. What an on-demand client needs to know
+  // which tiles a depth-corrected frame can read before it has the maps (compute_depth_footprint).
+  DisparityRange depth_disparity_range() const;
 
  private:
   using Entry = detail::PackEntry;
@@ -191,6 +196,7 @@ class Dataset {
   std::vector<std::uint32_t> image_crcs_;
   detail::MappedPack depth_;  // empty without depth
   std::vector<std::uint32_t> depth_crcs_;
+  DisparityRange depth_disparities_;
 };
 
 // One line for logs: "16x16 cameras, 256x256 px, jpeg q90 420 in 64 px tiles; images 9298612
@@ -240,8 +246,10 @@ class DatasetWriter {
     std::vector<std::uint8_t> present;
     std::vector<std::uint32_t> crcs;
   };
+  // `disparities`: a depth map's range, merged into depth_disparities_.
   void append(Store& store, const char* what, int camera,
-              const std::vector<std::vector<std::uint8_t>>& tiles);
+              const std::vector<std::vector<std::uint8_t>>& tiles,
+              std::optional<DisparityRange> disparities = std::nullopt);
 
   DatasetSpec spec_;
   TileGrid grid_;
@@ -258,6 +266,9 @@ class DatasetWriter {
   std::vector<std::uint32_t> whole_image_crcs_;
   std::vector<std::uint64_t> whole_depth_bytes_;
   std::vector<std::uint32_t> whole_depth_crcs_;
+  // The disparities of the depth maps added (or of the stored ones' sources); none yet before the
+  // first.
+  std::optional<DisparityRange> depth_disparities_;
 };
 
 // Writes the part of `whole` holding `cameras` to `directory` atomically, copying the stored

@@ -1,7 +1,7 @@
 #include <algorithm>
 
+#include "codec/depth_tile.h"
 #include "dataset/dataset.h"
-#include "dataset/depth_tile.h"
 #include "dataset/manifest.h"
 #include "dataset/pack_file.h"
 
@@ -105,6 +105,8 @@ void DatasetWriter::make_part_of(const Dataset& whole, CameraRange cameras) {
       whole_depth_bytes_[static_cast<std::size_t>(c)] = whole.depth_stored_bytes(c);
       whole_depth_crcs_[static_cast<std::size_t>(c)] = whole.depth_crc(c);
     }
+    // A part's range is its whole's, so that every part of one dataset says the same.
+    depth_disparities_ = whole.depth_disparity_range();
   }
 }
 
@@ -151,14 +153,18 @@ void DatasetWriter::add_depth(int camera, std::span<const float> depth) {
                   "where the ray meets nothing)");
     }
   }
-  // Deflate outside the lock, on the caller's thread.
+  // The range of the map as the renderer reads it, and the tiles deflated, outside the lock, on
+  // the caller's thread.
+  const std::vector<float> disparities = disparity_map_from_depth(g, depth);
+  const auto [low, high] = std::minmax_element(disparities.begin(), disparities.end());
+  const DisparityRange range{*low, *high};
   std::vector<std::vector<std::uint8_t>> tiles(static_cast<std::size_t>(grid_.count()));
   for (int t = 0; t < grid_.count(); ++t) {
     const TileRect r = grid_.rect(t);
-    tiles[static_cast<std::size_t>(t)] = detail::encode_depth_tile(
+    tiles[static_cast<std::size_t>(t)] = encode_depth_tile(
         depth.data() + static_cast<std::size_t>(r.y) * width + r.x, r.width, r.height, width);
   }
-  append(depth_, "depth map", camera, tiles);
+  append(depth_, "depth map", camera, tiles, range);
 }
 
 void DatasetWriter::add_stored_depth(const Dataset& source, int camera) {
@@ -183,11 +189,12 @@ void DatasetWriter::add_stored_depth(const Dataset& source, int camera) {
     const std::span<const std::uint8_t> bytes = source.depth_tile_bytes(camera, t);
     tiles[static_cast<std::size_t>(t)].assign(bytes.begin(), bytes.end());
   }
-  append(depth_, "depth map", camera, tiles);
+  append(depth_, "depth map", camera, tiles, source.depth_disparity_range());
 }
 
 void DatasetWriter::append(Store& store, const char* what, int camera,
-                           const std::vector<std::vector<std::uint8_t>>& tiles) {
+                           const std::vector<std::vector<std::uint8_t>>& tiles,
+                           std::optional<DisparityRange> disparities) {
   std::lock_guard lock(mutex_);
   if (store.present[static_cast<std::size_t>(camera)])
     throw Error(std::string(what) + " of camera " + std::to_string(camera) + " added twice");
@@ -197,6 +204,12 @@ void DatasetWriter::append(Store& store, const char* what, int camera,
   }
   store.crcs[static_cast<std::size_t>(camera)] = store.pack->append(camera, tiles);
   store.present[static_cast<std::size_t>(camera)] = 1;
+  if (disparities) {
+    depth_disparities_ = depth_disparities_
+                             ? DisparityRange{std::min(depth_disparities_->low, disparities->low),
+                                              std::max(depth_disparities_->high, disparities->high)}
+                             : *disparities;
+  }
 }
 
 void DatasetWriter::commit() {
@@ -226,6 +239,7 @@ void DatasetWriter::commit() {
     manifest.depth_bytes.resize(depth_.crcs.size());
     for (int c = 0; c < g.camera_count(); ++c)
       manifest.depth_bytes[static_cast<std::size_t>(c)] = depth_.pack->image_bytes(c);
+    manifest.depth_disparities = depth_disparities_.value_or(DisparityRange{});
   }
   if (is_part_) {
     // Every camera as the whole has it; those held are the same bytes.

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <set>
 
-#include "dataset/depth_tile.h"
+#include "codec/depth_tile.h"
 
 namespace lf::detail {
 namespace {
@@ -148,7 +148,8 @@ json to_json(const Manifest& m) {
     out["depth"] = {{"file", kDepthPackFile},
                     {"bytes", m.depth_pack_bytes},
                     {"encoding", kDepthEncoding},
-                    {"images", image_list(g, m.depth_bytes, m.depth_crcs)}};
+                    {"images", image_list(g, m.depth_bytes, m.depth_crcs)},
+                    {"disparity_range", {m.depth_disparities.low, m.depth_disparities.high}}};
   }
   if (m.is_part) {
     out["part"] = {{"cameras", {m.part_cameras.first, m.part_cameras.end}},
@@ -246,7 +247,7 @@ Manifest parse_manifest(const std::string& manifest_text) {
 
   if (const auto depth = root.find("depth"); depth != root.end()) {
     if (!depth->is_object()) fail("depth", "must be an object");
-    only_keys(*depth, "depth", {"file", "bytes", "encoding", "images"});
+    only_keys(*depth, "depth", {"file", "bytes", "encoding", "images", "disparity_range"});
     if (text(member(*depth, "depth", "file"), "depth.file") != kDepthPackFile)
       fail("depth.file", std::string("must be \"") + kDepthPackFile + "\"");
     m.depth_pack_bytes = static_cast<std::uint64_t>(
@@ -258,6 +259,13 @@ Manifest parse_manifest(const std::string& manifest_text) {
     }
     parse_image_list(member(*depth, "depth", "images"), "depth.images", g, m.depth_bytes,
                      m.depth_crcs);
+    const json& range = member(*depth, "depth", "disparity_range");
+    if (!range.is_array() || range.size() != 2)
+      fail("depth.disparity_range", "must be [low, high]");
+    m.depth_disparities = {number(range[0], "depth.disparity_range[0]"),
+                           number(range[1], "depth.disparity_range[1]")};
+    if (!(m.depth_disparities.low <= m.depth_disparities.high))
+      fail("depth.disparity_range", "low is above high");
     s.depth = true;
   }
 

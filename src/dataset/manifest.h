@@ -27,6 +27,8 @@ struct Manifest {
   std::uint64_t depth_pack_bytes = 0;
   std::vector<std::uint32_t> depth_crcs;
   std::vector<std::uint64_t> depth_bytes;
+  // With spec.depth: the disparities the maps hold (the whole's, for a part).
+  DisparityRange depth_disparities;
 };
 
 nlohmann::json to_json(const Manifest& manifest);

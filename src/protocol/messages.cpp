@@ -20,16 +20,28 @@ auto underlying(T v) {
 // length only and the bytes are left out (counted in omitted), for encode_prefix.
 class FieldWriter {
  public:
-  FieldWriter(std::vector<std::uint8_t>& out, bool with_data) : w_(out), with_data_(with_data) {}
+  FieldWriter(std::vector<std::uint8_t>& out, bool with_data)
+      : out_(out), w_(out), with_data_(with_data) {}
   void u8(auto v) { w_.u8(static_cast<std::uint8_t>(underlying(v))); }
   void u16(auto v) { w_.u16(static_cast<std::uint16_t>(underlying(v))); }
   void u32(std::uint32_t v) { w_.u32(v); }
   void u64(std::uint64_t v) { w_.u64(v); }
   void f64(double v) { w_.f64(v); }
-  // A message's last field, optional: written only when not zero, so that a message without it is
-  // byte for byte what it was before the field existed.
+  // A message's last fields, optional, in order: written up to the last that is not zero (finish()
+  // cuts the zeros after it), so that a message without them is byte for byte what it was before
+  // they existed.
   void trailing_f64(double v) {
-    if (v != 0) f64(v);
+    begin_trailing();
+    f64(v);
+    if (v != 0) kept_ = out_.size();
+  }
+  void trailing_u8(auto v) {
+    begin_trailing();
+    u8(v);
+    if (underlying(v) != 0) kept_ = out_.size();
+  }
+  void finish() {
+    if (kept_ != kNoTrailing) out_.resize(kept_);
   }
   void vec3(const Vec3& v) {
     f64(v.x);
@@ -65,6 +77,14 @@ class FieldWriter {
   std::size_t omitted() const { return omitted_; }
 
  private:
+  static constexpr std::size_t kNoTrailing = ~std::size_t{0};
+  void begin_trailing() {
+    if (kept_ == kNoTrailing) kept_ = out_.size();
+  }
+
+  std::vector<std::uint8_t>& out_;
+  std::size_t kept_ =
+      kNoTrailing;  // where the message ends: after its last non-zero trailing field
   Writer w_;
   bool with_data_;
   std::size_t omitted_ = 0;
@@ -85,17 +105,26 @@ class FieldReader {
   void u32(std::uint32_t& v) { v = r_.u32(); }
   void u64(std::uint64_t& v) { v = r_.u64(); }
   void f64(double& v) { v = r_.f64(); }
-  // Absent unless a whole value is left (fewer bytes are trailing bytes). Present, it must not be
-  // 0 (which a sender leaves out), so that every message has one encoding.
+  // Each absent (0) unless a whole value is left, and every one after an absent one absent too
+  // (fewer bytes are trailing bytes). The last present must not be 0 (a sender leaves it out), so
+  // that every message has one encoding.
   void trailing_f64(double& v) {
-    if (r_.remaining() < 8) {
-      v = 0;
-      return;
+    v = 0;
+    if (trailing_present(8)) {
+      v = r_.f64();
+      last_trailing_zero_ = v == 0;
     }
-    v = r_.f64();
-    zero_tail_ = zero_tail_ || v == 0;
   }
-  bool zero_tail() const { return zero_tail_; }
+  template <class T>
+  void trailing_u8(T& v) {
+    v = static_cast<T>(0);
+    if (trailing_present(1)) {
+      const std::uint8_t byte = r_.u8();
+      v = static_cast<T>(byte);
+      last_trailing_zero_ = byte == 0;
+    }
+  }
+  bool zero_tail() const { return last_trailing_zero_; }
   void vec3(Vec3& v) {
     f64(v.x);
     f64(v.y);
@@ -125,8 +154,15 @@ class FieldReader {
   const Reader& reader() const { return r_; }
 
  private:
+  // Whether the next trailing field, of `bytes`, is present; once one is not, none after it is.
+  bool trailing_present(std::size_t bytes) {
+    tail_ended_ = tail_ended_ || r_.remaining() < bytes;
+    return !tail_ended_;
+  }
+
   Reader r_;
-  bool zero_tail_ = false;
+  bool tail_ended_ = false;
+  bool last_trailing_zero_ = false;
 };
 
 // Header, payload, then the length patched in: the one place a frame's length is written.
@@ -137,6 +173,7 @@ void append_message(std::vector<std::uint8_t>& out, std::uint32_t request_id, co
   append_header(out, M::kType, request_id, 0, flags);
   FieldWriter writer(out, with_data);
   M::fields(message, writer);
+  writer.finish();
   const auto length =
       static_cast<std::uint32_t>(out.size() - start - kHeaderBytes + writer.omitted());
   for (std::size_t i = 0; i < 4; ++i) {
@@ -155,7 +192,7 @@ Decoded decode_as(std::span<const std::uint8_t> payload) {
     return out;
   }
   if (reader.zero_tail()) {
-    out.what = std::string(M::kName) + " payload's optional last field is present but 0";
+    out.what = std::string(M::kName) + " payload's last optional field is present but 0";
     return out;
   }
   if constexpr (requires { message.out_of_range(); }) {
@@ -233,12 +270,21 @@ std::string DatasetList::out_of_range() const {
 }
 
 std::string Metadata::out_of_range() const {
+  if (depth_maps > 1) return "depth_maps " + std::to_string(depth_maps) + " is not 0 or 1";
+  if (depth_maps == 0 && (depth_disparity_low != 0 || depth_disparity_high != 0))
+    return "a depth disparity range without depth maps";
+  if (!(depth_disparity_low <= depth_disparity_high))
+    return "depth disparity range's low is above its high (or not a number)";
   return first_of({image_encoding_problem(encoding), subsampling_problem(subsampling)});
 }
 
 std::string GetImage::out_of_range() const {
   const auto e = static_cast<unsigned>(encoding);
   if (e > 2) return "wanted encoding " + std::to_string(e) + " is not 0, 1 or 2";
+  const auto l = static_cast<unsigned>(layer);
+  if (l > 1) return "layer " + std::to_string(l) + " is not 0 (image) or 1 (depth)";
+  if (layer == ImageLayer::kDepth && encoding != WantedEncoding::kStored)
+    return "depth tiles are sent as stored only (wanted encoding 0)";
   if ((rect.width == 0) != (rect.height == 0)) {
     return "tile rectangle has a zero width or height but not both";
   }
@@ -246,7 +292,8 @@ std::string GetImage::out_of_range() const {
 }
 
 std::string ImageData::out_of_range() const {
-  return image_encoding_problem(encoding);
+  const auto v = static_cast<unsigned>(encoding);
+  return v > 2 ? "encoding " + std::to_string(v) + " is not 0 (raw), 1 (jpeg) or 2 (depth)" : "";
 }
 
 std::string GetDataset::out_of_range() const {

@@ -83,10 +83,14 @@ enum class ErrorCode : std::uint16_t {
 };
 std::string to_string(ErrorCode code);
 
-enum class ImageEncoding : std::uint8_t { kRaw = 0, kJpeg = 1 };
+// kDepthDeflate: a depth tile as datasets store it (docs/dataset-format.md "Depth maps"); only in
+// IMAGE, answering a GET_IMAGE of ImageLayer::kDepth.
+enum class ImageEncoding : std::uint8_t { kRaw = 0, kJpeg = 1, kDepthDeflate = 2 };
 // What a client wants an image sent as.
 enum class WantedEncoding : std::uint8_t { kStored = 0, kRaw = 1, kJpeg = 2 };
 enum class Subsampling : std::uint8_t { k420 = 0, k444 = 1 };
+// Which of a camera's rasters GET_IMAGE asks for: its image, or its depth map.
+enum class ImageLayer : std::uint8_t { kImage = 0, kDepth = 1 };
 
 // A pixel rectangle of a camera image, raster coordinates; width = height = 0 means the whole
 // image.
@@ -198,9 +202,13 @@ struct Metadata {
   std::uint16_t tile_size = 0;  // 0: images stored whole
   std::array<std::uint8_t, 3> background{};
   std::uint64_t stored_bytes = 0;  // all images as stored: what a dataset stream carries
-  // Optional, last: the focal depth the dataset recommends (dataset.h's SceneFocus); 0, none, is
-  // not sent.
+  // Optional, last (each 0 when absent): the focal depth the dataset recommends (dataset.h's
+  // SceneFocus; 0, none); whether the dataset has depth maps (1) and the disparities they hold
+  // (dataset.h's depth_disparity_range), which a client needs to know which depth tiles a frame
+  // reads (render/footprint.h's compute_depth_footprint).
   double recommended_focal_depth = 0;
+  std::uint8_t depth_maps = 0;
+  double depth_disparity_low = 0, depth_disparity_high = 0;
   static void fields(auto& m, auto& io) {
     io.string(m.dataset, kMaxNameBytes);
     io.u16(m.cameras_u);
@@ -219,6 +227,9 @@ struct Metadata {
     for (auto& channel : m.background) io.u8(channel);
     io.u64(m.stored_bytes);
     io.trailing_f64(m.recommended_focal_depth);
+    io.trailing_u8(m.depth_maps);
+    io.trailing_f64(m.depth_disparity_low);
+    io.trailing_f64(m.depth_disparity_high);
   }
   std::string out_of_range() const;
   friend bool operator==(const Metadata&, const Metadata&) = default;
@@ -231,12 +242,15 @@ struct GetImage {
   std::uint16_t camera_j = 0, camera_k = 0;
   PixelRect rect;
   WantedEncoding encoding = WantedEncoding::kStored;
+  // Optional, last: the depth layer's tiles are sent as stored only (kStored).
+  ImageLayer layer = ImageLayer::kImage;
   static void fields(auto& m, auto& io) {
     io.string(m.dataset, kMaxNameBytes);
     io.u16(m.camera_j);
     io.u16(m.camera_k);
     io.rect(m.rect);
     io.u8(m.encoding);
+    io.trailing_u8(m.layer);
   }
   std::string out_of_range() const;
   friend bool operator==(const GetImage&, const GetImage&) = default;

@@ -23,6 +23,12 @@ namespace lf {
 // rows count downwards and cameras upwards (geometry.h's focal shear of the point's plane).
 double row_disparity_ratio(const SlabGeometry& geometry);
 
+// The disparities a light field's maps hold, at most: every value of every map lies in [low, high].
+struct DisparityRange {
+  double low = 0, high = 0;
+  friend bool operator==(const DisparityRange&, const DisparityRange&) = default;
+};
+
 // One camera's disparity map from its depth map (both S x T): focal_disparity_from_depth of each
 // value, du / ds for +infinity, held within +-kMaxFocalDisparity (a surface nearer the camera
 // plane than any view can focus on is held at that limit). Throws lf::Error for a size other than S
@@ -30,6 +36,10 @@ double row_disparity_ratio(const SlabGeometry& geometry);
 // there).
 std::vector<float> disparity_map_from_depth(const SlabGeometry& geometry,
                                             std::span<const float> depth);
+
+// The same in place for any part of a map (a tile, as an on-demand client receives it): each of
+// `values`, a depth, becomes its disparity. Throws lf::Error for a value that is not a depth.
+void disparities_from_depths(const SlabGeometry& geometry, std::span<float> values);
 
 // Throws lf::Error, saying how to get them, when `scheme` needs depth maps (needs_depth) and the
 // light field has none, or a number of them other than its cameras'.

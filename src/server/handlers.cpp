@@ -147,15 +147,18 @@ void handle(Connection& c, const Request& r, const proto::Bye&) {
 // ---- GET_IMAGE ------------------------------------------------------------------------------
 
 // A stored tile, straight from the dataset's mapping.
-void send_stored_tile(Connection& c, std::uint32_t id, const Dataset& d, int camera, int tile) {
+void send_stored_tile(Connection& c, std::uint32_t id, const Dataset& d, int camera, int tile,
+                      proto::ImageLayer layer = proto::ImageLayer::kImage) {
   const SlabGeometry& g = d.geometry();
+  const bool depth = layer == proto::ImageLayer::kDepth;
   const proto::ImageData image{
       .camera_j = static_cast<std::uint16_t>(camera % g.cameras_u),
       .camera_k = static_cast<std::uint16_t>(camera / g.cameras_u),
       .rect = convert::wire_rect(d.tile_grid().rect(tile)),
-      .encoding = convert::wire_encoding(d.spec().encoding),
-      .crc32 = d.tile_crc(camera, tile),
-      .data = d.tile_bytes(camera, tile),
+      .encoding =
+          depth ? proto::ImageEncoding::kDepthDeflate : convert::wire_encoding(d.spec().encoding),
+      .crc32 = depth ? d.depth_tile_crc(camera, tile) : d.tile_crc(camera, tile),
+      .data = depth ? d.depth_tile_bytes(camera, tile) : d.tile_bytes(camera, tile),
   };
   std::vector<std::uint8_t> head = c.loop().take_head();
   proto::append_prefix(head, id, image);
@@ -241,6 +244,34 @@ std::string rect_problem(const proto::PixelRect& rect, const SlabGeometry& g) {
          std::to_string(g.image_width) + "x" + std::to_string(g.image_height) + " image";
 }
 
+// A GET_IMAGE of a camera's depth map: its stored tiles, straight from the mapping (GET_IMAGE's
+// range check has made sure they are wanted as stored).
+void send_depth(Connection& c, const Request& r, const proto::GetImage& m, const Dataset& d,
+                int camera) {
+  if (!d.has_depth()) {
+    c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
+                  "dataset " + m.dataset +
+                      " has no depth maps (lfgen depth DATASET estimates them from its images)");
+    return;
+  }
+  const TileGrid& grid = d.tile_grid();
+  if (m.rect.whole()) {
+    for (int t = 0; t < grid.count(); ++t)
+      send_stored_tile(c, r.id, d, camera, t, proto::ImageLayer::kDepth);
+    c.log_access("depth {} ({},{})", m.dataset, m.camera_j, m.camera_k);
+    return;
+  }
+  const int tile = grid.tile_at(m.rect.x, m.rect.y);
+  if (convert::wire_rect(grid.rect(tile)) != m.rect) {
+    c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
+                  "depth maps are sent whole or in their stored tiles only (" +
+                      std::to_string(grid.tile_size()) + " px, from the top left)");
+    return;
+  }
+  send_stored_tile(c, r.id, d, camera, tile, proto::ImageLayer::kDepth);
+  c.log_access("depth tile {} ({},{}) #{}", m.dataset, m.camera_j, m.camera_k, tile);
+}
+
 void handle(Connection& c, const Request& r, const proto::GetImage& m) {
   const int index = find_dataset(c, r.id, m.dataset);
   if (index < 0) return;
@@ -258,6 +289,10 @@ void handle(Connection& c, const Request& r, const proto::GetImage& m) {
   if (!d.holds(camera)) {
     c.reply_error(r.id, proto::ErrorCode::kNotHeld,
                   not_held_message(c.shared().catalog.at(index), camera));
+    return;
+  }
+  if (m.layer == proto::ImageLayer::kDepth) {
+    send_depth(c, r, m, d, camera);
     return;
   }
   const proto::ImageEncoding stored = convert::wire_encoding(d.spec().encoding);

@@ -227,17 +227,40 @@ TEST_CASE("--focus: every model renders every frame on the plane asked for, the 
   const auto automatic = testing::run_command(f.loadgen("--mode remote --focus auto"));
   CHECK(automatic.exit_code == 2);
   CHECK(automatic.output.find("--focus auto") != std::string::npos);
-  // The depth-corrected scheme only the server renders.
-  const auto corrected =
-      testing::run_command(f.loadgen("--mode ondemand --scheme depth-corrected"));
+  // The depth-corrected scheme needs the depth maps, which local clients do not download, room
+  // members that want the views alone do not render from, and the HTTP listener does not serve.
+  const auto corrected = testing::run_command(f.loadgen("--mode local --scheme depth-corrected"));
   CHECK(corrected.exit_code == 2);
-  CHECK(corrected.output.find("--scheme depth-corrected is rendered by the server alone") !=
+  CHECK(corrected.output.find("--scheme depth-corrected needs the depth maps") !=
         std::string::npos);
-  CHECK(corrected.output.find("ondemand clients render themselves") != std::string::npos);
+  CHECK(corrected.output.find("local clients render themselves") != std::string::npos);
   const auto views = testing::run_command(
       f.loadgen("--mode room --room-views --clients 2 --scheme depth-corrected"));
   CHECK(views.exit_code == 2);
   CHECK(views.output.find("--room-views members render themselves") != std::string::npos);
+  const auto http = testing::run_command(
+      f.loadgen("--mode ondemand --scheme depth-corrected --http-tiles 127.0.0.1:1"));
+  CHECK(http.exit_code == 2);
+  CHECK(http.output.find("which --http-tiles does not serve") != std::string::npos);
+}
+
+TEST_CASE("depth-corrected runs: on-demand clients fetch the maps, remote ones leave them") {
+  testing::TempDir depth;
+  testing::write_depth_dataset(depth / "depth");
+  Fixture f({"--dataset", (depth / "depth").string()});
+  for (const char* mode : {"ondemand", "remote"}) {
+    CAPTURE(mode);
+    const auto run = testing::run_command(f.loadgen(std::string("--mode ") + mode +
+                                                    " --dataset depth --clients 2 --frames 6"
+                                                    " --size 40x30 --scheme depth-corrected"));
+    REQUIRE_MESSAGE(run.exit_code == 0, run.output);
+    const auto rows = read_csv(f.dir / "out" / "frames.csv");
+    REQUIRE(rows.size() == 12);
+    for (const auto& row : rows) {
+      CHECK(row.at("error").empty());
+      CHECK(row.at("scheme") == "depth-corrected");
+    }
+  }
 }
 
 TEST_CASE("open loop: frames are due at the requested Poisson rate") {

@@ -77,6 +77,53 @@ TEST_CASE("local, remote and on-demand give identical pixels") {
   }
 }
 
+TEST_CASE("depth-corrected on demand: the maps' tiles fetched with the images, the same pixels") {
+  testing::TempDir dir;
+  testing::write_depth_dataset(dir / "depth");
+  testing::write_test_datasets(dir.path());
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "depth").string(), "--dataset", (dir / "tiled").string()});
+  const Dataset d = Dataset::open(dir / "depth");
+  const SlabGeometry& g = d.geometry();
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect(io, server.port());
+    ModelOptions options;
+    options.dataset = "depth";
+    options.scheme = Scheme::kDepthCorrected;
+    auto model = co_await make_model(Mode::kOnDemand, *c, options);
+    CHECK(depth_range(model->dataset()) == d.depth_disparity_range());
+    Image frame;
+    for (const Vec3 eye : {Vec3{0.3, -0.2, 3}, Vec3{-0.4, 0.35, 5}, Vec3{0.05, 0.1, 2}}) {
+      CAPTURE(eye.x);
+      Viewer viewer = viewer_at(g, {0, eye, std::nullopt}, 44, 36);
+      Footprint footprint;
+      compute_depth_footprint(g, viewer, d.depth_disparity_range(), 16, footprint);
+      REQUIRE(footprint.tile_count() > 0);
+      FrameCost cost = co_await model->render_frame(viewer, frame);
+      // Each footprint tile twice (image and disparity map), from the cache or fetched.
+      CHECK(cost.fetched + cost.cache_hits == 2 * footprint.tile_count());
+      CHECK(frame.pixels == local_reference(dir / "depth", viewer, Scheme::kDepthCorrected).pixels);
+      cost = co_await model->render_frame(viewer, frame);
+      CHECK(cost.fetched == 0);
+      CHECK(cost.bytes == 0);
+    }
+  });
+  // A dataset without depth maps: refused when the model is made, saying so.
+  testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {
+    auto c = co_await connect(io, server.port());
+    ModelOptions options;
+    options.dataset = "tiled";
+    options.scheme = Scheme::kDepthCorrected;
+    std::string what;
+    try {
+      co_await make_model(Mode::kOnDemand, *c, options);
+    } catch (const std::exception& e) {
+      what = e.what();
+    }
+    CHECK(what.find("dataset tiled has no depth maps") != std::string::npos);
+  });
+}
+
 TEST_CASE("the local model contacts the server only for the download") {
   Fixture f;
   testing::run_client([&](asio::io_context& io) -> asio::awaitable<void> {

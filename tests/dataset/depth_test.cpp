@@ -1,16 +1,17 @@
 // Depth maps in datasets (docs/dataset-format.md, "Depth maps"): stored bit for bit, checked,
 // refused when they are not depths, carried by parts and copies, decoded as disparity maps.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
 
+#include "codec/depth_tile.h"
 #include "common/crc32.h"
 #include "common/error.h"
 #include "common/file_io.h"
 #include "dataset/dataset.h"
 #include "dataset/decoded.h"
-#include "dataset/depth_tile.h"
 #include "dataset/pack_format.h"
 #include "render/depth_map.h"
 #include "testing/testing.h"
@@ -171,6 +172,40 @@ TEST_CASE("decode_all reads depth maps as the renderer does: disparity maps") {
   CHECK(view.disparities[7] == lf.disparities[7].data());
 }
 
+TEST_CASE("the manifest holds the disparities the maps hold, exactly their least and greatest") {
+  testing::TempDir dir;
+  const DatasetSpec spec = depth_spec(Encoding::kJpeg, 8);
+  write_depth_dataset(dir / "ds", spec);
+  const Dataset d = Dataset::open(dir / "ds");
+  const DecodedLightField lf = decode_all(d, 2);
+  float low = lf.disparities[0][0], high = low;
+  for (const std::vector<float>& map : lf.disparities) {
+    for (const float value : map) {
+      low = std::min(low, value);
+      high = std::max(high, value);
+    }
+  }
+  CHECK(d.depth_disparity_range() == DisparityRange{low, high});
+  CHECK(low < high);
+
+  // A part says its whole's range; a dataset without depth has none.
+  write_dataset_part(d, split_range(d.geometry(), 3, 1), dir / "part", false);
+  CHECK(Dataset::open(dir / "part").depth_disparity_range() == d.depth_disparity_range());
+  write_depth_dataset(dir / "plain", depth_spec(Encoding::kJpeg, 8, false));
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "plain").depth_disparity_range(),
+                       "dataset plain has no depth maps", Error);
+
+  // The field is required, and low must not be above high.
+  auto manifest = nlohmann::json::parse(read_text_file(dir / "ds" / kManifestFile));
+  manifest["depth"]["disparity_range"] = {2.0, 1.0};
+  write_file_atomic(dir / "ds" / kManifestFile, manifest.dump());
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains("depth.disparity_range"),
+                       Error);
+  manifest["depth"].erase("disparity_range");
+  write_file_atomic(dir / "ds" / kManifestFile, manifest.dump());
+  CHECK_THROWS_WITH_AS(Dataset::open(dir / "ds"), doctest::Contains("disparity_range"), Error);
+}
+
 TEST_CASE("the writer refuses values that are not depths, and a dataset missing a depth map") {
   testing::TempDir dir;
   const DatasetSpec spec = depth_spec(Encoding::kRaw, 8);
@@ -296,20 +331,20 @@ TEST_CASE("a corrupt depth tile: its checksum at full verification, else Corrupt
 
 TEST_CASE("a depth tile decodes only to exactly its own size") {
   const std::vector<float> values(6 * 4, 2.5f);
-  const auto stored = detail::encode_depth_tile(values.data(), 6, 4, 6);
+  const auto stored = encode_depth_tile(values.data(), 6, 4, 6);
   std::vector<float> out(64);
-  CHECK_NOTHROW(detail::decode_depth_tile(stored, 6, 4, out.data(), 6));
+  CHECK_NOTHROW(decode_depth_tile(stored, 6, 4, out.data(), 6));
   CHECK(out[23] == 2.5f);
-  CHECK_THROWS_WITH_AS(detail::decode_depth_tile(stored, 6, 5, out.data(), 6),
+  CHECK_THROWS_WITH_AS(decode_depth_tile(stored, 6, 5, out.data(), 6),
                        "inflates to 96 bytes, a 6x5 depth tile is 120", Error);
-  CHECK_THROWS_WITH_AS(detail::decode_depth_tile(stored, 5, 4, out.data(), 5),
+  CHECK_THROWS_WITH_AS(decode_depth_tile(stored, 5, 4, out.data(), 5),
                        "inflates to more than the 80 bytes of a 5x4 depth tile", Error);
   auto trailing = stored;
   trailing.push_back(0);
-  CHECK_THROWS_WITH_AS(detail::decode_depth_tile(trailing, 6, 4, out.data(), 6),
+  CHECK_THROWS_WITH_AS(decode_depth_tile(trailing, 6, 4, out.data(), 6),
                        "has 1 bytes after its deflate stream", Error);
   const std::vector<std::uint8_t> truncated(stored.begin(), stored.end() - 3);
-  CHECK_THROWS_WITH_AS(detail::decode_depth_tile(truncated, 6, 4, out.data(), 6),
+  CHECK_THROWS_WITH_AS(decode_depth_tile(truncated, 6, 4, out.data(), 6),
                        doctest::Contains("does not inflate"), Error);
 }
 

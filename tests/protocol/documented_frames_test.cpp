@@ -57,6 +57,11 @@ TEST_CASE("the protocol document's example frames are real") {
       {"WELCOME", encode_frame(1, Welcome{1, 15, 65536, 64, "lfserver"})},
       {"GET_IMAGE",
        encode_frame(3, GetImage{"default", 7, 8, {64, 128, 64, 64}, WantedEncoding::kStored})},
+      {"GET_IMAGE_DEPTH",
+       encode_frame(
+           3,
+           GetImage{
+               "default", 7, 8, {64, 128, 64, 64}, WantedEncoding::kStored, ImageLayer::kDepth})},
       {"IMAGE_PREFIX",
        encode_prefix(3,
                      ImageData{7, 8, {64, 128, 64, 64}, ImageEncoding::kJpeg, 0x1a2b3c4d, jpeg})},

@@ -127,7 +127,7 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
         const Decoded d = decode_payload(header, explicit_zero);
         CHECK_FALSE(d.ok);
         CHECK(d.error == ErrorCode::kMalformed);
-        CHECK(d.what.find("optional last field is present but 0") != std::string::npos);
+        CHECK(d.what.find("last optional field is present but 0") != std::string::npos);
       }
     }
     std::vector<std::uint8_t> longer(payload.begin(), payload.end());
@@ -135,8 +135,83 @@ TEST_CASE("every truncation of every message is malformed, and so are trailing b
     const Decoded d = decode_payload(header, longer);
     CHECK_FALSE(d.ok);
     CHECK(d.error == ErrorCode::kMalformed);
-    CHECK(d.what.find("trailing bytes") != std::string::npos);
+    // Where a one-byte optional field may follow (GET_IMAGE's layer, METADATA's depth flag), the
+    // byte is that field, present but 0.
+    CHECK((d.what.find("trailing bytes") != std::string::npos ||
+           d.what.find("last optional field is present but 0") != std::string::npos));
   }
+}
+
+TEST_CASE("several optional last fields: written up to the last that is not zero, read in order") {
+  Metadata m;
+  m.dataset = "d";
+  const auto payload_of = [](const Message& message) {
+    const auto frame = encode_frame(1, message);
+    return std::vector<std::uint8_t>(frame.begin() + kHeaderBytes, frame.end());
+  };
+  const auto decode = [](MessageType type, const std::vector<std::uint8_t>& payload) {
+    FrameHeader h;
+    h.type = type;
+    return decode_payload(h, payload);
+  };
+  const std::size_t bare = payload_of(m).size();
+  // A dataset with depth maps and no recommended depth: the recommended depth is sent as 0, and
+  // a disparity range of zero width at 0 is the flag alone.
+  m.depth_maps = 1;
+  CHECK(payload_of(m).size() == bare + 9);
+  m.depth_disparity_high = 2.5;
+  auto payload = payload_of(m);
+  REQUIRE(payload.size() == bare + 25);
+  Decoded d = decode(Metadata::kType, payload);
+  REQUIRE_MESSAGE(d.ok, d.what);
+  CHECK(std::get<Metadata>(d.message) == m);
+  // Every shorter tail that ends in a whole field decodes as the message with the rest 0, but for
+  // one ending in a field that is 0 (recommended, low): it has another encoding, shorter.
+  Metadata prefix = m;
+  prefix.depth_disparity_high = 0;
+  d = decode(Metadata::kType, {payload.begin(), payload.end() - 8});
+  CHECK_FALSE(d.ok);  // ends in low = 0
+  CHECK(d.what.find("last optional field is present but 0") != std::string::npos);
+  d = decode(Metadata::kType, {payload.begin(), payload.end() - 16});
+  REQUIRE_MESSAGE(d.ok, d.what);
+  CHECK(std::get<Metadata>(d.message) == prefix);
+  d = decode(Metadata::kType, {payload.begin(), payload.end() - 17});
+  CHECK_FALSE(d.ok);  // ends in recommended = 0
+  for (const std::size_t cut : {1, 2, 7, 10, 18, 24}) {
+    CAPTURE(cut);
+    d = decode(Metadata::kType, {payload.begin(), payload.end() - static_cast<long>(cut)});
+    CHECK_FALSE(d.ok);
+    CHECK(d.error == ErrorCode::kMalformed);
+  }
+  // The range must be a range, and only with depth maps.
+  m.depth_disparity_low = 3;
+  d = decode(Metadata::kType, payload_of(m));
+  CHECK(d.error == ErrorCode::kOutOfRange);
+  CHECK(d.what.find("low is above its high") != std::string::npos);
+  m.depth_disparity_low = -1;
+  m.depth_maps = 0;
+  d = decode(Metadata::kType, payload_of(m));
+  CHECK(d.error == ErrorCode::kOutOfRange);
+  m.depth_maps = 2;
+  CHECK(decode(Metadata::kType, payload_of(m)).error == ErrorCode::kOutOfRange);
+
+  // GET_IMAGE's layer: absent for images, one byte for depth, as stored only.
+  GetImage g{"d", 1, 2, {0, 0, 16, 16}, WantedEncoding::kStored};
+  const std::size_t image_bytes = payload_of(g).size();
+  g.layer = ImageLayer::kDepth;
+  payload = payload_of(g);
+  REQUIRE(payload.size() == image_bytes + 1);
+  d = decode(GetImage::kType, payload);
+  REQUIRE_MESSAGE(d.ok, d.what);
+  CHECK(std::get<GetImage>(d.message) == g);
+  payload.back() = 0;
+  CHECK(decode(GetImage::kType, payload).error == ErrorCode::kMalformed);
+  payload.back() = 2;
+  CHECK(decode(GetImage::kType, payload).what.find("layer 2") != std::string::npos);
+  g.encoding = WantedEncoding::kRaw;
+  d = decode(GetImage::kType, payload_of(g));
+  CHECK(d.error == ErrorCode::kOutOfRange);
+  CHECK(d.what.find("depth tiles are sent as stored only") != std::string::npos);
 }
 
 TEST_CASE("fields out of range are refused with what is wrong") {

@@ -54,38 +54,10 @@ const proto::ErrorReply& as_error(const testing::Reply& r) {
   return as<proto::ErrorReply>(r);
 }
 
-// A small tiled JPEG dataset with a depth map per camera: blocks of depth around D, each
-// camera's own, so that depth-corrected frames read every part of the rules.
-void write_depth_dataset(const std::filesystem::path& dir) {
-  DatasetSpec spec;
-  SlabGeometry& g = spec.geometry;
-  g.cameras_u = 5;
-  g.cameras_v = 4;
-  g.camera_spacing_u = g.camera_spacing_v = 0.5;
-  g.focal_distance = 4;
-  g.image_width = 48;
-  g.image_height = 40;
-  g.pixel_pitch_s = g.pixel_pitch_t = 2.0 / 48;
-  spec.tile_size = 16;
-  spec.depth = true;
-  DatasetWriter writer(dir, spec, false);
-  for (int c = 0; c < g.camera_count(); ++c) {
-    writer.add_image(c, testing::smooth_image(48, 40, static_cast<std::uint64_t>(c)));
-    std::vector<float> depth(48 * 40);
-    for (int y = 0; y < 40; ++y) {
-      for (int x = 0; x < 48; ++x)
-        depth[static_cast<std::size_t>(y) * 48 + x] =
-            3.2f + 0.3f * static_cast<float>((x / 8 + y / 8 + c) % 4);
-    }
-    writer.add_depth(c, depth);
-  }
-  writer.commit();
-}
-
 TEST_CASE("depth-corrected frames: the local renderer's pixels, or an error that says why not") {
   testing::TempDir dir;
   testing::write_test_datasets(dir.path());
-  write_depth_dataset(dir / "depth");
+  testing::write_depth_dataset(dir / "depth");
   const std::vector<std::string> datasets = {"--dataset", (dir / "depth").string(), "--dataset",
                                              (dir / "tiled").string()};
   const Dataset d = Dataset::open(dir / "depth");
@@ -144,6 +116,82 @@ TEST_CASE("depth-corrected frames: the local renderer's pixels, or an error that
                                         : "depth maps of dataset depth do not fit beside") !=
           std::string::npos);
   }
+}
+
+TEST_CASE("depth maps served: METADATA's range, GET_IMAGE's depth layer as stored") {
+  testing::TempDir dir;
+  testing::write_test_datasets(dir.path());
+  testing::write_depth_dataset(dir / "depth");
+  const Dataset d = Dataset::open(dir / "depth");
+  testing::ServerProcess server(
+      dir.path(), {"--dataset", (dir / "depth").string(), "--dataset", (dir / "tiled").string()});
+  testing::Connection c(server.port());
+  c.hello();
+
+  c.send(1, proto::GetMetadata{"depth"});
+  auto r = c.receive();
+  REQUIRE(r);
+  const auto& m = as<proto::Metadata>(*r);
+  CHECK(m.depth_maps == 1);
+  CHECK(m.depth_disparity_low == d.depth_disparity_range().low);
+  CHECK(m.depth_disparity_high == d.depth_disparity_range().high);
+  CHECK(m.depth_disparity_low < m.depth_disparity_high);
+  c.send(2, proto::GetMetadata{"tiled"});
+  r = c.receive();
+  REQUIRE(r);
+  CHECK(as<proto::Metadata>(*r).depth_maps == 0);
+
+  // One stored tile: the bytes of depth.pack, which decode to the camera's map.
+  proto::GetImage tile{
+      "depth", 3, 2, {16, 16, 16, 16}, proto::WantedEncoding::kStored, proto::ImageLayer::kDepth};
+  c.send(3, tile);
+  r = c.receive();
+  REQUIRE(r);
+  const int camera = d.geometry().camera_index(3, 2);
+  const int t = d.tile_grid().tile_at(16, 16);
+  const auto& image = as<proto::ImageData>(*r);
+  CHECK(image.encoding == proto::ImageEncoding::kDepthDeflate);
+  CHECK(image.crc32 == crc32(image.data));
+  CHECK(image.crc32 == d.depth_tile_crc(camera, t));
+  const auto stored = d.depth_tile_bytes(camera, t);
+  CHECK(std::equal(image.data.begin(), image.data.end(), stored.begin(), stored.end()));
+
+  // A whole map: every tile, in tile order.
+  c.send(4, proto::GetImage{
+                "depth", 3, 2, {}, proto::WantedEncoding::kStored, proto::ImageLayer::kDepth});
+  for (int i = 0; i < d.tile_grid().count(); ++i) {
+    r = c.receive();
+    REQUIRE(r);
+    CHECK(r->header.request_id == 4);
+    const auto& part = as<proto::ImageData>(*r);
+    CHECK(convert::wire_rect(d.tile_grid().rect(i)) == part.rect);
+    CHECK(part.crc32 == d.depth_tile_crc(camera, i));
+  }
+
+  // Refusals, each saying why: a cut, another encoding, a dataset without depth maps.
+  const auto refused = [&](std::uint32_t id, const proto::GetImage& request) {
+    c.send(id, request);
+    auto reply = c.receive();
+    REQUIRE(reply);
+    CHECK(as_error(*reply).code == proto::ErrorCode::kOutOfRange);
+    return as_error(*reply).message;
+  };
+  CHECK(refused(5, {"depth",
+                    3,
+                    2,
+                    {16, 16, 8, 8},
+                    proto::WantedEncoding::kStored,
+                    proto::ImageLayer::kDepth})
+            .find("in their stored tiles only (16 px") != std::string::npos);
+  CHECK(refused(6, {"depth", 3, 2, {}, proto::WantedEncoding::kRaw, proto::ImageLayer::kDepth})
+            .find("depth tiles are sent as stored only") != std::string::npos);
+  CHECK(refused(7, {"tiled", 0, 0, {}, proto::WantedEncoding::kStored, proto::ImageLayer::kDepth})
+            .find("dataset tiled has no depth maps") != std::string::npos);
+  // The connection is still good.
+  c.send(8, tile);
+  r = c.receive();
+  REQUIRE(r);
+  CHECK(as<proto::ImageData>(*r).crc32 == d.depth_tile_crc(camera, t));
 }
 
 TEST_CASE("hello, datasets, metadata, ping, stats and bye") {

@@ -194,6 +194,32 @@ protocol::Welcome Connection::hello(const std::string& token) {
   return as<protocol::Welcome>(*r);
 }
 
+void write_depth_dataset(const fs::path& dir) {
+  DatasetSpec spec;
+  SlabGeometry& g = spec.geometry;
+  g.cameras_u = 5;
+  g.cameras_v = 4;
+  g.camera_spacing_u = g.camera_spacing_v = 0.5;
+  g.focal_distance = 4;
+  g.image_width = 48;
+  g.image_height = 40;
+  g.pixel_pitch_s = g.pixel_pitch_t = 2.0 / 48;
+  spec.tile_size = 16;
+  spec.depth = true;
+  DatasetWriter writer(dir, spec, false);
+  for (int c = 0; c < g.camera_count(); ++c) {
+    writer.add_image(c, smooth_image(48, 40, static_cast<std::uint64_t>(c)));
+    std::vector<float> depth(48 * 40);
+    for (int y = 0; y < 40; ++y) {
+      for (int x = 0; x < 48; ++x)
+        depth[static_cast<std::size_t>(y) * 48 + x] =
+            3.2f + 0.3f * static_cast<float>((x / 8 + y / 8 + c) % 4);
+    }
+    writer.add_depth(c, depth);
+  }
+  writer.commit();
+}
+
 void write_test_datasets(const fs::path& dir) {
   {
     DatasetSpec spec;

@@ -93,5 +93,9 @@ const T& as(const Reply& r) {
 // Writes the test datasets into `dir`: "tiled" (5x4 cameras, 64x48 px, JPEG q95 4:4:4 in 16 px
 // tiles, smooth images) and "raw" (4x3 cameras, 40x30 px, raw, whole images, noise).
 void write_test_datasets(const std::filesystem::path& dir);
+// A small tiled JPEG dataset with a depth map per camera at `dir` (5x4 cameras, 48x40 px, 16 px
+// tiles): blocks of depth around D, each camera's own, so that depth-corrected frames read every
+// part of the rules.
+void write_depth_dataset(const std::filesystem::path& dir);
 
 }  // namespace lf::testing

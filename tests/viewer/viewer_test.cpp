@@ -741,6 +741,7 @@ TEST_CASE(
         HELLO: hex(p.encode_frame(1, p.Hello, {min_version: 1, max_version: 1, capabilities: 0, client_name: 'lfloadgen', access_token: ''})),
         WELCOME: hex(p.encode_frame(1, p.Welcome, {version: 1, capabilities: 15, max_request_bytes: 65536, max_in_flight: 64, server_name: 'lfserver'})),
         GET_IMAGE: hex(p.encode_frame(3, p.GetImage, {dataset: 'default', camera_j: 7, camera_k: 8, rect: {x: 64, y: 128, width: 64, height: 64}, encoding: 0})),
+        GET_IMAGE_DEPTH: hex(p.encode_frame(3, p.GetImage, {dataset: 'default', camera_j: 7, camera_k: 8, rect: {x: 64, y: 128, width: 64, height: 64}, encoding: 0, layer: p.ImageLayer.kDepth})),
         IMAGE_PREFIX: prefix(p.encode_frame(3, p.ImageData, {camera_j: 7, camera_k: 8, rect: {x: 64, y: 128, width: 64, height: 64}, encoding: 1, crc32: 0x1a2b3c4d, data: jpeg})),
         RENDER: hex(p.encode_frame(4, p.Render, {dataset: 'default', eye: {x: -0.649806, y: -0.375056, z: 16}, look_at: {x: 0, y: 0, z: -4},
                                                  up: {x: 0, y: 1, z: 0}, fov_y_degrees: 5.72, width: 256, height: 256, scheme: 1, encoding: 1,

@@ -42,7 +42,9 @@ const kErrorNames = {
 // The C++ to_string(ErrorCode).
 export function error_code_name(code) { return kErrorNames[code] ?? `error ${code}`; }
 
-export const ImageEncoding = Object.freeze({ kRaw: 0, kJpeg: 1 });
+// kDepthDeflate: a depth tile as stored, in IMAGE only (answering GET_IMAGE's depth layer).
+export const ImageEncoding = Object.freeze({ kRaw: 0, kJpeg: 1, kDepthDeflate: 2 });
+export const ImageLayer = Object.freeze({ kImage: 0, kDepth: 1 });
 export const WantedEncoding = Object.freeze({ kStored: 0, kRaw: 1, kJpeg: 2 });
 export const Subsampling = Object.freeze({ k420: 0, k444: 1 });
 
@@ -85,15 +87,29 @@ export const Metadata = {
            ['image_width', 'u16'], ['image_height', 'u16'], ['pixel_pitch_s', 'f64'],
            ['pixel_pitch_t', 'f64'], ['encoding', 'u8'], ['jpeg_quality', 'u8'], ['subsampling', 'u8'],
            ['tile_size', 'u16'], ['background', 'bytes3'], ['stored_bytes', 'u64'],
-           ['recommended_focal_depth', 'trailing_f64']],
-  out_of_range: (m) => image_encoding_problem(m.encoding) || subsampling_problem(m.subsampling),
+           ['recommended_focal_depth', 'trailing_f64'], ['depth_maps', 'trailing_u8'],
+           ['depth_disparity_low', 'trailing_f64'], ['depth_disparity_high', 'trailing_f64']],
+  out_of_range: (m) => {
+    if (m.depth_maps > 1) return `depth_maps ${m.depth_maps} is not 0 or 1`;
+    if (m.depth_maps === 0 && (m.depth_disparity_low !== 0 || m.depth_disparity_high !== 0)) {
+      return 'a depth disparity range without depth maps';
+    }
+    if (!(m.depth_disparity_low <= m.depth_disparity_high)) {
+      return "depth disparity range's low is above its high (or not a number)";
+    }
+    return image_encoding_problem(m.encoding) || subsampling_problem(m.subsampling);
+  },
 };
 export const GetImage = {
   kType: 7, kName: 'GET_IMAGE',
   fields: [['dataset', 'string', kMaxNameBytes], ['camera_j', 'u16'], ['camera_k', 'u16'],
-           ['rect', 'rect'], ['encoding', 'u8']],
+           ['rect', 'rect'], ['encoding', 'u8'], ['layer', 'trailing_u8']],
   out_of_range: (m) => {
     if (m.encoding > 2) return `wanted encoding ${m.encoding} is not 0, 1 or 2`;
+    if (m.layer > 1) return `layer ${m.layer} is not 0 (image) or 1 (depth)`;
+    if (m.layer === ImageLayer.kDepth && m.encoding !== 0) {
+      return 'depth tiles are sent as stored only (wanted encoding 0)';
+    }
     if ((m.rect.width === 0) !== (m.rect.height === 0)) return 'tile rectangle has a zero width or height but not both';
     return '';
   },
@@ -102,7 +118,7 @@ export const ImageData = {
   kType: 8, kName: 'IMAGE',
   fields: [['camera_j', 'u16'], ['camera_k', 'u16'], ['rect', 'rect'], ['encoding', 'u8'],
            ['crc32', 'u32'], ['data', 'data']],
-  out_of_range: (m) => image_encoding_problem(m.encoding),
+  out_of_range: (m) => (m.encoding > 2 ? `encoding ${m.encoding} is not 0 (raw), 1 (jpeg) or 2 (depth)` : ''),
 };
 export const GetDataset = {
   kType: 9, kName: 'GET_DATASET',
@@ -272,16 +288,20 @@ class Writer {
 }
 
 function write_fields(w, fields, m) {
+  let kept = -1;  // where the message ends: after its last non-zero optional field
   for (const [name, kind, argument] of fields) {
     const v = m[name];
+    if (kept < 0 && kind.startsWith('trailing_')) kept = w.size;
     switch (kind) {
       case 'u8': w.u8(v ?? 0); break;
       case 'u16': w.u16(v ?? 0); break;
       case 'u32': w.u32(v ?? 0); break;
       case 'u64': w.u64(v ?? 0); break;
       case 'f64': w.f64(v ?? 0); break;
-      // A message's optional last field: written only when not zero.
-      case 'trailing_f64': if (v) w.f64(v); break;
+      // A message's optional last fields: written up to the last that is not zero (the zeros
+      // after it are cut below).
+      case 'trailing_f64': w.f64(v ?? 0); if (v) kept = w.size; break;
+      case 'trailing_u8': w.u8(v ?? 0); if (v) kept = w.size; break;
       case 'vec3': w.f64(v.x); w.f64(v.y); w.f64(v.z); break;
       case 'rect': w.u16(v.x); w.u16(v.y); w.u16(v.width); w.u16(v.height); break;
       case 'string': w.string(v, argument); break;
@@ -299,6 +319,7 @@ function write_fields(w, fields, m) {
       default: throw new Error(`unknown field kind ${kind}`);
     }
   }
+  if (kept >= 0) w.size = kept;
 }
 
 // Writes a header (exposed for tests of malformed frames).
@@ -387,6 +408,7 @@ class Reader {
 
 function read_fields(r, fields) {
   const m = {};
+  let tail_ended = false, last_zero = false;
   for (const [name, kind, argument] of fields) {
     switch (kind) {
       case 'u8': m[name] = r.u8(); break;
@@ -394,16 +416,17 @@ function read_fields(r, fields) {
       case 'u32': m[name] = r.u32(); break;
       case 'u64': m[name] = r.u64(); break;
       case 'f64': m[name] = r.f64(); break;
-      // Absent unless a whole value is left (fewer bytes are trailing bytes).
-      // Present, it must not be 0 (which a sender leaves out): one encoding per message.
+      // Each absent (0) unless a whole value is left, and every one after an absent one absent
+      // too (fewer bytes are trailing bytes). The last present must not be 0 (which a sender
+      // leaves out): one encoding per message.
       case 'trailing_f64':
-        if (r.ok && r.bytes.length - r.at >= 8) {
-          m[name] = r.f64();
-          if (m[name] === 0) r.ok = false;
-        } else {
-          m[name] = 0;
-        }
+      case 'trailing_u8': {
+        const bytes = kind === 'trailing_f64' ? 8 : 1;
+        tail_ended = tail_ended || !r.ok || r.bytes.length - r.at < bytes;
+        m[name] = tail_ended ? 0 : (bytes === 8 ? r.f64() : r.u8());
+        if (!tail_ended) last_zero = m[name] === 0;
         break;
+      }
       case 'vec3': m[name] = { x: r.f64(), y: r.f64(), z: r.f64() }; break;
       case 'rect': m[name] = { x: r.u16(), y: r.u16(), width: r.u16(), height: r.u16() }; break;
       case 'string': m[name] = r.string(argument); break;
@@ -427,6 +450,7 @@ function read_fields(r, fields) {
       default: throw new Error(`unknown field kind ${kind}`);
     }
   }
+  if (last_zero) r.ok = false;
   return m;
 }
 

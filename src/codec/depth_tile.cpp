@@ -1,4 +1,4 @@
-#include "dataset/depth_tile.h"
+#include "codec/depth_tile.h"
 
 #include <zlib.h>
 
@@ -7,7 +7,7 @@
 
 #include "common/error.h"
 
-namespace lf::detail {
+namespace lf {
 
 namespace {
 
@@ -89,4 +89,4 @@ void check_depth_tile_header(std::span<const std::uint8_t> bytes) {
   if (!ok) throw Error("is not a zlib stream (no valid zlib header)");
 }
 
-}  // namespace lf::detail
+}  // namespace lf

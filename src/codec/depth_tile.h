@@ -1,4 +1,4 @@
-// Internal to src/dataset: depth tiles as depth.pack stores them, "f32-shuffle-deflate"
+// Depth tiles as depth.pack stores them and IMAGE sends them, "f32-shuffle-deflate"
 // (docs/dataset-format.md, "Depth maps"): a tile's values, its rows top to bottom, as
 // little-endian IEEE float32, byte-shuffled (every value's first byte, then every second byte, ...)
 // and deflated with zlib. Lossless, bit for bit. The shuffle puts the exponent bytes, nearly
@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-namespace lf::detail {
+namespace lf {
 
 inline constexpr const char* kDepthEncoding = "f32-shuffle-deflate";
 
@@ -27,4 +27,4 @@ void decode_depth_tile(std::span<const std::uint8_t> bytes, int width, int heigh
 // The structure check of a stored tile at open: a zlib stream header. Throws lf::Error.
 void check_depth_tile_header(std::span<const std::uint8_t> bytes);
 
-}  // namespace lf::detail
+}  // namespace lf
