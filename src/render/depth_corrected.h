@@ -9,13 +9,19 @@
 // nearest pixel, clamped to the image.
 //
 // 1. The cameras are those of the (u,v) cell around (u*, v*), with bilinear weights, as
-//    uv-bilinear's.
-// 2. Each of the four proposes the depth of the surface the ray meets, as the camera sees it: its
-//    map at (x*, y*), then its map where that disparity projects the ray's point. The
-//    proposal holds when the last step moved the projection by at most kDepthConsistencyPixels
-//    (the camera sees a surface there, on the ray); a camera on the ray always holds.
+//    uv-bilinear's, except that an axis weight under kMinAxisWeight counts as 0: a ray on a camera
+//    row or column, or within rounding of it (float and double rarely agree on an exact 0 there),
+//    gives the neighbouring row or column weight 0. (The plane schemes' fixed-point weights drop
+//    such taps too, kernel.h.) Step 4 scales the weights to sum to one.
+// 2. Each of them of non-zero weight proposes the depth of the surface the ray meets, as the
+//    camera sees it: its map at (x*, y*), then its map where that disparity projects the ray's
+//    point. The proposal holds when the last step moved the projection by at most
+//    kDepthConsistencyPixels (the camera sees a surface there, on the ray); a camera on the ray
+//    always holds. A camera of weight 0 proposes nothing and is not blended, so nothing of it is
+//    read: neither its image nor its map, and a footprint need not name their tiles.
 // 3. The ray's surface is the nearest (smallest disparity) proposal that holds; with none, the
-//    proposal of the camera of largest weight (the first of the cell's order on a tie).
+//    proposal of the camera of largest weight (the first of the cell's order on a tie; its weight
+//    is at least 1/4).
 // 4. A camera sees that point unless its map where the point projects is nearer by more than
 //    kOcclusionTolerance: then something else hides the point from it, and it is left out; the
 //    others' weights are scaled to sum to one. When every camera of non-zero weight is left out,
@@ -31,6 +37,7 @@
 namespace lf::detail {
 
 inline constexpr int kDepthRefinements = 1;
+inline constexpr double kMinAxisWeight = 1.0 / 2048;  // a power of two: exact in float
 inline constexpr double kDepthConsistencyPixels = 0.5;
 inline constexpr double kOcclusionTolerance = 0.25;  // disparity: pixels per camera step
 

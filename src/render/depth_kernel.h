@@ -15,10 +15,13 @@
 
 namespace lf::detail {
 
-// What the depth-corrected loop reads besides the images: the disparity maps (render/depth_map.h)
-// and how a disparity moves a sample along y per camera row (depth_corrected.h's r).
+// What the depth-corrected loop reads besides the images, from whole disparity maps
+// (render/depth_map.h): camera_disparity() below finds a value in it; render_tiles.cpp has the same
+// interface over separately stored tiles. shear_ratio is how a disparity moves a sample along y per
+// camera row (depth_corrected.h's r).
 struct DepthSources {
   const float* const* maps;  // by camera index
+  int image_width = 0;
   float shear_ratio = 0;
 };
 
@@ -31,6 +34,13 @@ struct DepthChunk {
 }  // namespace lf::detail
 
 namespace lf::detail::inline LF_RENDER_ISA {
+
+// Map value (x, y) of camera `camera` (its index).
+inline float camera_disparity(const DepthSources& depth, int camera, int x, int y) {
+  return depth
+      .maps[camera][static_cast<std::size_t>(y) * static_cast<std::size_t>(depth.image_width) +
+                    static_cast<std::size_t>(x)];
+}
 
 // The coordinates of pixels x0 .. x0+n-1 of a row and whether their rays meet the slab, as
 // kernel.h's taps_tested decides it.
@@ -75,44 +85,79 @@ inline LinearTap linear_tap(float c, int n) {
   return {m, clamped - static_cast<float>(m)};
 }
 
-// One covered pixel whose ray meets the slab at (u, v, x, y), into out[0..2].
-inline void depth_pixel(const Sources& src, const DepthSources& depth, int cameras_v,
-                        int image_width, int image_height, float u, float v, float x, float y,
-                        std::uint8_t* out) {
-  const LinearTap tu = linear_tap(u, src.cameras_u), tv = linear_tap(v, cameras_v);
+// The cameras of the (u,v) cell around (u, v) (step 1), in the cell's order (a + 2b for camera
+// (first_u + a, first_v + b)), and how a disparity moves each one's samples: at disparity d camera
+// i samples (x + du[i] d, y + dv[i] d) (sample_position). What the pixel and the footprint
+// (depth_footprint.cpp) both decide from.
+struct DepthCell {
+  int j[4], k[4];
+  float weight[4];  // 0 for a camera the ray does not weigh (step 1): nothing of it is read
+  float du[4], dv[4];
+};
+
+// A camera axis's weight, 0 under kMinAxisWeight (depth_corrected.h's step 1).
+inline float axis_weight(float w) {
+  return w < static_cast<float>(kMinAxisWeight) ? 0.0f : w;
+}
+
+inline DepthCell depth_cell(int cameras_u, int cameras_v, float shear_ratio, float u, float v) {
+  const LinearTap tu = linear_tap(u, cameras_u), tv = linear_tap(v, cameras_v);
   const float uc = static_cast<float>(tu.first) + tu.weight;  // the clamped coordinates
   const float vc = static_cast<float>(tv.first) + tv.weight;
-  const float last_x = static_cast<float>(image_width - 1);
-  const float last_y = static_cast<float>(image_height - 1);
-  float weight[4], du[4], dv[4];
-  const float* map[4];
-  int camera[4];
+  DepthCell cell;
   for (int i = 0; i < 4; ++i) {
     const int a = i & 1, b = i >> 1;
-    const int j = tu.first + a, k = tv.first + b;
-    weight[i] = (a != 0 ? tu.weight : 1.0f - tu.weight) * (b != 0 ? tv.weight : 1.0f - tv.weight);
-    du[i] = static_cast<float>(j) - uc;
-    dv[i] = (static_cast<float>(k) - vc) * depth.shear_ratio;
-    camera[i] = k * src.cameras_u + j;
-    map[i] = depth.maps[camera[i]];
+    cell.j[i] = tu.first + a;
+    cell.k[i] = tv.first + b;
+    cell.weight[i] = axis_weight(a != 0 ? tu.weight : 1.0f - tu.weight) *
+                     axis_weight(b != 0 ? tv.weight : 1.0f - tv.weight);
+    cell.du[i] = static_cast<float>(cell.j[i]) - uc;
+    cell.dv[i] = (static_cast<float>(cell.k[i]) - vc) * shear_ratio;
   }
+  return cell;
+}
+
+// Where camera i samples the ray's point of disparity d, along one axis (c: x or y, move: du[i] or
+// dv[i]): monotonic in d, so the footprint bounds a range of disparities by its ends.
+inline float sample_position(float c, float move, float d) {
+  return c + move * d;
+}
+
+// The nearest pixel to a sample position, clamped to the axis (n pixels): where maps are read.
+// Always linear_tap(position, n).first or the index after it.
+inline int nearest_index(float position, int n) {
+  return static_cast<int>(clamp_float(position + 0.5f, 0.0f, static_cast<float>(n - 1)));
+}
+
+// One covered pixel whose ray meets the slab at (u, v, x, y), into out[0..2]. Src is anything
+// camera_pixel(src, j, k, x, y) finds pixels in (blend.h's Sources, render_tiles.cpp's tiled
+// sources), Maps anything camera_disparity(maps, camera, x, y) finds map values in and that has a
+// shear_ratio (DepthSources, or tiled maps).
+template <class Src, class Maps>
+inline void depth_pixel(const Src& src, const Maps& maps, int cameras_v, int image_width,
+                        int image_height, float u, float v, float x, float y, std::uint8_t* out) {
+  const DepthCell cell = depth_cell(src.cameras_u, cameras_v, maps.shear_ratio, u, v);
+  const float* const weight = cell.weight;
+  const float* const du = cell.du;
+  const float* const dv = cell.dv;
+  int camera[4];
+  for (int i = 0; i < 4; ++i) camera[i] = cell.k[i] * src.cameras_u + cell.j[i];
   const auto map_at = [&](int i, float d) {
-    const float px = clamp_float(x + du[i] * d + 0.5f, 0.0f, last_x);
-    const float py = clamp_float(y + dv[i] * d + 0.5f, 0.0f, last_y);
-    return map[i][static_cast<std::size_t>(static_cast<int>(py)) *
-                      static_cast<std::size_t>(image_width) +
-                  static_cast<std::size_t>(static_cast<int>(px))];
+    return camera_disparity(maps, camera[i],
+                            nearest_index(sample_position(x, du[i], d), image_width),
+                            nearest_index(sample_position(y, dv[i], d), image_height));
   };
 
   int heaviest = 0;
   for (int i = 1; i < 4; ++i) heaviest = weight[i] > weight[heaviest] ? i : heaviest;
-  // The four cameras' proposals step by step together, so that their lookups overlap.
+  // The proposals of the cameras of non-zero weight (the heaviest always is one) step by step
+  // together, so that their lookups overlap.
   float d[4], previous[4];
-  for (int i = 0; i < 4; ++i) d[i] = map_at(i, 0.0f);
+  for (int i = 0; i < 4; ++i) d[i] = weight[i] > 0 ? map_at(i, 0.0f) : 0.0f;
   for (int step = 0; step < kDepthRefinements; ++step) {
     for (int i = 0; i < 4; ++i) {
       previous[i] = d[i];
-      d[i] = map_at(i, d[i]);
+      d[i] = weight[i] > 0 ? map_at(i, d[i]) : 0.0f;
     }
   }
   float surface = d[heaviest];
@@ -122,7 +167,8 @@ inline void depth_pixel(const Sources& src, const DepthSources& depth, int camer
                             ? (du[i] < 0 ? -du[i] : du[i])
                             : (dv[i] < 0 ? -dv[i] : dv[i]);
     const float change = d[i] > previous[i] ? d[i] - previous[i] : previous[i] - d[i];
-    const bool holds = reach * change <= static_cast<float>(kDepthConsistencyPixels);
+    const bool holds =
+        weight[i] > 0 && reach * change <= static_cast<float>(kDepthConsistencyPixels);
     const bool nearer = !found || d[i] < surface;
     surface = holds && nearer ? d[i] : surface;
     found = found || holds;
@@ -142,22 +188,24 @@ inline void depth_pixel(const Sources& src, const DepthSources& depth, int camer
     scale[heaviest] = 1;
   }
 
+  // The 2 x 2 pixels around each seen camera's sample, all four read whatever their weights.
   float sum[3] = {0, 0, 0};
   for (int i = 0; i < 4; ++i) {
     if (scale[i] == 0) continue;
-    const LinearTap ts = linear_tap(x + du[i] * surface, image_width);
-    const LinearTap tt = linear_tap(y + dv[i] * surface, image_height);
-    const std::uint8_t* row0 = src.images[camera[i]] +
-                               src.row_bytes * static_cast<std::size_t>(tt.first) +
-                               3 * static_cast<std::size_t>(ts.first);
-    const std::uint8_t* row1 = row0 + src.row_bytes;
+    const LinearTap ts = linear_tap(sample_position(x, du[i], surface), image_width);
+    const LinearTap tt = linear_tap(sample_position(y, dv[i], surface), image_height);
+    const int j = cell.j[i], k = cell.k[i];
+    const std::uint8_t* p00 = camera_pixel(src, j, k, ts.first, tt.first);
+    const std::uint8_t* p10 = camera_pixel(src, j, k, ts.first + 1, tt.first);
+    const std::uint8_t* p01 = camera_pixel(src, j, k, ts.first, tt.first + 1);
+    const std::uint8_t* p11 = camera_pixel(src, j, k, ts.first + 1, tt.first + 1);
     const float w00 = scale[i] * (1.0f - ts.weight) * (1.0f - tt.weight);
     const float w10 = scale[i] * ts.weight * (1.0f - tt.weight);
     const float w01 = scale[i] * (1.0f - ts.weight) * tt.weight;
     const float w11 = scale[i] * ts.weight * tt.weight;
     for (int c = 0; c < 3; ++c) {
-      sum[c] += w00 * static_cast<float>(row0[c]) + w10 * static_cast<float>(row0[3 + c]) +
-                w01 * static_cast<float>(row1[c]) + w11 * static_cast<float>(row1[3 + c]);
+      sum[c] += w00 * static_cast<float>(p00[c]) + w10 * static_cast<float>(p10[c]) +
+                w01 * static_cast<float>(p01[c]) + w11 * static_cast<float>(p11[c]);
     }
   }
   for (int c = 0; c < 3; ++c)
@@ -165,14 +213,15 @@ inline void depth_pixel(const Sources& src, const DepthSources& depth, int camer
 }
 
 // Pixels x0 .. x0+n-1 of a row, written from `row` on.
+template <class Src, class Maps>
 inline void render_depth_chunk(const FramePlan& plan, const RowForms& forms, int x0, int n,
-                               DepthChunk& c, const Sources& src, const DepthSources& depth,
-                               Rgb8 background, std::uint8_t* row) {
+                               DepthChunk& c, const Src& src, const Maps& maps, Rgb8 background,
+                               std::uint8_t* row) {
   depth_coordinates(plan, forms, x0, n, c);
   for (int i = 0; i < n; ++i) {
     std::uint8_t* p = row + 3 * i;
     if (c.inside[i]) {
-      depth_pixel(src, depth, plan.cameras_v, plan.image_width, plan.image_height, c.u[i], c.v[i],
+      depth_pixel(src, maps, plan.cameras_v, plan.image_width, plan.image_height, c.u[i], c.v[i],
                   c.x[i], c.y[i], p);
     } else {
       p[0] = background.r;

@@ -38,16 +38,34 @@ std::vector<float> disparity_map_from_depth(const SlabGeometry& g, std::span<con
   return disparity;
 }
 
+namespace {
+
+// What a light field without depth maps is told: where they come from.
+std::string no_depth_maps(Scheme scheme, const std::string& has_none) {
+  return "the " + to_string(scheme) + " scheme needs depth maps, and " + has_none +
+         " (lfgen synth writes them; lfgen depth DATASET estimates them from the images)";
+}
+
+}  // namespace
+
 void check_depth(const LightFieldView& lf, Scheme scheme) {
   if (!needs_depth(scheme)) return;
-  if (lf.disparities.empty()) {
-    throw Error("the " + to_string(scheme) +
-                " scheme needs depth maps, and this light field has none (lfgen synth writes "
-                "them; lfgen depth DATASET estimates them from the images)");
-  }
+  if (lf.disparities.empty()) throw Error(no_depth_maps(scheme, "this light field has none"));
   if (lf.disparities.size() != static_cast<std::size_t>(lf.geometry.camera_count())) {
     throw Error("light field has " + std::to_string(lf.disparities.size()) +
                 " depth maps, geometry needs " + std::to_string(lf.geometry.camera_count()));
+  }
+}
+
+void check_depth(const TiledLightFieldView& lf, Scheme scheme) {
+  if (!needs_depth(scheme)) return;
+  if (lf.disparity_tiles.empty()) {
+    throw Error(no_depth_maps(scheme, "this tiled light field has no disparity-map tiles"));
+  }
+  const std::size_t needed = static_cast<std::size_t>(lf.geometry.camera_count()) * lf.grid.count();
+  if (lf.disparity_tiles.size() != needed) {
+    throw Error("tiled light field has " + std::to_string(lf.disparity_tiles.size()) +
+                " disparity-map tiles, geometry and grid need " + std::to_string(needed));
   }
 }
 

@@ -34,5 +34,13 @@ std::vector<float> disparity_map_from_depth(const SlabGeometry& geometry,
 // Throws lf::Error, saying how to get them, when `scheme` needs depth maps (needs_depth) and the
 // light field has none, or a number of them other than its cameras'.
 void check_depth(const LightFieldView& light_field, Scheme scheme);
+// The same for the disparity maps' tiles: none, or a number other than its images' tiles.
+void check_depth(const TiledLightFieldView& light_field, Scheme scheme);
+
+// The disparities a light field's maps hold, at most: every value of every map lies in [low, high].
+struct DisparityRange {
+  double low = 0, high = 0;
+  friend bool operator==(const DisparityRange&, const DisparityRange&) = default;
+};
 
 }  // namespace lf

@@ -270,8 +270,8 @@ void footprint_of(const SlabGeometry& g, const Viewer& viewer, Scheme scheme, in
   validate(g, viewer);
   if (needs_depth(scheme)) {
     throw Error("the " + to_string(scheme) +
-                " scheme has no footprint: its samples follow the depth maps, so it renders from "
-                "light fields held whole");
+                " scheme's footprint depends on the depth maps: compute_depth_footprint takes "
+                "the range of their disparities");
   }
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   footprint.reset(g.camera_count(), grid);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "render/depth_map.h"
 #include "render/geometry.h"
 #include "render/scheme.h"
 #include "render/tiles.h"
@@ -63,6 +64,13 @@ Footprint compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, 
 // allocates nothing once it has seen its largest.
 void compute_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,
                        int tile_size, Footprint& out);
+// The depth-corrected scheme's footprint for disparity maps whose values lie in `range`: every
+// image tile and every disparity-map tile the frame can read (one set names both), whatever the
+// maps hold within the range. A superset of what a frame with given maps reads; exact in that
+// rendering with only these tiles loaded gives the same pixels. Throws lf::Error for an invalid
+// geometry, viewer or range (NaN, low > high). depth_footprint.cpp says how.
+void compute_depth_footprint(const SlabGeometry& geometry, const Viewer& viewer,
+                             DisparityRange range, int tile_size, Footprint& out);
 // The same set from the renderer's taps of every output pixel: the reference compute_footprint is
 // tested against, and the cost it is measured against.
 void walk_footprint(const SlabGeometry& geometry, const Viewer& viewer, Scheme scheme,

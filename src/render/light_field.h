@@ -31,6 +31,11 @@ struct TiledLightFieldView {
   SlabGeometry geometry;
   TileGrid grid;
   std::vector<const std::uint8_t*> tiles;
+  // The disparity maps (render/depth_map.h) cut by the same grid, or empty when the light field has
+  // none: tile t of camera c's map is its own block of grid.rect(t).width x height floats (rows of
+  // that width) at disparity_tiles[c * grid.count() + t], null when not loaded. Only the
+  // depth-corrected scheme reads them, and only those of its footprint (compute_depth_footprint).
+  std::vector<const float*> disparity_tiles{};
 };
 
 // A light field held whole in memory: one decoded raster per camera.

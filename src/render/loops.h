@@ -83,7 +83,7 @@ template <template <Scheme> class Loops>
 constexpr LoopTable loop_table(YccLoops ycc) {
   LoopTable table;
   table.ycc = ycc;
-  table.depth = render_depth_chunk;
+  table.depth = render_depth_chunk<Sources, DepthSources>;
   const auto set = [&table]<Scheme S>() {
     table.by_scheme[static_cast<int>(S)] = {S, Loops<S>::taps, Loops<S>::render};
   };

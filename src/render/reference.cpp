@@ -106,11 +106,14 @@ ReferenceSamples reference_depth_samples(const LightFieldView& lf, const SlabHit
       Camera& c = cameras[2 * iv + iu];
       c.j = u.index[iu];
       c.k = v.index[iv];
-      c.weight = u.weight[iu] * v.weight[iv];
+      // Step 1: an axis weight under the minimum counts as 0.
+      const auto axis_weight = [](double w) { return w < detail::kMinAxisWeight ? 0.0 : w; };
+      c.weight = axis_weight(u.weight[iu]) * axis_weight(v.weight[iv]);
       c.du = c.j - hit.grid_u;
       c.dv = (c.k - hit.grid_v) * r;
       c.map = lf.disparities[static_cast<std::size_t>(g.camera_index(c.j, c.k))];
-      if (c.map == nullptr) throw Error("reference renderer needs every depth map loaded");
+      if (c.weight > 0 && c.map == nullptr)
+        throw Error("reference renderer needs every depth map loaded");
     }
   }
   // A camera's map at the projection of the ray's point of disparity d.
@@ -130,6 +133,7 @@ ReferenceSamples reference_depth_samples(const LightFieldView& lf, const SlabHit
   bool found = false;
   for (int i = 0; i < 4; ++i) {
     const Camera& c = cameras[i];
+    if (c.weight == 0) continue;  // a camera the ray does not weigh proposes nothing
     double previous = 0, d = map_at(c, 0);
     for (int step = 0; step < detail::kDepthRefinements; ++step) {
       previous = d;

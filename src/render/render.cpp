@@ -45,7 +45,8 @@ struct FrameRows {
         src(detail::sources(lf)) {
     if (needs_depth(scheme)) {
       depth_loop = detail::depth_chunk_loop();
-      depth = {lf.disparities.data(), static_cast<float>(row_disparity_ratio(lf.geometry))};
+      depth = {lf.disparities.data(), lf.geometry.image_width,
+               static_cast<float>(row_disparity_ratio(lf.geometry))};
     } else {
       loops = &detail::chunk_loops(scheme);
     }

@@ -1,15 +1,17 @@
-// Rendering from tiles: the fast path's portable chunk loop (blend.h's render_chunk), with each
-// sample found in the tile that holds it; column and row lookup tables replace the divisions.
-// The portable loop only: on-demand clients render small frames, and the pixels are identical to
-// render() of the same data whatever loop either uses. The lookup tables are kept per thread, so
-// a thread rendering frame after frame (a server loop) allocates nothing once it has seen its
-// largest images. Into RGB8, or into YCbCr planes through a row band (ycc.h) with the vector
-// conversion of simd_level().
+// Rendering from tiles: the fast path's portable chunk loops (blend.h's render_chunk,
+// depth_kernel.h's render_depth_chunk), with each sample and map value found in the tile that holds
+// it; column and row lookup tables replace the divisions. The portable loop only: on-demand clients
+// render small frames, and the pixels are identical to render() of the same data whatever loop
+// either uses. The lookup tables are kept per thread, so a thread rendering frame after frame (a
+// server loop) allocates nothing once it has seen its largest images. Into RGB8, or into YCbCr
+// planes through a row band (ycc.h) with the vector conversion of simd_level().
 #include <algorithm>
 #include <vector>
 
 #include "common/error.h"
 #include "render/blend.h"
+#include "render/depth_kernel.h"
+#include "render/depth_map.h"
 #include "render/kernel.h"
 #include "render/loops.h"
 #include "render/render.h"
@@ -39,40 +41,86 @@ const std::uint8_t* camera_pixel(const TiledSources& src, int j, int k, int x, i
          src.offset_in_row[x];
 }
 
-// Checks the light field and the viewer, and returns its sources over the calling thread's lookup
-// tables.
+// The disparity maps' tiles (TiledLightFieldView::disparity_tiles), as depth_kernel.h's
+// DepthSources finds values in whole maps.
+struct TiledMaps {
+  const float* const* tiles;  // camera-major, grid.count() per camera
+  int per_camera;
+  const int* tile_of_column;  // TiledSources's
+  const int* column_in_tile;  // per raster column: its column inside its tile
+  const int* tile_of_row;     // TiledSources's
+  const int* row_in_tile;     // TiledSources's
+  const int* width;           // per tile column: the tile's width, its rows' values
+  float shear_ratio;
+};
+
+// Map value (x, y) of camera `camera`.
+float camera_disparity(const TiledMaps& maps, int camera, int x, int y) {
+  const int column = maps.tile_of_column[x];
+  const float* tile =
+      maps.tiles[static_cast<std::size_t>(camera) * maps.per_camera + maps.tile_of_row[y] + column];
+  return tile[static_cast<std::size_t>(maps.row_in_tile[y]) * maps.width[column] +
+              maps.column_in_tile[x]];
+}
+
+// The lookup tables of the light field rendered last on this thread.
+struct LookupTables {
+  std::vector<int> tile_of_column, offset_in_row, column_in_tile, tile_of_row, row_in_tile, pitch,
+      width;
+};
+thread_local LookupTables tables;
+
+// Checks the light field and the viewer, fills the calling thread's lookup tables and returns the
+// images' sources over them.
 TiledSources tiled_sources(const TiledLightFieldView& lf, const Viewer& viewer, Scheme scheme) {
   const SlabGeometry& g = lf.geometry;
   validate(g);
   validate(g, viewer);
-  if (needs_depth(scheme)) {
-    throw Error("the " + to_string(scheme) +
-                " scheme renders from light fields held whole, not from separately stored tiles");
-  }
   if (lf.tiles.size() != static_cast<std::size_t>(g.camera_count()) * lf.grid.count()) {
     throw Error("tiled light field has " + std::to_string(lf.tiles.size()) +
                 " tiles, geometry and grid need " +
                 std::to_string(g.camera_count() * lf.grid.count()));
   }
+  check_depth(lf, scheme);
   const TileGrid& grid = lf.grid;
-  thread_local std::vector<int> tile_of_column, offset_in_row, tile_of_row, row_in_tile, pitch;
-  tile_of_column.resize(static_cast<std::size_t>(g.image_width));
-  offset_in_row.resize(tile_of_column.size());
-  tile_of_row.resize(static_cast<std::size_t>(g.image_height));
-  row_in_tile.resize(tile_of_row.size());
-  pitch.resize(static_cast<std::size_t>(grid.tiles_x()));
+  LookupTables& l = tables;
+  l.tile_of_column.resize(static_cast<std::size_t>(g.image_width));
+  l.offset_in_row.resize(l.tile_of_column.size());
+  l.column_in_tile.resize(l.tile_of_column.size());
+  l.tile_of_row.resize(static_cast<std::size_t>(g.image_height));
+  l.row_in_tile.resize(l.tile_of_row.size());
+  l.pitch.resize(static_cast<std::size_t>(grid.tiles_x()));
+  l.width.resize(l.pitch.size());
   for (int x = 0; x < g.image_width; ++x) {
-    tile_of_column[static_cast<std::size_t>(x)] = x / grid.tile_size();
-    offset_in_row[static_cast<std::size_t>(x)] = 3 * (x % grid.tile_size());
+    const auto i = static_cast<std::size_t>(x);
+    l.tile_of_column[i] = x / grid.tile_size();
+    l.column_in_tile[i] = x % grid.tile_size();
+    l.offset_in_row[i] = 3 * l.column_in_tile[i];
   }
   for (int y = 0; y < g.image_height; ++y) {
-    tile_of_row[static_cast<std::size_t>(y)] = (y / grid.tile_size()) * grid.tiles_x();
-    row_in_tile[static_cast<std::size_t>(y)] = y % grid.tile_size();
+    l.tile_of_row[static_cast<std::size_t>(y)] = (y / grid.tile_size()) * grid.tiles_x();
+    l.row_in_tile[static_cast<std::size_t>(y)] = y % grid.tile_size();
   }
-  for (int tx = 0; tx < grid.tiles_x(); ++tx)
-    pitch[static_cast<std::size_t>(tx)] = 3 * grid.rect(tx).width;
-  return {lf.tiles.data(),      g.cameras_u,        grid.count(),       tile_of_column.data(),
-          offset_in_row.data(), tile_of_row.data(), row_in_tile.data(), pitch.data()};
+  for (int tx = 0; tx < grid.tiles_x(); ++tx) {
+    l.width[static_cast<std::size_t>(tx)] = grid.rect(tx).width;
+    l.pitch[static_cast<std::size_t>(tx)] = 3 * l.width[static_cast<std::size_t>(tx)];
+  }
+  return {
+      lf.tiles.data(),        g.cameras_u,          grid.count(),         l.tile_of_column.data(),
+      l.offset_in_row.data(), l.tile_of_row.data(), l.row_in_tile.data(), l.pitch.data()};
+}
+
+// The maps' sources over the lookup tables tiled_sources() filled.
+TiledMaps tiled_maps(const TiledLightFieldView& lf) {
+  const LookupTables& l = tables;
+  return {lf.disparity_tiles.data(),
+          lf.grid.count(),
+          l.tile_of_column.data(),
+          l.column_in_tile.data(),
+          l.tile_of_row.data(),
+          l.row_in_tile.data(),
+          l.width.data(),
+          static_cast<float>(row_disparity_ratio(lf.geometry))};
 }
 
 // Row y of the frame into `row`.
@@ -86,6 +134,30 @@ void render_row(const TiledSources& src, const detail::FramePlan& plan, Rgb8 bac
   }
 }
 
+// Calls frame(render_row) once, render_row(y, row) rendering row y of the frame into `row` with the
+// loop of the scheme: a plane scheme's (blend.h) or the depth-corrected one's (depth_kernel.h).
+template <class Frame>
+void with_rows(const TiledLightFieldView& lf, const TiledSources& src,
+               const detail::FramePlan& plan, const RenderOptions& options, Frame&& frame) {
+  if (needs_depth(options.scheme)) {
+    const TiledMaps maps = tiled_maps(lf);
+    detail::DepthChunk chunk;
+    frame([&](int y, std::uint8_t* row) {
+      const detail::RowForms forms = detail::row_forms(plan, y, options.scheme);
+      for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
+        detail::render_depth_chunk(plan, forms, x0, std::min(detail::kChunk, plan.width - x0),
+                                   chunk, src, maps, options.background, row + 3 * x0);
+      }
+    });
+    return;
+  }
+  detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
+    detail::ChunkTaps t;
+    frame(
+        [&](int y, std::uint8_t* row) { render_row<S>(src, plan, options.background, y, t, row); });
+  });
+}
+
 }  // namespace
 
 void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOptions& options,
@@ -94,10 +166,8 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
   if (out.width != viewer.width || out.height != viewer.height)
     out = Image(viewer.width, viewer.height);
   const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
-  detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
-    detail::ChunkTaps t;
-    for (int y = 0; y < viewer.height; ++y)
-      render_row<S>(src, plan, options.background, y, t, out.row(y));
+  with_rows(lf, src, plan, options, [&](const auto& render_row) {
+    for (int y = 0; y < viewer.height; ++y) render_row(y, out.row(y));
   });
 }
 
@@ -106,12 +176,8 @@ void render(const TiledLightFieldView& lf, const Viewer& viewer, const RenderOpt
   const TiledSources src = tiled_sources(lf, viewer, options.scheme);
   out.reshape(viewer.width, viewer.height, out.subsampling);
   const detail::FramePlan plan = detail::make_frame_plan(lf.geometry, viewer);
-  detail::dispatch_scheme(options.scheme, [&]<Scheme S>() {
-    detail::ChunkTaps t;
-    detail::render_ycc_rows(
-        detail::ycc_loops(), 0, viewer.height,
-        [&](int y, std::uint8_t* row) { render_row<S>(src, plan, options.background, y, t, row); },
-        out);
+  with_rows(lf, src, plan, options, [&](const auto& render_row) {
+    detail::render_ycc_rows(detail::ycc_loops(), 0, viewer.height, render_row, out);
   });
 }
 

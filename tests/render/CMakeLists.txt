@@ -1,6 +1,6 @@
 lf_add_test(render
   SOURCES fixture.cpp geometry_test.cpp reference_test.cpp render_test.cpp footprint_test.cpp stability_test.cpp tiled_test.cpp
-          ycc_test.cpp focus_test.cpp depth_corrected_test.cpp
+          ycc_test.cpp focus_test.cpp depth_corrected_test.cpp depth_footprint_test.cpp
   DEPS lf::render lf::codec)
 
 # The vector loops' objects, checked with nm (x86-64 only, where they exist).

@@ -18,71 +18,6 @@
 namespace lf {
 namespace {
 
-// A textured back plane at z = -back and, in front of it at z = -front, a textured strip
-// strip_min <= x <= strip_max (all y): images, depth maps and any view exact, with edges in depth.
-struct LayeredScene {
-  SlabGeometry g = testing::small_geometry();
-  double back = 4.0, front = 2.2;
-  double strip_min = -0.35, strip_max = 0.25;
-
-  static Rgb8 back_texture(double x, double y) {
-    const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 100 * v); };
-    return {level(std::sin(4 * x) * std::cos(3 * y)), level(std::cos(5 * x + 2 * y)),
-            level(std::sin(3 * y - 2 * x))};
-  }
-  static Rgb8 front_texture(double x, double y) {
-    const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 90 * v); };
-    return {level(std::cos(7 * y)), level(std::sin(6 * x + y)), level(std::cos(4 * x - 5 * y))};
-  }
-  // The first surface along the ray from `origin` through `through`, and its depth.
-  Rgb8 trace(Vec3 origin, Vec3 through, double* depth = nullptr) const {
-    const Vec3 d = through - origin;
-    const auto at = [&](double z) { return origin + d * ((-z - origin.z) / d.z); };
-    const Vec3 f = at(front);
-    if (f.x >= strip_min && f.x <= strip_max) {
-      if (depth != nullptr) *depth = front;
-      return front_texture(f.x, f.y);
-    }
-    const Vec3 b = at(back);
-    if (depth != nullptr) *depth = back;
-    return back_texture(b.x, b.y);
-  }
-  DecodedLightField light_field() const {
-    DecodedLightField lf{g, {}, {}};
-    for (int k = 0; k < g.cameras_v; ++k) {
-      for (int j = 0; j < g.cameras_u; ++j) {
-        Image image(g.image_width, g.image_height);
-        std::vector<float> depth(static_cast<std::size_t>(g.image_width) * g.image_height);
-        for (int y = 0; y < g.image_height; ++y) {
-          for (int x = 0; x < g.image_width; ++x) {
-            double z = 0;
-            image.set(x, y, trace(g.camera_position(j, k), g.focal_point(x, y), &z));
-            depth[static_cast<std::size_t>(y) * g.image_width + x] = static_cast<float>(z);
-          }
-        }
-        lf.images.push_back(std::move(image));
-        lf.disparities.push_back(disparity_map_from_depth(g, depth));
-      }
-    }
-    return lf;
-  }
-  // The exact view, pixels whose ray misses the slab black as the renderer leaves them.
-  Image view(const Viewer& viewer) const {
-    Image out(viewer.width, viewer.height);
-    const ViewerRays rays(viewer);
-    for (int y = 0; y < viewer.height; ++y) {
-      for (int x = 0; x < viewer.width; ++x) {
-        const Ray ray = rays(x, y);
-        SlabHit hit;
-        out.set(x, y,
-                intersect_slab(g, ray, hit) ? trace(ray.origin, ray.origin + ray.direction)
-                                            : Rgb8{0, 0, 0});
-      }
-    }
-    return out;
-  }
-};
-
 std::vector<Viewer> test_viewers(const SlabGeometry& g) {
   std::vector<Viewer> viewers;
   for (const Vec3 eye : {Vec3{0.31, -0.17, 7}, Vec3{-0.62, 0.4, 4.5}, Vec3{0.9, 0.7, 11},
@@ -93,7 +28,7 @@ std::vector<Viewer> test_viewers(const SlabGeometry& g) {
 }
 
 TEST_CASE("depth-corrected: the fast path is within 1 of the reference away from depth edges") {
-  const LayeredScene scene;
+  const testing::LayeredScene scene;
   const DecodedLightField lf = scene.light_field();
   const LightFieldView view = lf.view();
   const RenderOptions options{Scheme::kDepthCorrected, {0, 0, 0}, 1};
@@ -154,7 +89,7 @@ TEST_CASE("depth-corrected: on one plane it is quadrilinear focused on that plan
 }
 
 TEST_CASE("depth-corrected: only cameras that see the surface are blended, and it shows") {
-  const LayeredScene scene;
+  const testing::LayeredScene scene;
   const DecodedLightField lf = scene.light_field();
   const LightFieldView view = lf.view();
   const SlabGeometry& g = scene.g;
@@ -198,7 +133,7 @@ TEST_CASE("depth-corrected: only cameras that see the surface are blended, and i
 }
 
 TEST_CASE("depth-corrected: every instruction set level renders the same pixels") {
-  const LayeredScene scene;
+  const testing::LayeredScene scene;
   const DecodedLightField lf = scene.light_field();
   for (const Viewer& viewer : test_viewers(scene.g)) {
     Image best;
@@ -223,11 +158,14 @@ TEST_CASE("depth-corrected: without depth maps, tiles or a footprint it says why
   CHECK_THROWS_WITH_AS(render_reference(images.view(), viewer, options, frame),
                        doctest::Contains("lfgen depth"), Error);
   CHECK_THROWS_WITH_AS(compute_footprint(images.geometry, viewer, Scheme::kDepthCorrected),
-                       doctest::Contains("held whole"), Error);
+                       doctest::Contains("compute_depth_footprint"), Error);
   const TileGrid grid(images.geometry.image_width, images.geometry.image_height, 8);
-  const TiledLightFieldView tiled{images.geometry, grid, {}};
-  CHECK_THROWS_WITH_AS(render(tiled, viewer, options, frame), doctest::Contains("held whole"),
-                       Error);
+  const TiledLightFieldView tiled{
+      images.geometry, grid,
+      std::vector<const std::uint8_t*>(
+          static_cast<std::size_t>(images.geometry.camera_count() * grid.count()), nullptr)};
+  CHECK_THROWS_WITH_AS(render(tiled, viewer, options, frame),
+                       doctest::Contains("no disparity-map tiles"), Error);
   std::vector<float> depth(
       static_cast<std::size_t>(images.geometry.image_width) * images.geometry.image_height, 3.0f);
   depth[5] = std::numeric_limits<float>::quiet_NaN();

@@ -277,6 +277,103 @@ Image render_with_only_footprint(const TestLightField& lf, const Viewer& viewer,
   return out;
 }
 
+Rgb8 LayeredScene::back_texture(double x, double y) {
+  const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 100 * v); };
+  return {level(std::sin(4 * x) * std::cos(3 * y)), level(std::cos(5 * x + 2 * y)),
+          level(std::sin(3 * y - 2 * x))};
+}
+
+Rgb8 LayeredScene::front_texture(double x, double y) {
+  const auto level = [](double v) { return static_cast<std::uint8_t>(128 + 90 * v); };
+  return {level(std::cos(7 * y)), level(std::sin(6 * x + y)), level(std::cos(4 * x - 5 * y))};
+}
+
+Rgb8 LayeredScene::trace(Vec3 origin, Vec3 through, double* depth) const {
+  const Vec3 d = through - origin;
+  const auto at = [&](double z) { return origin + d * ((-z - origin.z) / d.z); };
+  const Vec3 f = at(front);
+  if (f.x >= strip_min && f.x <= strip_max) {
+    if (depth != nullptr) *depth = front;
+    return front_texture(f.x, f.y);
+  }
+  const Vec3 b = at(back);
+  if (depth != nullptr) *depth = back;
+  return back_texture(b.x, b.y);
+}
+
+DecodedLightField LayeredScene::light_field() const {
+  DecodedLightField lf{g, {}, {}};
+  for (int k = 0; k < g.cameras_v; ++k) {
+    for (int j = 0; j < g.cameras_u; ++j) {
+      Image image(g.image_width, g.image_height);
+      std::vector<float> depth(static_cast<std::size_t>(g.image_width) * g.image_height);
+      for (int y = 0; y < g.image_height; ++y) {
+        for (int x = 0; x < g.image_width; ++x) {
+          double z = 0;
+          image.set(x, y, trace(g.camera_position(j, k), g.focal_point(x, y), &z));
+          depth[static_cast<std::size_t>(y) * g.image_width + x] = static_cast<float>(z);
+        }
+      }
+      lf.images.push_back(std::move(image));
+      lf.disparities.push_back(disparity_map_from_depth(g, depth));
+    }
+  }
+  return lf;
+}
+
+Image LayeredScene::view(const Viewer& viewer) const {
+  Image out(viewer.width, viewer.height);
+  const ViewerRays rays(viewer);
+  for (int y = 0; y < viewer.height; ++y) {
+    for (int x = 0; x < viewer.width; ++x) {
+      const Ray ray = rays(x, y);
+      SlabHit hit;
+      out.set(x, y,
+              intersect_slab(g, ray, hit) ? trace(ray.origin, ray.origin + ray.direction)
+                                          : Rgb8{0, 0, 0});
+    }
+  }
+  return out;
+}
+
+TiledCopy cut_into_tiles(const DecodedLightField& lf, int tile_size) {
+  const SlabGeometry& g = lf.geometry;
+  TiledCopy copy{g, TileGrid(g.image_width, g.image_height, tile_size), {}, {}, {}, {}};
+  for (int c = 0; c < g.camera_count(); ++c) {
+    for (int t = 0; t < copy.grid.count(); ++t) {
+      const TileRect r = copy.grid.rect(t);
+      copy.images.push_back(
+          crop(lf.images[static_cast<std::size_t>(c)], r.x, r.y, r.width, r.height));
+      Image poison(r.width, r.height);
+      for (int y = 0; y < r.height; ++y) {
+        for (int x = 0; x < r.width; ++x) poison.set(x, y, {0xDE, 0xAD, 0x42});
+      }
+      copy.poison_images.push_back(std::move(poison));
+      if (lf.disparities.empty()) continue;
+      const std::vector<float>& map = lf.disparities[static_cast<std::size_t>(c)];
+      std::vector<float> tile;
+      for (int y = r.y; y < r.y + r.height; ++y) {
+        const auto row = map.begin() + static_cast<std::ptrdiff_t>(y) * g.image_width + r.x;
+        tile.insert(tile.end(), row, row + r.width);
+      }
+      copy.maps.push_back(std::move(tile));
+      copy.poison_maps.emplace_back(static_cast<std::size_t>(r.width) * r.height, kPoisonDisparity);
+    }
+  }
+  return copy;
+}
+
+TiledLightFieldView TiledCopy::view(const Footprint* only) const {
+  TiledLightFieldView v{geometry, grid, {}, {}};
+  for (std::size_t i = 0; i < images.size(); ++i) {
+    const bool loaded = only == nullptr || only->contains(static_cast<int>(i) / grid.count(),
+                                                          static_cast<int>(i) % grid.count());
+    v.tiles.push_back((loaded ? images[i] : poison_images[i]).pixels.data());
+    if (!maps.empty()) v.disparity_tiles.push_back((loaded ? maps[i] : poison_maps[i]).data());
+  }
+  return v;
+}
+
 int channel_difference(Rgb8 a, Rgb8 b) {
   return std::max({std::abs(a.r - b.r), std::abs(a.g - b.g), std::abs(a.b - b.b)});
 }

@@ -35,6 +35,36 @@ struct PlaneScene {
   TestLightField light_field() const;
 };
 
+// A textured back plane at z = -back and, in front of it at z = -front, a textured strip
+// strip_min <= x <= strip_max (all y): images, depth maps and any view exact, with edges in depth.
+struct LayeredScene {
+  SlabGeometry g = small_geometry();
+  double back = 4.0, front = 2.2;
+  double strip_min = -0.35, strip_max = 0.25;
+
+  static Rgb8 back_texture(double x, double y);
+  static Rgb8 front_texture(double x, double y);
+  // The first surface along the ray from `origin` through `through`, and its depth.
+  Rgb8 trace(Vec3 origin, Vec3 through, double* depth = nullptr) const;
+  DecodedLightField light_field() const;
+  // The exact view, pixels whose ray misses the slab black as the renderer leaves them.
+  Image view(const Viewer& viewer) const;
+};
+
+// A light field cut into separately stored tiles, images and disparity maps (when it has them), as
+// on-demand clients hold it, and poison tiles of the same sizes: images of one colour, maps of a
+// disparity far outside any the tests use, so that reading one shows in the pixels.
+struct TiledCopy {
+  SlabGeometry geometry;
+  TileGrid grid;
+  std::vector<Image> images, poison_images;           // camera-major, grid.count() each
+  std::vector<std::vector<float>> maps, poison_maps;  // the same; empty without maps
+  // Every tile, or with `only` just its tiles and the poison for the others.
+  TiledLightFieldView view(const Footprint* only = nullptr) const;
+};
+TiledCopy cut_into_tiles(const DecodedLightField& light_field, int tile_size);
+inline constexpr float kPoisonDisparity = -1000;
+
 // How a fast render compares with the reference, pixel by pixel. A pixel is ambiguous when its
 // reference coordinates lie within kDecisionMargin of a discontinuity of the scheme (the slab's
 // edges, the half-way points of a nearest-neighbour axis): float and double may legitimately
