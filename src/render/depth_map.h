@@ -44,5 +44,7 @@ void disparities_from_depths(const SlabGeometry& geometry, std::span<float> valu
 // Throws lf::Error, saying how to get them, when `scheme` needs depth maps (needs_depth) and the
 // light field has none, or a number of them other than its cameras'.
 void check_depth(const LightFieldView& light_field, Scheme scheme);
+// The same for the disparity maps' tiles: none, or a number other than its images' tiles.
+void check_depth(const TiledLightFieldView& light_field, Scheme scheme);
 
 }  // namespace lf
