@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/this_coro.hpp>
 #include <boost/asio/use_awaitable.hpp>
 
@@ -351,10 +352,20 @@ class RemoteModel final : public Model {
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
     FrameCost cost;
     const auto start = Clock::now();
-    const std::uint32_t id = connection_.send(
-        convert::render_request(options_.dataset, viewer, options_.scheme, options_.frame));
-    Reply r = co_await connection_.receive(id, options_.timeout);
-    connection_.forget(id);
+    const proto::Render request =
+        convert::render_request(options_.dataset, viewer, options_.scheme, options_.frame);
+    Reply r = co_await render_once(request);
+    // A non-fatal BUSY that says when to retry (the server decoding what the frame needs, e.g.
+    // the depth maps) is retried then, within the frame's timeout; its wait is the frame's.
+    while (const proto::ErrorReply* busy = retryable_busy(r)) {
+      const auto retry_at =
+          Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                             std::chrono::duration<double>(std::min(busy->retry_after_s, 5.0)));
+      if (retry_at > start + options_.timeout) break;
+      asio::steady_timer timer(co_await asio::this_coro::executor, retry_at);
+      co_await timer.async_wait(asio::use_awaitable);
+      r = co_await render_once(request);
+    }
     const auto arrived = Clock::now();
     const auto& f = expect<proto::Frame>(r, "render");
     if (f.width != viewer.width || f.height != viewer.height) {
@@ -383,6 +394,17 @@ class RemoteModel final : public Model {
   }
 
  private:
+  asio::awaitable<Reply> render_once(const proto::Render& request) {
+    const std::uint32_t id = connection_.send(request);
+    Reply r = co_await connection_.receive(id, options_.timeout);
+    connection_.forget(id);
+    co_return r;
+  }
+  static const proto::ErrorReply* retryable_busy(const Reply& r) {
+    const auto* e = std::get_if<proto::ErrorReply>(&r.message);
+    return e != nullptr && e->code == proto::ErrorCode::kBusy && e->retry_after_s > 0 ? e : nullptr;
+  }
+
   JpegCodec codec_;
 };
 
@@ -405,8 +427,6 @@ class OnDemandModel final : public Model {
   asio::awaitable<FrameCost> render_frame(const Viewer& viewer, Image& frame) override {
     FrameCost cost;
     const auto start = Clock::now();
-    const SlabGeometry& g = dataset_.geometry;
-    const TileGrid& grid = dataset_.grid;
 
     // Let the connection read what arrived while the last frame was rendered (prefetched
     // tiles), then take it into the cache. CPU time is counted only between suspensions: other

@@ -40,7 +40,8 @@ namespace {
 
 constexpr int kMaxPieces = 4;
 
-// The float disparities that bound the range's values outwards, cut into pieces: ends[0] .. ends[n].
+// The float disparities that bound the range's values outwards, cut into pieces: ends[0] ..
+// ends[n].
 struct Pieces {
   int count = 1;
   std::array<float, kMaxPieces + 1> ends{};
@@ -128,17 +129,17 @@ void compute_depth_footprint(const SlabGeometry& g, const Viewer& viewer, Dispar
       for (int p = 0; p < n; ++p) {
         if (!c.inside[p]) continue;
         const float x = c.x[p], yc = c.y[p];
-        const detail::DepthCell cell = detail::depth_cell(g.cameras_u, g.cameras_v, ratio,
-                                                          c.u[p], c.v[p]);
+        const detail::DepthCell cell =
+            detail::depth_cell(g.cameras_u, g.cameras_v, ratio, c.u[p], c.v[p]);
         for (int i = 0; i < 4; ++i) {
           if (!(cell.weight[i] > 0)) continue;
           const int camera = cell.k[i] * g.cameras_u + cell.j[i];
           auto& camera_last = last[static_cast<std::size_t>(i)];
           // The first lookup, at d = 0.
-          const int column = tile_column[static_cast<std::size_t>(detail::nearest_index(
-              detail::sample_position(x, cell.du[i], 0.0f), width))];
-          const int row = tile_row[static_cast<std::size_t>(detail::nearest_index(
-              detail::sample_position(yc, cell.dv[i], 0.0f), height))];
+          const int column = tile_column[static_cast<std::size_t>(
+              detail::nearest_index(detail::sample_position(x, cell.du[i], 0.0f), width))];
+          const int row = tile_row[static_cast<std::size_t>(
+              detail::nearest_index(detail::sample_position(yc, cell.dv[i], 0.0f), height))];
           marker.add({camera, column, column, row, row}, camera_last[0]);
           for (int piece = 0; piece < pieces.count; ++piece) {
             const float a = pieces.ends[static_cast<std::size_t>(piece)];

@@ -257,7 +257,7 @@ TEST_CASE("depth-corrected runs: on-demand clients fetch the maps, remote ones l
     const auto rows = read_csv(f.dir / "out" / "frames.csv");
     REQUIRE(rows.size() == 12);
     for (const auto& row : rows) {
-      CHECK(row.at("error").empty());
+      CHECK(row.at("status") == "ok");
       CHECK(row.at("scheme") == "depth-corrected");
     }
   }
