@@ -1,5 +1,5 @@
 # Benchmarks: lfbench and the small library of its arithmetic and tables that the tests cover.
-add_library(lf_bench STATIC lfbench/metrics.cpp lfbench/table.cpp lfbench/web_baseline.cpp)
+add_library(lf_bench STATIC lfbench/metrics.cpp lfbench/syscalls.cpp lfbench/table.cpp lfbench/web_baseline.cpp)
 add_library(lf::bench ALIAS lf_bench)
 target_include_directories(lf_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lf_bench PUBLIC lf::render lf::common PRIVATE lf::warnings)

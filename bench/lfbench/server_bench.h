@@ -38,10 +38,11 @@ struct ServerBenchSettings {
   std::vector<int> sizes;                  // square frame sizes of the render loads
   std::vector<int> cache_mib;              // --cache-bytes of the cache sweep, in MiB
   std::filesystem::path compare_lfserver;  // another build measured beside it (empty: none)
-  int client_threads = 1;                  // threads of each load generator (ours and wrk's -t)
-  int duration_s = 4;                      // per measurement
-  int repeats = 3;        // measurements of each case, ours and nginx's alternating
-  double warmup_s = 0.5;  // before each of our measurements; wrk gets a run of its own
+  std::filesystem::path strace;  // --syscalls: the tracer of the syscall table (empty: none)
+  int client_threads = 1;        // threads of each load generator (ours and wrk's -t)
+  int duration_s = 4;            // per measurement
+  int repeats = 3;               // measurements of each case, ours and nginx's alternating
+  double warmup_s = 0.5;         // before each of our measurements; wrk gets a run of its own
   bool nginx_sendfile = false;
   bool quick = false;
   std::string command;
@@ -58,6 +59,8 @@ class ServerUnderTest {
   virtual std::uint16_t port() const = 0;
   virtual std::uint16_t http_port() const { return 0; }  // lfserver's HTTP listener, if on
   virtual CpuTime cpu() const = 0;
+  // The processes that serve (nginx's workers, not its master), for a tracer; none: not traced.
+  virtual std::vector<pid_t> serving_processes() const { return {}; }
   // Its main process's resident set now and at its peak, in bytes (/proc's VmRSS and VmHWM).
   virtual std::uint64_t resident_bytes() const = 0;
   virtual std::uint64_t peak_resident_bytes() const = 0;

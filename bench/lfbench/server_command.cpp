@@ -18,6 +18,7 @@
 #include "lfbench/commands.h"
 #include "lfbench/render_bench.h"
 #include "lfbench/server_bench.h"
+#include "lfbench/syscalls.h"
 #include "lfbench/table.h"
 
 namespace lf::lfbench {
@@ -151,8 +152,12 @@ po::options_description server_options() {
       "lfserver --cache-bytes of the cache table, MiB, a list (default 1,8,16,32,64,256); its "
       "renders at the first --sizes with the last --render-connections and --threads");
   add("compare-lfserver", po::value<std::string>(),
-      "another lfserver program (another build) measured beside --lfserver in the cache table, "
-      "each size on both in turn");
+      "another lfserver program (another build) measured beside --lfserver in the fetch table "
+      "(its rows \"lfserver-compared\", every run alternating with the others) and in the cache "
+      "table (each size on both in turn)");
+  add("syscalls",
+      "the fetch table's system calls per request too: one more load of each case and server "
+      "with strace -c attached (server-syscalls.csv; the traced load's rate is not reported)");
   add("nginx", po::value<std::string>()->default_value("nginx"),
       "nginx (looked up on PATH and in /usr/sbin)");
   add("wrk", po::value<std::string>()->default_value("wrk"), "wrk (looked up on PATH)");
@@ -229,6 +234,10 @@ Run read_run(const po::variables_map& vm, int argc, const char* const* argv) {
       throw Error("no lfserver program at " + s.compare_lfserver.string() +
                   " (--compare-lfserver)");
   }
+  if (vm.count("syscalls")) {
+    s.strace = find_program("strace");
+    if (s.strace.empty()) throw Error("--syscalls needs strace (apt-get install strace)");
+  }
   s.nginx = find_program(vm["nginx"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
   s.wrk = find_program(vm["wrk"].as<std::string>());
   s.haproxy = find_program(vm["haproxy"].as<std::string>(), {"/usr/sbin", "/usr/local/sbin"});
@@ -296,6 +305,11 @@ struct Tables {
        "ratio", "lfserver_cpu_us_per_request", "nginx_cpu_us_per_request", "cpu_ratio",
        "floor_requests_per_s", "lfserver_of_floor", "nginx_of_floor", "floor_cpu_us_per_request",
        "floor_io_uring_requests_per_s", "floor_io_uring_cpu_us_per_request"}};
+  Table syscalls{
+      "System calls per request: strace -c on the server's processes for one more load of each "
+      "fetch case (traced, the server runs several times slower; its rate is not reported)",
+      {"server", "threads", "connections", "window", "requests", "syscalls_per_request",
+       "failed_per_request", "calls_per_request"}};
   Table renders{"Remote renders, thesis path, uv-bilinear, closed loop",
                 concat({"threads", "size", "encoding", "connections", "client_threads"},
                        concat(kLoadColumns, {"renders_per_s_per_thread", "renders_per_server_cpu_s",
@@ -323,7 +337,8 @@ struct Servers {
   const ServerBenchSettings& s;  // client_threads as this thread count's
   int threads = 1;
   const ServerUnderTest& lfserver;
-  const ServerUnderTest* nginx = nullptr;  // without the baseline, none
+  const ServerUnderTest* compared = nullptr;  // --compare-lfserver's, or none
+  const ServerUnderTest* nginx = nullptr;     // without the baseline, none
   fs::path nginx_dir;
   const std::vector<StoredTile>& tiles;
   // The floor servers (floor_server.cpp: epoll, then io_uring where built), at one thread only.
@@ -339,41 +354,73 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
                     w = std::to_string(window);
   const std::string ct = std::to_string(std::min(s.client_threads, connections));
   spdlog::info("fetch: {} threads, {} connections, window {}", at.threads, connections, window);
-  std::vector<Measurement> ours, theirs;
-  std::vector<double> our_rates, their_rates;
-  std::vector<std::vector<Measurement>> floors(at.floors.size());
-  std::vector<std::vector<double>> floor_rates(at.floors.size());
+  // Every server of the case with its load, lfserver first, nginx second when it runs.
+  struct Row {
+    std::string name, client;
+    const ServerUnderTest* server;
+    std::function<Measurement(const ServerBenchSettings&)> measure;
+    std::vector<Measurement> runs{};
+    std::vector<double> rates{};
+  };
+  const auto ours = [&](const ServerUnderTest& server) {
+    return [&](const ServerBenchSettings& settings) {
+      return fetch_from_lfserver(settings, server, at.tiles, connections, window);
+    };
+  };
+  std::vector<Row> rows;
+  rows.push_back({"lfserver", "lfbench", &at.lfserver, ours(at.lfserver)});
+  if (at.nginx != nullptr) {
+    rows.push_back({"nginx", "wrk", at.nginx, [&](const ServerBenchSettings& settings) {
+                      return fetch_over_http(settings, *at.nginx, at.tiles, TilePaths::kFiles,
+                                             at.nginx_dir, connections, window);
+                    }});
+  }
+  if (at.compared != nullptr) {
+    rows.push_back({"lfserver-compared", "lfbench", at.compared, ours(*at.compared)});
+  }
+  const std::size_t first_floor = rows.size();
+  for (const auto& [name, floor] : at.floors) {
+    rows.push_back({name, "lfbench", floor, ours(*floor)});
+  }
   for (int run = 0; run < s.repeats; ++run) {
-    ours.push_back(fetch_from_lfserver(s, at.lfserver, at.tiles, connections, window));
-    our_rates.push_back(ours.back().requests_per_s());
-    if (at.nginx != nullptr) {
-      theirs.push_back(fetch_over_http(s, *at.nginx, at.tiles, TilePaths::kFiles, at.nginx_dir,
-                                       connections, window));
-      their_rates.push_back(theirs.back().requests_per_s());
-    }
-    for (std::size_t f = 0; f < at.floors.size(); ++f) {
-      floors[f].push_back(
-          fetch_from_lfserver(s, *at.floors[f].second, at.tiles, connections, window));
-      floor_rates[f].push_back(floors[f].back().requests_per_s());
+    for (Row& row : rows) {
+      row.runs.push_back(row.measure(s));
+      row.rates.push_back(row.runs.back().requests_per_s());
     }
   }
   const auto itself = [](const Measurement& m) -> const Measurement& { return m; };
-  const Measurement& mine = median_run<Measurement>(ours, itself);
-  out.fetch.add_row(
-      concat({"lfserver", t, c, w, "lfbench", ct}, load_cells(mine, our_rates, true)));
-  std::vector<const Measurement*> least(at.floors.size());
-  if (at.nginx != nullptr) {
-    const Measurement& other = median_run<Measurement>(theirs, itself);
+  for (const Row& row : rows) {
+    // wrk reports no latency when pipelining.
+    const bool latency = row.server != at.nginx || window == 1;
     out.fetch.add_row(
-        concat({"nginx", t, c, w, "wrk", ct}, load_cells(other, their_rates, window == 1)));
+        concat({row.name, t, c, w, row.client, ct},
+               load_cells(median_run<Measurement>(row.runs, itself), row.rates, latency)));
   }
-  for (std::size_t f = 0; f < at.floors.size(); ++f) {
-    least[f] = &median_run<Measurement>(floors[f], itself);
-    out.fetch.add_row(concat({at.floors[f].first, t, c, w, "lfbench", ct},
-                             load_cells(*least[f], floor_rates[f], true)));
+  if (!s.strace.empty()) {
+    // Untraced runs first: a trace slows a server down, and its rate would mean nothing.
+    ServerBenchSettings traced = s;
+    traced.warmup_s = 0;  // the trace counts from the first request: so do the requests
+    for (const Row& row : rows) {
+      const std::vector<pid_t> pids = row.server->serving_processes();
+      if (pids.empty()) continue;
+      Measurement m;
+      const SyscallCounts counts =
+          count_syscalls(s.strace, pids, s.out_dir / "server-run" / "strace.txt",
+                         [&] { m = row.measure(traced); });
+      const double n = static_cast<double>(std::max<std::uint64_t>(m.requests, 1));
+      out.syscalls.add_row({row.name, t, c, w, std::to_string(m.requests),
+                            fixed(static_cast<double>(counts.total) / n, 2),
+                            fixed(static_cast<double>(counts.total_errors) / n, 2),
+                            per_request_text(counts, m.requests)});
+    }
+  }
+  const Measurement& mine = median_run<Measurement>(rows.front().runs, itself);
+  std::vector<const Measurement*> least;
+  for (std::size_t f = first_floor; f < rows.size(); ++f) {
+    least.push_back(&median_run<Measurement>(rows[f].runs, itself));
   }
   if (at.nginx == nullptr) return;
-  const Measurement& other = median_run<Measurement>(theirs, itself);
+  const Measurement& other = median_run<Measurement>(rows[1].runs, itself);
   const double mine_cpu = per_request_us(mine.server_cpu.total_s(), mine.requests);
   const double other_cpu = per_request_us(other.server_cpu.total_s(), other.requests);
   std::vector<std::string> ratio{t,
@@ -386,7 +433,7 @@ void fetch_case(const Servers& at, int connections, int window, Tables& out) {
                                  fixed(other_cpu, 2),
                                  fixed(mine_cpu / other_cpu, 2)};
   std::vector<std::string> floor_cells(6);
-  for (std::size_t f = 0; f < at.floors.size(); ++f) {
+  for (std::size_t f = 0; f < least.size(); ++f) {
     const double rate = least[f]->requests_per_s();
     const std::string cpu =
         fixed(per_request_us(least[f]->server_cpu.total_s(), least[f]->requests), 2);
@@ -714,7 +761,15 @@ void measure(const Run& run, const Dataset& dataset, const std::vector<StoredTil
     const auto lfserver =
         start_lfserver(s, scratch / ("lfserver-" + std::to_string(threads)), threads);
     verify_lfserver_tiles(lfserver->port(), tiles);
-    const Servers at{s, threads, *lfserver, nullptr, {}, tiles, {}};
+    std::unique_ptr<ServerUnderTest> compared;
+    if (run.wants("fetch") && !s.compare_lfserver.empty()) {
+      ServerBenchSettings other = s;
+      other.lfserver = s.compare_lfserver;
+      compared = start_lfserver(other, scratch / ("lfserver-compared-" + std::to_string(threads)),
+                                threads);
+      verify_lfserver_tiles(compared->port(), tiles);
+    }
+    const Servers at{s, threads, *lfserver, compared.get(), nullptr, {}, tiles, {}};
     if (run.wants("fetch")) fetch_table(run, at, scratch, root, out);
     if (run.wants("render")) render_table(at, dataset, out.renders);
   }
@@ -739,6 +794,7 @@ void write_tables(const Run& run, const Tables& tables, std::ostringstream& repo
   if (run.wants("fetch")) {
     emit(tables.fetch, "server-fetch.csv");
     if (run.baseline) emit(tables.ratio, "server-fetch-ratio.csv");
+    if (!run.s.strace.empty()) emit(tables.syscalls, "server-syscalls.csv");
   }
   if (run.wants("render")) emit(tables.renders, "server-render.csv");
   if (run.wants("fronts")) emit(tables.fronts, "server-fronts.csv");

@@ -55,6 +55,9 @@ class ServerProcess final : public ServerUnderTest {
   CpuTime cpu() const override {
     return tree_ ? process_tree_cpu(process_.pid()) : process_cpu(process_.pid());
   }
+  std::vector<pid_t> serving_processes() const override {
+    return tree_ ? child_processes(process_.pid()) : std::vector<pid_t>{process_.pid()};
+  }
   std::uint64_t resident_bytes() const override { return status_bytes("VmRSS:"); }
   std::uint64_t peak_resident_bytes() const override { return status_bytes("VmHWM:"); }
   ChildProcess& process() { return process_; }

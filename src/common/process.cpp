@@ -82,20 +82,37 @@ CpuTime process_cpu(pid_t pid) {
   return from_ticks(read_stat(pid));
 }
 
-CpuTime process_tree_cpu(pid_t pid) {
-  CpuTime total = process_cpu(pid);
+namespace {
+
+// The stat lines of a process's living children.
+std::vector<ProcStat> children_stats(pid_t pid) {
+  std::vector<ProcStat> children;
   std::error_code ec;
   for (const fs::directory_entry& entry : fs::directory_iterator("/proc", ec)) {
     const std::string name = entry.path().filename().string();
     if (name.empty() || name.find_first_not_of("0123456789") != std::string::npos) continue;
     try {
       const ProcStat s = read_stat(static_cast<pid_t>(std::stol(name)));
-      if (s.ppid == pid) total = total + from_ticks(s);
+      if (s.ppid == pid) children.push_back(s);
     } catch (const Error&) {
       // It exited while we looked: it is no longer a living child.
     }
   }
+  return children;
+}
+
+}  // namespace
+
+CpuTime process_tree_cpu(pid_t pid) {
+  CpuTime total = process_cpu(pid);
+  for (const ProcStat& s : children_stats(pid)) total = total + from_ticks(s);
   return total;
+}
+
+std::vector<pid_t> child_processes(pid_t pid) {
+  std::vector<pid_t> pids;
+  for (const ProcStat& s : children_stats(pid)) pids.push_back(static_cast<pid_t>(s.pid));
+  return pids;
 }
 
 CpuTime self_cpu() {

@@ -41,6 +41,8 @@ ProcStat parse_proc_stat(std::string_view text);
 CpuTime process_cpu(pid_t pid);
 // Of a process and its living children (a master process and its workers).
 CpuTime process_tree_cpu(pid_t pid);
+// The living children of a process (a master process's workers).
+std::vector<pid_t> child_processes(pid_t pid);
 // Of the calling process, all its threads (getrusage).
 CpuTime self_cpu();
 
