@@ -11,6 +11,8 @@
 #include <boost/asio/write.hpp>
 #include <span>
 
+#include "server/draining_read.h"
+
 namespace lf::server {
 
 namespace asio = boost::asio;
@@ -169,9 +171,17 @@ asio::awaitable<void> StreamSession<Stream>::read_loop(std::shared_ptr<StreamSes
       set_read_deadline(Clock::now() + seconds(c.read_timeout_s));
       frame_started = true;
     }
+    // One read per wake-up: the buffer holds any request whole, and in the clear a read that
+    // comes back short waits for the next readiness instead of reading again (draining_read.h).
     const std::span<std::uint8_t> space = reader_.space();
-    const std::size_t n = co_await stream_.async_read_some(asio::buffer(space.data(), space.size()),
-                                                           asio::redirect_error(use_awaitable, ec));
+    const asio::mutable_buffer buffer(space.data(), space.size());
+    std::size_t n = 0;
+    if constexpr (kTls<Stream>) {
+      n = co_await stream_.async_read_some(buffer, asio::redirect_error(use_awaitable, ec));
+    } else {
+      n = co_await stream_.async_read_some(DrainingBuffer{buffer},
+                                           asio::redirect_error(use_awaitable, ec));
+    }
     if (ec) break;
     reader_.filled(n);
   }
