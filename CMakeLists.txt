@@ -14,6 +14,7 @@ option(LF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" 
 option(LF_TSAN "Build with ThreadSanitizer (not with LF_SANITIZE or LF_FUZZ)" OFF)
 option(LF_BUILD_TESTS "Build the doctest suites" ON)
 option(LF_FUZZ "Build the libFuzzer targets (clang only; instruments everything for coverage)" OFF)
+option(LF_IO_URING "Asio's io_uring backend instead of epoll for every socket and timer (Boost 1.78 or later, liburing)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
@@ -35,6 +36,17 @@ find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# The io_uring backend is Asio's choice for the whole program (every target that uses Asio links
+# lf_asio), so that no two parts disagree on what a socket is.
+if(LF_IO_URING)
+  if(Boost_VERSION VERSION_LESS 1.78)
+    message(FATAL_ERROR "LF_IO_URING needs Boost 1.78 or later (Asio's io_uring backend); found "
+                        "Boost ${Boost_VERSION}")
+  endif()
+  pkg_check_modules(LIBURING REQUIRED IMPORTED_TARGET liburing)
+  target_compile_definitions(lf_asio INTERFACE BOOST_ASIO_HAS_IO_URING BOOST_ASIO_DISABLE_EPOLL)
+  target_link_libraries(lf_asio INTERFACE PkgConfig::LIBURING)
+endif()
 
 add_subdirectory(src/common)
 add_subdirectory(src/codec)
