@@ -55,8 +55,8 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
     CHECK(image.height == 30);
   }
 
-  // The depth-corrected scheme through the ray tracer's depth maps: no footprint, and closer to
-  // the ground truth than quadrilinear.
+  // The depth-corrected scheme through the ray tracer's depth maps: its footprint over the maps'
+  // disparity range, and closer to the ground truth than quadrilinear.
   const auto psnr_of = [](const std::string& output) {
     const std::size_t at = output.find("PSNR ");
     REQUIRE(at != std::string::npos);
@@ -68,7 +68,8 @@ TEST_CASE("lfgen synth builds a dataset and lfrender renders it with its ground 
       quote(dir / "corrected.png") + " --ground-truth " + quote(dir / "truth.png"));
   REQUIRE_MESSAGE(corrected.exit_code == 0, corrected.output);
   CHECK(corrected.output.find("scheme=depth-corrected") != std::string::npos);
-  CHECK(corrected.output.find(" tiles=") == std::string::npos);
+  CHECK(corrected.output.find(" tiles=") != std::string::npos);
+  CHECK(corrected.output.find("(and as many depth tiles)") != std::string::npos);
   CHECK(psnr_of(corrected.output) > psnr_of(out.output));
 
   // Other focal planes: each named on the result line, auto-focus's time in the log.

@@ -168,11 +168,16 @@ int lfrender_main(int argc, const char* const* argv) {
                  viewer.focal_disparity, focal_depth_from_disparity(g, viewer.focal_disparity));
   }
 
-  // The depth-corrected scheme's samples follow the depth maps: it has no footprint.
-  const std::optional<Footprint> footprint =
-      needs_depth(scheme)
-          ? std::nullopt
-          : std::optional(compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size()));
+  // What an on-demand client would fetch for this view: the depth-corrected scheme's tiles (of
+  // the images and of the depth maps alike) are those any maps within the dataset's disparity
+  // range could make it read.
+  Footprint footprint;
+  if (needs_depth(scheme)) {
+    compute_depth_footprint(g, viewer, dataset.depth_disparity_range(),
+                            dataset.tile_grid().tile_size(), footprint);
+  } else {
+    compute_footprint(g, viewer, scheme, dataset.tile_grid().tile_size(), footprint);
+  }
   Image frame;
   const auto render_start = std::chrono::steady_clock::now();
   if (vm.count("reference")) {
@@ -187,11 +192,10 @@ int lfrender_main(int argc, const char* const* argv) {
       "ms{}",
       size.width, size.height, to_string(scheme), eye.x, eye.y, eye.z, tv.x, tv.y, tv.z, render_ms,
       vm.count("reference") ? " (reference)" : "");
-  if (footprint) {
-    spdlog::info("footprint: {} of {} images, {} of {} tiles", footprint->image_count(),
-                 g.camera_count(), footprint->tile_count(),
-                 g.camera_count() * footprint->grid().count());
-  }
+  spdlog::info("footprint: {} of {} images, {} of {} tiles{}", footprint.image_count(),
+               g.camera_count(), footprint.tile_count(),
+               g.camera_count() * footprint.grid().count(),
+               needs_depth(scheme) ? " (and as many depth tiles)" : "");
   const int quality = vm["quality"].as<int>();
   write_image_file(vm["output"].as<std::string>(), frame, quality);
   if (camera) {
@@ -208,11 +212,9 @@ int lfrender_main(int argc, const char* const* argv) {
   // One machine-readable line on stdout; the log above is for people.
   std::string result = "scheme=" + to_string(scheme) + " size=" + std::to_string(size.width) + "x" +
                        std::to_string(size.height) +
-                       " render_ms=" + fmt::format("{:.3f}", render_ms);
-  if (footprint) {
-    result += " images=" + std::to_string(footprint->image_count()) +
-              " tiles=" + std::to_string(footprint->tile_count());
-  }
+                       " render_ms=" + fmt::format("{:.3f}", render_ms) +
+                       " images=" + std::to_string(footprint.image_count()) +
+                       " tiles=" + std::to_string(footprint.tile_count());
   if (camera) result += " camera=" + std::to_string(camera->j) + "," + std::to_string(camera->k);
   result += fmt::format(" focal_disparity={:.6g}", viewer.focal_disparity);
 
