@@ -23,6 +23,36 @@
 
 namespace lf::bench {
 
+namespace {
+
+// The runtime table's cells that the front compares, by position.
+constexpr std::size_t kSizeColumn = 1, kMsColumn = 4, kPsnrColumn = 7, kParetoColumn = 21,
+                      kLevelColumn = 22;
+
+// Marks "yes" in the pareto column of each row that no other row of its size and level beats:
+// none is as fast or faster and as accurate or more, and strictly one of the two. (Rows of other
+// sizes are other frames against other truths, so they do not compete.)
+void mark_pareto_front(std::vector<std::vector<std::string>>& rows) {
+  const auto same_frames = [](const std::vector<std::string>& a,
+                              const std::vector<std::string>& b) {
+    return a[kSizeColumn] == b[kSizeColumn] && a[kLevelColumn] == b[kLevelColumn];
+  };
+  for (std::vector<std::string>& row : rows) {
+    const double ms = std::stod(row[kMsColumn]), psnr = std::stod(row[kPsnrColumn]);
+    bool beaten = false;
+    for (const std::vector<std::string>& other : rows) {
+      if (&other == &row || !same_frames(row, other)) continue;
+      const double other_ms = std::stod(other[kMsColumn]),
+                   other_psnr = std::stod(other[kPsnrColumn]);
+      beaten =
+          beaten || (other_ms <= ms && other_psnr >= psnr && (other_ms < ms || other_psnr > psnr));
+    }
+    row[kParetoColumn] = beaten ? "" : "yes";
+  }
+}
+
+}  // namespace
+
 Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
                     double memcpy_gbps) {
   const DecodedLightField decoded = decode_all(dataset, settings.threads);
@@ -52,6 +82,7 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
                "footprint_per_render",
                "walk_ms",
                "walk_per_render",
+               "pareto",
                "simd"});
   // The dataset's tiles, or the default tile size for a dataset stored whole.
   const int tile_size = dataset.tiled() ? dataset.tile_grid().tile_size() : kDefaultTileSize;
@@ -73,6 +104,7 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
     }
   }
   const std::vector<SimdLevel>& levels = settings.simd_levels;
+  std::vector<std::vector<std::string>> all_rows;
   for (const Scheme scheme : settings.schemes) {
     if (needs_depth(scheme) && !dataset.has_depth()) {
       spdlog::warn("{} has no depth maps: no {} rows", dataset.name(), to_string(scheme));
@@ -168,13 +200,16 @@ Table runtime_table(const RenderBenchSettings& settings, const Dataset& dataset,
              cell(figures.footprint_ms, true),
              cell(figures.walk_ms, false),
              cell(figures.walk_ms, true),
+             "",  // pareto: below, once every scheme's row is in
              to_string(levels[k])});
       }
     }
     for (auto& rows : rows_by_level) {
-      for (auto& row : rows) table.add_row(std::move(row));
+      for (auto& row : rows) all_rows.push_back(std::move(row));
     }
   }
+  mark_pareto_front(all_rows);
+  for (auto& row : all_rows) table.add_row(std::move(row));
   set_simd_level(best_simd_level());
   progress.finish();
   return table;

@@ -100,6 +100,7 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
                              "footprint_per_render",
                              "walk_ms",
                              "walk_per_render",
+                             "pareto",
                              "simd"},
                             10);
   // Scheme by scheme, each through the sizes.
@@ -113,6 +114,23 @@ TEST_CASE("lfbench render --quick writes every table with its documented columns
   CHECK(runtime.rows[8][0] == "depth-corrected");
   CHECK(runtime.rows[8][17].empty());
   CHECK(std::stod(runtime.rows[8][7]) > 0);
+  // The Pareto front of ms against PSNR, per size: at least one row each, and no row on it beaten
+  // by another of its size.
+  for (const char* size : {"16", "32"}) {
+    CAPTURE(size);
+    int on_front = 0;
+    for (const auto& row : runtime.rows) {
+      if (row[1] != size || row[21] != "yes") continue;
+      ++on_front;
+      for (const auto& other : runtime.rows) {
+        if (other[1] != size || &other == &row) continue;
+        const double ms = std::stod(row[4]), other_ms = std::stod(other[4]);
+        const double psnr = std::stod(row[7]), other_psnr = std::stod(other[7]);
+        CHECK_FALSE((other_ms <= ms && other_psnr >= psnr && (other_ms < ms || other_psnr > psnr)));
+      }
+    }
+    CHECK(on_front >= 1);
+  }
   // The same schemes and sizes on three focal planes.
   const Csv focus = check(
       "focus.csv",
