@@ -17,8 +17,8 @@
 // never crosses: the range is cut into pieces over which a sample moves by at most a quarter tile
 // (|du| <= 1, |dv| <= |r| in the cell), each with its own box. At most kMaxPieces: a wider range
 // takes longer pieces, still a superset, less tight. The time grows with the pieces (one piece
-// costs about 40% of the frame's render; for a range of 200 pixels per camera step four pieces
-// name 0.2% more tiles than sixteen, in a third of the time).
+// costs about half the frame's render; for a range of 200 pixels per camera step four pieces cost
+// twice that and name 0.2% more tiles than sixteen, in a third of their time).
 //
 // The plane footprint (compute_footprint of quadrilinear focused at d) is no substitute: its
 // weights are fixed point, so it drops a camera or pixel whose weight is under 1/2048, which the
@@ -40,7 +40,8 @@ namespace {
 
 constexpr int kMaxPieces = 4;
 
-// The float disparities that bound the range's values outwards, cut into pieces: ends[0] .. ends[n].
+// The float disparities that bound the range's values outwards, cut into pieces: ends[0] ..
+// ends[n].
 struct Pieces {
   int count = 1;
   std::array<float, kMaxPieces + 1> ends{};
@@ -113,6 +114,7 @@ void compute_depth_footprint(const SlabGeometry& g, const Viewer& viewer, Dispar
 
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
   const int width = g.image_width, height = g.image_height;
+  const auto last_x = static_cast<float>(width - 1), last_y = static_cast<float>(height - 1);
   // An axis's pixels read over positions [p0, p1] (either order): from the first tap of the lower
   // to the one after the first tap of the higher.
   const auto span = [](float p0, float p1, int n, int& first, int& final) {
@@ -128,17 +130,17 @@ void compute_depth_footprint(const SlabGeometry& g, const Viewer& viewer, Dispar
       for (int p = 0; p < n; ++p) {
         if (!c.inside[p]) continue;
         const float x = c.x[p], yc = c.y[p];
-        const detail::DepthCell cell = detail::depth_cell(g.cameras_u, g.cameras_v, ratio,
-                                                          c.u[p], c.v[p]);
+        const detail::DepthCell cell =
+            detail::depth_cell(g.cameras_u, g.cameras_v, ratio, c.u[p], c.v[p]);
         for (int i = 0; i < 4; ++i) {
           if (!(cell.weight[i] > 0)) continue;
           const int camera = cell.k[i] * g.cameras_u + cell.j[i];
           auto& camera_last = last[static_cast<std::size_t>(i)];
           // The first lookup, at d = 0.
-          const int column = tile_column[static_cast<std::size_t>(detail::nearest_index(
-              detail::sample_position(x, cell.du[i], 0.0f), width))];
-          const int row = tile_row[static_cast<std::size_t>(detail::nearest_index(
-              detail::sample_position(yc, cell.dv[i], 0.0f), height))];
+          const int column = tile_column[static_cast<std::size_t>(
+              detail::nearest_index(detail::sample_position(x, cell.du[i], 0.0f), last_x))];
+          const int row = tile_row[static_cast<std::size_t>(
+              detail::nearest_index(detail::sample_position(yc, cell.dv[i], 0.0f), last_y))];
           marker.add({camera, column, column, row, row}, camera_last[0]);
           for (int piece = 0; piece < pieces.count; ++piece) {
             const float a = pieces.ends[static_cast<std::size_t>(piece)];

@@ -16,9 +16,9 @@
 namespace lf::detail {
 
 // What the depth-corrected loop reads besides the images, from whole disparity maps
-// (render/depth_map.h): camera_disparity() below finds a value in it; render_tiles.cpp has the same
-// interface over separately stored tiles. shear_ratio is how a disparity moves a sample along y per
-// camera row (depth_corrected.h's r).
+// (render/depth_map.h): camera_map() and map_value() below find values in it; render_tiles.cpp has
+// the same interface over separately stored tiles. shear_ratio is how a disparity moves a sample
+// along y per camera row (depth_corrected.h's r).
 struct DepthSources {
   const float* const* maps;  // by camera index
   int image_width = 0;
@@ -35,11 +35,16 @@ struct DepthChunk {
 
 namespace lf::detail::inline LF_RENDER_ISA {
 
-// Map value (x, y) of camera `camera` (its index).
-inline float camera_disparity(const DepthSources& depth, int camera, int x, int y) {
-  return depth
-      .maps[camera][static_cast<std::size_t>(y) * static_cast<std::size_t>(depth.image_width) +
-                    static_cast<std::size_t>(x)];
+// Camera `camera`'s map (its index), found once per pixel and camera, and its value (x, y).
+struct WholeMap {
+  const float* values;
+  std::size_t width;
+};
+inline WholeMap camera_map(const DepthSources& depth, int camera) {
+  return {depth.maps[camera], static_cast<std::size_t>(depth.image_width)};
+}
+inline float map_value(const WholeMap& map, int x, int y) {
+  return map.values[static_cast<std::size_t>(y) * map.width + static_cast<std::size_t>(x)];
 }
 
 // The coordinates of pixels x0 .. x0+n-1 of a row and whether their rays meet the slab, as
@@ -123,16 +128,17 @@ inline float sample_position(float c, float move, float d) {
   return c + move * d;
 }
 
-// The nearest pixel to a sample position, clamped to the axis (n pixels): where maps are read.
-// Always linear_tap(position, n).first or the index after it.
-inline int nearest_index(float position, int n) {
-  return static_cast<int>(clamp_float(position + 0.5f, 0.0f, static_cast<float>(n - 1)));
+// The nearest pixel to a sample position, clamped to the axis (last: its last index): where maps
+// are read. Always linear_tap(position, last + 1).first or the index after it.
+inline int nearest_index(float position, float last) {
+  return static_cast<int>(clamp_float(position + 0.5f, 0.0f, last));
 }
 
 // One covered pixel whose ray meets the slab at (u, v, x, y), into out[0..2]. Src is anything
 // camera_pixel(src, j, k, x, y) finds pixels in (blend.h's Sources, render_tiles.cpp's tiled
-// sources), Maps anything camera_disparity(maps, camera, x, y) finds map values in and that has a
-// shear_ratio (DepthSources, or tiled maps).
+// sources), Maps anything with a shear_ratio that camera_map(maps, camera) finds a camera's map in,
+// whose values map_value(map, x, y) reads (DepthSources, or tiled maps). A camera's map is found
+// for every camera of the cell but read only for those of non-zero weight.
 template <class Src, class Maps>
 inline void depth_pixel(const Src& src, const Maps& maps, int cameras_v, int image_width,
                         int image_height, float u, float v, float x, float y, std::uint8_t* out) {
@@ -140,12 +146,14 @@ inline void depth_pixel(const Src& src, const Maps& maps, int cameras_v, int ima
   const float* const weight = cell.weight;
   const float* const du = cell.du;
   const float* const dv = cell.dv;
-  int camera[4];
-  for (int i = 0; i < 4; ++i) camera[i] = cell.k[i] * src.cameras_u + cell.j[i];
+  using Map = decltype(camera_map(maps, 0));
+  Map map[4];
+  for (int i = 0; i < 4; ++i) map[i] = camera_map(maps, cell.k[i] * src.cameras_u + cell.j[i]);
+  const float last_x = static_cast<float>(image_width - 1);
+  const float last_y = static_cast<float>(image_height - 1);
   const auto map_at = [&](int i, float d) {
-    return camera_disparity(maps, camera[i],
-                            nearest_index(sample_position(x, du[i], d), image_width),
-                            nearest_index(sample_position(y, dv[i], d), image_height));
+    return map_value(map[i], nearest_index(sample_position(x, du[i], d), last_x),
+                     nearest_index(sample_position(y, dv[i], d), last_y));
   };
 
   int heaviest = 0;

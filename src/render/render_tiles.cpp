@@ -54,13 +54,19 @@ struct TiledMaps {
   float shear_ratio;
 };
 
-// Map value (x, y) of camera `camera`.
-float camera_disparity(const TiledMaps& maps, int camera, int x, int y) {
-  const int column = maps.tile_of_column[x];
-  const float* tile =
-      maps.tiles[static_cast<std::size_t>(camera) * maps.per_camera + maps.tile_of_row[y] + column];
-  return tile[static_cast<std::size_t>(maps.row_in_tile[y]) * maps.width[column] +
-              maps.column_in_tile[x]];
+// Camera `camera`'s map tiles, and its value (x, y), as depth_kernel.h finds them in whole maps.
+struct TiledMap {
+  const float* const* tiles;  // the camera's first
+  const TiledMaps* maps;
+};
+TiledMap camera_map(const TiledMaps& maps, int camera) {
+  return {maps.tiles + static_cast<std::size_t>(camera) * maps.per_camera, &maps};
+}
+float map_value(const TiledMap& map, int x, int y) {
+  const TiledMaps& m = *map.maps;
+  const int column = m.tile_of_column[x];
+  const float* tile = map.tiles[m.tile_of_row[y] + column];
+  return tile[static_cast<std::size_t>(m.row_in_tile[y]) * m.width[column] + m.column_in_tile[x]];
 }
 
 // The lookup tables of the light field rendered last on this thread.

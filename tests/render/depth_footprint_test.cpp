@@ -100,9 +100,18 @@ const std::uint8_t* camera_pixel(const Recording& r, int j, int k, int x, int y)
   return detail::camera_pixel(r.images, j, k, x, y);
 }
 
-float camera_disparity(const Recording& r, int camera, int x, int y) {
-  r.read->add(camera, r.grid.tile_at(x, y));
-  return detail::camera_disparity(r.maps, camera, x, y);
+struct RecordingMap {
+  const Recording* recording;
+  int camera;
+};
+
+RecordingMap camera_map(const Recording& r, int camera) {
+  return {&r, camera};
+}
+
+float map_value(const RecordingMap& m, int x, int y) {
+  m.recording->read->add(m.camera, m.recording->grid.tile_at(x, y));
+  return detail::map_value(detail::camera_map(m.recording->maps, m.camera), x, y);
 }
 
 Footprint tiles_read(const DecodedLightField& lf, const Viewer& viewer, int tile_size) {
@@ -111,17 +120,20 @@ Footprint tiles_read(const DecodedLightField& lf, const Viewer& viewer, int tile
   const TileGrid grid(g.image_width, g.image_height, tile_size);
   Footprint read(g.camera_count(), grid);
   const auto ratio = static_cast<float>(row_disparity_ratio(g));
-  const Recording recording{detail::sources(view), {view.disparities.data(), g.image_width, ratio},
-                            g.cameras_u,           ratio,
-                            grid,                  &read};
+  const Recording recording{detail::sources(view),
+                            {view.disparities.data(), g.image_width, ratio},
+                            g.cameras_u,
+                            ratio,
+                            grid,
+                            &read};
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
   detail::DepthChunk chunk;
   std::vector<std::uint8_t> row(3 * static_cast<std::size_t>(viewer.width));
   for (int y = 0; y < viewer.height; ++y) {
     const detail::RowForms forms = detail::row_forms(plan, y, Scheme::kDepthCorrected);
     for (int x0 = 0; x0 < plan.width; x0 += detail::kChunk) {
-      detail::render_depth_chunk(plan, forms, x0, std::min(detail::kChunk, plan.width - x0),
-                                 chunk, recording, recording, {0, 0, 0}, row.data() + 3 * x0);
+      detail::render_depth_chunk(plan, forms, x0, std::min(detail::kChunk, plan.width - x0), chunk,
+                                 recording, recording, {0, 0, 0}, row.data() + 3 * x0);
     }
   }
   return read;
@@ -174,9 +186,8 @@ TEST_CASE("depth footprint: every tile the kernel reads, and for one disparity n
       }
     }
   }
-  MESSAGE("one plane: the depth footprints name " << named_tiles
-                                                  << " tiles, the two plane footprints "
-                                                  << plane_tiles);
+  MESSAGE("one plane: the depth footprints name "
+          << named_tiles << " tiles, the two plane footprints " << plane_tiles);
 }
 
 TEST_CASE("depth footprint: an eye on a camera needs that camera's image and map alone") {
@@ -217,9 +228,8 @@ TEST_CASE("depth footprint: an invalid range says so") {
   Footprint footprint;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
-  for (const DisparityRange range :
-       {DisparityRange{nan, 1}, DisparityRange{0, nan}, DisparityRange{2, 1},
-        DisparityRange{-inf, 0}}) {
+  for (const DisparityRange range : {DisparityRange{nan, 1}, DisparityRange{0, nan},
+                                     DisparityRange{2, 1}, DisparityRange{-inf, 0}}) {
     CHECK_THROWS_WITH_AS(compute_depth_footprint(g, viewer, range, 8, footprint),
                          doctest::Contains("is not a finite range with low <= high"), Error);
   }
