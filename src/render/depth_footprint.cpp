@@ -17,8 +17,8 @@
 // never crosses: the range is cut into pieces over which a sample moves by at most a quarter tile
 // (|du| <= 1, |dv| <= |r| in the cell), each with its own box. At most kMaxPieces: a wider range
 // takes longer pieces, still a superset, less tight. The time grows with the pieces (one piece
-// costs about 40% of the frame's render; for a range of 200 pixels per camera step four pieces
-// name 0.2% more tiles than sixteen, in a third of the time).
+// costs about half the frame's render; for a range of 200 pixels per camera step four pieces cost
+// twice that and name 0.2% more tiles than sixteen, in a third of their time).
 //
 // The plane footprint (compute_footprint of quadrilinear focused at d) is no substitute: its
 // weights are fixed point, so it drops a camera or pixel whose weight is under 1/2048, which the
@@ -114,6 +114,7 @@ void compute_depth_footprint(const SlabGeometry& g, const Viewer& viewer, Dispar
 
   const detail::FramePlan plan = detail::make_frame_plan(g, viewer);
   const int width = g.image_width, height = g.image_height;
+  const auto last_x = static_cast<float>(width - 1), last_y = static_cast<float>(height - 1);
   // An axis's pixels read over positions [p0, p1] (either order): from the first tap of the lower
   // to the one after the first tap of the higher.
   const auto span = [](float p0, float p1, int n, int& first, int& final) {
@@ -137,9 +138,9 @@ void compute_depth_footprint(const SlabGeometry& g, const Viewer& viewer, Dispar
           auto& camera_last = last[static_cast<std::size_t>(i)];
           // The first lookup, at d = 0.
           const int column = tile_column[static_cast<std::size_t>(
-              detail::nearest_index(detail::sample_position(x, cell.du[i], 0.0f), width))];
+              detail::nearest_index(detail::sample_position(x, cell.du[i], 0.0f), last_x))];
           const int row = tile_row[static_cast<std::size_t>(
-              detail::nearest_index(detail::sample_position(yc, cell.dv[i], 0.0f), height))];
+              detail::nearest_index(detail::sample_position(yc, cell.dv[i], 0.0f), last_y))];
           marker.add({camera, column, column, row, row}, camera_last[0]);
           for (int piece = 0; piece < pieces.count; ++piece) {
             const float a = pieces.ends[static_cast<std::size_t>(piece)];

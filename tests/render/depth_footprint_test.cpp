@@ -100,9 +100,18 @@ const std::uint8_t* camera_pixel(const Recording& r, int j, int k, int x, int y)
   return detail::camera_pixel(r.images, j, k, x, y);
 }
 
-float camera_disparity(const Recording& r, int camera, int x, int y) {
-  r.read->add(camera, r.grid.tile_at(x, y));
-  return detail::camera_disparity(r.maps, camera, x, y);
+struct RecordingMap {
+  const Recording* recording;
+  int camera;
+};
+
+RecordingMap camera_map(const Recording& r, int camera) {
+  return {&r, camera};
+}
+
+float map_value(const RecordingMap& m, int x, int y) {
+  m.recording->read->add(m.camera, m.recording->grid.tile_at(x, y));
+  return detail::map_value(detail::camera_map(m.recording->maps, m.camera), x, y);
 }
 
 Footprint tiles_read(const DecodedLightField& lf, const Viewer& viewer, int tile_size) {
