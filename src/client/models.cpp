@@ -449,7 +449,7 @@ class OnDemandModel final : public Model {
       const auto in_flight = prefetching_.find(key(part));
       if (in_flight != prefetching_.end()) {
         // Prefetched but still on its way: used, though not a cache hit.
-        fetches.emplace_back(part, in_flight->second);
+        fetches.emplace_back(part, in_flight->second.ticket);
         prefetching_.erase(in_flight);
         cache_.count_late_prefetch();
       } else {
@@ -499,7 +499,7 @@ class OnDemandModel final : public Model {
 
   void finish() override {
     take_arrived_prefetches();
-    for (const auto& [k, ticket] : prefetching_) tiles_->forget(ticket);
+    for (const auto& [k, prefetch] : prefetching_) tiles_->forget(prefetch.ticket);
     prefetching_.clear();
     cache_.finish();
   }
@@ -513,19 +513,12 @@ class OnDemandModel final : public Model {
     TileLayer layer = TileLayer::kImage;
   };
 
-  std::size_t per_layer() const {
-    return static_cast<std::size_t>(dataset_.geometry.camera_count()) * dataset_.grid.count();
-  }
-  std::size_t key(Part p) const {
-    return (p.layer == TileLayer::kDisparity ? per_layer() : 0) +
-           static_cast<std::size_t>(p.tile.camera) * dataset_.grid.count() + p.tile.tile;
-  }
-  Part part_of_key(std::size_t k) const {
-    const auto per_image = static_cast<std::size_t>(dataset_.grid.count());
-    const TileLayer layer = k >= per_layer() ? TileLayer::kDisparity : TileLayer::kImage;
-    if (layer == TileLayer::kDisparity) k -= per_layer();
-    return {{static_cast<int>(k / per_image), static_cast<int>(k % per_image)}, layer};
-  }
+  std::size_t key(Part p) const { return cache_.key(p.tile.camera, p.tile.tile, p.layer); }
+  // A prefetch request in flight.
+  struct Prefetch {
+    Part part;
+    TileSource::Ticket ticket;
+  };
 
   // The tiles a view reads. Throws lf::Error for a viewer the renderer refuses.
   Footprint footprint_of(const Viewer& viewer) const {
@@ -597,7 +590,7 @@ class OnDemandModel final : public Model {
             prefetching_.count(key(part)) != 0) {
           continue;
         }
-        prefetching_.emplace(key(part), request(part));
+        prefetching_.emplace(key(part), Prefetch{part, request(part)});
       }
     }
   }
@@ -606,16 +599,15 @@ class OnDemandModel final : public Model {
   std::uint64_t take_arrived_prefetches() {
     std::uint64_t bytes = 0;
     for (auto it = prefetching_.begin(); it != prefetching_.end();) {
-      if (!tiles_->arrived(it->second)) {
+      if (!tiles_->arrived(it->second.ticket)) {
         ++it;
         continue;
       }
-      const std::size_t k = it->first;
-      const TileSource::Ticket ticket = it->second;
+      const Prefetch prefetch = it->second;
       it = prefetching_.erase(it);
       StoredPart stored;
       try {
-        stored = tiles_->take(ticket);
+        stored = tiles_->take(prefetch.ticket);
       } catch (const ClientError&) {
         continue;  // an error for a speculative request is not the frame's problem
       }
@@ -624,7 +616,7 @@ class OnDemandModel final : public Model {
         ++checksum_errors_;  // dropped: demanded later, it is fetched again
         continue;
       }
-      insert(part_of_key(k), stored.image, true);
+      insert(prefetch.part, stored.image, true);
     }
     return bytes;
   }
@@ -636,7 +628,7 @@ class OnDemandModel final : public Model {
 
   TileCache cache_;
   std::unique_ptr<Predictor> predictor_;
-  std::unordered_map<std::size_t, TileSource::Ticket> prefetching_;  // by part key
+  std::unordered_map<std::size_t, Prefetch> prefetching_;  // by part key
   JpegCodec codec_;
 };
 

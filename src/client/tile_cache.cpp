@@ -15,7 +15,7 @@ TileCache::TileCache(const SlabGeometry& geometry, const TileGrid& grid, std::si
 
 bool TileCache::demand(int camera, int tile, bool& was_prefetched, TileLayer layer) {
   was_prefetched = false;
-  const auto it = entries_.find(index(camera, tile, layer));
+  const auto it = entries_.find(key(camera, tile, layer));
   if (it == entries_.end()) {
     ++counters_.misses;
     return false;
@@ -53,7 +53,7 @@ void TileCache::evict_for(std::size_t incoming) {
 void TileCache::insert(int camera, int tile, std::vector<std::uint8_t> pixels, bool prefetched) {
   Entry e;
   e.pixels = std::move(pixels);
-  insert_entry(index(camera, tile), std::move(e), prefetched);
+  insert_entry(key(camera, tile), std::move(e), prefetched);
 }
 
 void TileCache::insert_disparities(int camera, int tile, std::vector<float> values,
@@ -61,7 +61,7 @@ void TileCache::insert_disparities(int camera, int tile, std::vector<float> valu
   if (view_.disparity_tiles.empty()) throw Error("this tile cache holds no disparity maps");
   Entry e;
   e.disparities = std::move(values);
-  insert_entry(index(camera, tile, TileLayer::kDisparity), std::move(e), prefetched);
+  insert_entry(key(camera, tile, TileLayer::kDisparity), std::move(e), prefetched);
 }
 
 void TileCache::insert_entry(std::size_t key, Entry e, bool prefetched) {

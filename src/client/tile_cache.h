@@ -38,7 +38,13 @@ class TileCache {
   // `was_prefetched` when this is the first demand of a prefetched tile.
   bool demand(int camera, int tile, bool& was_prefetched, TileLayer layer = TileLayer::kImage);
   bool contains(int camera, int tile, TileLayer layer = TileLayer::kImage) const {
-    return entries_.count(index(camera, tile, layer)) != 0;
+    return entries_.count(key(camera, tile, layer)) != 0;
+  }
+  // A tile's number among every tile of both layers: image tiles first, then disparity tiles, each
+  // in the renderer's table order.
+  std::size_t key(int camera, int tile, TileLayer layer = TileLayer::kImage) const {
+    return (layer == TileLayer::kDisparity ? per_layer_ : 0) +
+           static_cast<std::size_t>(camera) * grid_.count() + tile;
   }
   // Stores a decoded tile (grid.rect(tile) sized RGB8). Demanded inserts count as misses.
   void insert(int camera, int tile, std::vector<std::uint8_t> pixels, bool prefetched);
@@ -66,11 +72,6 @@ class TileCache {
     std::uint64_t frame = 0;
     bool prefetched_unused = false;
   };
-  // Image tiles first, then disparity tiles: the renderer's table index, plus per_layer_.
-  std::size_t index(int camera, int tile, TileLayer layer = TileLayer::kImage) const {
-    return (layer == TileLayer::kDisparity ? per_layer_ : 0) +
-           static_cast<std::size_t>(camera) * grid_.count() + tile;
-  }
   void evict_for(std::size_t incoming);
   void insert_entry(std::size_t key, Entry entry, bool prefetched);
 

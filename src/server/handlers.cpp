@@ -244,32 +244,24 @@ std::string rect_problem(const proto::PixelRect& rect, const SlabGeometry& g) {
          std::to_string(g.image_width) + "x" + std::to_string(g.image_height) + " image";
 }
 
-// A GET_IMAGE of a camera's depth map: its stored tiles, straight from the mapping (GET_IMAGE's
-// range check has made sure they are wanted as stored).
-void send_depth(Connection& c, const Request& r, const proto::GetImage& m, const Dataset& d,
-                int camera) {
-  if (!d.has_depth()) {
-    c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
-                  "dataset " + m.dataset +
-                      " has no depth maps (lfgen depth DATASET estimates them from its images)");
-    return;
-  }
+// Answers a GET_IMAGE straight from the mapping when it asks for what is stored: the whole raster
+// (every stored tile of it, one IMAGE each) or exactly one stored tile of the layer. Returns false,
+// having sent nothing, for any other rect.
+bool send_stored(Connection& c, const Request& r, const proto::GetImage& m, const Dataset& d,
+                 int camera) {
   const TileGrid& grid = d.tile_grid();
+  const bool depth = m.layer == proto::ImageLayer::kDepth;
   if (m.rect.whole()) {
-    for (int t = 0; t < grid.count(); ++t)
-      send_stored_tile(c, r.id, d, camera, t, proto::ImageLayer::kDepth);
-    c.log_access("depth {} ({},{})", m.dataset, m.camera_j, m.camera_k);
-    return;
+    for (int t = 0; t < grid.count(); ++t) send_stored_tile(c, r.id, d, camera, t, m.layer);
+    c.log_access("{} {} ({},{})", depth ? "depth" : "image", m.dataset, m.camera_j, m.camera_k);
+    return true;
   }
   const int tile = grid.tile_at(m.rect.x, m.rect.y);
-  if (convert::wire_rect(grid.rect(tile)) != m.rect) {
-    c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
-                  "depth maps are sent whole or in their stored tiles only (" +
-                      std::to_string(grid.tile_size()) + " px, from the top left)");
-    return;
-  }
-  send_stored_tile(c, r.id, d, camera, tile, proto::ImageLayer::kDepth);
-  c.log_access("depth tile {} ({},{}) #{}", m.dataset, m.camera_j, m.camera_k, tile);
+  if (convert::wire_rect(grid.rect(tile)) != m.rect) return false;
+  send_stored_tile(c, r.id, d, camera, tile, m.layer);
+  c.log_access("{} {} ({},{}) #{}", depth ? "depth tile" : "tile", m.dataset, m.camera_j,
+               m.camera_k, tile);
+  return true;
 }
 
 void handle(Connection& c, const Request& r, const proto::GetImage& m) {
@@ -291,28 +283,23 @@ void handle(Connection& c, const Request& r, const proto::GetImage& m) {
                   not_held_message(c.shared().catalog.at(index), camera));
     return;
   }
+  // Depth maps are served as stored only (GET_IMAGE's range check has made sure they are wanted
+  // so).
   if (m.layer == proto::ImageLayer::kDepth) {
-    send_depth(c, r, m, d, camera);
+    if (!d.has_depth()) {
+      c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
+                    "dataset " + m.dataset +
+                        " has no depth maps (lfgen depth DATASET estimates them from its images)");
+    } else if (!send_stored(c, r, m, d, camera)) {
+      c.reply_error(r.id, proto::ErrorCode::kOutOfRange,
+                    "depth maps are sent whole or in their stored tiles only (" +
+                        std::to_string(d.tile_grid().tile_size()) + " px, from the top left)");
+    }
     return;
   }
   const proto::ImageEncoding stored = convert::wire_encoding(d.spec().encoding);
   const proto::ImageEncoding wanted = answer_encoding(m.encoding, stored);
-  const TileGrid& grid = d.tile_grid();
-  // Served as stored, straight from the mapping: a whole image (every stored tile of it, one
-  // IMAGE each), or exactly one stored tile.
-  if (wanted == stored) {
-    if (m.rect.whole()) {
-      for (int t = 0; t < grid.count(); ++t) send_stored_tile(c, r.id, d, camera, t);
-      c.log_access("image {} ({},{})", m.dataset, m.camera_j, m.camera_k);
-      return;
-    }
-    const int tile = grid.tile_at(m.rect.x, m.rect.y);
-    if (convert::wire_rect(grid.rect(tile)) == m.rect) {
-      send_stored_tile(c, r.id, d, camera, tile);
-      c.log_access("tile {} ({},{}) #{}", m.dataset, m.camera_j, m.camera_k, tile);
-      return;
-    }
-  }
+  if (wanted == stored && send_stored(c, r, m, d, camera)) return;
   // Anything else is cut or transcoded: CPU work, queued behind the loop's other work.
   const proto::PixelRect rect =
       m.rect.whole() ? convert::wire_rect({0, 0, g.image_width, g.image_height}) : m.rect;
