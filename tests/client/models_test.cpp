@@ -208,8 +208,14 @@ TEST_CASE("prefetch raises the hit rate on a coherent path") {
       // Steps big enough that each frame needs tiles the last did not.
       const Path path = generate_path({PathKind::kPan, 20, 1.0 / 30, 1.2, 1.5});
       Image frame;
-      for (const PathPoint& p : path.points)
+      for (const PathPoint& p : path.points) {
         co_await model->render_frame(viewer_at(model->dataset().geometry, p, 48, 48), frame);
+        // A frame interval, as a viewer's: prefetched tiles arrive within it however loaded the
+        // machine (without it, on a busy machine they may still be on their way when the next
+        // frame demands them, which counts as used but not as a hit).
+        asio::steady_timer pause(co_await asio::this_coro::executor, std::chrono::milliseconds(20));
+        co_await pause.async_wait(asio::use_awaitable);
+      }
       model->finish();
       counters = *model->cache_counters();
       rate =
